@@ -20,17 +20,21 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 include(GNUInstallDirs)
-find_package(PkgConfig REQUIRED)
-find_package(Threads REQUIRED)
-pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
-pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
-pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
-pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
-pkg_check_modules(GLES REQUIRED IMPORTED_TARGET glesv2)
-find_path(GIF_INCLUDE_DIR gif_lib.h REQUIRED)
-find_library(GIF_LIBRARY gif REQUIRED)
-find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
-find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+include(cmake/MareyDependencies.cmake)
+
+# SIMD kernels are compiled only for x86-64 targets (each file named by its instruction
+# set gets that set's flags); the library picks one at run time from one CPU probe. With
+# -DMAREY_SIMD=OFF, or on another processor, only the scalar kernels are built.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(MAREY_SIMD_DEFAULT ON)
+else()
+  set(MAREY_SIMD_DEFAULT OFF)
+endif()
+option(MAREY_SIMD "Build the AVX2 and AVX-512 kernels (x86-64 only)" ${MAREY_SIMD_DEFAULT})
+if(MAREY_SIMD AND NOT MAREY_SIMD_DEFAULT)
+  message(WARNING "MAREY_SIMD: ${CMAKE_SYSTEM_PROCESSOR} is not x86-64; building scalar kernels only")
+  set(MAREY_SIMD OFF CACHE BOOL "" FORCE)
+endif()
 
 set(MAREY_WARNINGS -Wall -Wextra -Wshadow -Wno-unused-parameter)
 if(MAREY_WERROR)
@@ -46,61 +50,138 @@ if(MAREY_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# ---- the library -------------------------------------------------------------------------
-# Every .c under src/ is part of the library. SIMD kernels are named by their instruction
-# set (skin_avx2.c) and get the flags for it; the code picks one at run time.
-file(GLOB_RECURSE MAREY_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
 file(GLOB MAREY_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/marey/*.h)
-foreach(src ${MAREY_SOURCES})
-  if(src MATCHES "_avx2\\.c$")
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-  elseif(src MATCHES "_avx512\\.c$")
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx512dq;-mavx2;-mfma")
-  elseif(src MATCHES "_sse41\\.c$")
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-msse4.1")
+# Internal headers are found by name from every module folder.
+file(GLOB MAREY_SRC_DIRS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/src/*)
+list(FILTER MAREY_SRC_DIRS EXCLUDE REGEX "\\.[ch]$")
+
+# ---- the libraries, in tiers -----------------------------------------------------------------
+# marey_add_tier(NAME FOLDERS... [DEPS tiers...] [EXTRA sources...]): the .c files of the
+# given src/ folders become an object library, built twice: libmarey-NAME.a and
+# libmarey-NAME.so, exported as marey::NAME (shared) and marey::NAME_static.
+set(MAREY_TIERS "")
+function(marey_add_tier name)
+  cmake_parse_arguments(T "" "" "FOLDERS;DEPS;EXTRA" ${ARGN})
+  set(sources ${T_EXTRA})
+  foreach(f ${T_FOLDERS})
+    file(GLOB s CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${f}/*.c)
+    list(APPEND sources ${s})
+  endforeach()
+  foreach(src ${sources})
+    if(src MATCHES "_avx2\\.c$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+    elseif(src MATCHES "_avx512\\.c$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx512dq;-mavx2;-mfma")
+    endif()
+  endforeach()
+  if(NOT MAREY_SIMD)
+    list(FILTER sources EXCLUDE REGEX "_(avx2|avx512)\\.c$")
+  endif()
+  string(TOUPPER ${name} up)
+  set(obj marey_${name}_objects)
+  add_library(${obj} OBJECT ${sources})
+  target_include_directories(${obj} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    PRIVATE ${MAREY_SRC_DIRS})
+  target_compile_options(${obj} PRIVATE ${MAREY_WARNINGS})
+  target_compile_definitions(${obj} PRIVATE MAREY_SHARED_BUILD
+    $<$<NOT:$<BOOL:${MAREY_SIMD}>>:MAREY_NO_SIMD>)
+  set_target_properties(${obj} PROPERTIES C_VISIBILITY_PRESET hidden)
+  target_link_libraries(${obj} PRIVATE ${MAREY_${up}_BUILD_DEPS})
+  add_library(marey_${name}_static STATIC $<TARGET_OBJECTS:${obj}>)
+  add_library(marey_${name} SHARED $<TARGET_OBJECTS:${obj}>)
+  set_target_properties(marey_${name}_static PROPERTIES OUTPUT_NAME marey-${name} EXPORT_NAME ${name}_static)
+  set_target_properties(marey_${name} PROPERTIES OUTPUT_NAME marey-${name} EXPORT_NAME ${name}
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+  foreach(t marey_${name}_static marey_${name})
+    target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  endforeach()
+  # Inside the build the static tiers link their dependencies' imported targets; once
+  # installed, the same dependencies by link name only (no absolute paths).
+  set(static_deps "")
+  set(shared_deps "")
+  foreach(d ${T_DEPS})
+    list(APPEND static_deps marey_${d}_static)
+    list(APPEND shared_deps marey_${d})
+  endforeach()
+  target_link_libraries(marey_${name}_static PUBLIC ${static_deps}
+    $<BUILD_INTERFACE:${MAREY_${up}_BUILD_DEPS}>)
+  string(REPLACE "-l" "" names "${MAREY_${up}_PC_LIBS}")
+  separate_arguments(names)
+  target_link_libraries(marey_${name}_static INTERFACE $<INSTALL_INTERFACE:${MAREY_${up}_PC_LINK_NAMES}> ${names})
+  target_link_libraries(marey_${name} PUBLIC ${shared_deps} PRIVATE ${MAREY_${up}_BUILD_DEPS})
+  add_library(marey::${name} ALIAS marey_${name})
+  add_library(marey::${name}_static ALIAS marey_${name}_static)
+  set(MAREY_TIERS ${MAREY_TIERS} ${name} PARENT_SCOPE)
+endfunction()
+
+# Link names of the pkg-config dependencies, for the installed static targets.
+set(MAREY_IO_PC_LINK_NAMES ${CJSON_LIBRARIES} ${EXPAT_LIBRARIES})
+set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES})
+
+marey_add_tier(core FOLDERS core math anim kin deform)
+if(MAREY_IO_FOUND)
+  marey_add_tier(io FOLDERS io DEPS core)
+endif()
+if(MAREY_RENDER_FOUND)
+  # GLSL sources in shaders/ are compiled into the library as strings (mareyi_shader_NAME),
+  # so the renderer needs no files at run time.
+  file(GLOB MAREY_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
+  set(MAREY_SHADER_C "/* generated from the GLSL files in shaders/ */\n")
+  foreach(sh ${MAREY_SHADERS})
+    get_filename_component(shn ${sh} NAME_WE)
+    file(READ ${sh} body)
+    string(REPLACE "\\" "\\\\" body "${body}")
+    string(REPLACE "\"" "\\\"" body "${body}")
+    string(REPLACE "\n" "\\n\"\n\"" body "${body}")
+    string(APPEND MAREY_SHADER_C "const char mareyi_shader_${shn}[] =\n\"${body}\";\n")
+  endforeach()
+  file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_shaders.c CONTENT "${MAREY_SHADER_C}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MAREY_SHADERS})
+  marey_add_tier(render FOLDERS render DEPS io core EXTRA ${PROJECT_BINARY_DIR}/generated/marey_shaders.c)
+endif()
+if(MAREY_HEAT_FOUND)
+  marey_add_tier(heat FOLDERS heat DEPS core)
+endif()
+
+# The umbrella: every tier that was built.
+add_library(marey_umbrella INTERFACE)
+add_library(marey_umbrella_static INTERFACE)
+set_target_properties(marey_umbrella PROPERTIES EXPORT_NAME marey)
+set_target_properties(marey_umbrella_static PROPERTIES EXPORT_NAME marey_static)
+foreach(t ${MAREY_TIERS})
+  target_link_libraries(marey_umbrella INTERFACE marey_${t})
+  target_link_libraries(marey_umbrella_static INTERFACE marey_${t}_static)
+endforeach()
+add_library(marey::marey ALIAS marey_umbrella)
+add_library(marey::marey_static ALIAS marey_umbrella_static)
+
+# The built-in scene: not part of any installed library; the CLI, the tests and the
+# benchmarks link it.
+if(MAREY_RENDER_FOUND)
+  file(GLOB MAREY_DEMO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/demo/*.c)
+  add_library(marey_demo STATIC ${MAREY_DEMO_SOURCES})
+  target_include_directories(marey_demo PUBLIC ${PROJECT_SOURCE_DIR}/apps/demo PRIVATE ${MAREY_SRC_DIRS})
+  target_compile_options(marey_demo PRIVATE ${MAREY_WARNINGS})
+  target_link_libraries(marey_demo PUBLIC marey_render_static marey_io_static marey_core_static)
+endif()
+
+set(MAREY_MISSING_TIERS "")
+foreach(t IO RENDER HEAT)
+  if(NOT MAREY_${t}_FOUND)
+    string(TOLOWER ${t} lt)
+    list(APPEND MAREY_MISSING_TIERS marey-${lt})
   endif()
 endforeach()
+if(MAREY_MISSING)
+  message(STATUS "marey: not found: ${MAREY_MISSING}")
+endif()
+if(MAREY_MISSING_TIERS)
+  message(STATUS "marey: left out for want of their dependencies: ${MAREY_MISSING_TIERS}")
+endif()
+message(STATUS "marey: building tiers ${MAREY_TIERS}; SIMD kernels ${MAREY_SIMD}")
 
-# GLSL sources in shaders/ are compiled into the library as strings (mareyi_shader_NAME),
-# so the renderer needs no files at run time.
-file(GLOB MAREY_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
-set(MAREY_SHADER_C "/* generated from the GLSL files in shaders/ */\n")
-foreach(sh ${MAREY_SHADERS})
-  get_filename_component(shn ${sh} NAME_WE)
-  file(READ ${sh} body)
-  string(REPLACE "\\" "\\\\" body "${body}")
-  string(REPLACE "\"" "\\\"" body "${body}")
-  string(REPLACE "\n" "\\n\"\n\"" body "${body}")
-  string(APPEND MAREY_SHADER_C "const char mareyi_shader_${shn}[] =\n\"${body}\";\n")
-endforeach()
-file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_shaders.c CONTENT "${MAREY_SHADER_C}")
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MAREY_SHADERS})
-
-add_library(marey_objects OBJECT ${MAREY_SOURCES} ${PROJECT_BINARY_DIR}/generated/marey_shaders.c)
-target_include_directories(marey_objects PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> PRIVATE ${PROJECT_SOURCE_DIR}/src
-  ${GIF_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
-target_compile_options(marey_objects PRIVATE ${MAREY_WARNINGS})
-target_compile_definitions(marey_objects PRIVATE MAREY_SHARED_BUILD)
-target_link_libraries(marey_objects PRIVATE PkgConfig::CJSON PkgConfig::EXPAT PkgConfig::PNG
-  PkgConfig::EGL PkgConfig::GLES)
-set_target_properties(marey_objects PROPERTIES C_VISIBILITY_PRESET hidden)
-
-set(MAREY_PRIVATE_LIBS PkgConfig::CJSON PkgConfig::EXPAT PkgConfig::PNG PkgConfig::EGL
-  PkgConfig::GLES ${GIF_LIBRARY} ${CHOLMOD_LIBRARY} Threads::Threads m)
-
-add_library(marey_static STATIC $<TARGET_OBJECTS:marey_objects>)
-add_library(marey_shared SHARED $<TARGET_OBJECTS:marey_objects>)
-foreach(t marey_static marey_shared)
-  set_target_properties(${t} PROPERTIES OUTPUT_NAME marey)
-  target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-endforeach()
-target_link_libraries(marey_static PUBLIC ${MAREY_PRIVATE_LIBS})
-target_link_libraries(marey_shared PRIVATE ${MAREY_PRIVATE_LIBS})
-set_target_properties(marey_shared PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-add_library(marey::marey ALIAS marey_static)
-
+if(MAREY_RENDER_FOUND)
 # ---- the command-line tool -----------------------------------------------------------------
 # Each cli/cmd_NAME.c defines marey_cli_NAME() and marey_cli_NAME_summary[]; the table of
 # subcommands is generated from the file names.
@@ -115,9 +196,9 @@ endforeach()
 file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_cli_commands.inc CONTENT "${MAREY_CLI_TABLE}")
 add_executable(marey ${MAREY_CLI_SOURCES})
 target_include_directories(marey PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PROJECT_BINARY_DIR}/generated
-  ${PROJECT_SOURCE_DIR}/src)
+  ${MAREY_SRC_DIRS})
 target_compile_options(marey PRIVATE ${MAREY_WARNINGS})
-target_link_libraries(marey PRIVATE marey_static)
+target_link_libraries(marey PRIVATE marey_demo marey_umbrella_static)
 
 # ---- benchmarks (not built by default, never run by the tests) ------------------------------
 file(GLOB MAREY_BENCH_CASES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.c)
@@ -133,9 +214,9 @@ endforeach()
 file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_bench_cases.inc CONTENT "${MAREY_BENCH_TABLE}")
 add_executable(marey-bench EXCLUDE_FROM_ALL ${MAREY_BENCH_SOURCES})
 target_include_directories(marey-bench PRIVATE ${PROJECT_SOURCE_DIR}/bench
-  ${PROJECT_BINARY_DIR}/generated ${PROJECT_SOURCE_DIR}/src)
+  ${PROJECT_BINARY_DIR}/generated ${MAREY_SRC_DIRS})
 target_compile_options(marey-bench PRIVATE ${MAREY_WARNINGS})
-target_link_libraries(marey-bench PRIVATE marey_static)
+target_link_libraries(marey-bench PRIVATE marey_demo marey_umbrella_static)
 # Optional: `marey-bench ik` also runs KDL (liborocos-kdl-dev, C++, needs Eigen's headers)
 # on the same targets when it is installed; without it the bench says it skipped KDL.
 option(MAREY_BENCH_KDL "Compare marey-bench ik with KDL when KDL is installed" ON)
@@ -154,19 +235,38 @@ if(MAREY_BENCH_KDL)
   endif()
 endif()
 
-# ---- tests ------------------------------------------------------------------------------
-if(MAREY_TESTS)
-  enable_testing()
-  add_subdirectory(tests)
+else()
+  message(STATUS "marey: the marey command, the built-in scene and marey-bench need marey-io and marey-render: left out")
 endif()
-if(MAREY_EXAMPLES)
+
+# ---- tests and examples, only when marey is the top-level project --------------------------
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(MAREY_TOP_LEVEL ON)
+else()
+  set(MAREY_TOP_LEVEL OFF)
+endif()
+if(MAREY_TESTS AND MAREY_TOP_LEVEL)
+  if(MAREY_HAVE_CMOCKA AND MAREY_RENDER_FOUND AND MAREY_HEAT_FOUND)
+    enable_testing()
+    add_subdirectory(tests)
+  else()
+    message(STATUS "marey: the tests need cmocka and every tier: left out")
+  endif()
+endif()
+if(MAREY_EXAMPLES AND MAREY_TOP_LEVEL AND MAREY_RENDER_FOUND)
   add_subdirectory(examples)
 endif()
 
 # ---- install ---------------------------------------------------------------------------
-install(TARGETS marey_static marey_shared EXPORT mareyTargets
+set(MAREY_INSTALL_TARGETS marey_umbrella marey_umbrella_static)
+foreach(t ${MAREY_TIERS})
+  list(APPEND MAREY_INSTALL_TARGETS marey_${t} marey_${t}_static)
+endforeach()
+install(TARGETS ${MAREY_INSTALL_TARGETS} EXPORT mareyTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS marey RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET marey)
+  install(TARGETS marey RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 install(FILES ${MAREY_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/marey)
 install(DIRECTORY shaders/ DESTINATION ${CMAKE_INSTALL_DATADIR}/marey/shaders OPTIONAL)
 include(CMakePackageConfigHelpers)
@@ -177,8 +277,40 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/mareyConfigVersion.cmake
 install(EXPORT mareyTargets NAMESPACE marey:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/marey)
 install(FILES ${PROJECT_BINARY_DIR}/mareyConfig.cmake ${PROJECT_BINARY_DIR}/mareyConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/marey)
-# The .pc file finds its prefix relative to itself, so `cmake --install --prefix DIR`
-# gives a working pkg-config file wherever DIR is.
+# One .pc file per tier and one for the umbrella. Each finds its prefix relative to itself,
+# so `cmake --install --prefix DIR` gives working pkg-config files wherever DIR is.
 file(RELATIVE_PATH MAREY_PC_RELATIVE_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
-configure_file(cmake/marey.pc.in ${PROJECT_BINARY_DIR}/marey.pc @ONLY)
-install(FILES ${PROJECT_BINARY_DIR}/marey.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+set(MAREY_core_PC_DESC "marey core: math, curves, skeletons, clips, FK/IK, skinning, deformers (libc, libm, pthread only)")
+set(MAREY_io_PC_DESC "marey io: glTF, BVH, OBJ, URDF and marey's JSON formats")
+set(MAREY_render_PC_DESC "marey render: the OpenGL ES renderer, GPU skinning, the player and image output")
+set(MAREY_heat_PC_DESC "marey heat: bone-heat skinning weights through CHOLMOD")
+set(MAREY_core_PC_TIERS "")
+set(MAREY_io_PC_TIERS "marey-core")
+set(MAREY_render_PC_TIERS "marey-io marey-core")
+set(MAREY_heat_PC_TIERS "marey-core")
+set(MAREY_UMBRELLA_REQUIRES "")
+foreach(t ${MAREY_TIERS})
+  string(TOUPPER ${t} up)
+  set(PC_NAME marey-${t})
+  set(PC_DESCRIPTION "${MAREY_${t}_PC_DESC}")
+  set(PC_REQUIRES "${MAREY_${t}_PC_TIERS}")
+  set(PC_REQUIRES_PRIVATE "${MAREY_${up}_PC_REQUIRES}")
+  set(PC_LIBS "-lmarey-${t}")
+  set(PC_LIBS_PRIVATE "${MAREY_${up}_PC_LIBS}")
+  configure_file(cmake/marey-tier.pc.in ${PROJECT_BINARY_DIR}/pkgconfig/marey-${t}.pc @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/pkgconfig/marey-${t}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+  string(APPEND MAREY_UMBRELLA_REQUIRES " marey-${t}")
+endforeach()
+set(PC_NAME marey)
+set(PC_DESCRIPTION "Computer animation in C: every marey tier that was built")
+string(STRIP "${MAREY_UMBRELLA_REQUIRES}" PC_REQUIRES)
+set(PC_REQUIRES_PRIVATE "")
+set(PC_LIBS "")
+set(PC_LIBS_PRIVATE "")
+configure_file(cmake/marey-tier.pc.in ${PROJECT_BINARY_DIR}/pkgconfig/marey.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/pkgconfig/marey.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+# Interim, until bone heat reaches core through a solver interface: core's weights
+# dispatcher still calls into marey-heat.
+if(TARGET marey_heat_static)
+  target_link_libraries(marey_core_static INTERFACE $<BUILD_INTERFACE:marey_heat_static>)
+endif()

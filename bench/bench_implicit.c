@@ -14,7 +14,7 @@
 #include "marey/implicit.h"
 #include "marey/weights.h"
 
-#include "../tests/unit/weights_fixtures.h"
+#include "../tests/deform/weights_fixtures.h"
 
 #include <math.h>
 #include <stdio.h>

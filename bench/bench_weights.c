@@ -12,7 +12,7 @@
 
 #include "marey/weights.h"
 
-#include "../tests/unit/weights_fixtures.h"
+#include "../tests/deform/weights_fixtures.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -4,7 +4,7 @@
 #include "cli.h"
 
 #include "marey/curve.h"
-#include "marey/demo.h"
+#include "demo.h"
 #include "marey/image.h"
 #include "marey/plot.h"
 #include "marey/render.h"

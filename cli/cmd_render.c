@@ -3,7 +3,7 @@
 #include "marey/view.h"
 #include "cli.h"
 
-#include "marey/demo.h"
+#include "demo.h"
 #include "marey/image.h"
 #include "marey/io.h"
 #include "marey/render.h"

@@ -1,4 +1,3 @@
-pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
 # ../shared beside the checkout holds the reference data; tests that need it skip with a
 # message when it is absent.
@@ -11,19 +10,21 @@ function(marey_add_test_dir dir prefix)
     string(REGEX REPLACE "^test_" "" short ${name})
     set(exe ${prefix}_${short})
     add_executable(${exe} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/test_common.c)
-    target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+    target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${MAREY_SRC_DIRS})
     target_compile_options(${exe} PRIVATE ${MAREY_WARNINGS})
     target_compile_definitions(${exe} PRIVATE MAREY_SHARED_DIR="${MAREY_SHARED_DIR}"
       MAREY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MAREY_BINARY_DIR="${PROJECT_BINARY_DIR}")
-    target_link_libraries(${exe} PRIVATE marey_static PkgConfig::CMOCKA)
+    target_link_libraries(${exe} PRIVATE marey_demo marey_umbrella_static PkgConfig::CMOCKA)
     add_test(NAME ${prefix}.${short} COMMAND ${exe})
     set_tests_properties(${prefix}.${short} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout"
       SKIP_RETURN_CODE 77)
   endforeach()
 endfunction()
 
-marey_add_test_dir(unit unit)
-marey_add_test_dir(ref ref)
+# Tests mirror the modules: tests/<module>/test_*.c becomes the ctest case <module>.<name>.
+foreach(module math anim kin deform io render demo ref)
+  marey_add_test_dir(${module} ${module})
+endforeach()
 
 # Every public header compiles on its own, as C and as C++.
 set(header_srcs "")
@@ -70,6 +71,6 @@ if(MAREY_FUZZ)
     add_executable(${name} ${src})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(${name} PRIVATE marey_static)
+    target_link_libraries(${name} PRIVATE marey_umbrella_static)
   endforeach()
 endif()

@@ -1,4 +1,4 @@
-/* marey/demo.h — the built-in scene: what `marey demo` (and `make demo`) renders with no
+/* demo.h — the built-in scene: what `marey demo` (and `make demo`) renders with no
  * input at all, made entirely in code.
  *
  * Five stations stand in a row on one ground plane, each showing one idea of the course:

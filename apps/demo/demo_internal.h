@@ -7,7 +7,7 @@
 #include "marey/asset.h"
 #include "marey/curve.h"
 #include "marey/deform.h"
-#include "marey/demo.h"
+#include "demo.h"
 #include "marey/kinematics.h"
 #include "marey/render.h"
 #include "marey/view.h"

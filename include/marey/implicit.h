@@ -90,7 +90,7 @@
  *      smooths the crease next to the contact.
  * Vertices outside every field (∇f = 0) keep their geometric skinning position.
  *
- * Limits (measured on the 120° elbow of tests/unit/test_implicit.c, a tube of radius R):
+ * Limits (measured on the 120° elbow of tests/deform/test_implicit.c, a tube of radius R):
  * like the 2013 method, it relies on the geometric skinning not having crossed the parts'
  * medial axes; past ~135° of bend DQS pushes vertices through the other part and the
  * projection can no longer tell which side they belong to (at 140° it gives more

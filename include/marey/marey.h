@@ -38,6 +38,5 @@
 #include "marey/view.h"
 #include "marey/render.h"
 #include "marey/image.h"
-#include "marey/demo.h"
 
 #endif

@@ -48,7 +48,7 @@
  * (16 vertices per step) or an AVX2+FMA kernel (8) when the CPU has it
  * (__builtin_cpu_supports) and the scalar reference otherwise (marey_skin_set_kernel
  * forces one); all have fast paths for 1, 2, 4 and 8 influences. The SIMD kernels agree with the
- * reference within a few float ulps per influence (tests/unit/test_skin.c states the
+ * reference within a few float ulps per influence (tests/deform/test_skin.c states the
  * bound). Each call takes a vertex range [begin, end) so callers can split a mesh over
  * threads; marey_skin_pool does that with pthreads. Nothing here allocates per call.
  */

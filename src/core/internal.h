@@ -6,34 +6,37 @@
 
 #include <stdarg.h>
 
+/* Internal functions that one tier calls in another (io and render call core's error
+ * helpers): exported from the shared libraries so the tiers link, but declared only here,
+ * in a header that is not installed. They are not part of the public API. */
+#if defined(__GNUC__)
+#define MAREYI_API __attribute__((visibility("default")))
+#else
+#define MAREYI_API
+#endif
+
 #if defined(__GNUC__)
 #define MAREYI_PRINTF(a, b) __attribute__((format(printf, a, b)))
 #else
 #define MAREYI_PRINTF(a, b)
-/* Writes `size` bytes to `path` atomically: into a temporary file created beside it
- * (mkstemp, mode 0644), renamed over `path` only once complete, so a failure never leaves
- * a half-written output (and never touches an existing file). Errors name the path and
- * the system's reason. */
-marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t size,
-                                      marey_error *error);
 
 #endif
 
 /* Fills `error` (when not NULL) and returns `result`, so a failing path reads
  * `return mareyi_fail(err, MAREY_ERROR_PARSE, "expected '{'");`. */
-marey_result mareyi_fail(marey_error *error, marey_result result, const char *fmt, ...)
+MAREYI_API marey_result mareyi_fail(marey_error *error, marey_result result, const char *fmt, ...)
     MAREYI_PRINTF(3, 4);
-marey_result mareyi_vfail(marey_error *error, marey_result result, const char *fmt, va_list ap);
+MAREYI_API marey_result mareyi_vfail(marey_error *error, marey_result result, const char *fmt, va_list ap);
 
 /* Sets the location fields; any of file/path may be NULL to leave them unchanged. */
-void mareyi_error_where(marey_error *error, const char *file, const char *path, uint32_t line,
+MAREYI_API void mareyi_error_where(marey_error *error, const char *file, const char *path, uint32_t line,
                         uint32_t column);
 
 /* Writes `size` bytes to `path` atomically: into a temporary file created beside it
  * (mkstemp, mode 0644), renamed over `path` only once complete, so a failure never leaves
  * a half-written output (and never touches an existing file). Errors name the path and
  * the system's reason. */
-marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t size,
+MAREYI_API marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t size,
                                       marey_error *error);
 
 #endif

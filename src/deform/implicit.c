@@ -19,7 +19,7 @@
 /* A cap sample sits this many part radii beyond the part's last sample. One radius makes a
  * round (hemisphere-like) end: on an elbow bent to 120°, the outer side of the union then
  * stays within 10% of the rest radius, where half a radius pulled it in by 40% (measured
- * with tests/unit/test_implicit.c's elbow). */
+ * with tests/deform/test_implicit.c's elbow). */
 #define CAP_OFFSET 1.0f
 /* Projection tolerance on |f − iso|: f is in [0, 1] and changes by ~1/r per unit of
  * distance near the surface (t'(0) = −15/16 / r), so 1e-4 is ~1e-4 r in position. */
@@ -48,7 +48,7 @@ typedef struct blend_pair {
 /* Field values kept on the stack per evaluation for the blended pairs; contexts with more
  * active fields evaluate a pair's fields again. */
 #define FIELD_CACHE 64
-/* Blend defaults, chosen on tests/unit/test_implicit.c's elbow bent to 60°, 90°, 120° and
+/* Blend defaults, chosen on tests/deform/test_implicit.c's elbow bent to 60°, 90°, 120° and
  * 130° (scanning α_b in 0..90°, α_u in 90..170°, bulge 0.25..1): with α_b = 60°, α_u = 100°
  * and a bulge of 0.25 the inner fold moves out by 2–5% of the tube radius against the union
  * with no intersecting triangles at any of those bends; a larger bulge or a union angle of

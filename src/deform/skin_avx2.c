@@ -1,6 +1,6 @@
 /* AVX2 + FMA skinning kernels, eight vertices per step. skin_ref.c is the reference they
  * must match (the same sums in the same order, contracted into FMAs; normalisation by
- * rsqrt plus one Newton step, ~2 ulps): tests/unit/test_skin.c holds them to it.
+ * rsqrt plus one Newton step, ~2 ulps): tests/deform/test_skin.c holds them to it.
  *
  * LBS. Blending is done per vertex in AoS: the blended matrix A = Σ w_k M_k is two
  * registers (columns 0-1 and 2-3 of the marey_mat4), each influence costing two loads and

@@ -1,6 +1,6 @@
 /* AVX-512 skinning kernels, sixteen vertices per step. skin_ref.c is the reference they
  * must match (the same sums in the same order, contracted into FMAs; normalisation by
- * rsqrt14 plus one Newton step, ~2 ulps): tests/unit/test_skin.c holds them to it.
+ * rsqrt14 plus one Newton step, ~2 ulps): tests/deform/test_skin.c holds them to it.
  *
  * LBS. A marey_mat4 is 64 bytes, one register: each influence costs one load, one
  * broadcast weight (a load, not a shuffle) and one FMA, so the blended matrices of 16

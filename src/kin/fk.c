@@ -1,7 +1,7 @@
 /* Forward kinematics: local transforms to model matrices, parents first, and skinning
  * matrices. This file holds the scalar reference and the run-time dispatch; fk_avx2.c
  * holds the AVX2 kernels and fk_avx512.c an AVX-512 local-to-model, checked against
- * these in tests/unit/test_fk.c.
+ * these in tests/kin/test_fk.c.
  *
  * Cost: a generic chain would build each local matrix as T · R · S with two 4x4
  * products (128 multiplies) and then multiply by the parent (64 more). Here the local

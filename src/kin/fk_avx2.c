@@ -1,6 +1,6 @@
 /* AVX2 + FMA forward-kinematics kernels. fk.c holds the scalar reference they must match:
  * the same products summed in the same order, only contracted into FMAs, so the two agree
- * to a few float ulps of the matrix entries (checked in tests/unit/test_fk.c).
+ * to a few float ulps of the matrix entries (checked in tests/kin/test_fk.c).
  *
  * local-to-model works on batches of 8 joints: the 8 local TRS (AoS, 10 floats each)
  * are transposed to structure-of-arrays and turned into 8 affine matrices at once, the

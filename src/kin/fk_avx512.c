@@ -1,6 +1,6 @@
 /* AVX-512 local-to-model kernel. fk.c holds the scalar reference it must match to a few
  * float ulps of the matrix entries (the same products, contracted into FMAs and summed in
- * another order; checked in tests/unit/test_fk.c).
+ * another order; checked in tests/kin/test_fk.c).
  *
  * Why it is faster than the AVX2 kernel (fk_avx2.c): that one computes a model matrix
  * with 4-wide FMAs whose 12 local-matrix entries are broadcast from memory, 16 loads a

@@ -9,7 +9,7 @@
  * at them before committing. */
 #include "test_common.h"
 
-#include "marey/demo.h"
+#include "demo.h"
 #include "marey/image.h"
 #include "marey/render.h"
 

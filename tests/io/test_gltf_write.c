@@ -4,7 +4,7 @@
 #include "test_common.h"
 
 #include "marey/gltf.h"
-#include "unit/gltf_write_fixtures.h"
+#include "io/gltf_write_fixtures.h"
 
 #include <cjson/cJSON.h>
 #include <stdlib.h>

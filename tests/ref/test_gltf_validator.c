@@ -6,7 +6,7 @@
 #include "test_common.h"
 
 #include "marey/gltf.h"
-#include "unit/gltf_write_fixtures.h"
+#include "io/gltf_write_fixtures.h"
 
 #include <stdlib.h>
 #include <string.h>

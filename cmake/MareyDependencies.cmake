@@ -1,0 +1,80 @@
+# The one list of what marey's tiers need from the system. Every dependency is looked up
+# here, once; each tier is built only when all of its dependencies were found, and the
+# configure step says what it left out and why. The same names feed the pkg-config files
+# (Requires.private / Libs.private) and the CMake package's find_dependency calls, so an
+# installed marey never carries an absolute library path.
+#
+#   tier          needs (Debian package)
+#   marey-core    libc, libm, pthread
+#   marey-io      cJSON (libcjson-dev), expat (libexpat1-dev)          + marey-core
+#   marey-render  EGL, GLES 3 (libegl-dev, libgles-dev), libpng (libpng-dev),
+#                 giflib (libgif-dev)                                  + marey-io
+#   marey-heat    CHOLMOD (libsuitesparse-dev)                         + marey-core
+#   tests         cmocka (libcmocka-dev)
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+
+set(MAREY_MISSING "")
+
+# pkg-config modules: one variable prefix per dependency, an imported target for the build
+# and the module name for the installed .pc files.
+macro(marey_find_module prefix module)
+  pkg_check_modules(${prefix} QUIET IMPORTED_TARGET ${module})
+  if(${prefix}_FOUND)
+    set(MAREY_HAVE_${prefix} ON)
+  else()
+    set(MAREY_HAVE_${prefix} OFF)
+    list(APPEND MAREY_MISSING "${module}")
+  endif()
+endmacro()
+
+marey_find_module(CJSON libcjson)
+marey_find_module(EXPAT expat)
+marey_find_module(PNG libpng)
+marey_find_module(GIF libgif)
+marey_find_module(EGL egl)
+marey_find_module(GLES glesv2)
+marey_find_module(CMOCKA cmocka)
+
+# CHOLMOD ships no pkg-config file on Debian 12: found by header and library name.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(CHOLMOD_LIBRARY cholmod)
+if(CHOLMOD_INCLUDE_DIR AND CHOLMOD_LIBRARY)
+  set(MAREY_HAVE_CHOLMOD ON)
+  add_library(marey_dep_cholmod INTERFACE IMPORTED)
+  set_target_properties(marey_dep_cholmod PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${CHOLMOD_INCLUDE_DIR}"
+    INTERFACE_LINK_LIBRARIES "${CHOLMOD_LIBRARY}")
+else()
+  set(MAREY_HAVE_CHOLMOD OFF)
+  list(APPEND MAREY_MISSING "cholmod")
+endif()
+
+# What each tier needs, as build targets, as pkg-config modules and as plain link names
+# (the last two go into the installed .pc files and the CMake package).
+set(MAREY_CORE_BUILD_DEPS Threads::Threads m)
+set(MAREY_CORE_PC_REQUIRES "")
+set(MAREY_CORE_PC_LIBS "-lpthread -lm")
+
+set(MAREY_IO_BUILD_DEPS PkgConfig::CJSON PkgConfig::EXPAT)
+set(MAREY_IO_PC_REQUIRES "libcjson expat")
+set(MAREY_IO_PC_LIBS "")
+set(MAREY_IO_FOUND ${MAREY_HAVE_CJSON})
+if(NOT MAREY_HAVE_EXPAT)
+  set(MAREY_IO_FOUND OFF)
+endif()
+
+set(MAREY_RENDER_BUILD_DEPS PkgConfig::EGL PkgConfig::GLES PkgConfig::PNG PkgConfig::GIF)
+set(MAREY_RENDER_PC_REQUIRES "egl glesv2 libpng libgif")
+set(MAREY_RENDER_PC_LIBS "")
+set(MAREY_RENDER_FOUND ${MAREY_IO_FOUND})
+foreach(d EGL GLES PNG GIF)
+  if(NOT MAREY_HAVE_${d})
+    set(MAREY_RENDER_FOUND OFF)
+  endif()
+endforeach()
+
+set(MAREY_HEAT_BUILD_DEPS marey_dep_cholmod)
+set(MAREY_HEAT_PC_REQUIRES "")
+set(MAREY_HEAT_PC_LIBS "-lcholmod")
+set(MAREY_HEAT_FOUND ${MAREY_HAVE_CHOLMOD})
