@@ -108,7 +108,7 @@ static void print_text(const char *file, const marey_asset *a)
     }
     if (a->warning_count) {
         printf("warnings: %u\n", a->warning_count);
-        for (uint32_t i = 0; i < a->warning_count; i++) printf("  %s\n", a->warnings[i]);
+        for (uint32_t i = 0; i < a->warning_count; i++) printf("  %s\n", a->warnings[i].message);
     }
 }
 
@@ -180,7 +180,7 @@ static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a)
     marey_cli_buf_printf(b, "],\"warnings\":[");
     for (uint32_t i = 0; i < a->warning_count; i++) {
         if (i) marey_cli_buf_printf(b, ",");
-        marey_cli_buf_json_string(b, a->warnings[i]);
+        marey_cli_buf_json_string(b, a->warnings[i].message);
     }
     marey_cli_buf_printf(b, "]}\n");
 }

@@ -162,20 +162,28 @@ typedef struct marey_asset {
     marey_material *materials;
     uint32_t clip_count;
     marey_clip *clips;
-    /* Recoverable problems met while loading (unknown extensions, ignored data). */
+    /* Recoverable problems met while loading (unknown extensions, ignored data), in the
+     * order met; their strings live in the arena. */
     uint32_t warning_count;
-    char **warnings;
+    marey_warning *warnings;
     marey_arena arena; /* owns everything above and the asset itself */
     /* Cameras (glTF `cameras`); nodes[i].camera indexes them. 0 and NULL when none. */
     uint32_t camera_count;
     marey_camera_info *cameras;
+    /* The options' warning callback, called by marey_asset_warn as each warning is kept. */
+    marey_warning_fn warning;
+    void *warning_user;
 } marey_asset;
 
 /* Options for every loader. Zero-initialise: zero means the default. */
 typedef struct marey_load_options {
     marey_allocator allocator;
     size_t memory_limit; /* bytes the asset may use; 0 = 1 GiB */
-    bool quiet;          /* do not print warnings (they are still collected) */
+    /* Called once per warning as it is met (see marey/core.h); NULL: warnings are only
+     * kept in asset->warnings. The library never prints them. */
+    marey_warning_fn warning;
+    void *warning_user;
+    bool quiet; /* kept for source compatibility: the library never prints */
 } marey_load_options;
 
 /* A new empty asset whose arena uses the options' allocator and memory limit (NULL:
@@ -184,7 +192,16 @@ typedef struct marey_load_options {
 MAREY_API marey_asset *marey_asset_create(const marey_load_options *options);
 /* Releases an asset and everything it owns. NULL is accepted. */
 MAREY_API void marey_asset_free(marey_asset *asset);
-/* Appends a warning (formatted) to asset->warnings. Returns false when out of memory. */
+/* Appends a warning (formatted) to asset->warnings and passes it to asset->warning when
+ * set. `path` (JSON/XML path, NULL for none) and `line` (0 for none) say where in the
+ * input. Returns false when out of memory (the callback is still called). */
+MAREY_API bool marey_asset_warn_at(marey_asset *asset, marey_warning_code code, const char *path,
+                                   uint32_t line, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 5, 6)))
+#endif
+    ;
+/* marey_asset_warn_at with MAREY_WARNING_GENERAL and no location. */
 MAREY_API bool marey_asset_warn(marey_asset *asset, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))

@@ -74,6 +74,33 @@ typedef struct marey_error {
  * buf (always NUL-terminated when size > 0). Returns buf. */
 MAREY_API char *marey_error_format(const marey_error *error, char *buf, size_t size);
 
+/* Warnings: something a loader or writer repaired, approximated or left out, without
+ * failing. The library never prints: every loader and writer takes a warning callback in
+ * its options (`warning`, `warning_user`), called once per warning as it happens; with
+ * none, warnings are only counted and kept in the result (a loaded asset's `warnings`, a
+ * writer's report). The command-line tool is what prints them. */
+typedef enum marey_warning_code {
+    MAREY_WARNING_GENERAL = 0,  /* anything else */
+    MAREY_WARNING_REPAIRED,     /* invalid data fixed (weights renormalised, ...) */
+    MAREY_WARNING_IGNORED,      /* data skipped (unknown extension, broken image, line) */
+    MAREY_WARNING_APPROXIMATED, /* the result approximates the input (resampled curve) */
+    MAREY_WARNING_UNSUPPORTED,  /* a feature marey does not implement, left out */
+    MAREY_WARNING_CODE_COUNT
+} marey_warning_code;
+
+typedef struct marey_warning {
+    marey_warning_code code;
+    const char *path;    /* JSON/XML path in the input or output, "" when none */
+    uint32_t line;       /* 1-based line in a text input, 0 when none */
+    const char *message; /* human-readable, without the location */
+} marey_warning;
+
+/* Called with a warning that lives only for the duration of the call. */
+typedef void (*marey_warning_fn)(const marey_warning *warning, void *user);
+
+/* "repaired", "ignored", ... */
+MAREY_API const char *marey_warning_code_string(marey_warning_code code);
+
 /* Allocator hooks. A zeroed struct means the C library's malloc/realloc/free.
  * `realloc_fn` may be NULL, in which case marey uses alloc + copy + free. */
 typedef struct marey_allocator {

@@ -19,6 +19,10 @@ marey_asset *marey_asset_create(const marey_load_options *options)
         return NULL;
     }
     asset->arena = arena;
+    if (options) {
+        asset->warning = options->warning;
+        asset->warning_user = options->warning_user;
+    }
     return asset;
 }
 
@@ -30,26 +34,49 @@ void marey_asset_free(marey_asset *asset)
     marey_arena_free(&arena);
 }
 
-bool marey_asset_warn(marey_asset *asset, const char *fmt, ...)
+static bool asset_vwarn(marey_asset *asset, marey_warning_code code, const char *path,
+                        uint32_t line, const char *fmt, va_list ap)
 {
+    if (!asset) return false;
     char buf[512];
-    va_list ap;
-    va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
+    marey_warning w = {code, path ? path : "", line, buf};
+    if (asset->warning) asset->warning(&w, asset->warning_user);
     /* Warnings grow by doubling inside the arena; the old array is abandoned there. */
     uint32_t n = asset->warning_count;
     if ((n & (n - 1)) == 0) {
         uint32_t cap = n ? 2 * n : 4;
-        char **w = (char **)marey_arena_array(&asset->arena, cap, sizeof *w);
-        if (!w) return false;
-        if (n) memcpy(w, asset->warnings, n * sizeof *w);
-        asset->warnings = w;
+        marey_warning *arr = (marey_warning *)marey_arena_array(&asset->arena, cap, sizeof *arr);
+        if (!arr) return false;
+        if (n) memcpy(arr, asset->warnings, n * sizeof *arr);
+        asset->warnings = arr;
     }
-    char *s = marey_arena_strdup(&asset->arena, buf);
-    if (!s) return false;
-    asset->warnings[asset->warning_count++] = s;
+    char *msg = marey_arena_strdup(&asset->arena, buf);
+    char *where = marey_arena_strdup(&asset->arena, w.path);
+    if (!msg || !where) return false;
+    w.message = msg;
+    w.path = where;
+    asset->warnings[asset->warning_count++] = w;
     return true;
+}
+
+bool marey_asset_warn_at(marey_asset *asset, marey_warning_code code, const char *path,
+                         uint32_t line, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    bool ok = asset_vwarn(asset, code, path, line, fmt, ap);
+    va_end(ap);
+    return ok;
+}
+
+bool marey_asset_warn(marey_asset *asset, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    bool ok = asset_vwarn(asset, MAREY_WARNING_GENERAL, NULL, 0, fmt, ap);
+    va_end(ap);
+    return ok;
 }
 
 int32_t marey_asset_find_node(const marey_asset *asset, const char *name)

@@ -30,6 +30,13 @@ const char *marey_result_string(marey_result result)
 
 const char *marey_version_string(void) { return MAREY_VERSION_STRING; }
 
+const char *marey_warning_code_string(marey_warning_code code)
+{
+    static const char *const names[MAREY_WARNING_CODE_COUNT] = {
+        "warning", "repaired", "ignored", "approximated", "unsupported"};
+    return (unsigned)code < MAREY_WARNING_CODE_COUNT ? names[code] : "warning";
+}
+
 marey_result mareyi_vfail(marey_error *error, marey_result result, const char *fmt, va_list ap)
 {
     if (error) {

@@ -904,9 +904,6 @@ marey_result marey_bvh_load_memory(const void *data, size_t size, const char *na
         marey_asset_free(asset);
         return r;
     }
-    if (options && !options->quiet)
-        for (uint32_t i = 0; i < asset->warning_count; i++)
-            fprintf(stderr, "warning: %s\n", asset->warnings[i]);
     *out_asset = asset;
     return MAREY_OK;
 }

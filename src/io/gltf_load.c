@@ -1814,9 +1814,6 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
         marey_asset_free(asset);
         return r;
     }
-    if (!(options && options->quiet))
-        for (uint32_t i = 0; i < asset->warning_count; i++)
-            fprintf(stderr, "marey: warning: %s: %s\n", name, asset->warnings[i]);
     *out_asset = asset;
     return MAREY_OK;
 }

@@ -712,9 +712,6 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
         marey_asset_free(A);
         return r;
     }
-    if (!(options && options->quiet))
-        for (uint32_t i = 0; i < A->warning_count; i++)
-            fprintf(stderr, "marey: warning: %s\n", A->warnings[i]);
     *out_asset = A;
     return MAREY_OK;
 }

@@ -259,7 +259,7 @@ static void test_variants(void **state)
     assert_string_equal(a->nodes[1].name, "r/EndSite");
     assert_string_equal(a->nodes[2].name, "r/EndSite#2");
     assert_int_equal(a->warning_count, 1);
-    assert_non_null(strstr(a->warnings[0], "test.bvh:20: text after the last of the 1 frames"));
+    assert_non_null(strstr(a->warnings[0].message, "test.bvh:20: text after the last of the 1 frames"));
     assert_near(a->clips[0].tracks[0].curve.values[0], 5, 0);
     marey_asset_free(a);
 }

@@ -473,7 +473,7 @@ static void test_influences_and_materials(void **state)
     assert_near(p->weights[0], 1, 0);
     /* The unknown extension is a warning, not a failure. */
     assert_int_equal(a->warning_count, 1);
-    assert_non_null(strstr(a->warnings[0], "KHR_materials_unlit"));
+    assert_non_null(strstr(a->warnings[0].message, "KHR_materials_unlit"));
     assert_int_equal(a->material_count, 2);
     const marey_material *m = &a->materials[0];
     assert_string_equal(m->name, "red");

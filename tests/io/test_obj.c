@@ -248,7 +248,7 @@ static void test_partial_attributes_dropped(void **state)
     assert_null(p->normals);
     assert_int_equal(p->vertex_count, 4);
     assert_int_equal(a->warning_count, 1);
-    assert_non_null(strstr(a->warnings[0], "normals on only 3 of 6"));
+    assert_non_null(strstr(a->warnings[0].message, "normals on only 3 of 6"));
     marey_asset_free(a);
 }
 
@@ -266,9 +266,9 @@ static void test_statements_and_continuations(void **state)
     assert_near(p->positions[7], 1.0, 0);
     /* vp once (both lines), l, cstype: three warnings, each with its line. */
     assert_int_equal(a->warning_count, 3);
-    assert_non_null(strstr(a->warnings[0], "t.obj:10: unknown statement 'vp'"));
-    assert_non_null(strstr(a->warnings[1], "t.obj:14: 'l'"));
-    assert_non_null(strstr(a->warnings[2], "t.obj:15: unknown statement 'cstype'"));
+    assert_non_null(strstr(a->warnings[0].message, "t.obj:10: unknown statement 'vp'"));
+    assert_non_null(strstr(a->warnings[1].message, "t.obj:14: 'l'"));
+    assert_non_null(strstr(a->warnings[2].message, "t.obj:15: unknown statement 'cstype'"));
     assert_string_equal(a->nodes[0].name, "t");
     marey_asset_free(a);
 }
