@@ -26,6 +26,8 @@
 #include "marey/asset.h"
 #include "marey/morph.h"
 #include "marey/skin.h"
+#include "marey/pose.h"
+#include "marey/skin_gpu.h"
 #include "marey/weights.h"
 #include "marey/implicit.h"
 #include "marey/deform.h"

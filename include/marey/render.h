@@ -20,6 +20,7 @@
 #include "marey/core.h"
 #include "marey/math.h"
 #include "marey/skin.h"
+#include "marey/skin_gpu.h"
 
 #include <stdbool.h>
 

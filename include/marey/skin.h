@@ -209,74 +209,13 @@ MAREY_API marey_result marey_skin_weights_quantize(const float *weights, uint32_
                                                    uint32_t influence_count, uint32_t bits,
                                                    void *out, marey_weight_report *report);
 
-/* ---- posing an asset's primitive ---------------------------------------------------------
- * World-space vertices of one primitive of one node, as glTF specifies and three.js
- * computes them:
- *   1. morph: p = p₀ + Σ_k w_k d_k (and normals, renormalised), the weights being the
- *      node's entry in `morph` (a marey_morph_weights filled by marey_morph_weights_init
- *      and by clip sampling: node weights override mesh weights);
- *   2. skinned node (node.skin >= 0): p_world = Σ_k w_k jointModel_{j_k} · IBM_{j_k} · p
- *      with the skin's joints and inverse bind matrices; the skinned node's own transform
- *      is ignored (glTF 2.0 §3.7.3.3). Weights are renormalised to sum to one the way
- *      three.js does at load (w / Σ|w|, an all-zero vertex gets (1, 0, 0, ...)). Only the
- *      first `max_influences` influences are used (0: all the file has; 4: JOINTS_0 /
- *      WEIGHTS_0 only, like three.js);
- *   3. unskinned node: p_world = nodeModel · p (normals by its cofactor matrix).
- * `model` holds the model (= world) matrices of every skeleton joint (FK of the pose).
- * Scratch memory comes from the caller (marey_pose_primitive_scratch_size bytes). */
-typedef struct marey_pose_options {
-    marey_skinning_method method;
-    uint32_t max_influences; /* 0: all */
-} marey_pose_options;
-
-MAREY_API size_t marey_pose_primitive_scratch_size(const marey_asset *asset, uint32_t node,
-                                                   uint32_t primitive,
-                                                   const marey_pose_options *options);
-/* out_positions: vertex_count × 3 floats; out_normals: vertex_count × 3 or NULL (ignored
- * for primitives without normals). Fails with INVALID_ARGUMENT for a node without a mesh,
- * a primitive out of range or a scratch buffer that is too small (BUFFER_TOO_SMALL), and
- * INVALID_DATA for a joint index outside the skin. */
-MAREY_API marey_result marey_pose_primitive(const marey_asset *asset, const marey_mat4 *model,
-                                            const marey_morph_weights *morph, uint32_t node,
-                                            uint32_t primitive, const marey_pose_options *options,
-                                            float *out_positions, float *out_normals,
-                                            void *scratch, size_t scratch_size,
-                                            marey_error *error);
-
-/* ---- GPU skinning (OpenGL ES 3 through EGL, transform feedback) ------------------------
- * The shaders are shaders/skin_lbs_vert.glsl and shaders/skin_dqs_vert.glsl; their
- * interface is documented in docs/skinning.md. A marey_skin_gpu owns a headless context
- * and one mesh uploaded once; each run uploads the palette (and morph weights), draws
- * the vertices as points with rasterisation off, and reads the captured world-space
- * positions (and normals) back. */
-typedef struct marey_skin_gpu_mesh {
-    uint32_t vertex_count;
-    const float *positions;     /* vertex_count × 3 */
-    const float *normals;       /* vertex_count × 3, or NULL */
-    uint32_t influence_count;   /* 0 (unskinned: identity), 1..8 */
-    const uint16_t *joints;     /* vertex_count × influence_count */
-    const float *weights;       /* vertex_count × influence_count, float */
-    uint32_t joint_count;       /* palette size */
-    uint32_t target_count;      /* morph targets, dense (NULL deltas count as zero) */
-    const marey_morph_target *targets;
-} marey_skin_gpu_mesh;
-
-typedef struct marey_skin_gpu marey_skin_gpu;
-/* MAREY_ERROR_NO_DEVICE when no EGL/GLES 3 device can be opened. */
-MAREY_API marey_result marey_skin_gpu_create(const marey_skin_gpu_mesh *mesh,
-                                             marey_skin_gpu **out, marey_error *error);
-MAREY_API void marey_skin_gpu_destroy(marey_skin_gpu *gpu);
-/* palette: job-style, matrices (LBS) or dualquats (+ stretch or NULL) (DQS), joint_count
- * entries; morph_weights: target_count floats or NULL (all 0). out_normals may be NULL. */
-MAREY_API marey_result marey_skin_gpu_run(marey_skin_gpu *gpu, marey_skinning_method method,
-                                          const marey_mat4 *matrices,
-                                          const marey_dualquat *dualquats,
-                                          const marey_mat3 *stretch, const float *morph_weights,
-                                          float *out_positions, float *out_normals,
-                                          marey_error *error);
-
 #ifdef __cplusplus
 }
 #endif
+
+/* Posing an asset's primitive (morph, skin, node transform) is declared in marey/pose.h,
+ * included here for code written before the split; GPU skinning is in marey/skin_gpu.h
+ * (marey-render), which a core header does not include. */
+#include "marey/pose.h"
 
 #endif /* MAREY_SKIN_H */

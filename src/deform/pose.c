@@ -5,6 +5,7 @@
 #include "internal.h"
 #include "marey/kinematics.h"
 #include "marey/morph.h"
+#include "marey/pose.h"
 #include "marey/skin.h"
 
 #include <math.h>

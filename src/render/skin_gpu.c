@@ -11,6 +11,7 @@
 #include "gl_internal.h"
 #include "internal.h"
 #include "marey/skin.h"
+#include "marey/skin_gpu.h"
 #include "skin_gpu_internal.h"
 
 #include <stdlib.h>

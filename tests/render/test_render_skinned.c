@@ -8,6 +8,7 @@
 #include "marey/kinematics.h"
 #include "marey/render.h"
 #include "marey/skin.h"
+#include "marey/skin_gpu.h"
 #include "marey/view.h"
 
 #include <stdlib.h>

@@ -7,6 +7,7 @@
 
 #include "marey/morph.h"
 #include "marey/skin.h"
+#include "marey/skin_gpu.h"
 
 #include <float.h>
 #include <stdlib.h>
