@@ -115,6 +115,21 @@ MAREY_API void *marey_realloc(const marey_allocator *allocator, void *ptr, size_
                               size_t new_size);
 MAREY_API void marey_free(const marey_allocator *allocator, void *ptr, size_t size);
 
+/* A block of memory the library returns to the caller (the text of a writer's
+ * *_write_memory, the pixels of a decoded image). It remembers the allocator it was made
+ * with, so the one way to release it is marey_buffer_free, whatever allocator the call
+ * was given. Text is NUL-terminated: data[size] == '\0', not counted in size. */
+typedef struct marey_buffer {
+    void *data;                /* NULL when empty */
+    size_t size;               /* bytes of content */
+    size_t capacity;           /* bytes allocated (what marey_free is given) */
+    marey_allocator allocator; /* what data came from */
+} marey_buffer;
+
+/* Releases buffer->data with its allocator and zeroes the struct. NULL, and a zeroed
+ * buffer, are accepted. */
+MAREY_API void marey_buffer_free(marey_buffer *buffer);
+
 /* An arena: many allocations released together. Loaded assets live in one. Blocks come
  * from the allocator; `limit` (bytes, 0 = none) bounds the total so that a hostile file
  * cannot exhaust memory. */

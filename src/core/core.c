@@ -1,12 +1,9 @@
 #include "internal.h"
 #include "marey/core.h"
 
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 const char *marey_result_string(marey_result result)
 {
@@ -216,50 +213,11 @@ void marey_arena_free(marey_arena *arena)
     arena->used = 0;
 }
 
-/* ---- atomic file output --------------------------------------------------------------- */
+/* ---- buffers returned to the caller -------------------------------------------------------- */
 
-marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t size,
-                                      marey_error *error)
+void marey_buffer_free(marey_buffer *buffer)
 {
-    if (!path || !path[0] || (size && !data))
-        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "no path or no data to write");
-    size_t n = strlen(path);
-    char *tmp = (char *)malloc(n + 16);
-    if (!tmp) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-    memcpy(tmp, path, n);
-    memcpy(tmp + n, ".tmp.XXXXXX", 12);
-    const char *what = NULL;
-    int err = 0;
-    int fd = mkstemp(tmp);
-    if (fd < 0) {
-        err = errno;
-        what = "cannot create a temporary file beside it";
-    } else {
-        (void)fchmod(fd, 0644); /* mkstemp makes 0600; outputs are ordinary files */
-        FILE *f = fdopen(fd, "wb");
-        if (!f) {
-            err = errno;
-            close(fd);
-            what = "cannot open the temporary file";
-        } else {
-            if (size && fwrite(data, 1, size, f) != size) {
-                err = errno;
-                what = "cannot write";
-            }
-            if (fclose(f) != 0 && !what) {
-                err = errno;
-                what = "cannot write";
-            }
-            if (!what && rename(tmp, path) != 0) {
-                err = errno;
-                what = "cannot rename the temporary file over it";
-            }
-        }
-        if (what) remove(tmp);
-    }
-    free(tmp);
-    if (!what) return MAREY_OK;
-    mareyi_fail(error, MAREY_ERROR_IO, "%s (%s)", what, strerror(err));
-    mareyi_error_where(error, path, NULL, 0, 0);
-    return MAREY_ERROR_IO;
+    if (!buffer) return;
+    marey_free(&buffer->allocator, buffer->data, buffer->capacity);
+    memset(buffer, 0, sizeof *buffer);
 }

@@ -32,11 +32,10 @@ MAREYI_API marey_result mareyi_vfail(marey_error *error, marey_result result, co
 MAREYI_API void mareyi_error_where(marey_error *error, const char *file, const char *path, uint32_t line,
                         uint32_t column);
 
-/* Writes `size` bytes to `path` atomically: into a temporary file created beside it
- * (mkstemp, mode 0644), renamed over `path` only once complete, so a failure never leaves
- * a half-written output (and never touches an existing file). Errors name the path and
- * the system's reason. */
+/* Writes `size` bytes to `path` atomically (see mareyi_file_write_atomic in
+ * src/io/services.h, which this calls with the default allocator). Defined in the io tier
+ * (core does no file I/O); declared here for the command-line tool. */
 MAREYI_API marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t size,
-                                      marey_error *error);
+                                                 marey_error *error);
 
 #endif

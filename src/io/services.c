@@ -1,0 +1,562 @@
+/* The shared services of services.h: files, atomic output, JSON, text positions. */
+#include "services.h"
+
+#include <errno.h>
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* ---- text positions ----------------------------------------------------------------------- */
+
+void mareyi_line_column(const char *text, size_t size, size_t offset, uint32_t *line,
+                        uint32_t *column)
+{
+    if (offset > size) offset = size;
+    uint32_t l = 1, c = 1;
+    if (text) {
+        for (size_t i = 0; i < offset; i++) {
+            if (text[i] == '\n') {
+                l++;
+                c = 1;
+            } else {
+                c++;
+            }
+        }
+    }
+    if (line) *line = l;
+    if (column) *column = c;
+}
+
+/* ---- files ---------------------------------------------------------------------------------- */
+
+static marey_result file_fail(marey_error *error, marey_result r, const char *path,
+                              const char *fmt, ...) MAREYI_PRINTF(4, 5);
+static marey_result file_fail(marey_error *error, marey_result r, const char *path,
+                              const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    mareyi_vfail(error, r, fmt, ap);
+    va_end(ap);
+    mareyi_error_where(error, path ? path : "", "", 0, 0);
+    if (error) error->byte_offset = UINT64_MAX;
+    return r;
+}
+
+marey_result mareyi_file_read(const char *path, const marey_allocator *allocator, size_t max_size,
+                              marey_buffer *out, marey_error *error)
+{
+    if (out) memset(out, 0, sizeof *out);
+    if (!path || !out)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "no path or no output buffer");
+    if (!max_size) max_size = MAREYI_FILE_MAX_DEFAULT;
+    FILE *f = fopen(path, "rb");
+    if (!f) return file_fail(error, MAREY_ERROR_IO, path, "cannot open: %s", strerror(errno));
+    struct stat st;
+    size_t hint = 0;
+    if (fstat(fileno(f), &st) == 0) {
+        if (S_ISDIR(st.st_mode)) {
+            fclose(f);
+            return file_fail(error, MAREY_ERROR_IO, path, "cannot read: %s", strerror(EISDIR));
+        }
+        if (S_ISREG(st.st_mode)) {
+            if ((uint64_t)st.st_size > (uint64_t)max_size) {
+                fclose(f);
+                return file_fail(error, MAREY_ERROR_LIMIT, path,
+                                 "the file has %llu bytes, more than the limit of %zu",
+                                 (unsigned long long)st.st_size, max_size);
+            }
+            hint = (size_t)st.st_size;
+        }
+    }
+    marey_allocator al = {0};
+    if (allocator) al = *allocator;
+    /* A regular file is read into one allocation of its size + 1 (the NUL); anything else
+     * (a pipe, a file that grows while read) grows by doubling up to the limit. */
+    size_t cap = hint + 1, size = 0;
+    char *data = (char *)marey_alloc(&al, cap);
+    marey_result r = MAREY_OK;
+    if (!data) {
+        fclose(f);
+        return file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory reading %zu bytes",
+                         cap);
+    }
+    for (;;) {
+        if (size + 1 >= cap) {
+            /* One byte probe past the expected end tells EOF apart from a grown file. */
+            int ch = fgetc(f);
+            if (ch == EOF) break;
+            if (size >= max_size) {
+                r = file_fail(error, MAREY_ERROR_LIMIT, path,
+                              "the file has more than the limit of %zu bytes", max_size);
+                break;
+            }
+            size_t ncap = cap < 4096 ? 4096 : cap * 2;
+            if (ncap < cap || ncap - 1 > max_size) ncap = max_size + 1;
+            char *p = (char *)marey_realloc(&al, data, cap, ncap);
+            if (!p) {
+                r = file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path,
+                              "out of memory reading %zu bytes", ncap);
+                break;
+            }
+            data = p;
+            cap = ncap;
+            data[size++] = (char)ch;
+            continue;
+        }
+        size_t got = fread(data + size, 1, cap - 1 - size, f);
+        size += got;
+        if (got == 0) {
+            if (ferror(f))
+                r = file_fail(error, MAREY_ERROR_IO, path, "cannot read: %s", strerror(errno));
+            break;
+        }
+    }
+    if (r == MAREY_OK && ferror(f))
+        r = file_fail(error, MAREY_ERROR_IO, path, "cannot read: %s", strerror(errno));
+    fclose(f);
+    if (r != MAREY_OK) {
+        marey_free(&al, data, cap);
+        return r;
+    }
+    data[size] = '\0';
+    out->data = data;
+    out->size = size;
+    out->capacity = cap;
+    out->allocator = al;
+    return MAREY_OK;
+}
+
+/* ---- atomic output ---------------------------------------------------------------------- */
+
+static marey_result atomic_fail(marey_error *error, const char *path, const char *what, int err)
+{
+    return file_fail(error, MAREY_ERROR_IO, path, "%s (%s)", what, strerror(err));
+}
+
+static void atomic_release(mareyi_atomic_file *af)
+{
+    marey_free(&af->allocator, af->path, af->alloc_size);
+    af->path = af->tmp_path = NULL;
+    af->alloc_size = 0;
+    af->file = NULL;
+}
+
+marey_result mareyi_atomic_open(mareyi_atomic_file *af, const char *path,
+                                const marey_allocator *allocator, marey_error *error)
+{
+    if (!af) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "no atomic file");
+    memset(af, 0, sizeof *af);
+    if (!path || !path[0])
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "no path to write");
+    if (allocator) af->allocator = *allocator;
+    /* One allocation holds the target name and the temporary one: "<path>.tmp.XXXXXX"
+     * in the same folder, so the final rename stays within one file system (rename(2) is
+     * atomic only there). */
+    size_t n = strlen(path);
+    static const char suffix[] = ".tmp.XXXXXX";
+    if (n > (SIZE_MAX - sizeof suffix) / 2 - 1)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path too long");
+    size_t total = (n + 1) + (n + sizeof suffix);
+    char *mem = (char *)marey_alloc(&af->allocator, total);
+    if (!mem) return file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
+    af->path = mem;
+    af->tmp_path = mem + n + 1;
+    af->alloc_size = total;
+    memcpy(af->path, path, n + 1);
+    memcpy(af->tmp_path, path, n);
+    memcpy(af->tmp_path + n, suffix, sizeof suffix);
+    int fd = mkstemp(af->tmp_path);
+    if (fd < 0) {
+        int err = errno;
+        atomic_release(af);
+        return atomic_fail(error, path, "cannot create a temporary file beside it", err);
+    }
+    (void)fchmod(fd, 0644); /* mkstemp makes 0600; outputs are ordinary files */
+    af->file = fdopen(fd, "wb");
+    if (!af->file) {
+        int err = errno;
+        close(fd);
+        remove(af->tmp_path);
+        atomic_release(af);
+        return atomic_fail(error, path, "cannot open the temporary file", err);
+    }
+    return MAREY_OK;
+}
+
+marey_result mareyi_atomic_commit(mareyi_atomic_file *af, marey_error *error)
+{
+    if (!af || !af->file)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "the file is not open");
+    const char *what = NULL;
+    int err = 0;
+    if (fflush(af->file) != 0 || ferror(af->file)) {
+        err = errno ? errno : EIO;
+        what = "cannot write";
+    }
+    if (fclose(af->file) != 0 && !what) {
+        err = errno;
+        what = "cannot write";
+    }
+    af->file = NULL;
+    if (!what && rename(af->tmp_path, af->path) != 0) {
+        err = errno;
+        what = "cannot rename the temporary file over it";
+    }
+    marey_result r = MAREY_OK;
+    if (what) {
+        remove(af->tmp_path);
+        r = atomic_fail(error, af->path, what, err);
+    }
+    atomic_release(af);
+    return r;
+}
+
+void mareyi_atomic_abort(mareyi_atomic_file *af)
+{
+    if (!af) return;
+    if (af->file) {
+        fclose(af->file);
+        af->file = NULL;
+        remove(af->tmp_path);
+    }
+    atomic_release(af);
+}
+
+marey_result mareyi_file_write_atomic(const char *path, const marey_allocator *allocator,
+                                      const void *data, size_t size, marey_error *error)
+{
+    if (!path || !path[0] || (size && !data))
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "no path or no data to write");
+    mareyi_atomic_file af;
+    marey_result r = mareyi_atomic_open(&af, path, allocator, error);
+    if (r) return r;
+    if (size && fwrite(data, 1, size, af.file) != size) {
+        int err = errno;
+        char target[MAREY_ERROR_FILE_MAX];
+        snprintf(target, sizeof target, "%s", af.path);
+        mareyi_atomic_abort(&af);
+        return atomic_fail(error, target, "cannot write", err);
+    }
+    return mareyi_atomic_commit(&af, error);
+}
+
+marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t size,
+                                      marey_error *error)
+{
+    return mareyi_file_write_atomic(path, NULL, data, size, error);
+}
+
+/* ---- JSON --------------------------------------------------------------------------------- */
+
+/* One pass over the text outside strings: an upper bound of the values cJSON creates (at
+ * most one per ',', '[', '{' or ':', plus the root) and the deepest nesting, with the
+ * offset of the first bracket deeper than max_depth. Unbalanced text is left to cJSON to
+ * report. */
+typedef struct json_scan {
+    size_t values;
+    size_t too_deep_at; /* SIZE_MAX: within the limit */
+} json_scan;
+
+static json_scan json_prescan(const char *s, size_t n, uint32_t max_depth)
+{
+    json_scan out = {1, SIZE_MAX};
+    bool in_string = false;
+    uint32_t depth = 0;
+    for (size_t i = 0; i < n; i++) {
+        char ch = s[i];
+        if (in_string) {
+            if (ch == '\\')
+                i++;
+            else if (ch == '"')
+                in_string = false;
+            continue;
+        }
+        switch (ch) {
+        case '"': in_string = true; break;
+        case '[':
+        case '{':
+            out.values++;
+            if (++depth > max_depth && out.too_deep_at == SIZE_MAX) out.too_deep_at = i;
+            break;
+        case ']':
+        case '}':
+            if (depth) depth--;
+            break;
+        case ',':
+        case ':': out.values++; break;
+        default: break;
+        }
+    }
+    return out;
+}
+
+static marey_result json_fail_at(marey_error *error, marey_result r, const char *file,
+                                 const char *text, size_t size, size_t at, const char *fmt, ...)
+    MAREYI_PRINTF(7, 8);
+static marey_result json_fail_at(marey_error *error, marey_result r, const char *file,
+                                 const char *text, size_t size, size_t at, const char *fmt, ...)
+{
+    if (!error) return r;
+    va_list ap;
+    va_start(ap, fmt);
+    mareyi_vfail(error, r, fmt, ap);
+    va_end(ap);
+    uint32_t line, col;
+    mareyi_line_column(text, size, at, &line, &col);
+    mareyi_error_where(error, file ? file : "", "", line, col);
+    error->byte_offset = at;
+    return r;
+}
+
+marey_result mareyi_json_parse(const char *text, size_t size, const mareyi_json_options *options,
+                               cJSON **out_root, marey_error *error)
+{
+    if (out_root) *out_root = NULL;
+    mareyi_json_options o = {0};
+    if (options) o = *options;
+    if (!text || !out_root)
+        return file_fail(error, MAREY_ERROR_INVALID_ARGUMENT, o.file, "no JSON text");
+    size_t max_size = o.max_size ? o.max_size : MAREYI_FILE_MAX_DEFAULT;
+    uint32_t max_depth = o.max_depth ? o.max_depth : MAREYI_JSON_MAX_DEPTH_DEFAULT;
+    if (size > max_size)
+        return file_fail(error, MAREY_ERROR_LIMIT, o.file,
+                         "the JSON text has %zu bytes, more than the limit of %zu", size, max_size);
+    json_scan sc = json_prescan(text, size, max_depth);
+    if (sc.too_deep_at != SIZE_MAX)
+        return json_fail_at(error, MAREY_ERROR_LIMIT, o.file, text, size, sc.too_deep_at,
+                            "nested deeper than %u arrays and objects", max_depth);
+    /* Each value is one cJSON node; keys and strings are copies (at most `size` bytes). */
+    if (o.memory_limit &&
+        (sc.values > (SIZE_MAX - size) / sizeof(cJSON) ||
+         sc.values * sizeof(cJSON) + size > o.memory_limit))
+        return file_fail(error, MAREY_ERROR_LIMIT, o.file,
+                         "the JSON (%zu bytes, up to %zu values) needs more than the memory "
+                         "limit of %zu bytes",
+                         size, sc.values, o.memory_limit);
+    const char *end = NULL;
+    cJSON *root = cJSON_ParseWithLengthOpts(text, size, &end, 0);
+    if (!root) {
+        size_t at = end && end >= text && end <= text + size ? (size_t)(end - text) : 0;
+        return json_fail_at(error, MAREY_ERROR_PARSE, o.file, text, size, at, "invalid JSON");
+    }
+    *out_root = root;
+    return MAREY_OK;
+}
+
+char *mareyi_json_path_key(char *buf, size_t size, const char *base, const char *key)
+{
+    if (!buf || !size) return buf;
+    size_t n = 0;
+    if (base && base[0]) {
+        n = strnlen(base, size - 1);
+        if (base != buf) memmove(buf, base, n);
+    }
+    buf[n] = '\0';
+    if (key) snprintf(buf + n, size - n, "%s%s", n ? "." : "", key);
+    return buf;
+}
+
+char *mareyi_json_path_index(char *buf, size_t size, const char *base, size_t index)
+{
+    if (!buf || !size) return buf;
+    size_t n = 0;
+    if (base && base[0]) {
+        n = strnlen(base, size - 1);
+        if (base != buf) memmove(buf, base, n);
+    }
+    buf[n] = '\0';
+    snprintf(buf + n, size - n, "[%zu]", index);
+    return buf;
+}
+
+marey_result mareyi_json_fail(const mareyi_json_ctx *c, marey_result result, const char *path,
+                              const char *fmt, ...)
+{
+    marey_error *e = c ? c->error : NULL;
+    if (!e) return result;
+    va_list ap;
+    va_start(ap, fmt);
+    mareyi_vfail(e, result, fmt, ap);
+    va_end(ap);
+    mareyi_error_where(e, c->file ? c->file : "", path ? path : "", 0, 0);
+    e->byte_offset = UINT64_MAX;
+    return result;
+}
+
+const cJSON *mareyi_json_get(const cJSON *obj, const char *key)
+{
+    const cJSON *v = key ? (cJSON_IsObject(obj) ? cJSON_GetObjectItemCaseSensitive(obj, key) : NULL)
+                         : obj;
+    return v && !cJSON_IsNull(v) ? v : NULL;
+}
+
+/* The member and its path; MAREY_OK with *out NULL when optional and absent. */
+static marey_result member(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                           const char *path, bool required, char *mpath, const cJSON **out)
+{
+    mareyi_json_path_key(mpath, MAREY_ERROR_PATH_MAX, path, key);
+    *out = mareyi_json_get(obj, key);
+    if (!*out && required) {
+        if (key && !cJSON_IsObject(obj))
+            return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, path, "expected an object");
+        return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, mpath, "missing required member");
+    }
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_number(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                                const char *path, bool required, double *out)
+{
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if (!cJSON_IsNumber(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a number");
+    if (!isfinite(v->valuedouble))
+        return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "the number is out of range");
+    *out = v->valuedouble;
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_float(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                               const char *path, bool required, float *out)
+{
+    double d = 0;
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if ((r = mareyi_json_number(c, v, NULL, p, true, &d))) return r;
+    if (fabs(d) > (double)FLT_MAX)
+        return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "%g does not fit a float", d);
+    *out = (float)d;
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_int(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                             const char *path, bool required, int64_t min, int64_t max,
+                             int64_t *out)
+{
+    double d = 0;
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if ((r = mareyi_json_number(c, v, NULL, p, true, &d))) return r;
+    if (d != floor(d)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an integer, got %g", d);
+    /* Compared as doubles first: converting an out-of-range double to int64 is undefined. */
+    if (d < (double)min || d > (double)max || (int64_t)d < min || (int64_t)d > max)
+        return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "%.17g is out of range [%lld, %lld]",
+                                d, (long long)min, (long long)max);
+    *out = (int64_t)d;
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_string(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                                const char *path, bool required, const char **out)
+{
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if (!cJSON_IsString(v) || !v->valuestring)
+        return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a string");
+    *out = v->valuestring;
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_bool(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                              const char *path, bool required, bool *out)
+{
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if (!cJSON_IsBool(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected true or false");
+    *out = cJSON_IsTrue(v);
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_array(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                               const char *path, bool required, const cJSON **out,
+                               uint32_t *out_count)
+{
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if (!cJSON_IsArray(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array");
+    *out = v;
+    if (out_count) *out_count = (uint32_t)cJSON_GetArraySize(v);
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_object(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                                const char *path, bool required, const cJSON **out)
+{
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if (!cJSON_IsObject(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an object");
+    *out = v;
+    return MAREY_OK;
+}
+
+static marey_result json_vector(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                                const char *path, bool required, float *fout, double *dout,
+                                uint32_t n)
+{
+    char p[MAREY_ERROR_PATH_MAX];
+    const cJSON *v;
+    marey_result r = member(c, obj, key, path, required, p, &v);
+    if (r || !v) return r;
+    if (!cJSON_IsArray(v) || (uint32_t)cJSON_GetArraySize(v) != n)
+        return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array of %u numbers", n);
+    uint32_t i = 0;
+    const cJSON *e;
+    char ep[MAREY_ERROR_PATH_MAX];
+    cJSON_ArrayForEach(e, v)
+    {
+        mareyi_json_path_index(ep, sizeof ep, p, i);
+        r = fout ? mareyi_json_float(c, e, NULL, ep, true, &fout[i])
+                 : mareyi_json_number(c, e, NULL, ep, true, &dout[i]);
+        if (r) return r;
+        i++;
+    }
+    return MAREY_OK;
+}
+
+marey_result mareyi_json_floats(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                                const char *path, bool required, float *out, uint32_t n)
+{
+    return json_vector(c, obj, key, path, required, out, NULL, n);
+}
+
+marey_result mareyi_json_numbers(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+                                 const char *path, bool required, double *out, uint32_t n)
+{
+    return json_vector(c, obj, key, path, required, NULL, out, n);
+}
+
+/* ---- warnings from writers -------------------------------------------------------------- */
+
+void mareyi_warn(mareyi_warn_sink *sink, marey_warning_code code, const char *path, uint32_t line,
+                 const char *fmt, ...)
+{
+    if (!sink) return;
+    sink->count++;
+    if (!sink->fn) return;
+    char msg[MAREY_ERROR_MESSAGE_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    marey_warning w = {code, path ? path : "", line, msg};
+    sink->fn(&w, sink->user);
+}
