@@ -46,7 +46,7 @@ typedef struct marey_test_counting_allocator {
  * 16 bytes keep the 16-byte alignment malloc gives. */
 #define MAREY_TEST_ALLOC_HEADER 16u
 
-static bool marey_test_counting_fail_now(marey_test_counting_allocator *c)
+static inline bool marey_test_counting_fail_now(marey_test_counting_allocator *c)
 {
     c->count++;
     if (c->fail_at && c->count == c->fail_at) {
@@ -56,7 +56,7 @@ static bool marey_test_counting_fail_now(marey_test_counting_allocator *c)
     return false;
 }
 
-static void *marey_test_counting_alloc(void *user, size_t size)
+static inline void *marey_test_counting_alloc(void *user, size_t size)
 {
     marey_test_counting_allocator *c = (marey_test_counting_allocator *)user;
     if (marey_test_counting_fail_now(c)) return NULL;
@@ -69,7 +69,7 @@ static void *marey_test_counting_alloc(void *user, size_t size)
     return p + MAREY_TEST_ALLOC_HEADER;
 }
 
-static void marey_test_counting_free(void *user, void *ptr, size_t size)
+static inline void marey_test_counting_free(void *user, void *ptr, size_t size)
 {
     marey_test_counting_allocator *c = (marey_test_counting_allocator *)user;
     if (!ptr) return;
@@ -82,7 +82,7 @@ static void marey_test_counting_free(void *user, void *ptr, size_t size)
     free(p);
 }
 
-static void *marey_test_counting_realloc(void *user, void *ptr, size_t old_size, size_t new_size)
+static inline void *marey_test_counting_realloc(void *user, void *ptr, size_t old_size, size_t new_size)
 {
     marey_test_counting_allocator *c = (marey_test_counting_allocator *)user;
     if (!ptr) return marey_test_counting_alloc(user, new_size);
@@ -100,7 +100,7 @@ static void *marey_test_counting_realloc(void *user, void *ptr, size_t old_size,
 }
 
 /* A counting allocator whose fail_at-th allocation fails (0: none fails). */
-static void marey_test_counting_init(marey_test_counting_allocator *c, size_t fail_at)
+static inline void marey_test_counting_init(marey_test_counting_allocator *c, size_t fail_at)
 {
     memset(c, 0, sizeof *c);
     c->allocator.alloc_fn = marey_test_counting_alloc;
@@ -120,7 +120,7 @@ typedef marey_result (*marey_test_sweep_fn)(void *user, const marey_allocator *a
  * the call writes: it is removed before each run and must not exist after a failing one.
  * Fails the running cmocka test on any violation, naming `what` and N. Returns the
  * number of allocations the successful run made. */
-static size_t marey_test_alloc_sweep(const char *what, marey_test_sweep_fn fn, void *user,
+static inline size_t marey_test_alloc_sweep(const char *what, marey_test_sweep_fn fn, void *user,
                                      const char *output)
 {
     marey_test_counting_allocator c;
