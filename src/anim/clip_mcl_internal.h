@@ -1,0 +1,196 @@
+/* Compressed clips: what the compressor (clip_compress.c), the format (clip_mcl.c) and the
+ * runtime (clip_compressed_sample.c) share. Not installed.
+ *
+ * The .mcl layout, version 1 (little-endian throughout; every section starts on a 4-byte
+ * boundary; offsets are from the start of the file):
+ *
+ *   header, 64 bytes
+ *      0  u8[4]  magic "MCL" 0x1A
+ *      4  u16    version (1)          6  u16 header size (64)
+ *      8  u32    file size           12  u32 CRC-32 (IEEE 802.3) of bytes [16, file size)
+ *     16  u32    joint count         20  u32 track count (animated channels)
+ *     24  u32    frame count         28  u32 segment count
+ *     32  u32    frames per segment  36  u32 names size (bytes, a multiple of 4)
+ *     40  f64    period (s)          48  f32 duration (s)
+ *     52  f32    error bound         56  f32 distance    60  u32 constant count
+ *   joints, 8 bytes each: i32 parent, u8 kind of translation, rotation, scale
+ *      (0 default, 1 constant, 2 animated), u8 0
+ *   names: the clip's name, then each joint's, NUL-terminated, zero-padded to 4
+ *   constants, 12 bytes each: f32 x y z, in joint then channel order (a rotation's w is
+ *      sqrt(1 - x² - y² - z²): stored on the w >= 0 hemisphere)
+ *   tracks, 28 bytes each: u16 joint, u8 channel, u8 flags (1: step), f32 min[3],
+ *      f32 extent[3] (the clip range of each component)
+ *   segments, 12 bytes each: u32 offset, u32 size, u16 stride, u16 sample count
+ *   segment data, at each segment's offset: u16 bits[tracks] (bits of components x, y, z,
+ *      0..23 each, in bits 0-4, 5-9, 10-14; bit 15 is 0), u8 range[tracks][6] (min then
+ *      extent of each component, in 255ths of the clip range), then the samples: sample
+ *      after sample, in each the tracks in order, in each its 3 components, packed from the least
+ *      significant bit of each byte up; then at least 4 zero bytes (a component is read
+ *      with one unaligned 32-bit load).
+ *
+ * Segment i covers grid frames [i F, min(i F + F, frame count - 1)] (F frames per
+ * segment; both ends stored, so interpolation never leaves a segment) and keeps frames
+ * i F + m stride for m stride < its length, plus its last frame. */
+#ifndef MAREYI_CLIP_MCL_INTERNAL_H
+#define MAREYI_CLIP_MCL_INTERNAL_H
+
+#include "internal.h"
+#include "marey/clip_compress.h"
+
+#include <math.h>
+#include <string.h>
+
+#define MAREYI_MCL_HEADER_SIZE 64u
+#define MAREYI_MCL_SEGMENT_FRAMES 16u
+#define MAREYI_MCL_MAX_BITS 23u
+#define MAREYI_MCL_JOINT_SIZE 8u
+#define MAREYI_MCL_TRACK_SIZE 28u
+#define MAREYI_MCL_SEGMENT_SIZE 12u
+
+enum { MAREYI_MCL_DEFAULT = 0, MAREYI_MCL_CONSTANT = 1, MAREYI_MCL_ANIMATED = 2 };
+enum { MAREYI_MCL_TRANSLATION = 0, MAREYI_MCL_ROTATION = 1, MAREYI_MCL_SCALE = 2 };
+
+struct mareyi_mcl_track {
+    uint32_t joint;
+    uint8_t channel; /* MAREYI_MCL_TRANSLATION, ROTATION, SCALE */
+    uint8_t step;    /* hold the earlier sample (the source track was STEP) */
+    float min[3], ext[3];
+};
+
+struct mareyi_mcl_segment {
+    uint32_t first_frame, length; /* grid frames first_frame .. first_frame + length */
+    uint32_t stride, sample_count;
+    uint32_t frame_bits;           /* bits of one sample: the sum of every component's */
+    const uint8_t *bits;           /* track_count u16, packed (see above) */
+    const uint8_t *ranges;         /* track_count * 6 */
+    const uint8_t *samples;        /* sample_count * frame_bits bits, then >= 4 bytes */
+};
+
+/* What the compressor hands the writer. */
+typedef struct mareyi_mcl_segment_desc {
+    uint32_t stride, sample_count;
+    const uint8_t *bits;     /* track_count * 3: bits per component */
+    const uint8_t *ranges;   /* track_count * 6 */
+    const uint32_t *q;       /* sample_count * track_count * 3 quantised values */
+} mareyi_mcl_segment_desc;
+
+typedef struct mareyi_mcl_desc {
+    const char *name;
+    uint32_t joint_count;
+    const int32_t *parents;
+    char *const *names;      /* NULL, or entries NULL for none */
+    const uint8_t *kinds;    /* joint_count * 3 */
+    const float *constants;  /* joint_count * 3 * 3: [joint][channel][xyz] */
+    uint32_t track_count;
+    const struct mareyi_mcl_track *tracks;
+    uint32_t frame_count, segment_count;
+    double period;
+    float duration, error, distance;
+    const mareyi_mcl_segment_desc *segments;
+} mareyi_mcl_desc;
+
+/* Serialises desc into *out (allocator may be NULL). */
+marey_result mareyi_mcl_write(const mareyi_mcl_desc *desc, const marey_allocator *allocator,
+                              marey_buffer *out, marey_error *error);
+
+/* CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), nibble-table form. */
+uint32_t mareyi_crc32(const uint8_t *data, size_t size);
+
+/* The dequantisation of one component: v = a + b q. The segment range is [mn, mn + ex]
+ * in 255ths of the clip range [min, min + ext]; with 0 bits the value is the range's
+ * centre. Shared by the compressor and the runtime so that both compute the same floats. */
+static inline void mareyi_mcl_dequant(float min, float ext, uint32_t mn, uint32_t ex, uint32_t bits,
+                                      float *a, float *b)
+{
+    const float inv255 = 1.0f / 255.0f;
+    if (bits == 0) {
+        *a = min + ext * (((float)mn + 0.5f * (float)ex) * inv255);
+        *b = 0.0f;
+    } else {
+        *a = min + ext * ((float)mn * inv255);
+        *b = ext * ((float)ex * inv255) / (float)((1u << bits) - 1u);
+    }
+}
+
+/* A decoded sample as 4 floats: xyz, and for rotations w >= 0 from the unit norm. */
+static inline void mareyi_mcl_value(const float *a, const float *b, const uint32_t *q, int rotation,
+                                    float *v)
+{
+    v[0] = a[0] + b[0] * (float)q[0];
+    v[1] = a[1] + b[1] * (float)q[1];
+    v[2] = a[2] + b[2] * (float)q[2];
+    if (rotation) {
+        float w2 = 1.0f - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        v[3] = w2 > 0.0f ? sqrtf(w2) : 0.0f;
+    } else {
+        v[3] = 0.0f;
+    }
+}
+
+/* Between samples va (u = 0) and vb (u = 1): lerp, or for rotations nlerp on the shorter
+ * arc; a step track holds va until u reaches 1. */
+static inline void mareyi_mcl_blend(const float *va, const float *vb, float u, int rotation, int step,
+                                    float *out)
+{
+    if (step) u = u >= 1.0f ? 1.0f : 0.0f;
+    if (rotation) {
+        float d = va[0] * vb[0] + va[1] * vb[1] + va[2] * vb[2] + va[3] * vb[3];
+        float ub = d < 0.0f ? -u : u, ua = 1.0f - u;
+        float x = ua * va[0] + ub * vb[0], y = ua * va[1] + ub * vb[1];
+        float z = ua * va[2] + ub * vb[2], w = ua * va[3] + ub * vb[3];
+        float n = x * x + y * y + z * z + w * w;
+        float s = n > 0.0f ? 1.0f / sqrtf(n) : 0.0f;
+        out[0] = x * s;
+        out[1] = y * s;
+        out[2] = z * s;
+        out[3] = n > 0.0f ? w * s : 1.0f;
+    } else {
+        out[0] = va[0] + u * (vb[0] - va[0]);
+        out[1] = va[1] + u * (vb[1] - va[1]);
+        out[2] = va[2] + u * (vb[2] - va[2]);
+    }
+}
+
+/* Which two kept samples bracket local frame lf (0 <= lf <= length) of a segment, and
+ * where between them: m and m + 1, at u in [0, 1]. */
+static inline void mareyi_mcl_locate(uint32_t length, uint32_t stride, uint32_t count, float lf,
+                                     uint32_t *m, float *u)
+{
+    if (count < 2) {
+        *m = 0;
+        *u = 0.0f;
+        return;
+    }
+    if (!(lf > 0.0f)) lf = 0.0f;
+    if (lf > (float)length) lf = (float)length;
+    uint32_t k = (uint32_t)(lf / (float)stride);
+    if (k > count - 2) k = count - 2;
+    uint32_t fa = k * stride, fb = (k + 1) * stride;
+    if (fb > length) fb = length;
+    *m = k;
+    float uu = (lf - (float)fa) / (float)(fb - fa);
+    *u = uu < 0.0f ? 0.0f : uu > 1.0f ? 1.0f : uu;
+}
+
+/* Samples kept by a segment of `length` frames thinned by `stride`. */
+static inline uint32_t mareyi_mcl_sample_count(uint32_t length, uint32_t stride)
+{
+    return length == 0 ? 1u : (length + stride - 1) / stride + 1;
+}
+
+/* Bits of component c of track k in a segment's packed table. */
+static inline uint32_t mareyi_mcl_component_bits(const uint8_t *bits, uint32_t k, int c)
+{
+    uint32_t v = (uint32_t)bits[2 * k] | (uint32_t)bits[2 * k + 1] << 8;
+    return v >> (5 * c) & 31u;
+}
+
+/* Reads `bits` (<= 23) bits at bit offset `off` of p (>= 4 readable bytes from off / 8). */
+static inline uint32_t mareyi_mcl_read_bits(const uint8_t *p, size_t off, uint32_t bits)
+{
+    const uint8_t *s = p + (off >> 3);
+    uint32_t w = (uint32_t)s[0] | (uint32_t)s[1] << 8 | (uint32_t)s[2] << 16 | (uint32_t)s[3] << 24;
+    return (w >> (off & 7)) & ((1u << bits) - 1u);
+}
+
+#endif
