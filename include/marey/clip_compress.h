@@ -66,7 +66,7 @@ typedef struct marey_compress_stats {
     uint32_t frame_count, segment_count, joint_count;
     uint32_t animated_channels, constant_channels, default_channels;
     uint32_t skipped_tracks; /* morph-weight tracks and tracks that do not fit the skeleton */
-    size_t raw_size;         /* 10 float32 per joint per grid frame */
+    size_t raw_size;         /* 10 float32 per joint per frame of the keys' own grid */
     size_t compressed_size;  /* bytes of the .mcl */
     /* Measured on the result, with the runtime, at every grid frame and midway between
      * (every joint, its three virtual vertices; a sample's error is its worst vertex). */

@@ -469,6 +469,42 @@ static double constants_error(cctx *cx, marey_transform *pose, double *o1, doubl
     return worst;
 }
 
+/* Time of grid frame f: f * period, the last frame at the duration. */
+static float frame_time(const cctx *cx, double dur, uint32_t f)
+{
+    return f + 1 < cx->n ? (float)(f * cx->period) : (float)dur;
+}
+
+/* The largest error midway between grid frames of linear interpolation (nlerp for
+ * rotations, held for step tracks) of the exact grid samples. */
+static double grid_error(cctx *cx, const marey_clip *clip, const marey_skeleton *sk, double dur,
+                         marey_curve_cursor *cur, marey_transform *pose, double *o1, double *o2)
+{
+    uint32_t J = cx->J;
+    double worst = 0;
+    memset(cur, 0, (clip->track_count ? clip->track_count : 1) * sizeof *cur);
+    marey_transform *mid = pose + J;
+    for (uint32_t f = 0; f + 1 < cx->n; f++) {
+        float ta = frame_time(cx, dur, f), tb = frame_time(cx, dur, f + 1);
+        sample_original(clip, sk, 0.5f * (ta + tb), cur, pose);
+        const marey_transform *a = cx->orig + (size_t)f * J, *b = a + J;
+        for (uint32_t j = 0; j < J; j++) {
+            float va[4], vb[4], v[4];
+            mid[j] = pose[j];
+            for (int c = 0; c < 3; c++) {
+                channel_get(&a[j], c, va);
+                channel_get(&b[j], c, vb);
+                mareyi_mcl_blend(va, vb, 0.5f, c == MAREYI_MCL_ROTATION, cx->step[3 * j + (uint32_t)c], v);
+                channel_set(&mid[j], c, v);
+            }
+        }
+        fk_all(cx->par, J, pose, o1);
+        fk_all(cx->par, J, mid, o2);
+        for (uint32_t j = 0; j < J; j++) worst = fmax(worst, vertex_error(o1 + 12 * j, o2 + 12 * j, cx->D));
+    }
+    return worst;
+}
+
 marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *clip,
                                  const marey_compress_options *options, marey_buffer *out,
                                  marey_compress_stats *stats, marey_error *error)
@@ -497,6 +533,7 @@ marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *cli
     cx.par = sk->parents;
     uint32_t skipped = 0;
     double min_dt = DBL_MAX;
+    uint32_t densest = 0;
     for (uint32_t i = 0; i < clip->track_count; i++) {
         const marey_track *tr = &clip->tracks[i];
         if (tr->path >= MAREY_TRACK_WEIGHTS || tr->joint >= J) {
@@ -509,13 +546,19 @@ marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *cli
             return mareyi_fail(error, MAREY_ERROR_INVALID_DATA, "tracks[%u] (joint %u): %s", i, tr->joint,
                                ce.message);
         }
-        for (uint32_t k = 1; k < tr->curve.key_count; k++) {
-            double dt = (double)tr->curve.times[k] - tr->curve.times[k - 1];
-            if (dt > 1e-6 && dt < min_dt) min_dt = dt;
+        /* The keys' own rate from the track with the most keys: its span over its
+         * intervals (one rounding of the span, not one per key difference). */
+        uint32_t kc = tr->curve.key_count;
+        if (kc >= 2 && kc > densest) {
+            double span = (double)tr->curve.times[kc - 1] - tr->curve.times[0];
+            if (span > 1e-6) {
+                densest = kc;
+                min_dt = span / (kc - 1);
+            }
         }
     }
     /* Rest pose: height, reach of every joint. */
-    marey_transform *pose = marey_arena_array(&arena, J, sizeof *pose);
+    marey_transform *pose = marey_arena_array(&arena, 2 * (size_t)J, sizeof *pose);
     double *o1 = marey_arena_array(&arena, (size_t)J * 12, sizeof(double));
     double *o2 = marey_arena_array(&arena, (size_t)J * 12, sizeof(double));
     double *reach = marey_arena_array(&arena, J, sizeof(double));
@@ -545,40 +588,79 @@ marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *cli
             reach[a] = fmax(reach[a], sqrt(d) + cx.D);
         }
 
-    /* The grid: the keys' rate (at least 30 Hz, a whole multiple of it so that keys stay on
-     * the grid), at most 240 Hz; duration / period frames exactly. */
+    /* The grid: the lowest common frame rate (or the keys' own) on which every key time
+     * lies, raised to at least 30 Hz by a whole factor; 240 Hz when none fits. Frame i is
+     * at i / rate, the last frame at the duration. Then, while linear interpolation of
+     * exact grid samples misses the clip by more than a quarter of the bound midway
+     * between frames (cubic curves), the rate doubles (up to 3 times). */
     double dur = clip->duration, rate = opt.sample_rate;
     if (!(rate > 0)) {
-        rate = min_dt < DBL_MAX ? 1.0 / min_dt : 30.0;
-        if (rate < 30) rate *= ceil(30.0 / rate - 1e-6);
-        if (rate > 240) rate = 240;
+        const double cands[] = {min_dt < DBL_MAX ? 1.0 / min_dt : 30.0,
+                                24, 25, 30, 48, 50, 60, 100, 120, 240};
+        rate = 0;
+        for (size_t ci = 0; ci < sizeof cands / sizeof *cands; ci++) {
+            double rc = cands[ci];
+            if (!(rc > 0) || rc > 240 || (rate > 0 && rc >= rate)) continue;
+            bool aligned = true;
+            for (uint32_t i = 0; i < clip->track_count && aligned; i++) {
+                const marey_track *tr = &clip->tracks[i];
+                if (tr->path >= MAREY_TRACK_WEIGHTS || tr->joint >= J) continue;
+                for (uint32_t k = 0; k < tr->curve.key_count && aligned; k++) {
+                    double x = tr->curve.times[k] * rc;
+                    aligned = fabs(x - floor(x + 0.5)) <= 1e-3 || fabs((double)tr->curve.times[k] - dur) <= 1e-6;
+                }
+            }
+            if (aligned) rate = rc;
+        }
+        if (!(rate > 0)) rate = 240;
+        if (rate < 30) rate *= ceil(30.0 / rate - 1e-9);
     }
-    double frames = dur > 0 ? floor(dur * rate + 0.5) : 0;
-    if (dur > 0 && frames < 1) frames = 1;
-    if (frames + 1 > (double)(1u << 24)) {
-        marey_arena_free(&arena);
-        return mareyi_fail(error, MAREY_ERROR_LIMIT, "%.0f grid frames: more than 2^24", frames + 1);
-    }
-    cx.n = (uint32_t)frames + 1;
-    cx.period = frames > 0 ? dur / frames : 0;
-    uint32_t n = cx.n;
-    cx.orig = marey_arena_array(&arena, (size_t)n * J, sizeof(marey_transform));
     cx.kind = marey_arena_array(&arena, (size_t)J * 3, 1);
     cx.step = marey_arena_array(&arena, (size_t)J * 3, 1);
     cx.constv = marey_arena_array(&arena, (size_t)J * 9, sizeof(float));
-    if (!cx.orig || !cx.kind || !cx.step || !cx.constv) goto oom;
-    for (uint32_t f = 0; f < n; f++) {
-        marey_transform *p = cx.orig + (size_t)f * J;
-        sample_original(clip, sk, (float)(f * cx.period), cur, p);
-        if (!pose_finite(p, J)) {
-            marey_arena_free(&arena);
-            return mareyi_fail(error, MAREY_ERROR_INVALID_DATA, "the clip gives a non-finite pose at %g s", f * cx.period);
-        }
-    }
+    if (!cx.kind || !cx.step || !cx.constv) goto oom;
     for (uint32_t i = 0; i < clip->track_count; i++) {
         const marey_track *tr = &clip->tracks[i];
         if (tr->path < MAREY_TRACK_WEIGHTS && tr->joint < J)
             cx.step[3 * tr->joint + (uint32_t)tr->path] = tr->curve.interp == MAREY_INTERP_STEP;
+    }
+    /* Doubling pays for curves (cubic: the midpoint error falls 4 times a doubling); where
+     * it falls by less than half (rotations of 90 degrees and more between keys, which
+     * nlerp follows less closely than slerp) the previous rate is kept. */
+    uint32_t n = 0, raw_frames = 0;
+    double prev_err = DBL_MAX;
+    bool revert = false;
+    for (int doubling = 0;; doubling++) {
+        double frames = dur > 0 ? ceil(dur * rate - 1e-4) : 0;
+        if (frames + 1 > (double)(1u << 24)) {
+            marey_arena_free(&arena);
+            return mareyi_fail(error, MAREY_ERROR_LIMIT, "%.0f grid frames: more than 2^24", frames + 1);
+        }
+        n = cx.n = (uint32_t)frames + 1;
+        if (doubling == 0) raw_frames = n;
+        cx.period = frames > 0 ? 1.0 / rate : 0;
+        cx.orig = marey_arena_array(&arena, (size_t)n * J, sizeof(marey_transform));
+        if (!cx.orig) goto oom;
+        memset(cur, 0, (clip->track_count ? clip->track_count : 1) * sizeof *cur);
+        for (uint32_t f = 0; f < n; f++) {
+            marey_transform *p = cx.orig + (size_t)f * J;
+            sample_original(clip, sk, frame_time(&cx, dur, f), cur, p);
+            if (!pose_finite(p, J)) {
+                marey_arena_free(&arena);
+                return mareyi_fail(error, MAREY_ERROR_INVALID_DATA, "the clip gives a non-finite pose at %g s",
+                                   (double)frame_time(&cx, dur, f));
+            }
+        }
+        if (revert || opt.sample_rate > 0 || doubling >= 3 || n < 2) break;
+        double ge = grid_error(&cx, clip, sk, dur, cur, pose, o1, o2);
+        if (ge <= 0.25 * cx.E) break;
+        if (ge > 0.5 * prev_err) {
+            rate *= 0.5; /* back to the previous grid, and stop */
+            revert = true;
+            continue;
+        }
+        prev_err = ge;
+        rate *= 2;
     }
     /* Channels: the tolerance shrinks until default and constant channels together keep
      * every vertex within a quarter of the bound. */
@@ -686,7 +768,8 @@ marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *cli
         max_err = 0;
         size_t ne = 0;
         for (uint32_t h = 0; h < 2 * n - 1; h++) {
-            double tt = 0.5 * h * cx.period;
+            double tt = h & 1 ? 0.5 * ((double)frame_time(&cx, dur, h / 2) + frame_time(&cx, dur, h / 2 + 1))
+                              : (double)frame_time(&cx, dur, h / 2);
             const marey_transform *ref = cx.orig + (size_t)(h / 2) * J;
             if (h & 1) {
                 sample_original(clip, sk, (float)tt, cur, pose);
@@ -737,7 +820,7 @@ marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *cli
         stats->constant_channels = nconst;
         stats->default_channels = ndef;
         stats->skipped_tracks = skipped;
-        stats->raw_size = (size_t)n * J * 10 * sizeof(float);
+        stats->raw_size = (size_t)raw_frames * J * 10 * sizeof(float);
         stats->compressed_size = buf.size;
         stats->max_error = (float)max_err;
         stats->p99_error = all_err[(size_t)floor(0.99 * (double)(nsamp - 1))];

@@ -90,8 +90,14 @@ marey_result marey_mcl_sample(const marey_mcl *clip, float t, marey_clip_wrap wr
     marey_clip c = {0};
     c.duration = clip->duration;
     float lt = marey_clip_local_time(&c, t, wrap);
+    /* Grid frame i is at i * period, the last one at the duration (a last interval that
+     * may be shorter than the others, so that keys on a 1/rate grid stay on it). */
     double f = clip->period > 0 ? (double)lt / clip->period : 0.0;
     double last = (double)(clip->frame_count - 1);
+    if (clip->frame_count >= 2 && f > last - 1) {
+        double t0 = (last - 1) * clip->period, span = (double)clip->duration - t0;
+        f = span > 0 ? last - 1 + ((double)lt - t0) / span : last;
+    }
     if (!(f > 0)) f = 0;
     if (f > last) f = last;
     uint32_t s = (uint32_t)(f / MAREYI_MCL_SEGMENT_FRAMES);

@@ -132,7 +132,9 @@ static inline void mareyi_mcl_value(const float *a, const float *b, const uint32
 static inline void mareyi_mcl_blend(const float *va, const float *vb, float u, int rotation, int step,
                                     float *out)
 {
-    if (step) u = u >= 1.0f ? 1.0f : 0.0f;
+    /* A grid time computed from float seconds lands within ~1e-5 frames of its frame:
+     * a step track takes the next sample from 1e-3 frames before it. */
+    if (step) u = u >= 0.999f ? 1.0f : 0.0f;
     if (rotation) {
         float d = va[0] * vb[0] + va[1] * vb[1] + va[2] * vb[2] + va[3] * vb[3];
         float ub = d < 0.0f ? -u : u, ua = 1.0f - u;
