@@ -1,0 +1,418 @@
+/* Compressed clips: the compressor's choices on analytic clips, the .mcl round trip, the
+ * cursor, and the loader on malformed files. The error is measured here independently
+ * of the compressor: marey_transform_mul for object space, the virtual vertices at D
+ * along each joint's axes. */
+#include "test_common.h"
+
+#include "clip_mcl_internal.h"
+#include "marey/clip_compress.h"
+#include "marey/mcl.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+enum { J = 3, KEYS = 61 };
+
+typedef struct fixture {
+    int32_t parents[J];
+    char *names[J];
+    marey_transform rest[J];
+    marey_skeleton sk;
+    float times[KEYS];
+    float rot[3][KEYS * 4];
+    marey_track tracks[3];
+    marey_clip clip;
+} fixture;
+
+/* A chain of 3 joints 1 unit apart along x. Joint 0: a sine rotation about z (amplitude
+ * `amp`), joint 1: a constant rotation of 0.3 rad about y, joint 2: the identity. 2 s
+ * at 30 keys/s. */
+static void make_chain(fixture *f, float amp)
+{
+    memset(f, 0, sizeof *f);
+    static char n0[] = "root", n1[] = "mid", n2[] = "tip";
+    f->names[0] = n0, f->names[1] = n1, f->names[2] = n2;
+    for (int j = 0; j < J; j++) {
+        f->parents[j] = j - 1;
+        f->rest[j] = marey_transform_identity();
+        if (j) f->rest[j].translation = marey_vec3_make(1, 0, 0);
+    }
+    f->sk = (marey_skeleton){J, f->parents, f->names, f->rest, NULL};
+    for (int k = 0; k < KEYS; k++) {
+        f->times[k] = (float)k / 30.0f;
+        marey_quat q[3] = {marey_quat_from_axis_angle(marey_vec3_make(0, 0, 1), amp * sinf(3.0f * f->times[k])),
+                           marey_quat_from_axis_angle(marey_vec3_make(0, 1, 0), 0.3f), marey_quat_identity()};
+        for (int j = 0; j < 3; j++) memcpy(f->rot[j] + 4 * k, &q[j], sizeof q[j]);
+    }
+    for (int j = 0; j < 3; j++) {
+        marey_curve c = {MAREY_CURVE_QUAT, 4, KEYS, f->times, f->rot[j], NULL, NULL, NULL, NULL,
+                         MAREY_INTERP_LINEAR, MAREY_EXTRAP_CONSTANT, MAREY_EXTRAP_CONSTANT};
+        f->tracks[j] = (marey_track){(uint32_t)j, MAREY_TRACK_ROTATION, c};
+    }
+    static char name[] = "chain";
+    f->clip = (marey_clip){name, 2.0f, 3, f->tracks};
+}
+
+static void model(const marey_skeleton *sk, const marey_transform *local, marey_transform *obj)
+{
+    for (uint32_t j = 0; j < sk->joint_count; j++)
+        obj[j] = sk->parents[j] < 0 ? local[j] : marey_transform_mul(obj[sk->parents[j]], local[j]);
+}
+
+/* The largest virtual-vertex displacement over the joints between two local poses. */
+static double pose_error(const marey_skeleton *sk, const marey_transform *a, const marey_transform *b, float d)
+{
+    marey_transform oa[J], ob[J];
+    model(sk, a, oa);
+    model(sk, b, ob);
+    double worst = 0;
+    for (uint32_t j = 0; j < sk->joint_count; j++)
+        for (int ax = 0; ax < 3; ax++) {
+            marey_vec3 v = marey_vec3_make(ax == 0 ? d : 0, ax == 1 ? d : 0, ax == 2 ? d : 0);
+            marey_vec3 pa = marey_transform_point(oa[j], v), pb = marey_transform_point(ob[j], v);
+            double e = sqrt((double)(pa.x - pb.x) * (pa.x - pb.x) + (double)(pa.y - pb.y) * (pa.y - pb.y) +
+                            (double)(pa.z - pb.z) * (pa.z - pb.z));
+            if (e > worst) worst = e;
+        }
+    return worst;
+}
+
+static void compress(const fixture *f, float error, marey_buffer *out, marey_compress_stats *st)
+{
+    marey_compress_options o = {0};
+    o.error = error;
+    marey_error e = {0};
+    assert_int_equal(marey_clip_compress(&f->sk, &f->clip, &o, out, st, &e), MAREY_OK);
+}
+
+static void test_constant_and_default_removed(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, 1e-4f, &b, &st);
+    /* Joint 0's rotation animated; joint 1's constant (0.3 rad about y); joint 2's the
+     * identity; translations: joint 0 zero (default), 1 and 2 constant (1, 0, 0); every
+     * scale default. */
+    assert_int_equal(st.animated_channels, 1);
+    assert_int_equal(st.constant_channels, 3);
+    assert_int_equal(st.default_channels, 5);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    assert_int_equal(m->track_count, 1);
+    assert_int_equal(m->tracks[0].joint, 0);
+    /* The constant rotation comes back within float rounding of a unit quaternion's
+     * components (w rebuilt from x, y, z: ~1e-7). */
+    marey_quat q = marey_quat_from_axis_angle(marey_vec3_make(0, 1, 0), 0.3f);
+    assert_near(m->base[1].rotation.y, q.y, 1e-6);
+    assert_near(m->base[1].rotation.w, q.w, 1e-6);
+    marey_mcl_free(m);
+    marey_buffer_free(&b);
+}
+
+static void test_sine_within_bound(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    const float E = 2e-4f;
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, E, &b, &st);
+    assert_true(st.max_error <= E);
+    assert_true(st.compressed_size < st.raw_size);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    marey_mcl_cursor cur = {0};
+    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
+    /* At every key and midway between keys the bound holds (the compressor checks both);
+     * anywhere else within 2 E: between grid times the error of linear pieces is not
+     * checked, but both curves are within E at each end and midway. */
+    double at_keys = 0, elsewhere = 0;
+    for (int s = 0; s <= 2000; s++) {
+        float t = (float)s * 0.001f;
+        marey_transform a[J], c[J];
+        marey_skeleton_rest_pose(&f.sk, a);
+        marey_clip_sample(&f.clip, t, MAREY_CLIP_CLAMP, NULL, a, J, NULL);
+        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_CLAMP, &cur, c, J), MAREY_OK);
+        double e = pose_error(&f.sk, a, c, st.distance);
+        double frames = t * 30.0;
+        if (fabs(frames * 2 - floor(frames * 2 + 0.5)) < 1e-3)
+            at_keys = fmax(at_keys, e);
+        else
+            elsewhere = fmax(elsewhere, e);
+    }
+    /* 1 + 1e-3: float rounding of the independent FK (1e-7 relative on unit lengths). */
+    assert_true(at_keys <= E * 1.001);
+    assert_true(elsewhere <= 2 * E);
+    marey_mcl_cursor_free(&cur);
+    marey_mcl_free(m);
+    marey_buffer_free(&b);
+}
+
+static void test_bit_rates_follow_the_bound(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer loose = {0}, tight = {0};
+    marey_compress_stats a, b;
+    compress(&f, 1e-3f, &loose, &a);
+    compress(&f, 1e-5f, &tight, &b);
+    /* 100 times tighter is log2(100) = 6.6 more bits per component: a larger file. */
+    assert_true(tight.size > loose.size);
+    marey_mcl *ml = NULL, *mt = NULL;
+    assert_int_equal(marey_mcl_load_memory(loose.data, loose.size, NULL, &ml, NULL), MAREY_OK);
+    assert_int_equal(marey_mcl_load_memory(tight.data, tight.size, NULL, &mt, NULL), MAREY_OK);
+    uint32_t bl = 0, bt = 0;
+    for (int c = 0; c < 3; c++) {
+        bl += mareyi_mcl_component_bits(ml->segments[0].bits, 0, c);
+        bt += mareyi_mcl_component_bits(mt->segments[0].bits, 0, c);
+    }
+    assert_true(bt > bl);
+    marey_mcl_free(ml);
+    marey_mcl_free(mt);
+    marey_buffer_free(&loose);
+    marey_buffer_free(&tight);
+}
+
+static void test_round_trip(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, 1e-4f, &b, &st);
+    char path[512];
+    snprintf(path, sizeof path, "%s/chain.mcl", marey_test_tmpdir());
+    assert_int_equal(marey_mcl_write_file(path, &b, NULL), MAREY_OK);
+    marey_mcl *m = NULL, *mm = NULL;
+    assert_int_equal(marey_mcl_load_file(path, NULL, &m, NULL), MAREY_OK);
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &mm, NULL), MAREY_OK);
+    assert_string_equal(m->name, "chain");
+    assert_int_equal(m->joint_count, J);
+    assert_string_equal(m->names[2], "tip");
+    assert_int_equal(m->parents[2], 1);
+    assert_near(m->duration, 2.0, 0);
+    assert_int_equal(m->frame_count, st.frame_count);
+    assert_true(m->size == b.size && memcmp(m->data, b.data, b.size) == 0);
+    /* Sampling the file's copy and the memory's gives the same bits. */
+    marey_mcl_cursor c1 = {0}, c2 = {0};
+    assert_int_equal(marey_mcl_cursor_init(&c1, m, NULL), MAREY_OK);
+    assert_int_equal(marey_mcl_cursor_init(&c2, mm, NULL), MAREY_OK);
+    marey_transform p1[J], p2[J];
+    assert_int_equal(marey_mcl_sample(m, 0.77f, MAREY_CLIP_LOOP, &c1, p1, J), MAREY_OK);
+    assert_int_equal(marey_mcl_sample(mm, 0.77f, MAREY_CLIP_LOOP, &c2, p2, J), MAREY_OK);
+    assert_memory_equal(p1, p2, sizeof p1);
+    /* Wrong arguments. */
+    assert_int_equal(marey_mcl_sample(m, 0, MAREY_CLIP_LOOP, &c2, p1, J), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_mcl_sample(m, 0, MAREY_CLIP_LOOP, &c1, p1, J - 1), MAREY_ERROR_INVALID_ARGUMENT);
+    marey_mcl_cursor_free(&c1);
+    marey_mcl_cursor_free(&c2);
+    marey_mcl_free(m);
+    marey_mcl_free(mm);
+    marey_buffer_free(&b);
+}
+
+static void test_cursor_sequential_equals_random(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 1.5f);
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, 1e-4f, &b, &st);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    marey_mcl_cursor seq = {0}, fresh = {0};
+    assert_int_equal(marey_mcl_cursor_init(&seq, m, NULL), MAREY_OK);
+    assert_int_equal(marey_mcl_cursor_init(&fresh, m, NULL), MAREY_OK);
+    srand(7);
+    for (int s = 0; s < 600; s++) {
+        float t = s < 300 ? (float)s / 60.0f : 5.0f * (float)rand() / (float)RAND_MAX - 1.0f;
+        marey_transform a[J], c[J];
+        marey_mcl_cursor_reset(&fresh);
+        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_LOOP, &seq, a, J), MAREY_OK);
+        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_LOOP, &fresh, c, J), MAREY_OK);
+        assert_memory_equal(a, c, sizeof a);
+    }
+    marey_mcl_cursor_free(&seq);
+    marey_mcl_cursor_free(&fresh);
+    marey_mcl_free(m);
+    marey_buffer_free(&b);
+}
+
+/* ---- malformed files ---------------------------------------------------------------- */
+static void put32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+static void refresh_crc(uint8_t *p, size_t size) { put32(p + 12, mareyi_crc32(p + 16, size - 16)); }
+
+static marey_result load(const uint8_t *p, size_t size, marey_error *e)
+{
+    marey_mcl *m = NULL;
+    memset(e, 0, sizeof *e);
+    marey_result r = marey_mcl_load_memory(p, size, NULL, &m, e);
+    if (r == MAREY_OK) {
+        marey_mcl_cursor c = {0};
+        marey_transform pose[J];
+        assert_int_equal(marey_mcl_cursor_init(&c, m, NULL), MAREY_OK);
+        marey_mcl_sample(m, 0.5f, MAREY_CLIP_CLAMP, &c, pose, m->joint_count < J ? m->joint_count : J);
+        marey_mcl_cursor_free(&c);
+    } else {
+        assert_null(m);
+    }
+    marey_mcl_free(m);
+    return r;
+}
+
+static void test_malformed(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, 1e-3f, &b, &st);
+    uint8_t *p = malloc(b.size);
+    marey_error e;
+    assert_int_equal(load(b.data, b.size, &e), MAREY_OK);
+    /* bad magic */
+    memcpy(p, b.data, b.size);
+    p[0] = 'X';
+    assert_int_equal(load(p, b.size, &e), MAREY_ERROR_PARSE);
+    assert_non_null(strstr(e.message, "magic"));
+    /* another version */
+    memcpy(p, b.data, b.size);
+    p[4] = 2;
+    assert_int_equal(load(p, b.size, &e), MAREY_ERROR_UNSUPPORTED);
+    assert_non_null(strstr(e.message, "version"));
+    /* one flipped bit anywhere after the checksum */
+    memcpy(p, b.data, b.size);
+    p[b.size - 9] ^= 0x10;
+    assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
+    assert_non_null(strstr(e.message, "checksum"));
+    /* truncated at every byte */
+    for (size_t n = 0; n < b.size; n++) {
+        uint8_t *t = malloc(n ? n : 1);
+        memcpy(t, b.data, n);
+        marey_result r = load(t, n, &e);
+        assert_true(r == MAREY_ERROR_PARSE);
+        assert_non_null(strstr(e.message, "truncated"));
+        free(t);
+    }
+    /* counts past the end, with a valid checksum: joints, tracks, frames, segments */
+    const size_t fields[] = {16, 20, 24, 28, 36, 60};
+    for (size_t i = 0; i < sizeof fields / sizeof *fields; i++) {
+        memcpy(p, b.data, b.size);
+        put32(p + fields[i], 0x7FFFFFF0u);
+        refresh_crc(p, b.size);
+        assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
+    }
+    /* a segment offset past the end */
+    {
+        uint32_t Jn = J, T = st.animated_channels, C = st.constant_channels;
+        const uint8_t *h = b.data;
+        size_t names = (size_t)h[36] | (size_t)h[37] << 8;
+        size_t segs = MAREYI_MCL_HEADER_SIZE + Jn * 8 + names + C * 12 + T * 28;
+        memcpy(p, b.data, b.size);
+        put32(p + segs, (uint32_t)b.size);
+        refresh_crc(p, b.size);
+        assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
+        /* and a bit rate past 23 */
+        memcpy(p, b.data, b.size);
+        uint32_t off = (uint32_t)p[segs] | (uint32_t)p[segs + 1] << 8 | (uint32_t)p[segs + 2] << 16;
+        p[off] = 31;
+        refresh_crc(p, b.size);
+        assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
+    }
+    /* every single byte changed, checksum refreshed: a named error or a clip that samples */
+    for (size_t i = 16; i < b.size; i++) {
+        memcpy(p, b.data, b.size);
+        p[i] ^= 0xFF;
+        refresh_crc(p, b.size);
+        marey_result r = load(p, b.size, &e);
+        assert_true(r == MAREY_OK || r == MAREY_ERROR_INVALID_DATA || r == MAREY_ERROR_PARSE);
+    }
+    free(p);
+    marey_buffer_free(&b);
+}
+
+/* ---- allocation failures -------------------------------------------------------------- */
+typedef struct counting {
+    int fail_at, calls, live;
+} counting;
+static void *c_alloc(void *user, size_t size)
+{
+    counting *c = user;
+    if (c->calls++ == c->fail_at) return NULL;
+    c->live++;
+    return malloc(size);
+}
+static void c_free(void *user, void *ptr, size_t size)
+{
+    (void)size;
+    counting *c = user;
+    if (ptr) c->live--;
+    free(ptr);
+}
+
+static void test_allocation_failures(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    for (int k = 0;; k++) {
+        counting c = {k, 0, 0};
+        marey_compress_options o = {0};
+        o.error = 1e-3f;
+        o.allocator = (marey_allocator){c_alloc, NULL, c_free, &c};
+        marey_buffer b = {0};
+        marey_result r = marey_clip_compress(&f.sk, &f.clip, &o, &b, NULL, NULL);
+        if (r == MAREY_OK) {
+            assert_int_equal(b.allocator.user, &c);
+            marey_buffer_free(&b);
+            assert_int_equal(c.live, 0);
+            assert_true(k > 3);
+            break;
+        }
+        assert_int_equal(r, MAREY_ERROR_OUT_OF_MEMORY);
+        assert_null(b.data);
+        assert_int_equal(c.live, 0);
+    }
+}
+
+static void test_invalid_arguments(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer b = {0};
+    marey_compress_options o = {0};
+    o.error = -1;
+    assert_int_equal(marey_clip_compress(&f.sk, &f.clip, &o, &b, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_clip_compress(NULL, &f.clip, NULL, &b, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
+    f.parents[1] = 2;
+    assert_int_equal(marey_clip_compress(&f.sk, &f.clip, NULL, &b, NULL, NULL), MAREY_ERROR_INVALID_DATA);
+    assert_null(b.data);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_constant_and_default_removed),
+        cmocka_unit_test(test_sine_within_bound),
+        cmocka_unit_test(test_bit_rates_follow_the_bound),
+        cmocka_unit_test(test_round_trip),
+        cmocka_unit_test(test_cursor_sequential_equals_random),
+        cmocka_unit_test(test_malformed),
+        cmocka_unit_test(test_allocation_failures),
+        cmocka_unit_test(test_invalid_arguments),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
