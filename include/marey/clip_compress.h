@@ -145,7 +145,8 @@ MAREY_API void marey_mcl_cursor_free(marey_mcl_cursor *cursor);
 
 /* Samples the compressed clip at clip time t (marey_clip_local_time's mapping: clamped to
  * [0, duration] or wrapped) into pose[0 .. joint_count): every joint is written.
- * Rotations between two kept samples are nlerp (normalised lerp) on the shorter arc;
+ * Rotations between two kept samples are nlerp (normalised lerp) on the shorter arc, its
+ * parameter corrected towards slerp's (Kapoulkine's cubic; within 1e-4 rad of slerp);
  * translations and scales are lerp. Fails with MAREY_ERROR_INVALID_ARGUMENT for NULL
  * arguments, a cursor made for another clip or joint_count != clip->joint_count.
  * Allocates nothing. */

@@ -127,8 +127,8 @@ static inline void mareyi_mcl_value(const float *a, const float *b, const uint32
     }
 }
 
-/* Between samples va (u = 0) and vb (u = 1): lerp, or for rotations nlerp on the shorter
- * arc; a step track holds va until u reaches 1. */
+/* Between samples va (u = 0) and vb (u = 1): lerp, or for rotations a corrected nlerp on
+ * the shorter arc; a step track holds va until u reaches 1. */
 static inline void mareyi_mcl_blend(const float *va, const float *vb, float u, int rotation, int step,
                                     float *out)
 {
@@ -137,6 +137,15 @@ static inline void mareyi_mcl_blend(const float *va, const float *vb, float u, i
     if (step) u = u >= 0.999f ? 1.0f : 0.0f;
     if (rotation) {
         float d = va[0] * vb[0] + va[1] * vb[1] + va[2] * vb[2] + va[3] * vb[3];
+        /* nlerp with its parameter corrected towards slerp's (Kapoulkine 2015,
+         * "Approximating slerp": a cubic in u fitted against the keys' cos of the half
+         * angle; 1e-4 rad or better at any angle, where plain nlerp is 0.07 rad off at 180
+         * degrees). */
+        float ad = fabsf(d);
+        float A = 1.0904f + ad * (-3.2452f + ad * (3.55645f - ad * 1.43519f));
+        float B = 0.848013f + ad * (-1.06021f + ad * 0.215638f);
+        float k = A * (u - 0.5f) * (u - 0.5f) + B;
+        u = u + u * (u - 0.5f) * (u - 1.0f) * k;
         float ub = d < 0.0f ? -u : u, ua = 1.0f - u;
         float x = ua * va[0] + ub * vb[0], y = ua * va[1] + ub * vb[1];
         float z = ua * va[2] + ub * vb[2], w = ua * va[3] + ub * vb[3];
