@@ -120,6 +120,9 @@ set(MAREY_IO_PC_LINK_NAMES ${CJSON_LIBRARIES} ${EXPAT_LIBRARIES})
 set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES})
 
 marey_add_tier(core FOLDERS core math anim kin deform)
+# marey/math.h's inline functions call libm (sqrtf, sinf, ...), so whoever includes the
+# headers links libm too: the shared target says so, as marey-core.pc's Libs does.
+target_link_libraries(marey_core INTERFACE m)
 if(MAREY_IO_FOUND)
   marey_add_tier(io FOLDERS io DEPS core)
 endif()
@@ -296,6 +299,9 @@ foreach(t ${MAREY_TIERS})
   set(PC_REQUIRES "${MAREY_${t}_PC_TIERS}")
   set(PC_REQUIRES_PRIVATE "${MAREY_${up}_PC_REQUIRES}")
   set(PC_LIBS "-lmarey-${t}")
+  if(t STREQUAL "core")
+    string(APPEND PC_LIBS " -lm") # the inline functions of marey/math.h call libm
+  endif()
   set(PC_LIBS_PRIVATE "${MAREY_${up}_PC_LIBS}")
   configure_file(cmake/marey-tier.pc.in ${PROJECT_BINARY_DIR}/pkgconfig/marey-${t}.pc @ONLY)
   install(FILES ${PROJECT_BINARY_DIR}/pkgconfig/marey-${t}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
