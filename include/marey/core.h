@@ -12,6 +12,25 @@
  *   - matrices are column-major and multiply column vectors: v' = M v;
  *   - time is in seconds, angles in radians (degrees only where a file format uses them);
  *   - lengths are in the asset's own units.
+ *
+ * The contract every call keeps (docs/api.md states it in full):
+ *   - tiers, each its own library: marey-core (libc, libm, pthread) under marey-io (cJSON,
+ *     expat) under marey-render (EGL, GLES 3, libpng, giflib), and marey-heat (CHOLMOD);
+ *     a core header never includes a header of another tier;
+ *   - names: marey_ is the API, mareyi_ is internal (never part of the API);
+ *   - failure: a marey_result, and an optional marey_error * (file, JSON path, line,
+ *     column); a call that cannot do its job says so, never does nothing in silence;
+ *   - the library never prints: warnings go to the marey_warning_fn in the options and
+ *     are kept in the result (a loaded asset's `warnings`);
+ *   - memory: every allocation goes through a marey_allocator; a loaded asset is one arena
+ *     under a memory limit; whatever the library returns is released with one call, which
+ *     honours the allocator it came from (marey_asset_free, marey_buffer_free, _destroy,
+ *     _reset); runtime kernels allocate nothing and write into caller-owned buffers, with
+ *     a _size function for any scratch they need;
+ *   - lifecycles: _create / _destroy for heap objects, _init / _reset for caller storage,
+ *     _load_file / _load_memory and marey_asset_free for loaders;
+ *   - options structs are zero-initialised, zero meaning the default (NULL: all defaults);
+ *   - threads: no global state but the SIMD level (marey_set_simd_level, below).
  */
 #ifndef MAREY_CORE_H
 #define MAREY_CORE_H
