@@ -58,7 +58,13 @@ typedef struct marey_bvh_write_options {
     uint32_t clip;        /* which clip of the asset (ignored when it has none) */
     float frame_time;     /* seconds per frame; 0: the clip's own key spacing, or 1/30 */
     int precision;        /* significant digits of the values; 0: 9 (float round trip) */
-    marey_allocator allocator; /* for marey_bvh_write_memory's text; zero: malloc */
+    marey_allocator allocator; /* the text, scratch and temporary file name; zero: malloc */
+    /* Warnings (see marey/core.h), such as tracks BVH has no channel for: passed to
+     * `warning` as they happen, and their number stored in *warning_count when it is
+     * not NULL (0 when there were none). */
+    marey_warning_fn warning;
+    void *warning_user;
+    uint32_t *warning_count;
 } marey_bvh_write_options;
 
 /* Writes the asset's skeleton and one clip, sampled at i × frame_time.
@@ -77,19 +83,19 @@ typedef struct marey_bvh_write_options {
  * channels first when the clip has a translation track for them), and leaves that the
  * clip does not animate become End Sites. OFFSET is the rest translation; a rest
  * rotation is carried by the rotation channels of every frame. Scale tracks and
- * morph weights have no BVH channel and are not written.
+ * morph weights have no BVH channel and are not written (one warning says how many
+ * tracks were left out).
  *
- * marey_bvh_write_file writes atomically (a temporary file beside `path`, then renamed).
- * marey_bvh_write_memory returns NUL-terminated text in *out_text (its length, without
- * the NUL, in *out_size), allocated with options->allocator: release it with
- * marey_free(&options->allocator, text, size + 1), or free() for the default. */
+ * marey_bvh_write_file writes atomically (a temporary file beside `path`, then renamed:
+ * a failure leaves no file). marey_bvh_write_memory fills *out with the NUL-terminated
+ * text (out->size bytes without the NUL), allocated with options->allocator: release it
+ * with marey_buffer_free(out). On failure *out is empty. */
 MAREY_API marey_result marey_bvh_write_file(const marey_asset *asset, const char *path,
                                             const marey_bvh_write_options *options,
                                             marey_error *error);
 MAREY_API marey_result marey_bvh_write_memory(const marey_asset *asset,
                                               const marey_bvh_write_options *options,
-                                              char **out_text, size_t *out_size,
-                                              marey_error *error);
+                                              marey_buffer *out, marey_error *error);
 
 #ifdef __cplusplus
 }

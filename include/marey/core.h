@@ -35,6 +35,7 @@
 #ifndef MAREY_CORE_H
 #define MAREY_CORE_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -158,6 +159,9 @@ typedef struct marey_arena {
     marey_arena_block *blocks;
     size_t used;  /* bytes handed out, for reports */
     size_t limit; /* 0: unlimited */
+    /* Why the last failed allocation failed: true when `limit` refused it, false when
+     * the allocator did (so a loader can tell MAREY_ERROR_LIMIT from OUT_OF_MEMORY). */
+    bool limit_hit;
 } marey_arena;
 
 MAREY_API void marey_arena_init(marey_arena *arena, const marey_allocator *allocator,

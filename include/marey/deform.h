@@ -156,7 +156,20 @@ MAREY_API marey_result marey_lattice_load_file(const char *path, marey_arena *ar
  * the length it needs without the NUL (snprintf style: call with NULL, 0 first). Floats
  * are written with 9 significant digits, so load(save(x)) == x bit for bit. */
 MAREY_API size_t marey_lattice_write_json(const marey_lattice *lattice, char *buf, size_t size);
+/* Options of marey_lattice_save_file. Zero-initialise; every field is optional. */
+typedef struct marey_lattice_write_options {
+    marey_allocator allocator; /* the text and the temporary file name; zero: malloc */
+    /* Warnings (see marey/core.h): passed to `warning` as they happen and counted into
+     * *warning_count when it is not NULL. The lattice writer has none today: a lattice
+     * that validates is written exactly. */
+    marey_warning_fn warning;
+    void *warning_user;
+    uint32_t *warning_count;
+} marey_lattice_write_options;
+/* Validates the lattice and writes its JSON to `path` atomically (a temporary file beside
+ * it, renamed when complete: a failure leaves no file). options may be NULL. */
 MAREY_API marey_result marey_lattice_save_file(const marey_lattice *lattice, const char *path,
+                                               const marey_lattice_write_options *options,
                                                marey_error *error);
 
 /* ---- deformers ------------------------------------------------------------------------ */

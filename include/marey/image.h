@@ -15,11 +15,31 @@
 extern "C" {
 #endif
 
+/* Options of the writers. Zero-initialise; every field is optional. */
+typedef struct marey_image_write_options {
+    /* libpng's memory, the temporary file name and the GIF writer's buffers; zero:
+     * malloc. giflib's own state and libpng's simplified reader take no memory functions
+     * and use malloc. */
+    marey_allocator allocator;
+    /* Warnings (libpng's, see marey/core.h): passed to `warning` as they happen, and
+     * their number stored in *warning_count when it is not NULL (PNG writes only). */
+    marey_warning_fn warning;
+    void *warning_user;
+    uint32_t *warning_count;
+} marey_image_write_options;
+
+/* Writes an 8-bit RGBA PNG atomically. options may be NULL (marey_image_write_png). */
+MAREY_API marey_result marey_image_write_png_with(const char *path, const uint8_t *rgba,
+                                                  uint32_t width, uint32_t height,
+                                                  const marey_image_write_options *options,
+                                                  marey_error *error);
 MAREY_API marey_result marey_image_write_png(const char *path, const uint8_t *rgba, uint32_t width,
                                              uint32_t height, marey_error *error);
-/* Reads an 8-bit RGBA PNG (any PNG colour type is converted). *out_rgba is allocated
- * with malloc; release it with free(). */
-MAREY_API marey_result marey_image_read_png(const char *path, uint8_t **out_rgba, uint32_t *width,
+/* Reads an 8-bit RGBA PNG (any PNG colour type is converted) into *out_rgba
+ * (width * height * 4 bytes, allocated with `allocator`, NULL: malloc): release it with
+ * marey_buffer_free(out_rgba). On failure *out_rgba is empty. */
+MAREY_API marey_result marey_image_read_png(const char *path, const marey_allocator *allocator,
+                                            marey_buffer *out_rgba, uint32_t *width,
                                             uint32_t *height, marey_error *error);
 
 /* Comparison of two images of the same size, for golden-image tests. */
@@ -50,6 +70,12 @@ MAREY_API marey_video_format marey_video_format_from_path(const char *path);
 MAREY_API marey_result marey_video_open(const char *path, marey_video_format format, uint32_t width,
                                         uint32_t height, float fps, marey_video_writer **out,
                                         marey_error *error);
+/* The same with options (NULL: defaults); the writer and its buffers come from
+ * options->allocator, and PNG sequence frames are written with the same options. */
+MAREY_API marey_result marey_video_open_with(const char *path, marey_video_format format,
+                                             uint32_t width, uint32_t height, float fps,
+                                             const marey_image_write_options *options,
+                                             marey_video_writer **out, marey_error *error);
 MAREY_API marey_result marey_video_add_frame(marey_video_writer *writer, const uint8_t *rgba,
                                              marey_error *error);
 /* Finishes the file (renames it into place). Always releases the writer. */

@@ -112,14 +112,22 @@ typedef struct marey_obj_write_options {
      * them. From marey_obj_info, to write back the `v` lines of a split-case file. */
     const uint32_t *position_index;
     uint32_t position_count;
+    marey_allocator allocator; /* the text, scratch and temporary file name; zero: malloc */
+    /* Warnings (see marey/core.h) for what OBJ cannot hold (point primitives, morph
+     * targets, skins and clips): passed to `warning` as they happen, and their number
+     * stored in *warning_count when it is not NULL (0 when there were none). */
+    marey_warning_fn warning;
+    void *warning_user;
+    uint32_t *warning_count;
 } marey_obj_write_options;
 
-/* Writes text into *out_text (NUL-terminated, *out_size bytes without the NUL), allocated
- * with malloc: release it with free(). */
+/* Fills *out with the text (NUL-terminated, out->size bytes without the NUL), allocated
+ * with options->allocator: release it with marey_buffer_free(out). On failure *out is
+ * empty. marey_obj_write_file writes the same text atomically (a temporary file beside
+ * `path`, renamed when complete: a failure leaves no file). */
 MAREY_API marey_result marey_obj_write_memory(const marey_asset *asset,
                                               const marey_obj_write_options *options,
-                                              char **out_text, size_t *out_size,
-                                              marey_error *error);
+                                              marey_buffer *out, marey_error *error);
 MAREY_API marey_result marey_obj_write_file(const marey_asset *asset, const char *path,
                                             const marey_obj_write_options *options,
                                             marey_error *error);

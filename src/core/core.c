@@ -158,14 +158,26 @@ void *marey_arena_alloc(marey_arena *arena, size_t size)
 {
     if (!arena) return NULL;
     size_t need = (size + 15u) & ~(size_t)15u;
-    if (need < size) return NULL; /* overflow */
-    if (arena->limit && (need > arena->limit || arena->used > arena->limit - need)) return NULL;
+    if (need < size) { /* overflow */
+        arena->limit_hit = true;
+        return NULL;
+    }
+    if (arena->limit && (need > arena->limit || arena->used > arena->limit - need)) {
+        arena->limit_hit = true;
+        return NULL;
+    }
     marey_arena_block *b = arena->blocks;
     if (!b || b->size - b->top < need) {
         size_t bs = need > ARENA_MIN_BLOCK ? need : ARENA_MIN_BLOCK;
-        if (bs > SIZE_MAX - ARENA_HEADER) return NULL;
+        if (bs > SIZE_MAX - ARENA_HEADER) {
+            arena->limit_hit = true;
+            return NULL;
+        }
         b = (marey_arena_block *)marey_alloc(&arena->allocator, ARENA_HEADER + bs);
-        if (!b) return NULL;
+        if (!b) {
+            arena->limit_hit = false;
+            return NULL;
+        }
         b->size = bs;
         b->top = 0;
         /* Keep the fuller block at the head only when the new one is for a big request,
@@ -187,7 +199,10 @@ void *marey_arena_alloc(marey_arena *arena, size_t size)
 
 void *marey_arena_array(marey_arena *arena, size_t count, size_t size)
 {
-    if (size && count > SIZE_MAX / size) return NULL;
+    if (size && count > SIZE_MAX / size) {
+        if (arena) arena->limit_hit = true; /* no allocator could give it */
+        return NULL;
+    }
     return marey_arena_alloc(arena, count * size);
 }
 
@@ -211,6 +226,11 @@ void marey_arena_free(marey_arena *arena)
     }
     arena->blocks = NULL;
     arena->used = 0;
+}
+
+marey_result mareyi_arena_failure(const marey_arena *arena)
+{
+    return arena && arena->limit_hit ? MAREY_ERROR_LIMIT : MAREY_ERROR_OUT_OF_MEMORY;
 }
 
 /* ---- buffers returned to the caller -------------------------------------------------------- */

@@ -32,6 +32,11 @@ MAREYI_API marey_result mareyi_vfail(marey_error *error, marey_result result, co
 MAREYI_API void mareyi_error_where(marey_error *error, const char *file, const char *path, uint32_t line,
                         uint32_t column);
 
+/* The result for an arena allocation that just failed: MAREY_ERROR_LIMIT when the
+ * arena's limit refused it (or the size overflowed), MAREY_ERROR_OUT_OF_MEMORY when the
+ * allocator did. */
+MAREYI_API marey_result mareyi_arena_failure(const marey_arena *arena);
+
 /* Writes `size` bytes to `path` atomically (see mareyi_file_write_atomic in
  * src/io/services.h, which this calls with the default allocator). Defined in the io tier
  * (core does no file I/O); declared here for the command-line tool. */

@@ -7,15 +7,14 @@
  * double (q = q(c1) q(c2) q(c3), three.js BVHLoader's rule) and only then rounded to
  * float, so the stored keys are the double result to float precision. */
 #include "bvh_internal.h"
-#include "internal.h"
 #include "marey/bvh.h"
+#include "services.h"
 
-#include <errno.h>
 #include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
+#include <stdlib.h> /* strtod */
 #include <string.h>
 
 #define DEFAULT_MEMORY_LIMIT ((size_t)1 << 30)
@@ -830,8 +829,9 @@ static marey_result parse_motion(bvh_parser *ps)
     }
     if (ps->channel_total && skip_blank(ps, false)) {
         next_token(ps, &t, false);
-        if (!marey_asset_warn(a, "%s:%u: text after the last of the %llu frames is ignored ('%s')",
-                              ps->name, t.line, (unsigned long long)frames, quote(&t, q)))
+        if (!marey_asset_warn_at(a, MAREY_WARNING_IGNORED, NULL, t.line,
+                                 "text after the last of the %llu frames is ignored ('%s')",
+                                 (unsigned long long)frames, quote(&t, q)))
             return fail_at(ps, MAREY_ERROR_OUT_OF_MEMORY, t.line, t.col, "out of memory");
     }
     if (clip) {
@@ -876,7 +876,7 @@ marey_result marey_bvh_load_memory(const void *data, size_t size, const char *na
                        "expected HIERARCHY at the start of a BVH file, found '%s'", quote(&t, q));
 
     marey_asset *asset = marey_asset_create(options);
-    if (!asset) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    if (!asset) return fail_at(&ps, MAREY_ERROR_OUT_OF_MEMORY, t.line, 0, "out of memory");
     asset->format = MAREY_FORMAT_BVH;
     ps.asset = asset;
 
@@ -919,44 +919,11 @@ marey_result marey_bvh_load_file(const char *path, const marey_load_options *opt
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
                            "marey_bvh_load_file: NULL path or out_asset");
     *out_asset = NULL;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        marey_result r = mareyi_fail(error, MAREY_ERROR_IO, "cannot open: %s", strerror(errno));
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return r;
-    }
     size_t limit = options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT;
-    const marey_allocator *al = options ? &options->allocator : NULL;
-    size_t cap = 0, size = 0;
-    char *buf = NULL;
-    marey_result r = MAREY_OK;
-    for (;;) {
-        if (size == cap) {
-            size_t ncap = cap ? cap * 2 : 1 << 16;
-            if (ncap > limit) ncap = limit + 1;
-            if (ncap <= cap) {
-                r = mareyi_fail(error, MAREY_ERROR_LIMIT,
-                                "the file is larger than the memory limit (%zu bytes)", limit);
-                break;
-            }
-            char *nb = (char *)marey_realloc(al, buf, cap, ncap);
-            if (!nb) {
-                r = mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory reading the file");
-                break;
-            }
-            buf = nb;
-            cap = ncap;
-        }
-        size_t got = fread(buf + size, 1, cap - size, f);
-        size += got;
-        if (got == 0) {
-            if (ferror(f)) r = mareyi_fail(error, MAREY_ERROR_IO, "read error");
-            break;
-        }
-    }
-    fclose(f);
-    if (r == MAREY_OK) r = marey_bvh_load_memory(buf, size, path, options, out_asset, error);
-    else mareyi_error_where(error, path, NULL, 0, 0);
-    marey_free(al, buf, cap);
+    marey_buffer text;
+    marey_result r = mareyi_file_read(path, options ? &options->allocator : NULL, limit, &text, error);
+    if (r) return r;
+    r = marey_bvh_load_memory(text.data, text.size, path, options, out_asset, error);
+    marey_buffer_free(&text);
     return r;
 }

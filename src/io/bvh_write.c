@@ -5,76 +5,25 @@
  * writer keeps the one closest to the previous frame, so curves stay continuous where
  * the principal values would jump by 360° or flip branch. */
 #include "bvh_internal.h"
-#include "internal.h"
 #include "marey/bvh.h"
+#include "services.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
+#include <stdlib.h> /* strtod */
 #include <string.h>
 
-typedef struct wbuf {
-    char *p;
-    size_t n, cap;
-    const marey_allocator *al;
-    bool oom;
-} wbuf;
+/* Text goes into a strbuf (sticky failure: checked once at the end). */
+typedef mareyi_strbuf wbuf;
 
-static void wput(wbuf *b, const char *s, size_t n)
-{
-    if (b->oom) return;
-    if (b->n + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap < b->n + n + 1) {
-            if (cap > SIZE_MAX / 2) {
-                b->oom = true;
-                return;
-            }
-            cap *= 2;
-        }
-        char *p = (char *)marey_realloc(b->al, b->p, b->cap, cap);
-        if (!p) {
-            b->oom = true;
-            return;
-        }
-        b->p = p;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->n, s, n);
-    b->n += n;
-    b->p[b->n] = '\0';
-}
+static void wput(wbuf *b, const char *s, size_t n) { mareyi_strbuf_append(b, s, n); }
 
-static void wprintf_(wbuf *b, const char *fmt, ...) MAREYI_PRINTF(2, 3);
-static void wprintf_(wbuf *b, const char *fmt, ...)
-{
-    char tmp[256];
-    va_list ap;
-    va_start(ap, fmt);
-    int w = vsnprintf(tmp, sizeof tmp, fmt, ap);
-    va_end(ap);
-    if (w < 0) return;
-    if ((size_t)w < sizeof tmp) {
-        wput(b, tmp, (size_t)w);
-        return;
-    }
-    char *big = (char *)malloc((size_t)w + 1);
-    if (!big) {
-        b->oom = true;
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(big, (size_t)w + 1, fmt, ap);
-    va_end(ap);
-    wput(b, big, (size_t)w);
-    free(big);
-}
+#define wprintf_ mareyi_strbuf_printf
 
 static void wnum(wbuf *b, double v, int precision)
 {
     if (v == 0.0) v = 0.0; /* no "-0" */
-    wprintf_(b, "%.*g", precision, v);
+    mareyi_strbuf_printf(b, "%.*g", precision, v);
 }
 
 static void windent(wbuf *b, uint32_t depth)
@@ -230,17 +179,18 @@ static double clip_frame_time(const marey_clip *clip)
 }
 
 marey_result marey_bvh_write_memory(const marey_asset *asset,
-                                    const marey_bvh_write_options *options, char **out_text,
-                                    size_t *out_size, marey_error *error)
+                                    const marey_bvh_write_options *options, marey_buffer *out,
+                                    marey_error *error)
 {
-    if (!asset || !out_text)
+    if (out) memset(out, 0, sizeof *out);
+    if (!asset || !out)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
-                           "marey_bvh_write_memory: NULL asset or out_text");
-    *out_text = NULL;
-    if (out_size) *out_size = 0;
+                           "marey_bvh_write_memory: NULL asset or out");
     marey_bvh_write_options opt;
     memset(&opt, 0, sizeof opt);
     if (options) opt = *options;
+    mareyi_warn_sink warn = {opt.warning, opt.warning_user, 0};
+    if (opt.warning_count) *opt.warning_count = 0;
     const marey_skeleton *sk = &asset->skeleton;
     uint32_t n = sk->joint_count;
     if (n == 0 || !sk->parents || !sk->rest)
@@ -277,16 +227,26 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
 
     /* Tracks of each joint (the first one found for each path). */
     for (uint32_t j = 0; j < n; j++) wj[j].ttrack = wj[j].rtrack = -1;
+    uint32_t unwritten = 0; /* tracks BVH has no channel for, or that are not usable */
     for (uint32_t i = 0; clip && i < clip->track_count; i++) {
         const marey_track *tk = &clip->tracks[i];
-        if (tk->joint >= n || tk->curve.key_count == 0 || !tk->curve.times || !tk->curve.values)
+        if (tk->joint >= n || tk->curve.key_count == 0 || !tk->curve.times || !tk->curve.values) {
+            unwritten++;
             continue;
+        }
         if (tk->path == MAREY_TRACK_TRANSLATION && tk->curve.dim == 3 &&
             wj[tk->joint].ttrack < 0)
             wj[tk->joint].ttrack = (int32_t)i;
-        if (tk->path == MAREY_TRACK_ROTATION && tk->curve.dim == 4 && wj[tk->joint].rtrack < 0)
+        else if (tk->path == MAREY_TRACK_ROTATION && tk->curve.dim == 4 && wj[tk->joint].rtrack < 0)
             wj[tk->joint].rtrack = (int32_t)i;
+        else
+            unwritten++;
     }
+    if (unwritten)
+        mareyi_warn(&warn, MAREY_WARNING_UNSUPPORTED, NULL, 0,
+                    "%u of the clip's %u tracks are not written (scale, morph weights, a "
+                    "second track of one joint, or no joint or keys)",
+                    unwritten, clip->track_count);
 
     /* Depth-first order with children in skeleton order: a counting sort of the joints
      * by parent, then a walk with an explicit stack (children pushed in reverse). */
@@ -302,12 +262,12 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
         if (p >= 0) children[child_start[p] + wj[p].depth++] = j;
     }
     {
-        uint32_t out = 0, sp = 0;
+        uint32_t at = 0, sp = 0;
         for (uint32_t r = n; r-- > 0;)
             if (sk->parents[r] < 0) stack[sp++] = r;
         while (sp > 0) {
             uint32_t j = stack[--sp];
-            order[out++] = j;
+            order[at++] = j;
             wj[j].depth = sk->parents[j] >= 0 ? wj[sk->parents[j]].depth + 1 : 0;
             for (uint32_t c = nchildren[j]; c-- > 0;) stack[sp++] = children[child_start[j] + c];
         }
@@ -368,8 +328,7 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
     }
 
     wbuf b;
-    memset(&b, 0, sizeof b);
-    b.al = al;
+    mareyi_strbuf_init(&b, al);
     wput(&b, "HIERARCHY\n", 10);
     uint32_t open = 0; /* braces open */
     for (uint32_t k = 0; k < n; k++) {
@@ -434,7 +393,7 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
         double f = ceil((double)clip->duration / ft - 1e-3) + 1.0;
         if (!(f < 4.0e9)) {
             marey_free(al, mem, bytes);
-            marey_free(al, b.p, b.cap);
+            mareyi_strbuf_free(&b);
             return mareyi_fail(error, MAREY_ERROR_LIMIT,
                                "%g s at %g s per frame is too many frames", clip->duration, ft);
         }
@@ -444,7 +403,7 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
     snprintf(ftbuf, sizeof ftbuf, "%.*g", precision, ft);
     wprintf_(&b, "MOTION\nFrames: %u\nFrame Time: %s\n", frames, ftbuf);
 
-    for (uint32_t f = 0; f < frames && !b.oom; f++) {
+    for (uint32_t f = 0; f < frames && !b.failed; f++) {
         float t = (float)((double)f * ft);
         bool first = true;
         for (uint32_t k = 0; k < n; k++) {
@@ -483,23 +442,9 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
         wput(&b, "\n", 1);
     }
     marey_free(al, mem, bytes);
-    if (b.oom) {
-        marey_free(al, b.p, b.cap);
+    if (!mareyi_strbuf_take(&b, out))
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory writing BVH text");
-    }
-    /* Hand back a block of exactly size + 1 bytes, as documented for freeing. */
-    char *text = b.p;
-    if (b.cap != b.n + 1) {
-        text = (char *)marey_alloc(al, b.n + 1);
-        if (!text) {
-            marey_free(al, b.p, b.cap);
-            return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-        }
-        memcpy(text, b.p, b.n + 1);
-        marey_free(al, b.p, b.cap);
-    }
-    *out_text = text;
-    if (out_size) *out_size = b.n;
+    if (opt.warning_count) *opt.warning_count = warn.count;
     return MAREY_OK;
 }
 
@@ -508,12 +453,11 @@ marey_result marey_bvh_write_file(const marey_asset *asset, const char *path,
 {
     if (!path)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "marey_bvh_write_file: NULL path");
-    char *text = NULL;
-    size_t size = 0;
-    marey_result r = marey_bvh_write_memory(asset, options, &text, &size, error);
+    marey_buffer text;
+    marey_result r = marey_bvh_write_memory(asset, options, &text, error);
     if (r) return r;
-    const marey_allocator *al = options ? &options->allocator : NULL;
-    r = mareyi_write_file_atomic(path, text, size, error);
-    marey_free(al, text, size + 1);
+    r = mareyi_file_write_atomic(path, options ? &options->allocator : NULL, text.data, text.size,
+                                 error);
+    marey_buffer_free(&text);
     return r;
 }

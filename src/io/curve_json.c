@@ -5,20 +5,14 @@
  */
 #include "marey/curve.h"
 
-#include "internal.h"
+#include "services.h"
 
-#include <cjson/cJSON.h>
-#include <errno.h>
-#include <float.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 typedef struct loader {
     marey_arena *arena;
-    marey_error *error;
-    const char *filename;
+    mareyi_json_ctx json; /* file name and error record for the getters */
 } loader;
 
 static marey_result fail_at(loader *ld, marey_result r, const char *path, const char *fmt, ...)
@@ -26,25 +20,17 @@ static marey_result fail_at(loader *ld, marey_result r, const char *path, const 
 
 static marey_result fail_at(loader *ld, marey_result r, const char *path, const char *fmt, ...)
 {
-    if (!ld->error) return r;
     va_list ap;
     va_start(ap, fmt);
-    mareyi_vfail(ld->error, r, fmt, ap);
+    mareyi_json_vfail(&ld->json, r, path, fmt, ap);
     va_end(ap);
-    mareyi_error_where(ld->error, ld->filename ? ld->filename : "", path, 0, 0);
-    ld->error->byte_offset = UINT64_MAX;
     return r;
 }
 
 /* A finite number that fits a float. */
 static marey_result get_float(loader *ld, const cJSON *item, const char *path, float *out)
 {
-    if (!cJSON_IsNumber(item)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected a number");
-    double v = item->valuedouble;
-    if (!isfinite(v) || fabs(v) > (double)FLT_MAX)
-        return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "%g does not fit a float", v);
-    *out = (float)v;
-    return MAREY_OK;
+    return mareyi_json_float(&ld->json, item, NULL, path, true, out);
 }
 
 /* A number (dim 1) or an array of dim numbers. */
@@ -63,12 +49,12 @@ static marey_result get_vector(loader *ld, const cJSON *item, const char *path, 
     if ((uint32_t)n != dim)
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                        "expected %u components like the first key's value, got %d", dim, n);
-    char sub[MAREY_ERROR_PATH_MAX + 32];
+    char sub[MAREY_ERROR_PATH_MAX];
     int i = 0;
     const cJSON *e;
     cJSON_ArrayForEach(e, item)
     {
-        snprintf(sub, sizeof sub, "%s[%d]", path, i);
+        mareyi_json_path_index(sub, sizeof sub, path, (size_t)i);
         marey_result r = get_float(ld, e, sub, &out[i]);
         if (r) return r;
         i++;
@@ -90,7 +76,7 @@ static marey_result get_enum(loader *ld, const cJSON *obj, const char *member, c
     const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, member);
     if (!item) return MAREY_OK; /* keep the default */
     char path[MAREY_ERROR_PATH_MAX];
-    snprintf(path, sizeof path, "%s.%s", base, member);
+    mareyi_json_path_key(path, sizeof path, base, member);
     if (!cJSON_IsString(item))
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected a string naming the %s", what);
     int v = lookup(item->valuestring, names, count);
@@ -125,7 +111,7 @@ static marey_result get_handle(loader *ld, const cJSON *item, const char *path, 
     if (!cJSON_IsArray(item))
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                        dim == 1 ? "expected [time, value]" : "expected %u [time, value] pairs", dim);
-    char sub[MAREY_ERROR_PATH_MAX + 32];
+    char sub[MAREY_ERROR_PATH_MAX];
     if (dim == 1) {
         float tv[2];
         if (cJSON_GetArraySize(item) != 2)
@@ -139,7 +125,7 @@ static marey_result get_handle(loader *ld, const cJSON *item, const char *path, 
     if ((uint32_t)cJSON_GetArraySize(item) != dim)
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected %u [time, value] pairs", dim);
     for (uint32_t i = 0; i < dim; i++) {
-        snprintf(sub, sizeof sub, "%s[%u]", path, i);
+        mareyi_json_path_index(sub, sizeof sub, path, i);
         float tv[2];
         marey_result r = get_vector(ld, cJSON_GetArrayItem(item, (int)i), sub, 2, tv);
         if (r) return r;
@@ -151,16 +137,16 @@ static marey_result get_handle(loader *ld, const cJSON *item, const char *path, 
 
 static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, marey_named_curve *out)
 {
-    char base[64], path[MAREY_ERROR_PATH_MAX];
+    char base[MAREY_ERROR_PATH_MAX], path[MAREY_ERROR_PATH_MAX];
     marey_result r;
-    snprintf(base, sizeof base, "curves[%u]", index);
+    mareyi_json_path_index(base, sizeof base, "curves", index);
     if (!cJSON_IsObject(cj)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, base, "expected an object");
 
     const cJSON *name = cJSON_GetObjectItemCaseSensitive(cj, "name");
     char defname[32];
     snprintf(defname, sizeof defname, "curve%u", index);
     if (name && !cJSON_IsString(name)) {
-        snprintf(path, sizeof path, "%s.name", base);
+        mareyi_json_path_key(path, sizeof path, base, "name");
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected a string");
     }
     out->name = marey_arena_strdup(ld->arena, name ? name->valuestring : defname);
@@ -170,7 +156,7 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     if ((r = get_enum(ld, cj, "type", base, type_names, 2, "curve type", &type))) return r;
 
     const cJSON *keys = cJSON_GetObjectItemCaseSensitive(cj, "keys");
-    snprintf(path, sizeof path, "%s.keys", base);
+    mareyi_json_path_key(path, sizeof path, base, "keys");
     if (!cJSON_IsArray(keys)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected an array of keys");
     int nkeys = cJSON_GetArraySize(keys);
     if (nkeys < 1) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "a curve needs at least one key");
@@ -183,13 +169,13 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     if (cJSON_IsArray(v0)) {
         int d = cJSON_GetArraySize(v0);
         if (d < 1) {
-            snprintf(path, sizeof path, "%s.keys[0].value", base);
+            mareyi_json_path_key(path, sizeof path, base, "keys[0].value");
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "a value needs at least one component");
         }
         dim = (uint32_t)d;
     }
     if (type == MAREY_CURVE_QUAT && dim != 4) {
-        snprintf(path, sizeof path, "%s.keys[0].value", base);
+        mareyi_json_path_key(path, sizeof path, base, "keys[0].value");
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                        "a quaternion key has 4 components [x, y, z, w], not %u", dim);
     }
@@ -220,7 +206,7 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     for (int j = 0; j < 3; j++) {
         const cJSON *it = cJSON_GetObjectItemCaseSensitive(cj, tcb_members[j]);
         if (!it) continue;
-        snprintf(path, sizeof path, "%s.%s", base, tcb_members[j]);
+        mareyi_json_path_key(path, sizeof path, base, tcb_members[j]);
         if ((r = get_float(ld, it, path, tcb_defaults[j]))) return r;
     }
 
@@ -238,25 +224,25 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     bool any_bezier = false;
     for (uint32_t k = 0; k < n; k++) {
         const cJSON *key = cJSON_GetArrayItem(keys, (int)k);
-        char kp[96];
-        snprintf(kp, sizeof kp, "%s.keys[%u]", base, k);
+        char kp[MAREY_ERROR_PATH_MAX];
+        mareyi_json_path_index(mareyi_json_path_key(kp, sizeof kp, base, "keys"), sizeof kp, kp, k);
         if (!cJSON_IsObject(key)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, kp, "expected an object");
         const cJSON *t = cJSON_GetObjectItemCaseSensitive(key, "time");
-        snprintf(path, sizeof path, "%s.time", kp);
+        mareyi_json_path_key(path, sizeof path, kp, "time");
         if (!t) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "missing");
         if ((r = get_float(ld, t, path, &times[k]))) return r;
         if (k > 0 && !(times[k] > times[k - 1]))
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "times must increase (%g after %g)",
                            (double)times[k], (double)times[k - 1]);
         const cJSON *v = cJSON_GetObjectItemCaseSensitive(key, "value");
-        snprintf(path, sizeof path, "%s.value", kp);
+        mareyi_json_path_key(path, sizeof path, kp, "value");
         if (!v) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "missing");
         if ((r = get_vector(ld, v, path, dim, values + (size_t)k * dim))) return r;
         int ki = interp;
         if ((r = get_enum(ld, key, "interpolation", kp, interp_names, MAREY_INTERP_COUNT,
                           "interpolation", &ki)))
             return r;
-        snprintf(path, sizeof path, "%s.interpolation", kp);
+        mareyi_json_path_key(path, sizeof path, kp, "interpolation");
         if (ki == MAREY_INTERP_BEZIER && type == MAREY_CURVE_QUAT)
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                            "bezier is for scalar curves; quaternion curves use step, linear, "
@@ -270,7 +256,7 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
         for (int j = 0; j < 3; j++) {
             const cJSON *it = cJSON_GetObjectItemCaseSensitive(key, tcb_members[j]);
             if (!it) continue;
-            snprintf(path, sizeof path, "%s.%s", kp, tcb_members[j]);
+            mareyi_json_path_key(path, sizeof path, kp, tcb_members[j]);
             if ((r = get_float(ld, it, path, &kt[j]))) return r;
         }
         memcpy(tcb + (size_t)k * 3, kt, sizeof kt);
@@ -282,22 +268,22 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     /* Pass 2: explicit tangents override the automatic ones key by key. */
     for (uint32_t k = 0; k < n; k++) {
         const cJSON *key = cJSON_GetArrayItem(keys, (int)k);
-        char kp[96];
-        snprintf(kp, sizeof kp, "%s.keys[%u]", base, k);
+        char kp[MAREY_ERROR_PATH_MAX];
+        mareyi_json_path_index(mareyi_json_path_key(kp, sizeof kp, base, "keys"), sizeof kp, kp, k);
         const cJSON *both_t = cJSON_GetObjectItemCaseSensitive(key, "tangent");
         const cJSON *in = cJSON_GetObjectItemCaseSensitive(key, "in");
         const cJSON *outt = cJSON_GetObjectItemCaseSensitive(key, "out");
         if (both_t) {
-            snprintf(path, sizeof path, "%s.tangent", kp);
+            mareyi_json_path_key(path, sizeof path, kp, "tangent");
             if ((r = get_vector(ld, both_t, path, dim, tin + (size_t)k * dim))) return r;
             memcpy(tout + (size_t)k * dim, tin + (size_t)k * dim, dim * sizeof(float));
         }
         if (in) {
-            snprintf(path, sizeof path, "%s.in", kp);
+            mareyi_json_path_key(path, sizeof path, kp, "in");
             if ((r = get_vector(ld, in, path, dim, tin + (size_t)k * dim))) return r;
         }
         if (outt) {
-            snprintf(path, sizeof path, "%s.out", kp);
+            mareyi_json_path_key(path, sizeof path, kp, "out");
             if ((r = get_vector(ld, outt, path, dim, tout + (size_t)k * dim))) return r;
         }
     }
@@ -316,15 +302,16 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
             const cJSON *key = cJSON_GetArrayItem(keys, (int)k);
             const cJSON *h = cJSON_GetObjectItemCaseSensitive(key, "handles");
             if (!h) continue;
-            char kp[96];
-            snprintf(kp, sizeof kp, "%s.keys[%u].handles", base, k);
+            char kp[MAREY_ERROR_PATH_MAX];
+            mareyi_json_path_index(mareyi_json_path_key(kp, sizeof kp, base, "keys"), sizeof kp, kp, k);
+            mareyi_json_path_key(kp, sizeof kp, kp, "handles");
             if (!cJSON_IsObject(h))
                 return fail_at(ld, MAREY_ERROR_INVALID_DATA, kp, "expected {\"in\": ..., \"out\": ...}");
             static const char *const slots[2] = {"in", "out"};
             for (int s = 0; s < 2; s++) {
                 const cJSON *hs = cJSON_GetObjectItemCaseSensitive(h, slots[s]);
                 if (!hs) continue;
-                snprintf(path, sizeof path, "%s.%s", kp, slots[s]);
+                mareyi_json_path_key(path, sizeof path, kp, slots[s]);
                 if ((r = get_handle(ld, hs, path, dim, handles + (size_t)k * dim * 4, s))) return r;
             }
         }
@@ -350,22 +337,6 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     return MAREY_OK;
 }
 
-/* 1-based line and column of byte `offset`. */
-static void line_column(const char *s, size_t offset, uint32_t *line, uint32_t *column)
-{
-    uint32_t l = 1, c = 1;
-    for (size_t i = 0; i < offset && s[i]; i++) {
-        if (s[i] == '\n') {
-            l++;
-            c = 1;
-        } else {
-            c++;
-        }
-    }
-    *line = l;
-    *column = c;
-}
-
 marey_result marey_curve_set_parse(const char *json, size_t size, const char *filename,
                                    const marey_allocator *allocator, marey_curve_set *out,
                                    marey_error *error)
@@ -373,21 +344,11 @@ marey_result marey_curve_set_parse(const char *json, size_t size, const char *fi
     if (!out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out is NULL");
     memset(out, 0, sizeof *out);
     if (!json) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "json is NULL");
-    loader ld = {NULL, error, filename};
-    const char *end = NULL;
-    cJSON *root = cJSON_ParseWithLengthOpts(json, size, &end, 0);
-    if (!root) {
-        size_t off = end && end >= json ? (size_t)(end - json) : 0;
-        marey_result r = mareyi_fail(error, MAREY_ERROR_PARSE, "invalid JSON");
-        if (error) {
-            uint32_t line, col;
-            line_column(json, off < size ? off : size, &line, &col);
-            mareyi_error_where(error, filename ? filename : "", "", line, col);
-            error->byte_offset = off;
-        }
-        return r;
-    }
-    marey_result r = MAREY_OK;
+    loader ld = {NULL, {filename, error}};
+    mareyi_json_options jo = {.file = filename};
+    cJSON *root = NULL;
+    marey_result r = mareyi_json_parse(json, size, &jo, &root, error);
+    if (r) return r;
     marey_curve_set set;
     memset(&set, 0, sizeof set);
     marey_arena_init(&set.arena, allocator, 0);
@@ -427,37 +388,11 @@ marey_result marey_curve_set_load(const char *path, const marey_allocator *alloc
 {
     if (out) memset(out, 0, sizeof *out);
     if (!path || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "NULL argument");
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        marey_result r = mareyi_fail(error, MAREY_ERROR_IO, "cannot open: %s", strerror(errno));
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return r;
-    }
-    char *data = NULL;
-    size_t size = 0, cap = 0;
-    marey_result r = MAREY_OK;
-    for (;;) {
-        if (size + 65536 > cap) {
-            size_t ncap = cap ? cap * 2 : 65536;
-            char *p = marey_realloc(allocator, data, cap, ncap);
-            if (!p) {
-                r = mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory reading the file");
-                break;
-            }
-            data = p;
-            cap = ncap;
-        }
-        size_t got = fread(data + size, 1, cap - size, f);
-        size += got;
-        if (got == 0) {
-            if (ferror(f)) r = mareyi_fail(error, MAREY_ERROR_IO, "read error");
-            break;
-        }
-    }
-    fclose(f);
-    if (r == MAREY_OK) r = marey_curve_set_parse(data, size, path, allocator, out, error);
-    else mareyi_error_where(error, path, NULL, 0, 0);
-    marey_free(allocator, data, cap);
+    marey_buffer data;
+    marey_result r = mareyi_file_read(path, allocator, 0, &data, error);
+    if (r) return r;
+    r = marey_curve_set_parse((const char *)data.data, data.size, path, allocator, out, error);
+    marey_buffer_free(&data);
     return r;
 }
 

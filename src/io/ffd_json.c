@@ -1,104 +1,54 @@
 /* The lattice file format (JSON, see deform.h): load with errors that name the JSON path,
  * and save with round-trip float precision. */
 #include "deform_internal.h"
-#include "internal.h"
+#include "services.h"
 
-#include <cjson/cJSON.h>
-
-#include <errno.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-typedef struct jctx {
-    marey_error *error;
-    const char *file;
-} jctx;
-
-static marey_result jfail(jctx *c, marey_result r, const char *path, const char *fmt, const char *detail)
+static marey_result jfail(const mareyi_json_ctx *c, marey_result r, const char *path,
+                          const char *fmt, const char *detail)
 {
-    if (c->error) {
-        mareyi_fail(c->error, r, fmt, detail ? detail : "");
-        mareyi_error_where(c->error, c->file, path, 0, 0);
-    }
-    return r;
+    return mareyi_json_fail(c, r, path, fmt, detail ? detail : "");
 }
 
-static marey_result get_vec3(jctx *c, const cJSON *a, const char *path, marey_vec3 *out)
+static marey_result get_vec3(const mareyi_json_ctx *c, const cJSON *a, const char *path,
+                             marey_vec3 *out)
 {
-    if (!cJSON_IsArray(a) || cJSON_GetArraySize(a) != 3)
-        return jfail(c, MAREY_ERROR_INVALID_DATA, path, "expected an array of 3 numbers%s", NULL);
     float v[3];
-    for (int i = 0; i < 3; i++) {
-        const cJSON *e = cJSON_GetArrayItem(a, i);
-        if (!cJSON_IsNumber(e) || !isfinite(e->valuedouble) || fabs(e->valuedouble) > 3.0e38) {
-            char p[MAREY_ERROR_PATH_MAX];
-            snprintf(p, sizeof p, "%s[%d]", path, i);
-            return jfail(c, MAREY_ERROR_INVALID_DATA, p, "expected a finite number%s", NULL);
-        }
-        v[i] = (float)e->valuedouble;
-    }
+    marey_result r = mareyi_json_floats(c, a, NULL, path, true, v, 3);
+    if (r) return r;
     *out = marey_vec3_make(v[0], v[1], v[2]);
     return MAREY_OK;
 }
 
-static marey_result get_uint3(jctx *c, const cJSON *a, const char *path, uint32_t lo, uint32_t hi, uint32_t out[3])
+static marey_result get_uint3(const mareyi_json_ctx *c, const cJSON *a, const char *path,
+                              uint32_t lo, uint32_t hi, uint32_t out[3])
 {
     if (!cJSON_IsArray(a) || cJSON_GetArraySize(a) != 3)
         return jfail(c, MAREY_ERROR_INVALID_DATA, path, "expected an array of 3 integers%s", NULL);
     for (int i = 0; i < 3; i++) {
-        const cJSON *e = cJSON_GetArrayItem(a, i);
         char p[MAREY_ERROR_PATH_MAX];
-        snprintf(p, sizeof p, "%s[%d]", path, i);
-        if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble) || e->valuedouble < lo ||
-            e->valuedouble > hi) {
-            if (c->error) {
-                mareyi_fail(c->error, MAREY_ERROR_INVALID_DATA, "expected an integer in %u..%u", lo, hi);
-                mareyi_error_where(c->error, c->file, p, 0, 0);
-            }
-            return MAREY_ERROR_INVALID_DATA;
-        }
-        out[i] = (uint32_t)e->valuedouble;
+        int64_t v = 0;
+        mareyi_json_path_index(p, sizeof p, path, (size_t)i);
+        marey_result r = mareyi_json_int(c, cJSON_GetArrayItem(a, i), NULL, p, true, lo, hi, &v);
+        if (r) return r;
+        out[i] = (uint32_t)v;
     }
     return MAREY_OK;
-}
-
-/* 1-based line and column of byte `off` in text. */
-static void line_col(const char *text, size_t off, uint32_t *line, uint32_t *col)
-{
-    uint32_t l = 1, cc = 1;
-    for (size_t i = 0; i < off; i++) {
-        if (text[i] == '\n') {
-            l++;
-            cc = 1;
-        } else {
-            cc++;
-        }
-    }
-    *line = l;
-    *col = cc;
 }
 
 marey_result marey_lattice_load_json(const char *text, size_t size, const char *file_name,
                                      marey_arena *arena, marey_lattice *out, marey_error *error)
 {
-    jctx c = {error, file_name};
+    mareyi_json_ctx c = {file_name, error};
     if (!text || !arena || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "text, arena or out is NULL");
-    const char *end = NULL;
-    cJSON *root = cJSON_ParseWithLengthOpts(text, size, &end, 0);
-    if (!root) {
-        size_t off = end && end >= text && end <= text + size ? (size_t)(end - text) : 0;
-        if (error) {
-            mareyi_fail(error, MAREY_ERROR_PARSE, "JSON syntax error");
-            uint32_t l, col;
-            line_col(text, off, &l, &col);
-            mareyi_error_where(error, file_name, NULL, l, col);
-            error->byte_offset = off;
-        }
-        return MAREY_ERROR_PARSE;
-    }
-    marey_result r = MAREY_OK;
+    /* cJSON's nodes count against what the arena may still take (see services.h). */
+    mareyi_json_options jo = {.file = file_name};
+    if (arena->limit) jo.memory_limit = arena->used < arena->limit ? arena->limit - arena->used : 1;
+    cJSON *root = NULL;
+    marey_result r = mareyi_json_parse(text, size, &jo, &root, error);
+    if (r) return r;
     marey_lattice lat;
     memset(&lat, 0, sizeof lat);
     const cJSON *f;
@@ -149,8 +99,8 @@ marey_result marey_lattice_load_json(const char *text, size_t size, const char *
         goto done;
     }
     for (int a = 0; a < 3; a++) {
-        char p[32];
-        snprintf(p, sizeof p, "axes[%d]", a);
+        char p[MAREY_ERROR_PATH_MAX];
+        mareyi_json_path_index(p, sizeof p, "axes", (size_t)a);
         if ((r = get_vec3(&c, cJSON_GetArrayItem(f, a), p, &lat.axes[a])) != MAREY_OK) goto done;
     }
     f = cJSON_GetObjectItemCaseSensitive(root, "divisions");
@@ -179,8 +129,8 @@ marey_result marey_lattice_load_json(const char *text, size_t size, const char *
         const cJSON *e;
         cJSON_ArrayForEach(e, f)
         {
-            char p[48];
-            snprintf(p, sizeof p, "points[%zu]", i);
+            char p[MAREY_ERROR_PATH_MAX];
+            mareyi_json_path_index(p, sizeof p, "points", i);
             if ((r = get_vec3(&c, e, p, &lat.control[i])) != MAREY_OK) goto done;
             i++;
         }
@@ -194,7 +144,7 @@ marey_result marey_lattice_load_json(const char *text, size_t size, const char *
                 where = axis_paths[a];
                 break;
             }
-        if (error) mareyi_error_where(error, file_name, where, 0, 0);
+        mareyi_error_where(error, file_name ? file_name : "", where, 0, 0);
         goto done;
     }
     *out = lat;
@@ -206,40 +156,14 @@ done:
 marey_result marey_lattice_load_file(const char *path, marey_arena *arena, marey_lattice *out, marey_error *error)
 {
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");
-    FILE *fp = fopen(path, "rb");
-    if (!fp) {
-        mareyi_fail(error, MAREY_ERROR_IO, "cannot open: %s", strerror(errno));
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return MAREY_ERROR_IO;
-    }
-    char *buf = NULL;
-    size_t len = 0, cap = 0;
-    for (;;) {
-        if (len == cap) {
-            size_t ncap = cap ? 2 * cap : 65536;
-            char *nb = realloc(buf, ncap);
-            if (!nb) {
-                free(buf);
-                fclose(fp);
-                return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory reading %s", path);
-            }
-            buf = nb;
-            cap = ncap;
-        }
-        size_t got = fread(buf + len, 1, cap - len, fp);
-        len += got;
-        if (got == 0) break;
-    }
-    int bad = ferror(fp);
-    fclose(fp);
-    if (bad) {
-        free(buf);
-        mareyi_fail(error, MAREY_ERROR_IO, "read error");
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return MAREY_ERROR_IO;
-    }
-    marey_result r = marey_lattice_load_json(buf, len, path, arena, out, error);
-    free(buf);
+    if (!arena) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "arena is NULL");
+    /* The text is read with the arena's allocator and bounded by what it may still take. */
+    size_t limit = arena->limit ? (arena->used < arena->limit ? arena->limit - arena->used : 1) : 0;
+    marey_buffer text;
+    marey_result r = mareyi_file_read(path, &arena->allocator, limit, &text, error);
+    if (r) return r;
+    r = marey_lattice_load_json((const char *)text.data, text.size, path, arena, out, error);
+    marey_buffer_free(&text);
     return r;
 }
 
@@ -291,29 +215,29 @@ size_t marey_lattice_write_json(const marey_lattice *lat, char *buf, size_t size
     return w.len;
 }
 
-marey_result marey_lattice_save_file(const marey_lattice *lat, const char *path, marey_error *error)
+marey_result marey_lattice_save_file(const marey_lattice *lat, const char *path,
+                                     const marey_lattice_write_options *options,
+                                     marey_error *error)
 {
     marey_result r = marey_lattice_validate(lat, error);
     if (r != MAREY_OK) return r;
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");
+    marey_lattice_write_options o = {0};
+    if (options) o = *options;
+    if (o.warning_count) *o.warning_count = 0;
+    /* The text is built in memory first (one allocation of the exact size), then written
+     * atomically: a failure leaves no file, not a truncated one. */
     size_t len = marey_lattice_write_json(lat, NULL, 0);
-    char *buf = malloc(len + 1);
-    if (!buf) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-    marey_lattice_write_json(lat, buf, len + 1);
-    FILE *fp = fopen(path, "wb");
-    if (!fp) {
-        free(buf);
-        mareyi_fail(error, MAREY_ERROR_IO, "cannot create: %s", strerror(errno));
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return MAREY_ERROR_IO;
+    mareyi_strbuf b;
+    mareyi_strbuf_init(&b, &o.allocator);
+    if (!mareyi_strbuf_reserve(&b, len)) {
+        mareyi_strbuf_free(&b);
+        mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory for %zu bytes of text", len + 1);
+        mareyi_error_where(error, path, "", 0, 0);
+        return MAREY_ERROR_OUT_OF_MEMORY;
     }
-    size_t wrote = fwrite(buf, 1, len, fp);
-    int bad = fclose(fp) != 0 || wrote != len;
-    free(buf);
-    if (bad) {
-        mareyi_fail(error, MAREY_ERROR_IO, "write error");
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return MAREY_ERROR_IO;
-    }
-    return MAREY_OK;
+    b.size = marey_lattice_write_json(lat, b.data, b.capacity);
+    r = mareyi_file_write_atomic(path, &o.allocator, b.data, b.size, error);
+    mareyi_strbuf_free(&b);
+    return r;
 }

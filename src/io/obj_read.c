@@ -5,9 +5,8 @@
  * anything large is parsed, and positive indices, which may point forward, can be checked
  * at once); the second parses. Triangulation and the vertex layout come last, when every
  * position is known. */
-#include "gltf_load_internal.h"
-#include "internal.h"
 #include "marey/obj.h"
+#include "services.h"
 
 #include <errno.h>
 #include <float.h>
@@ -29,6 +28,7 @@ typedef struct obj_lines {
     size_t cap;
     size_t limit;
     const marey_allocator *al;
+    bool oom; /* the allocator failed (rather than the limit refusing a longer line) */
 } obj_lines;
 
 static bool lines_reserve(obj_lines *r, size_t need)
@@ -38,7 +38,10 @@ static bool lines_reserve(obj_lines *r, size_t need)
     size_t cap = r->cap ? r->cap : 256;
     while (cap < need) cap = cap > r->limit / 2 ? r->limit : cap * 2;
     char *b = (char *)marey_realloc(r->al, r->buf, r->cap, cap);
-    if (!b) return false;
+    if (!b) {
+        r->oom = true;
+        return false;
+    }
     r->buf = b;
     r->cap = cap;
     return true;
@@ -111,6 +114,7 @@ typedef struct obj_parser {
     uint32_t *face_start;   /* nf + 1 */
     char *object_name;
     bool warned_w, warned_lines;
+    bool warn_failed; /* a warning could not be stored: fail with OUT_OF_MEMORY */
     /* unknown statements already reported (first few distinct keywords) */
     char unknown[16][16];
     int unknown_count;
@@ -127,20 +131,33 @@ static marey_result failf(obj_parser *p, marey_result code, const char *fmt, ...
     return code;
 }
 
-static void warnf(obj_parser *p, const char *fmt, ...) MAREYI_PRINTF(2, 3);
-static void warnf(obj_parser *p, const char *fmt, ...)
+/* A warning at the current line. A warning that cannot be kept (out of memory) makes
+ * the load fail: the caller is never left without a warning it should have had. */
+static bool warnf(obj_parser *p, const char *fmt, ...) MAREYI_PRINTF(2, 3);
+static bool warnf(obj_parser *p, const char *fmt, ...)
 {
     char msg[400];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    marey_asset_warn(p->asset, "%s:%u: %s", p->name, (unsigned)p->line, msg);
+    if (marey_asset_warn_at(p->asset, MAREY_WARNING_IGNORED, NULL, p->line, "%s", msg)) return true;
+    p->warn_failed = true;
+    return false;
+}
+
+/* An arena allocation failed: the memory limit, or the allocator. */
+static marey_result arena_fail(obj_parser *p, const marey_arena *ar)
+{
+    marey_result r = mareyi_arena_failure(ar);
+    return failf(p, r, r == MAREY_ERROR_LIMIT ? "over the memory limit (%zu bytes)" : "out of memory",
+                 ar->limit);
 }
 
 static marey_result lines_fail(obj_parser *p, int code)
 {
     if (code == -2) return failf(p, MAREY_ERROR_PARSE, "NUL byte in the text (not an OBJ file?)");
+    if (p->lines.oom) return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     return failf(p, MAREY_ERROR_LIMIT, "line longer than the memory limit allows (%zu bytes)",
                  p->lines.limit);
 }
@@ -471,12 +488,15 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     size_t with_t = 0, with_n = 0;
     for (size_t i = 0; i < nc; i++) with_t += p->ct[i] != NONE, with_n += p->cn[i] != NONE;
     bool tex = nc && with_t == nc, nrm = nc && with_n == nc;
-    if (with_t && !tex)
-        marey_asset_warn(A, "%s: texture coordinates on only %zu of %zu face corners: dropped",
-                         p->name, with_t, nc);
-    if (with_n && !nrm)
-        marey_asset_warn(A, "%s: normals on only %zu of %zu face corners: dropped", p->name,
-                         with_n, nc);
+    if (with_t && !tex &&
+        !marey_asset_warn_at(A, MAREY_WARNING_IGNORED, NULL, 0,
+                             "texture coordinates on only %zu of %zu face corners: dropped", with_t,
+                             nc))
+        return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    if (with_n && !nrm &&
+        !marey_asset_warn_at(A, MAREY_WARNING_IGNORED, NULL, 0,
+                             "normals on only %zu of %zu face corners: dropped", with_n, nc))
+        return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     for (size_t i = 0; i < nc; i++) {
         if (!tex) p->ct[i] = NONE;
         if (!nrm) p->cn[i] = NONE;
@@ -488,7 +508,7 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     uint32_t *vert = (uint32_t *)marey_arena_array(sc, nc ? nc : 1, sizeof *vert);
     uint32_t *first_t = (uint32_t *)marey_arena_array(sc, nv ? nv : 1, sizeof *first_t);
     uint32_t *first_n = (uint32_t *)marey_arena_array(sc, nv ? nv : 1, sizeof *first_n);
-    if (!vert || !first_t || !first_n) return failf(p, MAREY_ERROR_LIMIT, "out of memory (or over the memory limit)");
+    if (!vert || !first_t || !first_n) return arena_fail(p, sc);
     for (size_t i = 0; i < nv; i++) first_t[i] = first_n[i] = NONE;
     size_t extra = 0;
     uint32_t *ex_v = NULL, *ex_t = NULL, *ex_n = NULL;
@@ -501,10 +521,9 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
         ex_v = (uint32_t *)marey_arena_array(sc, nc, sizeof *ex_v);
         ex_t = (uint32_t *)marey_arena_array(sc, nc, sizeof *ex_t);
         ex_n = (uint32_t *)marey_arena_array(sc, nc, sizeof *ex_n);
-        if (!table || !ex_v || !ex_t || !ex_n)
-            return failf(p, MAREY_ERROR_LIMIT, "out of memory (or over the memory limit)");
+        if (!table || !ex_v || !ex_t || !ex_n) return arena_fail(p, sc);
         bool *used = (bool *)marey_arena_array(sc, nv, sizeof *used);
-        if (!used) return failf(p, MAREY_ERROR_LIMIT, "out of memory (or over the memory limit)");
+        if (!used) return arena_fail(p, sc);
         for (size_t i = 0; i < nc; i++) {
             uint32_t v = p->cv[i], t = p->ct[i], n = p->cn[i];
             if (!used[v]) {
@@ -575,7 +594,7 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     uint32_t *local = (uint32_t *)marey_arena_array(sc, 3 * (maxn - 2), sizeof *local);
     if (!mesh || !prim || !P || (tex && !T) || (nrm && !N) || !pidx || (tri && !idx) || !ts.x ||
         !ts.y || !ts.prev || !ts.next || !ts.reflex || !local)
-        return failf(p, MAREY_ERROR_LIMIT, "out of memory (or over the memory limit)");
+        return arena_fail(p, ar->limit_hit ? ar : sc);
     for (uint32_t i = 0; i < V; i++) {
         uint32_t v = i < nv ? i : ex_v[i - nv];
         uint32_t t = i < nv ? (direct ? (i < p->nvt ? i : NONE) : first_t[i]) : ex_t[i - nv];
@@ -655,7 +674,10 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
                            limit);
     }
     marey_asset *A = marey_asset_create(options);
-    if (!A) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    if (!A) {
+        mareyi_error_where(error, name, NULL, 0, 0);
+        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
     A->format = MAREY_FORMAT_OBJ;
     obj_parser p;
     memset(&p, 0, sizeof p);
@@ -681,11 +703,12 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
         p.cn = (uint32_t *)marey_arena_array(sc, p.ncorner ? p.ncorner : 1, sizeof(uint32_t));
         p.face_start = (uint32_t *)marey_arena_array(sc, p.nf + 1, sizeof(uint32_t));
         if (!p.v || !p.vt || !p.vn || !p.cv || !p.ct || !p.cn || !p.face_start)
-            r = failf(&p, MAREY_ERROR_LIMIT,
-                      "%zu vertices and %zu face corners do not fit the memory limit (%zu bytes)",
+            r = failf(&p, mareyi_arena_failure(sc),
+                      "%zu vertices and %zu face corners do not fit in memory (limit %zu bytes)",
                       p.nv, p.ncorner, limit);
     }
     if (!r) r = parse_pass(&p);
+    if (!r && p.warn_failed) r = failf(&p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory keeping a warning");
     if (!r) {
         A->nodes = (marey_node *)marey_arena_alloc(&A->arena, sizeof *A->nodes);
         if (!A->nodes) {
@@ -730,12 +753,10 @@ marey_result marey_obj_load_file(const char *path, const marey_load_options *opt
                            "marey_obj_load_file: NULL path or out_asset");
     *out_asset = NULL;
     size_t limit = options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT;
-    const marey_allocator *al = options ? &options->allocator : NULL;
-    void *data = NULL;
-    size_t size = 0;
-    marey_result r = mareyi_read_file(path, al, limit, &data, &size, error);
+    marey_buffer text;
+    marey_result r = mareyi_file_read(path, options ? &options->allocator : NULL, limit, &text, error);
     if (r) return r;
-    r = marey_obj_load_memory(data, size, path, options, out_asset, info, error);
-    marey_free(al, data, size + 1);
+    r = marey_obj_load_memory(text.data, text.size, path, options, out_asset, info, error);
+    marey_buffer_free(&text);
     return r;
 }

@@ -1,70 +1,15 @@
 /* Wavefront OBJ writer: see marey/obj.h. */
-#include "internal.h"
 #include "marey/obj.h"
+#include "services.h"
 
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-typedef struct obj_buf {
-    char *p;
-    size_t n, cap;
-    bool failed;
-} obj_buf;
+/* Text goes into a strbuf (sticky failure: checked once at the end). */
+typedef mareyi_strbuf obj_buf;
 
-static void put(obj_buf *b, const char *s, size_t n)
-{
-    if (b->failed) return;
-    if (b->n + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 1 << 16;
-        while (cap < b->n + n + 1) {
-            if (cap > SIZE_MAX / 2) {
-                b->failed = true;
-                return;
-            }
-            cap *= 2;
-        }
-        char *q = (char *)realloc(b->p, cap);
-        if (!q) {
-            b->failed = true;
-            return;
-        }
-        b->p = q;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->n, s, n);
-    b->n += n;
-    b->p[b->n] = '\0';
-}
+static void put(obj_buf *b, const char *s, size_t n) { mareyi_strbuf_append(b, s, n); }
 
-static void putf(obj_buf *b, const char *fmt, ...) MAREYI_PRINTF(2, 3);
-static void putf(obj_buf *b, const char *fmt, ...)
-{
-    char tmp[256];
-    va_list ap;
-    va_start(ap, fmt);
-    int w = vsnprintf(tmp, sizeof tmp, fmt, ap);
-    va_end(ap);
-    if (w < 0) {
-        b->failed = true;
-        return;
-    }
-    if ((size_t)w < sizeof tmp) {
-        put(b, tmp, (size_t)w);
-        return;
-    }
-    char *big = (char *)malloc((size_t)w + 1);
-    if (!big) {
-        b->failed = true;
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(big, (size_t)w + 1, fmt, ap);
-    va_end(ap);
-    put(b, big, (size_t)w);
-    free(big);
-}
+#define putf mareyi_strbuf_printf
 
 /* A name fit for an `o` / `g` line: no line breaks, no leading/trailing blanks. */
 static void put_name(obj_buf *b, const char *s, const char *fallback, uint32_t n)
@@ -108,23 +53,28 @@ static void tri_at(const marey_primitive *p, size_t t, uint32_t out[3])
 }
 
 marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_write_options *options,
-                                    char **out_text, size_t *out_size, marey_error *error)
+                                    marey_buffer *out, marey_error *error)
 {
-    if (!asset || !out_text)
+    if (out) memset(out, 0, sizeof *out);
+    if (!asset || !out)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
-                           "marey_obj_write_memory: NULL asset or out_text");
-    *out_text = NULL;
-    if (out_size) *out_size = 0;
-    int prec = options && options->precision > 0 ? options->precision : 9;
+                           "marey_obj_write_memory: NULL asset or out");
+    marey_obj_write_options opt = {0};
+    if (options) opt = *options;
+    if (opt.warning_count) *opt.warning_count = 0;
+    mareyi_warn_sink warn = {opt.warning, opt.warning_user, 0};
+    int prec = opt.precision > 0 ? opt.precision : 9;
     if (prec > 17) prec = 17;
-    const uint32_t *pidx = options ? options->position_index : NULL;
-    uint32_t pcount = options ? options->position_count : 0;
-    uint32_t prims = 0;
+    const uint32_t *pidx = opt.position_index;
+    uint32_t pcount = opt.position_count;
+    uint32_t prims = 0, point_prims = 0, morphed = 0;
     for (uint32_t m = 0; m < asset->mesh_count; m++) {
         const marey_mesh *me = &asset->meshes[m];
         for (uint32_t k = 0; k < me->primitive_count; k++) {
             const marey_primitive *p = &me->primitives[k];
             prims++;
+            if (p->mode == MAREY_PRIMITIVE_POINTS) point_prims++;
+            if (p->target_count) morphed++;
             if (p->mode != MAREY_PRIMITIVE_TRIANGLES && p->mode != MAREY_PRIMITIVE_TRIANGLE_STRIP &&
                 p->mode != MAREY_PRIMITIVE_TRIANGLE_FAN && p->mode != MAREY_PRIMITIVE_POINTS)
                 return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
@@ -152,7 +102,21 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
                            "position_index needs an asset with exactly one primitive (it has %u)",
                            prims);
 
-    obj_buf b = {NULL, 0, 0, false};
+    /* What OBJ cannot hold, said once each. */
+    if (point_prims)
+        mareyi_warn(&warn, MAREY_WARNING_UNSUPPORTED, NULL, 0,
+                    "%u point primitives are written as vertices without faces", point_prims);
+    if (morphed)
+        mareyi_warn(&warn, MAREY_WARNING_UNSUPPORTED, NULL, 0,
+                    "the morph targets of %u primitives are not written", morphed);
+    if (asset->skin_count || asset->clip_count)
+        mareyi_warn(&warn, MAREY_WARNING_UNSUPPORTED, NULL, 0,
+                    "%u skins and %u clips are not written (OBJ holds static meshes)",
+                    asset->skin_count, asset->clip_count);
+
+    const marey_allocator *al = &opt.allocator;
+    obj_buf b;
+    mareyi_strbuf_init(&b, al);
     putf(&b, "# written by marey %s\n", marey_version_string());
     uint64_t base_v = 1, base_t = 1, base_n = 1;
     for (uint32_t m = 0; m < asset->mesh_count; m++) {
@@ -172,7 +136,7 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
             /* With a position_index: line v holds the first vertex that maps to it. */
             uint32_t *first = NULL;
             if (pidx) {
-                first = (uint32_t *)malloc(((size_t)pcount + 1) * sizeof *first);
+                first = (uint32_t *)marey_alloc(al, ((size_t)pcount + 1) * sizeof *first);
                 if (!first) {
                     b.failed = true;
                     break;
@@ -189,7 +153,7 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
                 const float *x = p->positions + 3 * (size_t)i;
                 putf(&b, "v %.*g %.*g %.*g\n", prec, x[0], prec, x[1], prec, x[2]);
             }
-            free(first);
+            marey_free(al, first, first ? ((size_t)pcount + 1) * sizeof *first : 0);
             if (p->texcoords)
                 for (uint32_t v = 0; v < nv && !b.failed; v++)
                     putf(&b, "vt %.*g %.*g\n", prec, p->texcoords[2 * (size_t)v], prec,
@@ -218,12 +182,9 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
             if (p->normals) base_n += nv;
         }
     }
-    if (b.failed || !b.p) {
-        free(b.p);
+    if (!mareyi_strbuf_take(&b, out))
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory writing OBJ text");
-    }
-    *out_text = b.p;
-    if (out_size) *out_size = b.n;
+    if (opt.warning_count) *opt.warning_count = warn.count;
     return MAREY_OK;
 }
 
@@ -232,14 +193,14 @@ marey_result marey_obj_write_file(const marey_asset *asset, const char *path,
 {
     if (!path)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "marey_obj_write_file: NULL path");
-    char *text = NULL;
-    size_t size = 0;
-    marey_result r = marey_obj_write_memory(asset, options, &text, &size, error);
+    marey_buffer text;
+    marey_result r = marey_obj_write_memory(asset, options, &text, error);
     if (r) {
         mareyi_error_where(error, path, NULL, 0, 0);
         return r;
     }
-    r = mareyi_write_file_atomic(path, text, size, error);
-    free(text);
+    r = mareyi_file_write_atomic(path, options ? &options->allocator : NULL, text.data, text.size,
+                                 error);
+    marey_buffer_free(&text);
     return r;
 }

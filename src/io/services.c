@@ -342,7 +342,8 @@ marey_result mareyi_json_parse(const char *text, size_t size, const mareyi_json_
     cJSON *root = cJSON_ParseWithLengthOpts(text, size, &end, 0);
     if (!root) {
         size_t at = end && end >= text && end <= text + size ? (size_t)(end - text) : 0;
-        return json_fail_at(error, MAREY_ERROR_PARSE, o.file, text, size, at, "invalid JSON");
+        return json_fail_at(error, MAREY_ERROR_PARSE, o.file, text, size, at,
+                            "invalid JSON (not valid JSON from this point on)");
     }
     *out_root = root;
     return MAREY_OK;
@@ -374,17 +375,24 @@ char *mareyi_json_path_index(char *buf, size_t size, const char *base, size_t in
     return buf;
 }
 
-marey_result mareyi_json_fail(const mareyi_json_ctx *c, marey_result result, const char *path,
-                              const char *fmt, ...)
+marey_result mareyi_json_vfail(const mareyi_json_ctx *c, marey_result result, const char *path,
+                               const char *fmt, va_list ap)
 {
     marey_error *e = c ? c->error : NULL;
     if (!e) return result;
-    va_list ap;
-    va_start(ap, fmt);
     mareyi_vfail(e, result, fmt, ap);
-    va_end(ap);
     mareyi_error_where(e, c->file ? c->file : "", path ? path : "", 0, 0);
     e->byte_offset = UINT64_MAX;
+    return result;
+}
+
+marey_result mareyi_json_fail(const mareyi_json_ctx *c, marey_result result, const char *path,
+                              const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    mareyi_json_vfail(c, result, path, fmt, ap);
+    va_end(ap);
     return result;
 }
 

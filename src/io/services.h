@@ -13,6 +13,7 @@
 #include "strbuf.h"
 
 #include <cjson/cJSON.h>
+#include <stdarg.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -94,7 +95,7 @@ typedef struct mareyi_json_options {
 
 /* Parses text[0..size) (it need not be NUL-terminated) into *out_root, released with
  * cJSON_Delete. Errors: MAREY_ERROR_PARSE with file, line, column and byte_offset of the
- * failure ("invalid JSON"); MAREY_ERROR_LIMIT for the size, depth and memory limits (the
+ * failure ("invalid JSON ..."); MAREY_ERROR_LIMIT for the size, depth and memory limits (the
  * depth error located at the bracket that went too deep); MAREY_ERROR_INVALID_ARGUMENT
  * for NULL text. options may be NULL. */
 MAREYI_API marey_result mareyi_json_parse(const char *text, size_t size,
@@ -122,6 +123,9 @@ typedef struct mareyi_json_ctx {
 MAREYI_API marey_result mareyi_json_fail(const mareyi_json_ctx *c, marey_result result,
                                          const char *path, const char *fmt, ...)
     MAREYI_PRINTF(4, 5);
+
+MAREYI_API marey_result mareyi_json_vfail(const mareyi_json_ctx *c, marey_result result,
+                                          const char *path, const char *fmt, va_list ap);
 
 /* The member (or obj itself when key is NULL); NULL when absent or JSON null. */
 MAREYI_API const cJSON *mareyi_json_get(const cJSON *obj, const char *key);

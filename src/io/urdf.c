@@ -1,12 +1,12 @@
 /* URDF loading with expat: links and joints into a marey_urdf, then IK problems, an
  * asset and poses from it. */
-#include "internal.h"
 #include "marey/urdf.h"
+#include "services.h"
 
 #include <expat.h>
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
+#include <stdlib.h> /* strtod */
 #include <string.h>
 
 #define DEFAULT_MEMORY_LIMIT ((size_t)256 << 20)
@@ -28,6 +28,56 @@ typedef struct parser_state {
     uint32_t link_cap, joint_cap;
     parse_joint *pj; /* joint_count entries while parsing */
 } parser_state;
+
+/* ---- expat's memory through marey's allocator ----------------------------------------
+ * expat takes a malloc/realloc/free triple (XML_ParserCreate_MM) with no user pointer,
+ * and its free gets no size. So every block carries a header with its size and the
+ * allocator it came from, and the allocator for new blocks is passed in a thread-local
+ * variable, set for exactly the span of one load on this thread: expat allocates only
+ * inside XML_ParserCreate_MM, XML_Parse and XML_ParserFree, all called below. A nested
+ * load (none today) would save and restore it. The 16-byte header keeps malloc's
+ * alignment. */
+typedef struct xml_block {
+    size_t size;
+    const marey_allocator *allocator;
+} xml_block;
+#define XML_HEADER ((sizeof(xml_block) + 15u) & ~(size_t)15u)
+
+static _Thread_local const marey_allocator *xml_allocator;
+
+static void *xml_malloc(size_t size)
+{
+    if (size > SIZE_MAX - XML_HEADER) return NULL;
+    unsigned char *p = (unsigned char *)marey_alloc(xml_allocator, XML_HEADER + size);
+    if (!p) return NULL;
+    xml_block h = {size, xml_allocator};
+    memcpy(p, &h, sizeof h);
+    return p + XML_HEADER;
+}
+
+static void xml_free(void *ptr)
+{
+    if (!ptr) return;
+    unsigned char *p = (unsigned char *)ptr - XML_HEADER;
+    xml_block h;
+    memcpy(&h, p, sizeof h);
+    marey_free(h.allocator, p, XML_HEADER + h.size);
+}
+
+static void *xml_realloc(void *ptr, size_t size)
+{
+    if (!ptr) return xml_malloc(size);
+    if (size > SIZE_MAX - XML_HEADER) return NULL;
+    unsigned char *p = (unsigned char *)ptr - XML_HEADER;
+    xml_block h;
+    memcpy(&h, p, sizeof h);
+    unsigned char *q = (unsigned char *)marey_realloc(h.allocator, p, XML_HEADER + h.size,
+                                                      XML_HEADER + size);
+    if (!q) return NULL;
+    h.size = size;
+    memcpy(q, &h, sizeof h);
+    return q + XML_HEADER;
+}
 
 static uint32_t cur_line(parser_state *s) { return (uint32_t)XML_GetCurrentLineNumber(s->xml); }
 
@@ -310,9 +360,15 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
     s.robot = robot;
     s.file = file;
     s.error = error;
-    s.xml = XML_ParserCreate(NULL);
+    /* The allocator lives in the robot's arena struct until the parser is freed. */
+    static const XML_Memory_Handling_Suite suite = {xml_malloc, xml_realloc, xml_free};
+    const marey_allocator *saved = xml_allocator;
+    xml_allocator = &robot->arena.allocator;
+    s.xml = XML_ParserCreate_MM(NULL, &suite, NULL);
     if (!s.xml) {
+        xml_allocator = saved;
         marey_urdf_free(robot);
+        mareyi_error_where(error, file, NULL, 0, 0);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory creating the XML parser");
     }
     XML_SetUserData(s.xml, &s);
@@ -330,15 +386,18 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
         p += chunk, left -= (size_t)chunk;
     } while (left > 0);
     if (!ok && s.result == MAREY_OK) {
-        s.result = MAREY_ERROR_PARSE;
-        mareyi_fail(error, MAREY_ERROR_PARSE, "malformed XML: %s",
-                    XML_ErrorString(XML_GetErrorCode(s.xml)));
+        enum XML_Error code = XML_GetErrorCode(s.xml);
+        s.result = code == XML_ERROR_NO_MEMORY ? MAREY_ERROR_OUT_OF_MEMORY : MAREY_ERROR_PARSE;
+        mareyi_fail(error, s.result, "%s: %s",
+                    code == XML_ERROR_NO_MEMORY ? "out of memory parsing XML" : "malformed XML",
+                    XML_ErrorString(code));
         mareyi_error_where(error, file, NULL, (uint32_t)XML_GetCurrentLineNumber(s.xml),
                            (uint32_t)XML_GetCurrentColumnNumber(s.xml) + 1);
     }
     if (s.result == MAREY_OK && !robot->name)
         fail_at(&s, 1, MAREY_ERROR_INVALID_DATA, "no <robot> element");
     XML_ParserFree(s.xml);
+    xml_allocator = saved;
     s.xml = NULL;
     if (s.result == MAREY_OK) resolve(&s);
     if (s.result != MAREY_OK) {
@@ -354,39 +413,12 @@ marey_result marey_urdf_load_file(const char *path, const marey_load_options *op
 {
     if (out) *out = NULL;
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        mareyi_fail(error, MAREY_ERROR_IO, "cannot open the file");
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return MAREY_ERROR_IO;
-    }
-    size_t cap = 1 << 16, size = 0;
-    char *buf = (char *)malloc(cap);
-    while (buf) {
-        if (size == cap) {
-            char *nb = (char *)realloc(buf, cap * 2);
-            if (!nb) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = nb, cap *= 2;
-        }
-        size_t got = fread(buf + size, 1, cap - size, f);
-        size += got;
-        if (got == 0) break;
-    }
-    bool read_error = ferror(f) != 0;
-    fclose(f);
-    if (!buf) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory reading %s", path);
-    if (read_error) {
-        free(buf);
-        mareyi_fail(error, MAREY_ERROR_IO, "read error");
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return MAREY_ERROR_IO;
-    }
-    marey_result r = marey_urdf_load_memory(buf, size, path, options, out, error);
-    free(buf);
+    size_t limit = options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT;
+    marey_buffer text;
+    marey_result r = mareyi_file_read(path, options ? &options->allocator : NULL, limit, &text, error);
+    if (r) return r;
+    r = marey_urdf_load_memory(text.data, text.size, path, options, out, error);
+    marey_buffer_free(&text);
     return r;
 }
 
@@ -538,6 +570,10 @@ marey_result marey_urdf_to_asset(const marey_urdf *r, const marey_load_options *
     for (uint32_t i = 0; i < n; i++) {
         marey_node *node = &a->nodes[i];
         node->name = marey_arena_strdup(&a->arena, r->links[i].name);
+        if (!node->name) {
+            marey_asset_free(a);
+            return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+        }
         node->mesh = node->skin = -1;
         node->in_scene = true;
         int32_t pj = r->links[i].parent_joint;

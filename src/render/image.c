@@ -1,8 +1,8 @@
 /* PNG (libpng), animated GIF (giflib, median-cut palettes) and MP4 (the ffmpeg program)
  * writers. Every output goes to a temporary file that is renamed into place when
  * complete. */
-#include "internal.h"
 #include "marey/image.h"
+#include "services.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -29,20 +29,64 @@ static marey_result io_fail(marey_error *error, const char *path, const char *wh
     return MAREY_ERROR_IO;
 }
 
-/* "<path>.tmp<pid>" in a buffer the caller frees. */
-static char *temp_path_for(const char *path)
-{
-    size_t n = strlen(path) + 32;
-    char *t = malloc(n);
-    if (t) snprintf(t, n, "%s.tmp%ld", path, (long)getpid());
-    return t;
-}
-
 /* ---- PNG -------------------------------------------------------------------------------- */
 
-static marey_result write_png_stream(FILE *f, const uint8_t *rgba, uint32_t w, uint32_t h)
+/* libpng's memory and messages. libpng gives its malloc a size but its free none, so
+ * every block carries its size in a 16-byte header (which keeps malloc's alignment). Its
+ * default error and warning handlers print to stderr: ours keep the error's text for
+ * the marey_error and pass warnings to the options' callback. */
+typedef struct png_ctx {
+    marey_allocator allocator;
+    mareyi_warn_sink *warn;
+    bool oom; /* an allocation failed: the error is MAREY_ERROR_OUT_OF_MEMORY */
+    char message[128];
+} png_ctx;
+
+#define PNG_HEADER ((size_t)16)
+
+static png_voidp png_mem_alloc(png_structp png, png_alloc_size_t size)
 {
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_ctx *c = (png_ctx *)png_get_mem_ptr(png);
+    unsigned char *p = size <= SIZE_MAX - PNG_HEADER
+                           ? (unsigned char *)marey_alloc(&c->allocator, PNG_HEADER + size)
+                           : NULL;
+    if (!p) {
+        c->oom = true;
+        return NULL;
+    }
+    size_t n = size;
+    memcpy(p, &n, sizeof n);
+    return p + PNG_HEADER;
+}
+
+static void png_mem_free(png_structp png, png_voidp ptr)
+{
+    if (!ptr) return;
+    png_ctx *c = (png_ctx *)png_get_mem_ptr(png);
+    unsigned char *p = (unsigned char *)ptr - PNG_HEADER;
+    size_t n;
+    memcpy(&n, p, sizeof n);
+    marey_free(&c->allocator, p, PNG_HEADER + n);
+}
+
+static void png_on_error(png_structp png, png_const_charp msg)
+{
+    png_ctx *c = (png_ctx *)png_get_error_ptr(png);
+    snprintf(c->message, sizeof c->message, "%s", msg ? msg : "libpng error");
+    png_longjmp(png, 1);
+}
+
+static void png_on_warning(png_structp png, png_const_charp msg)
+{
+    png_ctx *c = (png_ctx *)png_get_error_ptr(png);
+    mareyi_warn(c->warn, MAREY_WARNING_GENERAL, NULL, 0, "libpng: %s", msg ? msg : "");
+}
+
+static marey_result write_png_stream(FILE *f, const uint8_t *rgba, uint32_t w, uint32_t h,
+                                     png_ctx *c)
+{
+    png_structp png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, c, png_on_error,
+                                                png_on_warning, c, png_mem_alloc, png_mem_free);
     if (!png) return MAREY_ERROR_OUT_OF_MEMORY;
     png_infop info = png_create_info_struct(png);
     if (!info) {
@@ -51,7 +95,7 @@ static marey_result write_png_stream(FILE *f, const uint8_t *rgba, uint32_t w, u
     }
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        return MAREY_ERROR_IO;
+        return c->oom ? MAREY_ERROR_OUT_OF_MEMORY : MAREY_ERROR_IO;
     }
     png_init_io(png, f);
     png_set_IHDR(png, info, w, h, 8, PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE,
@@ -64,34 +108,54 @@ static marey_result write_png_stream(FILE *f, const uint8_t *rgba, uint32_t w, u
     return MAREY_OK;
 }
 
-marey_result marey_image_write_png(const char *path, const uint8_t *rgba, uint32_t width,
-                                   uint32_t height, marey_error *error)
+marey_result marey_image_write_png_with(const char *path, const uint8_t *rgba, uint32_t width,
+                                        uint32_t height, const marey_image_write_options *options,
+                                        marey_error *error)
 {
     if (!path || !rgba || !width || !height)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "PNG: empty image or no path");
-    char *tmp = temp_path_for(path);
-    if (!tmp) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-    FILE *f = fopen(tmp, "wb");
-    if (!f) {
-        free(tmp);
-        return io_fail(error, path, "cannot create the PNG file");
-    }
-    marey_result r = write_png_stream(f, rgba, width, height);
-    if (fclose(f) != 0 && r == MAREY_OK) r = MAREY_ERROR_IO;
-    if (r == MAREY_OK && rename(tmp, path) != 0) r = MAREY_ERROR_IO;
+    marey_image_write_options o = {0};
+    if (options) o = *options;
+    if (o.warning_count) *o.warning_count = 0;
+    mareyi_warn_sink warn = {o.warning, o.warning_user, 0};
+    png_ctx c;
+    memset(&c, 0, sizeof c);
+    c.allocator = o.allocator;
+    c.warn = &warn;
+    mareyi_atomic_file af;
+    marey_result r = mareyi_atomic_open(&af, path, &o.allocator, error);
+    if (r) return r;
+    r = write_png_stream(af.file, rgba, width, height, &c);
     if (r != MAREY_OK) {
-        remove(tmp);
-        free(tmp);
-        return io_fail(error, path, "cannot write the PNG file");
+        mareyi_atomic_abort(&af);
+        if (r == MAREY_ERROR_OUT_OF_MEMORY)
+            mareyi_fail(error, r, "out of memory writing the PNG file");
+        else
+            mareyi_fail(error, r, "cannot write the PNG file%s%s", c.message[0] ? ": " : "",
+                        c.message);
+        mareyi_error_where(error, path, "", 0, 0);
+        return r;
     }
-    free(tmp);
-    return MAREY_OK;
+    r = mareyi_atomic_commit(&af, error);
+    if (o.warning_count) *o.warning_count = warn.count;
+    return r;
 }
 
-marey_result marey_image_read_png(const char *path, uint8_t **out_rgba, uint32_t *width,
-                                  uint32_t *height, marey_error *error)
+marey_result marey_image_write_png(const char *path, const uint8_t *rgba, uint32_t width,
+                                   uint32_t height, marey_error *error)
 {
-    *out_rgba = NULL;
+    return marey_image_write_png_with(path, rgba, width, height, NULL, error);
+}
+
+marey_result marey_image_read_png(const char *path, const marey_allocator *allocator,
+                                  marey_buffer *out_rgba, uint32_t *width, uint32_t *height,
+                                  marey_error *error)
+{
+    if (out_rgba) memset(out_rgba, 0, sizeof *out_rgba);
+    if (!path || !out_rgba || !width || !height)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "PNG: no path or no output");
+    /* libpng's simplified reader allocates its own state with malloc (it takes no memory
+     * functions); the pixels come from `allocator`. */
     png_image image;
     memset(&image, 0, sizeof image);
     image.version = PNG_IMAGE_VERSION;
@@ -99,16 +163,20 @@ marey_result marey_image_read_png(const char *path, uint8_t **out_rgba, uint32_t
         return io_fail(error, path, image.message[0] ? image.message : "cannot read the PNG file");
     image.format = PNG_FORMAT_RGBA;
     size_t size = PNG_IMAGE_SIZE(image);
-    uint8_t *buf = malloc(size ? size : 1);
+    uint8_t *buf = (uint8_t *)marey_alloc(allocator, size ? size : 1);
     if (!buf) {
         png_image_free(&image);
+        mareyi_error_where(error, path, "", 0, 0);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory reading a PNG");
     }
     if (!png_image_finish_read(&image, NULL, buf, 0, NULL)) {
-        free(buf);
+        marey_free(allocator, buf, size ? size : 1);
         return io_fail(error, path, image.message[0] ? image.message : "cannot decode the PNG file");
     }
-    *out_rgba = buf;
+    out_rgba->data = buf;
+    out_rgba->size = size;
+    out_rgba->capacity = size ? size : 1;
+    if (allocator) out_rgba->allocator = *allocator;
     *width = image.width;
     *height = image.height;
     return MAREY_OK;
@@ -250,7 +318,11 @@ struct marey_video_writer {
     marey_video_format format;
     uint32_t width, height;
     float fps;
-    char *path, *tmp;
+    marey_allocator allocator; /* this struct, the path copy and the GIF buffers */
+    marey_image_write_options options;
+    char *path; /* the user's path (a %d pattern for PNG sequences) */
+    size_t path_size;
+    mareyi_atomic_file out; /* GIF and MP4: the temporary file renamed on close */
     uint32_t frames;
     /* GIF */
     GifFileType *gif;
@@ -295,12 +367,20 @@ marey_video_format marey_video_format_from_path(const char *path)
 static void writer_free(marey_video_writer *w)
 {
     if (!w) return;
-    free(w->path);
-    free(w->tmp);
-    free(w->hist);
-    free(w->bin_to_index);
-    free(w->indices);
-    free(w);
+    marey_allocator al = w->allocator;
+    mareyi_atomic_abort(&w->out); /* nothing left when already committed */
+    marey_free(&al, w->path, w->path_size);
+    marey_free(&al, w->hist, 32768 * sizeof *w->hist);
+    marey_free(&al, w->bin_to_index, 32768);
+    marey_free(&al, w->indices, (size_t)w->width * w->height);
+    marey_free(&al, w, sizeof *w);
+}
+
+/* giflib writes through this (EGifOpen), into the atomic temporary file. */
+static int gif_output(GifFileType *gif, const GifByteType *data, int size)
+{
+    FILE *f = (FILE *)gif->UserData;
+    return size > 0 ? (int)fwrite(data, 1, (size_t)size, f) : 0;
 }
 
 static marey_result open_ffmpeg(marey_video_writer *w, marey_error *error)
@@ -315,7 +395,7 @@ static marey_result open_ffmpeg(marey_video_writer *w, marey_error *error)
     char *argv[] = {"ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgba",
                     "-s", size, "-r", rate, "-i", "-", "-vf",
                     "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p",
-                    "-movflags", "+faststart", "-f", "mp4", w->tmp, NULL};
+                    "-movflags", "+faststart", "-f", "mp4", w->out.tmp_path, NULL};
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_adddup2(&fa, fds[0], 0);
@@ -335,9 +415,10 @@ static marey_result open_ffmpeg(marey_video_writer *w, marey_error *error)
     return MAREY_OK;
 }
 
-marey_result marey_video_open(const char *path, marey_video_format format, uint32_t width,
-                              uint32_t height, float fps, marey_video_writer **out,
-                              marey_error *error)
+marey_result marey_video_open_with(const char *path, marey_video_format format, uint32_t width,
+                                   uint32_t height, float fps,
+                                   const marey_image_write_options *options,
+                                   marey_video_writer **out, marey_error *error)
 {
     *out = NULL;
     if (!path || !width || !height || !(fps > 0))
@@ -353,33 +434,54 @@ marey_result marey_video_open(const char *path, marey_video_format format, uint3
         return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
                            "MP4 output needs the ffmpeg program, which is not installed "
                            "(apt-get install ffmpeg); write a .gif or .png instead");
-    marey_video_writer *w = calloc(1, sizeof *w);
+    marey_image_write_options o = {0};
+    if (options) o = *options;
+    marey_video_writer *w = (marey_video_writer *)marey_alloc(&o.allocator, sizeof *w);
     if (!w) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    memset(w, 0, sizeof *w);
+    w->allocator = o.allocator;
+    w->options = o;
     w->format = format;
     w->width = width;
     w->height = height;
     w->fps = fps;
     w->pipe_fd = -1;
-    w->path = strdup(path);
-    w->tmp = temp_path_for(path);
-    if (!w->path || !w->tmp) {
+    w->path_size = strlen(path) + 1;
+    w->path = (char *)marey_alloc(&w->allocator, w->path_size);
+    if (!w->path) {
         writer_free(w);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
+    memcpy(w->path, path, w->path_size);
+    /* GIF and MP4 go to one temporary file beside the target (MP4: ffmpeg writes it by
+     * name; our stream on it stays empty and only closes). A PNG sequence writes each
+     * frame atomically on its own. */
+    if (format == MAREY_VIDEO_GIF || format == MAREY_VIDEO_MP4) {
+        marey_result ro = mareyi_atomic_open(&w->out, path, &w->allocator, error);
+        if (ro != MAREY_OK) {
+            writer_free(w);
+            return ro;
+        }
     }
     marey_result r = MAREY_OK;
     if (format == MAREY_VIDEO_GIF) {
         int gerr = 0;
-        w->hist = malloc(32768 * sizeof *w->hist);
-        w->bin_to_index = malloc(32768);
-        w->indices = malloc((size_t)width * height);
+        w->hist = (uint32_t *)marey_alloc(&w->allocator, 32768 * sizeof *w->hist);
+        w->bin_to_index = (uint8_t *)marey_alloc(&w->allocator, 32768);
+        w->indices = (uint8_t *)marey_alloc(&w->allocator, (size_t)width * height);
         if (!w->hist || !w->bin_to_index || !w->indices) {
             writer_free(w);
+            mareyi_error_where(error, path, "", 0, 0);
             return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
         }
-        w->gif = EGifOpenFileName(w->tmp, false, &gerr);
+        /* giflib allocates its own state with malloc (it takes no memory functions). */
+        w->gif = EGifOpen(w->out.file, gif_output, &gerr);
         if (!w->gif) {
             writer_free(w);
-            return io_fail(error, path, "cannot create the GIF file");
+            mareyi_error_where(error, path, "", 0, 0);
+            return mareyi_fail(error, gerr == E_GIF_ERR_NOT_ENOUGH_MEM ? MAREY_ERROR_OUT_OF_MEMORY
+                                                                        : MAREY_ERROR_IO,
+                               "cannot start the GIF file");
         }
         EGifSetGifVersion(w->gif, true);
         if (EGifPutScreenDesc(w->gif, (int)width, (int)height, 8, 0, NULL) == GIF_ERROR) r = MAREY_ERROR_IO;
@@ -405,6 +507,13 @@ marey_result marey_video_open(const char *path, marey_video_format format, uint3
     }
     *out = w;
     return MAREY_OK;
+}
+
+marey_result marey_video_open(const char *path, marey_video_format format, uint32_t width,
+                              uint32_t height, float fps, marey_video_writer **out,
+                              marey_error *error)
+{
+    return marey_video_open_with(path, format, width, height, fps, NULL, out, error);
 }
 
 /* write() that reports a dead reader as an error instead of killing the process with
@@ -460,7 +569,7 @@ marey_result marey_video_add_frame(marey_video_writer *w, const uint8_t *rgba, m
         } else {
             return io_fail(error, w->path, "a single .png holds one frame; use a %04d pattern");
         }
-        marey_result r = marey_image_write_png(name, rgba, w->width, w->height, error);
+        marey_result r = marey_image_write_png_with(name, rgba, w->width, w->height, &w->options, error);
         if (r == MAREY_OK) w->frames++;
         return r;
     }
@@ -518,14 +627,15 @@ marey_result marey_video_close(marey_video_writer *w, marey_error *error)
         return MAREY_OK;
     }
     if (r == MAREY_OK && w->frames == 0) r = MAREY_ERROR_INVALID_ARGUMENT;
-    if (r == MAREY_OK && rename(w->tmp, w->path) != 0) r = MAREY_ERROR_IO;
     if (r != MAREY_OK) {
-        remove(w->tmp);
+        mareyi_atomic_abort(&w->out);
         if (r == MAREY_ERROR_INVALID_ARGUMENT)
             mareyi_fail(error, r, "no frames were written");
         else
             io_fail(error, w->path, w->format == MAREY_VIDEO_MP4 ? "ffmpeg failed to encode the video"
                                                                  : "cannot finish the GIF file");
+    } else {
+        r = mareyi_atomic_commit(&w->out, error);
     }
     writer_free(w);
     return r;
@@ -537,12 +647,10 @@ void marey_video_abort(marey_video_writer *w)
     if (w->format == MAREY_VIDEO_GIF && w->gif) {
         int gerr = 0;
         EGifCloseFile(w->gif, &gerr);
-        remove(w->tmp);
     } else if (w->format == MAREY_VIDEO_MP4 && w->pipe_fd >= 0) {
         close(w->pipe_fd);
         int status;
         waitpid(w->ffmpeg, &status, 0);
-        remove(w->tmp);
     }
-    writer_free(w);
+    writer_free(w); /* removes the temporary file */
 }

@@ -426,7 +426,7 @@ static void test_json(void **state)
     L.outside = MAREY_LATTICE_OUTSIDE_EXTRAPOLATE;
     char path[512];
     snprintf(path, sizeof path, "%s/lattice.json", marey_test_tmpdir());
-    assert_int_equal(marey_lattice_save_file(&L, path, &err), MAREY_OK);
+    assert_int_equal(marey_lattice_save_file(&L, path, NULL, &err), MAREY_OK);
     marey_lattice R;
     assert_int_equal(marey_lattice_load_file(path, &arena, &R, &err), MAREY_OK);
     assert_int_equal(R.outside, MAREY_LATTICE_OUTSIDE_EXTRAPOLATE);

@@ -284,12 +284,13 @@ static void test_golden_images(void **state)
             print_message("wrote %s\n", path);
             continue;
         }
-        uint8_t *ref = NULL;
+        marey_buffer ref_buf;
         uint32_t w = 0, h = 0;
-        if (marey_image_read_png(path, &ref, &w, &h, &e) != MAREY_OK)
+        if (marey_image_read_png(path, NULL, &ref_buf, &w, &h, &e) != MAREY_OK)
             fail_msg("%s: %s (MAREY_UPDATE_GOLDEN=1 writes it)", path, e.message);
         assert_int_equal(w, W);
         assert_int_equal(h, H);
+        const uint8_t *ref = (const uint8_t *)ref_buf.data;
         marey_image_diff d = marey_image_compare(img, ref, W, H, PIXEL_THRESHOLD);
         bool ok = d.fraction_over <= MAX_FRACTION && d.mean_abs <= MAX_MEAN;
         print_message("%-20s mean %.3f  psnr %.1f dB  max %u  over %.4f%%  %s\n", g->name, d.mean_abs,
@@ -301,7 +302,7 @@ static void test_golden_images(void **state)
             print_message("  the frame rendered now is %s\n", out);
             failures++;
         }
-        free(ref);
+        marey_buffer_free(&ref_buf);
     }
     free(img);
     assert_int_equal(failures, 0);

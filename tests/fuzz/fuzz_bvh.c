@@ -39,16 +39,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         for (uint32_t i = 0; i < a->clips[0].track_count; i++)
             values += a->clips[0].tracks[i].curve.key_count;
     if (values < 200000 && (!a->clip_count || a->clips[0].duration < 100.0f)) {
-        char *text = NULL;
-        size_t tsize = 0;
-        if (marey_bvh_write_memory(a, NULL, &text, &tsize, &err) == MAREY_OK) {
+        marey_buffer out;
+        if (marey_bvh_write_memory(a, NULL, &out, &err) == MAREY_OK) {
+            const char *text = (const char *)out.data;
+            size_t tsize = out.size;
             marey_asset *b = NULL;
             opt.memory_limit = 0;
             if (marey_bvh_load_memory(text, tsize, "rewritten.bvh", &opt, &b, &err) != MAREY_OK)
                 abort(); /* what the writer writes, the reader reads */
             if (b->node_count != a->node_count) abort();
             marey_asset_free(b);
-            free(text);
+            marey_buffer_free(&out);
         }
     }
     marey_asset_free(a);

@@ -37,9 +37,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     memset(&wo, 0, sizeof wo);
     wo.position_index = info.position_index;
     wo.position_count = info.position_count;
-    char *text = NULL;
-    size_t tsize = 0;
-    if (marey_obj_write_memory(a, &wo, &text, &tsize, &err) != MAREY_OK) abort();
+    marey_buffer out;
+    if (marey_obj_write_memory(a, &wo, &out, &err) != MAREY_OK) abort();
+    const char *text = (const char *)out.data;
+    size_t tsize = out.size;
     marey_asset *b = NULL;
     marey_obj_info info2;
     opt.memory_limit = 0;
@@ -54,7 +55,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             abort();
     }
     marey_asset_free(b);
-    free(text);
+    marey_buffer_free(&out);
     marey_asset_free(a);
     return 0;
 }

@@ -259,7 +259,9 @@ static void test_variants(void **state)
     assert_string_equal(a->nodes[1].name, "r/EndSite");
     assert_string_equal(a->nodes[2].name, "r/EndSite#2");
     assert_int_equal(a->warning_count, 1);
-    assert_non_null(strstr(a->warnings[0].message, "test.bvh:20: text after the last of the 1 frames"));
+    assert_non_null(strstr(a->warnings[0].message, "text after the last of the 1 frames"));
+    assert_int_equal(a->warnings[0].line, 20);
+    assert_int_equal(a->warnings[0].code, MAREY_WARNING_IGNORED);
     assert_near(a->clips[0].tracks[0].curve.values[0], 5, 0);
     marey_asset_free(a);
 }
@@ -536,20 +538,20 @@ static void compare_assets(const marey_asset *a, const marey_asset *b, double *d
 
 static marey_asset *round_trip(const marey_asset *a, const marey_bvh_write_options *wo, char **text_out)
 {
-    char *text = NULL;
-    size_t size = 0;
+    marey_buffer out;
     marey_error err;
-    marey_result r = marey_bvh_write_memory(a, wo, &text, &size, &err);
+    marey_result r = marey_bvh_write_memory(a, wo, &out, &err);
     if (r) {
         char buf[1024];
         fail_msg("write failed: %s", marey_error_format(&err, buf, sizeof buf));
     }
-    assert_int_equal(strlen(text), size);
-    marey_asset *b = load_text(text, size, &err);
-    if (text_out)
-        *text_out = text;
-    else
-        free(text);
+    const char *text = (const char *)out.data;
+    assert_int_equal(strlen(text), out.size);
+    marey_asset *b = load_text(text, out.size, &err);
+    /* The caller gets its own copy (released with free()); the library's buffer is
+     * released the one documented way. */
+    if (text_out) *text_out = strdup(text);
+    marey_buffer_free(&out);
     return b;
 }
 
@@ -724,8 +726,10 @@ static void test_write_file(void **state)
     marey_bvh_write_options wo;
     memset(&wo, 0, sizeof wo);
     wo.clip = 3;
-    char *text;
-    assert_int_equal(marey_bvh_write_memory(a, &wo, &text, NULL, &err), MAREY_ERROR_INVALID_ARGUMENT);
+    marey_buffer text;
+    assert_int_equal(marey_bvh_write_memory(a, &wo, &text, &err), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_null(text.data);
+    assert_int_equal(marey_bvh_write_memory(a, NULL, NULL, &err), MAREY_ERROR_INVALID_ARGUMENT);
     marey_asset_free(a);
     marey_asset_free(b);
 }

@@ -222,9 +222,9 @@ static void test_split_vertex_order(void **state)
     memset(&wo, 0, sizeof wo);
     wo.position_index = info.position_index;
     wo.position_count = info.position_count;
-    char *text = NULL;
-    size_t size = 0;
-    assert_int_equal(marey_obj_write_memory(a, &wo, &text, &size, NULL), MAREY_OK);
+    marey_buffer out;
+    assert_int_equal(marey_obj_write_memory(a, &wo, &out, NULL), MAREY_OK);
+    const char *text = (const char *)out.data;
     marey_obj_info info2;
     marey_asset *b = load_ok(text, &info2);
     assert_int_equal(info2.position_count, 5);
@@ -233,7 +233,7 @@ static void test_split_vertex_order(void **state)
     assert_memory_equal(q->positions, p->positions, 6 * 3 * sizeof(float));
     assert_memory_equal(q->normals, p->normals, 6 * 3 * sizeof(float));
     assert_memory_equal(q->indices, p->indices, 6 * sizeof(uint32_t));
-    free(text);
+    marey_buffer_free(&out);
     marey_asset_free(b);
     marey_asset_free(a);
 }
@@ -266,9 +266,13 @@ static void test_statements_and_continuations(void **state)
     assert_near(p->positions[7], 1.0, 0);
     /* vp once (both lines), l, cstype: three warnings, each with its line. */
     assert_int_equal(a->warning_count, 3);
-    assert_non_null(strstr(a->warnings[0].message, "t.obj:10: unknown statement 'vp'"));
-    assert_non_null(strstr(a->warnings[1].message, "t.obj:14: 'l'"));
-    assert_non_null(strstr(a->warnings[2].message, "t.obj:15: unknown statement 'cstype'"));
+    static const uint32_t lines[3] = {10, 14, 15};
+    static const char *const what[3] = {"unknown statement 'vp'", "'l'", "unknown statement 'cstype'"};
+    for (int i = 0; i < 3; i++) {
+        assert_non_null(strstr(a->warnings[i].message, what[i]));
+        assert_int_equal(a->warnings[i].line, lines[i]);
+        assert_int_equal(a->warnings[i].code, MAREY_WARNING_IGNORED);
+    }
     assert_string_equal(a->nodes[0].name, "t");
     marey_asset_free(a);
 }
@@ -421,19 +425,20 @@ static void test_write_strip_and_points(void **state)
     mesh.primitives = prim;
     a->mesh_count = 1;
     a->meshes = &mesh;
-    char *text = NULL;
-    size_t size = 0;
-    assert_int_equal(marey_obj_write_memory(a, NULL, &text, &size, NULL), MAREY_OK);
+    marey_buffer out;
+    assert_int_equal(marey_obj_write_memory(a, NULL, &out, NULL), MAREY_OK);
+    const char *text = (const char *)out.data;
     assert_non_null(strstr(text, "o strip\ng strip_0\n"));
     /* The second strip triangle is flipped back to the strip's winding. */
     assert_non_null(strstr(text, "f 1 2 3\nf 3 2 4\n"));
     marey_asset *b = load_ok(text, NULL);
     assert_int_equal(prim0(b)->vertex_count, 6);
     marey_asset_free(b);
-    free(text);
+    marey_buffer_free(&out);
     prim[1].mode = MAREY_PRIMITIVE_LINES;
     marey_error err;
-    assert_int_equal(marey_obj_write_memory(a, NULL, &text, &size, &err), MAREY_ERROR_UNSUPPORTED);
+    assert_int_equal(marey_obj_write_memory(a, NULL, &out, &err), MAREY_ERROR_UNSUPPORTED);
+    assert_null(out.data);
     assert_non_null(strstr(err.message, "primitives[1]"));
     a->mesh_count = 0;
     a->meshes = NULL;

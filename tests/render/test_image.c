@@ -32,9 +32,11 @@ static void test_png_round_trip(void **state)
     snprintf(path, sizeof path, "%s/round.png", marey_test_tmpdir());
     marey_error e = {0};
     assert_int_equal(marey_image_write_png(path, img, w, h, &e), MAREY_OK);
-    uint8_t *back = NULL;
+    marey_buffer back_buf;
     uint32_t bw = 0, bh = 0;
-    assert_int_equal(marey_image_read_png(path, &back, &bw, &bh, &e), MAREY_OK);
+    assert_int_equal(marey_image_read_png(path, NULL, &back_buf, &bw, &bh, &e), MAREY_OK);
+    const uint8_t *back = (const uint8_t *)back_buf.data;
+    assert_int_equal(back_buf.size, (size_t)w * h * 4);
     assert_int_equal(bw, w);
     assert_int_equal(bh, h);
     /* PNG is lossless: every byte comes back. */
@@ -42,7 +44,7 @@ static void test_png_round_trip(void **state)
     marey_image_diff d = marey_image_compare(img, back, w, h, 0);
     assert_true(isinf(d.psnr_db));
     assert_int_equal(d.max_abs, 0);
-    free(back);
+    marey_buffer_free(&back_buf);
     free(img);
 }
 
@@ -53,15 +55,15 @@ static void test_png_errors(void **state)
     uint8_t px[4] = {0};
     assert_int_equal(marey_image_write_png("/nonexistent-dir/x.png", px, 1, 1, &e), MAREY_ERROR_IO);
     assert_string_equal(e.file, "/nonexistent-dir/x.png");
-    uint8_t *out = NULL;
+    marey_buffer out;
     uint32_t w, h;
     char path[4200];
     snprintf(path, sizeof path, "%s/not.png", marey_test_tmpdir());
     FILE *f = fopen(path, "wb");
     fputs("this is not a png", f);
     fclose(f);
-    assert_int_equal(marey_image_read_png(path, &out, &w, &h, &e), MAREY_ERROR_IO);
-    assert_null(out);
+    assert_int_equal(marey_image_read_png(path, NULL, &out, &w, &h, &e), MAREY_ERROR_IO);
+    assert_null(out.data);
 }
 
 static void test_compare_metrics(void **state)
