@@ -647,5 +647,5 @@ int main(void)
         cmocka_unit_test(test_runtime_shared_times),
         cmocka_unit_test(test_runtime_small_clip_and_arguments),
     };
-    return cmocka_run_group_tests(tests, setup, NULL);
+    return marey_test_run(tests, setup, NULL);
 }

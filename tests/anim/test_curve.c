@@ -647,5 +647,5 @@ int main(void)
         cmocka_unit_test(test_quat_squad_is_c1_for_even_keys),
         cmocka_unit_test(test_quat_extrapolation),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -288,5 +288,5 @@ int main(void)
         cmocka_unit_test(test_bezier_keys_and_clamped_handles),
         cmocka_unit_test(test_easing_presets),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

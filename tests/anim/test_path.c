@@ -163,5 +163,5 @@ int main(void)
         cmocka_unit_test(test_eased_pace),
         cmocka_unit_test(test_path_errors),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -244,5 +244,5 @@ int main(void)
         cmocka_unit_test(test_limits),
         cmocka_unit_test(test_apply_limits_to_pose),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

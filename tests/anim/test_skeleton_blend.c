@@ -262,5 +262,5 @@ int main(void)
         cmocka_unit_test(test_additive_identity),
         cmocka_unit_test(test_additive_known_delta),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

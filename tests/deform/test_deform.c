@@ -536,10 +536,8 @@ static void test_simd_matches_reference(void **state)
 {
     (void)state;
     marey_deform_set_simd(true);
-    if (!marey_deform_simd_active()) {
-        print_message("SKIP: no AVX2/FMA on this CPU; only the scalar reference runs\n");
-        skip();
-    }
+    if (!marey_deform_simd_active())
+        MAREY_SKIP("no AVX2/FMA on this CPU; only the scalar reference runs");
     enum { N = 1003 }; /* not a multiple of 8: the tail path runs too */
     vtx *in = malloc(N * sizeof *in), *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b);
     for (int i = 0; i < N; i++) {
@@ -625,5 +623,5 @@ int main(void)
         cmocka_unit_test(test_simd_matches_reference),
         cmocka_unit_test(test_in_place_and_threads),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -248,10 +248,8 @@ static void test_simd_matches_reference(void **state)
 {
     (void)state;
     marey_deform_set_simd(true);
-    if (!marey_deform_simd_active()) {
-        print_message("SKIP: no AVX2/FMA on this CPU; only the scalar reference runs\n");
-        skip();
-    }
+    if (!marey_deform_simd_active())
+        MAREY_SKIP("no AVX2/FMA on this CPU; only the scalar reference runs");
     enum { N = 2005 };
     vtx *in = malloc(N * sizeof *in), *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b);
     marey_vec3 ctrl[7 * 6 * 5];
@@ -478,5 +476,5 @@ int main(void)
         cmocka_unit_test(test_in_stack_with_envelope),
         cmocka_unit_test(test_json),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -493,5 +493,5 @@ int main(void)
         cmocka_unit_test(test_elbow_contact),
         cmocka_unit_test(test_elbow_bulge),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -214,5 +214,5 @@ int main(void)
         cmocka_unit_test(validation),
         cmocka_unit_test(asset_weights),
     };
-    return cmocka_run_group_tests(tests, setup, NULL);
+    return marey_test_run(tests, setup, NULL);
 }

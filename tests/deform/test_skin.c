@@ -274,13 +274,11 @@ static void simd_kernel_matches_reference(marey_skin_kernel kernel)
 static void simd_matches_reference(void **state)
 {
     (void)state;
-    if (!mareyi_skin_has_avx2()) {
-        print_message("SKIP: no AVX2 on this CPU; only the scalar kernel runs here\n");
-        skip();
-    }
+    if (!mareyi_skin_has_avx2())
+        MAREY_SKIP("no AVX2 on this CPU; only the scalar kernel runs here");
     simd_kernel_matches_reference(MAREY_SKIN_KERNEL_AVX2);
     if (mareyi_skin_has_avx512()) simd_kernel_matches_reference(MAREY_SKIN_KERNEL_AVX512);
-    else print_message("no AVX-512 on this CPU: the avx512 kernel is not tested here\n");
+    else MAREY_SKIP("no AVX-512 on this CPU: the avx512 kernel is not tested here (avx2 passed)");
 }
 
 /* Interleaved vertex buffers (stride 32: position, normal, 2 spare floats) give the same
@@ -530,10 +528,7 @@ static void every_kernel(void **state)
 static void avx512_ranges_bitwise(void **state)
 {
     (void)state;
-    if (!mareyi_skin_has_avx512()) {
-        print_message("SKIP: no AVX-512 on this CPU\n");
-        skip();
-    }
+    if (!mareyi_skin_has_avx512()) MAREY_SKIP("no AVX-512 on this CPU");
     const uint32_t N = 150, NJ = 12;
     marey_mat4 mats[12], rigid[12];
     marey_dualquat dqs[12];
@@ -572,10 +567,7 @@ static void avx512_ranges_bitwise(void **state)
 static void avx512_dqs_palette_sizes(void **state)
 {
     (void)state;
-    if (!mareyi_skin_has_avx512()) {
-        print_message("SKIP: no AVX-512 on this CPU\n");
-        skip();
-    }
+    if (!mareyi_skin_has_avx512()) MAREY_SKIP("no AVX-512 on this CPU");
     const uint32_t N = 203, sizes[] = {12, 33, 64, 100};
     marey_mat4 rigid[100];
     marey_dualquat dqs[100];
@@ -622,5 +614,5 @@ int main(void)
         cmocka_unit_test(avx512_ranges_bitwise),
         cmocka_unit_test(avx512_dqs_palette_sizes),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

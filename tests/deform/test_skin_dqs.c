@@ -183,5 +183,5 @@ int main(void)
         cmocka_unit_test(candy_wrapper_twist),
         cmocka_unit_test(bend_volume),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -104,5 +104,5 @@ int main(void)
         cmocka_unit_test(keep_largest),
         cmocka_unit_test(quantize),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

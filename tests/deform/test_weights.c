@@ -537,5 +537,5 @@ int main(void)
         cmocka_unit_test(test_edges_cotangents),
         cmocka_unit_test(test_validation),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -21,6 +21,9 @@
 
 static marey_demo *scene;
 static marey_renderer *renderer;
+/* Why there is no renderer: the golden images skip on MAREY_ERROR_NO_DEVICE only. */
+static marey_result renderer_result;
+static marey_error renderer_error;
 
 static int setup(void **state)
 {
@@ -31,10 +34,8 @@ static int setup(void **state)
         return -1;
     }
     marey_render_options o = {W, H, 4};
-    if (marey_renderer_create(&o, &renderer, &e) != MAREY_OK) {
-        print_message("SKIP (golden images): no EGL/OpenGL ES device: %s\n", e.message);
-        renderer = NULL;
-    }
+    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
+    if (renderer_result != MAREY_OK) renderer = NULL;
     return 0;
 }
 
@@ -267,7 +268,7 @@ static void render_golden(const golden *g, float dt, uint8_t *img)
 static void test_golden_images(void **state)
 {
     (void)state;
-    if (!renderer) skip();
+    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
     const char *update = getenv("MAREY_UPDATE_GOLDEN");
     bool write = update && update[0] && strcmp(update, "0");
     uint8_t *img = malloc(W * H * 4);
@@ -313,7 +314,7 @@ static void test_golden_images(void **state)
 static void test_golden_tolerance_catches_changes(void **state)
 {
     (void)state;
-    if (!renderer) skip();
+    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
     uint8_t *a = malloc(W * H * 4), *b = malloc(W * H * 4);
     assert_non_null(a);
     assert_non_null(b);
@@ -347,5 +348,5 @@ int main(void)
         cmocka_unit_test(test_golden_images),
         cmocka_unit_test(test_golden_tolerance_catches_changes),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return marey_test_run(tests, setup, teardown);
 }

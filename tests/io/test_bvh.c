@@ -786,5 +786,5 @@ int main(void)
         cmocka_unit_test(test_write_file),
         cmocka_unit_test(test_round_trip_mocap),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -149,5 +149,5 @@ int main(void)
         cmocka_unit_test(test_errors_name_the_json_path),
         cmocka_unit_test(test_load_file_roundtrip),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -1160,5 +1160,5 @@ int main(void)
         cmocka_unit_test(test_cameras),
         cmocka_unit_test(test_bad_cameras),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

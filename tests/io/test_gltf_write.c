@@ -984,5 +984,5 @@ int main(void)
         cmocka_unit_test(test_round_trip_embedded),
         cmocka_unit_test(test_cameras_round_trip),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -463,5 +463,5 @@ int main(void)
         cmocka_unit_test(test_round_trip_file),
         cmocka_unit_test(test_write_strip_and_points),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -194,5 +194,5 @@ int main(void)
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_truncations),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -272,10 +272,7 @@ static float frand(float lo, float hi) { return lo + (hi - lo) * (float)rand() /
 static void test_simd_matches_scalar(void **state)
 {
     (void)state;
-    if (!mareyi_fk_has_avx2()) {
-        print_message("SKIP: no AVX2+FMA on this CPU; only the scalar kernel runs\n");
-        skip();
-    }
+    if (!mareyi_fk_has_avx2()) MAREY_SKIP("no AVX2+FMA on this CPU; only the scalar kernel runs");
     enum { N = 1003 }; /* not a multiple of 8: the tail batch is exercised */
     int32_t *parents = malloc(N * sizeof *parents);
     marey_transform *local = malloc(N * sizeof *local);
@@ -360,7 +357,7 @@ static void test_simd_matches_scalar(void **state)
 static void test_simd_exact_batches(void **state)
 {
     (void)state;
-    if (!mareyi_fk_has_avx2()) skip();
+    if (!mareyi_fk_has_avx2()) MAREY_SKIP("no AVX2+FMA on this CPU; only the scalar kernel runs");
     for (int N = 8; N <= 24; N += 8) {
         int32_t *parents = malloc((size_t)N * sizeof *parents);
         marey_transform *local = malloc((size_t)N * sizeof *local);
@@ -411,5 +408,5 @@ int main(void)
         cmocka_unit_test(test_simd_matches_scalar),
         cmocka_unit_test(test_simd_exact_batches),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -488,5 +488,5 @@ int main(void)
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_prismatic),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

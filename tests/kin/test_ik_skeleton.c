@@ -250,5 +250,5 @@ int main(void)
         cmocka_unit_test(test_two_bone_pole),
         cmocka_unit_test(test_two_bone_on_pose),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

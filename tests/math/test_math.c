@@ -907,5 +907,5 @@ int main(void)
         cmocka_unit_test(test_dualquat_normalize),
         cmocka_unit_test(test_dualquat_blend_rigid),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -211,5 +211,5 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mocap_refs),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

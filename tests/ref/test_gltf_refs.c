@@ -475,5 +475,5 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_models_against_three),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -2,7 +2,7 @@
  *
  * The validator is a node.js package; the test runs it when MAREY_GLTF_VALIDATOR names
  * a validate.mjs whose directory has the package installed (see docs/convert.md), and
- * skips with a message otherwise. */
+ * skips with a message otherwise (fails under MAREY_FORBID_SKIPS=1). */
 #include "test_common.h"
 
 #include "marey/gltf.h"
@@ -11,18 +11,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The validator's script; skips the running test when there is none. */
 static const char *validator(void)
 {
     const char *v = getenv("MAREY_GLTF_VALIDATOR");
-    if (!v || !v[0]) {
-        print_message("SKIP: MAREY_GLTF_VALIDATOR is not set (path of a validate.mjs with "
-                      "gltf-validator installed beside it)\n");
-        return NULL;
-    }
-    if (system("node --version > /dev/null 2>&1") != 0) {
-        print_message("SKIP: node is not installed\n");
-        return NULL;
-    }
+    if (!v || !v[0])
+        MAREY_SKIP("MAREY_GLTF_VALIDATOR is not set (path of a validate.mjs with "
+                   "gltf-validator installed beside it)");
+    if (system("node --version > /dev/null 2>&1") != 0) MAREY_SKIP("node is not installed");
     return v;
 }
 
@@ -49,7 +45,6 @@ static void test_skinned_morph_animated(void **state)
 {
     (void)state;
     const char *v = validator();
-    if (!v) skip();
     marey_asset *a = fx_skinned_asset();
     validate(a, "fixture", v);
     marey_asset_free(a);
@@ -61,7 +56,6 @@ static void test_repaired_inputs(void **state)
 {
     (void)state;
     const char *v = validator();
-    if (!v) skip();
     marey_asset *a = fx_skinned_asset();
     marey_primitive *p = &a->meshes[0].primitives[0];
     p->weights[4] = 0.5f;
@@ -88,5 +82,5 @@ int main(void)
         cmocka_unit_test(test_skinned_morph_animated),
         cmocka_unit_test(test_repaired_inputs),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -120,5 +120,5 @@ int main(void)
         cmocka_unit_test(test_iiwa14_random_targets),
         cmocka_unit_test(test_urdf_skeleton_pose),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

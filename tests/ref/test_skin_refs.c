@@ -250,5 +250,5 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(world_positions_match_three),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

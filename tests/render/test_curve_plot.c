@@ -74,5 +74,5 @@ int main(void)
         cmocka_unit_test(test_size_query_then_write),
         cmocka_unit_test(test_plot_errors),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -170,5 +170,5 @@ int main(void)
         cmocka_unit_test(test_video_abort_leaves_nothing), cmocka_unit_test(test_png_sequence),
         cmocka_unit_test(test_unknown_format),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

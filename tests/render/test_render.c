@@ -12,16 +12,16 @@
 #define H 120
 
 static marey_renderer *renderer;
+/* Why there is no renderer: the tests that need one skip on MAREY_ERROR_NO_DEVICE only. */
+static marey_result renderer_result;
+static marey_error renderer_error;
 
 static int setup(void **state)
 {
     (void)state;
     marey_render_options o = {W, H, 4};
-    marey_error e = {0};
-    if (marey_renderer_create(&o, &renderer, &e) != MAREY_OK) {
-        print_message("SKIP: no EGL/OpenGL ES device: %s\n", e.message);
-        renderer = NULL;
-    }
+    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
+    if (renderer_result != MAREY_OK) renderer = NULL;
     return 0;
 }
 
@@ -34,7 +34,7 @@ static int teardown(void **state)
 
 #define REQUIRE_RENDERER()                                                                       \
     do {                                                                                         \
-        if (!renderer) skip();                                                                   \
+        MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);                           \
     } while (0)
 
 /* A unit sphere centred at (0, 1, 0), counter-clockwise outside. */
@@ -180,5 +180,5 @@ int main(void)
         cmocka_unit_test(test_styles_differ),
         cmocka_unit_test(test_errors),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return marey_test_run(tests, setup, teardown);
 }

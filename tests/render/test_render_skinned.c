@@ -20,16 +20,16 @@
 #define SIDES 16
 
 static marey_renderer *renderer;
+/* Why there is no renderer: the tests that need one skip on MAREY_ERROR_NO_DEVICE only. */
+static marey_result renderer_result;
+static marey_error renderer_error;
 
 static int setup(void **state)
 {
     (void)state;
     marey_render_options o = {W, H, 4};
-    marey_error e = {0};
-    if (marey_renderer_create(&o, &renderer, &e) != MAREY_OK) {
-        print_message("SKIP: no EGL/OpenGL ES device: %s\n", e.message);
-        renderer = NULL;
-    }
+    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
+    if (renderer_result != MAREY_OK) renderer = NULL;
     return 0;
 }
 
@@ -150,7 +150,7 @@ static void assert_same_picture(const uint8_t *a, const uint8_t *b)
 static void gpu_lbs_matches_cpu_lbs(void **state)
 {
     (void)state;
-    if (!renderer) skip();
+    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
     marey_asset *a = make_bent_cylinder();
     uint8_t *cpu = malloc(W * H * 4), *gpu = malloc(W * H * 4), *rest = malloc(W * H * 4);
     render_view(a, MAREY_VIEW_SKIN_LBS, cpu);
@@ -170,7 +170,7 @@ static void gpu_lbs_matches_cpu_lbs(void **state)
 static void gpu_dqs_matches_cpu_dqs(void **state)
 {
     (void)state;
-    if (!renderer) skip();
+    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
     marey_asset *a = make_bent_cylinder();
     uint8_t *cpu = malloc(W * H * 4), *gpu = malloc(W * H * 4);
     render_view(a, MAREY_VIEW_SKIN_DQS, cpu);
@@ -228,5 +228,5 @@ int main(void)
         cmocka_unit_test(gpu_lbs_matches_cpu_lbs),
         cmocka_unit_test(gpu_dqs_matches_cpu_dqs),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return marey_test_run(tests, setup, teardown);
 }

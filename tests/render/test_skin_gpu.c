@@ -71,11 +71,7 @@ static void gpu_matches_cpu(void **state)
     marey_skin_gpu *gpu = NULL;
     marey_error err = {0};
     marey_result r = marey_skin_gpu_create(&mesh, &gpu, &err);
-    if (r == MAREY_ERROR_NO_DEVICE) {
-        print_message("SKIP: no EGL / OpenGL ES 3 device: %s\n", err.message);
-        skip();
-    }
-    assert_int_equal(r, MAREY_OK);
+    MAREY_REQUIRE_DEVICE(r, err.message);
     float mw[NT] = {0.7f, -0.4f};
     /* CPU: morph, then skin */
     static float mp[NV * 3], mn[NV * 3], cp[NV * 3], cn[NV * 3], gp[NV * 3], gn[NV * 3];
@@ -157,5 +153,5 @@ int main(void)
         cmocka_unit_test(gpu_matches_cpu),
         cmocka_unit_test(gpu_validation),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }
