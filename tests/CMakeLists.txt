@@ -22,7 +22,7 @@ function(marey_add_test_dir dir prefix)
 endfunction()
 
 # Tests mirror the modules: tests/<module>/test_*.c becomes the ctest case <module>.<name>.
-foreach(module math anim kin deform io render demo ref)
+foreach(module core math anim kin deform io render demo ref)
   marey_add_test_dir(${module} ${module})
 endforeach()
 
