@@ -172,7 +172,9 @@ MAREY_API void marey_skin_pool_run(marey_skin_pool *pool, const marey_skin_job *
 
 /* ---- weight tools ------------------------------------------------------------------------
  * Each works in place on float weights (vertex_count × influence_count, with their joints)
- * and fills a report (NULL allowed). "Change" is the absolute change of one weight. */
+ * and fills a report (NULL allowed). "Change" is the absolute change of one weight. Each
+ * fails, changing nothing, with INVALID_ARGUMENT for NULL arrays or influence_count 0 and
+ * LIMIT for influence_count above MAREY_SKIN_MAX_INFLUENCES (32). */
 typedef struct marey_weight_report {
     uint32_t vertices_changed;  /* vertices with at least one weight changed */
     uint32_t weights_changed;   /* individual weights changed */
@@ -185,19 +187,21 @@ typedef struct marey_weight_report {
 /* w /= Σ w per vertex. A vertex whose weights sum to 0 (or to a non-finite value) gets
  * weight 1 on its first influence and 0 elsewhere (three.js and the glTF validator's
  * rule), counted in zero_sum_vertices. Negative weights are clamped to 0 first. */
-MAREY_API void marey_skin_weights_normalize(float *weights, uint32_t vertex_count,
-                                            uint32_t influence_count, marey_weight_report *report);
+MAREY_API marey_result marey_skin_weights_normalize(float *weights, uint32_t vertex_count,
+                                                    uint32_t influence_count,
+                                                    marey_weight_report *report);
 /* Weights below `threshold` become 0 (joint kept, so the layout stays fixed), then each
  * vertex is renormalised; a vertex whose weights would all go is left with its largest. */
-MAREY_API void marey_skin_weights_prune(float *weights, uint32_t vertex_count,
-                                        uint32_t influence_count, float threshold,
-                                        marey_weight_report *report);
+MAREY_API marey_result marey_skin_weights_prune(float *weights, uint32_t vertex_count,
+                                                uint32_t influence_count, float threshold,
+                                                marey_weight_report *report);
 /* Keeps the k largest weights of each vertex (the lecture's 4–5), sorted by decreasing
  * weight into the first k slots with their joints, the rest 0 (joint 0), renormalised.
  * Sorting also makes slot 0 the dominant influence. */
-MAREY_API void marey_skin_weights_keep_largest(uint16_t *joints, float *weights,
-                                               uint32_t vertex_count, uint32_t influence_count,
-                                               uint32_t k, marey_weight_report *report);
+MAREY_API marey_result marey_skin_weights_keep_largest(uint16_t *joints, float *weights,
+                                                       uint32_t vertex_count,
+                                                       uint32_t influence_count, uint32_t k,
+                                                       marey_weight_report *report);
 /* Quantises normalised weights to unorm8 (bits 8, into uint8_t) or unorm16 (bits 16,
  * into uint16_t) so that each vertex's quantised weights sum exactly to 255 (65535):
  * floor every w·scale, then give the remaining units to the weights with the largest

@@ -255,24 +255,39 @@ static bool normalize_vertex(float *w, uint32_t n)
     return false;
 }
 
-void marey_skin_weights_normalize(float *weights, uint32_t vertex_count, uint32_t influence_count,
-                                  marey_weight_report *report)
+/* The weight tools' shared argument check. Their per-vertex copies live on the stack,
+ * sized for MAREY_SKIN_MAX_INFLUENCES, so a larger count is refused (LIMIT) rather than
+ * skipped. */
+static marey_result check_weights(const void *other, const float *weights,
+                                  uint32_t influence_count)
+{
+    if (!weights || !other || !influence_count) return MAREY_ERROR_INVALID_ARGUMENT;
+    if (influence_count > MAREY_SKIN_MAX_INFLUENCES) return MAREY_ERROR_LIMIT;
+    return MAREY_OK;
+}
+
+marey_result marey_skin_weights_normalize(float *weights, uint32_t vertex_count,
+                                          uint32_t influence_count, marey_weight_report *report)
 {
     report_reset(report);
-    if (!weights || !influence_count || influence_count > MAREY_SKIN_MAX_INFLUENCES) return;
+    marey_result r = check_weights(weights, weights, influence_count);
+    if (r != MAREY_OK) return r;
     for (uint32_t v = 0; v < vertex_count; v++) {
         float *w = weights + (size_t)v * influence_count, before[MAREY_SKIN_MAX_INFLUENCES];
         memcpy(before, w, influence_count * sizeof(float));
         if (normalize_vertex(w, influence_count) && report) report->zero_sum_vertices++;
         report_vertex(report, before, w, influence_count);
     }
+    return MAREY_OK;
 }
 
-void marey_skin_weights_prune(float *weights, uint32_t vertex_count, uint32_t influence_count,
-                              float threshold, marey_weight_report *report)
+marey_result marey_skin_weights_prune(float *weights, uint32_t vertex_count,
+                                      uint32_t influence_count, float threshold,
+                                      marey_weight_report *report)
 {
     report_reset(report);
-    if (!weights || !influence_count || influence_count > MAREY_SKIN_MAX_INFLUENCES) return;
+    marey_result r = check_weights(weights, weights, influence_count);
+    if (r != MAREY_OK) return r;
     for (uint32_t v = 0; v < vertex_count; v++) {
         float *w = weights + (size_t)v * influence_count, before[MAREY_SKIN_MAX_INFLUENCES];
         memcpy(before, w, influence_count * sizeof(float));
@@ -285,15 +300,16 @@ void marey_skin_weights_prune(float *weights, uint32_t vertex_count, uint32_t in
         if (normalize_vertex(w, influence_count) && report) report->zero_sum_vertices++;
         report_vertex(report, before, w, influence_count);
     }
+    return MAREY_OK;
 }
 
-void marey_skin_weights_keep_largest(uint16_t *joints, float *weights, uint32_t vertex_count,
-                                     uint32_t influence_count, uint32_t k,
-                                     marey_weight_report *report)
+marey_result marey_skin_weights_keep_largest(uint16_t *joints, float *weights,
+                                             uint32_t vertex_count, uint32_t influence_count,
+                                             uint32_t k, marey_weight_report *report)
 {
     report_reset(report);
-    if (!joints || !weights || !influence_count || influence_count > MAREY_SKIN_MAX_INFLUENCES)
-        return;
+    marey_result r = check_weights(joints, weights, influence_count);
+    if (r != MAREY_OK) return r;
     if (k == 0) k = 1;
     for (uint32_t v = 0; v < vertex_count; v++) {
         float *w = weights + (size_t)v * influence_count, before[MAREY_SKIN_MAX_INFLUENCES];
@@ -330,6 +346,7 @@ void marey_skin_weights_keep_largest(uint16_t *joints, float *weights, uint32_t 
             report_vertex(report, before, after, influence_count);
         }
     }
+    return MAREY_OK;
 }
 
 marey_result marey_skin_weights_quantize(const float *weights, uint32_t vertex_count,
@@ -338,8 +355,8 @@ marey_result marey_skin_weights_quantize(const float *weights, uint32_t vertex_c
 {
     report_reset(report);
     if (bits != 8 && bits != 16) return MAREY_ERROR_INVALID_ARGUMENT;
-    if (!weights || !out || !influence_count || influence_count > MAREY_SKIN_MAX_INFLUENCES)
-        return MAREY_ERROR_INVALID_ARGUMENT;
+    marey_result r = check_weights(out, weights, influence_count);
+    if (r != MAREY_OK) return r;
     const double scale = bits == 8 ? 255.0 : 65535.0;
     const uint32_t n = influence_count;
     for (uint32_t v = 0; v < vertex_count; v++) {

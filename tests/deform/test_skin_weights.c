@@ -10,7 +10,7 @@ static void normalize(void **state)
     (void)state;
     float w[12] = {1, 1, 2, 0, /* sum 4 */ 0, 0, 0, 0, /* zero sum */ 0.25f, 0.25f, 0.25f, 0.25f};
     marey_weight_report r;
-    marey_skin_weights_normalize(w, 3, 4, &r);
+    assert_int_equal(marey_skin_weights_normalize(w, 3, 4, &r), MAREY_OK);
     assert_near(w[0], 0.25, 0);
     assert_near(w[2], 0.5, 0);
     assert_true(w[4] == 1 && w[5] == 0 && w[6] == 0 && w[7] == 0);
@@ -25,7 +25,7 @@ static void prune(void **state)
     (void)state;
     float w[8] = {0.6f, 0.3f, 0.07f, 0.03f, 0.04f, 0.03f, 0.02f, 0.01f};
     marey_weight_report r;
-    marey_skin_weights_prune(w, 2, 4, 0.05f, &r);
+    assert_int_equal(marey_skin_weights_prune(w, 2, 4, 0.05f, &r), MAREY_OK);
     /* 0.03 goes, 0.07 stays */
     assert_near(w[0], 0.6 / 0.97, 1e-6);
     assert_near(w[1], 0.3 / 0.97, 1e-6);
@@ -44,7 +44,7 @@ static void keep_largest(void **state)
     uint16_t j[6] = {10, 11, 12, 13, 14, 15};
     float w[6] = {0.1f, 0.4f, 0.05f, 0.2f, 0.25f, 0.0f};
     marey_weight_report r;
-    marey_skin_weights_keep_largest(j, w, 1, 6, 3, &r);
+    assert_int_equal(marey_skin_weights_keep_largest(j, w, 1, 6, 3, &r), MAREY_OK);
     /* sorted: 11 (0.4), 14 (0.25), 13 (0.2), renormalised by 0.85 */
     assert_int_equal(j[0], 11);
     assert_int_equal(j[1], 14);
@@ -84,7 +84,7 @@ static void quantize(void **state)
         s = s * 1103515245u + 12345u;
         ww[i] = (float)((s >> 8) & 0xFFFF) / 65536.0f;
     }
-    marey_skin_weights_normalize(ww, NV, C, NULL);
+    assert_int_equal(marey_skin_weights_normalize(ww, NV, C, NULL), MAREY_OK);
     assert_int_equal(marey_skin_weights_quantize(ww, NV, C, 8, qq, &r), MAREY_OK);
     for (int v = 0; v < NV; v++) {
         int sum = 0;
@@ -96,6 +96,42 @@ static void quantize(void **state)
                   NV, C, r.max_change, 1.0 / 255, r.weights_changed);
 }
 
+static void refuse_bad_counts(void **state)
+{
+    (void)state;
+    /* More influences than the tools handle (their per-vertex copies are sized for
+     * MAREY_SKIN_MAX_INFLUENCES): an error, and the weights untouched, where they used to
+     * be returned unchanged in silence. */
+    enum { C = MAREY_SKIN_MAX_INFLUENCES + 1 };
+    float w[2 * C], orig[2 * C];
+    uint16_t j[2 * C];
+    uint8_t q[2 * C];
+    for (int i = 0; i < 2 * C; i++) {
+        w[i] = orig[i] = (float)(i % 3) + 0.5f; /* not normalised: a silent no-op would show */
+        j[i] = (uint16_t)i;
+    }
+    marey_weight_report r;
+    memset(&r, 0xab, sizeof r);
+    assert_int_equal(marey_skin_weights_normalize(w, 2, C, &r), MAREY_ERROR_LIMIT);
+    assert_int_equal(r.vertices_changed, 0); /* the report says nothing was done */
+    assert_int_equal(marey_skin_weights_prune(w, 2, C, 0.1f, &r), MAREY_ERROR_LIMIT);
+    assert_int_equal(marey_skin_weights_keep_largest(j, w, 2, C, 4, &r), MAREY_ERROR_LIMIT);
+    assert_int_equal(marey_skin_weights_quantize(w, 2, C, 8, q, &r), MAREY_ERROR_LIMIT);
+    assert_memory_equal(w, orig, sizeof w);
+    /* exactly the limit works */
+    assert_int_equal(marey_skin_weights_normalize(w, 2, C - 1, &r), MAREY_OK);
+    float s = 0;
+    for (int i = 0; i < C - 1; i++) s += w[i];
+    assert_near(s, 1.0, 1e-6);
+    /* NULL arrays and zero influences */
+    assert_int_equal(marey_skin_weights_normalize(NULL, 2, 4, &r), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_skin_weights_normalize(w, 2, 0, &r), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_skin_weights_prune(NULL, 2, 4, 0.1f, &r), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_skin_weights_keep_largest(NULL, w, 2, 4, 2, &r), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_skin_weights_keep_largest(j, NULL, 2, 4, 2, &r), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_skin_weights_quantize(w, 2, 4, 8, NULL, &r), MAREY_ERROR_INVALID_ARGUMENT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -103,6 +139,7 @@ int main(void)
         cmocka_unit_test(prune),
         cmocka_unit_test(keep_largest),
         cmocka_unit_test(quantize),
+        cmocka_unit_test(refuse_bad_counts),
     };
     return marey_test_run(tests, NULL, NULL);
 }
