@@ -315,8 +315,3 @@ set(PC_LIBS "")
 set(PC_LIBS_PRIVATE "")
 configure_file(cmake/marey-tier.pc.in ${PROJECT_BINARY_DIR}/pkgconfig/marey.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/pkgconfig/marey.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
-# Interim, until bone heat reaches core through a solver interface: core's weights
-# dispatcher still calls into marey-heat.
-if(TARGET marey_heat_static)
-  target_link_libraries(marey_core_static INTERFACE $<BUILD_INTERFACE:marey_heat_static>)
-endif()

@@ -4,6 +4,7 @@
 
 #include "marey/asset.h"
 #include "marey/gltf.h"
+#include "marey/heat.h"
 #include "marey/io.h"
 #include "marey/kinematics.h"
 #include "marey/weights.h"
@@ -474,6 +475,7 @@ int marey_cli_rig(int argc, char **argv)
     rig_args args;
     memset(&args, 0, sizeof args);
     args.wopt.method = MAREY_WEIGHTS_METHOD_HEAT;
+    args.wopt.heat_solver = marey_heat_cholmod_solve; /* marey-heat: CHOLMOD for bone heat */
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     args.wopt.thread_count = ncpu > 0 && ncpu < 64 ? (uint32_t)ncpu : 1;
     for (int i = 1; i < argc; i++) {

@@ -34,8 +34,8 @@
  *              (L + A H) wⁱ = A H pⁱ, where −Δ = A⁻¹ L, L the cotangent stiffness matrix
  *              (L_jk = −½ (cot α_jk + cot β_jk)) and A the lumped (barycentric, a third of
  *              each incident triangle's area) vertex areas: the matrix is the same for every
- *              bone, so it is factored once (CHOLMOD, sparse Cholesky) and solved for all
- *              bones at once. Then clamped to [0, 1].
+ *              bone, so the solver gets it once with one right-hand side per bone (see
+ *              "Solvers" below). Then clamped to [0, 1].
  *              Cotangent weights: an edge whose ½ Σ cot is negative (the opposite angles
  *              sum past 180°: obtuse, badly shaped triangles) is clamped to 0, and one
  *              above 1e4 (a near-degenerate triangle) to 1e4: L then has non-positive
@@ -74,6 +74,28 @@
  * dropped (a vertex keeps at least its largest) and it is renormalised to sum to 1 (the
  * last three by marey/skin.h's marey_skin_weights_normalize and _prune). Outputs are sorted by
  * decreasing weight (slot 0 is the dominant joint), unused slots hold joint 0 weight 0.
+ *
+ * Solvers (HEAT). The system goes to `heat_solver` as a marey_sparse_spd: n × n, symmetric
+ * positive definite, in compressed-column form holding the LOWER triangle only (the upper
+ * is its mirror): column j's entries are values[col_start[j] .. col_start[j+1]), their rows
+ * row_index[...] strictly increasing, the first being the diagonal (row j, > 0). The
+ * right-hand sides B and solutions X are column-major, n × rhs_count (column c at
+ * B + c·n). The solver writes every entry of X or fails. marey builds this matrix as an
+ * M-matrix (positive diagonal, non-positive off-diagonals, diagonally dominant).
+ *
+ *   NULL (the default): the built-in solver of marey-core, conjugate gradients
+ *       preconditioned by an incomplete Cholesky factorisation without fill, IC(0)
+ *       (Jacobi if IC(0) breaks down, which it cannot on an M-matrix), one bone per
+ *       thread (`thread_count`). Stops when ‖b − A x‖₂ ≤ τ ‖b‖₂ with τ = 2^6 ε √n
+ *       (ε = DBL_EPSILON: the rounding floor of a residual in double grows like ε √n,
+ *       below which the true residual stalls; 2.0e-12 at n = 20k), after at most
+ *       20 √n + 500 iterations (or n + 10, whichever is less), else NOT_CONVERGED. Its
+ *       weights match CHOLMOD's within 2^-20 ≈ 1e-6 (tested; float rounding, measured
+ *       ≤ 2e-7).
+ *   marey_heat_cholmod_solve (marey/heat.h, tier marey-heat): CHOLMOD's sparse Cholesky,
+ *       faster on large meshes and many bones (docs/weights.md has both timed).
+ *   your own: any marey_sparse_spd_solve_fn; `heat_solver_user` is passed as `user`
+ *       (NULL passes a pointer to the options' allocator).
  */
 #ifndef MAREY_WEIGHTS_H
 #define MAREY_WEIGHTS_H
@@ -134,6 +156,29 @@ typedef struct marey_weights_mesh {
     const uint32_t *indices; /* triangle_count × 3 */
 } marey_weights_mesh;
 
+/* A sparse symmetric positive-definite matrix: lower triangle, compressed columns (see
+ * "Solvers" above). */
+typedef struct marey_sparse_spd {
+    uint32_t n;                 /* rows = columns */
+    uint32_t nnz;               /* entries stored (lower triangle with the diagonal) */
+    const uint32_t *col_start;  /* n + 1; col_start[0] = 0, col_start[n] = nnz */
+    const uint32_t *row_index;  /* nnz; per column increasing, the diagonal first */
+    const double *values;       /* nnz */
+} marey_sparse_spd;
+
+/* Solves A X = B for rhs_count right-hand sides (B, X: n × rhs_count, column-major). */
+typedef marey_result (*marey_sparse_spd_solve_fn)(void *user, const marey_sparse_spd *A,
+                                                  const double *B, uint32_t rhs_count,
+                                                  double *X, marey_error *error);
+
+/* The built-in solver as a marey_sparse_spd_solve_fn (one thread; user: a const
+ * marey_allocator * or NULL). INVALID_ARGUMENT for a matrix not laid out as above,
+ * INVALID_DATA for a non-positive diagonal, NOT_CONVERGED when CG breaks down (A not
+ * positive definite) or misses the tolerance within the iteration cap. */
+MAREY_API marey_result marey_sparse_spd_solve_pcg(void *user, const marey_sparse_spd *A,
+                                                  const double *B, uint32_t rhs_count,
+                                                  double *X, marey_error *error);
+
 /* Zero-initialise: zero means the default. */
 typedef struct marey_weights_options {
     marey_weights_method method;
@@ -147,8 +192,10 @@ typedef struct marey_weights_options {
      * surface into pieces that heat and geodesic distances cannot cross). true: keep them
      * apart. */
     bool no_weld;
-    uint32_t thread_count;   /* visibility and distance passes; 0 or 1: the calling thread */
+    uint32_t thread_count;   /* visibility, distances, built-in solver; 0 or 1: this thread */
     marey_allocator allocator;
+    marey_sparse_spd_solve_fn heat_solver; /* HEAT: NULL: the built-in (CG with IC(0)) */
+    void *heat_solver_user;  /* its `user`; NULL: a pointer to `allocator` */
 } marey_weights_options;
 
 /* What was done. Zeroed by marey_weights_compute before it fills it. */
@@ -167,9 +214,12 @@ typedef struct marey_weights_report {
     uint32_t nonmanifold_edges;     /* edges of more than two triangles */
     uint32_t weights_pruned;        /* weights set to 0 by `prune` */
     uint32_t max_influences_used;   /* the largest number of non-zero weights of a vertex */
+    uint32_t solver_iterations;     /* HEAT, built-in solver: the most CG iterations of a bone */
+    double solver_residual;         /* HEAT, built-in solver: the largest ‖b − A x‖ / ‖b‖ */
     double seconds_visibility;      /* nearest visible bones */
-    double seconds_factor;          /* HEAT: assembly + analysis + factorisation */
-    double seconds_solve;           /* HEAT: the solves; GEODESIC: the Dijkstra runs */
+    double seconds_factor;          /* HEAT: building the system (edges, areas, H, matrix) */
+    double seconds_solve;           /* HEAT: the solver (CHOLMOD: analysis, factorisation and
+                                     * solves; built-in: IC(0) and CG); GEODESIC: Dijkstra */
     double seconds_total;
 } marey_weights_report;
 
@@ -177,9 +227,9 @@ typedef struct marey_weights_report {
  * entries (k = max_influences), joints being the bones' `joint` values. Fails with
  * INVALID_ARGUMENT for NULL inputs, no bones, k out of range, a bone joint above 65535;
  * INVALID_DATA (naming the vertex, triangle or bone) for a non-finite position or bone, an
- * index out of range; OUT_OF_MEMORY; and NOT_CONVERGED when CHOLMOD reports the heat
- * matrix not positive definite (which the clamping above is there to prevent). report
- * and error may be NULL. */
+ * index out of range; OUT_OF_MEMORY; and whatever the heat solver returns: NOT_CONVERGED
+ * when it finds the matrix not positive definite (which the clamping above is there to
+ * prevent) or, for the built-in, misses its tolerance. report and error may be NULL. */
 MAREY_API marey_result marey_weights_compute(const marey_weights_mesh *mesh,
                                              const marey_bone *bones, uint32_t bone_count,
                                              const marey_weights_options *options,

@@ -9,7 +9,7 @@
 #include <float.h>
 #include <math.h>
 #include <pthread.h>
-#include <stdlib.h>
+#include <stdlib.h> /* qsort */
 #include <string.h>
 #include <time.h>
 
@@ -146,39 +146,29 @@ static bool bone_visible(const mareyi_weights_ctx *ctx, uint32_t v, uint32_t b, 
 }
 
 void mareyi_weights_nearest(const mareyi_weights_ctx *ctx, bool visible, uint32_t begin,
-                            uint32_t end, float *p, float *nearest)
+                            uint32_t end, float *p, float *nearest, uint32_t slot)
 {
     uint32_t nb = ctx->bone_count;
     bool rays = visible && !ctx->opt.ignore_visibility && ctx->have_bvh;
-    /* Small per-call scratch on the stack for the usual skeleton sizes, else the heap. */
-    float dstack[256];
-    uint8_t tstack[256];
-    float *d = nb <= 256 ? dstack : malloc(nb * sizeof *d);
-    uint8_t *tried = nb <= 256 ? tstack : malloc(nb);
-    if (!d || !tried) {
-        /* Out of memory in a worker: fall back to the first bone rather than crash. */
-        for (uint32_t v = begin; v < end; v++) {
-            memset(p + (size_t)v * nb, 0, nb * sizeof *p);
-            p[(size_t)v * nb] = 1;
-            nearest[v] = mareyi_weights_bone_distance(ctx, v, 0);
-        }
-        if (nb > 256) {
-            free(d);
-            free(tried);
-        }
-        return;
+    /* Per-vertex distances and "tried" flags: on the stack for the usual skeleton sizes,
+     * else in this slot's part of the scratch that nearest_all allocated. */
+    float dstack[256], tstack[256];
+    float *d = dstack, *tried = tstack;
+    if (nb > 256) {
+        d = ctx->nearest_scratch + (size_t)slot * 2 * nb;
+        tried = d + nb;
     }
     for (uint32_t v = begin; v < end; v++) {
         float *row = p + (size_t)v * nb;
         memset(row, 0, nb * sizeof *row);
         for (uint32_t b = 0; b < nb; b++) d[b] = mareyi_weights_bone_distance(ctx, v, b);
-        memset(tried, 0, nb);
+        memset(tried, 0, nb * sizeof *tried);
         float best = -1;
         /* Bones in increasing distance until one is visible (usually the first). */
         for (uint32_t step = 0; step < nb; step++) {
             uint32_t bi = UINT32_MAX;
             for (uint32_t b = 0; b < nb; b++)
-                if (!tried[b] && (bi == UINT32_MAX || d[b] < d[bi])) bi = b;
+                if (tried[b] == 0 && (bi == UINT32_MAX || d[b] < d[bi])) bi = b;
             tried[bi] = 1;
             if (!rays || bone_visible(ctx, v, bi, d[bi])) {
                 best = d[bi];
@@ -196,21 +186,22 @@ void mareyi_weights_nearest(const mareyi_weights_ctx *ctx, bool visible, uint32_
             }
         for (uint32_t b = 0; b < nb; b++) row[b] /= (float)k;
     }
-    if (nb > 256) {
-        free(d);
-        free(tried);
-    }
 }
 
 typedef struct nearest_job {
     const mareyi_weights_ctx *ctx;
     float *p, *nearest;
+    uint32_t slots;
 } nearest_job;
 
-static void nearest_range(void *user, uint32_t begin, uint32_t end)
+/* One task per slot, each taking its share of the vertices with its own scratch. */
+static void nearest_slots(void *user, uint32_t begin, uint32_t end)
 {
     nearest_job *j = user;
-    mareyi_weights_nearest(j->ctx, true, begin, end, j->p, j->nearest);
+    uint64_t n = j->ctx->mesh->vertex_count;
+    for (uint32_t s = begin; s < end; s++)
+        mareyi_weights_nearest(j->ctx, true, (uint32_t)(n * s / j->slots),
+                               (uint32_t)(n * (s + 1) / j->slots), j->p, j->nearest, s);
 }
 
 marey_result mareyi_weights_nearest_all(mareyi_weights_ctx *ctx, float *p, float *nearest)
@@ -222,13 +213,34 @@ marey_result mareyi_weights_nearest_all(mareyi_weights_ctx *ctx, float *p, float
         if (r != MAREY_OK) return mareyi_fail(ctx->error, r, "out of memory building the BVH");
         ctx->have_bvh = true;
     }
-    nearest_job job = {ctx, p, nearest};
-    mareyi_parallel_for(ctx->mesh->vertex_count, ctx->opt.thread_count, nearest_range, &job);
+    uint32_t n = ctx->mesh->vertex_count, slots = ctx->opt.thread_count;
+    if (slots > 64) slots = 64; /* mareyi_parallel_for's most */
+    if (slots > n) slots = n;
+    if (slots < 1) slots = 1;
+    if (ctx->bone_count > 256 && !ctx->nearest_scratch) {
+        ctx->nearest_scratch =
+            marey_alloc(ctx->allocator, (size_t)slots * 2 * ctx->bone_count * sizeof(float));
+        if (!ctx->nearest_scratch)
+            return mareyi_fail(ctx->error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory (nearest bones)");
+        ctx->nearest_slots = slots;
+    }
+    nearest_job job = {ctx, p, nearest, slots};
+    mareyi_parallel_for(slots, slots, nearest_slots, &job);
     uint32_t invisible = 0;
-    for (uint32_t v = 0; v < ctx->mesh->vertex_count; v++) invisible += nearest[v] < 0;
+    for (uint32_t v = 0; v < n; v++) invisible += nearest[v] < 0;
     ctx->report->vertices_invisible = invisible;
     ctx->report->seconds_visibility += mareyi_weights_now() - t0;
     return MAREY_OK;
+}
+
+void mareyi_weights_ctx_release(mareyi_weights_ctx *ctx)
+{
+    if (ctx->have_bvh) mareyi_bvh_free(&ctx->bvh);
+    ctx->have_bvh = false;
+    marey_free(ctx->allocator, ctx->nearest_scratch,
+               (size_t)ctx->nearest_slots * 2 * ctx->bone_count * sizeof(float));
+    ctx->nearest_scratch = NULL;
+    ctx->nearest_slots = 0;
 }
 
 uint32_t mareyi_components(uint32_t vertex_count, const mareyi_edge *edges, uint32_t edge_count,
@@ -563,11 +575,14 @@ marey_result marey_weights_compute(const marey_weights_mesh *mesh, const marey_b
              * stays) and renormalise: marey/skin.h's weight tools. */
             uint32_t k = ctx.opt.max_influences;
             marey_weight_report wr;
-            marey_skin_weights_normalize(out_weights, mesh->vertex_count, k, NULL);
-            if (ctx.opt.prune > 0) {
-                marey_skin_weights_prune(out_weights, mesh->vertex_count, k, ctx.opt.prune, &wr);
+            /* k <= MAREY_WEIGHTS_MAX_INFLUENCES (16), within the tools' 32: they cannot
+             * fail here, and a failure would still be passed on. */
+            r = marey_skin_weights_normalize(out_weights, mesh->vertex_count, k, NULL);
+            if (r == MAREY_OK && ctx.opt.prune > 0) {
+                r = marey_skin_weights_prune(out_weights, mesh->vertex_count, k, ctx.opt.prune, &wr);
                 report->weights_pruned = wr.weights_removed;
             }
+            if (r != MAREY_OK) mareyi_fail(error, r, "weight post-processing failed");
             /* Pruned slots keep their joint; name joint 0 there, as unused slots do. */
             for (size_t i = 0; i < (size_t)mesh->vertex_count * k; i++)
                 if (!(out_weights[i] > 0)) out_joints[i] = 0, out_weights[i] = 0;
@@ -580,7 +595,7 @@ marey_result marey_weights_compute(const marey_weights_mesh *mesh, const marey_b
         marey_free(ctx.allocator, slot, 3 * (size_t)bone_count * sizeof *slot);
         marey_free(ctx.allocator, sums, bone_count * sizeof *sums);
     }
-    if (ctx.have_bvh) mareyi_bvh_free(&ctx.bvh);
+    mareyi_weights_ctx_release(&ctx);
     marey_free(ctx.allocator, dense, dense_size);
     report->seconds_total = mareyi_weights_now() - t0;
     return r;

@@ -6,7 +6,6 @@
 
 #include <float.h>
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 typedef struct geo_graph {
@@ -15,20 +14,23 @@ typedef struct geo_graph {
     float *len;
 } geo_graph;
 
-typedef struct geo_job {
-    const mareyi_weights_ctx *ctx;
-    const geo_graph *g;
-    const float *p;  /* vertex_count × bones: seeds */
-    float *dist;     /* vertex_count × bones, row-major (the dense output) */
-    bool failed;
-} geo_job;
-
 /* A binary min-heap of (distance, vertex) with lazy deletion: a vertex may be pushed
  * several times; stale entries (distance above the vertex's settled one) are skipped. */
 typedef struct heap_item {
     float d;
     uint32_t v;
 } heap_item;
+
+typedef struct geo_job {
+    const mareyi_weights_ctx *ctx;
+    const geo_graph *g;
+    const float *p;  /* vertex_count × bones: seeds */
+    float *dist;     /* vertex_count × bones, row-major (the dense output) */
+    uint32_t slots;  /* one task per slot, bones b ≡ slot (mod slots) */
+    size_t heap_cap;
+    heap_item *heaps; /* slots × heap_cap */
+    float *d;        /* slots × vertex_count */
+} geo_job;
 
 static void heap_push(heap_item *h, size_t *n, heap_item x)
 {
@@ -58,23 +60,15 @@ static heap_item heap_pop(heap_item *h, size_t *n)
     return top;
 }
 
-static void geo_bones(void *user, uint32_t begin, uint32_t end)
+/* The bones b ≡ slot (mod slots), with that slot's heap and distances. */
+static void geo_slot(geo_job *j, uint32_t slot)
 {
-    geo_job *j = user;
     const mareyi_weights_ctx *ctx = j->ctx;
     uint32_t n = ctx->mesh->vertex_count, nb = ctx->bone_count;
-    /* Every push relaxes one directed edge or seeds one vertex, so the heap never holds
-     * more than 2E + n entries. */
-    size_t cap = (size_t)j->g->start[n] + n + 1;
-    heap_item *heap = malloc(cap * sizeof *heap);
-    float *d = malloc((size_t)n * sizeof *d);
-    if (!heap || !d) {
-        free(heap);
-        free(d);
-        j->failed = true;
-        return;
-    }
-    for (uint32_t b = begin; b < end; b++) {
+    heap_item *heap = j->heaps + (size_t)slot * j->heap_cap;
+    float *d = j->d + (size_t)slot * n;
+    size_t cap = j->heap_cap;
+    for (uint32_t b = slot; b < nb; b += j->slots) {
         size_t hn = 0;
         uint32_t seeds = 0;
         for (uint32_t v = 0; v < n; v++) {
@@ -110,8 +104,11 @@ static void geo_bones(void *user, uint32_t begin, uint32_t end)
         }
         for (uint32_t v = 0; v < n; v++) j->dist[(size_t)v * nb + b] = d[v];
     }
-    free(heap);
-    free(d);
+}
+
+static void geo_bones(void *user, uint32_t begin, uint32_t end)
+{
+    for (uint32_t slot = begin; slot < end; slot++) geo_slot(user, slot);
 }
 
 marey_result mareyi_weights_geodesic(mareyi_weights_ctx *ctx, float *dense)
@@ -171,13 +168,23 @@ marey_result mareyi_weights_geodesic(mareyi_weights_ctx *ctx, float *dense)
     /* A vertex that sees no bone seeds its nearest bone ignoring visibility. */
     for (uint32_t v = 0; v < n; v++)
         if (nearest[v] < 0) {
-            mareyi_weights_nearest(ctx, false, v, v + 1, p, nearest);
+            mareyi_weights_nearest(ctx, false, v, v + 1, p, nearest, 0);
             ctx->report->vertices_fallback++;
         }
     double t0 = mareyi_weights_now();
-    geo_job job = {ctx, &g, p, dense, false};
-    mareyi_parallel_for(nb, ctx->opt.thread_count, geo_bones, &job);
-    if (job.failed) {
+    /* Each slot's heap and distances come from this thread, before the workers start, so
+     * the allocator is never called from two threads at once. Every push relaxes one
+     * directed edge or seeds one vertex, so a heap never holds more than 2E + n entries. */
+    uint32_t slots = ctx->opt.thread_count < nb ? ctx->opt.thread_count : nb;
+    if (slots > 64) slots = 64; /* mareyi_parallel_for's most */
+    if (slots < 1) slots = 1;
+    geo_job job = {ctx, &g, p, dense, slots, (size_t)g.start[n] + n + 1, NULL, NULL};
+    job.heaps = marey_alloc(al, slots * job.heap_cap * sizeof *job.heaps);
+    job.d = marey_alloc(al, (size_t)slots * n * sizeof *job.d);
+    if (job.heaps && job.d) mareyi_parallel_for(slots, slots, geo_bones, &job);
+    marey_free(al, job.heaps, slots * job.heap_cap * sizeof *job.heaps);
+    marey_free(al, job.d, (size_t)slots * n * sizeof *job.d);
+    if (!job.heaps || !job.d) {
         r = mareyi_fail(ctx->error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory (Dijkstra)");
         goto done;
     }

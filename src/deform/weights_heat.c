@@ -1,12 +1,13 @@
-/* Bone heat weights (Baran & Popović 2007, §4): (L + A H) wⁱ = A H pⁱ per bone, factored
- * once with CHOLMOD. Per-component fallbacks as marey/weights.h describes. */
+/* Bone heat weights (Baran & Popović 2007, §4): the system (L + A H) wⁱ = A H pⁱ for every
+ * bone, built here in lower-triangle compressed-column form and handed to the solver of
+ * the options (NULL: the built-in preconditioned conjugate gradient of weights_solver.c).
+ * Per-component fallbacks as marey/weights.h describes. */
 #include "internal.h"
 #include "weights_internal.h"
 
 #include <float.h>
 #include <math.h>
 #include <string.h>
-#include <suitesparse/cholmod.h>
 
 /* Edge weights above this are clamped: ½ cot of an angle under ~0.003° (a sliver triangle),
  * whose size would only come from float noise and would make the matrix badly scaled. */
@@ -38,17 +39,31 @@ static void free_work(const marey_allocator *al, heat_work *w, uint32_t n, uint3
     marey_free(al, w->comp_mode, ncomp ? ncomp : 1);
 }
 
+/* The system's arrays, allocated together so one helper releases them. */
+typedef struct heat_system {
+    uint32_t m, nnz, nb;
+    uint32_t *col_start; /* m + 1 */
+    uint32_t *row_index; /* nnz */
+    double *values;      /* nnz */
+    double *b, *x;       /* m × nb, column-major */
+} heat_system;
+
+static void free_system(const marey_allocator *al, heat_system *s)
+{
+    size_t mb = (size_t)s->m * s->nb;
+    marey_free(al, s->col_start, ((size_t)s->m + 1) * sizeof *s->col_start);
+    marey_free(al, s->row_index, (size_t)s->nnz * sizeof *s->row_index);
+    marey_free(al, s->values, (size_t)s->nnz * sizeof *s->values);
+    marey_free(al, s->b, mb * sizeof *s->b);
+    marey_free(al, s->x, mb * sizeof *s->x);
+}
+
 static void euclid_vertex(const mareyi_weights_ctx *ctx, uint32_t v, float *row)
 {
     uint32_t nb = ctx->bone_count;
-    float dstack[256];
-    /* Distances into the row itself first when there are many bones (no scratch needed). */
-    float *d = nb <= 256 ? dstack : row;
-    for (uint32_t b = 0; b < nb; b++) d[b] = mareyi_weights_bone_distance(ctx, v, b);
-    if (d != row) {
-        mareyi_weights_euclid_row(ctx, d, row);
-        return;
-    }
+    /* Distances in the row itself, then the falloff in place: the minimum is known before
+     * any entry is overwritten. */
+    for (uint32_t b = 0; b < nb; b++) row[b] = mareyi_weights_bone_distance(ctx, v, b);
     float dmin = FLT_MAX;
     for (uint32_t b = 0; b < nb; b++) dmin = fminf(dmin, row[b]);
     for (uint32_t b = 0; b < nb; b++)
@@ -153,7 +168,7 @@ marey_result mareyi_weights_heat(mareyi_weights_ctx *ctx, float *dense)
         uint8_t m = w.comp_mode[w.comp[v]];
         if (m == 1) {
             /* No vertex of this part sees a bone: the nearest bone ignoring visibility. */
-            mareyi_weights_nearest(ctx, false, v, v + 1, w.p, w.nearest);
+            mareyi_weights_nearest(ctx, false, v, v + 1, w.p, w.nearest, 0);
             rep->vertices_fallback++;
         } else if (m == 2 && referenced[v]) {
             rep->vertices_fallback++;
@@ -173,14 +188,14 @@ marey_result mareyi_weights_heat(mareyi_weights_ctx *ctx, float *dense)
     marey_free(al, comp_area, (ncomp ? ncomp : 1) * sizeof *comp_area);
     marey_free(al, comp_h, ncomp ? ncomp : 1);
 
-    /* Unknowns: the vertices of solved components. */
-    int32_t m = 0;
+    /* Unknowns: the vertices of solved components, numbered in vertex order. */
+    uint32_t m = 0;
     for (uint32_t v = 0; v < n; v++) {
         if (w.comp_mode[w.comp[v]] == 2) {
             w.row[v] = -1;
             euclid_vertex(ctx, v, dense + (size_t)v * nb);
         } else {
-            w.row[v] = m++;
+            w.row[v] = (int32_t)m++;
         }
     }
     if (m == 0) {
@@ -189,32 +204,47 @@ marey_result mareyi_weights_heat(mareyi_weights_ctx *ctx, float *dense)
         return MAREY_OK;
     }
 
-    /* Assemble the upper triangle of L + A H (CSC, stype 1): the edge (a, b), a < b, is
-     * the entry (row[a], row[b]) of column row[b]; the diagonal, the largest row of its
-     * column, comes last. */
-    cholmod_common cc;
-    cholmod_start(&cc);
-    cc.print = 0;
-    int nnz_off = 0;
+    /* The lower triangle of L + A H in compressed columns: the edge (a, b), a < b, is the
+     * entry (row[b], row[a]) of column row[a], after that column's diagonal. The edges come
+     * sorted by (a, b) and the unknowns are numbered in vertex order, so filling the
+     * columns in edge order leaves every column's rows increasing: no sort needed. */
+    heat_system s;
+    memset(&s, 0, sizeof s);
+    s.m = m;
+    s.nb = nb;
+    size_t nnz_off = 0;
     for (uint32_t e = 0; e < w.edge_count; e++)
         if (w.keep[e] && w.row[w.edges[e].a] >= 0) nnz_off++;
-    cholmod_sparse *A = cholmod_allocate_sparse((size_t)m, (size_t)m, (size_t)(nnz_off + m), 1, 1, 1,
-                                                CHOLMOD_REAL, &cc);
-    cholmod_dense *B = cholmod_allocate_dense((size_t)m, nb, (size_t)m, CHOLMOD_REAL, &cc);
-    double *diag = marey_alloc(al, (size_t)m * sizeof *diag);
-    if (!A || !B || !diag) {
-        cholmod_free_sparse(&A, &cc);
-        cholmod_free_dense(&B, &cc);
-        cholmod_finish(&cc);
-        marey_free(al, diag, (size_t)m * sizeof *diag);
+    if (nnz_off + m > UINT32_MAX) {
+        free_work(al, &w, n, nb, ncomp);
+        return mareyi_fail(ctx->error, MAREY_ERROR_LIMIT, "heat matrix has more than 2^32 entries");
+    }
+    s.nnz = (uint32_t)(nnz_off + m);
+    size_t mb = (size_t)m * nb;
+    s.col_start = marey_alloc(al, ((size_t)m + 1) * sizeof *s.col_start);
+    s.row_index = marey_alloc(al, (size_t)s.nnz * sizeof *s.row_index);
+    s.values = marey_alloc(al, (size_t)s.nnz * sizeof *s.values);
+    s.b = marey_alloc(al, mb * sizeof *s.b);
+    s.x = marey_alloc(al, mb * sizeof *s.x);
+    if (!s.col_start || !s.row_index || !s.values || !s.b || !s.x) {
+        free_system(al, &s);
         free_work(al, &w, n, nb, ncomp);
         return mareyi_fail(ctx->error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory (heat matrix)");
     }
-    int *Ap = A->p, *Ai = A->i;
-    double *Ax = A->x, *Bx = B->x;
-    memset(Bx, 0, (size_t)m * nb * sizeof *Bx);
+    memset(s.b, 0, mb * sizeof *s.b);
+    /* Column lengths: 1 (the diagonal) + the edges to later unknowns. */
+    for (uint32_t j = 0; j <= m; j++) s.col_start[j] = j < m ? 1 : 0;
+    for (uint32_t e = 0; e < w.edge_count; e++)
+        if (w.keep[e] && w.row[w.edges[e].a] >= 0) s.col_start[w.row[w.edges[e].a]]++;
+    uint32_t acc = 0;
+    for (uint32_t j = 0; j <= m; j++) {
+        uint32_t len = s.col_start[j];
+        s.col_start[j] = acc;
+        acc += len;
+    }
     /* H_jj = k c / d²; d is floored at 1e-4 of the mesh size so that a vertex lying on a
-     * bone gives a large but finite diagonal (it then keeps pⁱ to ~1e-8). */
+     * bone gives a large but finite diagonal (it then keeps pⁱ to ~1e-8). The diagonal
+     * entry of column j, first in it, is A_jj H_jj + Σ of its edges' weights. */
     double dfloor = 1e-4 * (ctx->scale > 0 ? ctx->scale : 1.0);
     for (uint32_t v = 0; v < n; v++) {
         int32_t j = w.row[v];
@@ -227,106 +257,55 @@ marey_result mareyi_weights_heat(mareyi_weights_ctx *ctx, float *dense)
             h = (double)k * ctx->opt.heat_c / (d * d);
         }
         double ah = w.area[v] * h;
-        diag[j] = ah;
+        uint32_t at = s.col_start[j];
+        s.row_index[at] = (uint32_t)j;
+        s.values[at] = ah;
         if (ah > 0)
             for (uint32_t b = 0; b < nb; b++)
-                Bx[(size_t)b * m + j] = ah * w.p[(size_t)v * nb + b];
+                s.b[(size_t)b * m + (uint32_t)j] = ah * w.p[(size_t)v * nb + b];
     }
+    /* cursor: the next free slot of each column, reusing w.comp (no longer needed) when it
+     * is long enough, which it always is (m <= n). */
+    uint32_t *cursor = w.comp;
+    for (uint32_t j = 0; j < m; j++) cursor[j] = s.col_start[j] + 1;
     for (uint32_t e = 0; e < w.edge_count; e++) {
         if (!w.keep[e]) continue;
         int32_t ja = w.row[w.edges[e].a], jb = w.row[w.edges[e].b];
         if (ja < 0 || jb < 0) continue;
-        diag[ja] += w.ew[e];
-        diag[jb] += w.ew[e];
+        uint32_t at = cursor[ja]++;
+        s.row_index[at] = (uint32_t)jb;
+        s.values[at] = -w.ew[e];
+        s.values[s.col_start[ja]] += w.ew[e];
+        s.values[s.col_start[jb]] += w.ew[e];
     }
-    /* Column counts: off-diagonal entries (row min(ja, jb), column max). Row indices are
-     * increasing in vertex order, which is the order of the unknowns. */
-    memset(Ap, 0, ((size_t)m + 1) * sizeof *Ap);
-    for (uint32_t e = 0; e < w.edge_count; e++) {
-        if (!w.keep[e]) continue;
-        int32_t jb = w.row[w.edges[e].b];
-        if (jb >= 0 && w.row[w.edges[e].a] >= 0) Ap[jb + 1]++;
-    }
-    for (int32_t j = 0; j < m; j++) Ap[j + 1] += Ap[j] + 1; /* + the diagonal */
-    /* Fill with a cursor per column, then sort each column's rows (columns are as short
-     * as a vertex's valence, so insertion sort is the cheap choice). */
-    int *cursor = marey_alloc(al, (size_t)m * sizeof *cursor);
-    if (!cursor) {
-        cholmod_free_sparse(&A, &cc);
-        cholmod_free_dense(&B, &cc);
-        cholmod_finish(&cc);
-        marey_free(al, diag, (size_t)m * sizeof *diag);
-        free_work(al, &w, n, nb, ncomp);
-        return mareyi_fail(ctx->error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory (heat matrix)");
-    }
-    for (int32_t j = 0; j < m; j++) cursor[j] = Ap[j];
-    for (uint32_t e = 0; e < w.edge_count; e++) {
-        if (!w.keep[e]) continue;
-        int32_t ja = w.row[w.edges[e].a], jb = w.row[w.edges[e].b];
-        if (ja < 0 || jb < 0) continue;
-        int at = cursor[jb]++;
-        Ai[at] = ja;
-        Ax[at] = -w.ew[e];
-    }
-    for (int32_t j = 0; j < m; j++) {
-        int at = cursor[j];
-        Ai[at] = j;
-        Ax[at] = diag[j];
-        /* sort the off-diagonal part of the column by row */
-        for (int i = Ap[j] + 1; i < at; i++) {
-            int ri = Ai[i];
-            double xi = Ax[i];
-            int q = i;
-            while (q > Ap[j] && Ai[q - 1] > ri) {
-                Ai[q] = Ai[q - 1];
-                Ax[q] = Ax[q - 1];
-                q--;
-            }
-            Ai[q] = ri;
-            Ax[q] = xi;
-        }
-    }
-    marey_free(al, cursor, (size_t)m * sizeof *cursor);
-    marey_free(al, diag, (size_t)m * sizeof *diag);
-
-    /* AMD alone: CHOLMOD's default also tries METIS when AMD's fill looks high, which on
-     * mesh Laplacians saves ~20% of the factor's entries but costs more in the analysis
-     * than it saves in the factorisation (measured at 20k and 100k vertices: AMD 0.035 s
-     * and 0.28 s of factorisation with 0.005 s and 0.027 s of analysis; METIS 0.06 s and
-     * 0.36 s of analysis alone). */
-    cc.nmethods = 1;
-    cc.method[0].ordering = CHOLMOD_AMD;
-    cholmod_factor *L = cholmod_analyze(A, &cc);
-    int ok = L && cholmod_factorize(A, L, &cc);
-    bool not_posdef = L && cc.status == CHOLMOD_NOT_POSDEF;
     rep->seconds_factor = t_factor + (mareyi_weights_now() - t1);
+
     double t2 = mareyi_weights_now();
-    cholmod_dense *X = ok && !not_posdef ? cholmod_solve(CHOLMOD_A, L, B, &cc) : NULL;
-    if (X) {
-        const double *Xx = X->x;
+    marey_sparse_spd A = {m, s.nnz, s.col_start, s.row_index, s.values};
+    if (ctx->opt.heat_solver) {
+        void *user = ctx->opt.heat_solver_user ? ctx->opt.heat_solver_user : (void *)ctx->allocator;
+        r = ctx->opt.heat_solver(user, &A, s.b, nb, s.x, ctx->error);
+    } else {
+        mareyi_pcg_stats st;
+        r = mareyi_sparse_spd_pcg(&A, s.b, nb, s.x, ctx->allocator, ctx->opt.thread_count, &st,
+                                  ctx->error);
+        rep->solver_iterations = st.iterations;
+        rep->solver_residual = st.residual;
+    }
+    if (r == MAREY_OK) {
         for (uint32_t v = 0; v < n; v++) {
             int32_t j = w.row[v];
             if (j < 0) continue;
             float *out = dense + (size_t)v * nb;
             for (uint32_t b = 0; b < nb; b++) {
-                double x = Xx[(size_t)b * m + j];
-                out[b] = (float)(x < 0 ? 0 : x > 1 ? 1 : x);
+                double x = s.x[(size_t)b * m + (uint32_t)j];
+                /* NaN (a solver's garbage) becomes 0, the clamp of the maximum principle */
+                out[b] = (float)(x > 0 ? (x < 1 ? x : 1) : 0);
             }
         }
     }
     rep->seconds_solve = mareyi_weights_now() - t2;
-    bool solved = X != NULL;
-    cholmod_free_dense(&X, &cc);
-    cholmod_free_factor(&L, &cc);
-    cholmod_free_sparse(&A, &cc);
-    cholmod_free_dense(&B, &cc);
-    cholmod_finish(&cc);
+    free_system(al, &s);
     free_work(al, &w, n, nb, ncomp);
-    if (not_posdef)
-        return mareyi_fail(ctx->error, MAREY_ERROR_NOT_CONVERGED,
-                           "heat matrix is not positive definite (CHOLMOD)");
-    if (!ok || !solved)
-        return mareyi_fail(ctx->error, MAREY_ERROR_OUT_OF_MEMORY,
-                           "CHOLMOD failed (status %d)", cc.status);
-    return MAREY_OK;
+    return r;
 }

@@ -99,6 +99,11 @@ typedef struct mareyi_weights_ctx {
     mareyi_bvh bvh;    /* built by the methods that test visibility */
     bool have_bvh;
     float scale;       /* the bounding box diagonal (0 for a single point) */
+    /* Per-thread scratch of mareyi_weights_nearest past 256 bones (below, the stack):
+     * nearest_slots × 2 × bone_count floats, allocated by mareyi_weights_nearest_all and
+     * released by marey_weights_compute. */
+    float *nearest_scratch;
+    uint32_t nearest_slots;
 } mareyi_weights_ctx;
 
 /* Distance from vertex v to bone b. */
@@ -107,11 +112,31 @@ float mareyi_weights_bone_distance(const mareyi_weights_ctx *ctx, uint32_t v, ui
 void mareyi_weights_euclid_row(const mareyi_weights_ctx *ctx, const float *distances, float *row);
 /* Nearest (visible, unless `visible` is false or the options ignore visibility) bones of
  * every vertex in [begin, end): p[v·B + b] = 1/k for the k tied nearest, 0 elsewhere, and
- * nearest[v] = their distance, or −1 when no bone is visible (p row all 0). */
+ * nearest[v] = their distance, or −1 when no bone is visible (p row all 0). `slot` picks
+ * the scratch (< nearest_slots; 0 outside the threaded pass); only after
+ * mareyi_weights_nearest_all succeeded. */
 void mareyi_weights_nearest(const mareyi_weights_ctx *ctx, bool visible, uint32_t begin,
-                            uint32_t end, float *p, float *nearest);
-/* The same over every vertex with the options' threads; builds the BVH when needed. */
+                            uint32_t end, float *p, float *nearest, uint32_t slot);
+/* The same over every vertex with the options' threads; builds the BVH and the scratch
+ * when needed. */
 marey_result mareyi_weights_nearest_all(mareyi_weights_ctx *ctx, float *p, float *nearest);
+void mareyi_weights_ctx_release(mareyi_weights_ctx *ctx);
+
+/* ---- the built-in sparse solver (weights_solver.c) ---------------------------------------- */
+typedef struct mareyi_pcg_stats {
+    uint32_t iterations; /* the most of any right-hand side */
+    double residual;     /* the largest final ‖b − A x‖ / ‖b‖ (CG's updated residual) */
+    bool jacobi;         /* IC(0) broke down: Jacobi preconditioner */
+} mareyi_pcg_stats;
+
+/* marey_sparse_spd_solve_pcg with the right-hand sides spread over thread_count threads
+ * (scratch allocated up front, so `allocator` is only called from this thread). */
+marey_result mareyi_sparse_spd_pcg(const marey_sparse_spd *A, const double *B, uint32_t rhs_count,
+                                   double *X, const marey_allocator *allocator,
+                                   uint32_t thread_count, mareyi_pcg_stats *stats,
+                                   marey_error *error);
+double mareyi_pcg_tolerance(uint32_t n);
+uint32_t mareyi_pcg_max_iterations(uint32_t n);
 
 /* dense: vertex_count × bone_count, row-major, filled by the method. */
 marey_result mareyi_weights_heat(mareyi_weights_ctx *ctx, float *dense);

@@ -1,11 +1,15 @@
-/* Automatic skinning weights: Euclidean, bone heat, geodesic; islands; validation. */
+/* Automatic skinning weights: Euclidean, bone heat (with the built-in solver and with
+ * CHOLMOD), geodesic; islands; the sparse solvers; allocation failures; validation. */
 #include "test_common.h"
+#include "alloc_sweep.h"
 #include "weights_fixtures.h"
 #include "weights_internal.h"
 
+#include "marey/heat.h"
 #include "marey/kinematics.h"
 #include "marey/weights.h"
 
+#include <float.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -146,17 +150,31 @@ static void test_bones_from_skeleton(void **state)
 
 /* ---- bone heat ---------------------------------------------------------------------------- */
 
+/* The heat tests run once per solver: the test's state names it. */
+typedef struct heat_solver_case {
+    const char *name;
+    marey_sparse_spd_solve_fn fn;
+} heat_solver_case;
+static heat_solver_case solver_builtin = {"built-in CG", NULL};
+static heat_solver_case solver_cholmod = {"CHOLMOD", marey_heat_cholmod_solve};
+
+static void heat_options(void **state, marey_weights_options *opt)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->method = MAREY_WEIGHTS_METHOD_HEAT;
+    const heat_solver_case *c = state && *state ? (const heat_solver_case *)*state : &solver_builtin;
+    opt->heat_solver = c->fn;
+}
+
 static void test_heat_cylinder_two_bones(void **state)
 {
-    (void)state;
     /* Cylinder x in [-2, 2], radius 0.5; bones [-2, 0] (joint 0) and [0, 2] (joint 1). */
     fixture_mesh m = fixture_cylinder(-2, 2, 0.5f, 41, 16);
     assert_non_null(m.positions);
     marey_bone bones[2] = {{{-2, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {2, 0, 0}, 1}};
     marey_weights_mesh mesh = {m.vertex_count, m.positions, m.triangle_count, m.indices};
     marey_weights_options opt;
-    memset(&opt, 0, sizeof opt);
-    opt.method = MAREY_WEIGHTS_METHOD_HEAT;
+    heat_options(state, &opt);
     uint16_t *j = malloc(m.vertex_count * 4 * sizeof *j);
     float *w = malloc(m.vertex_count * 4 * sizeof *w);
     marey_weights_report rep;
@@ -196,7 +214,6 @@ static void test_heat_cylinder_two_bones(void **state)
 
 static void test_heat_islands_fallback(void **state)
 {
-    (void)state;
     /* Two disjoint cylinders: the bones run inside the first; nothing inside the second
      * can see them (every ray crosses the first's closed surface), which would leave the
      * second's block singular. It must fall back, get non-zero weights and say so. */
@@ -219,8 +236,7 @@ static void test_heat_islands_fallback(void **state)
     marey_bone bones[2] = {{{-1.8f, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {1.8f, 0, 0}, 1}};
     marey_weights_mesh mesh = {nv, pos, nt, idx};
     marey_weights_options opt;
-    memset(&opt, 0, sizeof opt);
-    opt.method = MAREY_WEIGHTS_METHOD_HEAT;
+    heat_options(state, &opt);
     uint16_t *j = malloc(nv * 4 * sizeof *j);
     float *w = malloc(nv * 4 * sizeof *w);
     marey_weights_report rep;
@@ -253,7 +269,6 @@ static void test_heat_islands_fallback(void **state)
 
 static void test_heat_unreferenced_and_degenerate(void **state)
 {
-    (void)state;
     fixture_mesh m = fixture_cylinder(-1, 1, 0.5f, 11, 8);
     uint32_t nv = m.vertex_count + 1, nt = m.triangle_count + 1;
     float *pos = malloc((size_t)nv * 3 * sizeof *pos);
@@ -266,8 +281,7 @@ static void test_heat_unreferenced_and_degenerate(void **state)
     marey_bone bones[2] = {{{-1, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {1, 0, 0}, 1}};
     marey_weights_mesh mesh = {nv, pos, nt, idx};
     marey_weights_options opt;
-    memset(&opt, 0, sizeof opt);
-    opt.method = MAREY_WEIGHTS_METHOD_HEAT;
+    heat_options(state, &opt);
     uint16_t j[4 * 100];
     float w[4 * 100];
     assert_true(nv <= 100);
@@ -286,7 +300,6 @@ static void test_heat_unreferenced_and_degenerate(void **state)
 
 static void test_heat_welds_seams(void **state)
 {
-    (void)state;
     /* A cylinder whose every triangle has its own three vertices (a mesh split at every
      * edge, as some exporters write flat-shaded meshes): welded back into one surface, it
      * gives the same weights as the indexed cylinder. */
@@ -300,8 +313,7 @@ static void test_heat_welds_seams(void **state)
     }
     marey_bone bones[2] = {{{-1.8f, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {1.8f, 0, 0}, 1}};
     marey_weights_options opt;
-    memset(&opt, 0, sizeof opt);
-    opt.method = MAREY_WEIGHTS_METHOD_HEAT;
+    heat_options(state, &opt);
     marey_weights_mesh split = {nv, pos, m.triangle_count, idx};
     marey_weights_mesh whole = {m.vertex_count, m.positions, m.triangle_count, m.indices};
     uint16_t *js = malloc(nv * 4 * sizeof *js), *jw = malloc(m.vertex_count * 4 * sizeof *jw);
@@ -328,6 +340,361 @@ static void test_heat_welds_seams(void **state)
     free(pos);
     free(idx);
     fixture_mesh_free(&m);
+}
+
+/* ---- the two solvers against each other ----------------------------------------------------- */
+
+/* Largest |w_cg − w_cholmod| over every vertex and joint, with every joint kept and no
+ * pruning, so that no threshold turns a tiny difference into a large one. */
+static float heat_solver_difference(const marey_weights_mesh *mesh, const marey_bone *bones,
+                                    uint32_t nb, uint32_t joints, uint32_t *iterations)
+{
+    uint32_t k = joints < MAREY_WEIGHTS_MAX_INFLUENCES ? joints : MAREY_WEIGHTS_MAX_INFLUENCES;
+    size_t n = (size_t)mesh->vertex_count * k;
+    uint16_t *jc = malloc(n * sizeof *jc), *jh = malloc(n * sizeof *jh);
+    float *wc = malloc(n * sizeof *wc), *wh = malloc(n * sizeof *wh);
+    assert_non_null(jc);
+    assert_non_null(jh);
+    assert_non_null(wc);
+    assert_non_null(wh);
+    marey_weights_options opt;
+    heat_options(NULL, &opt);
+    opt.max_influences = k;
+    opt.prune = -1;
+    marey_weights_report rep;
+    marey_error err;
+    memset(&err, 0, sizeof err);
+    assert_int_equal(marey_weights_compute(mesh, bones, nb, &opt, jc, wc, &rep, &err), MAREY_OK);
+    assert_true(rep.solver_iterations > 0);
+    assert_true(rep.solver_residual <= mareyi_pcg_tolerance(mesh->vertex_count));
+    *iterations = rep.solver_iterations;
+    opt.heat_solver = marey_heat_cholmod_solve;
+    assert_int_equal(marey_weights_compute(mesh, bones, nb, &opt, jh, wh, &rep, &err), MAREY_OK);
+    assert_int_equal(rep.solver_iterations, 0); /* only the built-in counts them */
+    float worst = 0;
+    for (uint32_t v = 0; v < mesh->vertex_count; v++)
+        for (uint32_t j = 0; j < joints; j++)
+            worst = fmaxf(worst, fabsf(weight_of(jc, wc, k, v, j) - weight_of(jh, wh, k, v, j)));
+    free(jc);
+    free(jh);
+    free(wc);
+    free(wh);
+    return worst;
+}
+
+static void test_heat_cg_matches_cholmod(void **state)
+{
+    (void)state;
+    /* CG stops at ‖r‖ ≤ τ ‖b‖ (τ = 2^6 ε √n ≈ 2e-12 here), which on these meshes puts its
+     * solution within ~1e-8 of CHOLMOD's before the cast to float (measured). The weights
+     * are then floats (2^-24 ≈ 6e-8 each) divided by a float sum of up to 16 of them, a
+     * few ulps of 1 (measured: ≤ 1.8e-7); 2^-20 ≈ 9.5e-7 is 16 ulps, and far below
+     * anything visible (a unorm16 step is 1.5e-5). */
+    const float tol = 0x1p-20f;
+    uint32_t it;
+    /* a straight cylinder with two bones */
+    fixture_mesh c = fixture_cylinder(-2, 2, 0.5f, 41, 16);
+    marey_bone b2[2] = {{{-2, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {2, 0, 0}, 1}};
+    marey_weights_mesh mc = {c.vertex_count, c.positions, c.triangle_count, c.indices};
+    float d = heat_solver_difference(&mc, b2, 2, 2, &it);
+    print_message("cylinder, 2 bones: max |CG - CHOLMOD| = %.3g, %u CG iterations\n", d, it);
+    assert_true(d <= tol);
+    /* the same cylinder with a chain of 12 bones: many right-hand sides, sharper blends */
+    marey_bone b12[12];
+    for (uint32_t b = 0; b < 12; b++) {
+        b12[b].head = marey_vec3_make(-1.8f + 3.6f * (float)b / 12, 0, 0);
+        b12[b].tail = marey_vec3_make(-1.8f + 3.6f * (float)(b + 1) / 12, 0, 0);
+        b12[b].joint = b;
+    }
+    d = heat_solver_difference(&mc, b12, 12, 12, &it);
+    print_message("cylinder, 12 bones: max |CG - CHOLMOD| = %.3g, %u CG iterations\n", d, it);
+    assert_true(d <= tol);
+    /* two fingers joined by a bend, three bones */
+    fixture_u u = {0.7f, 4.0f};
+    fixture_mesh f = fixture_tube(fixture_u_path, &u, 120, 16, 0.5f);
+    marey_bone b3[3] = {{{-0.7f, 4, 0}, {-0.7f, 0, 0}, 0},
+                        {{-0.7f, 0, 0}, {0.7f, 0, 0}, 1},
+                        {{0.7f, 0, 0}, {0.7f, 4, 0}, 2}};
+    marey_weights_mesh mf = {f.vertex_count, f.positions, f.triangle_count, f.indices};
+    d = heat_solver_difference(&mf, b3, 3, 3, &it);
+    print_message("fingers, 3 bones: max |CG - CHOLMOD| = %.3g, %u CG iterations\n", d, it);
+    assert_true(d <= tol);
+    /* the fingers' vertices moved a little off the grid, so that the triangles are uneven
+     * (obtuse ones clamp their cotangents) */
+    uint64_t rng = 11;
+    for (uint32_t v = 0; v < f.vertex_count; v++)
+        for (int k = 0; k < 3; k++) {
+            rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+            f.positions[3 * v + k] += ((float)((rng >> 33) % 1000) / 1000.0f - 0.5f) * 0.03f;
+        }
+    d = heat_solver_difference(&mf, b3, 3, 3, &it);
+    print_message("jittered fingers, 3 bones: max |CG - CHOLMOD| = %.3g, %u CG iterations\n", d, it);
+    assert_true(d <= tol);
+    fixture_mesh_free(&c);
+    fixture_mesh_free(&f);
+}
+
+static void test_heat_many_bones_threads(void **state)
+{
+    (void)state;
+    /* 300 point bones (past the 256 kept on the stack in the nearest-bone pass): the same
+     * weights with 1 and 3 threads, bit for bit (each bone's CG runs the same operations
+     * whichever thread does it), and with CHOLMOD within the tolerance above. */
+    fixture_mesh m = fixture_cylinder(-2, 2, 0.5f, 21, 8);
+    enum { NB = 300 };
+    marey_bone *bones = malloc(NB * sizeof *bones);
+    assert_non_null(bones);
+    for (uint32_t b = 0; b < NB; b++) {
+        bones[b].head = bones[b].tail = marey_vec3_make(-1.9f + 3.8f * (float)b / (NB - 1), 0, 0);
+        bones[b].joint = b;
+    }
+    marey_weights_mesh mesh = {m.vertex_count, m.positions, m.triangle_count, m.indices};
+    size_t n = (size_t)m.vertex_count * 4;
+    uint16_t *j1 = malloc(n * sizeof *j1), *j3 = malloc(n * sizeof *j3), *jh = malloc(n * sizeof *jh);
+    float *w1 = malloc(n * sizeof *w1), *w3 = malloc(n * sizeof *w3), *wh = malloc(n * sizeof *wh);
+    marey_weights_options opt;
+    heat_options(NULL, &opt);
+    opt.thread_count = 1;
+    assert_int_equal(marey_weights_compute(&mesh, bones, NB, &opt, j1, w1, NULL, NULL), MAREY_OK);
+    opt.thread_count = 3;
+    assert_int_equal(marey_weights_compute(&mesh, bones, NB, &opt, j3, w3, NULL, NULL), MAREY_OK);
+    assert_memory_equal(j1, j3, n * sizeof *j1);
+    assert_memory_equal(w1, w3, n * sizeof *w1);
+    check_normalised(w1, m.vertex_count, 4);
+    opt.heat_solver = marey_heat_cholmod_solve;
+    assert_int_equal(marey_weights_compute(&mesh, bones, NB, &opt, jh, wh, NULL, NULL), MAREY_OK);
+    for (uint32_t v = 0; v < m.vertex_count; v++)
+        for (uint32_t i = 0; i < 4; i++) {
+            uint16_t jj = j1[(size_t)v * 4 + i];
+            /* the top weights only: a slot may hold another joint where two tie */
+            if (i == 0) assert_near(weight_of(j1, w1, 4, v, jj), weight_of(jh, wh, 4, v, jj), 0x1p-20);
+        }
+    free(bones);
+    free(j1);
+    free(j3);
+    free(jh);
+    free(w1);
+    free(w3);
+    free(wh);
+    fixture_mesh_free(&m);
+}
+
+/* A solver that records what it was given and hands the system to the built-in one. */
+typedef struct recording_solver {
+    void *user;
+    uint32_t n, rhs;
+    marey_result result; /* MAREY_OK: solve; else return this */
+} recording_solver;
+static recording_solver recorded;
+
+static marey_result record_solve(void *user, const marey_sparse_spd *A, const double *B,
+                                 uint32_t rhs_count, double *X, marey_error *error)
+{
+    recorded.user = user;
+    recorded.n = A->n;
+    recorded.rhs = rhs_count;
+    /* the layout the header promises: diagonal first, rows increasing below it */
+    for (uint32_t j = 0; j < A->n; j++) {
+        assert_int_equal(A->row_index[A->col_start[j]], j);
+        for (uint32_t p = A->col_start[j] + 1; p < A->col_start[j + 1]; p++) {
+            assert_true(A->row_index[p] > A->row_index[p - 1]);
+            assert_true(A->values[p] <= 0); /* an M-matrix */
+        }
+    }
+    if (recorded.result != MAREY_OK) return recorded.result;
+    return marey_sparse_spd_solve_pcg(NULL, A, B, rhs_count, X, error);
+}
+
+static void test_heat_custom_solver(void **state)
+{
+    (void)state;
+    fixture_mesh m = fixture_cylinder(-1, 1, 0.5f, 11, 8);
+    marey_bone bones[2] = {{{-1, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {1, 0, 0}, 1}};
+    marey_weights_mesh mesh = {m.vertex_count, m.positions, m.triangle_count, m.indices};
+    uint16_t j[4 * 100];
+    float w[4 * 100];
+    assert_true(m.vertex_count <= 100);
+    marey_weights_options opt;
+    heat_options(NULL, &opt);
+    opt.heat_solver = record_solve;
+    memset(&recorded, 0, sizeof recorded);
+    assert_int_equal(marey_weights_compute(&mesh, bones, 2, &opt, j, w, NULL, NULL), MAREY_OK);
+    assert_int_equal(recorded.n, m.vertex_count);
+    assert_int_equal(recorded.rhs, 2);
+    /* user NULL: the options' allocator (a copy of it, inside the call) */
+    assert_non_null(recorded.user);
+    assert_memory_equal(recorded.user, &opt.allocator, sizeof opt.allocator);
+    int token;
+    opt.heat_solver_user = &token;
+    assert_int_equal(marey_weights_compute(&mesh, bones, 2, &opt, j, w, NULL, NULL), MAREY_OK);
+    assert_ptr_equal(recorded.user, &token);
+    /* a solver's failure is the call's */
+    recorded.result = MAREY_ERROR_NOT_CONVERGED;
+    assert_int_equal(marey_weights_compute(&mesh, bones, 2, &opt, j, w, NULL, NULL),
+                     MAREY_ERROR_NOT_CONVERGED);
+    fixture_mesh_free(&m);
+}
+
+/* ---- allocation failures ------------------------------------------------------------------ */
+
+typedef struct sweep_case {
+    marey_weights_mesh mesh;
+    const marey_bone *bones;
+    uint32_t bone_count;
+    marey_weights_method method;
+    uint32_t threads;
+} sweep_case;
+
+static marey_result sweep_weights(void *user, const marey_allocator *al, marey_error *err)
+{
+    const sweep_case *c = user;
+    marey_weights_options opt;
+    memset(&opt, 0, sizeof opt);
+    opt.method = c->method;
+    opt.thread_count = c->threads;
+    opt.allocator = *al;
+    uint16_t j[4 * 700];
+    float w[4 * 700];
+    assert_true(c->mesh.vertex_count <= 700);
+    return marey_weights_compute(&c->mesh, c->bones, c->bone_count, &opt, j, w, NULL, err);
+}
+
+static void test_heat_alloc_failures(void **state)
+{
+    (void)state;
+    /* Every allocation of heat (built-in solver) and geodesic weights goes through the
+     * options' allocator, and each failing one gives OUT_OF_MEMORY with nothing leaked:
+     * on a mesh split at every edge (the welding path), and with 300 bones and 2 threads
+     * (the nearest-bone scratch and one CG per thread). */
+    fixture_mesh m = fixture_cylinder(-1, 1, 0.5f, 6, 6);
+    uint32_t nv = 3 * m.triangle_count;
+    float *pos = malloc((size_t)nv * 3 * sizeof *pos);
+    uint32_t *idx = malloc((size_t)nv * sizeof *idx);
+    for (uint32_t c = 0; c < nv; c++) {
+        memcpy(pos + 3 * c, m.positions + 3 * m.indices[c], 3 * sizeof *pos);
+        idx[c] = c;
+    }
+    marey_bone bones[300];
+    for (uint32_t b = 0; b < 300; b++) {
+        bones[b].head = bones[b].tail = marey_vec3_make(-0.9f + 1.8f * (float)b / 299, 0, 0);
+        bones[b].joint = b % 7;
+    }
+    sweep_case c = {{nv, pos, m.triangle_count, idx}, bones, 2, MAREY_WEIGHTS_METHOD_HEAT, 1};
+    size_t n = marey_test_alloc_sweep("heat, welded", sweep_weights, &c, NULL);
+    c.mesh = (marey_weights_mesh){m.vertex_count, m.positions, m.triangle_count, m.indices};
+    c.bone_count = 300;
+    c.threads = 2;
+    n += marey_test_alloc_sweep("heat, 300 bones, 2 threads", sweep_weights, &c, NULL);
+    c.method = MAREY_WEIGHTS_METHOD_GEODESIC;
+    n += marey_test_alloc_sweep("geodesic, 300 bones, 2 threads", sweep_weights, &c, NULL);
+    print_message("%zu allocations failed one at a time\n", n);
+    free(pos);
+    free(idx);
+    fixture_mesh_free(&m);
+}
+
+/* ---- the sparse solvers on small systems --------------------------------------------------- */
+
+/* The tridiagonal −x'' + s x on n points (diagonal 2 + s, off-diagonal −1), lower
+ * triangle in compressed columns. */
+typedef struct tridiag {
+    uint32_t cs[65], ri[128];
+    double v[128];
+    marey_sparse_spd A;
+} tridiag;
+
+static void tridiag_make(tridiag *t, uint32_t n, double s)
+{
+    uint32_t at = 0;
+    for (uint32_t j = 0; j < n; j++) {
+        t->cs[j] = at;
+        t->ri[at] = j;
+        t->v[at++] = 2 + s;
+        if (j + 1 < n) {
+            t->ri[at] = j + 1;
+            t->v[at++] = -1;
+        }
+    }
+    t->cs[n] = at;
+    t->A = (marey_sparse_spd){n, at, t->cs, t->ri, t->v};
+}
+
+static void test_sparse_pcg_small(void **state)
+{
+    (void)state;
+    enum { N = 64 };
+    tridiag t;
+    tridiag_make(&t, N, 0.05);
+    /* B = A X* for a known X* (two columns), plus a zero column (X must come back 0) */
+    double xs[2 * N], B[3 * N], X[3 * N], Xc[3 * N];
+    for (uint32_t i = 0; i < N; i++) {
+        xs[i] = sin(0.1 * i);
+        xs[N + i] = (double)(i % 5) - 2;
+    }
+    for (uint32_t c = 0; c < 2; c++)
+        for (uint32_t i = 0; i < N; i++) {
+            double s = (2 + 0.05) * xs[c * N + i];
+            if (i > 0) s -= xs[c * N + i - 1];
+            if (i + 1 < N) s -= xs[c * N + i + 1];
+            B[c * N + i] = s;
+        }
+    memset(B + 2 * N, 0, N * sizeof *B);
+    memset(X, 0xff, sizeof X); /* NaN: every entry must be written */
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &t.A, B, 3, X, NULL), MAREY_OK);
+    assert_int_equal(marey_heat_cholmod_solve(NULL, &t.A, B, 3, Xc, NULL), MAREY_OK);
+    /* κ ≤ (4 + s) / s ≈ 81 and τ = 2^6 ε √64 ≈ 1.1e-13: |x − x*| ≲ κ τ |x*| ≈ 1e-11 */
+    for (uint32_t i = 0; i < 2 * N; i++) {
+        assert_near(X[i], xs[i], 1e-9);
+        assert_near(Xc[i], xs[i], 1e-12); /* a direct solve: rounding only */
+    }
+    for (uint32_t i = 0; i < N; i++) assert_true(X[2 * N + i] == 0);
+    /* IC(0) of a tridiagonal matrix has no fill to drop: it is the exact Cholesky factor,
+     * so CG ends after one iteration. */
+    mareyi_pcg_stats st;
+    assert_int_equal(mareyi_sparse_spd_pcg(&t.A, B, 2, X, NULL, 2, &st, NULL), MAREY_OK);
+    assert_int_equal(st.iterations, 1);
+    assert_false(st.jacobi);
+    /* an empty system is solved */
+    marey_sparse_spd empty = {0, 0, t.cs, t.ri, t.v};
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &empty, B, 1, X, NULL), MAREY_OK);
+}
+
+static void test_sparse_pcg_rejects(void **state)
+{
+    (void)state;
+    marey_error err;
+    memset(&err, 0, sizeof err);
+    /* [[1, −2], [−2, 1]] is indefinite (eigenvalues −1 and 3): IC(0) breaks down (1 − 4 <
+     * 0), Jacobi takes over and CG meets pᵀ A p < 0 in its second step. */
+    uint32_t cs[3] = {0, 2, 3}, ri[3] = {0, 1, 1};
+    double v[3] = {1, -2, 1}, b[2] = {1, 0}, x[2];
+    marey_sparse_spd A = {2, 3, cs, ri, v};
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &A, b, 1, x, &err), MAREY_ERROR_NOT_CONVERGED);
+    assert_non_null(strstr(err.message, "not positive definite"));
+    assert_int_equal(marey_heat_cholmod_solve(NULL, &A, b, 1, x, &err), MAREY_ERROR_NOT_CONVERGED);
+    /* layouts the header rules out */
+    v[1] = -0.5;
+    ri[0] = 1; /* column 0 does not start with its diagonal */
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &A, b, 1, x, &err), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "column 0"));
+    ri[0] = 0;
+    v[2] = 0; /* a zero pivot */
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &A, b, 1, x, &err), MAREY_ERROR_INVALID_DATA);
+    v[2] = 1;
+    cs[2] = 2; /* col_start[n] is not nnz */
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &A, b, 1, x, &err), MAREY_ERROR_INVALID_ARGUMENT);
+    cs[2] = 3;
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, NULL, b, 1, x, NULL), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &A, NULL, 1, x, NULL), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_heat_cholmod_solve(NULL, &A, b, 1, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
+    /* and, valid again, solved: [[1, −½], [−½, 1]] x = (1, 0) gives x = (4/3, 2/3) */
+    assert_int_equal(marey_sparse_spd_solve_pcg(NULL, &A, b, 1, x, NULL), MAREY_OK);
+    assert_near(x[0], 4.0 / 3.0, 1e-12);
+    assert_near(x[1], 2.0 / 3.0, 1e-12);
+    /* the iteration cap and tolerance as the header states them */
+    assert_int_equal(mareyi_pcg_max_iterations(10000), 2500);
+    assert_int_equal(mareyi_pcg_max_iterations(100), 110);
+    assert_near(mareyi_pcg_tolerance(20000), 64 * DBL_EPSILON * sqrt(20000.0), 1e-20);
 }
 
 /* ---- geodesic ------------------------------------------------------------------------------ */
@@ -480,7 +847,6 @@ static void test_edges_cotangents(void **state)
 
 static void test_validation(void **state)
 {
-    (void)state;
     float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     uint32_t idx[3] = {0, 1, 3};
     marey_bone bone = {{0, 0, 0}, {1, 0, 0}, 0};
@@ -495,7 +861,8 @@ static void test_validation(void **state)
     assert_int_equal(marey_weights_compute(NULL, &bone, 1, NULL, j, w, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
     assert_int_equal(marey_weights_compute(&mesh, &bone, 0, NULL, j, w, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
     marey_weights_options opt;
-    memset(&opt, 0, sizeof opt);
+    heat_options(state, &opt);
+    opt.method = MAREY_WEIGHTS_METHOD_EUCLIDEAN;
     opt.max_influences = MAREY_WEIGHTS_MAX_INFLUENCES + 1;
     assert_int_equal(marey_weights_compute(&mesh, &bone, 1, &opt, j, w, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
     opt.max_influences = 0;
@@ -527,15 +894,26 @@ int main(void)
         cmocka_unit_test(test_euclid_on_bone_and_monotone),
         cmocka_unit_test(test_euclid_k_nearest_and_prune),
         cmocka_unit_test(test_bones_from_skeleton),
-        cmocka_unit_test(test_heat_cylinder_two_bones),
-        cmocka_unit_test(test_heat_islands_fallback),
-        cmocka_unit_test(test_heat_unreferenced_and_degenerate),
-        cmocka_unit_test(test_heat_welds_seams),
+        cmocka_unit_test_prestate(test_heat_cylinder_two_bones, &solver_builtin),
+        cmocka_unit_test_prestate(test_heat_cylinder_two_bones, &solver_cholmod),
+        cmocka_unit_test_prestate(test_heat_islands_fallback, &solver_builtin),
+        cmocka_unit_test_prestate(test_heat_islands_fallback, &solver_cholmod),
+        cmocka_unit_test_prestate(test_heat_unreferenced_and_degenerate, &solver_builtin),
+        cmocka_unit_test_prestate(test_heat_unreferenced_and_degenerate, &solver_cholmod),
+        cmocka_unit_test_prestate(test_heat_welds_seams, &solver_builtin),
+        cmocka_unit_test_prestate(test_heat_welds_seams, &solver_cholmod),
+        cmocka_unit_test(test_heat_cg_matches_cholmod),
+        cmocka_unit_test(test_heat_many_bones_threads),
+        cmocka_unit_test(test_heat_custom_solver),
+        cmocka_unit_test(test_heat_alloc_failures),
+        cmocka_unit_test(test_sparse_pcg_small),
+        cmocka_unit_test(test_sparse_pcg_rejects),
         cmocka_unit_test(test_geodesic_no_leak_between_fingers),
         cmocka_unit_test(test_geodesic_islands),
         cmocka_unit_test(test_bvh_matches_brute_force),
         cmocka_unit_test(test_edges_cotangents),
-        cmocka_unit_test(test_validation),
+        cmocka_unit_test_prestate(test_validation, &solver_builtin),
+        cmocka_unit_test_prestate(test_validation, &solver_cholmod),
     };
     return marey_test_run(tests, NULL, NULL);
 }
