@@ -9,6 +9,7 @@ T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
 
 # expect CODE DESCRIPTION -- COMMAND...: runs it, checks the exit code, keeps stderr in $T/err
 expect() {
@@ -84,9 +85,8 @@ ls "$T" | grep -q '\.tmp' && fail "a temporary file was left behind"
 
 # ---- the shared models and mocap: the poses `marey sample` gives must not change ----
 if [ -z "$SHARED" ] || [ ! -d "$SHARED/models" ] || [ ! -d "$SHARED/mocap" ]; then
-    echo "SKIP (partly): ../shared is absent; conversions of the shared files not run"
-    [ "$fails" -eq 0 ] || exit 1
-    exit 0
+    skip_part "../shared is absent; conversions of the shared files not run"
+    finish "$fails"
 fi
 # Sample outputs differ only in the file name they quote.
 norm() { sed -e 's/"args":\[[^]]*\]//' -e 's/"model":"[^"]*"//' "$1"; }
@@ -107,12 +107,12 @@ done
 for m in AnimatedTriangle SimpleMorph InterpolationTest BoxAnimated SimpleSkin \
          AnimatedMorphCube MorphStressTest RiggedSimple Fox; do
     f=$(ls "$SHARED/models/$m/$m".gl* 2> /dev/null | head -1)
-    [ -n "$f" ] || continue
+    [ -n "$f" ] || { skip_part "../shared/models/$m is absent"; continue; }
     expect 0 "$m to glb" -- "$MAREY" convert -q "$f" "$T/$m.glb" && same_poses "$f" "$T/$m.glb"
     expect 0 "$m to gltf" -- "$MAREY" convert -q "$f" "$T/$m.gltf" && same_poses "$f" "$T/$m.gltf"
 done
 expect 0 "CesiumMan warns" -- "$MAREY" convert "$SHARED/models/CesiumMan/CesiumMan.glb" "$T/cm.glb"
 err_has "renormalised"
 
-[ "$fails" -eq 0 ] || { echo "$fails failure(s)"; exit 1; }
-echo "ok"
+[ "$fails" -eq 0 ] && echo "ok"
+finish "$fails"

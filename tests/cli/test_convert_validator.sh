@@ -8,17 +8,13 @@ set -u
 MAREY=$1
 SHARED=${2:-}
 V=${MAREY_GLTF_VALIDATOR:-}
+. "$(dirname "$0")/lib.sh"
 if [ -z "$V" ] || [ ! -f "$V" ]; then
-    echo "SKIP: MAREY_GLTF_VALIDATOR is not set to a validate.mjs with gltf-validator installed"
-    exit 77
+    skip "MAREY_GLTF_VALIDATOR is not set to a validate.mjs with gltf-validator installed"
 fi
-if ! command -v node > /dev/null 2>&1; then
-    echo "SKIP: node is not installed"
-    exit 77
-fi
+command -v node > /dev/null 2>&1 || skip "node is not installed"
 if [ -z "$SHARED" ] || [ ! -d "$SHARED/models" ] || [ ! -d "$SHARED/mocap" ]; then
-    echo "SKIP: ../shared is absent (the models and mocap files to convert)"
-    exit 77
+    skip "../shared is absent (the models and mocap files to convert)"
 fi
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT

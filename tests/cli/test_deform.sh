@@ -10,6 +10,7 @@ T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
 
 expect() {
     local want=$1 what=$2
@@ -212,7 +213,7 @@ if [ -n "$SHARED" ] && [ -f "$SHARED/models/SimpleSkin/SimpleSkin.gltf" ]; then
     expect 0 "no deformer" -- "$MAREY" deform "$IN" -o "$T/ss3.obj"
     same_positions "$T/ss3.obj" "$T/ss2.obj" 1e-5
 else
-    echo "note: ../shared/models/SimpleSkin is absent; glTF checks skipped"
+    skip_part "../shared/models/SimpleSkin is absent; the glTF checks were not run"
 fi
 
 if [ "$fails" -ne 0 ]; then
@@ -220,3 +221,4 @@ if [ "$fails" -ne 0 ]; then
     exit 1
 fi
 echo "all deform CLI checks passed"
+finish 0

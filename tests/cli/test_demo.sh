@@ -8,13 +8,13 @@ MAREY=${1:?usage: test_demo.sh /path/to/marey}
 dir=$(mktemp -d "${TMPDIR:-/tmp}/marey-demo-XXXXXX")
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
 
 # 1. GIF film, chronophotograph, still and figures; every path printed
 out=$("$MAREY" demo -o "$dir/a" --size 96x54 --fps 2 --format gif --still 1 --quiet 2>"$dir/err")
 rc=$?
-if [ $rc -ne 0 ] && grep -qi "EGL\|OpenGL\|device" "$dir/err"; then
-    echo "SKIP: no EGL/OpenGL ES device: $(cat "$dir/err")"
-    exit 77
+if [ $rc -ne 0 ] && no_device "$dir/err"; then
+    skip "no EGL/OpenGL ES device: $(cat "$dir/err")"
 fi
 [ $rc -eq 0 ] || fail "demo exited $rc: $(cat "$dir/err")"
 for f in demo.gif chrono.png still.png curves_interpolation.svg curves_easing.svg; do

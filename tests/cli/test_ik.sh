@@ -4,6 +4,7 @@ set -u
 MAREY="$1"
 SHARED="$2"
 fail() { echo "FAIL: $*"; exit 1; }
+. "$(dirname "$0")/lib.sh"
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
@@ -59,6 +60,8 @@ if [ -f "$SHARED/robots/panda_arm.urdf" ]; then
         --random 100 --seed 1 --json > "$TMP/out" || fail "panda benchmark"
     grep -q '"success_rate": 1.0' "$TMP/out" || grep -q '"success_rate": 0.99' "$TMP/out" || fail "panda success: $(cat "$TMP/out")"
     "$MAREY" ik --urdf "$SHARED/robots/ur5.urdf" --tip tool0 --target 0.3,0.2,0.4,0,0.7071068,0,0.7071068 > "$TMP/out" || fail "ur5 pose target: $(cat "$TMP/out")"
+else
+    skip_part "$SHARED/robots/panda_arm.urdf is absent; the real arms were not tried"
 fi
 # A skeleton chain from a glTF model, when there is one.
 MODEL="$SHARED/models/Fox/Fox.glb"
@@ -67,5 +70,8 @@ if [ -f "$MODEL" ]; then
     rc=$?
     [ $rc -eq 0 ] || [ $rc -eq 3 ] || fail "glb chain exits $rc: $(cat "$TMP/out")"
     grep -q '"pose"' "$TMP/out" || fail "glb chain prints the pose"
+else
+    skip_part "$MODEL is absent; the glTF skeleton chain was not tried"
 fi
 echo ok
+finish 0

@@ -9,6 +9,7 @@ SEEDS=$HERE/../fuzz/corpus/gltf
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 fails=0
+. "$HERE/lib.sh"
 check() { # description, then a command that must succeed
     local what=$1; shift
     if ! "$@"; then echo "FAIL: $what"; fails=$((fails + 1)); fi
@@ -64,10 +65,12 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/models" ]; then
     if [ -n "$bvh" ]; then
         "$MAREY" info "$bvh" >"$TMP/out"; check "BVH loads through info" test $? -eq 0
         check "BVH format" grep -q ": bvh$" "$TMP/out"
+    else
+        skip_part "no BVH file in ../shared/mocap; info on BVH was not tried"
     fi
 else
-    echo "SKIP (partly): ../shared is absent; the reference models are not tried"
+    skip_part "../shared is absent; the reference models are not tried"
 fi
 
 [ $fails -eq 0 ] && echo "all info checks passed"
-exit $((fails > 0))
+finish "$fails"

@@ -6,6 +6,7 @@ MAREY=${1:?usage: test_plot.sh /path/to/marey}
 dir=$(mktemp -d "${TMPDIR:-/tmp}/marey-plot-XXXXXX")
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/lib.sh"
 
 cat >"$dir/good.json" <<'JSON'
 {"curves": [
@@ -29,6 +30,8 @@ grep -q "d/dt" "$dir/good.svg" || fail "no derivative panel"
 if command -v python3 >/dev/null; then
     python3 -c "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])" "$dir/good.svg" ||
         fail "SVG is not well-formed XML"
+else
+    skip_part "python3 is not installed; the SVG was not parsed as XML"
 fi
 
 # 2. default output name: FILE.json -> FILE.svg
@@ -67,3 +70,4 @@ n=$(grep -c '\.svg$' "$dir/demo.txt")
 [ "$n" -ge 4 ] || fail "demo wrote $n figures"
 while read -r f; do [ -s "$f" ] || fail "demo listed $f but it is empty"; done <"$dir/demo.txt"
 echo "ok"
+finish 0

@@ -4,7 +4,8 @@ set -u
 marey=$1
 shared=$2
 model="$shared/models/InterpolationTest/InterpolationTest.gltf"
-if [ ! -f "$model" ]; then echo "SKIP: $model is absent; this test needs ../shared"; exit 77; fi
+. "$(dirname "$0")/lib.sh"
+[ -f "$model" ] || skip "$model is absent; this test needs ../shared"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
@@ -25,5 +26,8 @@ grep -q "no scale track" "$tmp/err" || fail "message for a missing channel: $(ca
 if command -v rsvg-convert >/dev/null; then
   "$marey" plot "$model" --clip 4 -o "$tmp/rot.png" >/dev/null || fail "PNG plot"
   head -c 8 "$tmp/rot.png" | od -An -tx1 | grep -q "89 50 4e 47" || fail "not a PNG"
+else
+  skip_part "rsvg-convert is not installed; PNG plots are not tried"
 fi
 echo "plot of clips: ok"
+finish 0

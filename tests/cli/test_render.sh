@@ -7,14 +7,15 @@ shared=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+. "$(dirname "$0")/lib.sh"
 is_png() { head -c 8 "$1" | od -An -tx1 | grep -q "89 50 4e 47"; }
 is_gif() { head -c 6 "$1" | grep -q "GIF89a"; }
 
 # The built-in scene needs no input.
 "$marey" render --size 160x90 --fps 2 --quiet -o "$tmp/scene.gif" 2>"$tmp/err"
 rc=$?
-if [ $rc -ne 0 ] && grep -q "EGL\|OpenGL" "$tmp/err"; then
-  echo "SKIP: no EGL/OpenGL ES device: $(cat "$tmp/err")"; exit 77
+if [ $rc -ne 0 ] && no_device "$tmp/err"; then
+  skip "no EGL/OpenGL ES device: $(cat "$tmp/err")"
 fi
 [ $rc -eq 0 ] || fail "built-in scene: exit $rc: $(cat "$tmp/err")"
 is_gif "$tmp/scene.gif" || fail "built-in scene: not a GIF"
@@ -90,6 +91,7 @@ if [ -f "$fox" ]; then
     [ -s "$tmp/fox.mp4" ] || fail "empty MP4"
   fi
 else
-  echo "note: $fox absent; the file cases were not run"
+  skip_part "$fox is absent; the file cases were not run"
 fi
 echo "render: ok"
+finish 0

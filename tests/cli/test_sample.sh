@@ -9,6 +9,7 @@ SEEDS=$HERE/../fuzz/corpus/gltf
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 fails=0
+. "$HERE/lib.sh"
 check() {
     local what=$1; shift
     if ! "$@"; then echo "FAIL: $what"; fails=$((fails + 1)); fi
@@ -65,8 +66,8 @@ if [ -n "$SHARED" ] && [ -d "$SHARED/models" ]; then
     r=$(grep -o '"actionTime"' "$SHARED/refs/SimpleSkin.json" | wc -l)
     check "auto times match the reference's count ($n vs $r)" test "$n" -eq "$r"
 else
-    echo "SKIP (partly): ../shared is absent; the reference models are not tried"
+    skip_part "../shared is absent; the reference models are not tried"
 fi
 
 [ $fails -eq 0 ] && echo "all sample checks passed"
-exit $((fails > 0))
+finish "$fails"

@@ -6,8 +6,9 @@ set -u
 marey=$1
 shared=$2
 here=$(cd "$(dirname "$0")" && pwd)
-if [ ! -d "$shared/refs" ]; then echo "SKIP: $shared/refs is absent; this test needs ../shared"; exit 77; fi
-command -v python3 >/dev/null || { echo "SKIP: python3 is needed to compare the JSON"; exit 77; }
+. "$here/lib.sh"
+[ -d "$shared/refs" ] || skip "$shared/refs is absent; this test needs ../shared"
+command -v python3 >/dev/null || skip "python3 is needed to compare the JSON"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 failed=0
