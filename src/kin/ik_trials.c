@@ -21,6 +21,19 @@ static int cmp_double(const void *a, const void *b)
 #define TRIAL_POSITION_TOL 1e-5
 #define TRIAL_ORIENTATION_TOL 1e-4
 
+/* Frees the trials' scratch (NULLs allowed), each block with its size. */
+static void trials_free(const marey_allocator *al, void *ws, size_t ws_size, double *q, size_t q_bytes,
+                        marey_ik_frame *frames, size_t frame_bytes, marey_ik_target *targets,
+                        size_t target_bytes, double *sorted, double *times, size_t time_bytes)
+{
+    marey_free(al, ws, ws_size);
+    marey_free(al, q, q_bytes);
+    marey_free(al, frames, frame_bytes);
+    marey_free(al, targets, target_bytes);
+    marey_free(al, sorted, time_bytes);
+    marey_free(al, times, time_bytes);
+}
+
 marey_result marey_ik_random_trials(const marey_ik_problem *p, uint32_t count, uint64_t seed,
                                     bool position_only, const marey_ik_options *options,
                                     double *times_us, marey_ik_trials *out, marey_error *error)
@@ -37,15 +50,20 @@ marey_result marey_ik_random_trials(const marey_ik_problem *p, uint32_t count, u
     if (o.tolerance_orientation <= 0) o.tolerance_orientation = 1e-5;
     size_t ws_size = marey_ik_workspace_size(p, &o);
     uint32_t n = p->joint_count, E = p->effector_count;
-    void *ws = malloc(ws_size);
-    double *q_goal = (double *)malloc(sizeof(double) * n * 2);
-    marey_ik_frame *frames = (marey_ik_frame *)malloc(sizeof(marey_ik_frame) * (n + E));
-    marey_ik_target *targets = (marey_ik_target *)calloc(E, sizeof *targets);
-    double *times = times_us ? times_us : (double *)malloc(sizeof(double) * count);
-    double *sorted = (double *)malloc(sizeof(double) * count);
+    /* Scratch from the problem's allocator (zero: the default), freed before returning. */
+    const marey_allocator *al = &p->allocator;
+    const size_t q_bytes = sizeof(double) * n * 2, frame_bytes = sizeof(marey_ik_frame) * (n + E);
+    const size_t target_bytes = sizeof(marey_ik_target) * E, time_bytes = sizeof(double) * count;
+    void *ws = marey_alloc(al, ws_size);
+    double *q_goal = (double *)marey_alloc(al, q_bytes);
+    marey_ik_frame *frames = (marey_ik_frame *)marey_alloc(al, frame_bytes);
+    marey_ik_target *targets = (marey_ik_target *)marey_alloc(al, target_bytes);
+    double *times = times_us ? times_us : (double *)marey_alloc(al, time_bytes);
+    double *sorted = (double *)marey_alloc(al, time_bytes);
+    if (targets) memset(targets, 0, target_bytes);
     if (!ws || !q_goal || !frames || !targets || !times || !sorted) {
-        free(ws), free(q_goal), free(frames), free(targets), free(sorted);
-        if (!times_us) free(times);
+        trials_free(al, ws, ws_size, q_goal, q_bytes, frames, frame_bytes, targets, target_bytes, sorted,
+                    times_us ? NULL : times, time_bytes);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     double *q = q_goal + n;
@@ -91,7 +109,7 @@ marey_result marey_ik_random_trials(const marey_ik_problem *p, uint32_t count, u
     out->max_us = sorted[count - 1];
     out->mean_iterations = sum_it / count;
     out->mean_restarts = sum_rs / count;
-    free(ws), free(q_goal), free(frames), free(targets), free(sorted);
-    if (!times_us) free(times);
+    trials_free(al, ws, ws_size, q_goal, q_bytes, frames, frame_bytes, targets, target_bytes, sorted,
+                times_us ? NULL : times, time_bytes);
     return MAREY_OK;
 }

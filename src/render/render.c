@@ -55,6 +55,7 @@ struct marey_renderer {
     size_t scratch_lines_cap;
     float *quads;         /* QUAD_BATCH expanded line/dot quads */
     uint8_t *row;         /* one image row, for the vertical flip */
+    marey_allocator allocator; /* everything above comes from it (zero: the default) */
 };
 
 /* Lines and dots are expanded into quads this many at a time (8 floats × 6 vertices each). */
@@ -120,6 +121,21 @@ marey_camera marey_camera_frame_box(marey_vec3 min, marey_vec3 max, float aspect
     return cam;
 }
 
+/* The quad batch's size in bytes. */
+#define QUADS_BYTES (sizeof(float) * 8 * 6 * QUAD_BATCH)
+
+/* Frees r's memory (not its GL objects), each block with the size it was allocated with. */
+static void renderer_free(marey_renderer *r)
+{
+    const marey_allocator a = r->allocator;
+    marey_free(&a, r->scratch_f, r->scratch_f_cap * sizeof(float));
+    marey_free(&a, r->scratch_u, r->scratch_u_cap * sizeof(uint32_t));
+    marey_free(&a, r->scratch_lines, r->scratch_lines_cap * sizeof(float));
+    marey_free(&a, r->quads, QUADS_BYTES);
+    marey_free(&a, r->row, (size_t)r->width * 4);
+    marey_free(&a, r, sizeof *r);
+}
+
 void marey_renderer_destroy(marey_renderer *r)
 {
     if (!r) return;
@@ -138,41 +154,34 @@ void marey_renderer_destroy(marey_renderer *r)
         glDeleteFramebuffers(2, fbs);
         mareyi_gl_close(r->display, r->context);
     }
-    free(r->scratch_f);
-    free(r->scratch_u);
-    free(r->scratch_lines);
-    free(r->quads);
-    free(r->row);
-    free(r);
+    renderer_free(r);
 }
 
 marey_result marey_renderer_create(const marey_render_options *options, marey_renderer **out,
                                    marey_error *error)
 {
     *out = NULL;
-    marey_renderer *r = calloc(1, sizeof *r);
+    /* The default allocator (r->allocator zeroed): the render options name none yet. */
+    marey_renderer *r = marey_alloc(NULL, sizeof *r);
     if (!r) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    memset(r, 0, sizeof *r);
     r->width = options && options->width ? options->width : 960;
     r->height = options && options->height ? options->height : 540;
     r->samples = options && options->samples ? options->samples : 4;
     if (r->width > 16384 || r->height > 16384) {
-        free(r);
+        renderer_free(r);
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "image size %ux%u is too large",
                            options->width, options->height);
     }
-    r->quads = malloc(sizeof(float) * 8 * 6 * QUAD_BATCH);
-    r->row = malloc((size_t)r->width * 4);
+    r->quads = marey_alloc(&r->allocator, QUADS_BYTES);
+    r->row = marey_alloc(&r->allocator, (size_t)r->width * 4);
     if (!r->quads || !r->row) {
-        free(r->quads);
-        free(r->row);
-        free(r);
+        renderer_free(r);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     marey_result res = mareyi_gl_open(&r->display, &r->context, error);
     if (res != MAREY_OK) {
-        free(r->quads);
-        free(r->row);
-        free(r);
+        renderer_free(r);
         return res;
     }
     snprintf(r->description, sizeof r->description, "%s (%s)",
@@ -254,13 +263,13 @@ const char *marey_renderer_description(const marey_renderer *r) { return r->desc
 
 /* A scratch array of at least `count` elements of `size` bytes, grown by doubling and kept
  * for the next frames (so drawing allocates only while the scene grows). */
-static void *scratch(void **buf, size_t *cap, size_t count, size_t size)
+static void *scratch(const marey_allocator *a, void **buf, size_t *cap, size_t count, size_t size)
 {
     if (count > *cap) {
         size_t n = *cap ? *cap : 4096;
         while (n < count) n *= 2;
         if (n > SIZE_MAX / size) return NULL;
-        void *p = realloc(*buf, n * size);
+        void *p = marey_realloc(a, *buf, *cap * size, n * size);
         if (!p) return NULL;
         *buf = p;
         *cap = n;
@@ -270,17 +279,17 @@ static void *scratch(void **buf, size_t *cap, size_t count, size_t size)
 
 static float *scratch_floats(marey_renderer *r, size_t count)
 {
-    return scratch(&r->scratch_f, &r->scratch_f_cap, count, sizeof(float));
+    return scratch(&r->allocator, &r->scratch_f, &r->scratch_f_cap, count, sizeof(float));
 }
 
 static uint32_t *scratch_uints(marey_renderer *r, size_t count)
 {
-    return scratch(&r->scratch_u, &r->scratch_u_cap, count, sizeof(uint32_t));
+    return scratch(&r->allocator, &r->scratch_u, &r->scratch_u_cap, count, sizeof(uint32_t));
 }
 
 static float *scratch_line_points(marey_renderer *r, size_t count)
 {
-    return scratch(&r->scratch_lines, &r->scratch_lines_cap, count, sizeof(float));
+    return scratch(&r->allocator, &r->scratch_lines, &r->scratch_lines_cap, count, sizeof(float));
 }
 
 static const float identity4[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};

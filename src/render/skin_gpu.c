@@ -49,6 +49,22 @@ static GLuint make_texture(int w, int h, const float *data)
     return t;
 }
 
+/* Memory comes from the default allocator (marey_alloc with NULL: the mesh description
+ * names none). Zeroed count × size bytes, NULL on overflow or failure. */
+static void *zalloc(size_t count, size_t size)
+{
+    if (size && count > SIZE_MAX / size) return NULL;
+    void *p = marey_alloc(NULL, count * size);
+    if (p) memset(p, 0, count * size);
+    return p;
+}
+
+/* The palette staging buffer: TEX_WIDTH × palette_height texels of 4 floats. */
+static size_t staging_bytes(const marey_skin_gpu *g)
+{
+    return (size_t)TEX_WIDTH * (size_t)g->palette_height * 4 * sizeof(float);
+}
+
 void marey_skin_gpu_destroy(marey_skin_gpu *g)
 {
     if (!g) return;
@@ -66,8 +82,8 @@ void marey_skin_gpu_destroy(marey_skin_gpu *g)
         glDeleteRenderbuffers(1, &g->rbo);
         if (g->context != EGL_NO_CONTEXT) mareyi_gl_close(g->display, g->context);
     }
-    free(g->staging);
-    free(g);
+    marey_free(NULL, g->staging, staging_bytes(g));
+    marey_free(NULL, g, sizeof *g);
 }
 
 static marey_result gpu_new(const marey_skin_gpu_mesh *mesh, marey_skin_gpu **out, marey_error *error)
@@ -95,7 +111,7 @@ static marey_result gpu_new(const marey_skin_gpu_mesh *mesh, marey_skin_gpu **ou
     if (morph_texels > (size_t)TEX_WIDTH * 2048 || 3 * (size_t)mesh->joint_count > (size_t)TEX_WIDTH * 2048)
         return mareyi_fail(error, MAREY_ERROR_LIMIT, "mesh too large for the GPU textures");
 
-    marey_skin_gpu *g = calloc(1, sizeof *g);
+    marey_skin_gpu *g = zalloc(1, sizeof *g);
     if (!g) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "no memory");
     g->vertex_count = (uint32_t)V;
     g->influence_count = (uint32_t)C;
@@ -114,16 +130,18 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
     const size_t V = mesh->vertex_count, C = mesh->influence_count;
     size_t morph_texels = 2 * V * mesh->target_count;
     /* vertex data: positions, normals, 8 joints (uint16), 8 weights (float) */
-    uint16_t *jj = calloc(V * 8, sizeof *jj);
-    float *ww = calloc(V * 8, sizeof *ww);
-    float *morph = morph_texels ? calloc(((morph_texels + TEX_WIDTH - 1) / TEX_WIDTH) * TEX_WIDTH * 4, sizeof(float)) : NULL;
+    const size_t jw_count = V * 8;
+    const size_t morph_count = ((morph_texels + TEX_WIDTH - 1) / TEX_WIDTH) * TEX_WIDTH * 4;
+    uint16_t *jj = zalloc(jw_count, sizeof *jj);
+    float *ww = zalloc(jw_count, sizeof *ww);
+    float *morph = morph_texels ? zalloc(morph_count, sizeof(float)) : NULL;
     g->palette_height = (int)((3 * (size_t)(mesh->joint_count ? mesh->joint_count : 1) + TEX_WIDTH - 1) / TEX_WIDTH);
     g->stretch_height = g->palette_height;
-    g->staging = calloc((size_t)TEX_WIDTH * (size_t)g->palette_height * 4, sizeof(float));
+    g->staging = zalloc(staging_bytes(g), 1);
     if (!jj || !ww || (morph_texels && !morph) || !g->staging) {
-        free(jj);
-        free(ww);
-        free(morph);
+        marey_free(NULL, jj, jw_count * sizeof *jj);
+        marey_free(NULL, ww, jw_count * sizeof *ww);
+        marey_free(NULL, morph, morph_count * sizeof(float));
         marey_skin_gpu_destroy(g);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "no memory");
     }
@@ -169,8 +187,8 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
     glEnableVertexAttribArray(5);
     glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, 32, (const void *)16);
     glBindVertexArray(0);
-    free(jj);
-    free(ww);
+    marey_free(NULL, jj, jw_count * sizeof *jj);
+    marey_free(NULL, ww, jw_count * sizeof *ww);
     glGenBuffers(1, &g->feedback);
     glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, g->feedback);
     glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, (GLsizeiptr)(V * 24), NULL, GL_STREAM_READ);
@@ -180,7 +198,7 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
     g->morph_width = TEX_WIDTH;
     g->morph_height = morph_texels ? (int)((morph_texels + TEX_WIDTH - 1) / TEX_WIDTH) : 1;
     g->tex_morph = make_texture(TEX_WIDTH, g->morph_height, morph);
-    free(morph);
+    marey_free(NULL, morph, morph_count * sizeof(float));
     glGenRenderbuffers(1, &g->rbo);
     glBindRenderbuffer(GL_RENDERBUFFER, g->rbo);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, 1, 1);
@@ -206,7 +224,7 @@ marey_result marey_skin_gpu_create(const marey_skin_gpu_mesh *mesh, marey_skin_g
     if (r != MAREY_OK) return r;
     r = mareyi_gl_open(&g->display, &g->context, error);
     if (r != MAREY_OK) {
-        free(g);
+        marey_free(NULL, g, sizeof *g);
         return r;
     }
     const char *varyings[2] = {"v_position", "v_normal"};

@@ -10,6 +10,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* Zeroed bytes from the default allocator, or NULL. */
+static void *zalloc(size_t size)
+{
+    void *p = marey_alloc(NULL, size);
+    if (p) memset(p, 0, size);
+    return p;
+}
+
 static const marey_clip *pick_clip(const marey_asset *a, const char *spec, marey_error *error,
                                    bool *ok)
 {
@@ -45,7 +53,7 @@ static uint32_t *triangles_of(const marey_primitive *p, uint32_t *count)
     if (p->mode == MAREY_PRIMITIVE_TRIANGLES) tris = n / 3;
     else if (p->mode == MAREY_PRIMITIVE_TRIANGLE_STRIP || p->mode == MAREY_PRIMITIVE_TRIANGLE_FAN) tris = n - 2;
     else return NULL;
-    uint32_t *out = malloc(sizeof(uint32_t) * 3 * tris);
+    uint32_t *out = marey_alloc(NULL, sizeof(uint32_t) * 3 * tris);
     if (!out) return NULL;
     for (uint32_t t = 0; t < tris; t++) {
         uint32_t a, b, c;
@@ -65,20 +73,50 @@ static uint32_t *triangles_of(const marey_primitive *p, uint32_t *count)
     return out;
 }
 
+/* The view's memory comes from the default allocator (marey_view_open takes none). The
+ * sizes marey_free is told are recomputed from the asset, which the view points into and
+ * which outlives it. */
+static uint32_t draw_capacity(const marey_asset *a)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < a->node_count; i++)
+        if (a->nodes[i].in_scene && a->nodes[i].mesh >= 0) n += a->meshes[a->nodes[i].mesh].primitive_count;
+    return n ? n : 1;
+}
+
+static size_t joint_slots(const marey_asset *a) { return a->skeleton.joint_count ? a->skeleton.joint_count : 1; }
+
+/* Bytes of a drawable's positions (and of its normals). */
+static size_t vertex_bytes(const marey_asset *a, const marey_view_drawable *d)
+{
+    const marey_primitive *p = &a->meshes[a->nodes[d->node].mesh].primitives[d->primitive];
+    return sizeof(float) * 3 * (p->vertex_count ? p->vertex_count : 1);
+}
+
+static size_t palette_bytes(const marey_asset *a, const marey_view_drawable *d)
+{
+    const marey_skin *skin = &a->skins[a->nodes[d->node].skin];
+    return sizeof(marey_mat4) * (skin->joint_count ? skin->joint_count : 1);
+}
+
 void marey_view_close(marey_view *v)
 {
+    const marey_asset *a = v->asset;
     for (uint32_t i = 0; i < v->draw_count; i++) {
-        if (v->draws[i].gpu) marey_render_skinned_destroy(v->gpu_renderer, v->draws[i].gpu);
-        free(v->draws[i].palette);
-        free(v->draws[i].indices);
-        free(v->draws[i].positions);
-        free(v->draws[i].normals);
+        marey_view_drawable *d = &v->draws[i];
+        if (d->gpu) marey_render_skinned_destroy(v->gpu_renderer, d->gpu);
+        if (d->palette) marey_free(NULL, d->palette, palette_bytes(a, d));
+        marey_free(NULL, d->indices, sizeof(uint32_t) * d->index_count);
+        if (d->positions) marey_free(NULL, d->positions, vertex_bytes(a, d));
+        if (d->normals) marey_free(NULL, d->normals, vertex_bytes(a, d));
     }
-    free(v->draws);
-    free(v->is_bone);
-    free(v->joint_points);
-    free(v->bone_segments);
-    free(v->scratch);
+    if (a) {
+        marey_free(NULL, v->draws, draw_capacity(a) * sizeof *v->draws);
+        marey_free(NULL, v->is_bone, joint_slots(a) * sizeof *v->is_bone);
+        marey_free(NULL, v->joint_points, joint_slots(a) * 3 * sizeof(float));
+        marey_free(NULL, v->bone_segments, joint_slots(a) * 6 * sizeof(float));
+    }
+    marey_free(NULL, v->scratch, v->scratch_size ? v->scratch_size : 1);
     marey_player_free(&v->player);
     memset(v, 0, sizeof *v);
 }
@@ -95,14 +133,12 @@ marey_result marey_view_open(marey_view *v, marey_asset *a, const char *clip_spe
     v->duration = v->clip ? v->clip->duration : 0;
     marey_result r = marey_player_init(&v->player, a, NULL, error);
     if (r != MAREY_OK) return r;
-    uint32_t n = 0;
-    for (uint32_t i = 0; i < a->node_count; i++)
-        if (a->nodes[i].in_scene && a->nodes[i].mesh >= 0) n += a->meshes[a->nodes[i].mesh].primitive_count;
-    v->draws = calloc(n ? n : 1, sizeof *v->draws);
+    const size_t n = draw_capacity(a), js = joint_slots(a);
     uint32_t joints = a->skeleton.joint_count;
-    v->is_bone = calloc(joints ? joints : 1, sizeof *v->is_bone);
-    v->joint_points = calloc((size_t)(joints ? joints : 1) * 3, sizeof(float));
-    v->bone_segments = calloc((size_t)(joints ? joints : 1) * 6, sizeof(float));
+    v->draws = zalloc(n * sizeof *v->draws);
+    v->is_bone = zalloc(js * sizeof *v->is_bone);
+    v->joint_points = zalloc(js * 3 * sizeof(float));
+    v->bone_segments = zalloc(js * 6 * sizeof(float));
     if (!v->draws || !v->is_bone || !v->joint_points || !v->bone_segments) goto oom;
     for (uint32_t i = 0; i < a->node_count; i++) {
         const marey_node *node = &a->nodes[i];
@@ -115,8 +151,8 @@ marey_result marey_view_open(marey_view *v, marey_asset *a, const char *clip_spe
             if (!d->indices) continue;
             d->node = i;
             d->primitive = k;
-            d->positions = malloc(sizeof(float) * 3 * (p->vertex_count ? p->vertex_count : 1));
-            d->normals = malloc(sizeof(float) * 3 * (p->vertex_count ? p->vertex_count : 1));
+            d->positions = marey_alloc(NULL, vertex_bytes(a, d));
+            d->normals = marey_alloc(NULL, vertex_bytes(a, d));
             if (!d->positions || !d->normals) {
                 v->draw_count++;
                 goto oom;
@@ -143,7 +179,7 @@ marey_result marey_view_open(marey_view *v, marey_asset *a, const char *clip_spe
         size_t need = marey_pose_primitive_scratch_size(a, v->draws[i].node, v->draws[i].primitive, &po);
         if (need > v->scratch_size) v->scratch_size = need;
     }
-    v->scratch = malloc(v->scratch_size ? v->scratch_size : 1);
+    v->scratch = marey_alloc(NULL, v->scratch_size ? v->scratch_size : 1);
     if (!v->scratch) goto oom;
     /* Bones: the joints of the skins, or every node when there is no skin (BVH). */
     if (a->skin_count) {
@@ -265,10 +301,11 @@ static marey_result make_gpu_mesh(marey_view *v, marey_view_drawable *d, marey_r
     const marey_primitive *p = &a->meshes[node->mesh].primitives[d->primitive];
     const marey_skin *skin = &a->skins[node->skin];
     uint32_t n = p->vertex_count, c = p->influence_count;
-    float *w = malloc(sizeof(float) * (size_t)n * c);
-    d->palette = malloc(sizeof(marey_mat4) * (skin->joint_count ? skin->joint_count : 1));
+    const size_t wbytes = sizeof(float) * (size_t)n * c;
+    float *w = marey_alloc(NULL, wbytes);
+    d->palette = marey_alloc(NULL, palette_bytes(a, d));
     if (!w || !d->palette) {
-        free(w);
+        marey_free(NULL, w, wbytes);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     for (uint32_t i = 0; i < n; i++) {
@@ -289,7 +326,7 @@ static marey_result make_gpu_mesh(marey_view *v, marey_view_drawable *d, marey_r
     gm.target_count = p->target_count;
     gm.targets = p->targets;
     marey_result res = marey_render_skinned_create(r, &gm, &d->gpu, error);
-    free(w);
+    marey_free(NULL, w, wbytes);
     return res;
 }
 
