@@ -28,6 +28,12 @@ MAREY_API marey_result marey_asset_load_file(const char *path, const marey_load_
 MAREY_API marey_result marey_asset_write_file(const marey_asset *asset, const char *path,
                                               marey_error *error);
 
+/* Writes `size` bytes to `path` atomically: to a temporary file beside it, then renamed
+ * over `path`, so a failure never leaves a half-written file (and an existing one stays
+ * as it was). */
+MAREY_API marey_result marey_write_file(const char *path, const void *data, size_t size,
+                                        marey_error *error);
+
 #ifdef __cplusplus
 }
 #endif

@@ -77,3 +77,8 @@ marey_result marey_asset_write_file(const marey_asset *asset, const char *path, 
     default: return unknown_format(path, error, "write");
     }
 }
+
+marey_result marey_write_file(const char *path, const void *data, size_t size, marey_error *error)
+{
+    return mareyi_write_file_atomic(path, data, size, error);
+}
