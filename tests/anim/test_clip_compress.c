@@ -414,5 +414,5 @@ int main(void)
         cmocka_unit_test(test_allocation_failures),
         cmocka_unit_test(test_invalid_arguments),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

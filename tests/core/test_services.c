@@ -379,5 +379,5 @@ int main(void)
         cmocka_unit_test(test_strbuf),
         cmocka_unit_test(test_arena_failure_reason),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

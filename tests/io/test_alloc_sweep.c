@@ -305,5 +305,5 @@ int main(void)
         cmocka_unit_test(test_loaders),
         cmocka_unit_test(test_writers),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }

@@ -143,5 +143,5 @@ int main(void)
         cmocka_unit_test(test_mocap),
         cmocka_unit_test(test_models),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return marey_test_run(tests, NULL, NULL);
 }
