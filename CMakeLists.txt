@@ -198,8 +198,7 @@ foreach(cmd ${MAREY_CLI_COMMANDS})
 endforeach()
 file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_cli_commands.inc CONTENT "${MAREY_CLI_TABLE}")
 add_executable(marey ${MAREY_CLI_SOURCES})
-target_include_directories(marey PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PROJECT_BINARY_DIR}/generated
-  ${MAREY_SRC_DIRS})
+target_include_directories(marey PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(marey PRIVATE ${MAREY_WARNINGS})
 target_link_libraries(marey PRIVATE marey_demo marey_umbrella_static)
 

@@ -5,6 +5,8 @@
 #include "marey/asset.h"
 #include "marey/core.h"
 
+#include "args.h"
+
 #include <stdbool.h>
 #include <stdio.h>
 
@@ -26,13 +28,24 @@ int marey_cli_usage_error(const char *command, const char *fmt, ...)
 #endif
     ;
 
+/* The CLI's one warning printer, a marey_warning_fn whose `user` is the file's name:
+ * "marey: warning: FILE: [path: | line N: ]message" on stderr. */
+void marey_cli_warning(const marey_warning *warning, void *file);
+/* A warning of the tool itself, through the same printer; nothing when quiet. */
+void marey_cli_warn(bool quiet, const char *file, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+/* Load options whose warnings go to marey_cli_warning (none when quiet). `path` must
+ * outlive the load. */
+marey_load_options marey_cli_load_options(const char *path, bool quiet);
+
 /* Loads any supported file by its extension (marey_asset_load_file); a file with no known
- * extension is tried as glTF, which tells .gltf from .glb by its content. */
+ * extension is tried as glTF, which tells .gltf from .glb by its content. Warnings as
+ * marey_cli_load_options; an error without a file names `path`. */
 marey_result marey_cli_load_asset(const char *path, bool quiet, marey_asset **out,
                                   marey_error *error);
-
-/* An image size "WxH" with each side in [16, 8192]. */
-bool marey_cli_parse_size(const char *s, uint32_t *width, uint32_t *height);
 
 /* True when path ends with ext (case-insensitive), e.g. ".glb". */
 bool marey_cli_has_ext(const char *path, const char *ext);

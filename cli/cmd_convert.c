@@ -15,31 +15,6 @@
 
 const char marey_cli_convert_summary[] = "convert between glTF (.gltf, .glb), BVH and OBJ";
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey convert IN.(gltf|glb|bvh|obj|urdf) OUT.(gltf|glb|bvh|obj) [options]\n\n"
-            "Loads IN and writes OUT, each format chosen by its extension. .glb is binary\n"
-            "glTF, .gltf is JSON with the buffer embedded. The output is written atomically:\n"
-            "on any error OUT is left as it was.\n\n"
-            "options:\n"
-            "  --bones            add a skinned bone-stick mesh (one octahedron per bone) so that\n"
-            "                     glTF viewers show a skeleton that has no mesh (BVH input)\n"
-            "  --clip N           BVH output: which clip to write (default 0)\n"
-            "  --frame-time S     BVH output: seconds per frame (default: the clip's key spacing)\n"
-            "  --resample-rate R  glTF output: keys per second for curves glTF cannot express\n"
-            "                     (Bezier, squad, mixed interpolation); default 30\n"
-            "  -q, --quiet        no warnings\n"
-            "  -h, --help         this text\n");
-}
-
-
-static void on_warning(void *user, const char *message)
-{
-    (void)user;
-    fprintf(stderr, "marey convert: warning: %s\n", message);
-}
-
 /* ---- --bones: a stick figure for viewers ------------------------------------------------- */
 
 /* One octahedral bone from a to b (bind-pose world space), 8 flat triangles, appended to
@@ -85,7 +60,7 @@ static void bone_octahedron(marey_vec3 a, marey_vec3 b, float *pos, float *nrm)
  * rigidly bound to the parent joint, and a skin over every joint whose inverse bind
  * matrices are the inverse rest-pose model matrices. Existing joint indices are kept:
  * the new node is a root after all others, so it becomes the last joint. */
-static marey_result add_bones(marey_asset *a, marey_error *err)
+static marey_result add_bones(marey_asset *a, bool quiet, const char *in, marey_error *err)
 {
     uint32_t n = a->node_count, nj = a->skeleton.joint_count;
     marey_arena *ar = &a->arena;
@@ -103,7 +78,7 @@ static marey_result add_bones(marey_asset *a, marey_error *err)
     }
     if (!bones) {
         free(model);
-        fprintf(stderr, "marey convert: warning: --bones: no bone has a length; no mesh added\n");
+        marey_cli_warn(quiet, in, "--bones: no bone has a length; no mesh added");
         return MAREY_OK;
     }
     uint32_t nv = bones * 24;
@@ -190,55 +165,44 @@ static marey_result add_bones(marey_asset *a, marey_error *err)
 
 int marey_cli_convert(int argc, char **argv)
 {
-    const char *in = NULL, *out = NULL;
+    const char *in = NULL, *out = NULL, *output = NULL;
     bool quiet = false, bones = false;
     marey_bvh_write_options bo;
     memset(&bo, 0, sizeof bo);
     marey_gltf_write_options go;
     memset(&go, 0, sizeof go);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        bool has_next = i + 1 < argc;
-        char *end = NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
-            quiet = true;
-        } else if (!strcmp(a, "--bones")) {
-            bones = true;
-        } else if (!strcmp(a, "--clip") && has_next) {
-            unsigned long c = strtoul(argv[++i], &end, 10);
-            if (!*argv[i] || *end || c > UINT32_MAX)
-                return marey_cli_usage_error("convert", "--clip takes a clip index, not '%s'",
-                                             argv[i]);
-            bo.clip = (uint32_t)c;
-        } else if (!strcmp(a, "--frame-time") && has_next) {
-            double f = strtod(argv[++i], &end);
-            if (!*argv[i] || *end || !(f > 0) || !isfinite(f))
-                return marey_cli_usage_error("convert", "--frame-time takes seconds > 0, not '%s'",
-                                             argv[i]);
-            bo.frame_time = (float)f;
-        } else if (!strcmp(a, "--resample-rate") && has_next) {
-            double f = strtod(argv[++i], &end);
-            if (!*argv[i] || *end || !(f > 0) || !(f <= 100000))
-                return marey_cli_usage_error(
-                    "convert", "--resample-rate takes keys per second in (0, 100000], not '%s'",
-                    argv[i]);
-            go.resample_rate = (float)f;
-        } else if (!strcmp(a, "--clip") || !strcmp(a, "--frame-time") ||
-                   !strcmp(a, "--resample-rate")) {
-            return marey_cli_usage_error("convert", "%s needs a value", a);
-        } else if (a[0] == '-' && a[1]) {
-            return marey_cli_usage_error("convert", "unknown option '%s'", a);
-        } else if (!in) {
-            in = a;
-        } else if (!out) {
-            out = a;
-        } else {
-            return marey_cli_usage_error("convert", "too many arguments ('%s')", a);
-        }
-    }
+    marey_cli_option options[] = {
+        MAREY_CLI_OPT_OUTPUT(&output, "OUT", "the output (instead of the second argument)"),
+        {"--bones", 0, MAREY_CLI_FLAG, &bones, 0, 0,
+         "add a skinned bone-stick mesh (one octahedron per bone) so that\n"
+         "glTF viewers show a skeleton that has no mesh (BVH input)",
+         NULL, NULL, 0, NULL, NULL, 0},
+        {"--clip", 0, MAREY_CLI_UINT, &bo.clip, 0, UINT32_MAX,
+         "BVH output: which clip to write (default 0)", "N", NULL, 0, NULL, NULL, 0},
+        {"--frame-time", 0, MAREY_CLI_FLOAT, &bo.frame_time, 0, INFINITY,
+         "BVH output: seconds per frame (default: the clip's key spacing)", "S", NULL,
+         MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
+        {"--resample-rate", 0, MAREY_CLI_FLOAT, &go.resample_rate, 0, 100000,
+         "glTF output: keys per second for curves glTF cannot express\n"
+         "(Bezier, squad, mixed interpolation); default 30",
+         "R", NULL, MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
+        MAREY_CLI_OPT_QUIET(&quiet),
+        MAREY_CLI_OPT_END,
+    };
+    const char *pos[2] = {NULL, NULL};
+    marey_cli_spec spec = {
+        "convert", "IN.(gltf|glb|bvh|obj|urdf) OUT.(gltf|glb|bvh|obj) [options]",
+        "Loads IN and writes OUT, each format chosen by its extension. .glb is binary\n"
+        "glTF, .gltf is JSON with the buffer embedded. The output is written atomically:\n"
+        "on any error OUT is left as it was.\n",
+        "Exit status: 0 ok, 1 IN could not be loaded or OUT written, 2 bad usage.\n",
+        options, pos, 2, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    if (prc != MAREY_CLI_CONTINUE) return prc;
+    in = pos[0];
+    out = pos[1];
+    if (output && out) return marey_cli_usage_error("convert", "give OUT or -o OUT, not both");
+    if (output) out = output;
     if (!in || !out) return marey_cli_usage_error("convert", "needs IN and OUT");
     marey_asset_format fin = marey_asset_format_from_path(in), fout = marey_asset_format_from_path(out);
     if (fin == MAREY_FORMAT_UNKNOWN)
@@ -247,9 +211,7 @@ int marey_cli_convert(int argc, char **argv)
     if (fout == MAREY_FORMAT_UNKNOWN || fout == MAREY_FORMAT_URDF)
         return marey_cli_usage_error("convert", "'%s': unknown output format (.gltf, .glb, .bvh, .obj)",
                                      out);
-    marey_load_options lo;
-    memset(&lo, 0, sizeof lo);
-    lo.quiet = quiet;
+    marey_load_options lo = marey_cli_load_options(in, quiet);
     marey_error err;
     memset(&err, 0, sizeof err);
     marey_asset *asset = NULL;
@@ -260,9 +222,8 @@ int marey_cli_convert(int argc, char **argv)
     }
     if (bones) {
         if (fout == MAREY_FORMAT_BVH) {
-            if (!quiet)
-                fprintf(stderr, "marey convert: warning: --bones has no effect on BVH output\n");
-        } else if ((r = add_bones(asset, &err)) != MAREY_OK) {
+            marey_cli_warn(quiet, out, "--bones has no effect on BVH output");
+        } else if ((r = add_bones(asset, quiet, in, &err)) != MAREY_OK) {
             marey_asset_free(asset);
             return marey_cli_report("convert", r, &err);
         }
@@ -273,8 +234,8 @@ int marey_cli_convert(int argc, char **argv)
     } else if (fout == MAREY_FORMAT_OBJ) {
         r = marey_obj_write_file(asset, out, NULL, &err);
     } else {
-        go.quiet = quiet;
-        go.warning = quiet ? NULL : on_warning;
+        go.warning = quiet ? NULL : marey_cli_warning;
+        go.warning_user = (void *)out;
         r = marey_gltf_write_file(asset, out, &go, &err);
     }
     marey_asset_free(asset);

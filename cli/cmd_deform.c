@@ -16,38 +16,6 @@
 
 const char marey_cli_deform_summary[] = "twist, bend, taper, squash or lattice-deform a mesh";
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey deform IN.(obj|gltf|glb) [DEFORMER ...] [--time T] -o OUT.(obj|gltf|glb)\n\n"
-            "Applies the deformers in the order given to the positions and normals of every\n"
-            "mesh (tangents and morph targets follow), in each mesh's own object space, as\n"
-            "Blender's modifiers do. Vertex count and order are kept. The output is written\n"
-            "atomically: on any error OUT is left as it was.\n\n"
-            "deformers (comma-separated key=value pairs; angles in degrees):\n"
-            "  --twist  axis=z,angle=A[,from=Z0,to=Z1]\n"
-            "  --vortex axis=z,angle=A[,from=Z0,to=Z1,radius=R]\n"
-            "  --bend   axis=z,angle=A|curvature=K[,from=Z0,to=Z1,ref=x]\n"
-            "  --taper  axis=z,scale=S[,from=Z0,to=Z1]\n"
-            "  --squash axis=y,s=S              s along the axis, 1/sqrt(s) across it\n"
-            "  --ffd    LATTICE.json | file=LATTICE.json,envelope=W\n"
-            "every deformer but --ffd also takes center=x,y,z (default 0,0,0), ref=x|y|z or\n"
-            "x,y,z (the local x axis), and all take envelope=W (0..1, default 1).\n"
-            "axis is x, y, z, -x, -y, -z or x,y,z. from and to are distances along the axis\n"
-            "from the center; by default the mesh's extent along the axis.\n\n"
-            "animation: angle, scale, s, from, to and envelope take keys V0:V1:... at times\n"
-            "0, 1, 2 ... seconds, or V@T:V@T:... at the times given, interpolated linearly\n"
-            "and held outside the keys: angle=0:90 turns from 0 at t = 0 to 90 degrees at\n"
-            "t = 1. --time T picks the time (default 0). axis, center, ref, radius and\n"
-            "curvature cannot be animated.\n\n"
-            "options:\n"
-            "  -o OUT          the output (.obj, .glb or .gltf)\n"
-            "  --time T        seconds\n"
-            "  --threads N     threads for large meshes (default: the processors, at most 8)\n"
-            "  -q, --quiet     no warnings\n"
-            "  -h, --help      this text\n");
-}
-
 /* ---- values that may be animated ------------------------------------------------------ */
 
 #define MAX_KEYS 64
@@ -301,6 +269,7 @@ typedef struct deform_run {
     float time;
     int threads;
     bool quiet;
+    const char *in; /* the input, named in warnings */
 } deform_run;
 
 static float axis_dot(const marey_deformer *d, const float *p)
@@ -362,12 +331,12 @@ static void warn(const deform_run *run, const char *fmt, ...)
 static void warn(const deform_run *run, const char *fmt, ...)
 {
     if (run->quiet) return;
+    char buf[1024];
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "marey deform: warning: ");
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+    marey_cli_warn(false, run->in, "%s", buf);
 }
 
 static marey_result deform_primitive(const deform_run *run, const marey_deformer *stack,
@@ -472,10 +441,21 @@ static marey_result deform_primitive(const deform_run *run, const marey_deformer
     return r;
 }
 
-static void on_gltf_warning(void *user, const char *message)
+/* The deformer options, gathered in the order given; parsed once --time is known. */
+typedef struct deform_args {
+    int count;
+    const char *flags[256];
+    const char *values[256];
+} deform_args;
+
+static int on_deformer(void *user, const char *option, const char *value)
 {
-    const deform_run *run = user;
-    warn(run, "%s", message);
+    deform_args *d = user;
+    if (d->count == 256) return marey_cli_usage_error("deform", "more than 256 deformers");
+    d->flags[d->count] = option;
+    d->values[d->count] = value;
+    d->count++;
+    return 0;
 }
 
 int marey_cli_deform(int argc, char **argv)
@@ -485,63 +465,71 @@ int marey_cli_deform(int argc, char **argv)
     memset(&run, 0, sizeof run);
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     run.threads = ncpu < 1 ? 1 : ncpu > 8 ? 8 : (int)ncpu;
-    bool time_given = false;
     static const struct {
         const char *flag;
         marey_deformer_type type;
-    } kinds[] = {{"--twist", MAREY_DEFORMER_TWIST}, {"--vortex", MAREY_DEFORMER_VORTEX},
-                 {"--bend", MAREY_DEFORMER_BEND},   {"--taper", MAREY_DEFORMER_TAPER},
-                 {"--squash", MAREY_DEFORMER_SQUASH}, {"--ffd", MAREY_DEFORMER_FFD}};
-    /* --time first: animated values are evaluated while parsing. */
-    for (int i = 1; i + 1 < argc; i++) {
-        if (strcmp(argv[i], "--time")) continue;
-        char *end = NULL;
-        double t = strtod(argv[i + 1], &end);
-        if (!*argv[i + 1] || *end || !isfinite(t))
-            return marey_cli_usage_error("deform", "--time takes seconds, not '%s'", argv[i + 1]);
-        run.time = (float)t;
-        time_given = true;
-        i++;
-    }
-    run.specs = calloc((size_t)argc, sizeof *run.specs);
+        const char *value_name;
+    } kinds[] = {{"--twist", MAREY_DEFORMER_TWIST, "axis=z,angle=A[,from=Z0,to=Z1]"},
+                 {"--vortex", MAREY_DEFORMER_VORTEX, "axis=z,angle=A[,from=Z0,to=Z1,radius=R]"},
+                 {"--bend", MAREY_DEFORMER_BEND, "axis=z,angle=A|curvature=K[,from=Z0,to=Z1,ref=x]"},
+                 {"--taper", MAREY_DEFORMER_TAPER, "axis=z,scale=S[,from=Z0,to=Z1]"},
+                 {"--squash", MAREY_DEFORMER_SQUASH, "axis=y,s=S"},
+                 {"--ffd", MAREY_DEFORMER_FFD, "LATTICE.json | file=LATTICE.json,envelope=W"}};
+    static const char *const kind_help[] = {
+        "twist about the axis, angle A degrees over [from, to]",
+        "twist fading with the distance from the axis (radius R)",
+        "bend about the ref axis (angle over the region, or curvature K)",
+        "scale across the axis from 1 to S over the region",
+        "s along the axis, 1/sqrt(s) across it (volume kept)",
+        "free-form deformation by a lattice (marey ffd init)"};
+    deform_args dargs;
+    dargs.count = 0;
+    marey_cli_option options[] = {
+        {kinds[0].flag, 0, MAREY_CLI_CALL, NULL, 0, 0, kind_help[0], kinds[0].value_name, NULL, 0, on_deformer, &dargs, 0},
+        {kinds[1].flag, 0, MAREY_CLI_CALL, NULL, 0, 0, kind_help[1], kinds[1].value_name, NULL, 0, on_deformer, &dargs, 0},
+        {kinds[2].flag, 0, MAREY_CLI_CALL, NULL, 0, 0, kind_help[2], kinds[2].value_name, NULL, 0, on_deformer, &dargs, 0},
+        {kinds[3].flag, 0, MAREY_CLI_CALL, NULL, 0, 0, kind_help[3], kinds[3].value_name, NULL, 0, on_deformer, &dargs, 0},
+        {kinds[4].flag, 0, MAREY_CLI_CALL, NULL, 0, 0, kind_help[4], kinds[4].value_name, NULL, 0, on_deformer, &dargs, 0},
+        {kinds[5].flag, 0, MAREY_CLI_CALL, NULL, 0, 0, kind_help[5], kinds[5].value_name, NULL, 0, on_deformer, &dargs, 0},
+        MAREY_CLI_OPT_OUTPUT(&out, "OUT", "the output (.obj, .glb or .gltf)"),
+        {"--time", 0, MAREY_CLI_FLOAT, &run.time, 0, 0, "seconds: the time animated values are taken at (default 0)",
+         "T", NULL, MAREY_CLI_NO_RANGE, NULL, NULL, 0},
+        {"--threads", 0, MAREY_CLI_INT, &run.threads, 1, 64,
+         "threads for large meshes (default: the processors, at most 8)", "N", NULL, 0, NULL, NULL, 0},
+        MAREY_CLI_OPT_QUIET(&run.quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "deform", "IN.(obj|gltf|glb) [DEFORMER ...] [--time T] -o OUT.(obj|gltf|glb)",
+        "Applies the deformers in the order given to the positions and normals of every\n"
+        "mesh (tangents and morph targets follow), in each mesh's own object space, as\n"
+        "Blender's modifiers do. Vertex count and order are kept. The output is written\n"
+        "atomically: on any error OUT is left as it was.\n\n"
+        "Deformers take comma-separated key=value pairs; angles in degrees. Every deformer\n"
+        "but --ffd also takes center=x,y,z (default 0,0,0), ref=x|y|z or x,y,z (the local x\n"
+        "axis), and all take envelope=W (0..1, default 1). axis is x, y, z, -x, -y, -z or\n"
+        "x,y,z. from and to are distances along the axis from the center; by default the\n"
+        "mesh's extent along the axis.\n\n"
+        "Animation: angle, scale, s, from, to and envelope take keys V0:V1:... at times\n"
+        "0, 1, 2 ... seconds, or V@T:V@T:... at the times given, interpolated linearly\n"
+        "and held outside the keys: angle=0:90 turns from 0 at t = 0 to 90 degrees at\n"
+        "t = 1. --time T picks the time (default 0). axis, center, ref, radius and\n"
+        "curvature cannot be animated.\n",
+        "Exit status: 0 ok, 1 IN or a lattice could not be loaded or OUT written, 2 bad usage.\n",
+        options, &in, 1, 0};
+    int rc = marey_cli_parse(&spec, argc, argv);
+    if (rc != MAREY_CLI_CONTINUE) return rc;
+    rc = 0;
+    bool time_given = marey_cli_given(&spec, "--time");
+    run.specs = calloc((size_t)dargs.count + 1, sizeof *run.specs);
     if (!run.specs) return marey_cli_usage_error("deform", "out of memory");
-    int rc = 0;
-    for (int i = 1; i < argc && !rc; i++) {
-        const char *a = argv[i];
-        bool has_next = i + 1 < argc;
-        int kind = -1;
+    for (int i = 0; i < dargs.count && !rc; i++) {
+        int kind = 0;
         for (int k = 0; k < 6; k++)
-            if (!strcmp(a, kinds[k].flag)) kind = k;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            for (int k = 0; k < argc; k++) free(run.specs[k].lattice_owned);
-            free(run.specs);
-            return 0;
-        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
-            run.quiet = true;
-        } else if (kind >= 0 && has_next) {
-            rc = parse_spec(&run.specs[run.count], kinds[kind].type, a, argv[++i], run.time);
-            if (!rc) run.count++;
-        } else if (!strcmp(a, "-o") && has_next) {
-            out = argv[++i];
-        } else if (!strcmp(a, "--time") && has_next) {
-            i++;
-        } else if (!strcmp(a, "--threads") && has_next) {
-            char *end = NULL;
-            long t = strtol(argv[++i], &end, 10);
-            if (!*argv[i] || *end || t < 1 || t > 64)
-                rc = marey_cli_usage_error("deform", "--threads takes 1 to 64, not '%s'", argv[i]);
-            else run.threads = (int)t;
-        } else if (kind >= 0 || !strcmp(a, "-o") || !strcmp(a, "--time") ||
-                   !strcmp(a, "--threads")) {
-            rc = marey_cli_usage_error("deform", "%s needs a value", a);
-        } else if (a[0] == '-' && a[1]) {
-            rc = marey_cli_usage_error("deform", "unknown option '%s'", a);
-        } else if (!in) {
-            in = a;
-        } else {
-            rc = marey_cli_usage_error("deform", "too many arguments ('%s')", a);
-        }
+            if (!strcmp(dargs.flags[i], kinds[k].flag)) kind = k;
+        rc = parse_spec(&run.specs[run.count], kinds[kind].type, kinds[kind].flag, dargs.values[i],
+                        run.time);
+        if (!rc) run.count++;
     }
     marey_asset *asset = NULL;
     marey_arena lattices;
@@ -593,6 +581,7 @@ int marey_cli_deform(int argc, char **argv)
     }
     if (animated && !time_given && !run.quiet)
         fprintf(stderr, "marey deform: note: animated values evaluated at --time 0\n");
+    run.in = in;
     /* Lattices. */
     lat = calloc(run.count ? run.count : 1, sizeof *lat);
     stack = calloc(run.count ? run.count : 1, sizeof *stack);
@@ -616,9 +605,7 @@ int marey_cli_deform(int argc, char **argv)
         sp->d.lattice = &lat[k];
     }
     /* The input. */
-    marey_load_options lo;
-    memset(&lo, 0, sizeof lo);
-    lo.quiet = run.quiet;
+    marey_load_options lo = marey_cli_load_options(in, run.quiet);
     marey_obj_info info;
     memset(&info, 0, sizeof info);
     memset(&err, 0, sizeof err);
@@ -666,9 +653,8 @@ int marey_cli_deform(int argc, char **argv)
     } else {
         marey_gltf_write_options go;
         memset(&go, 0, sizeof go);
-        go.quiet = run.quiet;
-        go.warning = on_gltf_warning;
-        go.warning_user = &run;
+        go.warning = run.quiet ? NULL : marey_cli_warning;
+        go.warning_user = (void *)out;
         r = marey_gltf_write_file(asset, out, &go, &err);
     }
     if (r != MAREY_OK) {
@@ -677,7 +663,7 @@ int marey_cli_deform(int argc, char **argv)
     }
 done:
     /* run.count counts the parsed specs; a spec that failed may own a copy too. */
-    for (int k = 0; k < argc; k++) free(run.specs[k].lattice_owned);
+    for (int k = 0; run.specs && k <= dargs.count; k++) free(run.specs[k].lattice_owned);
     free(run.specs);
     free(lat);
     free(stack);

@@ -21,29 +21,19 @@ const char marey_cli_demo_summary[] = "render the built-in scene (film, chronoph
 marey_result marey_cli_write_plot(const char *path, const marey_plot_curve *curves, uint32_t count,
                                   const marey_plot_options *options, marey_error *error);
 
-static void usage(FILE *out)
+/* --json: the paths written, gathered and printed as one JSON object at the end. */
+static bool json_output;
+static marey_cli_buf json_files;
+
+/* Says that `path` was written: on its own line, or into the JSON list. */
+static void wrote(const char *path)
 {
-    fprintf(out,
-            "usage: marey demo [-o DIR] [--size 960x540] [--fps 24] [--style shaded|ink|wire]\n"
-            "                  [--skeleton] [--format mp4|gif] [--still T] [--no-film] [--quiet]\n\n"
-            "Renders the built-in scene, made in code and needing no input, into DIR (default\n"
-            "out/): a jumping desk lamp (slow in/out, anticipation, squash and stretch, follow-\n"
-            "through, arcs), a twisted bar skinned by LBS beside one skinned by DQS, an arm\n"
-            "reaching for a moving target by IK within joint limits, twist/bend/vortex/FFD\n"
-            "deformers, and a blend-shape face. Writes\n"
-            "  DIR/demo.mp4   the film (needs the ffmpeg program; DIR/demo.gif without it)\n"
-            "  DIR/chrono.png the chronophotograph of the lamp's jump\n"
-            "  DIR/curves_*.svg  figures of the interpolation modes, easing, Bezier keys, the\n"
-            "                 Hermite basis and extrapolation\n"
-            "and prints each path written.\n"
-            "  --size, --fps   image size and frame rate of the film (default 960x540, 24)\n"
-            "  --style         shaded (default), ink (outlines and flat fills) or wire\n"
-            "  --skeleton      draw bones and joints over the lamp, the bars and the arm\n"
-            "  --format        mp4 or gif (default: mp4 when ffmpeg is installed, else gif)\n"
-            "  --still T       also write the frame at T seconds to DIR/still.png\n"
-            "  --no-film       skip the film (the chronophotograph and figures only)\n"
-            "  --quiet         no progress bar\n"
-            "Exit status: 0 ok, 1 a file could not be written or no OpenGL device, 2 bad usage.\n");
+    if (!json_output) {
+        printf("%s\n", path);
+        return;
+    }
+    if (json_files.size) marey_cli_buf_append(&json_files, ",", 1);
+    marey_cli_buf_json_string(&json_files, path);
 }
 
 /* mkdir -p */
@@ -82,7 +72,7 @@ static void emit(demo *d, const char *name, const marey_plot_curve *pc, uint32_t
         d->failures++;
         return;
     }
-    printf("%s\n", path);
+    wrote(path);
 }
 
 static marey_curve scalar(const float *t, const float *v, uint32_t n, marey_interp m)
@@ -245,15 +235,15 @@ static int render_film(const demo_opts *o, marey_demo *scene, marey_renderer *r,
     char path[4200];
     marey_error e = {0};
     bool mp4 = o->format ? !strcmp(o->format, "mp4") : marey_video_ffmpeg_available();
-    if (mp4 && !marey_video_ffmpeg_available()) {
-        fprintf(stderr, "marey demo: MP4 needs the ffmpeg program, which is not installed "
-                        "(apt-get install ffmpeg); writing a GIF instead\n");
-        mp4 = false;
-    } else if (!mp4 && !o->format) {
-        fprintf(stderr, "marey demo: ffmpeg is not installed, so the film is a GIF "
-                        "(apt-get install ffmpeg for MP4)\n");
-    }
+    bool asked_mp4 = mp4, no_ffmpeg = !marey_video_ffmpeg_available();
+    if (mp4 && no_ffmpeg) mp4 = false;
     snprintf(path, sizeof path, "%s/demo.%s", o->dir, mp4 ? "mp4" : "gif");
+    if (asked_mp4 && no_ffmpeg)
+        marey_cli_warn(o->quiet, path, "MP4 needs the ffmpeg program, which is not installed "
+                                       "(apt-get install ffmpeg); writing a GIF instead");
+    else if (!mp4 && !o->format)
+        marey_cli_warn(o->quiet, path, "ffmpeg is not installed, so the film is a GIF "
+                                       "(apt-get install ffmpeg for MP4)");
     float duration = marey_demo_duration(scene);
     uint32_t frames = (uint32_t)floorf(duration * o->fps + 1e-3f) + 1;
     marey_video_writer *w = NULL;
@@ -274,7 +264,7 @@ static int render_film(const demo_opts *o, marey_demo *scene, marey_renderer *r,
     }
     res = marey_video_close(w, &e);
     if (res != MAREY_OK) return marey_cli_report("demo", res, &e);
-    printf("%s\n", path);
+    wrote(path);
     if (!o->quiet)
         fprintf(stderr, "marey demo: %u frames at %g fps, %ux%u\n", frames, (double)o->fps, o->width,
                 o->height);
@@ -302,14 +292,14 @@ static int render_scene(const demo_opts *o)
         snprintf(path, sizeof path, "%s/chrono.png", o->dir);
         res = marey_demo_render_chrono(scene, r, &o->frame, img, &e);
         if (res == MAREY_OK) res = marey_image_write_png(path, img, o->width, o->height, &e);
-        if (res == MAREY_OK) printf("%s\n", path);
+        if (res == MAREY_OK) wrote(path);
         else rc = marey_cli_report("demo", res, &e);
     }
     if (rc == 0 && o->still >= 0) {
         snprintf(path, sizeof path, "%s/still.png", o->dir);
         res = marey_demo_render_frame(scene, r, o->still, &o->frame, img, &e);
         if (res == MAREY_OK) res = marey_image_write_png(path, img, o->width, o->height, &e);
-        if (res == MAREY_OK) printf("%s\n", path);
+        if (res == MAREY_OK) wrote(path);
         else rc = marey_cli_report("demo", res, &e);
     }
     free(img);
@@ -328,49 +318,51 @@ int marey_cli_demo(int argc, char **argv)
     o.fps = 24;
     o.still = -1;
     o.film = true;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-        bool takes = !strcmp(a, "-o") || !strcmp(a, "--output") || !strcmp(a, "--size") ||
-                     !strcmp(a, "--fps") || !strcmp(a, "--style") || !strcmp(a, "--format") ||
-                     !strcmp(a, "--still");
-        if (takes && !val) return marey_cli_usage_error("demo", "%s needs a value", a);
-        if (takes) i++;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-            o.dir = val;
-        } else if (!strcmp(a, "--size")) {
-            if (!marey_cli_parse_size(val, &o.width, &o.height))
-                return marey_cli_usage_error("demo", "--size takes WxH, 16 to 8192 each (e.g. 960x540)");
-        } else if (!strcmp(a, "--fps")) {
-            char *end;
-            o.fps = strtof(val, &end);
-            if (end == val || *end || !(o.fps > 0 && o.fps <= 120))
-                return marey_cli_usage_error("demo", "--fps takes a number in (0, 120]");
-        } else if (!strcmp(a, "--style")) {
-            if (!marey_render_style_parse(val, &o.frame.style))
-                return marey_cli_usage_error("demo", "--style takes shaded, ink or wire");
-        } else if (!strcmp(a, "--format")) {
-            if (strcmp(val, "mp4") && strcmp(val, "gif"))
-                return marey_cli_usage_error("demo", "--format takes mp4 or gif");
-            o.format = val;
-        } else if (!strcmp(a, "--still")) {
-            char *end;
-            o.still = strtof(val, &end);
-            if (end == val || *end || !(o.still >= 0))
-                return marey_cli_usage_error("demo", "--still takes a time in seconds, >= 0");
-        } else if (!strcmp(a, "--skeleton")) {
-            o.frame.skeleton = true;
-        } else if (!strcmp(a, "--no-film")) {
-            o.film = false;
-        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
-            o.quiet = true;
-        } else {
-            return marey_cli_usage_error("demo", "unknown argument '%s'", a);
-        }
-    }
+    uint32_t size[2] = {960, 540};
+    int style = 0, format = -1;
+    bool no_film = false;
+    marey_cli_option options[] = {
+        MAREY_CLI_OPT_OUTPUT(&o.dir, "DIR", "the folder to write to (default out/)"),
+        {"--size", 0, MAREY_CLI_SIZE, size, 16, 8192, "image size of the film (default 960x540)", NULL,
+         NULL, 0, NULL, NULL, 0},
+        {"--fps", 0, MAREY_CLI_FLOAT, &o.fps, 0, 120, "frame rate of the film (default 24)", "X", NULL,
+         MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
+        {"--style", 0, MAREY_CLI_CHOICE, &style, 0, 0, "shaded (default), ink (outlines and flat fills) or wire",
+         NULL, "shaded|ink|wire", 0, NULL, NULL, 0},
+        {"--skeleton", 0, MAREY_CLI_FLAG, &o.frame.skeleton, 0, 0,
+         "draw bones and joints over the lamp, the bars and the arm", NULL, NULL, 0, NULL, NULL, 0},
+        {"--format", 0, MAREY_CLI_CHOICE, &format, 0, 0,
+         "the film's format (default: mp4 when ffmpeg is installed, else gif)", NULL, "mp4|gif", 0,
+         NULL, NULL, 0},
+        {"--still", 0, MAREY_CLI_FLOAT, &o.still, 0, INFINITY, "also write the frame at T seconds to DIR/still.png",
+         "T", NULL, 0, NULL, NULL, 0},
+        {"--no-film", 0, MAREY_CLI_FLAG, &no_film, 0, 0, "skip the film (the chronophotograph and figures only)",
+         NULL, NULL, 0, NULL, NULL, 0},
+        MAREY_CLI_OPT_JSON(&json_output),
+        MAREY_CLI_OPT_QUIET(&o.quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "demo", "[-o DIR] [--size 960x540] [--fps 24] [--style shaded|ink|wire] [options]",
+        "Renders the built-in scene, made in code and needing no input, into DIR (default\n"
+        "out/): a jumping desk lamp (slow in/out, anticipation, squash and stretch, follow-\n"
+        "through, arcs), a twisted bar skinned by LBS beside one skinned by DQS, an arm\n"
+        "reaching for a moving target by IK within joint limits, twist/bend/vortex/FFD\n"
+        "deformers, and a blend-shape face. Writes\n"
+        "  DIR/demo.mp4   the film (needs the ffmpeg program; DIR/demo.gif without it)\n"
+        "  DIR/chrono.png the chronophotograph of the lamp's jump\n"
+        "  DIR/curves_*.svg  figures of the interpolation modes, easing, Bezier keys, the\n"
+        "                 Hermite basis and extrapolation\n"
+        "and prints each path written (with --json: {\"files\": [PATH, ...]}).\n",
+        "Exit status: 0 ok, 1 a file could not be written or no OpenGL device, 2 bad usage.\n",
+        options, NULL, 0, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    if (prc != MAREY_CLI_CONTINUE) return prc;
+    o.width = size[0];
+    o.height = size[1];
+    o.frame.style = (marey_render_style)style;
+    o.format = format == 0 ? "mp4" : format == 1 ? "gif" : NULL;
+    o.film = !no_film;
     if (make_dirs(o.dir) != 0) {
         fprintf(stderr, "marey demo: %s: cannot create the folder: %s\n", o.dir, strerror(errno));
         return 1;
@@ -381,6 +373,10 @@ int marey_cli_demo(int argc, char **argv)
     fig_bezier(&d);
     fig_hermite_basis(&d);
     fig_extrapolation(&d);
-    if (d.failures) return 1;
-    return render_scene(&o);
+    int rc = d.failures ? 1 : render_scene(&o);
+    if (json_output) {
+        if (rc == 0) printf("{\"files\":[%s]}\n", json_files.data ? json_files.data : "");
+        marey_cli_buf_free(&json_files);
+    }
+    return rc;
 }

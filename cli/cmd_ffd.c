@@ -12,117 +12,97 @@
 
 const char marey_cli_ffd_summary[] = "start a free-form deformation lattice around a mesh";
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey ffd init IN.(obj|gltf|glb) --divisions l,m,n [options] -o LATTICE.json\n\n"
-            "Writes a lattice of (l+1)(m+1)(n+1) control points at rest (the identity map)\n"
-            "around the bounding box of every mesh's positions, in object space (the space in\n"
-            "which 'marey deform --ffd' applies it). Move its points in the JSON and apply it\n"
-            "with 'marey deform IN --ffd LATTICE.json -o OUT'.\n\n"
-            "options:\n"
-            "  --divisions l,m,n  cells per axis, 1..31 each (or one number for all three)\n"
-            "  --basis B          bernstein (default; degree l, m, n) or bspline\n"
-            "  --degree D         B-spline degree, D or a,b,c (default 3); implies bspline\n"
-            "  --margin F         grow the box on every side by F times its largest extent\n"
-            "                     (default 0.05), so the mesh lies strictly inside\n"
-            "  --outside O        keep (default) or extrapolate: points outside the lattice\n"
-            "  -o LATTICE.json    the output\n"
-            "  -h, --help         this text\n");
-}
-
-/* "a,b,c" or "a" (all three), each in [lo, hi]. */
-static bool parse_triple(const char *s, uint32_t lo, uint32_t hi, uint32_t out[3])
-{
-    unsigned long v[3];
-    int n = 0;
-    const char *p = s;
-    while (n < 3) {
-        char *end = NULL;
-        if (*p < '0' || *p > '9') return false;
-        v[n++] = strtoul(p, &end, 10);
-        if (*end == '\0') break;
-        if (*end != ',') return false;
-        p = end + 1;
-        if (n == 3) return false;
-    }
-    if (n == 2) return false;
-    if (n == 1) v[1] = v[2] = v[0];
-    for (int i = 0; i < 3; i++) {
-        if (v[i] < lo || v[i] > hi) return false;
-        out[i] = (uint32_t)v[i];
-    }
-    return true;
-}
-
 int marey_cli_ffd(int argc, char **argv)
 {
-    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
-        usage(argc < 2 ? stderr : stdout);
-        return argc < 2 ? 2 : 0;
-    }
-    if (strcmp(argv[1], "init"))
-        return marey_cli_usage_error("ffd", "unknown action '%s' (known: init)", argv[1]);
-    const char *in = NULL, *out = NULL;
+    const char *pos[2] = {NULL, NULL}, *out = NULL;
     uint32_t div[3] = {0, 0, 0}, deg[3] = {0, 0, 0};
-    bool have_div = false, have_deg = false, have_basis = false;
+    marey_cli_numbers divisions = {NULL, 0}, degree = {NULL, 0};
+    int basis = 0, outside = 0;
+    bool quiet = false;
     float margin = 0.05f;
     marey_lattice lat;
     memset(&lat, 0, sizeof lat);
-    for (int i = 2; i < argc; i++) {
-        const char *a = argv[i];
-        bool has_next = i + 1 < argc;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--divisions") && has_next) {
-            if (!parse_triple(argv[++i], 1, MAREY_LATTICE_MAX_POINTS - 1, div))
-                return marey_cli_usage_error("ffd", "--divisions takes l,m,n (1..%d each), not '%s'",
-                                             MAREY_LATTICE_MAX_POINTS - 1, argv[i]);
-            have_div = true;
-        } else if (!strcmp(a, "--degree") && has_next) {
-            if (!parse_triple(argv[++i], 1, MAREY_LATTICE_MAX_POINTS - 1, deg))
-                return marey_cli_usage_error("ffd", "--degree takes D or a,b,c (1..%d), not '%s'",
-                                             MAREY_LATTICE_MAX_POINTS - 1, argv[i]);
-            have_deg = true;
-        } else if (!strcmp(a, "--basis") && has_next) {
-            const char *b = argv[++i];
-            if (!strcmp(b, "bernstein")) lat.basis = MAREY_LATTICE_BERNSTEIN;
-            else if (!strcmp(b, "bspline")) lat.basis = MAREY_LATTICE_BSPLINE;
-            else
-                return marey_cli_usage_error("ffd", "--basis takes bernstein or bspline, not '%s'",
-                                             b);
-            have_basis = true;
-        } else if (!strcmp(a, "--outside") && has_next) {
-            const char *b = argv[++i];
-            if (!strcmp(b, "keep")) lat.outside = MAREY_LATTICE_OUTSIDE_KEEP;
-            else if (!strcmp(b, "extrapolate")) lat.outside = MAREY_LATTICE_OUTSIDE_EXTRAPOLATE;
-            else
-                return marey_cli_usage_error("ffd", "--outside takes keep or extrapolate, not '%s'",
-                                             b);
-        } else if (!strcmp(a, "--margin") && has_next) {
-            char *end = NULL;
-            double m = strtod(argv[++i], &end);
-            if (!*argv[i] || *end || !(m >= 0) || !(m <= 100))
-                return marey_cli_usage_error("ffd", "--margin takes 0..100, not '%s'", argv[i]);
-            margin = (float)m;
-        } else if (!strcmp(a, "-o") && has_next) {
-            out = argv[++i];
-        } else if (!strcmp(a, "--divisions") || !strcmp(a, "--degree") || !strcmp(a, "--basis") ||
-                   !strcmp(a, "--outside") || !strcmp(a, "--margin") || !strcmp(a, "-o")) {
-            return marey_cli_usage_error("ffd", "%s needs a value", a);
-        } else if (a[0] == '-' && a[1]) {
-            return marey_cli_usage_error("ffd", "unknown option '%s'", a);
-        } else if (!in) {
-            in = a;
-        } else {
-            return marey_cli_usage_error("ffd", "too many arguments ('%s')", a);
-        }
+    marey_cli_option options[] = {
+        {"--divisions", 0, MAREY_CLI_NUMBERS, &divisions, 1, MAREY_LATTICE_MAX_POINTS - 1,
+         "cells per axis, 1..31 each (or one number for all three)", "l,m,n", NULL,
+         MAREY_CLI_WHOLE, NULL, NULL, 0},
+        {"--basis", 0, MAREY_CLI_CHOICE, &basis, 0, 0, "bernstein (default; degree l, m, n) or bspline",
+         NULL, "bernstein|bspline", 0, NULL, NULL, 0},
+        {"--degree", 0, MAREY_CLI_NUMBERS, &degree, 1, MAREY_LATTICE_MAX_POINTS - 1,
+         "B-spline degree, D or a,b,c (default 3); implies bspline", "D", NULL, MAREY_CLI_WHOLE,
+         NULL, NULL, 0},
+        {"--margin", 0, MAREY_CLI_FLOAT, &margin, 0, 100,
+         "grow the box on every side by F times its largest extent\n"
+         "(default 0.05), so the mesh lies strictly inside",
+         "F", NULL, 0, NULL, NULL, 0},
+        {"--outside", 0, MAREY_CLI_CHOICE, &outside, 0, 0,
+         "keep (default) or extrapolate: points outside the lattice", NULL, "keep|extrapolate", 0,
+         NULL, NULL, 0},
+        MAREY_CLI_OPT_OUTPUT(&out, "LATTICE.json", "the output"),
+        MAREY_CLI_OPT_QUIET(&quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "ffd", "init IN.(obj|gltf|glb) --divisions l,m,n [options] -o LATTICE.json",
+        "Writes a lattice of (l+1)(m+1)(n+1) control points at rest (the identity map)\n"
+        "around the bounding box of every mesh's positions, in object space (the space in\n"
+        "which 'marey deform --ffd' applies it). Move its points in the JSON and apply it\n"
+        "with 'marey deform IN --ffd LATTICE.json -o OUT'.\n",
+        "Exit status: 0 ok, 1 IN could not be loaded or the lattice written, 2 bad usage.\n",
+        options, pos, 2, 0};
+    int rc = marey_cli_parse(&spec, argc, argv);
+    if (rc != MAREY_CLI_CONTINUE) {
+        marey_cli_numbers_free(&divisions);
+        marey_cli_numbers_free(&degree);
+        return rc;
     }
-    if (!in || !out) return marey_cli_usage_error("ffd", "init needs IN and -o LATTICE.json");
-    if (!have_div) return marey_cli_usage_error("ffd", "init needs --divisions l,m,n");
-    if (have_deg && have_basis && lat.basis != MAREY_LATTICE_BSPLINE)
-        return marey_cli_usage_error("ffd", "--degree is for --basis bspline");
+    rc = 0;
+    if (!pos[0]) {
+        marey_cli_print_help(&spec, stderr);
+        rc = 2;
+        goto parsed;
+    }
+    if (strcmp(pos[0], "init")) {
+        rc = marey_cli_usage_error("ffd", "unknown action '%s' (known: init)", pos[0]);
+        goto parsed;
+    }
+    if (!pos[1] || !out) {
+        rc = marey_cli_usage_error("ffd", "init needs IN and -o LATTICE.json");
+        goto parsed;
+    }
+    if (!divisions.count) {
+        rc = marey_cli_usage_error("ffd", "init needs --divisions l,m,n");
+        goto parsed;
+    }
+    if (divisions.count != 1 && divisions.count != 3) {
+        rc = marey_cli_usage_error("ffd", "--divisions takes l,m,n or one number, not %zu numbers",
+                                   divisions.count);
+        goto parsed;
+    }
+    if (degree.count && degree.count != 1 && degree.count != 3) {
+        rc = marey_cli_usage_error("ffd", "--degree takes D or a,b,c, not %zu numbers", degree.count);
+        goto parsed;
+    }
+    for (int k = 0; k < 3; k++) {
+        div[k] = (uint32_t)divisions.values[divisions.count == 3 ? k : 0];
+        if (degree.count) deg[k] = (uint32_t)degree.values[degree.count == 3 ? k : 0];
+    }
+    lat.basis = basis ? MAREY_LATTICE_BSPLINE : MAREY_LATTICE_BERNSTEIN;
+    lat.outside = outside ? MAREY_LATTICE_OUTSIDE_EXTRAPOLATE : MAREY_LATTICE_OUTSIDE_KEEP;
+    if (degree.count && marey_cli_given(&spec, "--basis") && lat.basis != MAREY_LATTICE_BSPLINE) {
+        rc = marey_cli_usage_error("ffd", "--degree is for --basis bspline");
+        goto parsed;
+    }
+parsed:
+    if (rc) {
+        marey_cli_numbers_free(&divisions);
+        marey_cli_numbers_free(&degree);
+        return rc;
+    }
+    bool have_deg = degree.count > 0;
+    marey_cli_numbers_free(&divisions);
+    marey_cli_numbers_free(&degree);
+    const char *in = pos[1];
     if (have_deg) {
         lat.basis = MAREY_LATTICE_BSPLINE;
         memcpy(lat.degree, deg, sizeof deg);
@@ -131,8 +111,7 @@ int marey_cli_ffd(int argc, char **argv)
     if (!in_obj && !marey_cli_has_ext(in, ".gltf") && !marey_cli_has_ext(in, ".glb"))
         return marey_cli_usage_error("ffd", "'%s': unknown input format (.obj, .gltf, .glb)", in);
 
-    marey_load_options lo;
-    memset(&lo, 0, sizeof lo);
+    marey_load_options lo = marey_cli_load_options(in, quiet);
     marey_error err;
     memset(&err, 0, sizeof err);
     marey_asset *asset = NULL;

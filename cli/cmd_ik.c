@@ -15,54 +15,6 @@ const char marey_cli_ik_summary[] =
     "inverse kinematics on a URDF arm or a skeleton chain: one target, or the random benchmark";
 
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey ik --urdf ROBOT.urdf [--base LINK] --tip LINK --target x,y,z[,qx,qy,qz,qw]\n"
-            "                [--solver S] [--seed-pose a,b,...] [--position-only] [--json]\n"
-            "       marey ik --urdf ROBOT.urdf [--base LINK] --tip LINK --random N [--seed S]\n"
-            "                [--solver S] [--position-only] [--json]\n"
-            "       marey ik FILE --chain ROOT_JOINT..END_JOINT --target x,y,z[,qx,qy,qz,qw]\n"
-            "                [--solver S] [--position-only] [--json]\n\n"
-            "Solves for joint values that put the tip (the chain's end joint) at the target,\n"
-            "a position (3 numbers, in the base link's frame / model space) or a pose (a\n"
-            "position and a unit quaternion x,y,z,w). FILE: .gltf, .glb or .bvh; the chain\n"
-            "starts from the rest pose.\n\n"
-            "  --base LINK        the chain's base link (default: the robot's root link)\n"
-            "  --tip LINK         the chain's tip link\n"
-            "  --solver S         auto (default: damped least squares with random restarts),\n"
-            "                     pinv, dls, sdls, ccd, fabrik\n"
-            "  --seed-pose LIST   starting joint values, one per moving joint (default: 0,\n"
-            "                     clamped into the limits)\n"
-            "  --position-only    drop the orientation from the target (or, with --random,\n"
-            "                     use 3D targets)\n"
-            "  --random N         the benchmark: N random configurations within the limits,\n"
-            "                     their forward kinematics as targets, each solved from\n"
-            "                     another random configuration; success = position error\n"
-            "                     < 1e-5, orientation error < 1e-4 rad, all joints in limits\n"
-            "  --seed S           the benchmark's random seed (default 1)\n"
-            "  --max-iterations N, --restarts N   solver budget\n"
-            "  --json             machine-readable output\n"
-            "Exit status: 0 solved, 3 not solved (the closest pose is printed), 1 the file\n"
-            "could not be loaded or the chain is invalid, 2 bad usage.\n");
-}
-
-static int parse_list(const char *s, double *out, int max)
-{
-    int n = 0;
-    const char *p = s;
-    while (*p) {
-        char *end;
-        double v = strtod(p, &end);
-        if (end == p || !isfinite(v) || n >= max) return -1;
-        out[n++] = v;
-        p = end;
-        if (*p == ',') p++;
-        else if (*p) return -1;
-    }
-    return n;
-}
-
 static const char *result_name(marey_result r)
 {
     return r == MAREY_OK ? "converged"
@@ -104,76 +56,97 @@ static int emit(const char *text_or_json, marey_cli_buf *b)
 int marey_cli_ik(int argc, char **argv)
 {
     const char *urdf = NULL, *file = NULL, *base = NULL, *tip = NULL, *chain = NULL;
-    const char *target_s = NULL, *seed_s = NULL;
+    marey_cli_numbers target = {NULL, 0}, seed_pose = {NULL, 0};
     marey_ik_options opts = {0};
-    bool json = false, position_only = false;
-    long random_n = -1;
-    unsigned long long seed = 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        bool has_value = i + 1 < argc;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--json")) {
-            json = true;
-        } else if (!strcmp(a, "--position-only")) {
-            position_only = true;
-        } else if (!strcmp(a, "--urdf") || !strcmp(a, "--base") || !strcmp(a, "--tip") ||
-                   !strcmp(a, "--target") || !strcmp(a, "--seed-pose") || !strcmp(a, "--chain") ||
-                   !strcmp(a, "--solver") || !strcmp(a, "--random") || !strcmp(a, "--seed") ||
-                   !strcmp(a, "--max-iterations") || !strcmp(a, "--restarts")) {
-            if (!has_value) return marey_cli_usage_error("ik", "%s needs a value", a);
-            const char *v = argv[++i];
-            char *end;
-            if (!strcmp(a, "--urdf")) urdf = v;
-            else if (!strcmp(a, "--base")) base = v;
-            else if (!strcmp(a, "--tip")) tip = v;
-            else if (!strcmp(a, "--target")) target_s = v;
-            else if (!strcmp(a, "--seed-pose")) seed_s = v;
-            else if (!strcmp(a, "--chain")) chain = v;
-            else if (!strcmp(a, "--solver")) {
-                if (!marey_ik_solver_parse(v, &opts.solver))
-                    return marey_cli_usage_error("ik", "unknown solver '%s' (auto, pinv, dls, sdls, ccd, fabrik)", v);
-            } else if (!strcmp(a, "--random")) {
-                random_n = strtol(v, &end, 10);
-                if (*end || random_n <= 0 || random_n > 100000000)
-                    return marey_cli_usage_error("ik", "--random takes a positive count, not '%s'", v);
-            } else if (!strcmp(a, "--seed")) {
-                seed = strtoull(v, &end, 10);
-                if (*end || !*v) return marey_cli_usage_error("ik", "--seed takes an integer, not '%s'", v);
-            } else if (!strcmp(a, "--max-iterations")) {
-                long n = strtol(v, &end, 10);
-                if (*end || n <= 0 || n > 1000000)
-                    return marey_cli_usage_error("ik", "--max-iterations takes a positive count");
-                opts.max_iterations = (uint32_t)n;
-            } else {
-                long n = strtol(v, &end, 10);
-                if (*end || n < 0 || n > 1000000)
-                    return marey_cli_usage_error("ik", "--restarts takes a count >= 0");
-                opts.restarts = n == 0 ? -1 : (int32_t)n;
-            }
-        } else if (a[0] == '-' && a[1]) {
-            return marey_cli_usage_error("ik", "unknown option '%s'", a);
-        } else if (!file) {
-            file = a;
-        } else {
-            return marey_cli_usage_error("ik", "more than one FILE");
-        }
+    bool json = false, position_only = false, quiet = false;
+    uint32_t random_n = 0, max_iterations = 0, restarts = 0;
+    uint64_t seed = 1;
+    int solver = 0;
+    char solvers[128] = "";
+    for (int s = 0; s < MAREY_IK_SOLVER_COUNT; s++)
+        snprintf(solvers + strlen(solvers), sizeof solvers - strlen(solvers), "%s%s", s ? "|" : "",
+                 marey_ik_solver_name((marey_ik_solver)s));
+    marey_cli_option options[] = {
+        {"--urdf", 0, MAREY_CLI_STRING, &urdf, 0, 0, "the robot", "ROBOT.urdf", NULL, 0, NULL, NULL, 0},
+        {"--base", 0, MAREY_CLI_STRING, &base, 0, 0, "the chain's base link (default: the robot's root link)",
+         "LINK", NULL, 0, NULL, NULL, 0},
+        {"--tip", 0, MAREY_CLI_STRING, &tip, 0, 0, "the chain's tip link", "LINK", NULL, 0, NULL, NULL, 0},
+        {"--chain", 0, MAREY_CLI_STRING, &chain, 0, 0, "FILE's chain: its root and end joints",
+         "ROOT..END", NULL, 0, NULL, NULL, 0},
+        {"--target", 0, MAREY_CLI_NUMBERS, &target, 0, 0,
+         "a position, or a position and a unit quaternion x,y,z,w", "x,y,z[,qx,qy,qz,qw]", NULL,
+         MAREY_CLI_NO_RANGE, NULL, NULL, 0},
+        {"--solver", 0, MAREY_CLI_CHOICE, &solver, 0, 0,
+         "auto (default: damped least squares with random restarts),\npinv, dls, sdls, ccd, fabrik",
+         "S", solvers, 0, NULL, NULL, 0},
+        {"--seed-pose", 0, MAREY_CLI_NUMBERS, &seed_pose, 0, 0,
+         "starting joint values, one per moving joint (default: 0,\nclamped into the limits)",
+         "a,b,...", NULL, MAREY_CLI_NO_RANGE, NULL, NULL, 0},
+        {"--position-only", 0, MAREY_CLI_FLAG, &position_only, 0, 0,
+         "drop the orientation from the target (or, with --random,\nuse 3D targets)", NULL, NULL, 0,
+         NULL, NULL, 0},
+        {"--random", 0, MAREY_CLI_UINT, &random_n, 1, 100000000,
+         "the benchmark: N random configurations within the limits,\n"
+         "their forward kinematics as targets, each solved from\n"
+         "another random configuration; success = position error\n"
+         "< 1e-5, orientation error < 1e-4 rad, all joints in limits",
+         "N", NULL, 0, NULL, NULL, 0},
+        {"--seed", 0, MAREY_CLI_U64, &seed, 0, 0, "the benchmark's random seed (default 1)", "S", NULL,
+         MAREY_CLI_NO_RANGE, NULL, NULL, 0},
+        {"--max-iterations", 0, MAREY_CLI_UINT, &max_iterations, 1, 1000000, "solver budget: iterations",
+         "N", NULL, 0, NULL, NULL, 0},
+        {"--restarts", 0, MAREY_CLI_UINT, &restarts, 0, 1000000, "solver budget: random restarts",
+         "N", NULL, 0, NULL, NULL, 0},
+        MAREY_CLI_OPT_JSON(&json),
+        MAREY_CLI_OPT_QUIET(&quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "ik",
+        "--urdf ROBOT.urdf [--base LINK] --tip LINK --target x,y,z[,qx,qy,qz,qw] [options]\n"
+        "--urdf ROBOT.urdf [--base LINK] --tip LINK --random N [--seed S] [options]\n"
+        "FILE --chain ROOT_JOINT..END_JOINT --target x,y,z[,qx,qy,qz,qw] [options]",
+        "Solves for joint values that put the tip (the chain's end joint) at the target,\n"
+        "a position (3 numbers, in the base link's frame / model space) or a pose (a\n"
+        "position and a unit quaternion x,y,z,w). FILE: .gltf, .glb or .bvh; the chain\n"
+        "starts from the rest pose.\n",
+        "Exit status: 0 solved, 3 not solved (the closest pose is printed), 1 the file\n"
+        "could not be loaded or the chain is invalid, 2 bad usage.\n",
+        options, &file, 1, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    int rc = 0;
+    if (prc != MAREY_CLI_CONTINUE) {
+        marey_cli_numbers_free(&target);
+        marey_cli_numbers_free(&seed_pose);
+        return prc;
+    } else if (!urdf && !file) {
+        rc = marey_cli_usage_error("ik", "give --urdf ROBOT.urdf or a FILE");
+    } else if (urdf && file) {
+        rc = marey_cli_usage_error("ik", "give --urdf or a FILE, not both");
+    } else if (urdf && !tip) {
+        rc = marey_cli_usage_error("ik", "--tip LINK is required with --urdf");
+    } else if (file && !chain) {
+        rc = marey_cli_usage_error("ik", "--chain ROOT..END is required with a FILE");
+    } else if (!random_n && !target.values) {
+        rc = marey_cli_usage_error("ik", "give --target or --random N");
+    } else if (random_n && target.values) {
+        rc = marey_cli_usage_error("ik", "--target and --random exclude each other");
+    } else if (target.values && target.count != 3 && target.count != 7) {
+        rc = marey_cli_usage_error("ik", "--target takes x,y,z or x,y,z,qx,qy,qz,qw, not %zu numbers",
+                                   target.count);
     }
-    if (!urdf && !file) return marey_cli_usage_error("ik", "give --urdf ROBOT.urdf or a FILE");
-    if (urdf && file) return marey_cli_usage_error("ik", "give --urdf or a FILE, not both");
-    if (urdf && !tip) return marey_cli_usage_error("ik", "--tip LINK is required with --urdf");
-    if (file && !chain) return marey_cli_usage_error("ik", "--chain ROOT..END is required with a FILE");
-    if (random_n < 0 && !target_s) return marey_cli_usage_error("ik", "give --target or --random N");
-    if (random_n > 0 && target_s) return marey_cli_usage_error("ik", "--target and --random exclude each other");
-    double tv[7];
-    int tn = 0;
-    if (target_s) {
-        tn = parse_list(target_s, tv, 7);
-        if (tn != 3 && tn != 7)
-            return marey_cli_usage_error("ik", "--target takes x,y,z or x,y,z,qx,qy,qz,qw, not '%s'", target_s);
+    double tv[7] = {0, 0, 0, 0, 0, 0, 1};
+    int tn = (int)target.count;
+    if (target.values && !rc) memcpy(tv, target.values, (size_t)tn * sizeof *tv);
+    marey_cli_numbers_free(&target);
+    if (rc) {
+        marey_cli_numbers_free(&seed_pose);
+        return rc;
     }
+    opts.solver = (marey_ik_solver)solver;
+    if (max_iterations) opts.max_iterations = max_iterations;
+    if (marey_cli_given(&spec, "--restarts")) opts.restarts = restarts == 0 ? -1 : (int32_t)restarts;
+    const char *seed_s = seed_pose.values ? "" : NULL;
 
     marey_error err = {0};
     marey_urdf *robot = NULL;
@@ -181,36 +154,47 @@ int marey_cli_ik(int argc, char **argv)
     marey_ik_problem problem;
     memset(&problem, 0, sizeof problem);
     marey_result r;
-    int rc = 0;
     double *rest_seed = NULL;
     if (urdf) {
-        r = marey_urdf_load_file(urdf, NULL, &robot, &err);
-        if (r != MAREY_OK) return marey_cli_report("ik", r, &err);
+        marey_load_options lo = marey_cli_load_options(urdf, quiet);
+        r = marey_urdf_load_file(urdf, &lo, &robot, &err);
+        if (r != MAREY_OK) {
+            marey_cli_numbers_free(&seed_pose);
+            return marey_cli_report("ik", r, &err);
+        }
         if (!base) base = robot->links[robot->root_link].name;
         r = marey_urdf_ik_problem(robot, base, tip, NULL, &problem, &err);
         if (r != MAREY_OK) {
             marey_urdf_free(robot);
+            marey_cli_numbers_free(&seed_pose);
             return marey_cli_report("ik", r, &err);
         }
     } else {
         const char *dots = strstr(chain, "..");
-        if (!dots || dots == chain || !dots[2])
+        if (!dots || dots == chain || !dots[2]) {
+            marey_cli_numbers_free(&seed_pose);
             return marey_cli_usage_error("ik", "--chain takes ROOT_JOINT..END_JOINT, not '%s'", chain);
+        }
         char root_name[256];
         snprintf(root_name, sizeof root_name, "%.*s", (int)(dots - chain), chain);
-        r = marey_cli_load_asset(file, true, &asset, &err);
-        if (r != MAREY_OK) return marey_cli_report("ik", r, &err);
+        r = marey_cli_load_asset(file, quiet, &asset, &err);
+        if (r != MAREY_OK) {
+            marey_cli_numbers_free(&seed_pose);
+            return marey_cli_report("ik", r, &err);
+        }
         int32_t rj = marey_skeleton_find(&asset->skeleton, root_name);
         int32_t ej = marey_skeleton_find(&asset->skeleton, dots + 2);
         if (rj < 0 || ej < 0) {
             fprintf(stderr, "marey ik: %s: no joint named '%s'\n", file, rj < 0 ? root_name : dots + 2);
             marey_asset_free(asset);
+            marey_cli_numbers_free(&seed_pose);
             return 1;
         }
         uint32_t end = (uint32_t)ej;
         r = marey_ik_problem_from_skeleton(&asset->skeleton, (uint32_t)rj, &end, 1, NULL, NULL, &problem, &err);
         if (r != MAREY_OK) {
             marey_asset_free(asset);
+            marey_cli_numbers_free(&seed_pose);
             return marey_cli_report("ik", r, &err);
         }
         /* Place the chain where the rest pose puts it in model space (its ancestors'
@@ -219,6 +203,7 @@ int marey_cli_ik(int argc, char **argv)
         if (!rest_seed) {
             marey_ik_problem_free(&problem);
             marey_asset_free(asset);
+            marey_cli_numbers_free(&seed_pose);
             return marey_cli_report("ik", MAREY_ERROR_OUT_OF_MEMORY, NULL);
         }
         marey_ik_problem_set_pose(&problem, &asset->skeleton, asset->skeleton.rest, NULL, rest_seed);
@@ -242,7 +227,7 @@ int marey_cli_ik(int argc, char **argv)
                                  "\"p99_us\": %.3f, \"max_us\": %.3f, \"mean_iterations\": %.2f, "
                                  "\"mean_restarts\": %.3f}\n",
                                  marey_ik_solver_name(opts.solver), n, position_only ? "3d" : "6d",
-                                 t.count, seed, t.success_rate, t.succeeded, t.converged, t.unreachable,
+                                 t.count, (unsigned long long)seed, t.success_rate, t.succeeded, t.converged, t.unreachable,
                                  t.not_converged, t.outside_limits, t.mean_us, t.median_us, t.p99_us,
                                  t.max_us, t.mean_iterations, t.mean_restarts);
             rc = emit("json", &b);
@@ -270,15 +255,12 @@ int marey_cli_ik(int argc, char **argv)
         }
         if (rest_seed) memcpy(q, rest_seed, sizeof(double) * n);
         if (seed_s) {
-            double *tmp = (double *)malloc(sizeof(double) * (n + 1));
-            int sn = tmp ? parse_list(seed_s, tmp, (int)n + 1) : -1;
-            if (sn != (int)n) {
-                free(tmp);
-                rc = marey_cli_usage_error("ik", "--seed-pose needs %u comma-separated values", n);
+            if (seed_pose.count != n) {
+                rc = marey_cli_usage_error("ik", "--seed-pose needs %u comma-separated values, not %zu",
+                                           n, seed_pose.count);
                 goto done_single;
             }
-            memcpy(q, tmp, sizeof(double) * n);
-            free(tmp);
+            memcpy(q, seed_pose.values, sizeof(double) * n);
         }
         marey_ik_target *t = &targets[0];
         t->type = (tn == 7 && !position_only) ? MAREY_IK_TARGET_POSE : MAREY_IK_TARGET_POSITION;
@@ -365,6 +347,7 @@ int marey_cli_ik(int argc, char **argv)
         free(targets);
     }
     marey_cli_buf_free(&b);
+    marey_cli_numbers_free(&seed_pose);
     free(rest_seed);
     marey_ik_problem_free(&problem);
     marey_urdf_free(robot);

@@ -12,17 +12,6 @@
 
 const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh): nodes, skins, meshes, clips";
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey info FILE [--json]\n\n"
-            "Prints the nodes, skins (joint counts), meshes (vertex counts, influences, morph\n"
-            "targets) and clips (name, duration, channels, interpolation modes) of FILE.\n"
-            "FILE: .gltf or .glb (glTF 2.0), .bvh (motion capture).\n\n"
-            "  --json   machine-readable output\n"
-            "Exit status: 0 ok, 1 the file could not be loaded, 2 bad usage.\n");
-}
-
 static const char *path_name(marey_track_path p)
 {
     switch (p) {
@@ -188,21 +177,22 @@ static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a)
 int marey_cli_info(int argc, char **argv)
 {
     const char *file = NULL;
-    bool json = false;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(argv[i], "--json")) {
-            json = true;
-        } else if (argv[i][0] == '-' && argv[i][1]) {
-            return marey_cli_usage_error("info", "unknown option '%s'", argv[i]);
-        } else if (!file) {
-            file = argv[i];
-        } else {
-            return marey_cli_usage_error("info", "more than one FILE");
-        }
-    }
+    bool json = false, quiet = false;
+    marey_cli_option options[] = {
+        MAREY_CLI_OPT_JSON(&json),
+        MAREY_CLI_OPT_QUIET(&quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "info", "FILE [--json]",
+        "Prints the nodes, skins (joint counts), meshes (vertex counts, influences, morph\n"
+        "targets), clips (name, duration, channels, interpolation modes) and the loader's\n"
+        "warnings of FILE: .gltf or .glb (glTF 2.0), .bvh (motion capture), .obj, .urdf.\n"
+        "The warnings are part of the output, so they are not printed to stderr too.\n",
+        "Exit status: 0 ok, 1 the file could not be loaded, 2 bad usage.\n",
+        options, &file, 1, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    if (prc != MAREY_CLI_CONTINUE) return prc;
     if (!file) return marey_cli_usage_error("info", "missing FILE");
     marey_asset *asset = NULL;
     marey_error err = {0};

@@ -14,25 +14,6 @@
 
 const char marey_cli_plot_summary[] = "draw animation curves (a curve .json, or a clip of a .gltf/.glb/.bvh) to SVG";
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey plot FILE.json [-o OUT.(svg|png)] [--derivative] [--samples N] [--title TEXT]\n"
-            "       marey plot FILE.(gltf|glb|bvh) [--clip N|NAME] [--joint NAME]\n"
-            "                  [--channel rotation|translation|scale|weights] [-o OUT.(svg|png)] ...\n\n"
-            "Draws curves to SVG: axes with ticks, the curves, their keys and tangent handles.\n"
-            "A .json file is the curve format of docs/curves.md (every curve is drawn). For an\n"
-            "asset, the tracks of one clip are drawn, time on x:\n"
-            "  --clip N|NAME   which clip (default 0)\n"
-            "  --joint NAME    the joint (node) whose tracks to draw (default: the first animated)\n"
-            "  --channel C     only this channel (default: every channel of the joint)\n\n"
-            "  -o OUT.svg      output file (default: FILE with .svg in place of .json; - for stdout)\n"
-            "  --derivative    add a panel with the time derivative\n"
-            "  --samples N     samples across the time range (default 600)\n"
-            "  --title TEXT    a title above the plot\n"
-            "Exit status: 0 ok, 1 the file could not be loaded or written, 2 bad usage.\n");
-}
-
 /* A PNG of the plot through the rsvg-convert program (Debian's librsvg2-bin): the SVG
  * goes to a temporary file, the PNG to another, renamed into place when complete. */
 static marey_result svg_to_png(const char *path, const char *svg, size_t len, marey_error *error)
@@ -98,13 +79,29 @@ marey_result marey_cli_write_plot(const char *path, const marey_plot_curve *curv
 static const char *const channel_names[MAREY_TRACK_PATH_COUNT] = {"translation", "rotation", "scale",
                                                                    "weights"};
 
+/* The path written, on stdout (not when the plot itself went there). */
+static void print_written(const char *output, bool json)
+{
+    if (!strcmp(output, "-")) return;
+    if (!json) {
+        printf("%s\n", output);
+        return;
+    }
+    marey_cli_buf b = {0};
+    marey_cli_buf_printf(&b, "{\"output\":");
+    marey_cli_buf_json_string(&b, output);
+    marey_cli_buf_printf(&b, "}\n");
+    if (!b.failed) fwrite(b.data, 1, b.size, stdout);
+    marey_cli_buf_free(&b);
+}
+
 /* The tracks of one clip of an asset, for one joint (and channel), to SVG. */
 static int plot_asset(const char *input, const char *output, const char *clip_spec,
-                      const char *joint_name, const char *channel, marey_plot_options *opts)
+                      const char *joint_name, const char *channel, marey_plot_options *opts,
+                      bool quiet, bool json)
 {
     marey_error err = {0};
-    marey_load_options lo = {0};
-    lo.quiet = true;
+    marey_load_options lo = marey_cli_load_options(input, quiet);
     marey_asset *a = NULL;
     marey_result r = marey_asset_load_file(input, &lo, &a, &err);
     if (r != MAREY_OK) return marey_cli_report("plot", r, &err);
@@ -175,8 +172,8 @@ static int plot_asset(const char *input, const char *output, const char *clip_sp
     r = marey_cli_write_plot(output, pc, n, opts, &err);
     if (r != MAREY_OK)
         rc = marey_cli_report("plot", r, &err);
-    else if (strcmp(output, "-") != 0)
-        printf("%s\n", output);
+    else
+        print_written(output, json);
 done:
     free(pc);
     free(names);
@@ -186,48 +183,49 @@ done:
 
 int marey_cli_plot(int argc, char **argv)
 {
-    const char *input = NULL, *output = NULL, *clip = NULL, *joint = NULL, *channel = NULL;
+    const char *input = NULL, *output = NULL, *clip = NULL, *joint = NULL;
+    int channel_index = -1;
+    bool quiet = false, json = false;
     marey_plot_options opts = {0};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-            if (++i >= argc) return marey_cli_usage_error("plot", "%s needs a file name", a);
-            output = argv[i];
-        } else if (!strcmp(a, "--derivative")) {
-            opts.derivative = true;
-        } else if (!strcmp(a, "--samples")) {
-            if (++i >= argc) return marey_cli_usage_error("plot", "--samples needs a number");
-            char *end;
-            long n = strtol(argv[i], &end, 10);
-            if (*end || n < 2 || n > 1000000)
-                return marey_cli_usage_error("plot", "--samples takes a number from 2 to 1000000, not '%s'", argv[i]);
-            opts.samples = (uint32_t)n;
-        } else if (!strcmp(a, "--clip") || !strcmp(a, "--joint") || !strcmp(a, "--channel")) {
-            if (++i >= argc) return marey_cli_usage_error("plot", "%s needs a value", a);
-            if (a[2] == 'c' && a[3] == 'l') clip = argv[i];
-            else if (a[2] == 'j') joint = argv[i];
-            else channel = argv[i];
-        } else if (!strcmp(a, "--title")) {
-            if (++i >= argc) return marey_cli_usage_error("plot", "--title needs a text");
-            opts.title = argv[i];
-        } else if (a[0] == '-' && a[1]) {
-            return marey_cli_usage_error("plot", "unknown option '%s'", a);
-        } else if (!input) {
-            input = a;
-        } else {
-            return marey_cli_usage_error("plot", "one input file only ('%s' and '%s')", input, a);
-        }
-    }
+    marey_cli_option options[] = {
+        MAREY_CLI_OPT_OUTPUT(&output, "OUT.svg",
+                             "output file, .svg or .png (default: FILE with .svg in place\n"
+                             "of its extension; - for stdout)"),
+        {"--clip", 0, MAREY_CLI_STRING, &clip, 0, 0, "asset: which clip (default 0)", "N|NAME", NULL, 0,
+         NULL, NULL, 0},
+        {"--joint", 0, MAREY_CLI_STRING, &joint, 0, 0,
+         "asset: the joint (node) whose tracks to draw (default: the\nfirst animated)", "NAME", NULL,
+         0, NULL, NULL, 0},
+        {"--channel", 0, MAREY_CLI_CHOICE, &channel_index, 0, 0,
+         "asset: only this channel (default: every channel of the joint)", "C",
+         "translation|rotation|scale|weights", 0, NULL, NULL, 0},
+        {"--derivative", 0, MAREY_CLI_FLAG, &opts.derivative, 0, 0, "add a panel with the time derivative",
+         NULL, NULL, 0, NULL, NULL, 0},
+        {"--samples", 0, MAREY_CLI_UINT, &opts.samples, 2, 1000000,
+         "samples across the time range (default 600)", "N", NULL, 0, NULL, NULL, 0},
+        {"--title", 0, MAREY_CLI_STRING, &opts.title, 0, 0, "a title above the plot", "TEXT", NULL, 0,
+         NULL, NULL, 0},
+        MAREY_CLI_OPT_JSON(&json),
+        MAREY_CLI_OPT_QUIET(&quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "plot",
+        "FILE.json [-o OUT.(svg|png)] [--derivative] [--samples N] [--title TEXT]\n"
+        "FILE.(gltf|glb|bvh) [--clip N|NAME] [--joint NAME] [--channel C] [-o OUT] ...",
+        "Draws curves to SVG: axes with ticks, the curves, their keys and tangent handles.\n"
+        "A .json file is the curve format of docs/curves.md (every curve is drawn). For an\n"
+        "asset, the tracks of one clip are drawn, time on x. Prints the path written (with\n"
+        "--json: {\"output\": PATH}).\n",
+        "Exit status: 0 ok, 1 the file could not be loaded or written, 2 bad usage.\n",
+        options, &input, 1, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    if (prc != MAREY_CLI_CONTINUE) return prc;
+    const char *channel = channel_index >= 0 ? channel_names[channel_index] : NULL;
     if (!input) return marey_cli_usage_error("plot", "no input file");
     bool is_asset = marey_asset_format_from_path(input) != MAREY_FORMAT_UNKNOWN;
     if (!is_asset && (clip || joint || channel))
         return marey_cli_usage_error("plot", "--clip, --joint and --channel apply to .gltf/.glb/.bvh files");
-    if (channel && strcmp(channel, "rotation") && strcmp(channel, "translation") &&
-        strcmp(channel, "scale") && strcmp(channel, "weights"))
-        return marey_cli_usage_error("plot", "--channel takes rotation, translation, scale or weights");
 
     char *default_out = NULL;
     if (!output) {
@@ -243,7 +241,7 @@ int marey_cli_plot(int argc, char **argv)
 
     marey_error err = {0};
     if (is_asset) {
-        int rc = plot_asset(input, output, clip, joint, channel, &opts);
+        int rc = plot_asset(input, output, clip, joint, channel, &opts, quiet, json);
         free(default_out);
         return rc;
     }
@@ -267,8 +265,8 @@ int marey_cli_plot(int argc, char **argv)
     int rc = 0;
     if (r != MAREY_OK)
         rc = marey_cli_report("plot", r, &err);
-    else if (strcmp(output, "-") != 0)
-        printf("%s\n", output);
+    else
+        print_written(output, json);
     free(pc);
     marey_curve_set_free(&set);
     free(default_out);

@@ -14,49 +14,16 @@
 
 const char marey_cli_render_summary[] = "render an animation to PNG/GIF/MP4, or a chronophotograph";
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey render [FILE] [--clip N|NAME|none] [--fps 30] [--size 960x540]\n"
-            "                    [--skinning lbs|dqs|gpu] [--style shaded|ink|wire] [--skeleton]\n"
-            "                    [--chrono N] [--trail JOINT,...] [--spread auto|D] [--onion K]\n"
-            "                    [--camera SPEC]\n"
-            "                    [--start S] [--duration S] [--quiet] [-o OUT]\n\n"
-            "Renders FILE (.gltf, .glb, .bvh, .obj, .urdf) headless through OpenGL ES (EGL);\n"
-            "without FILE, the built-in scene (the film of `marey demo`, or its lamp's jump as\n"
-            "a chronophotograph with --chrono).\n"
-            "  -o OUT          .mp4 (needs ffmpeg; falls back to .gif), .gif, .png (one frame or\n"
-            "                  the chronophotograph), or a pattern such as frames/%%04d.png\n"
-            "                  (default: out.gif, or chrono.png with --chrono)\n"
-            "  --clip          which clip (default 0); none: the rest pose\n"
-            "  --fps, --size   frame rate and image size\n"
-            "  --skinning      lbs (default) or dqs on the CPU, gpu: LBS in the vertex shader\n"
-            "  --style         shaded (default), ink (outlines and flat fills) or wire\n"
-            "  --skeleton      draw bones and joints over the meshes\n"
-            "  --chrono N      one still with N evenly spaced poses, older ones fading, and the\n"
-            "                  motion trails of --trail joints (default: the three that travel most)\n"
-            "  --spread auto|D shift each chronophotograph pose by D along the screen's horizontal\n"
-            "                  (auto: spread in-place motion by the subject's width, 0: never)\n"
-            "  --onion K       onion skinning: ghosts of K frames before and after each frame\n"
-            "  --camera SPEC   az=DEG,el=DEG[,zoom=F] or eye=X,Y,Z,target=X,Y,Z (default: framed\n"
-            "                  from the animated bounds, az=35,el=15, even when the file has\n"
-            "                  cameras); file or file:N: the glTF file's camera (N: its index\n"
-            "                  in `cameras`; file: the lowest one a node places), following its\n"
-            "                  node's animation, with its yfov and the image's aspect ratio\n"
-            "  --start, --duration  the time range to render (default: the whole clip)\n"
-            "  --quiet         no progress bar\n"
-            "Exit status: 0 ok, 1 failure (load, render, write), 2 bad usage.\n");
-}
-
 typedef struct render_opts {
     const char *file, *out, *clip, *camera, *trail;
     float fps;
     uint32_t width, height;
     marey_view_skinning skinning;
     marey_render_style style;
-    bool skeleton, quiet;
+    bool skeleton, quiet, json;
     int chrono, onion;
-    const char *spread; /* NULL: auto */
+    const char *spread; /* NULL or "auto": automatic; else spread_value */
+    float spread_value;
     float start, duration;
 } render_opts;
 
@@ -72,92 +39,126 @@ typedef struct camera_spec {
     const marey_camera_info *info;
 } camera_spec;
 
-static bool parse_vec3(const char *s, marey_vec3 *out, const char **rest)
+/* `n` characters of `s` as a whole finite number. */
+static bool camera_number(const char *s, size_t n, float *out)
 {
-    char *end;
-    float v[3];
-    for (int i = 0; i < 3; i++) {
-        v[i] = strtof(s, &end);
-        if (end == s) return false;
-        s = end;
-        if (i < 2) {
-            if (*s != ',') return false;
-            s++;
-        }
-    }
-    *out = marey_vec3_make(v[0], v[1], v[2]);
-    *rest = s;
+    char buf[64];
+    if (n == 0 || n >= sizeof buf) return false;
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+    double d = 0;
+    if (marey_cli_parse_double(NULL, NULL, buf, 0, 0, MAREY_CLI_NO_RANGE | MAREY_CLI_SILENT, &d))
+        return false;
+    if (!(fabs(d) <= 3.0e38)) return false;
+    *out = (float)d;
     return true;
 }
 
-static bool parse_camera(const char *s, camera_spec *c)
+static int camera_error(const char *s)
+{
+    return marey_cli_usage_error("render", "--camera takes az=DEG,el=DEG[,zoom=F], eye=X,Y,Z,"
+                                           "target=X,Y,Z, file or file:N, not '%s'", s);
+}
+
+/* Parses --camera; every number is read whole. Returns 0 or the usage error's status. */
+static int parse_camera(const char *s, camera_spec *c)
 {
     c->az = 35, c->el = 15, c->zoom = 1;
     c->explicit_eye = false;
     c->from_file = false;
     c->index = c->node = -1;
     c->info = NULL;
-    if (!s) return true;
+    if (!s) return 0;
+    const char *all = s;
     if (!strncmp(s, "file", 4) && (s[4] == 0 || s[4] == ':')) {
         c->from_file = true;
-        if (!s[4]) return true;
+        if (!s[4]) return 0;
         const char *d = s + 5;
         long n = 0;
-        if (!*d) return false;
+        if (!*d) return camera_error(all);
         for (; *d; d++) {
-            if (*d < '0' || *d > '9' || n > 100000000) return false;
+            if (*d < '0' || *d > '9' || n > 100000000) return camera_error(all);
             n = 10 * n + (*d - '0');
         }
         c->index = (int32_t)n;
-        return true;
+        return 0;
     }
     bool eye = false, target = false;
+    /* Comma-separated pieces: key=value, and for eye and target two more numbers. */
     while (*s) {
         const char *eq = strchr(s, '=');
-        if (!eq) return false;
+        if (!eq) return camera_error(all);
         size_t klen = (size_t)(eq - s);
-        const char *val = eq + 1, *rest = NULL;
-        char *end;
-        if (klen == 3 && !strncmp(s, "eye", 3)) {
-            if (!parse_vec3(val, &c->eye, &rest)) return false;
-            eye = true;
-        } else if (klen == 6 && !strncmp(s, "target", 6)) {
-            if (!parse_vec3(val, &c->target, &rest)) return false;
-            target = true;
-        } else if ((klen == 2 && (!strncmp(s, "az", 2) || !strncmp(s, "el", 2))) ||
-                   (klen == 4 && !strncmp(s, "zoom", 4))) {
-            float f = strtof(val, &end);
-            if (end == val) return false;
-            if (s[0] == 'a') c->az = f;
-            else if (s[0] == 'e') c->el = f;
-            else if (f > 0) c->zoom = f;
-            else return false;
-            rest = end;
-        } else {
-            return false;
+        const char *val = eq + 1;
+        int want = 1;
+        float v[3];
+        if ((klen == 3 && !strncmp(s, "eye", 3)) || (klen == 6 && !strncmp(s, "target", 6))) want = 3;
+        else if (!((klen == 2 && (!strncmp(s, "az", 2) || !strncmp(s, "el", 2))) ||
+                   (klen == 4 && !strncmp(s, "zoom", 4))))
+            return camera_error(all);
+        const char *p = val;
+        for (int i = 0; i < want; i++) {
+            size_t n = strcspn(p, ",");
+            if (!camera_number(p, n, &v[i]))
+                return marey_cli_usage_error("render", "--camera: '%.*s' in '%s' is not a number",
+                                             (int)n, p, all);
+            p += n;
+            if (i + 1 < want) {
+                if (*p != ',') return camera_error(all);
+                p++;
+            }
         }
-        if (*rest == ',') rest++;
-        else if (*rest) return false;
-        s = rest;
+        if (want == 3) {
+            marey_vec3 w = marey_vec3_make(v[0], v[1], v[2]);
+            if (s[0] == 'e') c->eye = w, eye = true;
+            else c->target = w, target = true;
+        } else if (s[0] == 'a') {
+            c->az = v[0];
+        } else if (s[0] == 'e') {
+            c->el = v[0];
+        } else if (v[0] > 0) {
+            c->zoom = v[0];
+        } else {
+            return marey_cli_usage_error("render", "--camera: zoom must be > 0, not '%g'", (double)v[0]);
+        }
+        if (*p == ',') p++;
+        else if (*p) return camera_error(all);
+        s = p;
     }
-    if (eye != target) return false;
+    if (eye != target) return camera_error(all);
     c->explicit_eye = eye;
-    return true;
+    return 0;
 }
 
 /* The output to write and its format: an .mp4 without ffmpeg becomes a .gif beside it,
  * saying so. */
-static const char *output_or_fallback(const char *out, char *fallback, size_t size,
+static const char *output_or_fallback(const char *out, bool quiet, char *fallback, size_t size,
                                       marey_video_format *fmt)
 {
     *fmt = marey_video_format_from_path(out);
     if (*fmt != MAREY_VIDEO_MP4 || marey_video_ffmpeg_available()) return out;
     snprintf(fallback, size, "%.*s.gif", (int)(strlen(out) - 4), out);
-    fprintf(stderr,
-            "marey render: MP4 output needs the ffmpeg program, which is not installed "
-            "(apt-get install ffmpeg); writing %s instead\n", fallback);
+    marey_cli_warn(quiet, out,
+                   "MP4 output needs the ffmpeg program, which is not installed "
+                   "(apt-get install ffmpeg); writing %s instead", fallback);
     *fmt = MAREY_VIDEO_GIF;
     return fallback;
+}
+
+/* Says what was written: on stderr unless quiet, or with --json as JSON on stdout. */
+static void written(const render_opts *o, const char *path, uint32_t frames, const char *note)
+{
+    if (o->json) {
+        marey_cli_buf b = {0};
+        marey_cli_buf_printf(&b, "{\"output\":");
+        marey_cli_buf_json_string(&b, path);
+        marey_cli_buf_printf(&b, ",\"frames\":%u,\"width\":%u,\"height\":%u,\"fps\":%.9g}\n", frames,
+                             o->width, o->height, (double)o->fps);
+        if (!b.failed) fwrite(b.data, 1, b.size, stdout);
+        marey_cli_buf_free(&b);
+    } else if (!o->quiet) {
+        fprintf(stderr, "marey render: wrote %s (%s)\n", path, note);
+    }
 }
 
 /* Bounds of the whole animation, from 24 poses spread over the time range. */
@@ -361,7 +362,7 @@ static int render_chrono(const render_opts *o, marey_view *v, marey_renderer *r,
         if (marey_vec3_dot(facing, right) < 0) right = marey_vec3_neg(right);
         float d = -1;
         if (o->spread && strcmp(o->spread, "auto")) {
-            d = strtof(o->spread, NULL);
+            d = o->spread_value;
         } else {
             marey_view_pose(v, t0, NULL);
             marey_vec3 r0 = marey_view_joint_position(v, 0);
@@ -431,14 +432,14 @@ static int render_chrono(const render_opts *o, marey_view *v, marey_renderer *r,
     if (res == MAREY_OK) res = marey_image_write_png(o->out, img, o->width, o->height, &e);
     free(img);
     if (res != MAREY_OK) return marey_cli_report("render", res, &e);
-    if (!o->quiet) {
-        fprintf(stderr, "marey render: wrote %s (%d poses", o->out, n);
-        for (uint32_t k = 0; k < trail_count; k++) {
-            const char *nm = v->asset->nodes[v->asset->joint_nodes[trails[k]]].name;
-            fprintf(stderr, "%s%s", k ? ", " : "; trails: ", nm ? nm : "?");
-        }
-        fprintf(stderr, ")\n");
+    char note[512];
+    int len = snprintf(note, sizeof note, "%d poses", n);
+    for (uint32_t k = 0; k < trail_count && len > 0 && (size_t)len < sizeof note; k++) {
+        const char *nm = v->asset->nodes[v->asset->joint_nodes[trails[k]]].name;
+        len += snprintf(note + len, sizeof note - (size_t)len, "%s%s", k ? ", " : "; trails: ",
+                        nm ? nm : "?");
     }
+    written(o, o->out, 1, note);
     return 0;
 }
 
@@ -451,7 +452,7 @@ static int render_animation(const render_opts *o, marey_view *v, marey_renderer 
     marey_camera cam = make_camera(cs, min, max, (float)o->width / (float)o->height);
     char fallback[4096];
     marey_video_format fmt;
-    const char *out = output_or_fallback(o->out, fallback, sizeof fallback, &fmt);
+    const char *out = output_or_fallback(o->out, o->quiet, fallback, sizeof fallback, &fmt);
     uint32_t frames = t1 > t0 ? (uint32_t)floorf((t1 - t0) * o->fps + 1e-3f) + 1 : 1;
     if (fmt == MAREY_VIDEO_PNG_SEQUENCE && !strchr(out, '%')) frames = 1;
     marey_video_writer *w = NULL;
@@ -501,7 +502,9 @@ static int render_animation(const render_opts *o, marey_view *v, marey_renderer 
     }
     res = marey_video_close(w, &e);
     if (res != MAREY_OK) return marey_cli_report("render", res, &e);
-    if (!o->quiet) fprintf(stderr, "marey render: wrote %s (%u frames at %g fps)\n", out, frames, (double)o->fps);
+    char note[96];
+    snprintf(note, sizeof note, "%u frames at %g fps", frames, (double)o->fps);
+    written(o, out, frames, note);
     return 0;
 }
 
@@ -530,11 +533,11 @@ static int render_builtin(const render_opts *o)
     if (res == MAREY_OK && o->chrono) {
         res = marey_demo_render_chrono(demo, r, &fo, img, &e);
         if (res == MAREY_OK) res = marey_image_write_png(o->out, img, o->width, o->height, &e);
-        if (res == MAREY_OK && !o->quiet) fprintf(stderr, "marey render: wrote %s\n", o->out);
+        if (res == MAREY_OK) written(o, o->out, 1, "the lamp's jump");
     } else if (res == MAREY_OK) {
         char fallback[4096];
         marey_video_format fmt;
-        const char *out = output_or_fallback(o->out, fallback, sizeof fallback, &fmt);
+        const char *out = output_or_fallback(o->out, o->quiet, fallback, sizeof fallback, &fmt);
         float duration = marey_demo_duration(demo);
         uint32_t frames = (uint32_t)floorf(duration * o->fps) + 1;
         if (fmt == MAREY_VIDEO_PNG_SEQUENCE && !strchr(out, '%')) frames = 1;
@@ -552,8 +555,9 @@ static int render_builtin(const render_opts *o)
             res = marey_video_close(w, &e);
         else
             marey_video_abort(w);
-        if (res == MAREY_OK && !o->quiet)
-            fprintf(stderr, "marey render: wrote %s (%u frames of the built-in scene)\n", out, frames);
+        char note[96];
+        snprintf(note, sizeof note, "%u frames of the built-in scene", frames);
+        if (res == MAREY_OK) written(o, out, frames, note);
     }
     if (res != MAREY_OK) rc = marey_cli_report("render", res, &e);
     free(img);
@@ -567,86 +571,78 @@ int marey_cli_render(int argc, char **argv)
     render_opts o;
     memset(&o, 0, sizeof o);
     o.fps = 30;
-    o.width = 960;
-    o.height = 540;
     o.start = 0;
     o.duration = -1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-#define NEED_VALUE()                                                                           \
-    do {                                                                                       \
-        if (!val) return marey_cli_usage_error("render", "%s needs a value", a);               \
-        i++;                                                                                   \
-    } while (0)
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "-o")) {
-            NEED_VALUE();
-            o.out = val;
-        } else if (!strcmp(a, "--clip")) {
-            NEED_VALUE();
-            o.clip = val;
-        } else if (!strcmp(a, "--fps")) {
-            NEED_VALUE();
-            o.fps = strtof(val, NULL);
-            if (!(o.fps > 0 && o.fps <= 240)) return marey_cli_usage_error("render", "--fps must be in (0, 240]");
-        } else if (!strcmp(a, "--size")) {
-            NEED_VALUE();
-            if (!marey_cli_parse_size(val, &o.width, &o.height))
-                return marey_cli_usage_error("render", "--size takes WxH, 16 to 8192 each (e.g. 960x540)");
-        } else if (!strcmp(a, "--skinning")) {
-            NEED_VALUE();
-            if (!strcmp(val, "lbs")) o.skinning = MAREY_VIEW_SKIN_LBS;
-            else if (!strcmp(val, "dqs")) o.skinning = MAREY_VIEW_SKIN_DQS;
-            else if (!strcmp(val, "gpu")) o.skinning = MAREY_VIEW_SKIN_GPU;
-            else return marey_cli_usage_error("render", "--skinning takes lbs, dqs or gpu");
-        } else if (!strcmp(a, "--style")) {
-            NEED_VALUE();
-            if (!marey_render_style_parse(val, &o.style))
-                return marey_cli_usage_error("render", "--style takes shaded, ink or wire");
-        } else if (!strcmp(a, "--skeleton")) {
-            o.skeleton = true;
-        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
-            o.quiet = true;
-        } else if (!strcmp(a, "--chrono")) {
-            NEED_VALUE();
-            o.chrono = atoi(val);
-            if (o.chrono < 1 || o.chrono > 200) return marey_cli_usage_error("render", "--chrono takes 1 to 200 poses");
-        } else if (!strcmp(a, "--onion")) {
-            NEED_VALUE();
-            o.onion = atoi(val);
-            if (o.onion < 0 || o.onion > 8) return marey_cli_usage_error("render", "--onion takes 0 to 8");
-        } else if (!strcmp(a, "--spread")) {
-            NEED_VALUE();
-            o.spread = val;
-        } else if (!strcmp(a, "--trail")) {
-            NEED_VALUE();
-            o.trail = val;
-        } else if (!strcmp(a, "--camera")) {
-            NEED_VALUE();
-            o.camera = val;
-        } else if (!strcmp(a, "--start")) {
-            NEED_VALUE();
-            o.start = strtof(val, NULL);
-        } else if (!strcmp(a, "--duration")) {
-            NEED_VALUE();
-            o.duration = strtof(val, NULL);
-            if (!(o.duration >= 0)) return marey_cli_usage_error("render", "--duration must be >= 0");
-        } else if (a[0] == '-' && a[1]) {
-            return marey_cli_usage_error("render", "unknown option '%s'", a);
-        } else if (!o.file) {
-            o.file = a;
-        } else {
-            return marey_cli_usage_error("render", "more than one input file");
-        }
-#undef NEED_VALUE
+    uint32_t size[2] = {960, 540};
+    int skinning = 0, style = 0;
+    marey_cli_option options[] = {
+        MAREY_CLI_OPT_OUTPUT(&o.out, "OUT",
+                             ".mp4 (needs ffmpeg; falls back to .gif), .gif, .png (one frame or\n"
+                             "the chronophotograph), or a pattern such as frames/%04d.png\n"
+                             "(default: out.gif, or chrono.png with --chrono)"),
+        {"--clip", 0, MAREY_CLI_STRING, &o.clip, 0, 0, "which clip (default 0); none: the rest pose",
+         "N|NAME|none", NULL, 0, NULL, NULL, 0},
+        {"--fps", 0, MAREY_CLI_FLOAT, &o.fps, 0, 240, "frame rate (default 30)", "X", NULL,
+         MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
+        {"--size", 0, MAREY_CLI_SIZE, size, 16, 8192, "image size (default 960x540)", NULL, NULL, 0, NULL,
+         NULL, 0},
+        {"--skinning", 0, MAREY_CLI_CHOICE, &skinning, 0, 0,
+         "lbs (default) or dqs on the CPU, gpu: LBS in the vertex shader", NULL, "lbs|dqs|gpu", 0,
+         NULL, NULL, 0},
+        {"--style", 0, MAREY_CLI_CHOICE, &style, 0, 0, "shaded (default), ink (outlines and flat fills) or wire",
+         NULL, "shaded|ink|wire", 0, NULL, NULL, 0},
+        {"--skeleton", 0, MAREY_CLI_FLAG, &o.skeleton, 0, 0, "draw bones and joints over the meshes", NULL,
+         NULL, 0, NULL, NULL, 0},
+        {"--chrono", 0, MAREY_CLI_INT, &o.chrono, 1, 200,
+         "one still with N evenly spaced poses, older ones fading, and the\n"
+         "motion trails of --trail joints (default: the three that travel most)",
+         "N", NULL, 0, NULL, NULL, 0},
+        {"--trail", 0, MAREY_CLI_STRING, &o.trail, 0, 0, "--chrono: the joints whose trails are drawn",
+         "JOINT,...", NULL, 0, NULL, NULL, 0},
+        {"--spread", 0, MAREY_CLI_STRING, &o.spread, 0, 0,
+         "shift each chronophotograph pose by D along the screen's horizontal\n"
+         "(auto: spread in-place motion by the subject's width, 0: never)",
+         "auto|D", NULL, 0, NULL, NULL, 0},
+        {"--onion", 0, MAREY_CLI_INT, &o.onion, 0, 8,
+         "onion skinning: ghosts of K frames before and after each frame", "K", NULL, 0, NULL, NULL, 0},
+        {"--camera", 0, MAREY_CLI_STRING, &o.camera, 0, 0,
+         "az=DEG,el=DEG[,zoom=F] or eye=X,Y,Z,target=X,Y,Z (default: framed\n"
+         "from the animated bounds, az=35,el=15, even when the file has\n"
+         "cameras); file or file:N: the glTF file's camera (N: its index\n"
+         "in `cameras`; file: the lowest one a node places), following its\n"
+         "node's animation, with its yfov and the image's aspect ratio",
+         "SPEC", NULL, 0, NULL, NULL, 0},
+        {"--start", 0, MAREY_CLI_FLOAT, &o.start, 0, 0, "the start of the time range (default 0)", "S",
+         NULL, MAREY_CLI_NO_RANGE, NULL, NULL, 0},
+        {"--duration", 0, MAREY_CLI_FLOAT, &o.duration, 0, INFINITY,
+         "the length of the time range (default: to the end of the clip)", "S", NULL, 0, NULL, NULL, 0},
+        MAREY_CLI_OPT_JSON(&o.json),
+        MAREY_CLI_OPT_QUIET(&o.quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "render", "[FILE] [--clip N|NAME|none] [--chrono N] [options] [-o OUT]",
+        "Renders FILE (.gltf, .glb, .bvh, .obj, .urdf) headless through OpenGL ES (EGL);\n"
+        "without FILE, the built-in scene (the film of `marey demo`, or its lamp's jump as\n"
+        "a chronophotograph with --chrono). Says what it wrote on stderr (with --json: as\n"
+        "{\"output\", \"frames\", \"width\", \"height\", \"fps\"} on stdout).\n",
+        "Exit status: 0 ok, 1 failure (load, render, write), 2 bad usage.\n",
+        options, &o.file, 1, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    if (prc != MAREY_CLI_CONTINUE) return prc;
+    o.width = size[0];
+    o.height = size[1];
+    o.skinning = (marey_view_skinning)skinning;
+    o.style = (marey_render_style)style;
+    if (o.spread && strcmp(o.spread, "auto")) {
+        double d = 0;
+        int rc = marey_cli_parse_double("render", "--spread", o.spread, 0, 0, MAREY_CLI_NO_RANGE, &d);
+        if (rc) return rc;
+        o.spread_value = (float)d;
     }
     camera_spec cs;
-    if (!parse_camera(o.camera, &cs))
-        return marey_cli_usage_error("render", "--camera takes az=DEG,el=DEG[,zoom=F], eye=X,Y,Z,target=X,Y,Z, "
-                                     "file or file:N");
+    int crc = parse_camera(o.camera, &cs);
+    if (crc) return crc;
     if (!o.out) o.out = o.chrono ? "chrono.png" : "out.gif";
     if (o.chrono && marey_video_format_from_path(o.out) != MAREY_VIDEO_PNG_SEQUENCE)
         return marey_cli_usage_error("render", "--chrono writes one still: give -o FILE.png");
@@ -654,9 +650,7 @@ int marey_cli_render(int argc, char **argv)
     if (!o.file) return render_builtin(&o);
 
     marey_error e = {0};
-    marey_load_options lo;
-    memset(&lo, 0, sizeof lo);
-    lo.quiet = o.quiet;
+    marey_load_options lo = marey_cli_load_options(o.file, o.quiet);
     marey_asset *asset = NULL;
     marey_result res = marey_asset_load_file(o.file, &lo, &asset, &e);
     if (res != MAREY_OK) return marey_cli_report("render", res, &e);

@@ -18,30 +18,6 @@
 const char marey_cli_sample_summary[] = "sample an asset's clips: node world matrices and positions as JSON";
 
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: marey sample FILE [--clip N|NAME|all|none] [--times T,...] [--loop once|repeat]\n"
-            "                    [--normalize-rotations] [--skinning lbs|dqs] [--influences K]\n"
-            "                    [--no-positions] [-o OUT.json]\n\n"
-            "Samples FILE (.gltf, .glb, .bvh, .obj, .urdf) and writes, for every time, the world\n"
-            "matrix and the local t, r, s of every node (null for nodes outside the default\n"
-            "scene) and the world-space vertex positions of every primitive: morph targets,\n"
-            "then skinning (or the node's world matrix).\n\n"
-            "  --clip N|NAME|all|none  which clip (default 0); 'all' samples each clip from the\n"
-            "                          rest pose; 'none' (or a file without clips) the rest pose\n"
-            "  --times T,...           seconds; default: -0.1, 0, key times, midpoints and 0.3141\n"
-            "                          fractions between keys, the end, end+0.37, 1.5*end+1\n"
-            "  --loop once|repeat      clamp to [0, duration] (default) or wrap modulo duration\n"
-            "  --normalize-rotations   normalise every node rotation before the matrices\n"
-            "  --skinning lbs|dqs      linear blend (default) or dual-quaternion skinning\n"
-            "  --influences K          use only the first K influences per vertex (default: all;\n"
-            "                          4 = JOINTS_0/WEIGHTS_0 only, as three.js does)\n"
-            "  --no-positions          leave the vertex positions out\n"
-            "  -o OUT.json             output file (default: standard output)\n"
-            "Exit status: 0 ok, 1 the file could not be loaded or written, 2 bad usage.\n");
-}
-
 /* ---- sampling -------------------------------------------------------------------------- */
 
 typedef struct sampler {
@@ -172,30 +148,6 @@ static double *auto_times(const marey_clip *clip, size_t *count)
     if (n > 1) t[m++] = k[n - 2] + 0.77 * (end - k[n - 2]);
     free(k);
     *count = sort_unique(t, m);
-    return t;
-}
-
-static double *parse_times(const char *s, size_t *count)
-{
-    size_t cap = 1;
-    for (const char *p = s; *p; p++) cap += *p == ',';
-    double *t = malloc(cap * sizeof *t);
-    if (!t) return NULL;
-    size_t n = 0;
-    const char *p = s;
-    for (;;) {
-        char *end;
-        errno = 0;
-        double v = strtod(p, &end);
-        if (end == p || errno || !isfinite(v) || (*end != ',' && *end != '\0')) {
-            free(t);
-            return NULL;
-        }
-        t[n++] = v;
-        if (*end == '\0') break;
-        p = end + 1;
-    }
-    *count = n;
     return t;
 }
 
@@ -377,70 +329,69 @@ static const char *base_name(const char *path)
 
 int marey_cli_sample(int argc, char **argv)
 {
-    const char *file = NULL, *clip_arg = "0", *times_arg = NULL, *out = "-";
+    const char *file = NULL, *clip_arg = "0", *out = "-";
+    marey_cli_numbers times = {NULL, 0};
     options o = {false, true, MAREY_CLIP_CLAMP, NULL, 0};
     marey_pose_options pose_options;
     memset(&pose_options, 0, sizeof pose_options);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        bool has_next = i + 1 < argc;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--clip") && has_next) {
-            clip_arg = argv[++i];
-        } else if (!strcmp(a, "--times") && has_next) {
-            times_arg = argv[++i];
-        } else if (!strcmp(a, "--loop") && has_next) {
-            const char *v = argv[++i];
-            if (!strcmp(v, "once"))
-                o.wrap = MAREY_CLIP_CLAMP;
-            else if (!strcmp(v, "repeat"))
-                o.wrap = MAREY_CLIP_LOOP;
-            else
-                return marey_cli_usage_error("sample", "--loop takes once or repeat, not '%s'", v);
-        } else if (!strcmp(a, "--normalize-rotations")) {
-            o.normalize = true;
-        } else if (!strcmp(a, "--skinning") && has_next) {
-            const char *v = argv[++i];
-            if (!marey_skinning_method_parse(v, &pose_options.method))
-                return marey_cli_usage_error("sample", "--skinning takes lbs or dqs, not '%s'", v);
-        } else if (!strcmp(a, "--influences") && has_next) {
-            const char *v = argv[++i];
-            char *end;
-            long k = strtol(v, &end, 10);
-            if (*end || k < 1 || k > 64)
-                return marey_cli_usage_error("sample", "--influences takes 1 to 64, not '%s'", v);
-            pose_options.max_influences = (uint32_t)k;
-        } else if (!strcmp(a, "--no-positions")) {
-            o.positions = false;
-        } else if (!strcmp(a, "-o") && has_next) {
-            out = argv[++i];
-        } else if (!strcmp(a, "--clip") || !strcmp(a, "--times") || !strcmp(a, "--loop") ||
-                   !strcmp(a, "--skinning") || !strcmp(a, "--influences") || !strcmp(a, "-o")) {
-            return marey_cli_usage_error("sample", "%s needs a value", a);
-        } else if (a[0] == '-' && a[1]) {
-            return marey_cli_usage_error("sample", "unknown option '%s'", a);
-        } else if (!file) {
-            file = a;
-        } else {
-            return marey_cli_usage_error("sample", "more than one FILE");
-        }
+    int loop = 0, skinning = 0;
+    bool no_positions = false, quiet = false;
+    marey_cli_option table[] = {
+        {"--clip", 0, MAREY_CLI_STRING, &clip_arg, 0, 0,
+         "which clip (default 0); 'all' samples each clip from the\n"
+         "rest pose; 'none' (or a file without clips) the rest pose",
+         "N|NAME|all|none", NULL, 0, NULL, NULL, 0},
+        {"--times", 0, MAREY_CLI_NUMBERS, &times, 0, 0,
+         "seconds; default: -0.1, 0, key times, midpoints and 0.3141\n"
+         "fractions between keys, the end, end+0.37, 1.5*end+1",
+         "T,...", NULL, MAREY_CLI_NO_RANGE, NULL, NULL, 0},
+        {"--loop", 0, MAREY_CLI_CHOICE, &loop, 0, 0,
+         "clamp to [0, duration] (default) or wrap modulo duration", NULL, "once|repeat", 0, NULL,
+         NULL, 0},
+        {"--normalize-rotations", 0, MAREY_CLI_FLAG, &o.normalize, 0, 0,
+         "normalise every node rotation before the matrices", NULL, NULL, 0, NULL, NULL, 0},
+        {"--skinning", 0, MAREY_CLI_CHOICE, &skinning, 0, 0,
+         "linear blend (default) or dual-quaternion skinning", NULL, "lbs|dqs", 0, NULL, NULL, 0},
+        {"--influences", 0, MAREY_CLI_UINT, &pose_options.max_influences, 1, 64,
+         "use only the first K influences per vertex (default: all;\n"
+         "4 = JOINTS_0/WEIGHTS_0 only, as three.js does)",
+         "K", NULL, 0, NULL, NULL, 0},
+        {"--no-positions", 0, MAREY_CLI_FLAG, &no_positions, 0, 0, "leave the vertex positions out",
+         NULL, NULL, 0, NULL, NULL, 0},
+        MAREY_CLI_OPT_OUTPUT(&out, "OUT.json", "output file (default: standard output)"),
+        MAREY_CLI_OPT_QUIET(&quiet),
+        MAREY_CLI_OPT_END,
+    };
+    marey_cli_spec spec = {
+        "sample",
+        "FILE [--clip N|NAME|all|none] [--times T,...] [--loop once|repeat] [options] [-o OUT.json]",
+        "Samples FILE (.gltf, .glb, .bvh, .obj, .urdf) and writes, as JSON, for every time, the\n"
+        "world matrix and the local t, r, s of every node (null for nodes outside the default\n"
+        "scene) and the world-space vertex positions of every primitive: morph targets,\n"
+        "then skinning (or the node's world matrix). The output is always JSON.\n",
+        "Exit status: 0 ok, 1 the file could not be loaded or written, 2 bad usage.\n",
+        table, &file, 1, 0};
+    int prc = marey_cli_parse(&spec, argc, argv);
+    if (prc != MAREY_CLI_CONTINUE) {
+        marey_cli_numbers_free(&times);
+        return prc;
     }
-    if (!file) return marey_cli_usage_error("sample", "missing FILE");
-    double *times = NULL;
-    if (times_arg) {
-        times = parse_times(times_arg, &o.time_count);
-        if (!times)
-            return marey_cli_usage_error("sample", "--times takes numbers separated by commas, "
-                                                   "not '%s'", times_arg);
-        o.times = times;
+    o.wrap = loop ? MAREY_CLIP_LOOP : MAREY_CLIP_CLAMP;
+    o.positions = !no_positions;
+    pose_options.method = skinning ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS;
+    if (!file) {
+        marey_cli_numbers_free(&times);
+        return marey_cli_usage_error("sample", "missing FILE");
+    }
+    if (times.values) {
+        o.times = times.values;
+        o.time_count = times.count;
     }
     marey_asset *asset = NULL;
     marey_error err = {0};
-    marey_result r = marey_cli_load_asset(file, true, &asset, &err);
+    marey_result r = marey_cli_load_asset(file, quiet, &asset, &err);
     if (r != MAREY_OK) {
-        free(times);
+        marey_cli_numbers_free(&times);
         return marey_cli_report("sample", r, &err);
     }
     /* Which clips: -1 stands for "no clip" (the rest pose). */
@@ -467,7 +418,7 @@ int marey_cli_sample(int argc, char **argv)
             int rc = marey_cli_usage_error("sample", "no clip '%s' in %s (it has %u clips)",
                                            clip_arg, file, asset->clip_count);
             marey_asset_free(asset);
-            free(times);
+            marey_cli_numbers_free(&times);
             return rc;
         }
         first = last = found;
@@ -515,6 +466,6 @@ int marey_cli_sample(int argc, char **argv)
     marey_cli_buf_free(&b);
     sampler_free(&s);
     marey_asset_free(asset);
-    free(times);
+    marey_cli_numbers_free(&times);
     return rc;
 }

@@ -1,5 +1,4 @@
 #include "cli.h"
-#include "internal.h"
 
 #include "marey/gltf.h"
 #include "marey/io.h"
@@ -39,19 +38,6 @@ int marey_cli_usage_error(const char *command, const char *fmt, ...)
     return 2;
 }
 
-bool marey_cli_parse_size(const char *s, uint32_t *width, uint32_t *height)
-{
-    char *end;
-    long a = strtol(s, &end, 10);
-    if (end == s || (*end != 'x' && *end != 'X')) return false;
-    const char *q = end + 1;
-    long b = strtol(q, &end, 10);
-    if (end == q || *end || a < 16 || b < 16 || a > 8192 || b > 8192) return false;
-    *width = (uint32_t)a;
-    *height = (uint32_t)b;
-    return true;
-}
-
 bool marey_cli_has_ext(const char *path, const char *ext)
 {
     size_t n = strlen(path), e = strlen(ext);
@@ -71,7 +57,7 @@ marey_result marey_cli_write_file(const char *path, const void *data, size_t siz
         }
         return MAREY_OK;
     }
-    return mareyi_write_file_atomic(path, data, size, error);
+    return marey_write_file(path, data, size, error);
 }
 
 void marey_cli_buf_append(marey_cli_buf *b, const void *data, size_t size)
@@ -210,13 +196,48 @@ int marey_cli_run(char *const argv[])
     return WIFEXITED(status) ? WEXITSTATUS(status) : 126;
 }
 
-marey_result marey_cli_load_asset(const char *path, bool quiet, marey_asset **out,
-                                  marey_error *error)
+/* "marey: warning: FILE: [path: | line N: ]message" on stderr. */
+void marey_cli_warning(const marey_warning *w, void *user)
+{
+    const char *file = user;
+    fprintf(stderr, "marey: warning: ");
+    if (file && *file) fprintf(stderr, "%s: ", file);
+    if (w->path && *w->path) fprintf(stderr, "%s: ", w->path);
+    else if (w->line) fprintf(stderr, "line %u: ", w->line);
+    fprintf(stderr, "%s\n", w->message ? w->message : "");
+}
+
+void marey_cli_warn(bool quiet, const char *file, const char *fmt, ...)
+{
+    if (quiet) return;
+    char buf[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    marey_warning w = {MAREY_WARNING_GENERAL, "", 0, buf};
+    marey_cli_warning(&w, (void *)file);
+}
+
+marey_load_options marey_cli_load_options(const char *path, bool quiet)
 {
     marey_load_options opts;
     memset(&opts, 0, sizeof opts);
-    opts.quiet = quiet;
-    if (marey_asset_format_from_path(path) == MAREY_FORMAT_UNKNOWN)
-        return marey_gltf_load_file(path, &opts, out, error);
-    return marey_asset_load_file(path, &opts, out, error);
+    opts.quiet = true;
+    if (!quiet) {
+        opts.warning = marey_cli_warning;
+        opts.warning_user = (void *)path;
+    }
+    return opts;
+}
+
+marey_result marey_cli_load_asset(const char *path, bool quiet, marey_asset **out,
+                                  marey_error *error)
+{
+    marey_load_options opts = marey_cli_load_options(path, quiet);
+    marey_result r = marey_asset_format_from_path(path) == MAREY_FORMAT_UNKNOWN
+                         ? marey_gltf_load_file(path, &opts, out, error)
+                         : marey_asset_load_file(path, &opts, out, error);
+    if (r != MAREY_OK && error && !error->file[0]) snprintf(error->file, sizeof error->file, "%s", path);
+    return r;
 }

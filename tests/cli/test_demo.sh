@@ -26,7 +26,7 @@ head -c 8 "$dir/a/chrono.png" | grep -q "PNG" || fail "chrono.png is not a PNG"
 ls "$dir/a" | grep -q '\.tmp' && fail "a temporary file was left behind"
 
 # 2. the default format: MP4 when ffmpeg runs, else a GIF with a message saying so
-out=$("$MAREY" demo -o "$dir/b" --size 64x36 --fps 1 --quiet 2>"$dir/err") || fail "demo exited $?"
+out=$("$MAREY" demo -o "$dir/b" --size 64x36 --fps 1 2>"$dir/err") || fail "demo exited $?"
 if command -v ffmpeg >/dev/null; then
     [ -s "$dir/b/demo.mp4" ] || fail "ffmpeg is installed but no demo.mp4"
 else
