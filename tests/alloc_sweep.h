@@ -155,6 +155,7 @@ static inline size_t marey_test_alloc_sweep(const char *what, marey_test_sweep_f
             fail_msg("%s: allocation %zu of %zu failed but %s was written", what, n, total, output);
     }
     if (output) remove(output);
+    print_message("%s: %zu allocations, each failed once\n", what, total);
     return total;
 }
 
