@@ -110,8 +110,7 @@ int main(void)
     asset->clip_count = 1;
     asset->clips = marey_arena_alloc(ar, sizeof *asset->clips);
     asset->clips[0] = (marey_clip){"bend", 1.0f, 1, &track};
-    marey_gltf_write_options go = {0};
-    go.quiet = true;
+    marey_gltf_write_options go = {0}; /* warnings are only counted */
     if (marey_gltf_write_file(asset, "rig.glb", &go, &err) != MAREY_OK) {
         fprintf(stderr, "rig.glb: %s\n", err.message);
         return 1;

@@ -49,8 +49,12 @@ extern "C" {
  * Memory: everything lives in the asset's arena. options->memory_limit bounds the arena
  * plus what loading needs on the side (the file, decoded buffers, cJSON's tree, whose size
  * is bounded from the text before parsing), checked before each allocation: a hostile
- * count or length fails with MAREY_ERROR_LIMIT. Warnings are printed to stderr unless
- * options->quiet. */
+ * count or length fails with MAREY_ERROR_LIMIT. Every allocation goes through
+ * options->allocator except cJSON's tree (cJSON's allocator is process-global, so marey
+ * leaves it alone; the tree is bounded by the memory limit instead); when the allocator
+ * fails, loading fails with MAREY_ERROR_OUT_OF_MEMORY and holds nothing. The loader never
+ * prints: warnings (with the JSON path they are about) go to asset->warnings and to
+ * options->warning as they are met. */
 MAREY_API marey_result marey_gltf_load_file(const char *path, const marey_load_options *options,
                                             marey_asset **out_asset, marey_error *error);
 /* Loads from memory. `base_dir` resolves external URIs (NULL: external URIs are an
@@ -97,6 +101,12 @@ typedef enum marey_gltf_container {
     MAREY_GLTF_CONTAINER_EMBEDDED  /* .gltf JSON with the buffer as a base64 data: URI */
 } marey_gltf_container;
 
+/* What a write did, for callers that want to know without a callback. */
+typedef struct marey_gltf_write_report {
+    uint32_t warning_count;                              /* all warnings */
+    uint32_t warnings_by_code[MAREY_WARNING_CODE_COUNT]; /* indexed by marey_warning_code */
+} marey_gltf_write_report;
+
 /* Zero-initialise: zero means the default. */
 typedef struct marey_gltf_write_options {
     marey_gltf_container container;
@@ -105,27 +115,38 @@ typedef struct marey_gltf_write_options {
      * interpolation, a LINEAR quaternion segment inside a mix); 0: 30. At least one
      * piece per original segment. */
     float resample_rate;
+    /* Every allocation of the writer (scratch arrays, the binary buffer, the output of
+     * marey_gltf_write_memory, the temporary file name) but cJSON's document tree, which
+     * comes from cJSON's own allocator. Zero: malloc/realloc/free. When it fails the write
+     * fails with MAREY_ERROR_OUT_OF_MEMORY, holds nothing and leaves no file. */
+    marey_allocator allocator;
     /* Called once per repair or approximation (resampling, normalised weights, dropped
-     * textures, ...). NULL: printed to stderr as "marey: warning: ..." unless quiet. */
-    void (*warning)(void *user, const char *message);
+     * textures, ...) with the JSON path of the output element it concerns
+     * ("meshes[0].primitives[0].attributes.NORMAL", "animations[1].samplers[3]"; "" when
+     * the warning is about something left out). NULL: warnings are only counted. The
+     * library never prints. */
+    marey_warning_fn warning;
     void *warning_user;
-    bool quiet;
+    /* When not NULL, zeroed and then filled in by the call (on failure too: the
+     * warnings met before it). */
+    marey_gltf_write_report *report;
 } marey_gltf_write_options;
 
 /* Writes an asset (nodes, skins with inverse bind matrices, meshes with normals,
  * joints/weights and morph targets, materials, clips with their interpolation kept).
  * The asset's skeleton must hold one joint per node (marey_asset_build_skeleton).
  * The file is written atomically (temporary file beside it + rename): on failure the
- * path is left as it was. */
+ * path is left as it was. options may be NULL. */
 MAREY_API marey_result marey_gltf_write_file(const marey_asset *asset, const char *path,
                                              const marey_gltf_write_options *options,
                                              marey_error *error);
-/* Writes to memory: *out_data is allocated with the default allocator and must be
- * released with marey_free(NULL, *out_data, *out_size). */
+/* Writes to memory (a GLB unless options->container is EMBEDDED) into *out, allocated
+ * with options->allocator and released with marey_buffer_free(out), whatever the
+ * allocator. A .gltf text is NUL-terminated (not counted in out->size). On failure *out
+ * is zeroed. */
 MAREY_API marey_result marey_gltf_write_memory(const marey_asset *asset,
                                                const marey_gltf_write_options *options,
-                                               void **out_data, size_t *out_size,
-                                               marey_error *error);
+                                               marey_buffer *out, marey_error *error);
 
 #ifdef __cplusplus
 }

@@ -6,12 +6,11 @@
  * requires it when several accessors share a vertex view).
  */
 #include "gltf_write_internal.h"
+#include "services.h"
 
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 /* A normal, tangent or rotation whose length is within this of 1 is written untouched;
  * further off, it is normalised. The Khronos validator rejects lengths off 1 by more than
@@ -42,17 +41,63 @@ bool mareyi_gw_oom(mareyi_gw *w)
     return mareyi_gw_fail(w, MAREY_ERROR_OUT_OF_MEMORY, NULL, "out of memory writing glTF");
 }
 
-void mareyi_gw_warn(mareyi_gw *w, const char *fmt, ...)
+void mareyi_gw_warn(mareyi_gw *w, marey_warning_code code, const char *path, const char *fmt, ...)
 {
-    char buf[512];
+    char msg[MAREY_ERROR_MESSAGE_MAX];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    if (w->warning)
-        w->warning(w->warning_user, buf);
-    else if (!w->quiet)
-        fprintf(stderr, "marey: warning: %s\n", buf);
+    w->report.warning_count++;
+    if ((unsigned)code < MAREY_WARNING_CODE_COUNT) w->report.warnings_by_code[code]++;
+    mareyi_warn_sink sink = {w->warning, w->warning_user, 0};
+    mareyi_warn(&sink, code, path, 0, "%s", msg);
+}
+
+/* ---- scratch memory: the options' allocator ----------------------------------------- */
+
+/* A zero-byte request still takes one byte, so that NULL always means failure whatever
+ * the allocator does with 0; mareyi_gw_free rounds the same way. */
+static size_t scratch_bytes(size_t count, size_t size, bool *overflow)
+{
+    *overflow = size && count > SIZE_MAX / size;
+    size_t n = *overflow ? 0 : count * size;
+    return n ? n : 1;
+}
+
+void *mareyi_gw_alloc(mareyi_gw *w, size_t count, size_t size)
+{
+    bool overflow;
+    size_t n = scratch_bytes(count, size, &overflow);
+    void *p = overflow ? NULL : marey_alloc(&w->allocator, n);
+    if (!p) {
+        mareyi_gw_oom(w);
+        return NULL;
+    }
+    memset(p, 0, n);
+    return p;
+}
+
+void mareyi_gw_free(mareyi_gw *w, void *ptr, size_t count, size_t size)
+{
+    bool overflow;
+    if (ptr) marey_free(&w->allocator, ptr, scratch_bytes(count, size, &overflow));
+}
+
+void *mareyi_gw_grow(mareyi_gw *w, void *ptr, size_t old_count, size_t new_count, size_t size)
+{
+    bool o1, o2;
+    size_t old_n = scratch_bytes(old_count, size, &o1), new_n = scratch_bytes(new_count, size, &o2);
+    void *p = o2 ? NULL
+                 : ptr ? marey_realloc(&w->allocator, ptr, old_n, new_n)
+                       : marey_alloc(&w->allocator, new_n);
+    if (!p) {
+        mareyi_gw_oom(w);
+        return NULL;
+    }
+    size_t keep = ptr ? old_n : 0;
+    if (new_n > keep) memset((char *)p + keep, 0, new_n - keep);
+    return p;
 }
 
 bool mareyi_gw_check_finite(mareyi_gw *w, const float *data, size_t n, const char *path)
@@ -106,21 +151,6 @@ static cJSON *float_array(mareyi_gw *w, cJSON *obj, const char *key, const float
 
 /* ---- the binary buffer ------------------------------------------------------------- */
 
-static bool bin_reserve(mareyi_gw *w, size_t extra)
-{
-    if (w->bin_size + extra <= w->bin_cap) return true;
-    size_t cap = w->bin_cap ? w->bin_cap : 4096;
-    while (cap < w->bin_size + extra) {
-        if (cap > SIZE_MAX / 2) return mareyi_gw_oom(w);
-        cap *= 2;
-    }
-    uint8_t *p = (uint8_t *)marey_realloc(NULL, w->bin, w->bin_cap, cap);
-    if (!p) return mareyi_gw_oom(w);
-    w->bin = p;
-    w->bin_cap = cap;
-    return true;
-}
-
 static int add_view(mareyi_gw *w, const void *data, size_t size, int target)
 {
     if (w->result != MAREY_OK) return -1;
@@ -128,12 +158,11 @@ static int add_view(mareyi_gw *w, const void *data, size_t size, int target)
         return mareyi_gw_fail(w, MAREY_ERROR_LIMIT, NULL, "a buffer view of %zu bytes is too large",
                               size),
                -1;
-    size_t padded = (size + 3) & ~(size_t)3;
-    if (!bin_reserve(w, padded)) return -1;
-    size_t offset = w->bin_size;
-    memcpy(w->bin + offset, data, size);
-    memset(w->bin + offset + size, 0, padded - size);
-    w->bin_size += padded;
+    static const uint8_t zeros[4] = {0, 0, 0, 0};
+    size_t offset = w->bin.size;
+    if (!mareyi_strbuf_append(&w->bin, data, size) ||
+        !mareyi_strbuf_append(&w->bin, zeros, ((size + 3) & ~(size_t)3) - size))
+        return mareyi_gw_oom(w), -1;
     cJSON *v = add(w, w->views, NULL, cJSON_CreateObject());
     add_num(w, v, "buffer", 0);
     if (offset) add_num(w, v, "byteOffset", (double)offset);
@@ -251,8 +280,8 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
         const float *m = nd->matrix.m;
         bool matrix_ok = nd->has_matrix && m[3] == 0 && m[7] == 0 && m[11] == 0 && m[15] == 1;
         if (nd->has_matrix && !matrix_ok)
-            mareyi_gw_warn(w, "%s: the matrix is not affine; its TRS decomposition is written",
-                           path);
+            mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path,
+                           "the matrix is not affine; its TRS decomposition is written");
         if (matrix_ok && w->animated[i]) matrix_ok = false; /* glTF: animated nodes use TRS */
         if (matrix_ok) {
             if (!mareyi_gw_check_finite(w, m, 16, path)) return false;
@@ -266,7 +295,9 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
             float q[4] = {t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w};
             if (mareyi_gw_unit_quat(q)) {
                 t.rotation = marey_quat_make(q[0], q[1], q[2], q[3]);
-                mareyi_gw_warn(w, "%s.rotation: normalised to unit length", path);
+                char rp[96];
+                snprintf(rp, sizeof rp, "%s.rotation", path);
+                mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, rp, "normalised to unit length");
             }
             if (!is_default_trs(&t, 0)) float_array(w, o, "translation", &t.translation.x, 3);
             if (!is_default_trs(&t, 1)) float_array(w, o, "rotation", &t.rotation.x, 4);
@@ -279,7 +310,8 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
         if (nd->weight_count) {
             uint32_t tc = nd->mesh >= 0 ? mesh_target_count(&a->meshes[nd->mesh]) : 0;
             if (tc != nd->weight_count)
-                mareyi_gw_warn(w, "%s.weights: %u weights for %u morph targets; left out", path,
+                mareyi_gw_warn(w, MAREY_WARNING_IGNORED, path,
+                               "%u node weights for %u morph targets; left out",
                                nd->weight_count, tc);
             else if (!nd->weights)
                 return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "weights is NULL");
@@ -319,14 +351,13 @@ static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_
     if (!p->joints || !p->weights)
         return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
                               "influence_count is %u but joints or weights is NULL", ni);
-    size_t total = (size_t)nv * stride;
-    uint16_t *jo = (uint16_t *)calloc(total ? total : 1, sizeof *jo);
-    float *we = (float *)calloc(total ? total : 1, sizeof *we);
-    uint8_t *jb = (uint8_t *)malloc(total ? total : 1);
-    float *wset = (float *)malloc((size_t)nv * 4 * sizeof *wset);
-    uint16_t *jset = (uint16_t *)malloc((size_t)nv * 4 * sizeof *jset);
+    size_t total = (size_t)nv * stride, set = (size_t)nv * 4;
+    uint16_t *jo = (uint16_t *)mareyi_gw_alloc(w, total, sizeof *jo);
+    float *we = (float *)mareyi_gw_alloc(w, total, sizeof *we);
+    uint8_t *jb = (uint8_t *)mareyi_gw_alloc(w, set, 1);
+    float *wset = (float *)mareyi_gw_alloc(w, set, sizeof *wset);
+    uint16_t *jset = (uint16_t *)mareyi_gw_alloc(w, set, sizeof *jset);
     bool ok = jo && we && jb && wset && jset;
-    if (!ok) mareyi_gw_oom(w);
     uint32_t merged = 0, renormalised = 0, negative = 0, empty = 0;
     uint16_t max_j = 0;
     for (uint32_t v = 0; ok && v < nv; v++) {
@@ -387,13 +418,16 @@ static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_
         }
     }
     if (ok && merged)
-        mareyi_gw_warn(w, "%s: %u repeated joint influences merged", path, merged);
-    if (ok && negative) mareyi_gw_warn(w, "%s: %u negative weights set to 0", path, negative);
+        mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path, "%u repeated joint influences merged",
+                       merged);
+    if (ok && negative)
+        mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path, "%u negative weights set to 0", negative);
     if (ok && empty)
-        mareyi_gw_warn(w, "%s: %u vertices without weight bound to joint 0", path, empty);
+        mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path,
+                       "%u vertices without weight bound to joint 0", empty);
     if (ok && renormalised)
-        mareyi_gw_warn(w, "%s: weights of %u vertices renormalised to sum to 1", path,
-                       renormalised);
+        mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path,
+                       "weights of %u vertices renormalised to sum to 1", renormalised);
     bool bytes = max_j <= 255;
     for (uint32_t s = 0; ok && s < sets; s++) {
         for (uint32_t v = 0; v < nv; v++)
@@ -418,11 +452,11 @@ static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_
         snprintf(name, sizeof name, "WEIGHTS_%u", s);
         add_num(w, attrs, name, wa);
     }
-    free(jo);
-    free(we);
-    free(jb);
-    free(wset);
-    free(jset);
+    mareyi_gw_free(w, jo, total, sizeof *jo);
+    mareyi_gw_free(w, we, total, sizeof *we);
+    mareyi_gw_free(w, jb, set, 1);
+    mareyi_gw_free(w, wset, set, sizeof *wset);
+    mareyi_gw_free(w, jset, set, sizeof *jset);
     return ok && w->result == MAREY_OK;
 }
 
@@ -442,19 +476,19 @@ static bool write_indices(mareyi_gw *w, const marey_primitive *p, cJSON *o, cons
      * in index data: UNSIGNED_BYTE holds indices up to 254, UNSIGNED_SHORT up to 65534. */
     int acc;
     if (mx < 255) {
-        uint8_t *b = (uint8_t *)malloc(n);
-        if (!b) return mareyi_gw_oom(w);
+        uint8_t *b = (uint8_t *)mareyi_gw_alloc(w, n, 1);
+        if (!b) return false;
         for (uint32_t i = 0; i < n; i++) b[i] = (uint8_t)p->indices[i];
         acc = mareyi_gw_accessor(w, b, n, MAREYI_GL_ELEMENT_ARRAY_BUFFER, MAREYI_GL_UNSIGNED_BYTE,
                                  n, "SCALAR", NULL, NULL, 1);
-        free(b);
+        mareyi_gw_free(w, b, n, 1);
     } else if (mx < 65535) {
-        uint16_t *s = (uint16_t *)malloc((size_t)n * 2);
-        if (!s) return mareyi_gw_oom(w);
+        uint16_t *s = (uint16_t *)mareyi_gw_alloc(w, n, sizeof *s);
+        if (!s) return false;
         for (uint32_t i = 0; i < n; i++) s[i] = (uint16_t)p->indices[i];
         acc = mareyi_gw_accessor(w, s, (size_t)n * 2, MAREYI_GL_ELEMENT_ARRAY_BUFFER,
                                  MAREYI_GL_UNSIGNED_SHORT, n, "SCALAR", NULL, NULL, 1);
-        free(s);
+        mareyi_gw_free(w, s, n, sizeof *s);
     } else {
         acc = mareyi_gw_accessor(w, p->indices, (size_t)n * 4, MAREYI_GL_ELEMENT_ARRAY_BUFFER,
                                  MAREYI_GL_UNSIGNED_INT, n, "SCALAR", NULL, NULL, 1);
@@ -468,11 +502,8 @@ static bool write_indices(mareyi_gw *w, const marey_primitive *p, cJSON *o, cons
  * tangents), counting the repairs. */
 static float *unit_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, uint32_t *fixed)
 {
-    float *d = (float *)malloc((size_t)n * (size_t)dim * sizeof *d + 1);
-    if (!d) {
-        mareyi_gw_oom(w);
-        return NULL;
-    }
+    float *d = (float *)mareyi_gw_alloc(w, (size_t)n * (size_t)dim, sizeof *d);
+    if (!d) return NULL;
     memcpy(d, src, (size_t)n * (size_t)dim * sizeof *d);
     *fixed = 0;
     for (uint32_t i = 0; i < n; i++) {
@@ -497,10 +528,11 @@ static bool write_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, c
     float *d = unit_vectors(w, src, n, dim, &fixed);
     if (!d) return false;
     if (fixed)
-        mareyi_gw_warn(w, "%s: %u of %u vectors normalised to unit length%s", ap, fixed, n,
+        mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, ap,
+                       "%u of %u vectors normalised to unit length%s", fixed, n,
                        dim == 4 ? " (or w set to ±1)" : "");
     int acc = mareyi_gw_float_accessor(w, d, n, dim, MAREYI_GL_ARRAY_BUFFER, false);
-    free(d);
+    mareyi_gw_free(w, d, (size_t)n * (size_t)dim, sizeof *d);
     if (acc < 0) return false;
     add_num(w, attrs, attr, acc);
     return true;
@@ -571,20 +603,21 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
             const float *tn = p->normals ? mt->normals : NULL;
             const float *tt = p->tangents ? mt->tangents : NULL;
             if ((mt->normals && !tn) || (mt->tangents && !tt))
-                mareyi_gw_warn(w, "%s: normal or tangent deltas without base normals or "
-                                  "tangents are left out", tp);
+                mareyi_gw_warn(w, MAREY_WARNING_IGNORED, tp,
+                               "normal or tangent deltas without base normals or tangents are "
+                               "left out");
             const float *pos = mt->positions;
             float *zeros = NULL;
             if (!pos && !tn && !tt) {
                 /* glTF wants at least one attribute per target: zero deltas. */
-                zeros = (float *)calloc((size_t)nv * 3, sizeof *zeros);
-                if (!zeros) return mareyi_gw_oom(w);
+                zeros = (float *)mareyi_gw_alloc(w, (size_t)nv * 3, sizeof *zeros);
+                if (!zeros) return false;
                 pos = zeros;
             }
             /* POSITION deltas need min/max like POSITION itself (glTF 2.0 §3.7.2.2). */
             bool ok = !pos || write_plain(w, pos, nv, 3, to, "POSITION", tp, true,
                                               MAREYI_GL_ARRAY_BUFFER);
-            free(zeros);
+            mareyi_gw_free(w, zeros, (size_t)nv * 3, sizeof *zeros);
             if (!ok) return false;
             if (tn && !write_plain(w, tn, nv, 3, to, "NORMAL", tp, false, MAREYI_GL_ARRAY_BUFFER))
                 return false;
@@ -625,8 +658,9 @@ static bool write_meshes(mareyi_gw *w)
             if (!write_primitive(w, mi, pi, max_joints, prims)) return false;
         if (m->weight_count) {
             if (m->weight_count != tc || !m->weights)
-                mareyi_gw_warn(w, "%s.weights: %u weights for %u morph targets; left out", path,
-                               m->weight_count, tc);
+                mareyi_gw_warn(w, MAREY_WARNING_IGNORED, path,
+                               "%u mesh weights for %u morph targets; left out", m->weight_count,
+                               tc);
             else if (mareyi_gw_check_finite(w, m->weights, tc, path))
                 float_array(w, o, "weights", m->weights, tc);
         }
@@ -664,8 +698,8 @@ static bool write_skins(mareyi_gw *w)
         if (s->inverse_bind) {
             char ip[96];
             snprintf(ip, sizeof ip, "%s.inverseBindMatrices", path);
-            marey_mat4 *ibm = (marey_mat4 *)malloc(s->joint_count * sizeof *ibm);
-            if (!ibm) return mareyi_gw_oom(w);
+            marey_mat4 *ibm = (marey_mat4 *)mareyi_gw_alloc(w, s->joint_count, sizeof *ibm);
+            if (!ibm) return false;
             memcpy(ibm, s->inverse_bind, s->joint_count * sizeof *ibm);
             uint32_t fixed = 0;
             for (uint32_t j = 0; j < s->joint_count; j++) {
@@ -678,11 +712,12 @@ static bool write_skins(mareyi_gw *w)
                 }
             }
             if (fixed)
-                mareyi_gw_warn(w, "%s: last row of %u matrices set to (0 0 0 1)", ip, fixed);
+                mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, ip,
+                               "last row of %u matrices set to (0 0 0 1)", fixed);
             int acc = mareyi_gw_check_finite(w, &ibm[0].m[0], (size_t)s->joint_count * 16, ip)
                           ? mareyi_gw_float_accessor(w, &ibm[0].m[0], s->joint_count, 16, 0, false)
                           : -1;
-            free(ibm);
+            mareyi_gw_free(w, ibm, s->joint_count, sizeof *ibm);
             if (acc < 0) return false;
             add_num(w, o, "inverseBindMatrices", acc);
         }
@@ -740,7 +775,8 @@ static bool write_materials(mareyi_gw *w)
         if (m->base_color_texture >= 0) textures++;
     }
     if (textures)
-        mareyi_gw_warn(w, "%u base colour textures are not written (marey keeps no images)",
+        mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "materials",
+                       "%u base colour textures are not written (marey keeps no images)",
                        textures);
     return w->result == MAREY_OK;
 }
@@ -823,7 +859,7 @@ static bool check_asset(mareyi_gw *w, bool *skin_ok)
         skin_ok[i] = nd->skin >= 0;
         if (nd->mesh < 0) {
             if (nd->skin >= 0) {
-                mareyi_gw_warn(w, "%s: a skin without a mesh is left out", path);
+                mareyi_gw_warn(w, MAREY_WARNING_IGNORED, path, "a skin without a mesh is left out");
                 skin_ok[i] = false;
             }
             continue;
@@ -837,8 +873,8 @@ static bool check_asset(mareyi_gw *w, bool *skin_ok)
                                   "mesh %d has joints and weights but the node has no skin",
                                   nd->mesh);
         if (!skinned && nd->skin >= 0) {
-            mareyi_gw_warn(w, "%s: mesh %d has no joints and weights; the skin is left out",
-                           path, nd->mesh);
+            mareyi_gw_warn(w, MAREY_WARNING_IGNORED, path,
+                           "mesh %d has no joints and weights; the skin is left out", nd->mesh);
             skin_ok[i] = false;
         }
     }
@@ -858,28 +894,28 @@ static cJSON *build_document(mareyi_gw *w, const marey_gltf_write_options *opt)
     w->accessors = cJSON_CreateArray();
     w->views = cJSON_CreateArray();
     if (!w->accessors || !w->views) return mareyi_gw_oom(w), NULL;
-    bool *skin_ok = (bool *)calloc(a->node_count + 1, sizeof *skin_ok);
-    w->animated = (uint8_t *)calloc(a->node_count + 1, 1);
+    bool *skin_ok = (bool *)mareyi_gw_alloc(w, a->node_count, sizeof *skin_ok);
+    w->animated = (uint8_t *)mareyi_gw_alloc(w, a->node_count, 1);
     if (!skin_ok || !w->animated) {
-        free(skin_ok);
-        return mareyi_gw_oom(w), NULL;
+        mareyi_gw_free(w, skin_ok, a->node_count, sizeof *skin_ok);
+        return NULL;
     }
     if (check_asset(w, skin_ok) && mareyi_gw_mark_animated(w) && write_nodes(w, skin_ok) &&
         write_meshes(w) && write_skins(w) && write_materials(w) && write_cameras(w))
         mareyi_gw_animations(w);
-    free(skin_ok);
+    mareyi_gw_free(w, skin_ok, a->node_count, sizeof *skin_ok);
     return w->result == MAREY_OK ? w->root : NULL;
 }
 
-/* Standard base64 (RFC 4648 §4) with padding. */
-static char *base64(const uint8_t *d, size_t n, size_t prefix_len, const char *prefix)
+/* Standard base64 (RFC 4648 §4) with padding, appended to `out`. */
+static void base64(mareyi_strbuf *out, const uint8_t *d, size_t n)
 {
     static const char tab[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    size_t len = prefix_len + 4 * ((n + 2) / 3);
-    char *s = (char *)malloc(len + 1);
-    if (!s) return NULL;
-    memcpy(s, prefix, prefix_len);
-    char *o = s + prefix_len;
+    if (n / 3 + 1 > SIZE_MAX / 4 || !mareyi_strbuf_reserve(out, 4 * ((n + 2) / 3))) {
+        out->failed = true;
+        return;
+    }
+    char *o = out->data + out->size;
     size_t i = 0;
     for (; i + 2 < n; i += 3) {
         uint32_t v = (uint32_t)d[i] << 16 | (uint32_t)d[i + 1] << 8 | d[i + 2];
@@ -896,7 +932,7 @@ static char *base64(const uint8_t *d, size_t n, size_t prefix_len, const char *p
         *o++ = '=';
     }
     *o = '\0';
-    return s;
+    out->size = (size_t)(o - out->data);
 }
 
 static void put_u32(uint8_t *p, uint32_t v)
@@ -907,116 +943,194 @@ static void put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v >> 24);
 }
 
-static marey_result write_memory(const marey_asset *asset, const marey_gltf_write_options *opt,
-                                 bool glb, void **out_data, size_t *out_size, marey_error *error)
+/* Where the finished file goes: a buffer (marey_gltf_write_memory) or the temporary file
+ * of an atomic write (marey_gltf_write_file), so that a file never needs the whole GLB
+ * in memory a second time. */
+typedef struct sink {
+    mareyi_strbuf *buf;
+    FILE *file;
+    bool failed;
+} sink;
+
+static void put(sink *o, const void *data, size_t size)
+{
+    if (o->failed || !size) return;
+    if (o->buf)
+        o->failed = !mareyi_strbuf_append(o->buf, data, size);
+    else
+        o->failed = fwrite(data, 1, size, o->file) != size;
+}
+
+static void put_fill(sink *o, uint8_t byte, size_t n)
+{
+    uint8_t pad[4];
+    memset(pad, byte, sizeof pad);
+    put(o, pad, n);
+}
+
+/* The writer's state for one call, from the options. */
+static void gw_init(mareyi_gw *w, const marey_asset *asset, const marey_gltf_write_options *opt,
+                    marey_error *error)
+{
+    memset(w, 0, sizeof *w);
+    w->asset = asset;
+    w->error = error;
+    w->resample_rate = opt && opt->resample_rate > 0 ? opt->resample_rate : 30.0f;
+    if (opt) {
+        w->allocator = opt->allocator;
+        w->warning = opt->warning;
+        w->warning_user = opt->warning_user;
+    }
+    mareyi_strbuf_init(&w->bin, &w->allocator);
+}
+
+static void gw_release(mareyi_gw *w, const marey_gltf_write_options *opt)
+{
+    cJSON_Delete(w->root);
+    cJSON_Delete(w->views);
+    cJSON_Delete(w->accessors);
+    w->root = w->views = w->accessors = NULL;
+    mareyi_strbuf_free(&w->bin);
+    mareyi_gw_free(w, w->animated, w->asset->node_count, 1);
+    w->animated = NULL;
+    for (uint32_t i = 0; i < w->input_count; i++)
+        mareyi_gw_free(w, w->inputs[i].times, w->inputs[i].count, sizeof(float));
+    mareyi_gw_free(w, w->inputs, w->input_cap, sizeof *w->inputs);
+    w->inputs = NULL;
+    if (opt && opt->report) *opt->report = w->report;
+}
+
+/* Builds the document and prints its JSON text (cJSON's allocation: release with
+ * cJSON_free). NULL after a failure recorded in w. */
+static char *build_json(mareyi_gw *w, const marey_gltf_write_options *opt, bool glb,
+                        mareyi_strbuf *uri)
+{
+    cJSON *root = build_document(w, opt);
+    if (!root) return NULL;
+    /* Views and accessors were built on the side; they go in once complete. Empty arrays
+     * are not allowed by the schema. */
+    if (w->view_count) {
+        cJSON *buffers = add(w, root, "buffers", cJSON_CreateArray());
+        cJSON *b = add(w, buffers, NULL, cJSON_CreateObject());
+        add_num(w, b, "byteLength", (double)w->bin.size);
+        if (!glb) {
+            /* The data: URI is referenced, not copied, by the tree: it lives in `uri`
+             * until the text is printed. */
+            mareyi_strbuf_puts(uri, "data:application/octet-stream;base64,");
+            base64(uri, (const uint8_t *)w->bin.data, w->bin.size);
+            if (uri->failed)
+                mareyi_gw_oom(w);
+            else
+                add(w, b, "uri", cJSON_CreateStringReference(uri->data));
+        }
+        add(w, root, "bufferViews", w->views);
+        add(w, root, "accessors", w->accessors);
+    } else {
+        cJSON_Delete(w->views);
+        cJSON_Delete(w->accessors);
+    }
+    w->views = w->accessors = NULL;
+    if (w->result != MAREY_OK) return NULL;
+    char *json = glb ? cJSON_PrintUnformatted(root) : cJSON_Print(root);
+    if (!json) mareyi_gw_oom(w);
+    return json;
+}
+
+/* The bytes of the file: the .gltf text with a final newline, or the GLB (glTF 2.0 §4.4:
+ * 12-byte header, JSON chunk padded with spaces, BIN chunk padded with zeros, every
+ * chunk 4-byte aligned). */
+static void emit(mareyi_gw *w, const char *json, bool glb, sink *o)
+{
+    size_t jl = strlen(json);
+    if (!glb) {
+        put(o, json, jl);
+        put(o, "\n", 1);
+        return;
+    }
+    size_t bin = w->bin.size;
+    size_t jp = (jl + 3) & ~(size_t)3, bp = (bin + 3) & ~(size_t)3;
+    size_t size = 12 + 8 + jp + (bin ? 8 + bp : 0);
+    if (jl > UINT32_MAX || bin > UINT32_MAX || size > UINT32_MAX) {
+        mareyi_gw_fail(w, MAREY_ERROR_LIMIT, NULL,
+                       "the GLB would be %zu bytes, over the format's 4 GiB", size);
+        return;
+    }
+    if (o->buf && !mareyi_strbuf_reserve(o->buf, size)) o->failed = true;
+    uint8_t head[20];
+    memcpy(head, "glTF", 4);
+    put_u32(head + 4, 2);
+    put_u32(head + 8, (uint32_t)size);
+    put_u32(head + 12, (uint32_t)jp);
+    put_u32(head + 16, 0x4E4F534Au); /* "JSON" */
+    put(o, head, sizeof head);
+    put(o, json, jl);
+    put_fill(o, ' ', jp - jl);
+    if (bin) {
+        put_u32(head, (uint32_t)bp);
+        put_u32(head + 4, 0x004E4942u); /* "BIN\0" */
+        put(o, head, 8);
+        put(o, w->bin.data, bin);
+        put_fill(o, 0, bp - bin);
+    }
+}
+
+static bool container_is_glb(const marey_gltf_write_options *options, const char *path);
+
+static marey_result write_to(const marey_asset *asset, const marey_gltf_write_options *opt,
+                             const char *path, marey_buffer *out, marey_error *error)
 {
     mareyi_gw w;
-    memset(&w, 0, sizeof w);
-    w.asset = asset;
-    w.error = error;
-    w.resample_rate = opt && opt->resample_rate > 0 ? opt->resample_rate : 30.0f;
-    if (opt) {
-        w.warning = opt->warning;
-        w.warning_user = opt->warning_user;
-        w.quiet = opt->quiet;
-    }
-    cJSON *root = build_document(&w, opt);
-    char *json = NULL;
-    uint8_t *out = NULL;
-    size_t size = 0;
-    if (root) {
-        /* Views and accessors were built on the side; they go in once complete. Empty
-         * arrays are not allowed by the schema. */
-        if (w.view_count) {
-            cJSON *buffers = add(&w, root, "buffers", cJSON_CreateArray());
-            cJSON *b = add(&w, buffers, NULL, cJSON_CreateObject());
-            add_num(&w, b, "byteLength", (double)w.bin_size);
-            if (!glb) {
-                static const char prefix[] = "data:application/octet-stream;base64,";
-                char *uri = base64(w.bin, w.bin_size, sizeof prefix - 1, prefix);
-                if (!uri) {
-                    mareyi_gw_oom(&w);
-                } else {
-                    add_str(&w, b, "uri", uri);
-                    free(uri);
-                }
-            }
-            add(&w, root, "bufferViews", w.views);
-            add(&w, root, "accessors", w.accessors);
+    gw_init(&w, asset, opt, error);
+    bool glb = container_is_glb(opt, path);
+    mareyi_strbuf uri, text;
+    mareyi_strbuf_init(&uri, &w.allocator);
+    mareyi_strbuf_init(&text, &w.allocator);
+    char *json = build_json(&w, opt, glb, &uri);
+    if (json) {
+        sink o = {0};
+        mareyi_atomic_file af;
+        memset(&af, 0, sizeof af);
+        if (out) {
+            o.buf = &text;
         } else {
-            cJSON_Delete(w.views);
-            cJSON_Delete(w.accessors);
+            marey_result r = mareyi_atomic_open(&af, path, &w.allocator, error);
+            if (r != MAREY_OK)
+                w.result = r; /* the services' error names the path and the reason */
+            o.file = af.file;
         }
-        w.views = w.accessors = NULL;
-        if (w.result == MAREY_OK) {
-            json = glb ? cJSON_PrintUnformatted(root) : cJSON_Print(root);
-            if (!json) mareyi_gw_oom(&w);
+        if (w.result == MAREY_OK) emit(&w, json, glb, &o);
+        if (w.result == MAREY_OK && o.failed) {
+            if (out)
+                mareyi_gw_oom(&w);
+            else
+                o.failed = false; /* commit finds the failed write (ferror) and says why */
         }
-    }
-    if (w.result == MAREY_OK) {
-        size_t jl = strlen(json);
-        if (!glb) {
-            size = jl + 1;
-            out = (uint8_t *)marey_alloc(NULL, size);
-            if (out) {
-                memcpy(out, json, jl);
-                out[jl] = '\n';
-            }
-        } else {
-            /* GLB (glTF 2.0 §4.4): 12-byte header, JSON chunk padded with spaces, BIN
-             * chunk padded with zeros, every chunk 4-byte aligned. */
-            size_t jp = (jl + 3) & ~(size_t)3, bp = (w.bin_size + 3) & ~(size_t)3;
-            size = 12 + 8 + jp + (w.bin_size ? 8 + bp : 0);
-            if (size > UINT32_MAX) {
-                mareyi_gw_fail(&w, MAREY_ERROR_LIMIT, NULL,
-                               "the GLB would be %zu bytes, over the format's 4 GiB", size);
-            } else if ((out = (uint8_t *)marey_alloc(NULL, size)) != NULL) {
-                memcpy(out, "glTF", 4);
-                put_u32(out + 4, 2);
-                put_u32(out + 8, (uint32_t)size);
-                put_u32(out + 12, (uint32_t)jp);
-                put_u32(out + 16, 0x4E4F534Au); /* "JSON" */
-                memcpy(out + 20, json, jl);
-                memset(out + 20 + jl, ' ', jp - jl);
-                if (w.bin_size) {
-                    uint8_t *c = out + 20 + jp;
-                    put_u32(c, (uint32_t)bp);
-                    put_u32(c + 4, 0x004E4942u); /* "BIN\0" */
-                    memcpy(c + 8, w.bin, w.bin_size);
-                    memset(c + 8 + w.bin_size, 0, bp - w.bin_size);
-                }
-            }
+        if (!out && af.file) {
+            if (w.result == MAREY_OK)
+                w.result = mareyi_atomic_commit(&af, error);
+            else
+                mareyi_atomic_abort(&af);
         }
-        if (!out && w.result == MAREY_OK) mareyi_gw_oom(&w);
+        if (out && w.result == MAREY_OK && !mareyi_strbuf_take(&text, out)) mareyi_gw_oom(&w);
     }
     cJSON_free(json);
-    cJSON_Delete(w.root);
-    cJSON_Delete(w.views);
-    cJSON_Delete(w.accessors);
-    marey_free(NULL, w.bin, w.bin_cap);
-    free(w.animated);
-    for (uint32_t i = 0; i < w.input_count; i++) free(w.inputs[i].times);
-    free(w.inputs);
-    if (w.result != MAREY_OK) {
-        if (out) marey_free(NULL, out, size);
-        return w.result;
-    }
-    *out_data = out;
-    *out_size = size;
-    return MAREY_OK;
+    mareyi_strbuf_free(&uri);
+    mareyi_strbuf_free(&text);
+    gw_release(&w, opt);
+    if (w.result != MAREY_OK && path) mareyi_error_where(error, path, NULL, 0, 0);
+    return w.result;
 }
 
 marey_result marey_gltf_write_memory(const marey_asset *asset,
-                                     const marey_gltf_write_options *options, void **out_data,
-                                     size_t *out_size, marey_error *error)
+                                     const marey_gltf_write_options *options, marey_buffer *out,
+                                     marey_error *error)
 {
-    if (!asset || !out_data || !out_size)
+    if (options && options->report) memset(options->report, 0, sizeof *options->report);
+    if (out) memset(out, 0, sizeof *out);
+    if (!asset || !out)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
-                           "marey_gltf_write_memory: asset, out_data and out_size are required");
-    *out_data = NULL;
-    *out_size = 0;
-    bool glb = !options || options->container != MAREY_GLTF_CONTAINER_EMBEDDED;
-    return write_memory(asset, options, glb, out_data, out_size, error);
+                           "marey_gltf_write_memory: asset and out are required");
+    return write_to(asset, options, NULL, out, error);
 }
 
 static bool ends_with_glb(const char *path)
@@ -1027,22 +1141,21 @@ static bool ends_with_glb(const char *path)
     return e[0] == '.' && (e[1] | 32) == 'g' && (e[2] | 32) == 'l' && (e[3] | 32) == 'b';
 }
 
+/* GLB unless EMBEDDED is asked for, or AUTO picks .gltf from a path not ending in .glb
+ * (memory output has no path: GLB). */
+static bool container_is_glb(const marey_gltf_write_options *options, const char *path)
+{
+    marey_gltf_container c = options ? options->container : MAREY_GLTF_CONTAINER_AUTO;
+    if (c == MAREY_GLTF_CONTAINER_AUTO) return !path || ends_with_glb(path);
+    return c == MAREY_GLTF_CONTAINER_GLB;
+}
+
 marey_result marey_gltf_write_file(const marey_asset *asset, const char *path,
                                    const marey_gltf_write_options *options, marey_error *error)
 {
+    if (options && options->report) memset(options->report, 0, sizeof *options->report);
     if (!asset || !path || !path[0])
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
                            "marey_gltf_write_file: asset and path are required");
-    marey_gltf_container c = options ? options->container : MAREY_GLTF_CONTAINER_AUTO;
-    bool glb = c == MAREY_GLTF_CONTAINER_GLB || (c == MAREY_GLTF_CONTAINER_AUTO && ends_with_glb(path));
-    void *data = NULL;
-    size_t size = 0;
-    marey_result r = write_memory(asset, options, glb, &data, &size, error);
-    if (r != MAREY_OK) {
-        mareyi_error_where(error, path, NULL, 0, 0);
-        return r;
-    }
-    r = mareyi_write_file_atomic(path, data, size, error);
-    marey_free(NULL, data, size);
-    return r;
+    return write_to(asset, options, path, NULL, error);
 }

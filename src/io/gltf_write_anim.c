@@ -16,7 +16,6 @@
 
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 static const char *path_names[MAREY_TRACK_PATH_COUNT] = {"translation", "rotation", "scale",
@@ -46,28 +45,41 @@ bool mareyi_gw_mark_animated(mareyi_gw *w)
     return true;
 }
 
-/* Keys being built: time, then dim floats each of in-tangent, value, out-tangent. */
+/* Keys being built: time, then dim floats each of in-tangent, value, out-tangent, all in
+ * one block of cap * (1 + 3 dim) floats from the writer's allocator. */
 typedef struct keys {
     uint32_t dim, n, cap;
     bool quat;
+    float *block;
     float *t, *in, *v, *out;
 } keys;
+
+static size_t keys_floats(const keys *k, uint32_t cap)
+{
+    return (size_t)cap * (1 + 3 * (size_t)k->dim);
+}
 
 static bool keys_push(mareyi_gw *w, keys *k, float t, const float *v, const float *in)
 {
     if (k->n == k->cap) {
         uint32_t cap = k->cap ? 2 * k->cap : 16;
         if (cap > (1u << 26)) return mareyi_gw_fail(w, MAREY_ERROR_LIMIT, NULL, "too many keys");
-        size_t d = k->dim;
-        float *nt = (float *)realloc(k->t, cap * sizeof *nt);
-        if (nt) k->t = nt;
-        float *ni = (float *)realloc(k->in, cap * d * sizeof *ni);
-        if (ni) k->in = ni;
-        float *nv = (float *)realloc(k->v, cap * d * sizeof *nv);
-        if (nv) k->v = nv;
-        float *no = (float *)realloc(k->out, cap * d * sizeof *no);
-        if (no) k->out = no;
-        if (!nt || !ni || !nv || !no) return mareyi_gw_oom(w);
+        size_t d = k->dim, old = (size_t)k->cap * d, now = (size_t)cap * d;
+        float *b = (float *)mareyi_gw_alloc(w, keys_floats(k, cap), sizeof *b);
+        if (!b) return false;
+        float *nt = b, *ni = nt + cap, *nv = ni + now, *no = nv + now;
+        if (k->block) {
+            memcpy(nt, k->t, k->cap * sizeof *nt);
+            memcpy(ni, k->in, old * sizeof *ni);
+            memcpy(nv, k->v, old * sizeof *nv);
+            memcpy(no, k->out, old * sizeof *no);
+            mareyi_gw_free(w, k->block, keys_floats(k, k->cap), sizeof *b);
+        }
+        k->block = b;
+        k->t = nt;
+        k->in = ni;
+        k->v = nv;
+        k->out = no;
         k->cap = cap;
     }
     size_t d = k->dim, o = (size_t)k->n * d;
@@ -82,12 +94,10 @@ static bool keys_push(mareyi_gw *w, keys *k, float t, const float *v, const floa
     return true;
 }
 
-static void keys_free(keys *k)
+static void keys_free(mareyi_gw *w, keys *k)
 {
-    free(k->t);
-    free(k->in);
-    free(k->v);
-    free(k->out);
+    if (k->block) mareyi_gw_free(w, k->block, keys_floats(k, k->cap), sizeof(float));
+    k->block = NULL;
 }
 
 static float *last_v(keys *k) { return k->v + (size_t)(k->n - 1) * k->dim; }
@@ -246,18 +256,19 @@ static int input_accessor(mareyi_gw *w, const float *t, uint32_t n)
             return w->inputs[i].accessor;
     if (w->input_count == w->input_cap) {
         uint32_t cap = w->input_cap ? 2 * w->input_cap : 16;
-        mareyi_gw_input *p = (mareyi_gw_input *)realloc(w->inputs, cap * sizeof *p);
-        if (!p) return mareyi_gw_oom(w), -1;
+        mareyi_gw_input *p =
+            (mareyi_gw_input *)mareyi_gw_grow(w, w->inputs, w->input_cap, cap, sizeof *p);
+        if (!p) return -1;
         w->inputs = p;
         w->input_cap = cap;
     }
-    float *copy = (float *)malloc(n * sizeof *copy);
-    if (!copy) return mareyi_gw_oom(w), -1;
+    float *copy = (float *)mareyi_gw_alloc(w, n, sizeof *copy);
+    if (!copy) return -1;
     memcpy(copy, t, n * sizeof *copy);
     /* Animation inputs need min and max (glTF 2.0 §5.3.4). */
     int acc = mareyi_gw_float_accessor(w, t, n, 1, 0, true);
     if (acc < 0) {
-        free(copy);
+        mareyi_gw_free(w, copy, n, sizeof *copy);
         return -1;
     }
     w->inputs[w->input_count].times = copy;
@@ -267,15 +278,19 @@ static int input_accessor(mareyi_gw *w, const float *t, uint32_t n)
     return acc;
 }
 
-static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, cJSON *channels, cJSON *samplers,
-                        int sampler_index)
+/* Track ti of clip ci becomes sampler (and channel) `sampler_index` of output animation
+ * `anim_index`: errors name the track, warnings the sampler written. */
+static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, int anim_index, cJSON *channels,
+                        cJSON *samplers, int sampler_index)
 {
     const marey_asset *a = w->asset;
     const marey_track *tr = &a->clips[ci].tracks[ti];
     const marey_curve *c = &tr->curve;
     uint32_t node = a->joint_nodes[tr->joint];
-    char path[80];
+    char path[80], opath[80], what[64];
     snprintf(path, sizeof path, "clips[%u].tracks[%u]", ci, ti);
+    snprintf(opath, sizeof opath, "animations[%d].samplers[%d]", anim_index, sampler_index);
+    snprintf(what, sizeof what, "track %u of clip %u", ti, ci);
     uint32_t want = 3;
     if (tr->path == MAREY_TRACK_ROTATION) {
         want = 4;
@@ -334,28 +349,32 @@ static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, cJSON *channels,
         else
             gl_interp = "CUBICSPLINE", cubic = true;
     }
+    /* The messages name the source track; the path is the sampler that holds it. */
     if (ok && !direct && n > 1)
-        mareyi_gw_warn(w, "%s: %s curve rebuilt as CUBICSPLINE (%u segments resampled at %g "
-                          "keys/s, %u keys)",
-                       path, uniform ? marey_interp_name(interp) : "mixed-interpolation",
+        mareyi_gw_warn(w, MAREY_WARNING_APPROXIMATED, opath,
+                       "%s: %s curve rebuilt as CUBICSPLINE (%u segments resampled at %g keys/s, "
+                       "%u keys)",
+                       what, uniform ? marey_interp_name(interp) : "mixed-interpolation",
                        resampled, (double)w->resample_rate, k.n);
     if (ok && cut)
-        mareyi_gw_warn(w, "%s: keys before t = 0 replaced by a key at 0 (glTF times are >= 0)",
-                       path);
+        mareyi_gw_warn(w, MAREY_WARNING_APPROXIMATED, opath,
+                       "%s: keys before t = 0 replaced by a key at 0 (glTF times are >= 0)", what);
     if (ok && n > 1 && (c->pre != MAREY_EXTRAP_CONSTANT || c->post != MAREY_EXTRAP_CONSTANT))
-        mareyi_gw_warn(w, "%s: %s/%s extrapolation is not kept (glTF holds the end keys)", path,
+        mareyi_gw_warn(w, MAREY_WARNING_UNSUPPORTED, opath,
+                       "%s: %s/%s extrapolation is not kept (glTF holds the end keys)", what,
                        marey_extrap_name(c->pre), marey_extrap_name(c->post));
     uint32_t fixed = 0;
     for (uint32_t i = 0; ok && k.quat && i < k.n; i++) fixed += mareyi_gw_unit_quat(k.v + 4 * i);
-    if (fixed) mareyi_gw_warn(w, "%s: %u key rotations normalised to unit length", path, fixed);
+    if (fixed)
+        mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, opath,
+                       "%s: %u key rotations normalised to unit length", what, fixed);
     int in_acc = ok ? input_accessor(w, k.t, k.n) : -1;
     int out_acc = -1;
     if (in_acc >= 0) {
         size_t d = k.dim, per = cubic ? 3 * d : d;
-        float *o = (float *)malloc((size_t)k.n * per * sizeof *o + 1);
-        if (!o) {
-            mareyi_gw_oom(w);
-        } else {
+        size_t total = (size_t)k.n * per;
+        float *o = (float *)mareyi_gw_alloc(w, total, sizeof *o);
+        if (o) {
             for (uint32_t i = 0; i < k.n; i++) {
                 float *dst = o + (size_t)i * per;
                 if (cubic) {
@@ -371,10 +390,10 @@ static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, cJSON *channels,
             int ncomp = tr->path == MAREY_TRACK_WEIGHTS ? 1 : (int)d;
             uint32_t count = (uint32_t)((size_t)k.n * per / (size_t)ncomp);
             if (finite) out_acc = mareyi_gw_float_accessor(w, o, count, ncomp, 0, false);
-            free(o);
+            mareyi_gw_free(w, o, total, sizeof *o);
         }
     }
-    keys_free(&k);
+    keys_free(w, &k);
     if (out_acc < 0) return false;
     /* Each object goes into its parent as soon as it exists, so a failure part way
      * leaves nothing to free but the document. */
@@ -404,15 +423,16 @@ bool mareyi_gw_animations(mareyi_gw *w)
     const marey_asset *a = w->asset;
     if (!a->clip_count) return true;
     cJSON *anims = cJSON_CreateArray();
-    uint8_t *seen = (uint8_t *)malloc(a->node_count + 1);
-    if (!anims || !seen) {
+    if (!anims) return mareyi_gw_oom(w);
+    uint8_t *seen = (uint8_t *)mareyi_gw_alloc(w, a->node_count, 1);
+    if (!seen) {
         cJSON_Delete(anims);
-        free(seen);
-        return mareyi_gw_oom(w);
+        return false;
     }
     for (uint32_t ci = 0; ci < a->clip_count && w->result == MAREY_OK; ci++) {
         const marey_clip *clip = &a->clips[ci];
-        memset(seen, 0, a->node_count + 1);
+        memset(seen, 0, a->node_count ? a->node_count : 1);
+        int anim_index = cJSON_GetArraySize(anims);
         cJSON *anim = cJSON_CreateObject();
         cJSON *channels = anim ? cJSON_AddArrayToObject(anim, "channels") : NULL;
         cJSON *samplers = anim ? cJSON_AddArrayToObject(anim, "samplers") : NULL;
@@ -428,15 +448,17 @@ bool mareyi_gw_animations(mareyi_gw *w)
             uint8_t bit = (uint8_t)(1u << tr->path);
             if (seen[node] & bit) {
                 /* glTF allows one channel per node and path in an animation. */
-                mareyi_gw_warn(w, "clips[%u].tracks[%u]: a second %s track on node %u is left out",
-                               ci, ti, path_names[tr->path], node);
+                mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "",
+                               "track %u of clip %u: a second %s track on node %u is left out",
+                               ti, ci, path_names[tr->path], node);
                 continue;
             }
             seen[node] |= bit;
-            if (write_track(w, ci, ti, channels, samplers, used)) used++;
+            if (write_track(w, ci, ti, anim_index, channels, samplers, used)) used++;
         }
         if (w->result == MAREY_OK && used == 0)
-            mareyi_gw_warn(w, "clips[%u]: a clip without tracks is left out", ci);
+            mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "", "clip %u has no tracks; it is left out",
+                           ci);
         if (w->result != MAREY_OK || used == 0 ||
             (clip->name && !cJSON_AddStringToObject(anim, "name", clip->name)) ||
             !cJSON_AddItemToArray(anims, anim)) {
@@ -444,7 +466,7 @@ bool mareyi_gw_animations(mareyi_gw *w)
             if (w->result == MAREY_OK && used) mareyi_gw_oom(w);
         }
     }
-    free(seen);
+    mareyi_gw_free(w, seen, a->node_count, 1);
     if (w->result != MAREY_OK || cJSON_GetArraySize(anims) == 0) {
         cJSON_Delete(anims);
         return w->result == MAREY_OK;

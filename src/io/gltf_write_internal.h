@@ -5,6 +5,7 @@
 
 #include "internal.h"
 #include "marey/gltf.h"
+#include "strbuf.h"
 
 #include <cjson/cJSON.h>
 
@@ -27,13 +28,13 @@ typedef struct mareyi_gw {
     marey_error *error;
     marey_result result; /* the first failure; MAREY_OK while all is well */
     cJSON *root, *accessors, *views;
-    uint8_t *bin;
-    size_t bin_size, bin_cap;
+    mareyi_strbuf bin; /* the one binary buffer, on the options' allocator */
     int accessor_count, view_count;
     float resample_rate;
-    void (*warning)(void *user, const char *message);
+    marey_allocator allocator; /* every allocation but cJSON's nodes */
+    marey_warning_fn warning;
     void *warning_user;
-    bool quiet;
+    marey_gltf_write_report report; /* counts, copied to options->report at the end */
     /* Per node: the glTF paths some clip animates (bit 1 << marey_track_path). */
     uint8_t *animated;
     mareyi_gw_input *inputs;
@@ -44,7 +45,20 @@ typedef struct mareyi_gw {
 bool mareyi_gw_fail(mareyi_gw *w, marey_result result, const char *path, const char *fmt, ...)
     MAREYI_PRINTF(4, 5);
 bool mareyi_gw_oom(mareyi_gw *w);
-void mareyi_gw_warn(mareyi_gw *w, const char *fmt, ...) MAREYI_PRINTF(2, 3);
+/* A warning about output element `path` (a JSON path of the written file, "" when the
+ * warning is about something left out): counted in the report and passed to the
+ * options' callback. */
+void mareyi_gw_warn(mareyi_gw *w, marey_warning_code code, const char *path, const char *fmt, ...)
+    MAREYI_PRINTF(4, 5);
+
+/* Zeroed scratch memory for count elements of `size` bytes from the options' allocator
+ * (NULL after recording MAREY_ERROR_OUT_OF_MEMORY, also on overflow); released with
+ * mareyi_gw_free and the same count and size. */
+void *mareyi_gw_alloc(mareyi_gw *w, size_t count, size_t size);
+void mareyi_gw_free(mareyi_gw *w, void *ptr, size_t count, size_t size);
+/* Grows an array from old_count to new_count elements (the new ones zeroed); NULL (the
+ * old array kept) after recording the failure. */
+void *mareyi_gw_grow(mareyi_gw *w, void *ptr, size_t old_count, size_t new_count, size_t size);
 
 /* Appends `size` bytes as a new buffer view (4-byte aligned; target 0 = none) and an
  * accessor over it. min/max (ncomp floats each) may be NULL. Returns the accessor index,

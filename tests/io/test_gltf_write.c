@@ -190,18 +190,16 @@ static void write_doc(const marey_asset *a, marey_gltf_container c, doc *d)
     marey_gltf_write_options o;
     memset(&o, 0, sizeof o);
     o.container = c;
-    o.quiet = true;
-    void *data = NULL;
-    size_t size = 0;
+    marey_buffer out;
     marey_error err;
     memset(&err, 0, sizeof err);
-    marey_result r = marey_gltf_write_memory(a, &o, &data, &size, &err);
+    marey_result r = marey_gltf_write_memory(a, &o, &out, &err);
     if (r != MAREY_OK) fail_msg("write failed: %s: %s", err.path, err.message);
     if (c == MAREY_GLTF_CONTAINER_EMBEDDED)
-        doc_gltf(d, data, size);
+        doc_gltf(d, out.data, out.size);
     else
-        doc_glb(d, data, size);
-    marey_free(NULL, data, size);
+        doc_glb(d, out.data, out.size);
+    marey_buffer_free(&out);
 }
 
 /* ---- tests -------------------------------------------------------------------------------- */
@@ -228,17 +226,16 @@ static void test_glb_padding_bytes(void **state)
 {
     (void)state;
     marey_asset *a = fx_skinned_asset();
-    void *data;
-    size_t size;
-    assert_int_equal(marey_gltf_write_memory(a, NULL, &data, &size, NULL), MAREY_OK);
-    const uint8_t *p = data;
+    marey_buffer out;
+    assert_int_equal(marey_gltf_write_memory(a, NULL, &out, NULL), MAREY_OK);
+    const uint8_t *p = out.data;
     uint32_t jl = rd32(p + 12);
     /* JSON padded with spaces: the chunk ends with '}' followed only by spaces */
     size_t end = 20 + jl;
     while (end > 20 && p[end - 1] == ' ') end--;
     assert_int_equal(p[end - 1], '}');
     assert_true(20 + jl - end < 4);
-    marey_free(NULL, data, size);
+    marey_buffer_free(&out);
     marey_asset_free(a);
 }
 
@@ -552,32 +549,43 @@ static void test_mixed_and_negative_times(void **state)
     c->out_tangents = fx_floats(a, tout, 12);
     marey_gltf_write_options o;
     memset(&o, 0, sizeof o);
-    void *data;
-    size_t size;
-    o.quiet = true;
-    assert_int_equal(marey_gltf_write_memory(a, &o, &data, &size, NULL), MAREY_OK);
+    marey_buffer out;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
     doc d;
-    doc_glb(&d, data, size);
+    doc_glb(&d, out.data, out.size);
     /* Everything is exact here (scalar lerp and Hermite segments, holds one ulp long),
      * except within one float ulp before the STEP's end. */
     double e = channel_error(&d, 0, c, "CUBICSPLINE");
     print_message("mixed curve max error %.3g\n", e);
     assert_true(e <= 1e-6);
     doc_free(&d);
-    marey_free(NULL, data, size);
+    marey_buffer_free(&out);
     marey_asset_free(a);
 }
 
 typedef struct warn_log {
     int count;
-    char last[512];
+    int by_code[MAREY_WARNING_CODE_COUNT];
+    char paths[16][128]; /* the first 16 paths */
 } warn_log;
 
-static void on_warning(void *user, const char *msg)
+static void on_warning(const marey_warning *w, void *user)
 {
     warn_log *l = user;
+    assert_non_null(w->path);
+    assert_non_null(w->message);
+    assert_true(w->message[0] != '\0');
+    assert_true((unsigned)w->code < MAREY_WARNING_CODE_COUNT);
+    if (l->count < 16) snprintf(l->paths[l->count], sizeof l->paths[0], "%s", w->path);
+    l->by_code[w->code]++;
     l->count++;
-    snprintf(l->last, sizeof l->last, "%s", msg);
+}
+
+static bool logged_path(const warn_log *l, const char *path)
+{
+    for (int i = 0; i < l->count && i < 16; i++)
+        if (!strcmp(l->paths[i], path)) return true;
+    return false;
 }
 
 static void test_repairs_are_reported(void **state)
@@ -590,17 +598,30 @@ static void test_repairs_are_reported(void **state)
     p->joints[9] = 1;     /* vertex 2: joint 1 twice (0.5 + 0.5) */
     p->joints[8] = 1;
     a->clips[0].track_count = 4; /* keep the bezier (resampled: a warning) */
-    warn_log log = {0, ""};
+    warn_log log;
+    memset(&log, 0, sizeof log);
+    marey_gltf_write_report report;
+    memset(&report, 0xff, sizeof report); /* the writer zeroes it first */
     marey_gltf_write_options o;
     memset(&o, 0, sizeof o);
     o.warning = on_warning;
     o.warning_user = &log;
-    void *data;
-    size_t size;
-    assert_int_equal(marey_gltf_write_memory(a, &o, &data, &size, NULL), MAREY_OK);
+    o.report = &report;
+    marey_buffer out;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
     assert_true(log.count >= 4);
+    /* The report counts what the callback was given, code by code. */
+    assert_int_equal(report.warning_count, (uint32_t)log.count);
+    for (int k = 0; k < MAREY_WARNING_CODE_COUNT; k++)
+        assert_int_equal(report.warnings_by_code[k], (uint32_t)log.by_code[k]);
+    assert_true(log.by_code[MAREY_WARNING_REPAIRED] >= 3);
+    assert_int_equal(log.by_code[MAREY_WARNING_APPROXIMATED], 1); /* the bezier */
+    /* Each warning names the output element it is about. */
+    assert_true(logged_path(&log, "meshes[0].primitives[0].attributes.NORMAL"));
+    assert_true(logged_path(&log, "meshes[0].primitives[0].attributes"));
+    assert_true(logged_path(&log, "animations[0].samplers[3]"));
     doc d;
-    doc_glb(&d, data, size);
+    doc_glb(&d, out.data, out.size);
     cJSON *attrs = get(at(get(item(&d, "meshes", 0), "primitives"), 0), "attributes");
     int ct, nc;
     uint32_t n;
@@ -618,7 +639,12 @@ static void test_repairs_are_reported(void **state)
     free(j);
     free(nr);
     doc_free(&d);
-    marey_free(NULL, data, size);
+    marey_buffer_free(&out);
+    /* Without a callback the warnings are still counted. */
+    o.warning = NULL;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
+    assert_int_equal(report.warning_count, (uint32_t)log.count);
+    marey_buffer_free(&out);
     marey_asset_free(a);
 }
 
@@ -664,17 +690,17 @@ static void test_index_component_types(void **state)
 
 static void expect_error(marey_asset *a, marey_result want, const char *path_part)
 {
-    void *data = (void *)1;
-    size_t size = 1;
+    marey_buffer out;
+    memset(&out, 0xff, sizeof out);
     marey_error err;
     memset(&err, 0, sizeof err);
     marey_gltf_write_options o;
     memset(&o, 0, sizeof o);
-    o.quiet = true;
-    marey_result r = marey_gltf_write_memory(a, &o, &data, &size, &err);
+    marey_result r = marey_gltf_write_memory(a, &o, &out, &err);
     if (r != want) fail_msg("result %d, wanted %d (%s: %s)", r, want, err.path, err.message);
-    assert_null(data);
-    assert_int_equal(size, 0);
+    assert_null(out.data);
+    assert_int_equal(out.size, 0);
+    marey_buffer_free(&out); /* a zeroed buffer is accepted */
     if (path_part && !strstr(err.path, path_part))
         fail_msg("path '%s' lacks '%s' (%s)", err.path, path_part, err.message);
     assert_true(err.message[0] != '\0');
@@ -716,8 +742,7 @@ static void test_invalid_inputs_fail_with_path(void **state)
     a->clips[0].tracks[1].curve.dim = 3; /* rotation needs 4 */
     expect_error(a, MAREY_ERROR_INVALID_DATA, "clips[0].tracks[1]");
 
-    assert_int_equal(marey_gltf_write_memory(NULL, NULL, NULL, NULL, NULL),
-                     MAREY_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(marey_gltf_write_memory(NULL, NULL, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
 }
 
 static char *slurp(const char *path, size_t *size)
@@ -742,7 +767,6 @@ static void test_write_file_atomic(void **state)
     marey_asset *a = fx_skinned_asset();
     marey_gltf_write_options o;
     memset(&o, 0, sizeof o);
-    o.quiet = true;
     assert_int_equal(marey_gltf_write_file(a, path, &o, NULL), MAREY_OK);
     assert_int_equal(marey_gltf_write_file(a, gpath, &o, NULL), MAREY_OK);
     size_t n, gn;
@@ -750,6 +774,20 @@ static void test_write_file_atomic(void **state)
     assert_non_null(b);
     assert_memory_equal(b, "glTF", 4); /* .glb: binary */
     assert_int_equal(g[0], '{');       /* .gltf: JSON */
+    /* The file (streamed to its temporary) holds the same bytes as the memory output,
+     * and the memory .gltf is NUL-terminated text. */
+    marey_buffer mem;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &mem, NULL), MAREY_OK);
+    assert_int_equal(mem.size, n);
+    assert_memory_equal(mem.data, b, n);
+    marey_buffer_free(&mem);
+    o.container = MAREY_GLTF_CONTAINER_EMBEDDED;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &mem, NULL), MAREY_OK);
+    assert_int_equal(mem.size, gn);
+    assert_memory_equal(mem.data, g, gn);
+    assert_int_equal(((const char *)mem.data)[mem.size], '\0');
+    marey_buffer_free(&mem);
+    o.container = MAREY_GLTF_CONTAINER_AUTO;
     free(g);
     /* A failing write leaves the old file as it was, and no temporary beside it. */
     a->meshes[0].primitives[0].indices[0] = 100;
@@ -799,18 +837,16 @@ static marey_asset *reload(const marey_asset *a, marey_gltf_container c)
     marey_gltf_write_options o;
     memset(&o, 0, sizeof o);
     o.container = c;
-    o.quiet = true;
-    void *data;
-    size_t size;
-    assert_int_equal(marey_gltf_write_memory(a, &o, &data, &size, NULL), MAREY_OK);
+    marey_buffer out;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
     marey_load_options lo;
     memset(&lo, 0, sizeof lo);
     lo.quiet = true;
     marey_asset *b = NULL;
     marey_error err;
     memset(&err, 0, sizeof err);
-    marey_result r = marey_gltf_load_memory(data, size, NULL, "written", &lo, &b, &err);
-    marey_free(NULL, data, size);
+    marey_result r = marey_gltf_load_memory(out.data, out.size, NULL, "written", &lo, &b, &err);
+    marey_buffer_free(&out);
     if (r != MAREY_OK) fail_msg("reload failed: %s: %s", err.path, err.message);
     return b;
 }

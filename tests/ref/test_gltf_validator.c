@@ -29,8 +29,7 @@ static void validate(marey_asset *a, const char *name, const char *v)
     snprintf(glb, sizeof glb, "%s/%s.glb", marey_test_tmpdir(), name);
     snprintf(gltf, sizeof gltf, "%s/%s.gltf", marey_test_tmpdir(), name);
     marey_gltf_write_options o;
-    memset(&o, 0, sizeof o);
-    o.quiet = true;
+    memset(&o, 0, sizeof o); /* the repairs are only counted */
     marey_error err;
     memset(&err, 0, sizeof err);
     if (marey_gltf_write_file(a, glb, &o, &err) != MAREY_OK ||
