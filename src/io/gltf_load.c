@@ -1,27 +1,33 @@
-/* glTF 2.0 loading: JSON (through cJSON) to a marey_asset.
+/* glTF 2.0 loading: JSON (through cJSON and the services' getters) to a marey_asset.
  *
  * The order of the passes follows the dependencies: buffers and bufferViews (checked
  * against each other once), materials, meshes, cameras, nodes (then the parents-first skeleton),
  * skins, scenes, animations. Accessors are read where they are used, so every error about
- * their data names the JSON path of the property that uses them.
+ * their data names the JSON path of the property that uses them. Every top-level array
+ * (and the arrays inside meshes and animations) goes through load_objects, which checks
+ * the array, allocates its slots and hands each object to its loader with its path.
  *
  * Memory: everything that stays lives in the asset's arena, whose limit comes from
  * marey_load_options. What is only needed while loading (the cJSON tree, external and
  * data: buffers) is counted against the same limit before it is allocated, so a hostile
- * file can make us hold at most `memory_limit` bytes plus cJSON's estimate error.
+ * file can make us hold at most `memory_limit` bytes plus cJSON's estimate error. Every
+ * allocation but cJSON's nodes (see src/io/services.h) goes through the options'
+ * allocator, and any failure of it is MAREY_ERROR_OUT_OF_MEMORY with nothing left held.
+ * The loader never prints: warnings go to asset->warnings and the options' callback.
  */
 #include "gltf_load_internal.h"
 #include "marey/gltf.h"
+#include "services.h"
+#include "strbuf.h"
 
 #include <cjson/cJSON.h>
 
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#define PATH_MAX_LEN 256
+#define PATH_MAX_LEN MAREY_ERROR_PATH_MAX
 
 /* glTF componentType values (spec 3.6.2.2). */
 enum {
@@ -35,9 +41,9 @@ enum {
 
 typedef struct buffer_data {
     const uint8_t *data;
-    uint64_t length; /* the declared byteLength (data holds at least that much) */
-    void *owned;     /* allocated here (external file or data: URI), freed after loading */
-    size_t owned_size;
+    uint64_t length;    /* the declared byteLength (data holds at least that much) */
+    marey_buffer owned; /* read or decoded here (external file, data: URI), freed after
+                           loading; zeroed for the GLB BIN chunk */
 } buffer_data;
 
 typedef struct view_data {
@@ -69,6 +75,7 @@ typedef struct ctx {
     const char *name;
     const char *base_dir;
     const marey_allocator *allocator;
+    mareyi_json_ctx json; /* file and error for the services' JSON getters */
     size_t transient; /* bytes held outside the arena while loading */
     const cJSON *root;
     const cJSON *accessors;
@@ -143,51 +150,60 @@ static marey_result alloc_array(ctx *c, const char *path, size_t count, size_t s
 }
 #define ALLOC(c, path, count, ptr) alloc_array((c), (path), (count), sizeof *(ptr), (void **)&(ptr))
 
-static char *dup_string(ctx *c, const char *s)
+/* A copy of `s` in the arena (NULL stays NULL). */
+static marey_result dup_string(ctx *c, const char *path, const char *s, char **out)
 {
-    return s ? marey_arena_strdup(c->arena, s) : NULL;
+    *out = NULL;
+    if (!s) return MAREY_OK;
+    size_t n = strlen(s) + 1;
+    TRY(alloc_array(c, path, n, 1, (void **)out));
+    memcpy(*out, s, n);
+    return MAREY_OK;
 }
 
-/* ---- JSON helpers ------------------------------------------------------------------------ */
-
-static const cJSON *get(const cJSON *obj, const char *key)
+/* A warning kept in asset->warnings (and passed to the options' callback) with the JSON
+ * path it is about. Keeping it can fail only for want of memory, which fails the load:
+ * a loader that dropped warnings when short of memory would succeed with less to say. */
+static marey_result warn(ctx *c, marey_warning_code code, const char *path, const char *fmt, ...)
+    MAREYI_PRINTF(4, 5);
+static marey_result warn(ctx *c, marey_warning_code code, const char *path, const char *fmt, ...)
 {
-    return obj ? cJSON_GetObjectItemCaseSensitive(obj, key) : NULL;
+    char msg[MAREY_ERROR_MESSAGE_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (!marey_asset_warn_at(c->asset, code, path, 0, "%s", msg))
+        return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory keeping a warning");
+    return MAREY_OK;
 }
 
-static const char *json_kind(const cJSON *v)
-{
-    if (cJSON_IsNumber(v)) return "a number";
-    if (cJSON_IsString(v)) return "a string";
-    if (cJSON_IsArray(v)) return "an array";
-    if (cJSON_IsObject(v)) return "an object";
-    if (cJSON_IsBool(v)) return "a boolean";
-    if (cJSON_IsNull(v)) return "null";
-    return "invalid";
-}
+/* ---- JSON helpers -------------------------------------------------------------------------
+ * Thin layers over the services' typed getters (src/io/services.h), which put the JSON
+ * path and the file in every error. What they add is glTF's own vocabulary: indices into
+ * the top-level arrays, counts and offsets that may be as large as a buffer, arrays that
+ * the schema requires to be non-empty. */
 
-/* Unsigned integer property (index, count, offset). `max` bounds it. */
+static const cJSON *get(const cJSON *obj, const char *key) { return mareyi_json_get(obj, key); }
+
+/* Unsigned integer property (index, count, offset) of obj (obj itself when key is NULL).
+ * A value above `max` is MAREY_ERROR_LIMIT: the file is well-formed, marey cannot hold it. */
 static marey_result get_uint(ctx *c, const cJSON *obj, const char *key, const char *path,
                              bool required, uint64_t max, uint64_t def, uint64_t *out)
 {
-    char p[PATH_MAX_LEN];
-    pathf(p, "%s%s%s", path, path[0] ? "." : "", key);
-    const cJSON *v = get(obj, key);
+    /* Integers up to 2^53 are exact in the double cJSON keeps. */
+    const int64_t exact = (int64_t)1 << 53;
+    int64_t v = -1;
     *out = def;
-    if (!v) {
-        if (required) return fail(c, MAREY_ERROR_INVALID_DATA, p, "missing required property");
-        return MAREY_OK;
-    }
-    if (!cJSON_IsNumber(v))
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an integer, got %s", json_kind(v));
-    double d = v->valuedouble;
-    if (!(d == floor(d)) || !isfinite(d))
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an integer, got %g", d);
-    if (d < 0) return fail(c, MAREY_ERROR_INVALID_DATA, p, "negative value %.0f", d);
-    if (d > (double)max)
-        return fail(c, MAREY_ERROR_LIMIT, p, "value %.0f is too large (at most %llu)", d,
-                    (unsigned long long)max);
-    *out = (uint64_t)d;
+    TRY(mareyi_json_int(&c->json, obj, key, path, required, -exact, exact, &v));
+    if (!get(obj, key)) return MAREY_OK;
+    char p[PATH_MAX_LEN];
+    mareyi_json_path_key(p, sizeof p, path, key);
+    if (v < 0) return fail(c, MAREY_ERROR_INVALID_DATA, p, "negative value %lld", (long long)v);
+    if ((uint64_t)v > max)
+        return fail(c, MAREY_ERROR_LIMIT, p, "value %lld is too large (at most %llu)",
+                    (long long)v, (unsigned long long)max);
+    *out = (uint64_t)v;
     return MAREY_OK;
 }
 
@@ -203,7 +219,7 @@ static marey_result get_index(ctx *c, const cJSON *obj, const char *key, const c
     }
     if (v >= count) {
         char p[PATH_MAX_LEN];
-        pathf(p, "%s%s%s", path, path[0] ? "." : "", key);
+        mareyi_json_path_key(p, sizeof p, path, key);
         return fail(c, MAREY_ERROR_INVALID_DATA, p, "%s index %llu is out of range (%u %s)", what,
                     (unsigned long long)v, count, what);
     }
@@ -211,145 +227,144 @@ static marey_result get_index(ctx *c, const cJSON *obj, const char *key, const c
     return MAREY_OK;
 }
 
+/* Element k of an array of indices (children, scene nodes, skin joints). */
+static marey_result get_index_at(ctx *c, const cJSON *arr, uint32_t k, const char *arr_path,
+                                 uint32_t count, const char *what, int32_t *out)
+{
+    char p[PATH_MAX_LEN];
+    mareyi_json_path_index(p, sizeof p, arr_path, k);
+    return get_index(c, cJSON_GetArrayItem(arr, (int)k), NULL, p, true, count, what, out);
+}
+
 static marey_result get_float(ctx *c, const cJSON *obj, const char *key, const char *path,
                               float def, float *out)
 {
-    const cJSON *v = get(obj, key);
     *out = def;
-    if (!v) return MAREY_OK;
-    if (!cJSON_IsNumber(v) || !isfinite(v->valuedouble)) {
-        char p[PATH_MAX_LEN];
-        pathf(p, "%s.%s", path, key);
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a number, got %s", json_kind(v));
-    }
-    *out = (float)v->valuedouble;
-    return MAREY_OK;
+    return mareyi_json_float(&c->json, obj, key, path, false, out);
+}
+
+/* A number property that must be present. */
+static marey_result get_required_float(ctx *c, const cJSON *obj, const char *key,
+                                       const char *path, float *out)
+{
+    return mareyi_json_float(&c->json, obj, key, path, true, out);
 }
 
 /* A fixed-length array of numbers; absent leaves `out` unchanged. */
 static marey_result get_floats(ctx *c, const cJSON *obj, const char *key, const char *path,
                                uint32_t n, float *out, bool *present)
 {
-    const cJSON *v = get(obj, key);
-    if (present) *present = v != NULL;
-    if (!v) return MAREY_OK;
-    char p[PATH_MAX_LEN];
-    pathf(p, "%s.%s", path, key);
-    if (!cJSON_IsArray(v) || (uint32_t)cJSON_GetArraySize(v) != n)
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array of %u numbers", n);
-    uint32_t i = 0;
-    const cJSON *e;
-    cJSON_ArrayForEach(e, v)
-    {
-        if (!cJSON_IsNumber(e) || !isfinite(e->valuedouble)) {
-            pathf(p, "%s.%s[%u]", path, key, i);
-            return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a number, got %s", json_kind(e));
-        }
-        out[i++] = (float)e->valuedouble;
-    }
-    return MAREY_OK;
+    if (present) *present = get(obj, key) != NULL;
+    return mareyi_json_floats(&c->json, obj, key, path, false, out, n);
 }
 
-/* An optional array property (a required one when `required`). *count 0 when absent. */
+/* An optional array property (a required one, which must not be empty, when `required`).
+ * *count 0 when absent. */
 static marey_result get_array(ctx *c, const cJSON *obj, const char *key, const char *path,
                               bool required, const cJSON **out, uint32_t *count)
 {
-    const cJSON *v = get(obj, key);
     *out = NULL;
     *count = 0;
-    char p[PATH_MAX_LEN];
-    pathf(p, "%s%s%s", path, path[0] ? "." : "", key);
-    if (!v) {
-        if (required) return fail(c, MAREY_ERROR_INVALID_DATA, p, "missing required property");
-        return MAREY_OK;
+    TRY(mareyi_json_array(&c->json, obj, key, path, required, out, count));
+    if (required && *count == 0) {
+        char p[PATH_MAX_LEN];
+        mareyi_json_path_key(p, sizeof p, path, key);
+        return fail(c, MAREY_ERROR_INVALID_DATA, p, "the array is empty");
     }
-    if (!cJSON_IsArray(v))
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array, got %s", json_kind(v));
-    int n = cJSON_GetArraySize(v);
-    if (required && n == 0) return fail(c, MAREY_ERROR_INVALID_DATA, p, "the array is empty");
-    *out = v;
-    *count = (uint32_t)n;
     return MAREY_OK;
 }
 
 static marey_result get_string(ctx *c, const cJSON *obj, const char *key, const char *path,
                                bool required, const char **out)
 {
-    const cJSON *v = get(obj, key);
     *out = NULL;
-    if (!v) {
-        if (!required) return MAREY_OK;
-        char p[PATH_MAX_LEN];
-        pathf(p, "%s%s%s", path, path[0] ? "." : "", key);
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "missing required property");
-    }
-    if (!cJSON_IsString(v)) {
-        char p[PATH_MAX_LEN];
-        pathf(p, "%s%s%s", path, path[0] ? "." : "", key);
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a string, got %s", json_kind(v));
-    }
-    *out = v->valuestring;
-    return MAREY_OK;
+    return mareyi_json_string(&c->json, obj, key, path, required, out);
+}
+
+static marey_result get_bool(ctx *c, const cJSON *obj, const char *key, const char *path,
+                             bool *out)
+{
+    *out = false;
+    return mareyi_json_bool(&c->json, obj, key, path, false, out);
+}
+
+/* An object member; *out NULL when optional and absent. */
+static marey_result get_object(ctx *c, const cJSON *obj, const char *key, const char *path,
+                               bool required, const cJSON **out)
+{
+    *out = NULL;
+    return mareyi_json_object(&c->json, obj, key, path, required, out);
 }
 
 static marey_result expect_object(ctx *c, const cJSON *v, const char *path)
 {
-    if (!cJSON_IsObject(v))
-        return fail(c, MAREY_ERROR_INVALID_DATA, path, "expected an object, got %s", json_kind(v));
+    const cJSON *o;
+    return mareyi_json_object(&c->json, v, NULL, path, true, &o);
+}
+
+/* The loader of one element of a glTF array: `obj` is the element (an object), `path`
+ * its JSON path ("meshes[2]"), `elem` its slot in the arena array the caller gets (NULL
+ * when the array has no slots). */
+typedef marey_result (*object_fn)(ctx *c, const cJSON *obj, const char *path, uint32_t index,
+                                  void *elem, void *user);
+
+/* What every glTF array of objects starts with, in one place: `key` of `parent` (at
+ * `parent_path`) is an array (`required`: present and not empty); when `elem_size` is
+ * not 0 an arena array of that many zeroed slots goes to *out and the count to *count;
+ * then each element, which must be an object, goes to `fn` with its path. */
+static marey_result load_objects(ctx *c, const cJSON *parent, const char *parent_path,
+                                 const char *key, bool required, size_t elem_size, void **out,
+                                 uint32_t *count, object_fn fn, void *user)
+{
+    const cJSON *arr;
+    uint32_t n;
+    TRY(get_array(c, parent, key, parent_path, required, &arr, &n));
+    char p[PATH_MAX_LEN];
+    pathf(p, "%s%s%s", parent_path, parent_path[0] ? "." : "", key);
+    uint8_t *slots = NULL;
+    if (elem_size) TRY(alloc_array(c, p, n, elem_size, (void **)&slots));
+    if (out) *out = slots;
+    if (count) *count = n;
+    uint32_t i = 0;
+    const cJSON *e;
+    cJSON_ArrayForEach(e, arr)
+    {
+        char ep[PATH_MAX_LEN];
+        pathf(ep, "%s[%u]", p, i);
+        TRY(expect_object(c, e, ep));
+        TRY(fn(c, e, ep, i, slots ? slots + (size_t)i * elem_size : NULL, user));
+        i++;
+    }
     return MAREY_OK;
+}
+#define LOAD_OBJECTS(c, parent, ppath, key, required, array, count, fn, user)                    \
+    load_objects((c), (parent), (ppath), (key), (required), sizeof *(array), (void **)&(array), \
+                 &(count), (fn), (user))
+
+/* The optional "name" of an object, copied into the arena. */
+static marey_result get_name(ctx *c, const cJSON *obj, const char *path, char **out)
+{
+    const char *name;
+    TRY(get_string(c, obj, "name", path, false, &name));
+    return dup_string(c, path, name, out);
 }
 
 /* ---- JSON parsing ----------------------------------------------------------------------- */
 
-/* Upper bound of the values cJSON will create: at most one per structural character
- * outside strings, plus one. Used to bound cJSON's memory before parsing. */
-static size_t json_value_bound(const char *s, size_t n)
-{
-    size_t count = 1;
-    bool in_string = false;
-    for (size_t i = 0; i < n; i++) {
-        char ch = s[i];
-        if (in_string) {
-            if (ch == '\\')
-                i++;
-            else if (ch == '"')
-                in_string = false;
-        } else if (ch == '"') {
-            in_string = true;
-        } else if (ch == ',' || ch == '[' || ch == '{' || ch == ':') {
-            count++;
-        }
-    }
-    return count;
-}
-
+/* cJSON's tree is counted against what the memory limit leaves: the services bound its
+ * size from the text before parsing (mareyi_json_parse). */
 static marey_result parse_json(ctx *c, const char *text, size_t size, cJSON **out)
 {
     *out = NULL;
-    size_t bound = json_value_bound(text, size);
-    /* Each value is a cJSON node; keys and strings are copied (at most `size` bytes). */
-    if (bound > (SIZE_MAX - size) / sizeof(cJSON) || bound * sizeof(cJSON) + size > limit_left(c))
-        return fail(c, MAREY_ERROR_LIMIT, "",
-                    "the JSON (%zu bytes, up to %zu values) needs more than the memory limit allows",
-                    size, bound);
-    const char *end = NULL;
-    cJSON *root = cJSON_ParseWithLengthOpts(text, size, &end, 0);
-    if (!root) {
-        size_t at = end && end >= text && end <= text + size ? (size_t)(end - text) : 0;
-        uint32_t line = 1, col = 1;
-        for (size_t i = 0; i < at; i++) {
-            if (text[i] == '\n') {
-                line++;
-                col = 1;
-            } else {
-                col++;
-            }
-        }
-        mareyi_fail(c->error, MAREY_ERROR_PARSE, "malformed JSON near byte %zu", at);
-        mareyi_error_where(c->error, c->name, "", line, col);
-        if (c->error) c->error->byte_offset = at;
-        return MAREY_ERROR_PARSE;
-    }
+    size_t left = limit_left(c);
+    if (!left)
+        return fail(c, MAREY_ERROR_LIMIT, "", "the JSON needs more than the memory limit allows");
+    mareyi_json_options jo = {0};
+    jo.file = c->name;
+    jo.max_size = size;
+    jo.memory_limit = left;
+    cJSON *root;
+    TRY(mareyi_json_parse(text, size, &jo, &root, c->error));
     if (!cJSON_IsObject(root)) {
         cJSON_Delete(root);
         return fail(c, MAREY_ERROR_INVALID_DATA, "", "the glTF JSON must be an object");
@@ -400,14 +415,17 @@ static marey_result load_data_uri(ctx *c, const char *uri, const char *path, buf
     if (size >= limit_left(c))
         return fail(c, MAREY_ERROR_LIMIT, path, "the buffer (%zu bytes) exceeds the memory limit",
                     size);
-    uint8_t *data = (uint8_t *)marey_alloc(c->allocator, size + 1);
+    b->length = size;
+    b->data = (const uint8_t *)"";
+    if (size == 0) return MAREY_OK; /* too short for any byteLength: load_buffer says so */
+    uint8_t *data = (uint8_t *)marey_alloc(c->allocator, size);
     if (!data) return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory (%zu bytes)", size);
     mareyi_base64_decode(text, len, data);
-    b->owned = data;
-    b->owned_size = size + 1;
+    b->owned.data = data;
+    b->owned.size = b->owned.capacity = size;
+    if (c->allocator) b->owned.allocator = *c->allocator;
     b->data = data;
-    c->transient += size + 1;
-    b->length = size;
+    c->transient += size;
     return MAREY_OK;
 }
 
@@ -420,129 +438,109 @@ static marey_result load_external(ctx *c, const char *uri, const char *path, buf
         return fail(c, MAREY_ERROR_UNSUPPORTED, path,
                     "only relative file URIs are supported, not \"%s\"", uri);
     /* Percent-decode (RFC 3986) into "<base_dir>/<uri>". */
-    size_t blen = strlen(c->base_dir), ulen = strlen(uri);
-    size_t cap = blen + 1 + ulen + 1;
-    char *full = (char *)malloc(cap);
-    if (!full) return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
-    size_t n = 0;
-    if (blen) {
-        memcpy(full, c->base_dir, blen);
-        n = blen;
-        if (full[n - 1] != '/') full[n++] = '/';
-    }
+    mareyi_strbuf full;
+    mareyi_strbuf_init(&full, c->allocator);
+    mareyi_strbuf_puts(&full, c->base_dir);
+    if (full.size && full.data[full.size - 1] != '/') mareyi_strbuf_putc(&full, '/');
+    size_t ulen = strlen(uri);
     for (size_t i = 0; i < ulen; i++) {
         if (uri[i] == '%' && i + 2 < ulen + 1 && hex_value(uri[i + 1]) >= 0 &&
             hex_value(uri[i + 2]) >= 0) {
             char ch = (char)(hex_value(uri[i + 1]) * 16 + hex_value(uri[i + 2]));
             if (ch == '\0') {
-                free(full);
+                mareyi_strbuf_free(&full);
                 return fail(c, MAREY_ERROR_INVALID_DATA, path, "the URI contains %%00");
             }
-            full[n++] = ch;
+            mareyi_strbuf_putc(&full, ch);
             i += 2;
         } else {
-            full[n++] = uri[i];
+            mareyi_strbuf_putc(&full, uri[i]);
         }
     }
-    full[n] = '\0';
-    void *data = NULL;
-    size_t size = 0;
+    if (full.failed || !full.data) {
+        mareyi_strbuf_free(&full);
+        return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
+    }
+    size_t left = limit_left(c);
     marey_error sub = {0};
-    marey_result r = mareyi_read_file(full, c->allocator, limit_left(c), &data, &size, &sub);
-    free(full);
+    marey_result r = left ? mareyi_file_read(full.data, c->allocator, left - 1, &b->owned, &sub)
+                          : MAREY_ERROR_LIMIT;
+    mareyi_strbuf_free(&full);
+    if (r == MAREY_ERROR_LIMIT && !left)
+        snprintf(sub.message, sizeof sub.message, "no memory left");
     if (r != MAREY_OK)
         return fail(c, r, path, "cannot load external buffer \"%s\": %s", uri, sub.message);
-    b->owned = data;
-    b->owned_size = size + 1;
-    b->data = (const uint8_t *)data;
-    b->length = size;
-    c->transient += size + 1;
+    b->data = (const uint8_t *)b->owned.data;
+    b->length = b->owned.size;
+    c->transient += b->owned.capacity;
     return MAREY_OK;
 }
 
-static marey_result load_buffers(ctx *c)
+static marey_result load_buffer(ctx *c, const cJSON *b, const char *p, uint32_t i, void *elem,
+                                void *user)
 {
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "buffers", "", false, &arr, &c->buffer_count));
-    TRY(ALLOC(c, "buffers", c->buffer_count, c->buffers));
-    uint32_t i = 0;
-    const cJSON *b;
-    cJSON_ArrayForEach(b, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "buffers[%u]", i);
-        TRY(expect_object(c, b, p));
-        uint64_t length;
-        TRY(get_uint(c, b, "byteLength", p, true, UINT64_MAX >> 11, 0, &length));
-        if (length == 0)
-            return fail(c, MAREY_ERROR_INVALID_DATA, p, "byteLength must be at least 1");
-        const char *uri;
-        TRY(get_string(c, b, "uri", p, false, &uri));
-        buffer_data *bd = &c->buffers[i];
-        char up[PATH_MAX_LEN];
-        pathf(up, "%s.uri", p);
-        if (!uri) {
-            if (!c->is_glb || i != 0)
-                return fail(c, MAREY_ERROR_INVALID_DATA, p,
-                            "the buffer has no uri (only the first buffer of a GLB may use the "
-                            "BIN chunk)");
-            if (!c->glb_bin)
-                return fail(c, MAREY_ERROR_INVALID_DATA, p,
-                            "the buffer has no uri and the GLB has no BIN chunk");
-            bd->data = c->glb_bin;
-            bd->length = c->glb_bin_size;
-        } else if (!strncmp(uri, "data:", 5)) {
-            TRY(load_data_uri(c, uri, up, bd));
-        } else {
-            TRY(load_external(c, uri, up, bd));
-        }
-        if (bd->length < length)
+    (void)user;
+    buffer_data *bd = (buffer_data *)elem;
+    uint64_t length;
+    TRY(get_uint(c, b, "byteLength", p, true, UINT64_MAX >> 11, 0, &length));
+    if (length == 0)
+        return fail(c, MAREY_ERROR_INVALID_DATA, p, "byteLength must be at least 1");
+    const char *uri;
+    TRY(get_string(c, b, "uri", p, false, &uri));
+    char up[PATH_MAX_LEN];
+    pathf(up, "%s.uri", p);
+    if (!uri) {
+        if (!c->is_glb || i != 0)
             return fail(c, MAREY_ERROR_INVALID_DATA, p,
-                        "buffer %u holds %llu bytes but its byteLength is %llu", i,
-                        (unsigned long long)bd->length, (unsigned long long)length);
-        bd->length = length;
-        i++;
+                        "the buffer has no uri (only the first buffer of a GLB may use the "
+                        "BIN chunk)");
+        if (!c->glb_bin)
+            return fail(c, MAREY_ERROR_INVALID_DATA, p,
+                        "the buffer has no uri and the GLB has no BIN chunk");
+        bd->data = c->glb_bin;
+        bd->length = c->glb_bin_size;
+    } else if (!strncmp(uri, "data:", 5)) {
+        TRY(load_data_uri(c, uri, up, bd));
+    } else {
+        TRY(load_external(c, uri, up, bd));
     }
+    if (bd->length < length)
+        return fail(c, MAREY_ERROR_INVALID_DATA, p,
+                    "buffer %u holds %llu bytes but its byteLength is %llu", i,
+                    (unsigned long long)bd->length, (unsigned long long)length);
+    bd->length = length;
     return MAREY_OK;
 }
 
-static marey_result load_views(ctx *c)
+static marey_result load_view(ctx *c, const cJSON *v, const char *p, uint32_t i, void *elem,
+                              void *user)
 {
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "bufferViews", "", false, &arr, &c->view_count));
-    TRY(ALLOC(c, "bufferViews", c->view_count, c->views));
-    uint32_t i = 0;
-    const cJSON *v;
-    cJSON_ArrayForEach(v, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "bufferViews[%u]", i);
-        TRY(expect_object(c, v, p));
-        int32_t buf;
-        uint64_t off, len, stride;
-        TRY(get_index(c, v, "buffer", p, true, c->buffer_count, "buffers", &buf));
-        TRY(get_uint(c, v, "byteOffset", p, false, UINT64_MAX >> 11, 0, &off));
-        TRY(get_uint(c, v, "byteLength", p, true, UINT64_MAX >> 11, 0, &len));
-        TRY(get_uint(c, v, "byteStride", p, false, UINT32_MAX, 0, &stride));
-        if (len == 0) return fail(c, MAREY_ERROR_INVALID_DATA, p, "byteLength must be at least 1");
-        if (get(v, "byteStride") && (stride < 4 || stride > 252 || (stride & 3u))) {
-            char sp[PATH_MAX_LEN];
-            pathf(sp, "%s.byteStride", p);
-            return fail(c, MAREY_ERROR_INVALID_DATA, sp,
-                        "bad byteStride %llu (must be a multiple of 4 in [4, 252])",
-                        (unsigned long long)stride);
-        }
-        if (off + len > c->buffers[buf].length)
-            return fail(c, MAREY_ERROR_INVALID_DATA, p,
-                        "bytes [%llu, %llu) lie past the end of buffer %d (%llu bytes)",
-                        (unsigned long long)off, (unsigned long long)(off + len), buf,
-                        (unsigned long long)c->buffers[buf].length);
-        c->views[i].buffer = (uint32_t)buf;
-        c->views[i].offset = off;
-        c->views[i].length = len;
-        c->views[i].stride = (uint32_t)stride;
-        i++;
+    (void)i;
+    (void)user;
+    view_data *view = (view_data *)elem;
+    int32_t buf;
+    uint64_t off, len, stride;
+    TRY(get_index(c, v, "buffer", p, true, c->buffer_count, "buffers", &buf));
+    TRY(get_uint(c, v, "byteOffset", p, false, UINT64_MAX >> 11, 0, &off));
+    TRY(get_uint(c, v, "byteLength", p, true, UINT64_MAX >> 11, 0, &len));
+    TRY(get_uint(c, v, "byteStride", p, false, UINT32_MAX, 0, &stride));
+    if (len == 0) return fail(c, MAREY_ERROR_INVALID_DATA, p, "byteLength must be at least 1");
+    if (get(v, "byteStride") && (stride < 4 || stride > 252 || (stride & 3u))) {
+        char sp[PATH_MAX_LEN];
+        pathf(sp, "%s.byteStride", p);
+        return fail(c, MAREY_ERROR_INVALID_DATA, sp,
+                    "bad byteStride %llu (must be a multiple of 4 in [4, 252])",
+                    (unsigned long long)stride);
     }
+    if (off + len > c->buffers[buf].length)
+        return fail(c, MAREY_ERROR_INVALID_DATA, p,
+                    "bytes [%llu, %llu) lie past the end of buffer %d (%llu bytes)",
+                    (unsigned long long)off, (unsigned long long)(off + len), buf,
+                    (unsigned long long)c->buffers[buf].length);
+    view->buffer = (uint32_t)buf;
+    view->offset = off;
+    view->length = len;
+    view->stride = (uint32_t)stride;
     return MAREY_OK;
 }
 
@@ -650,7 +648,6 @@ static marey_result accessor_open(ctx *c, int32_t index, const char *where, acce
     TRY(get_uint(c, def, "count", p, true, UINT32_MAX, 0, &count));
     const char *type;
     TRY(get_string(c, def, "type", p, true, &type));
-    const cJSON *norm = get(def, "normalized");
     char fp[PATH_MAX_LEN];
     a->ctype = (uint32_t)ctype;
     a->csize = component_size(a->ctype);
@@ -664,11 +661,7 @@ static marey_result accessor_open(ctx *c, int32_t index, const char *where, acce
         return fail(c, MAREY_ERROR_INVALID_DATA, fp, "count must be at least 1 (read for %s)",
                     where);
     }
-    if (norm && !cJSON_IsBool(norm)) {
-        pathf(fp, "%s.normalized", p);
-        return fail(c, MAREY_ERROR_INVALID_DATA, fp, "expected a boolean");
-    }
-    a->normalized = cJSON_IsTrue(norm);
+    TRY(get_bool(c, def, "normalized", p, &a->normalized));
     if (a->normalized && (a->ctype == CT_FLOAT || a->ctype == CT_UNSIGNED_INT)) {
         pathf(fp, "%s.normalized", p);
         return fail(c, MAREY_ERROR_INVALID_DATA, fp, "a %s accessor cannot be normalized",
@@ -708,16 +701,9 @@ static marey_result accessor_open(ctx *c, int32_t index, const char *where, acce
         pathf(fp, "%s.byteOffset", p);
         return fail(c, MAREY_ERROR_INVALID_DATA, fp, "byteOffset without a bufferView");
     }
-    const cJSON *sparse = get(def, "sparse");
-    if (sparse) {
-        pathf(fp, "%s.sparse", p);
-        TRY(expect_object(c, sparse, fp));
-        a->sparse = sparse;
-    } else if (a->view < 0 && !get(def, "extensions")) {
-        /* Zeros are legal (spec: "When undefined, the accessor MUST be initialized with
-         * zeros") but usually a sign of a missing extension; keep going quietly. */
-    }
-    return MAREY_OK;
+    /* Without a bufferView or sparse the values are zeros (spec: "When undefined, the
+     * accessor MUST be initialized with zeros"). */
+    return get_object(c, def, "sparse", p, false, &a->sparse);
 }
 
 typedef enum out_kind { OUT_F32, OUT_U32, OUT_U16 } out_kind;
@@ -764,14 +750,12 @@ static marey_result accessor_read(ctx *c, const accessor *a, const char *where, 
                     "sparse count %llu must be in [1, %u] (the accessor's count)",
                     (unsigned long long)scount, a->count);
     }
-    const cJSON *ind = get(a->sparse, "indices"), *val = get(a->sparse, "values");
+    const cJSON *ind, *val;
     char ip[PATH_MAX_LEN], vp[PATH_MAX_LEN];
     pathf(ip, "%s.indices", p);
     pathf(vp, "%s.values", p);
-    if (!ind) return fail(c, MAREY_ERROR_INVALID_DATA, ip, "missing required property");
-    if (!val) return fail(c, MAREY_ERROR_INVALID_DATA, vp, "missing required property");
-    TRY(expect_object(c, ind, ip));
-    TRY(expect_object(c, val, vp));
+    TRY(get_object(c, a->sparse, "indices", p, true, &ind));
+    TRY(get_object(c, a->sparse, "values", p, true, &val));
     int32_t iview, vview;
     uint64_t ioff, voff, ictype;
     TRY(get_index(c, ind, "bufferView", ip, true, c->view_count, "bufferViews", &iview));
@@ -842,67 +826,51 @@ static marey_result expect_type(ctx *c, const accessor *a, const char *where, co
 
 /* ---- materials --------------------------------------------------------------------------- */
 
-static marey_result load_materials(ctx *c)
+static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
+                                  void *user)
 {
-    marey_asset *as = c->asset;
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "materials", "", false, &arr, &as->material_count));
-    TRY(ALLOC(c, "materials", as->material_count, as->materials));
-    uint32_t i = 0;
-    const cJSON *m;
-    cJSON_ArrayForEach(m, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "materials[%u]", i);
-        TRY(expect_object(c, m, p));
-        marey_material *mat = &as->materials[i];
-        const char *name;
-        TRY(get_string(c, m, "name", p, false, &name));
-        mat->name = dup_string(c, name);
-        for (int k = 0; k < 4; k++) mat->base_color[k] = 1.0f;
-        mat->base_color_texture = -1;
-        mat->metallic = mat->roughness = 1.0f;
-        mat->alpha_cutoff = 0.5f;
-        const cJSON *pbr = get(m, "pbrMetallicRoughness");
-        if (pbr) {
-            char pp[PATH_MAX_LEN];
-            pathf(pp, "%s.pbrMetallicRoughness", p);
-            TRY(expect_object(c, pbr, pp));
-            TRY(get_floats(c, pbr, "baseColorFactor", pp, 4, mat->base_color, NULL));
-            TRY(get_float(c, pbr, "metallicFactor", pp, 1.0f, &mat->metallic));
-            TRY(get_float(c, pbr, "roughnessFactor", pp, 1.0f, &mat->roughness));
-            const cJSON *tex = get(pbr, "baseColorTexture");
-            if (tex) {
-                char tp[PATH_MAX_LEN];
-                pathf(tp, "%s.baseColorTexture", pp);
-                TRY(expect_object(c, tex, tp));
-                TRY(get_index(c, tex, "index", tp, true, c->texture_count, "textures",
-                              &mat->base_color_texture));
-            }
+    (void)i;
+    (void)user;
+    marey_material *mat = (marey_material *)elem;
+    TRY(get_name(c, m, p, &mat->name));
+    for (int k = 0; k < 4; k++) mat->base_color[k] = 1.0f;
+    mat->base_color_texture = -1;
+    mat->metallic = mat->roughness = 1.0f;
+    mat->alpha_cutoff = 0.5f;
+    const cJSON *pbr;
+    TRY(get_object(c, m, "pbrMetallicRoughness", p, false, &pbr));
+    if (pbr) {
+        char pp[PATH_MAX_LEN];
+        pathf(pp, "%s.pbrMetallicRoughness", p);
+        TRY(get_floats(c, pbr, "baseColorFactor", pp, 4, mat->base_color, NULL));
+        TRY(get_float(c, pbr, "metallicFactor", pp, 1.0f, &mat->metallic));
+        TRY(get_float(c, pbr, "roughnessFactor", pp, 1.0f, &mat->roughness));
+        const cJSON *tex;
+        TRY(get_object(c, pbr, "baseColorTexture", pp, false, &tex));
+        if (tex) {
+            char tp[PATH_MAX_LEN];
+            pathf(tp, "%s.baseColorTexture", pp);
+            TRY(get_index(c, tex, "index", tp, true, c->texture_count, "textures",
+                          &mat->base_color_texture));
         }
-        const char *mode;
-        TRY(get_string(c, m, "alphaMode", p, false, &mode));
-        if (mode) {
-            if (!strcmp(mode, "OPAQUE"))
-                mat->alpha_mode = MAREY_ALPHA_OPAQUE;
-            else if (!strcmp(mode, "MASK"))
-                mat->alpha_mode = MAREY_ALPHA_MASK;
-            else if (!strcmp(mode, "BLEND"))
-                mat->alpha_mode = MAREY_ALPHA_BLEND;
-            else
-                marey_asset_warn(c->asset, "%s.alphaMode: unknown mode \"%s\", OPAQUE used", p,
-                                 mode);
-        }
-        TRY(get_float(c, m, "alphaCutoff", p, 0.5f, &mat->alpha_cutoff));
-        const cJSON *ds = get(m, "doubleSided");
-        if (ds && !cJSON_IsBool(ds)) {
-            char dp[PATH_MAX_LEN];
-            pathf(dp, "%s.doubleSided", p);
-            return fail(c, MAREY_ERROR_INVALID_DATA, dp, "expected a boolean");
-        }
-        mat->double_sided = cJSON_IsTrue(ds);
-        i++;
     }
+    const char *mode;
+    TRY(get_string(c, m, "alphaMode", p, false, &mode));
+    if (mode) {
+        if (!strcmp(mode, "OPAQUE"))
+            mat->alpha_mode = MAREY_ALPHA_OPAQUE;
+        else if (!strcmp(mode, "MASK"))
+            mat->alpha_mode = MAREY_ALPHA_MASK;
+        else if (!strcmp(mode, "BLEND"))
+            mat->alpha_mode = MAREY_ALPHA_BLEND;
+        else {
+            char mp[PATH_MAX_LEN];
+            pathf(mp, "%s.alphaMode", p);
+            TRY(warn(c, MAREY_WARNING_REPAIRED, mp, "unknown mode \"%s\", OPAQUE used", mode));
+        }
+    }
+    TRY(get_float(c, m, "alphaCutoff", p, 0.5f, &mat->alpha_cutoff));
+    TRY(get_bool(c, m, "doubleSided", p, &mat->double_sided));
     return MAREY_OK;
 }
 
@@ -1010,14 +978,31 @@ static marey_result load_skin_sets(ctx *c, const cJSON *attrs, const char *pp,
     return MAREY_OK;
 }
 
-static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, marey_primitive *prim)
+/* A morph target of the primitive `user`: deltas for its vertices. */
+static marey_result load_target(ctx *c, const cJSON *tj, const char *tp, uint32_t t, void *elem,
+                                void *user)
 {
-    TRY(expect_object(c, pj, pp));
-    const cJSON *attrs = get(pj, "attributes");
+    (void)t;
+    const marey_primitive *prim = (const marey_primitive *)user;
+    marey_morph_target *mt = (marey_morph_target *)elem;
+    uint32_t tn = prim->vertex_count;
+    TRY(read_attribute(c, tj, "POSITION", tp, &tn, "VEC3", NULL, 3, &mt->positions));
+    TRY(read_attribute(c, tj, "NORMAL", tp, &tn, "VEC3", NULL, 3, &mt->normals));
+    TRY(read_attribute(c, tj, "TANGENT", tp, &tn, "VEC3", NULL, 3, &mt->tangents));
+    return MAREY_OK;
+}
+
+/* A primitive of the mesh `user`; every primitive of a mesh has as many morph targets as
+ * its first. */
+static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, uint32_t k,
+                                   void *elem, void *user)
+{
+    const marey_mesh *mesh = (const marey_mesh *)user;
+    marey_primitive *prim = (marey_primitive *)elem;
+    const cJSON *attrs;
     char ap[PATH_MAX_LEN];
     pathf(ap, "%s.attributes", pp);
-    if (!attrs) return fail(c, MAREY_ERROR_INVALID_DATA, ap, "missing required property");
-    TRY(expect_object(c, attrs, ap));
+    TRY(get_object(c, pj, "attributes", pp, true, &attrs));
     if (!get(attrs, "POSITION"))
         return fail(c, MAREY_ERROR_INVALID_DATA, ap, "the primitive has no POSITION attribute");
     uint32_t n = 0;
@@ -1058,302 +1043,261 @@ static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, mare
         TRY(ALLOC(c, ip, a.count, prim->indices));
         TRY(accessor_read(c, &a, ip, OUT_U32, prim->indices));
         prim->index_count = a.count;
-        for (uint32_t k = 0; k < a.count; k++)
-            if (prim->indices[k] >= n)
+        for (uint32_t e = 0; e < a.count; e++)
+            if (prim->indices[e] >= n)
                 return fail(c, MAREY_ERROR_INVALID_DATA, ip,
                             "index %u (entry %u of accessor %d) is out of range (%u vertices)",
-                            prim->indices[k], k, ii, n);
+                            prim->indices[e], e, ii, n);
     }
 
-    const cJSON *targets;
-    TRY(get_array(c, pj, "targets", pp, false, &targets, &prim->target_count));
-    TRY(ALLOC(c, pp, prim->target_count, prim->targets));
-    uint32_t t = 0;
-    const cJSON *tj;
-    cJSON_ArrayForEach(tj, targets)
-    {
-        char tp[PATH_MAX_LEN];
-        pathf(tp, "%s.targets[%u]", pp, t);
-        TRY(expect_object(c, tj, tp));
-        uint32_t tn = n;
-        marey_morph_target *mt = &prim->targets[t];
-        TRY(read_attribute(c, tj, "POSITION", tp, &tn, "VEC3", NULL, 3, &mt->positions));
-        TRY(read_attribute(c, tj, "NORMAL", tp, &tn, "VEC3", NULL, 3, &mt->normals));
-        TRY(read_attribute(c, tj, "TANGENT", tp, &tn, "VEC3", NULL, 3, &mt->tangents));
-        t++;
-    }
+    TRY(LOAD_OBJECTS(c, pj, pp, "targets", false, prim->targets, prim->target_count, load_target,
+                     prim));
+    if (k > 0 && prim->target_count != mesh->primitives[0].target_count)
+        return fail(c, MAREY_ERROR_INVALID_DATA, pp,
+                    "%u morph targets, but primitive 0 has %u (they must match)",
+                    prim->target_count, mesh->primitives[0].target_count);
     return MAREY_OK;
 }
 
-static marey_result load_meshes(ctx *c)
+static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
+                              void *user)
 {
-    marey_asset *as = c->asset;
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "meshes", "", false, &arr, &as->mesh_count));
-    TRY(ALLOC(c, "meshes", as->mesh_count, as->meshes));
-    uint32_t i = 0;
-    const cJSON *m;
-    cJSON_ArrayForEach(m, arr)
+    (void)i;
+    (void)user;
+    marey_mesh *mesh = (marey_mesh *)elem;
+    TRY(get_name(c, m, p, &mesh->name));
+    TRY(LOAD_OBJECTS(c, m, p, "primitives", true, mesh->primitives, mesh->primitive_count,
+                     load_primitive, mesh));
+    uint32_t targets = mesh->primitives[0].target_count;
+    const cJSON *w;
+    TRY(get_array(c, m, "weights", p, false, &w, &mesh->weight_count));
+    if (w) {
+        char wp[PATH_MAX_LEN];
+        pathf(wp, "%s.weights", p);
+        if (mesh->weight_count != targets)
+            return fail(c, MAREY_ERROR_INVALID_DATA, wp, "%u weights for %u morph targets",
+                        mesh->weight_count, targets);
+        TRY(ALLOC(c, wp, mesh->weight_count, mesh->weights));
+        TRY(get_floats(c, m, "weights", p, mesh->weight_count, mesh->weights, NULL));
+    }
+    /* Target names: the de-facto convention mesh.extras.targetNames. */
+    const cJSON *names = get(get(m, "extras"), "targetNames");
+    if (!cJSON_IsArray(names)) return MAREY_OK;
+    char np[PATH_MAX_LEN];
+    pathf(np, "%s.extras.targetNames", p);
+    if ((uint32_t)cJSON_GetArraySize(names) != targets)
+        return warn(c, MAREY_WARNING_IGNORED, np, "%d names for %u targets, ignored",
+                    cJSON_GetArraySize(names), targets);
+    uint32_t t = 0;
+    const cJSON *nm;
+    cJSON_ArrayForEach(nm, names)
     {
-        char p[PATH_MAX_LEN];
-        pathf(p, "meshes[%u]", i);
-        TRY(expect_object(c, m, p));
-        marey_mesh *mesh = &as->meshes[i];
-        const char *name;
-        TRY(get_string(c, m, "name", p, false, &name));
-        mesh->name = dup_string(c, name);
-        const cJSON *prims;
-        TRY(get_array(c, m, "primitives", p, true, &prims, &mesh->primitive_count));
-        TRY(ALLOC(c, p, mesh->primitive_count, mesh->primitives));
-        uint32_t k = 0;
-        const cJSON *pj;
-        cJSON_ArrayForEach(pj, prims)
-        {
-            char pp[PATH_MAX_LEN];
-            pathf(pp, "%s.primitives[%u]", p, k);
-            TRY(load_primitive(c, pj, pp, &mesh->primitives[k]));
-            if (k > 0 && mesh->primitives[k].target_count != mesh->primitives[0].target_count)
-                return fail(c, MAREY_ERROR_INVALID_DATA, pp,
-                            "%u morph targets, but primitive 0 has %u (they must match)",
-                            mesh->primitives[k].target_count, mesh->primitives[0].target_count);
-            k++;
-        }
-        uint32_t targets = mesh->primitives[0].target_count;
-        const cJSON *w;
-        TRY(get_array(c, m, "weights", p, false, &w, &mesh->weight_count));
-        if (w) {
-            char wp[PATH_MAX_LEN];
-            pathf(wp, "%s.weights", p);
-            if (mesh->weight_count != targets)
-                return fail(c, MAREY_ERROR_INVALID_DATA, wp,
-                            "%u weights for %u morph targets", mesh->weight_count, targets);
-            TRY(ALLOC(c, wp, mesh->weight_count, mesh->weights));
-            TRY(get_floats(c, m, "weights", p, mesh->weight_count, mesh->weights, NULL));
-        }
-        /* Target names: the de-facto convention mesh.extras.targetNames. */
-        const cJSON *names = get(get(m, "extras"), "targetNames");
-        if (cJSON_IsArray(names)) {
-            if ((uint32_t)cJSON_GetArraySize(names) != targets) {
-                marey_asset_warn(as, "%s.extras.targetNames: %d names for %u targets, ignored", p,
-                                 cJSON_GetArraySize(names), targets);
-            } else {
-                uint32_t t = 0;
-                const cJSON *nm;
-                cJSON_ArrayForEach(nm, names)
-                {
-                    char *s = cJSON_IsString(nm) ? dup_string(c, nm->valuestring) : NULL;
-                    for (uint32_t q = 0; q < mesh->primitive_count; q++)
-                        mesh->primitives[q].targets[t].name = s;
-                    t++;
-                }
-            }
-        }
-        i++;
+        char *s;
+        TRY(dup_string(c, np, cJSON_IsString(nm) ? nm->valuestring : NULL, &s));
+        for (uint32_t q = 0; q < mesh->primitive_count; q++)
+            mesh->primitives[q].targets[t].name = s;
+        t++;
     }
     return MAREY_OK;
 }
 
 /* ---- cameras ------------------------------------------------------------------------------- */
 
-/* A number property that must be present. */
-static marey_result get_required_float(ctx *c, const cJSON *obj, const char *key,
-                                       const char *path, float *out)
-{
-    if (!get(obj, key)) {
-        char p[PATH_MAX_LEN];
-        pathf(p, "%s.%s", path, key);
-        return fail(c, MAREY_ERROR_INVALID_DATA, p, "missing required property");
-    }
-    return get_float(c, obj, key, path, 0.0f, out);
-}
-
 /* glTF 2.0 §5.12-5.14. The spec's MUSTs are errors; yfov ≥ π is a SHOULD, so a warning. */
-static marey_result load_cameras(ctx *c)
+static marey_result load_camera(ctx *c, const cJSON *cj, const char *p, uint32_t i, void *elem,
+                                void *user)
 {
-    marey_asset *as = c->asset;
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "cameras", "", false, &arr, &as->camera_count));
-    TRY(ALLOC(c, "cameras", as->camera_count, as->cameras));
-    uint32_t i = 0;
-    const cJSON *cj;
-    cJSON_ArrayForEach(cj, arr)
-    {
-        char p[PATH_MAX_LEN], tp[PATH_MAX_LEN], fp[PATH_MAX_LEN];
-        pathf(p, "cameras[%u]", i);
-        TRY(expect_object(c, cj, p));
-        marey_camera_info *cam = &as->cameras[i];
-        const char *name, *type;
-        TRY(get_string(c, cj, "name", p, false, &name));
-        cam->name = dup_string(c, name);
-        TRY(get_string(c, cj, "type", p, true, &type));
-        if (!strcmp(type, "perspective")) {
-            cam->type = MAREY_CAMERA_PERSPECTIVE;
-        } else if (!strcmp(type, "orthographic")) {
-            cam->type = MAREY_CAMERA_ORTHOGRAPHIC;
-        } else {
-            pathf(fp, "%s.type", p);
-            return fail(c, MAREY_ERROR_INVALID_DATA, fp,
-                        "unknown camera type \"%s\" (perspective or orthographic)", type);
+    (void)i;
+    (void)user;
+    marey_camera_info *cam = (marey_camera_info *)elem;
+    char tp[PATH_MAX_LEN], fp[PATH_MAX_LEN];
+    const char *type;
+    TRY(get_name(c, cj, p, &cam->name));
+    TRY(get_string(c, cj, "type", p, true, &type));
+    if (!strcmp(type, "perspective")) {
+        cam->type = MAREY_CAMERA_PERSPECTIVE;
+    } else if (!strcmp(type, "orthographic")) {
+        cam->type = MAREY_CAMERA_ORTHOGRAPHIC;
+    } else {
+        pathf(fp, "%s.type", p);
+        return fail(c, MAREY_ERROR_INVALID_DATA, fp,
+                    "unknown camera type \"%s\" (perspective or orthographic)", type);
+    }
+    const char *key = cam->type == MAREY_CAMERA_PERSPECTIVE ? "perspective" : "orthographic";
+    pathf(tp, "%s.%s", p, key);
+    const cJSON *t;
+    TRY(get_object(c, cj, key, p, true, &t));
+    if (cam->type == MAREY_CAMERA_PERSPECTIVE) {
+        TRY(get_required_float(c, t, "yfov", tp, &cam->yfov));
+        TRY(get_required_float(c, t, "znear", tp, &cam->znear));
+        TRY(get_float(c, t, "aspectRatio", tp, 0.0f, &cam->aspect_ratio));
+        TRY(get_float(c, t, "zfar", tp, 0.0f, &cam->zfar));
+        if (!(cam->yfov > 0)) {
+            pathf(fp, "%s.yfov", tp);
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > 0 (got %g)",
+                        (double)cam->yfov);
         }
-        const char *key = cam->type == MAREY_CAMERA_PERSPECTIVE ? "perspective" : "orthographic";
-        pathf(tp, "%s.%s", p, key);
-        const cJSON *t = get(cj, key);
-        if (!t) return fail(c, MAREY_ERROR_INVALID_DATA, tp, "missing required property");
-        TRY(expect_object(c, t, tp));
-        if (cam->type == MAREY_CAMERA_PERSPECTIVE) {
-            TRY(get_required_float(c, t, "yfov", tp, &cam->yfov));
-            TRY(get_required_float(c, t, "znear", tp, &cam->znear));
-            TRY(get_float(c, t, "aspectRatio", tp, 0.0f, &cam->aspect_ratio));
-            TRY(get_float(c, t, "zfar", tp, 0.0f, &cam->zfar));
-            if (!(cam->yfov > 0)) {
-                pathf(fp, "%s.yfov", tp);
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > 0 (got %g)",
-                            (double)cam->yfov);
-            }
-            if (cam->yfov >= MAREY_PIF)
-                marey_asset_warn(as, "%s.yfov: %g radians is not less than pi", tp,
-                                 (double)cam->yfov);
-            if (!(cam->znear > 0)) {
-                pathf(fp, "%s.znear", tp);
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > 0 (got %g)",
-                            (double)cam->znear);
-            }
-            if (get(t, "aspectRatio") && !(cam->aspect_ratio > 0)) {
-                pathf(fp, "%s.aspectRatio", tp);
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > 0 (got %g)",
-                            (double)cam->aspect_ratio);
-            }
-            if (get(t, "zfar") && !(cam->zfar > cam->znear)) {
-                pathf(fp, "%s.zfar", tp);
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > znear (got %g <= %g)",
-                            (double)cam->zfar, (double)cam->znear);
-            }
-        } else {
-            TRY(get_required_float(c, t, "xmag", tp, &cam->xmag));
-            TRY(get_required_float(c, t, "ymag", tp, &cam->ymag));
-            TRY(get_required_float(c, t, "znear", tp, &cam->znear));
-            TRY(get_required_float(c, t, "zfar", tp, &cam->zfar));
-            if (cam->xmag == 0 || cam->ymag == 0) {
-                pathf(fp, "%s.%s", tp, cam->xmag == 0 ? "xmag" : "ymag");
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must not be zero");
-            }
-            if (!(cam->znear >= 0)) {
-                pathf(fp, "%s.znear", tp);
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be >= 0 (got %g)",
-                            (double)cam->znear);
-            }
-            if (!(cam->zfar > cam->znear)) {
-                pathf(fp, "%s.zfar", tp);
-                return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > znear (got %g <= %g)",
-                            (double)cam->zfar, (double)cam->znear);
-            }
+        if (cam->yfov >= MAREY_PIF) {
+            pathf(fp, "%s.yfov", tp);
+            TRY(warn(c, MAREY_WARNING_GENERAL, fp, "%g radians is not less than pi",
+                     (double)cam->yfov));
         }
-        i++;
+        if (!(cam->znear > 0)) {
+            pathf(fp, "%s.znear", tp);
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > 0 (got %g)",
+                        (double)cam->znear);
+        }
+        if (get(t, "aspectRatio") && !(cam->aspect_ratio > 0)) {
+            pathf(fp, "%s.aspectRatio", tp);
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > 0 (got %g)",
+                        (double)cam->aspect_ratio);
+        }
+        if (get(t, "zfar") && !(cam->zfar > cam->znear)) {
+            pathf(fp, "%s.zfar", tp);
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > znear (got %g <= %g)",
+                        (double)cam->zfar, (double)cam->znear);
+        }
+    } else {
+        TRY(get_required_float(c, t, "xmag", tp, &cam->xmag));
+        TRY(get_required_float(c, t, "ymag", tp, &cam->ymag));
+        TRY(get_required_float(c, t, "znear", tp, &cam->znear));
+        TRY(get_required_float(c, t, "zfar", tp, &cam->zfar));
+        if (cam->xmag == 0 || cam->ymag == 0) {
+            pathf(fp, "%s.%s", tp, cam->xmag == 0 ? "xmag" : "ymag");
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must not be zero");
+        }
+        if (!(cam->znear >= 0)) {
+            pathf(fp, "%s.znear", tp);
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be >= 0 (got %g)",
+                        (double)cam->znear);
+        }
+        if (!(cam->zfar > cam->znear)) {
+            pathf(fp, "%s.zfar", tp);
+            return fail(c, MAREY_ERROR_INVALID_DATA, fp, "must be > znear (got %g <= %g)",
+                        (double)cam->zfar, (double)cam->znear);
+        }
     }
     return MAREY_OK;
 }
 
 /* ---- nodes, skeleton, scenes --------------------------------------------------------------- */
 
+static marey_result load_node(ctx *c, const cJSON *nj, const char *p, uint32_t i, void *elem,
+                              void *user)
+{
+    marey_asset *as = c->asset;
+    marey_node *node = (marey_node *)elem;
+    /* The rest transforms (node order) go to marey_asset_build_skeleton. */
+    if (!c->rest) TRY(ALLOC(c, "nodes", as->node_count, c->rest));
+    TRY(get_name(c, nj, p, &node->name));
+    TRY(get_index(c, nj, "mesh", p, false, as->mesh_count, "meshes", &node->mesh));
+    TRY(get_index(c, nj, "skin", p, false, *(const uint32_t *)user, "skins", &node->skin));
+    TRY(get_index(c, nj, "camera", p, false, as->camera_count, "cameras", &node->camera));
+    marey_transform t = marey_transform_identity();
+    bool has_matrix = false, has_t = false, has_r = false, has_s = false;
+    TRY(get_floats(c, nj, "matrix", p, 16, node->matrix.m, &has_matrix));
+    TRY(get_floats(c, nj, "translation", p, 3, &t.translation.x, &has_t));
+    TRY(get_floats(c, nj, "rotation", p, 4, &t.rotation.x, &has_r));
+    TRY(get_floats(c, nj, "scale", p, 3, &t.scale.x, &has_s));
+    if (has_matrix) {
+        if (has_t || has_r || has_s)
+            TRY(warn(c, MAREY_WARNING_IGNORED, p,
+                     "both matrix and TRS given; the matrix is used"));
+        node->has_matrix = true;
+        if (!marey_transform_from_mat4(node->matrix, &t)) {
+            char mp[PATH_MAX_LEN];
+            pathf(mp, "%s.matrix", p);
+            return fail(c, MAREY_ERROR_INVALID_DATA, mp,
+                        "the matrix is not affine (its last row is not 0 0 0 1)");
+        }
+    } else {
+        node->matrix = marey_transform_to_mat4(t);
+    }
+    c->rest[i] = t;
+    const cJSON *w;
+    TRY(get_array(c, nj, "weights", p, false, &w, &node->weight_count));
+    if (w) {
+        char wp[PATH_MAX_LEN];
+        pathf(wp, "%s.weights", p);
+        if (node->mesh < 0)
+            return fail(c, MAREY_ERROR_INVALID_DATA, wp, "weights on a node without a mesh");
+        uint32_t targets = as->meshes[node->mesh].primitives[0].target_count;
+        if (node->weight_count != targets)
+            return fail(c, MAREY_ERROR_INVALID_DATA, wp,
+                        "%u weights for the %u morph targets of mesh %d", node->weight_count,
+                        targets, node->mesh);
+        TRY(ALLOC(c, wp, node->weight_count, node->weights));
+        TRY(get_floats(c, nj, "weights", p, node->weight_count, node->weights, NULL));
+    }
+    return MAREY_OK;
+}
+
+/* Parents from the children lists: each node has at most one parent. */
+static marey_result load_children(ctx *c, const cJSON *nj, const char *p, uint32_t i, void *elem,
+                                  void *user)
+{
+    (void)elem;
+    (void)user;
+    marey_asset *as = c->asset;
+    const cJSON *children;
+    uint32_t n;
+    char ap[PATH_MAX_LEN], cp[PATH_MAX_LEN];
+    mareyi_json_path_key(ap, sizeof ap, p, "children");
+    TRY(get_array(c, nj, "children", p, false, &children, &n));
+    for (uint32_t k = 0; k < n; k++) {
+        int32_t child;
+        TRY(get_index_at(c, children, k, ap, as->node_count, "nodes", &child));
+        mareyi_json_path_index(cp, sizeof cp, ap, k);
+        if ((uint32_t)child == i)
+            return fail(c, MAREY_ERROR_INVALID_DATA, cp,
+                        "node %u is its own child (a cycle)", i);
+        if (as->nodes[child].parent >= 0)
+            return fail(c, MAREY_ERROR_INVALID_DATA, cp,
+                        "node %d already has parent %d (a node has at most one parent)",
+                        child, as->nodes[child].parent);
+        as->nodes[child].parent = (int32_t)i;
+    }
+    return MAREY_OK;
+}
+
 static marey_result load_nodes(ctx *c)
 {
     marey_asset *as = c->asset;
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "nodes", "", false, &arr, &as->node_count));
-    TRY(ALLOC(c, "nodes", as->node_count, as->nodes));
-    TRY(ALLOC(c, "nodes", as->node_count, c->rest));
     uint32_t skin_count = 0;
     const cJSON *skins = get(c->root, "skins");
     if (cJSON_IsArray(skins)) skin_count = (uint32_t)cJSON_GetArraySize(skins);
+    TRY(LOAD_OBJECTS(c, c->root, "", "nodes", false, as->nodes, as->node_count, load_node,
+                     &skin_count));
+    if (!c->rest) TRY(ALLOC(c, "nodes", as->node_count, c->rest));
     for (uint32_t i = 0; i < as->node_count; i++) as->nodes[i].parent = -1;
-    uint32_t i = 0;
-    const cJSON *nj;
-    cJSON_ArrayForEach(nj, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "nodes[%u]", i);
-        TRY(expect_object(c, nj, p));
-        marey_node *node = &as->nodes[i];
-        node->in_scene = false;
-        const char *name;
-        TRY(get_string(c, nj, "name", p, false, &name));
-        node->name = dup_string(c, name);
-        TRY(get_index(c, nj, "mesh", p, false, as->mesh_count, "meshes", &node->mesh));
-        TRY(get_index(c, nj, "skin", p, false, skin_count, "skins", &node->skin));
-        TRY(get_index(c, nj, "camera", p, false, as->camera_count, "cameras", &node->camera));
-        marey_transform t = marey_transform_identity();
-        bool has_matrix = false, has_t = false, has_r = false, has_s = false;
-        TRY(get_floats(c, nj, "matrix", p, 16, node->matrix.m, &has_matrix));
-        TRY(get_floats(c, nj, "translation", p, 3, &t.translation.x, &has_t));
-        TRY(get_floats(c, nj, "rotation", p, 4, &t.rotation.x, &has_r));
-        TRY(get_floats(c, nj, "scale", p, 3, &t.scale.x, &has_s));
-        if (has_matrix) {
-            if (has_t || has_r || has_s)
-                marey_asset_warn(as, "%s: both matrix and TRS given; the matrix is used", p);
-            node->has_matrix = true;
-            if (!marey_transform_from_mat4(node->matrix, &t)) {
-                char mp[PATH_MAX_LEN];
-                pathf(mp, "%s.matrix", p);
-                return fail(c, MAREY_ERROR_INVALID_DATA, mp,
-                            "the matrix is not affine (its last row is not 0 0 0 1)");
-            }
-        } else {
-            node->matrix = marey_transform_to_mat4(t);
-        }
-        c->rest[i] = t;
-        const cJSON *w;
-        TRY(get_array(c, nj, "weights", p, false, &w, &node->weight_count));
-        if (w) {
-            char wp[PATH_MAX_LEN];
-            pathf(wp, "%s.weights", p);
-            if (node->mesh < 0)
-                return fail(c, MAREY_ERROR_INVALID_DATA, wp, "weights on a node without a mesh");
-            uint32_t targets = as->meshes[node->mesh].primitives[0].target_count;
-            if (node->weight_count != targets)
-                return fail(c, MAREY_ERROR_INVALID_DATA, wp,
-                            "%u weights for the %u morph targets of mesh %d", node->weight_count,
-                            targets, node->mesh);
-            TRY(ALLOC(c, wp, node->weight_count, node->weights));
-            TRY(get_floats(c, nj, "weights", p, node->weight_count, node->weights, NULL));
-        }
-        i++;
-    }
-    /* Parents from the children lists: each node has at most one parent. */
-    i = 0;
-    cJSON_ArrayForEach(nj, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "nodes[%u]", i);
-        const cJSON *children;
-        uint32_t n;
-        TRY(get_array(c, nj, "children", p, false, &children, &n));
-        for (uint32_t k = 0; k < n; k++) {
-            char cp[PATH_MAX_LEN];
-            pathf(cp, "%s.children[%u]", p, k);
-            const cJSON *e = cJSON_GetArrayItem(children, (int)k);
-            if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble))
-                return fail(c, MAREY_ERROR_INVALID_DATA, cp, "expected a node index, got %s",
-                            json_kind(e));
-            if (e->valuedouble < 0 || e->valuedouble >= as->node_count)
-                return fail(c, MAREY_ERROR_INVALID_DATA, cp,
-                            "node index %.0f is out of range (%u nodes)", e->valuedouble,
-                            as->node_count);
-            uint32_t child = (uint32_t)e->valuedouble;
-            if (child == i)
-                return fail(c, MAREY_ERROR_INVALID_DATA, cp,
-                            "node %u is its own child (a cycle)", i);
-            if (as->nodes[child].parent >= 0)
-                return fail(c, MAREY_ERROR_INVALID_DATA, cp,
-                            "node %u already has parent %d (a node has at most one parent)",
-                            child, as->nodes[child].parent);
-            as->nodes[child].parent = (int32_t)i;
-        }
-        i++;
-    }
+    TRY(load_objects(c, c->root, "", "nodes", false, 0, NULL, NULL, load_children, NULL));
     marey_result r = marey_asset_build_skeleton(as, c->rest, c->error);
     if (r != MAREY_OK) {
         mareyi_error_where(c->error, c->name, "nodes", 0, 0);
         return r;
+    }
+    return MAREY_OK;
+}
+
+/* A scene: its nodes must exist (and should be roots); the default one marks them. */
+static marey_result load_scene(ctx *c, const cJSON *sj, const char *p, uint32_t s, void *elem,
+                               void *user)
+{
+    (void)elem;
+    marey_asset *as = c->asset;
+    int32_t scene = *(const int32_t *)user;
+    const cJSON *nodes;
+    uint32_t n;
+    char ap[PATH_MAX_LEN], np[PATH_MAX_LEN];
+    mareyi_json_path_key(ap, sizeof ap, p, "nodes");
+    TRY(get_array(c, sj, "nodes", p, false, &nodes, &n));
+    for (uint32_t k = 0; k < n; k++) {
+        int32_t node;
+        TRY(get_index_at(c, nodes, k, ap, as->node_count, "nodes", &node));
+        mareyi_json_path_index(np, sizeof np, ap, k);
+        if (as->nodes[node].parent >= 0)
+            TRY(warn(c, MAREY_WARNING_GENERAL, np, "node %d is not a root node", node));
+        if ((int32_t)s == scene) as->nodes[node].in_scene = true;
     }
     return MAREY_OK;
 }
@@ -1373,31 +1317,7 @@ static marey_result load_scenes(ctx *c)
         return MAREY_OK;
     }
     if (scene < 0) scene = 0;
-    uint32_t s = 0;
-    const cJSON *sj;
-    cJSON_ArrayForEach(sj, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "scenes[%u]", s);
-        TRY(expect_object(c, sj, p));
-        const cJSON *nodes;
-        uint32_t n;
-        TRY(get_array(c, sj, "nodes", p, false, &nodes, &n));
-        for (uint32_t k = 0; k < n; k++) {
-            char np[PATH_MAX_LEN];
-            pathf(np, "%s.nodes[%u]", p, k);
-            const cJSON *e = cJSON_GetArrayItem(nodes, (int)k);
-            if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble) ||
-                e->valuedouble < 0 || e->valuedouble >= as->node_count)
-                return fail(c, MAREY_ERROR_INVALID_DATA, np, "node index is out of range (%u nodes)",
-                            as->node_count);
-            uint32_t node = (uint32_t)e->valuedouble;
-            if (as->nodes[node].parent >= 0)
-                marey_asset_warn(as, "%s: node %u is not a root node", np, node);
-            if ((int32_t)s == scene) as->nodes[node].in_scene = true;
-        }
-        s++;
-    }
+    TRY(load_objects(c, c->root, "", "scenes", false, 0, NULL, NULL, load_scene, &scene));
     /* Descendants inherit: the skeleton order visits parents first. */
     for (uint32_t j = 0; j < as->skeleton.joint_count; j++) {
         uint32_t node = as->joint_nodes[j];
@@ -1407,58 +1327,51 @@ static marey_result load_scenes(ctx *c)
     return MAREY_OK;
 }
 
+static marey_result load_skin(ctx *c, const cJSON *sj, const char *p, uint32_t i, void *elem,
+                              void *user)
+{
+    (void)i;
+    (void)user;
+    marey_asset *as = c->asset;
+    marey_skin *skin = (marey_skin *)elem;
+    TRY(get_name(c, sj, p, &skin->name));
+    const cJSON *joints;
+    char jp[PATH_MAX_LEN];
+    mareyi_json_path_key(jp, sizeof jp, p, "joints");
+    TRY(get_array(c, sj, "joints", p, true, &joints, &skin->joint_count));
+    TRY(ALLOC(c, jp, skin->joint_count, skin->joints));
+    TRY(ALLOC(c, jp, skin->joint_count, skin->inverse_bind));
+    for (uint32_t k = 0; k < skin->joint_count; k++) {
+        int32_t node;
+        TRY(get_index_at(c, joints, k, jp, as->node_count, "nodes", &node));
+        skin->joints[k] = as->nodes[node].joint;
+        skin->inverse_bind[k] = marey_mat4_identity();
+    }
+    int32_t root;
+    TRY(get_index(c, sj, "skeleton", p, false, as->node_count, "nodes", &root));
+    skin->skeleton_root = root >= 0 ? (int32_t)as->nodes[root].joint : -1;
+    int32_t ibm;
+    TRY(get_index(c, sj, "inverseBindMatrices", p, false, c->accessor_count, "accessors", &ibm));
+    if (ibm >= 0) {
+        char ip[PATH_MAX_LEN];
+        pathf(ip, "%s.inverseBindMatrices", p);
+        accessor a;
+        float *m;
+        TRY(read_floats(c, ibm, ip, false, &a, &m));
+        TRY(expect_type(c, &a, ip, "MAT4", NULL));
+        if (a.count < skin->joint_count)
+            return fail(c, MAREY_ERROR_INVALID_DATA, ip,
+                        "accessor %d has %u matrices for %u joints", ibm, a.count,
+                        skin->joint_count);
+        memcpy(skin->inverse_bind, m, sizeof(marey_mat4) * skin->joint_count);
+    }
+    return MAREY_OK;
+}
+
 static marey_result load_skins(ctx *c)
 {
     marey_asset *as = c->asset;
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "skins", "", false, &arr, &as->skin_count));
-    TRY(ALLOC(c, "skins", as->skin_count, as->skins));
-    uint32_t i = 0;
-    const cJSON *sj;
-    cJSON_ArrayForEach(sj, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "skins[%u]", i);
-        TRY(expect_object(c, sj, p));
-        marey_skin *skin = &as->skins[i];
-        const char *name;
-        TRY(get_string(c, sj, "name", p, false, &name));
-        skin->name = dup_string(c, name);
-        const cJSON *joints;
-        TRY(get_array(c, sj, "joints", p, true, &joints, &skin->joint_count));
-        TRY(ALLOC(c, p, skin->joint_count, skin->joints));
-        TRY(ALLOC(c, p, skin->joint_count, skin->inverse_bind));
-        for (uint32_t k = 0; k < skin->joint_count; k++) {
-            char jp[PATH_MAX_LEN];
-            pathf(jp, "%s.joints[%u]", p, k);
-            const cJSON *e = cJSON_GetArrayItem(joints, (int)k);
-            if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble) ||
-                e->valuedouble < 0 || e->valuedouble >= as->node_count)
-                return fail(c, MAREY_ERROR_INVALID_DATA, jp,
-                            "joint node index is out of range (%u nodes)", as->node_count);
-            skin->joints[k] = as->nodes[(uint32_t)e->valuedouble].joint;
-            skin->inverse_bind[k] = marey_mat4_identity();
-        }
-        int32_t root;
-        TRY(get_index(c, sj, "skeleton", p, false, as->node_count, "nodes", &root));
-        skin->skeleton_root = root >= 0 ? (int32_t)as->nodes[root].joint : -1;
-        int32_t ibm;
-        TRY(get_index(c, sj, "inverseBindMatrices", p, false, c->accessor_count, "accessors", &ibm));
-        if (ibm >= 0) {
-            char ip[PATH_MAX_LEN];
-            pathf(ip, "%s.inverseBindMatrices", p);
-            accessor a;
-            float *m;
-            TRY(read_floats(c, ibm, ip, false, &a, &m));
-            TRY(expect_type(c, &a, ip, "MAT4", NULL));
-            if (a.count < skin->joint_count)
-                return fail(c, MAREY_ERROR_INVALID_DATA, ip,
-                            "accessor %d has %u matrices for %u joints", ibm, a.count,
-                            skin->joint_count);
-            memcpy(skin->inverse_bind, m, sizeof(marey_mat4) * skin->joint_count);
-        }
-        i++;
-    }
+    TRY(LOAD_OBJECTS(c, c->root, "", "skins", false, as->skins, as->skin_count, load_skin, NULL));
     /* Joint values of skinned primitives index the skin's joint list. */
     for (uint32_t n = 0; n < as->node_count; n++) {
         const marey_node *node = &as->nodes[n];
@@ -1489,22 +1402,50 @@ static marey_result load_skins(ctx *c)
 
 /* ---- animations ---------------------------------------------------------------------------- */
 
-static marey_result load_channel(ctx *c, const cJSON *anim, const cJSON *ch, const char *ap,
-                                 uint32_t k, uint32_t sampler_count, marey_track *track,
-                                 bool *used)
+/* The animation whose channels are being read. */
+typedef struct anim_ctx {
+    const cJSON *json;
+    const char *path;
+    uint32_t sampler_count;
+    marey_clip *clip;
+} anim_ctx;
+
+static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const char *p,
+                               const char *ap, uint32_t sampler_count, marey_track *track,
+                               bool *used);
+
+/* A channel becomes the clip's next track; one that marey skips (with a warning) leaves
+ * no gap. */
+static marey_result load_channel(ctx *c, const cJSON *ch, const char *p, uint32_t k, void *elem,
+                                 void *user)
+{
+    (void)k;
+    (void)elem;
+    anim_ctx *an = (anim_ctx *)user;
+    marey_clip *clip = an->clip;
+    marey_track *track = &clip->tracks[clip->track_count];
+    bool used = false;
+    TRY(load_track(c, an->json, ch, p, an->path, an->sampler_count, track, &used));
+    if (used) {
+        float last = track->curve.times[track->curve.key_count - 1];
+        if (last > clip->duration) clip->duration = last;
+        clip->track_count++;
+    }
+    return MAREY_OK;
+}
+
+static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const char *p,
+                               const char *ap, uint32_t sampler_count, marey_track *track,
+                               bool *used)
 {
     marey_asset *as = c->asset;
-    char p[PATH_MAX_LEN];
-    pathf(p, "%s.channels[%u]", ap, k);
     *used = false;
-    TRY(expect_object(c, ch, p));
     int32_t si;
     TRY(get_index(c, ch, "sampler", p, true, sampler_count, "samplers", &si));
-    const cJSON *target = get(ch, "target");
+    const cJSON *target;
     char tp[PATH_MAX_LEN];
     pathf(tp, "%s.target", p);
-    if (!target) return fail(c, MAREY_ERROR_INVALID_DATA, tp, "missing required property");
-    TRY(expect_object(c, target, tp));
+    TRY(get_object(c, ch, "target", p, true, &target));
     int32_t node;
     TRY(get_index(c, target, "node", tp, false, as->node_count, "nodes", &node));
     const char *path;
@@ -1519,12 +1460,13 @@ static marey_result load_channel(ctx *c, const cJSON *anim, const cJSON *ch, con
     else if (!strcmp(path, "weights"))
         tpath = MAREY_TRACK_WEIGHTS;
     else {
-        marey_asset_warn(as, "%s.path: unsupported target path \"%s\"; channel ignored", tp, path);
-        return MAREY_OK;
+        char pp[PATH_MAX_LEN];
+        pathf(pp, "%s.path", tp);
+        return warn(c, MAREY_WARNING_UNSUPPORTED, pp,
+                    "unsupported target path \"%s\"; channel ignored", path);
     }
     if (node < 0) {
-        marey_asset_warn(as, "%s: no target node; channel ignored", tp);
-        return MAREY_OK;
+        return warn(c, MAREY_WARNING_IGNORED, tp, "no target node; channel ignored");
     }
     uint32_t dim = tpath == MAREY_TRACK_ROTATION ? 4 : 3;
     if (tpath == MAREY_TRACK_WEIGHTS) {
@@ -1630,45 +1572,19 @@ static marey_result load_channel(ctx *c, const cJSON *anim, const cJSON *ch, con
     return MAREY_OK;
 }
 
-static marey_result load_animations(ctx *c)
+static marey_result load_animation(ctx *c, const cJSON *aj, const char *p, uint32_t i, void *elem,
+                                   void *user)
 {
-    marey_asset *as = c->asset;
-    const cJSON *arr;
-    TRY(get_array(c, c->root, "animations", "", false, &arr, &as->clip_count));
-    TRY(ALLOC(c, "animations", as->clip_count, as->clips));
-    uint32_t i = 0;
-    const cJSON *aj;
-    cJSON_ArrayForEach(aj, arr)
-    {
-        char p[PATH_MAX_LEN];
-        pathf(p, "animations[%u]", i);
-        TRY(expect_object(c, aj, p));
-        marey_clip *clip = &as->clips[i];
-        const char *name;
-        TRY(get_string(c, aj, "name", p, false, &name));
-        clip->name = dup_string(c, name);
-        const cJSON *channels, *samplers;
-        uint32_t nc, ns;
-        TRY(get_array(c, aj, "channels", p, true, &channels, &nc));
-        TRY(get_array(c, aj, "samplers", p, true, &samplers, &ns));
-        TRY(ALLOC(c, p, nc, clip->tracks));
-        uint32_t k = 0;
-        const cJSON *ch;
-        cJSON_ArrayForEach(ch, channels)
-        {
-            bool used;
-            TRY(load_channel(c, aj, ch, p, k, ns, &clip->tracks[clip->track_count], &used));
-            if (used) {
-                const marey_curve *cv = &clip->tracks[clip->track_count].curve;
-                float last = cv->times[cv->key_count - 1];
-                if (last > clip->duration) clip->duration = last;
-                clip->track_count++;
-            }
-            k++;
-        }
-        i++;
-    }
-    return MAREY_OK;
+    (void)i;
+    (void)user;
+    marey_clip *clip = (marey_clip *)elem;
+    TRY(get_name(c, aj, p, &clip->name));
+    anim_ctx an = {aj, p, 0, clip};
+    const cJSON *samplers;
+    TRY(get_array(c, aj, "samplers", p, true, &samplers, &an.sampler_count));
+    uint32_t channel_count;
+    return load_objects(c, aj, p, "channels", true, sizeof *clip->tracks, (void **)&clip->tracks,
+                        &channel_count, load_channel, &an);
 }
 
 /* ---- top level ------------------------------------------------------------------------------ */
@@ -1680,9 +1596,8 @@ static bool extension_supported(const char *name)
 
 static marey_result check_asset_and_extensions(ctx *c)
 {
-    const cJSON *asset = get(c->root, "asset");
-    if (!asset) return fail(c, MAREY_ERROR_INVALID_DATA, "asset", "missing required property");
-    TRY(expect_object(c, asset, "asset"));
+    const cJSON *asset;
+    TRY(get_object(c, c->root, "asset", "", true, &asset));
     const char *version, *min_version;
     TRY(get_string(c, asset, "version", "asset", true, &version));
     TRY(get_string(c, asset, "minVersion", "asset", false, &min_version));
@@ -1692,30 +1607,23 @@ static marey_result check_asset_and_extensions(ctx *c)
     if (min_version && strcmp(min_version, "2.0") != 0)
         return fail(c, MAREY_ERROR_UNSUPPORTED, "asset.minVersion",
                     "the file needs glTF %s, marey reads 2.0", min_version);
-    const cJSON *arr;
-    uint32_t n;
-    TRY(get_array(c, c->root, "extensionsRequired", "", false, &arr, &n));
-    for (uint32_t i = 0; i < n; i++) {
-        char p[PATH_MAX_LEN];
-        pathf(p, "extensionsRequired[%u]", i);
-        const cJSON *e = cJSON_GetArrayItem(arr, (int)i);
-        if (!cJSON_IsString(e))
-            return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a string, got %s", json_kind(e));
-        if (!extension_supported(e->valuestring))
-            return fail(c, MAREY_ERROR_UNSUPPORTED, p,
-                        "the file requires extension %s, which marey does not support",
-                        e->valuestring);
-    }
-    TRY(get_array(c, c->root, "extensionsUsed", "", false, &arr, &n));
-    for (uint32_t i = 0; i < n; i++) {
-        char p[PATH_MAX_LEN];
-        pathf(p, "extensionsUsed[%u]", i);
-        const cJSON *e = cJSON_GetArrayItem(arr, (int)i);
-        if (!cJSON_IsString(e))
-            return fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a string, got %s", json_kind(e));
-        if (!extension_supported(e->valuestring))
-            marey_asset_warn(c->asset, "extension %s is not supported; its data is ignored",
-                             e->valuestring);
+    static const char *const lists[2] = {"extensionsRequired", "extensionsUsed"};
+    for (int l = 0; l < 2; l++) {
+        const cJSON *arr;
+        uint32_t n;
+        TRY(get_array(c, c->root, lists[l], "", false, &arr, &n));
+        for (uint32_t i = 0; i < n; i++) {
+            char p[PATH_MAX_LEN];
+            mareyi_json_path_index(p, sizeof p, lists[l], i);
+            const char *name;
+            TRY(get_string(c, cJSON_GetArrayItem(arr, (int)i), NULL, p, true, &name));
+            if (extension_supported(name)) continue;
+            if (l == 0)
+                return fail(c, MAREY_ERROR_UNSUPPORTED, p,
+                            "the file requires extension %s, which marey does not support", name);
+            TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p,
+                     "extension %s is not supported; its data is ignored", name));
+        }
     }
     return MAREY_OK;
 }
@@ -1723,26 +1631,26 @@ static marey_result check_asset_and_extensions(ctx *c)
 static marey_result load_all(ctx *c)
 {
     TRY(check_asset_and_extensions(c));
-    const cJSON *textures = get(c->root, "textures");
-    if (textures) {
-        if (!cJSON_IsArray(textures))
-            return fail(c, MAREY_ERROR_INVALID_DATA, "textures", "expected an array, got %s",
-                        json_kind(textures));
-        c->texture_count = (uint32_t)cJSON_GetArraySize(textures);
-    }
+    const cJSON *textures;
+    TRY(get_array(c, c->root, "textures", "", false, &textures, &c->texture_count));
     uint32_t accessor_count;
     TRY(get_array(c, c->root, "accessors", "", false, &c->accessors, &accessor_count));
     c->accessor_count = accessor_count;
     TRY(ALLOC(c, "accessors", accessor_count, c->accessor_cache));
-    TRY(load_buffers(c));
-    TRY(load_views(c));
-    TRY(load_materials(c));
-    TRY(load_meshes(c));
-    TRY(load_cameras(c));
+    marey_asset *as = c->asset;
+    /* The top-level arrays, in the order of their dependencies. */
+#define TOP(key, array, count, fn)                                                             \
+    LOAD_OBJECTS(c, c->root, "", (key), false, array, count, fn, NULL)
+    TRY(TOP("buffers", c->buffers, c->buffer_count, load_buffer));
+    TRY(TOP("bufferViews", c->views, c->view_count, load_view));
+    TRY(TOP("materials", as->materials, as->material_count, load_material));
+    TRY(TOP("meshes", as->meshes, as->mesh_count, load_mesh));
+    TRY(TOP("cameras", as->cameras, as->camera_count, load_camera));
     TRY(load_nodes(c));
     TRY(load_skins(c));
     TRY(load_scenes(c));
-    TRY(load_animations(c));
+    TRY(TOP("animations", as->clips, as->clip_count, load_animation));
+#undef TOP
     return MAREY_OK;
 }
 
@@ -1772,6 +1680,8 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
     c.arena = &asset->arena;
     c.error = error;
     c.name = name;
+    c.json.file = name;
+    c.json.error = error;
     c.base_dir = base_dir;
     c.allocator = &asset->arena.allocator;
     c.force_glb = force_glb;
@@ -1807,9 +1717,8 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
         r = load_all(&c);
     }
     cJSON_Delete(root);
-    for (uint32_t i = 0; i < c.buffer_count; i++)
-        if (c.buffers && c.buffers[i].owned)
-            marey_free(c.allocator, c.buffers[i].owned, c.buffers[i].owned_size);
+    for (uint32_t i = 0; c.buffers && i < c.buffer_count; i++)
+        marey_buffer_free(&c.buffers[i].owned);
     if (r != MAREY_OK) {
         marey_asset_free(asset);
         return r;
@@ -1845,37 +1754,35 @@ marey_result marey_gltf_load_file(const char *path, const marey_load_options *op
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");
     size_t limit = options && options->memory_limit ? options->memory_limit : ((size_t)1 << 30);
     const marey_allocator *alloc = options ? &options->allocator : NULL;
-    void *data;
-    size_t size;
-    marey_result r = mareyi_read_file(path, alloc, limit, &data, &size, error);
+    /* A file of `limit` bytes or more could not leave room for anything else. */
+    marey_buffer file;
+    marey_result r = mareyi_file_read(path, alloc, limit - 1, &file, error);
     if (r != MAREY_OK) return r;
-    /* External buffers are relative to the file's directory. */
+    /* External buffers are relative to the file's directory ("/" for a file at the root,
+     * "." for a bare name). */
     const char *slash = strrchr(path, '/');
-    char *dir = NULL;
-    if (slash) {
-        size_t n = (size_t)(slash - path);
-        dir = (char *)malloc(n + 2);
-        if (!dir) {
-            marey_free(alloc, data, size + 1);
-            mareyi_error_where(error, path, "", 0, 0);
-            return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-        }
-        if (n == 0) {
-            dir[0] = '/';
-            dir[1] = '\0';
-        } else {
-            memcpy(dir, path, n);
-            dir[n] = '\0';
-        }
+    mareyi_strbuf dir;
+    mareyi_strbuf_init(&dir, alloc);
+    if (!slash)
+        mareyi_strbuf_putc(&dir, '.');
+    else if (slash == path)
+        mareyi_strbuf_putc(&dir, '/');
+    else
+        mareyi_strbuf_append(&dir, path, (size_t)(slash - path));
+    if (dir.failed) {
+        mareyi_strbuf_free(&dir);
+        marey_buffer_free(&file);
+        mareyi_error_where(error, path, "", 0, 0);
+        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     /* The file's bytes count against the limit while the asset is built. */
     marey_load_options opts = {0};
     if (options) opts = *options;
-    opts.memory_limit = limit > size ? limit - size : 1;
-    r = load_memory(data, size, dir ? dir : ".", path, &opts, ends_with_glb(path), out_asset,
+    opts.memory_limit = limit > file.capacity ? limit - file.capacity : 1;
+    r = load_memory(file.data, file.size, dir.data, path, &opts, ends_with_glb(path), out_asset,
                     error);
     if (r == MAREY_OK) (*out_asset)->arena.limit = limit;
-    free(dir);
-    marey_free(alloc, data, size + 1);
+    mareyi_strbuf_free(&dir);
+    marey_buffer_free(&file);
     return r;
 }

@@ -1,5 +1,4 @@
-/* The byte-level parts of glTF loading: the GLB container, base64 data: URIs and
- * reading external files. */
+/* The byte-level parts of glTF loading: the GLB container and base64 data: URIs. */
 #include "gltf_load_internal.h"
 
 #include <errno.h>
@@ -30,6 +29,15 @@ static marey_result glb_fail(marey_error *error, const char *name, uint64_t offs
     return code;
 }
 
+/* The GLB's own warnings have no JSON path: they name the chunk and its byte offset. A
+ * warning that cannot be kept for want of memory fails the load. */
+#define GLB_WARN(at, code, ...)                                                                \
+    do {                                                                                       \
+        if (asset && !marey_asset_warn_at(asset, (code), NULL, 0, __VA_ARGS__))                \
+            return glb_fail(error, name, (at), MAREY_ERROR_OUT_OF_MEMORY,                      \
+                            "out of memory keeping a warning");                                \
+    } while (0)
+
 marey_result mareyi_glb_split(const void *data, size_t size, const char *name, marey_asset *asset,
                               mareyi_glb *out, marey_error *error)
 {
@@ -54,9 +62,10 @@ marey_result mareyi_glb_split(const void *data, size_t size, const char *name, m
         return glb_fail(error, name, 8, MAREY_ERROR_PARSE,
                         "truncated GLB: the header says %u bytes, only %zu are present", length,
                         size);
-    if (length < size && asset)
-        marey_asset_warn(asset, "%zu bytes after the end of the GLB (length %u) were ignored",
-                         size - length, length);
+    if (length < size)
+        GLB_WARN(length, MAREY_WARNING_IGNORED,
+                 "%zu bytes after the end of the GLB (length %u) were ignored", size - length,
+                 length);
     size_t at = 12;
     uint32_t chunk = 0;
     while (at < length) {
@@ -72,8 +81,9 @@ marey_result mareyi_glb_split(const void *data, size_t size, const char *name, m
                             "remain after its header)",
                             chunk, clen, (size_t)(length - at - 8));
         /* The spec pads every chunk to 4 bytes; files that do not are still readable. */
-        if ((clen & 3u) && asset)
-            marey_asset_warn(asset, "GLB chunk %u length %u is not a multiple of 4", chunk, clen);
+        if (clen & 3u)
+            GLB_WARN(at, MAREY_WARNING_GENERAL, "GLB chunk %u length %u is not a multiple of 4",
+                     chunk, clen);
         const uint8_t *cdata = p + at + 8;
         if (chunk == 0) {
             if (ctype != MAREYI_GLB_CHUNK_JSON)
@@ -89,9 +99,9 @@ marey_result mareyi_glb_split(const void *data, size_t size, const char *name, m
             return glb_fail(error, name, at + 4, MAREY_ERROR_PARSE,
                             "GLB chunk %u is a second %s chunk", chunk,
                             ctype == MAREYI_GLB_CHUNK_JSON ? "JSON" : "BIN");
-        } else if (asset) {
-            marey_asset_warn(asset, "GLB chunk %u of unknown type 0x%08x was ignored", chunk,
-                             ctype);
+        } else {
+            GLB_WARN(at, MAREY_WARNING_IGNORED, "GLB chunk %u of unknown type 0x%08x was ignored",
+                     chunk, ctype);
         }
         at += 8 + (size_t)clen;
         chunk++;
@@ -152,7 +162,9 @@ void mareyi_base64_decode(const char *text, size_t length, uint8_t *out)
     }
 }
 
-/* ---- files ------------------------------------------------------------------------------ */
+/* ---- files ------------------------------------------------------------------------------
+ * The glTF loader reads its files with the services' mareyi_file_read (src/io/services.h);
+ * this older reader stays only for the OBJ reader, which still calls it. */
 
 marey_result mareyi_read_file(const char *path, const marey_allocator *allocator, size_t max_size,
                               void **out_data, size_t *out_size, marey_error *error)

@@ -1,4 +1,4 @@
-/* Internal pieces of the glTF loader shared by src/gltf_load*.c. Not installed. */
+/* Internal pieces of the glTF loader shared by src/io/gltf_load*.c. Not installed. */
 #ifndef MAREYI_GLTF_LOAD_INTERNAL_H
 #define MAREYI_GLTF_LOAD_INTERNAL_H
 
@@ -29,7 +29,8 @@ bool mareyi_glb_detect(const void *data, size_t size);
 /* Splits a GLB into its JSON and BIN chunks (pointers into `data`). Checks the header,
  * the version, the total length and every chunk length against the data actually
  * present. `name` is the file name put in the error; `asset` (may be NULL) collects
- * warnings about misaligned chunks and unknown chunk types. */
+ * warnings about misaligned chunks, unknown chunk types and trailing bytes (failing with
+ * MAREY_ERROR_OUT_OF_MEMORY when one cannot be kept). */
 marey_result mareyi_glb_split(const void *data, size_t size, const char *name, marey_asset *asset,
                               mareyi_glb *out, marey_error *error);
 
@@ -42,7 +43,8 @@ void mareyi_base64_decode(const char *text, size_t length, uint8_t *out);
 
 /* Reads a whole file with the allocator, refusing files of `max_size` bytes or more.
  * The data gets a terminating NUL byte after its *out_size bytes; release it with
- * marey_free(allocator, *out_data, *out_size + 1). */
+ * marey_free(allocator, *out_data, *out_size + 1). Kept for the OBJ reader only: new code
+ * reads files with mareyi_file_read (services.h), released with marey_buffer_free. */
 marey_result mareyi_read_file(const char *path, const marey_allocator *allocator, size_t max_size,
                               void **out_data, size_t *out_size, marey_error *error);
 

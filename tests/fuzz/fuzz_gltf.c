@@ -4,11 +4,16 @@
  * length fails with MAREY_ERROR_LIMIT instead of exhausting the fuzzer), with no base
  * directory (external URIs are refused, so nothing is read from disk). On success every
  * array the loader promises is walked, so the sanitizers see any count that does not
- * match its data. Seeds: tests/fuzz/corpus/gltf/. */
+ * match its data. Then the same input is loaded again with an allocator that fails one
+ * allocation (which one comes from the input's length), as ufbx's fuzzer does: the load
+ * must then fail with MAREY_ERROR_OUT_OF_MEMORY or succeed, and hand back every byte.
+ * Seeds: tests/fuzz/corpus/gltf/. */
 #include "marey/gltf.h"
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
 
 static volatile float sink;
 
@@ -46,11 +51,39 @@ static void touch(const marey_asset *a)
     sink = acc;
 }
 
+/* Fails its fail_at-th allocation; counts the bytes outstanding (a header keeps each
+ * block's size, so a free given the wrong size is caught too). */
+typedef struct failing {
+    size_t count, fail_at, outstanding;
+} failing;
+
+static void *f_alloc(void *user, size_t size)
+{
+    failing *f = (failing *)user;
+    if (++f->count == f->fail_at) return NULL;
+    unsigned char *p = (unsigned char *)malloc(16 + (size ? size : 1));
+    if (!p) return NULL;
+    memcpy(p, &size, sizeof size);
+    f->outstanding += size;
+    return p + 16;
+}
+
+static void f_free(void *user, void *ptr, size_t size)
+{
+    failing *f = (failing *)user;
+    if (!ptr) return;
+    unsigned char *p = (unsigned char *)ptr - 16;
+    size_t real;
+    memcpy(&real, p, sizeof real);
+    if (real != size) abort();
+    f->outstanding -= real;
+    free(p);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     marey_load_options opts = {0};
-    opts.quiet = true;
     opts.memory_limit = (size_t)64 << 20;
     marey_asset *asset = NULL;
     marey_error err;
@@ -58,5 +91,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         touch(asset);
         marey_asset_free(asset);
     }
+    failing f = {0, 1 + size % 7, 0};
+    opts.allocator.alloc_fn = f_alloc;
+    opts.allocator.free_fn = f_free;
+    opts.allocator.user = &f;
+    asset = NULL;
+    marey_result r = marey_gltf_load_memory(data, size, NULL, "fuzz.gltf", &opts, &asset, &err);
+    if (r == MAREY_OK) touch(asset);
+    marey_asset_free(asset);
+    /* A load stops at its first failure, so one that met the injected one reports it. */
+    if (f.count >= f.fail_at && r != MAREY_ERROR_OUT_OF_MEMORY) abort();
+    if (f.outstanding) abort(); /* leaked */
     return 0;
 }

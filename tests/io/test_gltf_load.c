@@ -403,7 +403,10 @@ static void test_animation(void **state)
     assert_string_equal(c->name, "go");
     assert_near(c->duration, 2.0, 0);
     assert_int_equal(c->track_count, 3); /* the "pointer" channel is skipped */
-    assert_true(a->warning_count >= 1);
+    assert_int_equal(a->warning_count, 1);
+    assert_int_equal(a->warnings[0].code, MAREY_WARNING_UNSUPPORTED);
+    assert_string_equal(a->warnings[0].path, "animations[0].channels[3].target.path");
+    assert_non_null(strstr(a->warnings[0].message, "pointer"));
     const marey_track *t0 = &c->tracks[0], *t1 = &c->tracks[1], *t2 = &c->tracks[2];
     assert_int_equal(t0->path, MAREY_TRACK_TRANSLATION);
     assert_int_equal(t0->joint, a->nodes[1].joint);
@@ -474,6 +477,8 @@ static void test_influences_and_materials(void **state)
     /* The unknown extension is a warning, not a failure. */
     assert_int_equal(a->warning_count, 1);
     assert_non_null(strstr(a->warnings[0].message, "KHR_materials_unlit"));
+    assert_int_equal(a->warnings[0].code, MAREY_WARNING_UNSUPPORTED);
+    assert_string_equal(a->warnings[0].path, "extensionsUsed[0]");
     assert_int_equal(a->material_count, 2);
     const marey_material *m = &a->materials[0];
     assert_string_equal(m->name, "red");
@@ -634,14 +639,14 @@ static void test_bad_json(void **state)
     assert_int_equal(err.line, 3);
     assert_true(err.column > 1);
     expect_error(json, MAREY_ERROR_PARSE, "bad.gltf:3:");
-    expect_error("", MAREY_ERROR_PARSE, "malformed JSON");
+    expect_error("", MAREY_ERROR_PARSE, "invalid JSON");
     expect_error("[1,2]", MAREY_ERROR_INVALID_DATA, "must be an object");
 }
 
 static void test_bad_asset(void **state)
 {
     (void)state;
-    expect_error("{\"nodes\":[]}", MAREY_ERROR_INVALID_DATA, "asset: missing required property");
+    expect_error("{\"nodes\":[]}", MAREY_ERROR_INVALID_DATA, "asset: missing required member");
     expect_error("{\"asset\":{\"version\":\"1.0\"}}", MAREY_ERROR_UNSUPPORTED, "asset.version");
     expect_error("{\"asset\":{}}", MAREY_ERROR_INVALID_DATA, "asset.version: missing required");
     expect_error("{" ASSET ",\"extensionsRequired\":[\"KHR_draco_mesh_compression\"]}",
@@ -702,7 +707,7 @@ static void test_bad_base64(void **state)
                  "\"byteLength\":4}]}",
                  MAREY_ERROR_INVALID_DATA, "buffer 0 holds 3 bytes but its byteLength is 4");
     expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"data:application/octet-stream;base64,AAAA\"}]}",
-                 MAREY_ERROR_INVALID_DATA, "buffers[0].byteLength: missing required property");
+                 MAREY_ERROR_INVALID_DATA, "buffers[0].byteLength: missing required member");
     expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"http://example.com/a.bin\",\"byteLength\":4}]}",
                  MAREY_ERROR_INVALID_ARGUMENT, "buffers[0].uri");
 }
@@ -744,7 +749,7 @@ static void test_bad_accessors(void **state)
     expect_tri_error("{\"bufferView\":0,\"componentType\":5126,\"count\":0,\"type\":\"VEC3\"}," IDX_OK,
                      NULL, NULL, MAREY_ERROR_INVALID_DATA, "accessors[0].count: count must be at least 1");
     expect_tri_error("{\"bufferView\":0,\"componentType\":5126,\"type\":\"VEC3\"}," IDX_OK, NULL, NULL,
-                     MAREY_ERROR_INVALID_DATA, "accessors[0].count: missing required property");
+                     MAREY_ERROR_INVALID_DATA, "accessors[0].count: missing required member");
     expect_tri_error("{\"bufferView\":0,\"componentType\":5126,\"count\":1e12,\"type\":\"VEC3\"}," IDX_OK,
                      NULL, NULL, MAREY_ERROR_LIMIT, "accessors[0].count: value 1000000000000 is too large");
     expect_tri_error("{\"bufferView\":0,\"componentType\":5126,\"count\":2.5,\"type\":\"VEC3\"}," IDX_OK,
@@ -775,7 +780,7 @@ static void test_bad_views(void **state)
     expect_tri_error(NULL, "{\"buffer\":3,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":6}",
                      NULL, MAREY_ERROR_INVALID_DATA, "bufferViews[0].buffer: buffers index 3 is out of range");
     expect_tri_error(NULL, "{\"buffer\":0},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":6}",
-                     NULL, MAREY_ERROR_INVALID_DATA, "bufferViews[0].byteLength: missing required property");
+                     NULL, MAREY_ERROR_INVALID_DATA, "bufferViews[0].byteLength: missing required member");
 }
 
 static void test_bad_sparse(void **state)
@@ -852,7 +857,7 @@ static void test_bad_nodes(void **state)
                  MAREY_ERROR_INVALID_DATA, "nodes[1].children[0]: node 2 already has parent 0");
     /* A child out of range. */
     expect_error("{" ASSET ",\"nodes\":[{\"children\":[7]}]}", MAREY_ERROR_INVALID_DATA,
-                 "nodes[0].children[0]: node index 7 is out of range (1 nodes)");
+                 "nodes[0].children[0]: nodes index 7 is out of range (1 nodes)");
     /* A mesh index out of range. */
     expect_error("{" ASSET ",\"nodes\":[{\"mesh\":0}]}", MAREY_ERROR_INVALID_DATA,
                  "nodes[0].mesh: meshes index 0 is out of range (0 meshes)");
@@ -860,25 +865,25 @@ static void test_bad_nodes(void **state)
     expect_error("{" ASSET ",\"nodes\":[{\"matrix\":[1,0,0]}]}", MAREY_ERROR_INVALID_DATA,
                  "nodes[0].matrix: expected an array of 16 numbers");
     expect_error("{" ASSET ",\"nodes\":[{\"rotation\":[0,0,\"x\",1]}]}", MAREY_ERROR_INVALID_DATA,
-                 "nodes[0].rotation[2]: expected a number, got a string");
+                 "nodes[0].rotation[2]: expected a number");
     expect_error("{" ASSET ",\"nodes\":[{\"matrix\":[1,0,0,1, 0,1,0,0, 0,0,1,0, 0,0,0,1]}]}",
                  MAREY_ERROR_INVALID_DATA, "nodes[0].matrix: the matrix is not affine");
     /* Scenes naming a node that does not exist; a default scene out of range. */
     expect_error("{" ASSET ",\"nodes\":[{}],\"scenes\":[{\"nodes\":[3]}]}", MAREY_ERROR_INVALID_DATA,
-                 "scenes[0].nodes[0]: node index is out of range");
+                 "scenes[0].nodes[0]: nodes index 3 is out of range (1 nodes)");
     expect_error("{" ASSET ",\"nodes\":[{}],\"scene\":2,\"scenes\":[{\"nodes\":[0]}]}",
                  MAREY_ERROR_INVALID_DATA, "scene: scenes index 2 is out of range");
-    expect_error("{" ASSET ",\"nodes\":{}}", MAREY_ERROR_INVALID_DATA, "nodes: expected an array, got an object");
-    expect_error("{" ASSET ",\"nodes\":[3]}", MAREY_ERROR_INVALID_DATA, "nodes[0]: expected an object, got a number");
+    expect_error("{" ASSET ",\"nodes\":{}}", MAREY_ERROR_INVALID_DATA, "nodes: expected an array");
+    expect_error("{" ASSET ",\"nodes\":[3]}", MAREY_ERROR_INVALID_DATA, "nodes[0]: expected an object");
 }
 
 static void test_bad_skins(void **state)
 {
     (void)state;
     expect_error("{" ASSET ",\"nodes\":[{}],\"skins\":[{\"joints\":[0,4]}]}", MAREY_ERROR_INVALID_DATA,
-                 "skins[0].joints[1]: joint node index is out of range (1 nodes)");
+                 "skins[0].joints[1]: nodes index 4 is out of range (1 nodes)");
     expect_error("{" ASSET ",\"nodes\":[{}],\"skins\":[{}]}", MAREY_ERROR_INVALID_DATA,
-                 "skins[0].joints: missing required property");
+                 "skins[0].joints: missing required member");
     expect_error("{" ASSET ",\"nodes\":[{\"skin\":1}],\"skins\":[{\"joints\":[0]}]}",
                  MAREY_ERROR_INVALID_DATA, "nodes[0].skin: skins index 1 is out of range");
     /* Too few inverse bind matrices. */
@@ -923,11 +928,11 @@ static void test_bad_meshes(void **state)
 {
     (void)state;
     expect_error("{" ASSET ",\"meshes\":[{}]}", MAREY_ERROR_INVALID_DATA,
-                 "meshes[0].primitives: missing required property");
+                 "meshes[0].primitives: missing required member");
     expect_error("{" ASSET ",\"meshes\":[{\"primitives\":[]}]}", MAREY_ERROR_INVALID_DATA,
                  "meshes[0].primitives: the array is empty");
     expect_error("{" ASSET ",\"meshes\":[{\"primitives\":[{}]}]}", MAREY_ERROR_INVALID_DATA,
-                 "meshes[0].primitives[0].attributes: missing required property");
+                 "meshes[0].primitives[0].attributes: missing required member");
     expect_error("{" ASSET ",\"meshes\":[{\"primitives\":[{\"attributes\":{\"NORMAL\":0}}]}]}",
                  MAREY_ERROR_INVALID_DATA, "the primitive has no POSITION attribute");
     /* An index value past the vertices. */
@@ -1053,6 +1058,8 @@ static void test_bad_animations(void **state)
                  "accessor 1 has 3 elements; 3 keys (CUBICSPLINE: in-tangent, value, out-tangent) of VEC3 need 9");
     free(json);
     expect_error("{" ASSET ",\"nodes\":[{}],\"animations\":[{\"samplers\":[],\"channels\":[]}]}",
+                 MAREY_ERROR_INVALID_DATA, "animations[0].samplers: the array is empty");
+    expect_error("{" ASSET ",\"nodes\":[{}],\"animations\":[{\"samplers\":[{}],\"channels\":[]}]}",
                  MAREY_ERROR_INVALID_DATA, "animations[0].channels: the array is empty");
     expect_error("{" ASSET ",\"nodes\":[{}],\"animations\":[{\"samplers\":[{}],"
                  "\"channels\":[{\"sampler\":3,\"target\":{\"node\":0,\"path\":\"scale\"}}]}]}",
@@ -1115,16 +1122,16 @@ static void test_bad_cameras(void **state)
                  MAREY_ERROR_INVALID_DATA, "cameras[0].perspective.yfov: must be > 0");
     expect_error("{" ASSET ",\"cameras\":[{\"type\":\"perspective\",\"perspective\":"
                  "{\"yfov\":1}}]}",
-                 MAREY_ERROR_INVALID_DATA, "cameras[0].perspective.znear: missing required property");
+                 MAREY_ERROR_INVALID_DATA, "cameras[0].perspective.znear: missing required member");
     expect_error("{" ASSET ",\"cameras\":[{\"type\":\"perspective\",\"perspective\":"
                  "{\"yfov\":1,\"znear\":1,\"zfar\":0.5}}]}",
                  MAREY_ERROR_INVALID_DATA, "cameras[0].perspective.zfar: must be > znear");
     expect_error("{" ASSET ",\"cameras\":[{\"type\":\"fisheye\"}]}", MAREY_ERROR_INVALID_DATA,
                  "cameras[0].type: unknown camera type \"fisheye\"");
     expect_error("{" ASSET ",\"cameras\":[{\"perspective\":{\"yfov\":1,\"znear\":1}}]}",
-                 MAREY_ERROR_INVALID_DATA, "cameras[0].type: missing required property");
+                 MAREY_ERROR_INVALID_DATA, "cameras[0].type: missing required member");
     expect_error("{" ASSET ",\"cameras\":[{\"type\":\"orthographic\"}]}", MAREY_ERROR_INVALID_DATA,
-                 "cameras[0].orthographic: missing required property");
+                 "cameras[0].orthographic: missing required member");
     expect_error("{" ASSET ",\"cameras\":[{\"type\":\"orthographic\",\"orthographic\":"
                  "{\"xmag\":0,\"ymag\":1,\"znear\":0,\"zfar\":1}}]}",
                  MAREY_ERROR_INVALID_DATA, "cameras[0].orthographic.xmag: must not be zero");
