@@ -108,17 +108,17 @@ int marey_bench_deform(int argc, char **argv)
         for (int c = 0; c < NCASES; c++) {
             for (int threads = 1; threads <= 2; threads++) {
                 job j = {&ds[c], {n, in, 0, out, 0, NULL, 0, NULL, 0}, threads};
-                marey_deform_set_simd(true);
                 double t = marey_bench_median(run_job, &j, reps);
                 double mvps = (double)n / t / 1e6;
                 char extra[256], cname[160];
                 int len = snprintf(extra, sizeof extra, "\"vertices\": %zu, \"threads\": %d, \"ns_per_vertex\": %.4g, \"simd\": %s",
-                                   n, threads, 1e9 * t / (double)n, marey_deform_simd_active() ? "true" : "false");
+                                   n, threads, 1e9 * t / (double)n, marey_get_simd_level() >= MAREY_SIMD_AVX2 ? "true" : "false");
                 if (si == 0 && threads == 1) {
                     /* the scalar reference, same run */
-                    marey_deform_set_simd(false);
+                    marey_simd_level level = marey_get_simd_level();
+                    marey_set_simd_level(MAREY_SIMD_SCALAR);
                     double ts = marey_bench_median(run_job, &j, reps < 5 ? reps : 5);
-                    marey_deform_set_simd(true);
+                    marey_set_simd_level(level);
                     snprintf(extra + len, sizeof extra - (size_t)len, ", \"scalar_mvps\": %.4g, \"simd_speedup\": %.3g",
                              (double)n / ts / 1e6, ts / t);
                 }

@@ -24,7 +24,7 @@ typedef struct fk_ctx {
     marey_transform *local;
     marey_mat4 *model;
     int iters;
-    int mode; /* 0 dispatched, 1 scalar reference, 2 generic chain, 3 AVX2 kernel */
+    int mode; /* 0 dispatched, 1 scalar reference, 2 generic chain */
 } fk_ctx;
 
 static float frand(float lo, float hi) { return lo + (hi - lo) * (float)rand() / (float)RAND_MAX; }
@@ -36,8 +36,6 @@ static void run_fk(void *p)
     for (int it = 0; it < c->iters; it++) {
         if (c->mode == 0) {
             marey_fk_local_to_model(&c->sk, c->local, NULL, 0, n, c->model);
-        } else if (c->mode == 3) {
-            mareyi_fk_local_to_model_avx2(c->sk.parents, c->local, NULL, 0, n, c->model);
         } else if (c->mode == 1) {
             mareyi_fk_local_to_model_scalar(c->sk.parents, c->local, NULL, 0, n, c->model);
         } else {
@@ -84,8 +82,15 @@ int marey_bench_fk(int argc, char **argv)
         double generic = marey_bench_median(run_fk, &c, reps) * per;
         c.mode = 1;
         double scalar = marey_bench_median(run_fk, &c, reps) * per;
-        c.mode = 3;
-        double avx2 = mareyi_fk_has_avx2() ? marey_bench_median(run_fk, &c, reps) * per : 0.0;
+        /* The AVX2 kernel: the dispatched call at the AVX2 level. */
+        marey_simd_level level = marey_get_simd_level();
+        double avx2 = 0.0;
+        if (level >= MAREY_SIMD_AVX2) {
+            c.mode = 0;
+            marey_set_simd_level(MAREY_SIMD_AVX2);
+            avx2 = marey_bench_median(run_fk, &c, reps) * per;
+            marey_set_simd_level(level);
+        }
         c.mode = 0;
         double fast = marey_bench_median(run_fk, &c, reps) * per;
         char name[64], extra[256];
@@ -93,7 +98,7 @@ int marey_bench_fk(int argc, char **argv)
         snprintf(extra, sizeof extra,
                  "\"kernel\": \"%s\", \"scalar_reference_ns_per_joint\": %.4g, "
                  "\"avx2_kernel_ns_per_joint\": %.4g, \"ozz_0_16_avx2_ns_per_joint\": 5.5",
-                 mareyi_fk_has_avx512() ? "avx512" : mareyi_fk_has_avx2() ? "avx2" : "scalar", scalar, avx2);
+                 marey_simd_level_name(level), scalar, avx2);
         marey_bench_case(&r, name, fast, "ns/joint", generic, "generic mat4 TRS chain", extra);
         snprintf(name, sizeof name, "local_to_model_%u_joints_vs_scalar", n);
         snprintf(extra, sizeof extra, "\"ozz_0_16_avx2_ns_per_joint\": 5.5, \"ratio_to_ozz\": %.3f", fast / 5.5);

@@ -46,8 +46,10 @@ static float frand(float lo, float hi) { return lo + (hi - lo) * (float)rand() /
 static void run_sample(void *p)
 {
     sample_ctx *c = p;
-    bool old = mareyi_clip_force_scalar(c->mode == 3);
-    bool old2 = mareyi_clip_force_avx2(c->mode == 4);
+    /* modes 3 and 4: the runtime at the scalar and (at most) the AVX2 SIMD level */
+    marey_simd_level old = marey_get_simd_level();
+    if (c->mode == 3) marey_set_simd_level(MAREY_SIMD_SCALAR);
+    if (c->mode == 4 && old > MAREY_SIMD_AVX2) marey_set_simd_level(MAREY_SIMD_AVX2);
     for (int it = 0; it < c->iters; it++) {
         memset(c->cursors, 0, c->clip.track_count * sizeof *c->cursors);
         if (c->mode >= 2) memset(c->rt_cursors, 0, c->rt->cursor_count * sizeof *c->rt_cursors);
@@ -72,8 +74,7 @@ static void run_sample(void *p)
             marey_bench_sink += c->pose[s % JOINTS].rotation.x;
         }
     }
-    mareyi_clip_force_scalar(old);
-    mareyi_clip_force_avx2(old2);
+    marey_set_simd_level(old);
 }
 
 typedef struct copy_pose_ctx {
@@ -196,7 +197,7 @@ int marey_bench_sample(int argc, char **argv)
                  "\"kernel\": \"%s\", \"scalar_reference_ns_per_joint\": %.4g, "
                  "\"avx2_kernel_ns_per_joint\": %.4g, "
                  "\"ozz_0_16_avx2_ns_per_joint\": %.4g, \"ratio_to_ozz\": %.3f",
-                 !mareyi_clip_has_avx2() ? "scalar" : mareyi_clip_has_avx512() ? "avx512" : "avx2",
+                 marey_simd_level_name(marey_get_simd_level()),
                  scalar[m], avx2[m], ozz[m], runtime[m] / ozz[m]);
         marey_bench_case(&r, name, runtime[m], "ns/joint", fast[m], "marey_clip_sample", extra);
         snprintf(name, sizeof name, "runtime_%s_scalar", names[m]);

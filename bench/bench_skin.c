@@ -136,7 +136,7 @@ int marey_bench_skin(int argc, char **argv)
                                        "\"normals\": true, \"bytes_per_vertex\": %.0f, \"bandwidth_gbs\": %.2f, "
                                        "\"roofline_ns_per_vertex\": %.4f, \"roofline_fraction\": %.3f, \"kernel\": \"%s\"",
                                        method ? "dqs" : "lbs", C, n, threads, bytes_per_vertex, bw / 1e9, roof_ns,
-                                       ns > 0 ? roof_ns / ns : 0.0, marey_skin_kernel_name());
+                                       ns > 0 ? roof_ns / ns : 0.0, marey_simd_level_name(marey_get_simd_level()));
                     if (method == 0 && threads == 1) lbs_ns_1t = ns;
                     if (method == 1 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
                         len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"dqs_over_lbs\": %.3f", ns / lbs_ns_1t);
@@ -149,8 +149,8 @@ int marey_bench_skin(int argc, char **argv)
         }
         /* The AVX2 kernel on the largest mesh, against the default kernel's time in this
          * run (ratio > 1: the default is that much faster). */
-        if (C == 4 && marey_skin_kernel_supported(MAREY_SKIN_KERNEL_AVX2) &&
-            marey_skin_get_kernel() != MAREY_SKIN_KERNEL_AVX2) {
+        if (C == 4 && marey_simd_level_detected() >= MAREY_SIMD_AVX2 &&
+            marey_get_simd_level() != MAREY_SIMD_AVX2) {
             uint32_t n = max_n < 1000000 ? max_n : 1000000;
             for (int method = 0; method < 2; method++) {
                 ctx c = {{0}, (marey_skinning_method)method, NULL, false};
@@ -167,14 +167,14 @@ int marey_bench_skin(int argc, char **argv)
                 c.job.out_positions = op;
                 c.job.out_normals = on;
                 double def = marey_bench_median(run, &c, reps) / n * 1e9;
-                marey_skin_kernel old = marey_skin_get_kernel();
-                marey_skin_set_kernel(MAREY_SKIN_KERNEL_AVX2);
+                marey_simd_level old = marey_get_simd_level();
+                marey_set_simd_level(MAREY_SIMD_AVX2);
                 double ns = marey_bench_median(run, &c, reps) / n * 1e9;
-                marey_skin_set_kernel(old);
+                marey_set_simd_level(old);
                 char name[96], extra[160];
                 snprintf(name, sizeof name, "%s_avx2/4_influences/%u_vertices/1_threads", method ? "dqs" : "lbs", n);
                 snprintf(extra, sizeof extra, "\"kernel\": \"avx2\", \"baseline_kernel\": \"%s\"",
-                         old == MAREY_SKIN_KERNEL_AVX512 ? "avx512" : "scalar");
+                         marey_simd_level_name(old));
                 marey_bench_case(&rep, name, ns, "ns/vertex", def, "default-kernel", extra);
             }
         }

@@ -52,7 +52,7 @@ int main(void)
     marey_skin_lbs(&job, 0, job.vertex_count);
     job.out_positions = dqs;
     marey_skin_dqs(&job, 0, job.vertex_count);
-    printf("kernel: %s\nmiddle ring (x = 1), radius from the ring's centre:\n", marey_skin_kernel_name());
+    printf("kernel: %s\nmiddle ring (x = 1), radius from the ring's centre:\n", marey_simd_level_name(marey_get_simd_level()));
     int mid = RINGS / 2;
     for (int m = 0; m < 2; m++) {
         const float *p = m ? dqs : lbs;

@@ -1,4 +1,4 @@
-/* marey/core.h — results, error records, allocator hooks, version.
+/* marey/core.h — results, error records, allocator hooks, SIMD level, version.
  *
  * Every marey function that can fail returns a marey_result. Functions that can say
  * more take an optional `marey_error *` (NULL is always accepted) which receives a
@@ -172,6 +172,36 @@ MAREY_API void *marey_arena_alloc(marey_arena *arena, size_t size);
 MAREY_API void *marey_arena_array(marey_arena *arena, size_t count, size_t size);
 MAREY_API char *marey_arena_strdup(marey_arena *arena, const char *s);
 MAREY_API void marey_arena_free(marey_arena *arena);
+
+/* SIMD kernels. Skinning, FK, the clip runtime, the deformers and FFD each have a scalar
+ * reference and, on x86-64 builds, AVX2+FMA and AVX-512 kernels. Which ones run is one
+ * process-wide level, probed once from the CPU (CPUID) and the OS (XGETBV: the OS saves
+ * the AVX and AVX-512 registers) and capped by what the build has (-DMAREY_SIMD=OFF, or
+ * another processor: scalar only).
+ *   MAREY_SIMD_AVX2    AVX2 + FMA
+ *   MAREY_SIMD_AVX512  AVX-512 F, VL and DQ (and AVX2 + FMA)
+ * The environment variable MAREY_SIMD_LEVEL=scalar|avx2|avx512, read once at the first
+ * query, lowers the starting level; it exists for benchmarks and tests (a level above the
+ * detected one gives the detected one, an unknown value is ignored). Every level computes
+ * the same results within the tolerances the tests state. marey_set_simd_level may be
+ * called at any time from any thread: calls already running finish with the level they
+ * read. */
+typedef enum marey_simd_level {
+    MAREY_SIMD_SCALAR = 0,
+    MAREY_SIMD_AVX2,
+    MAREY_SIMD_AVX512
+} marey_simd_level;
+
+/* The widest level this CPU, its OS and this build run. */
+MAREY_API marey_simd_level marey_simd_level_detected(void);
+/* Selects the level for every module. MAREY_ERROR_UNSUPPORTED (and no change) above
+ * marey_simd_level_detected(), MAREY_ERROR_INVALID_ARGUMENT for an unknown value. */
+MAREY_API marey_result marey_set_simd_level(marey_simd_level level);
+/* The level in use: the detected one, unless MAREY_SIMD_LEVEL or marey_set_simd_level
+ * lowered it. */
+MAREY_API marey_simd_level marey_get_simd_level(void);
+/* "scalar", "avx2", "avx512"; NULL for an unknown value. */
+MAREY_API const char *marey_simd_level_name(marey_simd_level level);
 
 MAREY_API const char *marey_version_string(void);
 

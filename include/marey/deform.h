@@ -40,9 +40,9 @@
  * byte stride, so interleaved vertex data works; the output may be the input itself),
  * over a vertex range [begin, end) so that callers can split work over threads. They
  * never allocate. marey_deform_apply_threaded() is a pthreads helper that does the split.
- * AVX2 kernels are chosen at run time (__builtin_cpu_supports) for twist, vortex, bend,
- * taper, squash and both FFD bases; the scalar reference is always available and can be forced
- * with marey_deform_set_simd(false) (for tests and benchmarks).
+ * Twist, vortex, bend, taper, squash and both FFD bases have AVX2 kernels, used at the
+ * AVX2 SIMD level and above (marey_get_simd_level in marey/core.h); the scalar reference
+ * runs at MAREY_SIMD_SCALAR (marey_set_simd_level, or MAREY_SIMD_LEVEL=scalar).
  */
 #ifndef MAREY_DEFORM_H
 #define MAREY_DEFORM_H
@@ -242,12 +242,6 @@ MAREY_API marey_result marey_deform_apply_threaded(const marey_deformer *deforme
  * NULL (scalar reference; the deformer must be valid). */
 MAREY_API marey_vec3 marey_deformer_eval(const marey_deformer *deformer, marey_vec3 p,
                                          marey_mat3 *jacobian);
-
-/* true (the default): use the AVX2 kernels when the CPU has AVX2 and FMA. false: the
- * scalar reference. Process-wide; set it before starting threads. */
-MAREY_API void marey_deform_set_simd(bool enabled);
-/* Whether the AVX2 kernels are in use now. */
-MAREY_API bool marey_deform_simd_active(void);
 
 /* ---- a stack driven by curves -------------------------------------------------------------
  * Each entry is a deformer and optional scalar curves (dim 1) that replace its amount,

@@ -44,10 +44,10 @@
  * (12 bytes for xyz, 16 for tangents), so separate arrays and interleaved buffers both
  * work; input and output may be the same memory (in-place skinning).
  *
- * Speed. marey_skin_lbs and marey_skin_dqs pick, once per process, an AVX-512 kernel
- * (16 vertices per step) or an AVX2+FMA kernel (8) when the CPU has it
- * (__builtin_cpu_supports) and the scalar reference otherwise (marey_skin_set_kernel
- * forces one); all have fast paths for 1, 2, 4 and 8 influences. The SIMD kernels agree with the
+ * Speed. marey_skin_lbs and marey_skin_dqs run the AVX-512 kernel (16 vertices per step),
+ * the AVX2+FMA kernel (8) or the scalar reference by the process-wide SIMD level
+ * (marey_get_simd_level in marey/core.h; marey_set_simd_level or MAREY_SIMD_LEVEL lower
+ * it); all have fast paths for 1, 2, 4 and 8 influences. The SIMD kernels agree with the
  * reference within a few float ulps per influence (tests/deform/test_skin.c states the
  * bound). Each call takes a vertex range [begin, end) so callers can split a mesh over
  * threads; marey_skin_pool does that with pthreads. Nothing here allocates per call.
@@ -126,27 +126,6 @@ MAREY_API void marey_skin_run(const marey_skin_job *job, marey_skinning_method m
 /* The scalar reference kernels (the SIMD ones are tested against these). */
 MAREY_API void marey_skin_lbs_reference(const marey_skin_job *job, uint32_t begin, uint32_t end);
 MAREY_API void marey_skin_dqs_reference(const marey_skin_job *job, uint32_t begin, uint32_t end);
-/* "avx512", "avx2" or "scalar": the kernel marey_skin_lbs/dqs use on this machine. */
-MAREY_API const char *marey_skin_kernel_name(void);
-
-/* The kernels behind marey_skin_lbs/dqs/run/pool_run. AUTO (the default) picks the
- * widest the CPU runs (__builtin_cpu_supports: AVX-512 F+VL+DQ, then AVX2+FMA, then the
- * scalar reference), unless the environment variable MAREY_SKIN_KERNEL names one
- * ("scalar", "avx2", "avx512"; read once, ignored when the CPU lacks it). Setting a kernel
- * is process-wide (for tests and benchmarks: not while other threads skin). */
-typedef enum marey_skin_kernel {
-    MAREY_SKIN_KERNEL_AUTO = 0,
-    MAREY_SKIN_KERNEL_SCALAR,
-    MAREY_SKIN_KERNEL_AVX2,
-    MAREY_SKIN_KERNEL_AVX512
-} marey_skin_kernel;
-/* Whether this CPU (and build) runs the kernel; AUTO and SCALAR always. */
-MAREY_API bool marey_skin_kernel_supported(marey_skin_kernel kernel);
-/* Forces a kernel (AUTO: back to the default). MAREY_ERROR_UNSUPPORTED, and no change,
- * for one this CPU lacks; INVALID_ARGUMENT for an unknown value. */
-MAREY_API marey_result marey_skin_set_kernel(marey_skin_kernel kernel);
-/* The kernel in use (never AUTO). */
-MAREY_API marey_skin_kernel marey_skin_get_kernel(void);
 
 /* DQS palette from skinning matrices: dualquats[j] from the rigid part (R_j, t_j) of
  * M_j = [R_j U_j | t_j] (polar decomposition, see above), stretch[j] = U_j when `stretch`

@@ -244,18 +244,12 @@ static inline void mareyi_clip_lane_store(const struct mareyi_clip_block *b, int
  * 8 cursors of each of those blocks, block `begin` first. */
 void mareyi_clip_blocks_scalar(const marey_clip_runtime *rt, uint32_t begin, uint32_t end,
                                float lt, marey_curve_cursor *cursors, marey_transform *pose);
-bool mareyi_clip_has_avx2(void);
+/* clip_runtime_avx2.c; call it only at the AVX2 SIMD level or above (src/core/cpu.h). */
 void mareyi_clip_blocks_avx2(const marey_clip_runtime *rt, uint32_t begin, uint32_t end,
                              float lt, marey_curve_cursor *cursors, marey_transform *pose);
-/* clip_runtime_avx2.c's kernel compiled with AVX-512 F/VL/DQ (clip_runtime_avx512.c). */
-bool mareyi_clip_has_avx512(void);
+/* clip_runtime_avx2.c's kernel compiled with AVX-512 F/VL/DQ (clip_runtime_avx512.c), for
+ * the AVX-512 level. Neither SIMD kernel is built under MAREY_NO_SIMD. */
 void mareyi_clip_blocks_avx512(const marey_clip_runtime *rt, uint32_t begin, uint32_t end,
                                float lt, marey_curve_cursor *cursors, marey_transform *pose);
-/* Forces the scalar kernel in marey_clip_runtime_sample (tests, benchmarks); returns the
- * previous setting. Not thread-safe: set it before starting threads. */
-bool mareyi_clip_force_scalar(bool force);
-/* Keeps marey_clip_runtime_sample on the AVX2 kernel where AVX-512 is available (tests,
- * benchmarks); returns the previous setting. Not thread-safe either. */
-bool mareyi_clip_force_avx2(bool force);
 
 #endif

@@ -12,25 +12,10 @@
  * 32-bit offsets and loads a segment's two keys as two 16-byte rows. A block's region is
  * as long as its longest track: lanes with fewer keys leave slots unused. */
 #include "clip_internal.h"
+#include "cpu.h"
 #include "internal.h"
 
 #include <string.h>
-
-static bool force_scalar, force_avx2;
-
-bool mareyi_clip_force_avx2(bool force)
-{
-    bool old = force_avx2;
-    force_avx2 = force;
-    return old;
-}
-
-bool mareyi_clip_force_scalar(bool force)
-{
-    bool old = force_scalar;
-    force_scalar = force;
-    return old;
-}
 
 /* Whether a track can be sampled into joint_count joints: marey_clip_sample's shape check
  * for the three transform paths (WEIGHTS tracks depend on the morph buffer given when
@@ -251,6 +236,22 @@ void mareyi_clip_blocks_scalar(const marey_clip_runtime *rt, uint32_t begin, uin
     }
 }
 
+/* The block kernel of a SIMD level (src/core/cpu.c); a scalar-only build (MAREY_NO_SIMD)
+ * has only the reference. */
+typedef void (*blocks_fn)(const marey_clip_runtime *rt, uint32_t begin, uint32_t end, float lt,
+                          marey_curve_cursor *cursors, marey_transform *pose);
+
+static blocks_fn blocks_kernel(marey_simd_level level)
+{
+    switch (level) {
+#ifndef MAREY_NO_SIMD
+    case MAREY_SIMD_AVX512: return mareyi_clip_blocks_avx512;
+    case MAREY_SIMD_AVX2: return mareyi_clip_blocks_avx2;
+#endif
+    default: return mareyi_clip_blocks_scalar;
+    }
+}
+
 marey_result marey_clip_runtime_sample(const marey_clip_runtime *rt, float t, marey_clip_wrap wrap,
                                        marey_curve_cursor *cursors, marey_transform *pose,
                                        uint32_t joint_count, const marey_morph_weights *morph)
@@ -258,15 +259,9 @@ marey_result marey_clip_runtime_sample(const marey_clip_runtime *rt, float t, ma
     if (!rt || !rt->clip || joint_count != rt->joint_count || (joint_count && !pose))
         return MAREY_ERROR_INVALID_ARGUMENT;
     float lt = marey_clip_local_time(rt->clip, t, wrap);
-    bool simd = !force_scalar && mareyi_clip_has_avx2();
-    bool wide = simd && !force_avx2 && mareyi_clip_has_avx512();
+    const blocks_fn blocks = blocks_kernel(mareyi_simd_level());
     if (cursors) {
-        if (wide)
-            mareyi_clip_blocks_avx512(rt, 0, rt->block_count, lt, cursors, pose);
-        else if (simd)
-            mareyi_clip_blocks_avx2(rt, 0, rt->block_count, lt, cursors, pose);
-        else
-            mareyi_clip_blocks_scalar(rt, 0, rt->block_count, lt, cursors, pose);
+        blocks(rt, 0, rt->block_count, lt, cursors, pose);
     } else {
         /* No cursors: fresh ones for each run of blocks (every search from scratch). */
         enum { RUN = 16 };
@@ -274,12 +269,7 @@ marey_result marey_clip_runtime_sample(const marey_clip_runtime *rt, float t, ma
         for (uint32_t b = 0; b < rt->block_count; b += RUN) {
             uint32_t e = rt->block_count - b < RUN ? rt->block_count : b + RUN;
             memset(tmp, 0, sizeof tmp);
-            if (wide)
-                mareyi_clip_blocks_avx512(rt, b, e, lt, tmp, pose);
-            else if (simd)
-                mareyi_clip_blocks_avx2(rt, b, e, lt, tmp, pose);
-            else
-                mareyi_clip_blocks_scalar(rt, b, e, lt, tmp, pose);
+            blocks(rt, b, e, lt, tmp, pose);
         }
     }
     bool skipped = rt->skipped;

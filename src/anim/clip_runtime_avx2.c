@@ -19,30 +19,12 @@
 /* clip_runtime_avx512.c compiles this same kernel with AVX-512 enabled, under other
  * names (see there). */
 #ifdef MAREYI_CLIP_KERNEL_AVX512
-#define KERNEL_HAS mareyi_clip_has_avx512
 #define KERNEL_BLOCKS mareyi_clip_blocks_avx512
 #else
-#define KERNEL_HAS mareyi_clip_has_avx2
 #define KERNEL_BLOCKS mareyi_clip_blocks_avx2
 #endif
 
-#if defined(__x86_64__) || defined(__i386__)
-
 #include <immintrin.h>
-
-bool KERNEL_HAS(void)
-{
-    static int cached = -1;
-    if (cached < 0) {
-        __builtin_cpu_init();
-        cached = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-#ifdef MAREYI_CLIP_KERNEL_AVX512
-        cached = cached && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-                 __builtin_cpu_supports("avx512dq");
-#endif
-    }
-    return cached != 0;
-}
 
 /* Rows a (low half) and b (high half). */
 static inline __m256 load_pair(const float *a, const float *b)
@@ -271,15 +253,3 @@ void KERNEL_BLOCKS(const marey_clip_runtime *rt, uint32_t begin, uint32_t end, f
     for (uint32_t bi = begin; bi < end; bi++)
         block8(rt, &rt->blocks[bi], lt, cursors + (size_t)(bi - begin) * MAREYI_CLIP_LANES, pose);
 }
-
-#else /* not x86: the scalar kernel only */
-
-bool KERNEL_HAS(void) { return false; }
-
-void KERNEL_BLOCKS(const marey_clip_runtime *rt, uint32_t begin, uint32_t end, float lt,
-                   marey_curve_cursor *cursors, marey_transform *pose)
-{
-    mareyi_clip_blocks_scalar(rt, begin, end, lt, cursors, pose);
-}
-
-#endif

@@ -1,6 +1,7 @@
 /* Deformer front end: defaults, validation, frames, the stack (blocks through every
  * deformer), curve-driven parameters, the pthreads helper, kernel dispatch and the fold
  * check. The kernels are in deform_ref.c / deform_avx2.c and ffd.c / ffd_avx2.c. */
+#include "cpu.h"
 #include "deform_internal.h"
 #include "internal.h"
 
@@ -112,21 +113,16 @@ void mareyi_deform_prepare(const marey_deformer *d, const mareyi_lattice_prep *l
 }
 
 /* ---- dispatch ---------------------------------------------------------------------------- */
-static int simd_enabled = 1; /* set only before threads start (documented) */
-
-static bool cpu_has_avx2(void)
+/* The AVX2 kernels (deform_avx2.c, ffd_avx2.c) run at the AVX2 SIMD level and above
+ * (src/core/cpu.c); a scalar-only build (MAREY_NO_SIMD) has none. */
+static bool simd_active(void)
 {
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#ifndef MAREY_NO_SIMD
+    return mareyi_simd_level() >= MAREY_SIMD_AVX2;
 #else
     return false;
 #endif
 }
-
-void marey_deform_set_simd(bool enabled) { simd_enabled = enabled ? 1 : 0; }
-
-bool marey_deform_simd_active(void) { return simd_enabled && cpu_has_avx2(); }
 
 static void run_kernel(const mareyi_deform_prep *d, const mareyi_span *s, bool simd)
 {
@@ -140,10 +136,12 @@ static void run_kernel(const mareyi_deform_prep *d, const mareyi_span *s, bool s
         }
         return;
     }
+#ifndef MAREY_NO_SIMD
     if (simd) {
         bool done = d->type == MAREY_DEFORMER_FFD ? mareyi_ffd_avx2(d, s) : mareyi_deform_avx2(d, s);
         if (done) return;
     }
+#endif
     mareyi_deform_ref(d, s);
 }
 
@@ -199,7 +197,7 @@ static void apply_range(const marey_deformer *deformers, size_t count, const mar
     size_t pos = v->positions_out_stride ? v->positions_out_stride : 12;
     size_t nis = v->normals_in_stride ? v->normals_in_stride : 12;
     size_t nos = v->normals_out_stride ? v->normals_out_stride : 12;
-    bool simd = marey_deform_simd_active();
+    bool simd = simd_active();
     if (count == 0) {
         mareyi_deform_prep id;
         memset(&id, 0, sizeof id);

@@ -2,7 +2,7 @@
  * in structure-of-arrays registers, the same formulas as deform_ref.c. sin/cos/exp are
  * polynomial approximations (below), accurate to a few float ulps over the angles a
  * deformer meets; the tests hold these kernels to the scalar reference within 2e-5
- * relative. Compiled with -mavx2 -mfma; called only after a CPU check. */
+ * relative. Compiled with -mavx2 -mfma; called only at the AVX2 SIMD level (src/core/cpu.c). */
 #include "deform_internal.h"
 
 #include <string.h>

@@ -72,8 +72,15 @@ int mareyi_lattice_bases(const mareyi_lattice_prep *L, int axis, float x, float 
  * normalises it. A zero result leaves the zero vector. */
 void mareyi_transform_normal(const float J[9], const float n[3], float out[3]);
 
-/* AVX2 kernels; false when the deformer type has no AVX2 version. Only called when the
- * CPU supports AVX2 and FMA. */
+/* A point is inside the lattice when each of its (s, t, u) is in [−tol, 1 + tol]: a point
+ * on a face (t = 0 exactly, as a mesh on its lattice's boundary) comes out a few ulps either
+ * side of it depending on how grad · d is rounded (separate products in the reference,
+ * FMAs in the AVX2 kernel), and must be inside for both. 1e-6 is 8 float ulps of 1, above
+ * the rounding of a three-term dot product whose terms are O(1). */
+#define MAREYI_LATTICE_INSIDE_TOL 1e-6f
+
+/* AVX2 kernels; false when the deformer type has no AVX2 version. Only called at the AVX2
+ * SIMD level or above (src/core/cpu.h); not built under MAREY_NO_SIMD. */
 bool mareyi_deform_avx2(const mareyi_deform_prep *d, const mareyi_span *s);
 bool mareyi_ffd_avx2(const mareyi_deform_prep *d, const mareyi_span *s);
 

@@ -204,8 +204,8 @@ void mareyi_ffd_point_ref(const mareyi_lattice_prep *L, float env, const float p
     float d[3] = {p[0] - L->q[0], p[1] - L->q[1], p[2] - L->q[2]};
     float stu[3];
     for (int r = 0; r < 3; r++) stu[r] = L->grad[r][0] * d[0] + L->grad[r][1] * d[1] + L->grad[r][2] * d[2];
-    bool inside = stu[0] >= 0.0f && stu[0] <= 1.0f && stu[1] >= 0.0f && stu[1] <= 1.0f &&
-                  stu[2] >= 0.0f && stu[2] <= 1.0f;
+    const float lo = -MAREYI_LATTICE_INSIDE_TOL, hi = 1.0f + MAREYI_LATTICE_INSIDE_TOL;
+    bool inside = stu[0] >= lo && stu[0] <= hi && stu[1] >= lo && stu[1] <= hi && stu[2] >= lo && stu[2] <= hi;
     if (!inside && !L->extrapolate) {
         out[0] = p[0];
         out[1] = p[1];

@@ -74,10 +74,11 @@ static void block8(const mareyi_lattice_prep *L, float env, const float *pin, __
     for (int a = 0; a < 3; a++)
         stu[a] = dot3(SET1(L->grad[a][0]), SET1(L->grad[a][1]), SET1(L->grad[a][2]), dx, dy, dz);
     __m256 zero = _mm256_setzero_ps(), one = SET1(1.0f);
+    __m256 in_lo = SET1(-MAREYI_LATTICE_INSIDE_TOL), in_hi = SET1(1.0f + MAREYI_LATTICE_INSIDE_TOL);
     __m256 in = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
     for (int a = 0; a < 3; a++)
-        in = _mm256_and_ps(in, _mm256_and_ps(_mm256_cmp_ps(stu[a], zero, _CMP_GE_OQ),
-                                             _mm256_cmp_ps(stu[a], one, _CMP_LE_OQ)));
+        in = _mm256_and_ps(in, _mm256_and_ps(_mm256_cmp_ps(stu[a], in_lo, _CMP_GE_OQ),
+                                             _mm256_cmp_ps(stu[a], in_hi, _CMP_LE_OQ)));
     __m256 use = L->extrapolate ? _mm256_castsi256_ps(_mm256_set1_epi32(-1)) : in;
     if (_mm256_movemask_ps(use) == 0) {
         /* All eight outside and left alone. */

@@ -1,6 +1,7 @@
 /* Skinning: validation, kernel dispatch, the DQS palette, weight tools and the thread
  * pool. The kernels themselves are in skin_ref.c (scalar reference), skin_avx2.c and
  * skin_avx512.c. */
+#include "cpu.h"
 #include "internal.h"
 #include "skin_internal.h"
 
@@ -75,76 +76,19 @@ marey_result marey_skin_validate(const marey_skin_job *job, marey_skinning_metho
 }
 
 /* ---- dispatch ------------------------------------------------------------------------- */
-
-static bool force_scalar;
-static marey_skin_kernel forced; /* AUTO unless marey_skin_set_kernel chose one */
-static int env_kernel = -1;      /* MAREY_SKIN_KERNEL, read once: a marey_skin_kernel */
-
-bool mareyi_skin_force_scalar(bool force)
-{
-    bool old = force_scalar;
-    force_scalar = force;
-    return old;
-}
-
-bool marey_skin_kernel_supported(marey_skin_kernel kernel)
-{
-    switch (kernel) {
-    case MAREY_SKIN_KERNEL_AUTO:
-    case MAREY_SKIN_KERNEL_SCALAR: return true;
-    case MAREY_SKIN_KERNEL_AVX2: return mareyi_skin_has_avx2();
-    case MAREY_SKIN_KERNEL_AVX512: return mareyi_skin_has_avx512();
-    default: return false;
-    }
-}
-
-marey_result marey_skin_set_kernel(marey_skin_kernel kernel)
-{
-    if ((unsigned)kernel > MAREY_SKIN_KERNEL_AVX512) return MAREY_ERROR_INVALID_ARGUMENT;
-    if (!marey_skin_kernel_supported(kernel)) return MAREY_ERROR_UNSUPPORTED;
-    forced = kernel;
-    return MAREY_OK;
-}
-
-static marey_skin_kernel auto_kernel(void)
-{
-    if (env_kernel < 0) {
-        const char *e = getenv("MAREY_SKIN_KERNEL");
-        marey_skin_kernel k = MAREY_SKIN_KERNEL_AUTO;
-        if (e && !strcmp(e, "scalar")) k = MAREY_SKIN_KERNEL_SCALAR;
-        else if (e && !strcmp(e, "avx2")) k = MAREY_SKIN_KERNEL_AVX2;
-        else if (e && !strcmp(e, "avx512")) k = MAREY_SKIN_KERNEL_AVX512;
-        env_kernel = marey_skin_kernel_supported(k) ? (int)k : (int)MAREY_SKIN_KERNEL_AUTO;
-    }
-    if (env_kernel != MAREY_SKIN_KERNEL_AUTO) return (marey_skin_kernel)env_kernel;
-    if (mareyi_skin_has_avx512()) return MAREY_SKIN_KERNEL_AVX512;
-    if (mareyi_skin_has_avx2()) return MAREY_SKIN_KERNEL_AVX2;
-    return MAREY_SKIN_KERNEL_SCALAR;
-}
-
-marey_skin_kernel marey_skin_get_kernel(void)
-{
-    if (force_scalar) return MAREY_SKIN_KERNEL_SCALAR;
-    return forced != MAREY_SKIN_KERNEL_AUTO ? forced : auto_kernel();
-}
-
-const char *marey_skin_kernel_name(void)
-{
-    switch (marey_skin_get_kernel()) {
-    case MAREY_SKIN_KERNEL_AVX512: return "avx512";
-    case MAREY_SKIN_KERNEL_AVX2: return "avx2";
-    default: return "scalar";
-    }
-}
+/* The process-wide SIMD level (src/core/cpu.c) picks the kernel on every call. A scalar-
+ * only build (MAREY_NO_SIMD) has no SIMD kernels to name. */
 
 void marey_skin_lbs(const marey_skin_job *job, uint32_t begin, uint32_t end)
 {
     if (!job) return;
     if (end > job->vertex_count) end = job->vertex_count;
     if (begin >= end) return;
-    switch (marey_skin_get_kernel()) {
-    case MAREY_SKIN_KERNEL_AVX512: mareyi_skin_lbs_avx512(job, begin, end); break;
-    case MAREY_SKIN_KERNEL_AVX2: mareyi_skin_lbs_avx2(job, begin, end); break;
+    switch (mareyi_simd_level()) {
+#ifndef MAREY_NO_SIMD
+    case MAREY_SIMD_AVX512: mareyi_skin_lbs_avx512(job, begin, end); break;
+    case MAREY_SIMD_AVX2: mareyi_skin_lbs_avx2(job, begin, end); break;
+#endif
     default: mareyi_skin_lbs_scalar(job, begin, end); break;
     }
 }
@@ -154,9 +98,11 @@ void marey_skin_dqs(const marey_skin_job *job, uint32_t begin, uint32_t end)
     if (!job) return;
     if (end > job->vertex_count) end = job->vertex_count;
     if (begin >= end) return;
-    switch (marey_skin_get_kernel()) {
-    case MAREY_SKIN_KERNEL_AVX512: mareyi_skin_dqs_avx512(job, begin, end); break;
-    case MAREY_SKIN_KERNEL_AVX2: mareyi_skin_dqs_avx2(job, begin, end); break;
+    switch (mareyi_simd_level()) {
+#ifndef MAREY_NO_SIMD
+    case MAREY_SIMD_AVX512: mareyi_skin_dqs_avx512(job, begin, end); break;
+    case MAREY_SIMD_AVX2: mareyi_skin_dqs_avx2(job, begin, end); break;
+#endif
     default: mareyi_skin_dqs_scalar(job, begin, end); break;
     }
 }

@@ -1,4 +1,4 @@
-/* Internal pieces shared by the skinning kernels (skin_ref.c, skin_avx2.c, skin_avx512.c) and skin.c. */
+/* Internal pieces shared by the skinning kernels (skin_ref.c, skin_simd.h) and skin.c. */
 #ifndef MAREYI_SKIN_INTERNAL_H
 #define MAREYI_SKIN_INTERNAL_H
 
@@ -37,16 +37,14 @@ static inline uint32_t mareyi_skin_dominant(const float *w, uint32_t n)
     return d;
 }
 
-/* Kernels. */
+/* Kernels: the scalar reference (skin_ref.c) and, unless MAREY_NO_SIMD, the SIMD kernels
+ * (skin_simd.h compiled as skin_avx2.c and skin_avx512.c). skin.c picks one by the SIMD
+ * level (src/core/cpu.h); call a SIMD kernel only at or above its level. */
 void mareyi_skin_lbs_scalar(const marey_skin_job *job, uint32_t begin, uint32_t end);
 void mareyi_skin_dqs_scalar(const marey_skin_job *job, uint32_t begin, uint32_t end);
-bool mareyi_skin_has_avx2(void);
 void mareyi_skin_lbs_avx2(const marey_skin_job *job, uint32_t begin, uint32_t end);
 void mareyi_skin_dqs_avx2(const marey_skin_job *job, uint32_t begin, uint32_t end);
-bool mareyi_skin_has_avx512(void);
 void mareyi_skin_lbs_avx512(const marey_skin_job *job, uint32_t begin, uint32_t end);
 void mareyi_skin_dqs_avx512(const marey_skin_job *job, uint32_t begin, uint32_t end);
-/* Tests: force the scalar kernels behind marey_skin_lbs/dqs (returns the old setting). */
-bool mareyi_skin_force_scalar(bool force);
 
 #endif

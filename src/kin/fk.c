@@ -9,6 +9,7 @@
  * the nine products xx, xy, ... ) with column j scaled by s_j, and t as the last
  * column — and the parent product uses the local matrix's last row (0 0 0 1):
  * M_i = P · L costs 48 multiplies. */
+#include "cpu.h"
 #include "fk_internal.h"
 
 #include <string.h>
@@ -89,15 +90,9 @@ void mareyi_fk_skin_matrices_scalar(const marey_mat4 *model, const uint32_t *joi
 }
 
 /* ---- dispatch ---------------------------------------------------------------------------- */
-
-static bool force_scalar;
-
-bool mareyi_fk_force_scalar(bool force)
-{
-    bool old = force_scalar;
-    force_scalar = force;
-    return old;
-}
+/* By the process-wide SIMD level (src/core/cpu.c). The AVX-512 level has its own
+ * local-to-model kernel; the skinning matrices use the AVX2 one at both SIMD levels (a
+ * 4x4 product per joint: nothing wider to gain). */
 
 void marey_fk_local_to_model(const marey_skeleton *skeleton, const marey_transform *local,
                              const marey_mat4 *root, uint32_t begin, uint32_t end,
@@ -106,20 +101,28 @@ void marey_fk_local_to_model(const marey_skeleton *skeleton, const marey_transfo
     if (!skeleton || !local || !model) return;
     if (end > skeleton->joint_count) end = skeleton->joint_count;
     if (begin >= end) return;
-    if (!force_scalar && mareyi_fk_has_avx512())
+    switch (mareyi_simd_level()) {
+#ifndef MAREY_NO_SIMD
+    case MAREY_SIMD_AVX512:
         mareyi_fk_local_to_model_avx512(skeleton->parents, local, root, begin, end, model);
-    else if (!force_scalar && mareyi_fk_has_avx2())
+        break;
+    case MAREY_SIMD_AVX2:
         mareyi_fk_local_to_model_avx2(skeleton->parents, local, root, begin, end, model);
-    else
-        mareyi_fk_local_to_model_scalar(skeleton->parents, local, root, begin, end, model);
+        break;
+#endif
+    default: mareyi_fk_local_to_model_scalar(skeleton->parents, local, root, begin, end, model); break;
+    }
 }
 
 void marey_fk_skin_matrices(const marey_mat4 *model, const uint32_t *joints,
                             const marey_mat4 *inverse_bind, uint32_t count, marey_mat4 *out)
 {
     if (!model || !out || !count) return;
-    if (!force_scalar && mareyi_fk_has_avx2())
+#ifndef MAREY_NO_SIMD
+    if (mareyi_simd_level() >= MAREY_SIMD_AVX2) {
         mareyi_fk_skin_matrices_avx2(model, joints, inverse_bind, count, out);
-    else
-        mareyi_fk_skin_matrices_scalar(model, joints, inverse_bind, count, out);
+        return;
+    }
+#endif
+    mareyi_fk_skin_matrices_scalar(model, joints, inverse_bind, count, out);
 }

@@ -11,19 +11,7 @@
  * was just stored. */
 #include "fk_internal.h"
 
-#if defined(__x86_64__) || defined(__i386__)
-
 #include <immintrin.h>
-
-bool mareyi_fk_has_avx2(void)
-{
-    static int cached = -1;
-    if (cached < 0) {
-        __builtin_cpu_init();
-        cached = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    }
-    return cached != 0;
-}
 
 /* The 12 entries (mareyi_fk_trs_affine's order) of 8 local matrices, lane j = joint j. */
 typedef struct affine8 {
@@ -189,23 +177,3 @@ void mareyi_fk_skin_matrices_avx2(const marey_mat4 *model, const uint32_t *joint
         for (int c = 0; c < 4; c++) _mm_storeu_ps(d + 4 * c, o[c]);
     }
 }
-
-#else /* not x86: the scalar kernels only */
-
-bool mareyi_fk_has_avx2(void) { return false; }
-
-void mareyi_fk_local_to_model_avx2(const int32_t *parents, const marey_transform *local,
-                                   const marey_mat4 *root, uint32_t begin, uint32_t end,
-                                   marey_mat4 *model)
-{
-    mareyi_fk_local_to_model_scalar(parents, local, root, begin, end, model);
-}
-
-void mareyi_fk_skin_matrices_avx2(const marey_mat4 *model, const uint32_t *joints,
-                                  const marey_mat4 *inverse_bind, uint32_t count,
-                                  marey_mat4 *out)
-{
-    mareyi_fk_skin_matrices_scalar(model, joints, inverse_bind, count, out);
-}
-
-#endif

@@ -18,21 +18,8 @@
  * output is not 64-byte aligned, so that no store splits a cache line). */
 #include "fk_internal.h"
 
-#if defined(__x86_64__) || defined(__i386__)
-
 #include <immintrin.h>
 #include <stdint.h>
-
-bool mareyi_fk_has_avx512(void)
-{
-    static int cached = -1;
-    if (cached < 0) {
-        __builtin_cpu_init();
-        cached = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") &&
-                 __builtin_cpu_supports("fma");
-    }
-    return cached != 0;
-}
 
 static inline __m256 load_pair(const float *a, const float *b)
 {
@@ -166,16 +153,3 @@ void mareyi_fk_local_to_model_avx512(const int32_t *parents, const marey_transfo
         }
     }
 }
-
-#else /* not x86 */
-
-bool mareyi_fk_has_avx512(void) { return false; }
-
-void mareyi_fk_local_to_model_avx512(const int32_t *parents, const marey_transform *local,
-                                     const marey_mat4 *root, uint32_t begin, uint32_t end,
-                                     marey_mat4 *model)
-{
-    mareyi_fk_local_to_model_scalar(parents, local, root, begin, end, model);
-}
-
-#endif

@@ -18,8 +18,8 @@ void mareyi_fk_skin_matrices_scalar(const marey_mat4 *model, const uint32_t *joi
                                     const marey_mat4 *inverse_bind, uint32_t count,
                                     marey_mat4 *out);
 
-/* AVX2 + FMA variants (fk_avx2.c); only call them when mareyi_fk_has_avx2() is true. */
-bool mareyi_fk_has_avx2(void);
+/* AVX2 + FMA variants (fk_avx2.c); call them only at the AVX2 SIMD level or above
+ * (src/core/cpu.h). Not built under MAREY_NO_SIMD. */
 void mareyi_fk_local_to_model_avx2(const int32_t *parents, const marey_transform *local,
                                    const marey_mat4 *root, uint32_t begin, uint32_t end,
                                    marey_mat4 *model);
@@ -27,14 +27,9 @@ void mareyi_fk_skin_matrices_avx2(const marey_mat4 *model, const uint32_t *joint
                                   const marey_mat4 *inverse_bind, uint32_t count,
                                   marey_mat4 *out);
 
-/* The AVX-512 variant (fk_avx512.c); only call it when mareyi_fk_has_avx512() is true. */
-bool mareyi_fk_has_avx512(void);
+/* The AVX-512 variant (fk_avx512.c); call it only at the AVX-512 level. */
 void mareyi_fk_local_to_model_avx512(const int32_t *parents, const marey_transform *local,
                                      const marey_mat4 *root, uint32_t begin, uint32_t end,
                                      marey_mat4 *model);
-
-/* Forces the scalar kernels in the public functions (for tests and benchmarks);
- * returns the previous setting. Not thread-safe: set it before starting threads. */
-bool mareyi_fk_force_scalar(bool force);
 
 #endif

@@ -467,11 +467,10 @@ static void test_runtime_matches_sample(void **state)
     assert_non_null(cur_ref);
     marey_transform a[RJ], b[RJ], c[RJ];
     float d = r_clip.duration;
-    /* pass 0: the dispatched kernel (AVX-512 where the CPU has it), 1: the scalar
-     * reference, 2: the AVX2 kernel even where AVX-512 is available. */
-    for (int pass = 0; pass < 3; pass++) {
-        bool old = mareyi_clip_force_scalar(pass == 1);
-        bool old2 = mareyi_clip_force_avx2(pass == 2);
+    /* Every SIMD level this CPU and build run (a scalar-only build: the reference alone). */
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
         memset(cur_rt, 0, rt.cursor_count * sizeof *cur_rt);
         for (int i = 0; i < 2500; i++) {
             float t;
@@ -496,9 +495,8 @@ static void test_runtime_matches_sample(void **state)
         marey_clip_sample(&r_clip, 0.77f, MAREY_CLIP_CLAMP, NULL, a, RJ, NULL);
         marey_clip_runtime_sample(&rt, 0.77f, MAREY_CLIP_CLAMP, cur_rt, b, RJ, NULL);
         assert_memory_equal(a, b, sizeof a);
-        mareyi_clip_force_scalar(old);
-        mareyi_clip_force_avx2(old2);
     }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
     free(cur_rt);
     free(cur_ref);
     marey_arena_free(&arena);
@@ -547,9 +545,10 @@ static void test_runtime_shared_times(void **state)
     marey_curve_cursor *cur = calloc(rt.cursor_count, sizeof *cur);
     assert_non_null(cur);
     marey_transform a[SJ], b[SJ];
-    for (int pass = 0; pass < 3; pass++) {
-        bool old = mareyi_clip_force_scalar(pass == 1);
-        bool old2 = mareyi_clip_force_avx2(pass == 2);
+    /* Every SIMD level this CPU and build run (a scalar-only build: the reference alone). */
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
         memset(cur, 0, rt.cursor_count * sizeof *cur);
         for (int i = 0; i < 900; i++) {
             float t = i < 300 ? (float)i / 60.0f
@@ -561,9 +560,8 @@ static void test_runtime_shared_times(void **state)
             assert_int_equal(marey_clip_runtime_sample(&rt, t, MAREY_CLIP_LOOP, cur, b, SJ, NULL), MAREY_OK);
             assert_memory_equal(a, b, sizeof a);
         }
-        mareyi_clip_force_scalar(old);
-        mareyi_clip_force_avx2(old2);
     }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
     free(cur);
     marey_arena_free(&arena);
 }

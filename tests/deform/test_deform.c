@@ -535,9 +535,10 @@ typedef struct vtx {
 static void test_simd_matches_reference(void **state)
 {
     (void)state;
-    marey_deform_set_simd(true);
-    if (!marey_deform_simd_active())
-        MAREY_SKIP("no AVX2/FMA on this CPU; only the scalar reference runs");
+    /* The widest SIMD level this CPU and build run against the scalar one; a scalar-only
+     * build (or CPU) compares the scalar level with itself. */
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    if (top == MAREY_SIMD_SCALAR) print_message("scalar only (build or CPU): the scalar level alone\n");
     enum { N = 1003 }; /* not a multiple of 8: the tail path runs too */
     vtx *in = malloc(N * sizeof *in), *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b);
     for (int i = 0; i < N; i++) {
@@ -554,11 +555,11 @@ static void test_simd_matches_reference(void **state)
         marey_deform_vertices va = {N, in[0].p, sizeof(vtx), a[0].p, sizeof(vtx), in[0].n, sizeof(vtx), a[0].n, sizeof(vtx)};
         marey_deform_vertices vb = va;
         vb.positions_out = b[0].p, vb.normals_out = b[0].n;
-        marey_deform_set_simd(true);
+        assert_int_equal(marey_set_simd_level(top), MAREY_OK);
         assert_int_equal(marey_deform_apply(&d, 1, &va, 0, N, NULL), MAREY_OK);
-        marey_deform_set_simd(false);
+        assert_int_equal(marey_set_simd_level(MAREY_SIMD_SCALAR), MAREY_OK);
         assert_int_equal(marey_deform_apply(&d, 1, &vb, 0, N, NULL), MAREY_OK);
-        marey_deform_set_simd(true);
+        assert_int_equal(marey_set_simd_level(old), MAREY_OK);
         for (int i = 0; i < N; i++) {
             /* The polynomial sin/cos/exp are within a few ulps of libm; with FMA
              * contraction the results agree to ~1e-6 of the coordinates' size. 2e-5 also

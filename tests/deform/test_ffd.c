@@ -247,9 +247,10 @@ typedef struct vtx {
 static void test_simd_matches_reference(void **state)
 {
     (void)state;
-    marey_deform_set_simd(true);
-    if (!marey_deform_simd_active())
-        MAREY_SKIP("no AVX2/FMA on this CPU; only the scalar reference runs");
+    /* The widest SIMD level this CPU and build run against the scalar one; a scalar-only
+     * build (or CPU) compares the scalar level with itself. */
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    if (top == MAREY_SIMD_SCALAR) print_message("scalar only (build or CPU): the scalar level alone\n");
     enum { N = 2005 };
     vtx *in = malloc(N * sizeof *in), *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b);
     marey_vec3 ctrl[7 * 6 * 5];
@@ -280,11 +281,11 @@ static void test_simd_matches_reference(void **state)
         /* in place, interleaved */
         marey_deform_vertices va = {N, a[0].p, sizeof(vtx), a[0].p, sizeof(vtx), a[0].n, sizeof(vtx), a[0].n, sizeof(vtx)};
         marey_deform_vertices vb = {N, b[0].p, sizeof(vtx), b[0].p, sizeof(vtx), b[0].n, sizeof(vtx), b[0].n, sizeof(vtx)};
-        marey_deform_set_simd(true);
+        assert_int_equal(marey_set_simd_level(top), MAREY_OK);
         assert_int_equal(marey_deform_apply(&d, 1, &va, 0, N, NULL), MAREY_OK);
-        marey_deform_set_simd(false);
+        assert_int_equal(marey_set_simd_level(MAREY_SIMD_SCALAR), MAREY_OK);
         assert_int_equal(marey_deform_apply(&d, 1, &vb, 0, N, NULL), MAREY_OK);
-        marey_deform_set_simd(true);
+        assert_int_equal(marey_set_simd_level(old), MAREY_OK);
         for (int i = 0; i < N; i++) {
             /* float against double accumulation over up to 210 terms, FMA contraction:
              * 2e-5 of the lattice size (~2). Normals: 1e-4 (J is a sum of differences). */

@@ -3,6 +3,7 @@
 #include "test_common.h"
 
 #include "marey/skin.h"
+#include "cpu.h"
 #include "skin_internal.h"
 
 #include <float.h>
@@ -209,15 +210,13 @@ static void compare(const float *a, const float *b, size_t n, size_t stride_f, i
         }
 }
 
-/* One SIMD kernel (avx2 or avx512) against the scalar reference, every influence count,
- * weight format and stream, in two ranges (the first not a multiple of 8 or 16). */
-static void simd_kernel_matches_reference(marey_skin_kernel kernel)
+/* The kernel of one SIMD level (behind marey_skin_lbs/dqs) against the scalar reference,
+ * every influence count, weight format and stream, in two ranges (the first not a multiple
+ * of 8 or 16). At MAREY_SIMD_SCALAR the dispatch itself is checked (the same kernel). */
+static void level_matches_reference(marey_simd_level level)
 {
-    void (*run_lbs)(const marey_skin_job *, uint32_t, uint32_t) =
-        kernel == MAREY_SKIN_KERNEL_AVX512 ? mareyi_skin_lbs_avx512 : mareyi_skin_lbs_avx2;
-    void (*run_dqs)(const marey_skin_job *, uint32_t, uint32_t) =
-        kernel == MAREY_SKIN_KERNEL_AVX512 ? mareyi_skin_dqs_avx512 : mareyi_skin_dqs_avx2;
-    const char *kname = kernel == MAREY_SKIN_KERNEL_AVX512 ? "avx512" : "avx2";
+    assert_int_equal(marey_set_simd_level(level), MAREY_OK);
+    const char *kname = marey_simd_level_name(level);
     const uint32_t counts[] = {1, 2, 3, 4, 5, 8};
     const uint32_t NJ = 40, N = 203; /* odd: exercises the scalar tail */
     marey_mat4 mats[40];
@@ -244,13 +243,8 @@ static void simd_kernel_matches_reference(marey_skin_kernel kernel)
                 j.out_normals = sn;
                 j.out_tangents = st;
                 /* in two ranges, the first not a multiple of 8 */
-                if (method == 0) {
-                    run_lbs(&j, 0, 77);
-                    run_lbs(&j, 77, N);
-                } else {
-                    run_dqs(&j, 0, 77);
-                    run_dqs(&j, 77, N);
-                }
+                marey_skin_run(&j, (marey_skinning_method)method, 0, 77);
+                marey_skin_run(&j, (marey_skinning_method)method, 77, N);
                 char what[32];
                 snprintf(what, sizeof what, "%s %s", kname, method == 0 ? "lbs" : "dqs");
                 compare(rp, sp, N, 3, 3, tol_pos(C), what, C, &ep);
@@ -271,14 +265,17 @@ static void simd_kernel_matches_reference(marey_skin_kernel kernel)
     }
 }
 
+/* Every level this CPU and build run. A scalar-only build (or CPU) checks the scalar
+ * level alone; a build whose SIMD kernels the CPU cannot run says so as a skip. */
 static void simd_matches_reference(void **state)
 {
     (void)state;
-    if (!mareyi_skin_has_avx2())
-        MAREY_SKIP("no AVX2 on this CPU; only the scalar kernel runs here");
-    simd_kernel_matches_reference(MAREY_SKIN_KERNEL_AVX2);
-    if (mareyi_skin_has_avx512()) simd_kernel_matches_reference(MAREY_SKIN_KERNEL_AVX512);
-    else MAREY_SKIP("no AVX-512 on this CPU: the avx512 kernel is not tested here (avx2 passed)");
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) level_matches_reference((marey_simd_level)l);
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
+    if (top == MAREY_SIMD_SCALAR) print_message("scalar only (build or CPU): the scalar level alone\n");
+    if (top < mareyi_simd_level_built())
+        MAREY_SKIP("this CPU runs up to %s: the wider kernels built here are not tested", marey_simd_level_name(top));
 }
 
 /* Interleaved vertex buffers (stride 32: position, normal, 2 spare floats) give the same
@@ -491,26 +488,17 @@ static void validation(void **state)
     assert_true(marey_skinning_method_parse("dqs", &mm) && mm == MAREY_SKINNING_DQS);
     assert_false(marey_skinning_method_parse("xyz", &mm));
     assert_string_equal(marey_skinning_method_name(MAREY_SKINNING_LBS), "lbs");
-    print_message("kernel in use: %s\n", marey_skin_kernel_name());
+    print_message("SIMD level in use: %s\n", marey_simd_level_name(marey_get_simd_level()));
 }
 
-/* The kernel switch, and the tests above under every kernel this CPU runs. */
+/* The tests above under every SIMD level this CPU and build run (the level's API itself
+ * is tested in tests/core/test_simd.c). */
 static void every_kernel(void **state)
 {
-    assert_int_equal(marey_skin_set_kernel((marey_skin_kernel)99), MAREY_ERROR_INVALID_ARGUMENT);
-    assert_int_equal(marey_skin_set_kernel(MAREY_SKIN_KERNEL_SCALAR), MAREY_OK);
-    assert_int_equal(marey_skin_get_kernel(), MAREY_SKIN_KERNEL_SCALAR);
-    assert_string_equal(marey_skin_kernel_name(), "scalar");
-    const marey_skin_kernel kernels[] = {MAREY_SKIN_KERNEL_SCALAR, MAREY_SKIN_KERNEL_AVX2, MAREY_SKIN_KERNEL_AVX512};
-    const char *names[] = {"scalar", "avx2", "avx512"};
-    for (int i = 0; i < 3; i++) {
-        if (!marey_skin_kernel_supported(kernels[i])) {
-            assert_int_equal(marey_skin_set_kernel(kernels[i]), MAREY_ERROR_UNSUPPORTED);
-            print_message("%s: not supported on this CPU\n", names[i]);
-            continue;
-        }
-        assert_int_equal(marey_skin_set_kernel(kernels[i]), MAREY_OK);
-        assert_string_equal(marey_skin_kernel_name(), names[i]);
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
+        print_message("level %s\n", marey_simd_level_name((marey_simd_level)l));
         identity_palette(state);
         single_joint_rigid(state);
         normals_inverse_transpose(state);
@@ -519,16 +507,20 @@ static void every_kernel(void **state)
         dqs_antipodal(state);
         dqs_two_phase_scale(state);
     }
-    assert_int_equal(marey_skin_set_kernel(MAREY_SKIN_KERNEL_AUTO), MAREY_OK);
-    assert_true(marey_skin_get_kernel() != MAREY_SKIN_KERNEL_AUTO);
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
 }
 
 /* The AVX-512 kernel skins a range's last partial block with the same 16-lane code, so a
- * mesh split anywhere gives the same bits as one call. */
+ * mesh split anywhere gives the same bits as one call; so does the scalar reference (a
+ * scalar-only build or CPU checks that). The AVX2 kernel leaves partial blocks to the
+ * reference, so its bits do depend on the split. */
 static void avx512_ranges_bitwise(void **state)
 {
     (void)state;
-    if (!mareyi_skin_has_avx512()) MAREY_SKIP("no AVX-512 on this CPU");
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    if (top == MAREY_SIMD_AVX2) MAREY_SKIP("no AVX-512 on this CPU");
+    assert_int_equal(marey_set_simd_level(top), MAREY_OK);
+    print_message("level %s\n", marey_simd_level_name(top));
     const uint32_t N = 150, NJ = 12;
     marey_mat4 mats[12], rigid[12];
     marey_dualquat dqs[12];
@@ -543,8 +535,7 @@ static void avx512_ranges_bitwise(void **state)
         for (int method = 0; method < 2; method++) {
             float *a = calloc(N, 12), *an = calloc(N, 12), *b = calloc(N, 12), *bn = calloc(N, 12);
             marey_skin_job j = job_for(&m, mats, dqs, NJ, a, an, NULL);
-            void (*f)(const marey_skin_job *, uint32_t, uint32_t) =
-                method == 0 ? mareyi_skin_lbs_avx512 : mareyi_skin_dqs_avx512;
+            void (*f)(const marey_skin_job *, uint32_t, uint32_t) = method == 0 ? marey_skin_lbs : marey_skin_dqs;
             f(&j, 0, N);
             j.out_positions = b;
             j.out_normals = bn;
@@ -559,43 +550,50 @@ static void avx512_ranges_bitwise(void **state)
         }
         free_mesh(&m);
     }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
 }
 
-/* AVX-512 DQS against the reference for palettes on each side of the sign table's lookup
+/* DQS against the reference for palettes on each side of the AVX-512 sign table's lookup
  * limits (≤ 32 and ≤ 64 joints: permutes; more: gathers), with the influence counts that
- * take the permuted (2, 4, 8) and gathered (3) dominant-influence search. */
+ * take the permuted (2, 4, 8) and gathered (3) dominant-influence search; at every level
+ * this CPU and build run. */
 static void avx512_dqs_palette_sizes(void **state)
 {
     (void)state;
-    if (!mareyi_skin_has_avx512()) MAREY_SKIP("no AVX-512 on this CPU");
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
     const uint32_t N = 203, sizes[] = {12, 33, 64, 100};
     marey_mat4 rigid[100];
     marey_dualquat dqs[100];
     for (uint32_t j = 0; j < 100; j++) rigid[j] = random_matrix(true);
     marey_skin_dualquats_from_matrices(rigid, 100, dqs, NULL);
     const uint32_t counts[] = {2, 3, 4, 8};
-    for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++) {
-        for (size_t ci = 0; ci < sizeof counts / sizeof counts[0]; ci++) {
-            const uint32_t NJ = sizes[si], C = counts[ci];
-            mesh m = make_mesh(N, C, NJ);
-            float *rp = calloc(N, 12), *rn = calloc(N, 12), *sp = calloc(N, 12), *sn = calloc(N, 12);
-            marey_skin_job j = job_for(&m, rigid, dqs, NJ, rp, rn, NULL);
-            mareyi_skin_dqs_scalar(&j, 0, N);
-            j.out_positions = sp;
-            j.out_normals = sn;
-            mareyi_skin_dqs_avx512(&j, 0, N);
-            double ep = 0, en = 0;
-            char what[48];
-            snprintf(what, sizeof what, "avx512 dqs, %u joints", NJ);
-            compare(rp, sp, N, 3, 3, tol_pos(C), what, C, &ep);
-            compare(rn, sn, N, 3, 3, tol_nrm(C), what, C, &en);
-            free(rp);
-            free(rn);
-            free(sp);
-            free(sn);
-            free_mesh(&m);
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
+        for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++) {
+            for (size_t ci = 0; ci < sizeof counts / sizeof counts[0]; ci++) {
+                const uint32_t NJ = sizes[si], C = counts[ci];
+                mesh m = make_mesh(N, C, NJ);
+                float *rp = calloc(N, 12), *rn = calloc(N, 12), *sp = calloc(N, 12), *sn = calloc(N, 12);
+                marey_skin_job j = job_for(&m, rigid, dqs, NJ, rp, rn, NULL);
+                mareyi_skin_dqs_scalar(&j, 0, N);
+                j.out_positions = sp;
+                j.out_normals = sn;
+                marey_skin_dqs(&j, 0, N);
+                double ep = 0, en = 0;
+                char what[48];
+                snprintf(what, sizeof what, "%s dqs, %u joints", marey_simd_level_name((marey_simd_level)l), NJ);
+                compare(rp, sp, N, 3, 3, tol_pos(C), what, C, &ep);
+                compare(rn, sn, N, 3, 3, tol_nrm(C), what, C, &en);
+                free(rp);
+                free(rn);
+                free(sp);
+                free(sn);
+                free_mesh(&m);
+            }
         }
     }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
+    if (top < mareyi_simd_level_built()) MAREY_SKIP("no AVX-512 on this CPU: its sign table is not tested");
 }
 
 int main(void)

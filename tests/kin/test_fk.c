@@ -94,10 +94,12 @@ static void test_arm_matches_lecture_product(void **state)
     };
     marey_skeleton sk = {4, parents, NULL, rest, NULL};
     marey_mat4 model[4];
-    for (int pass = 0; pass < 2; pass++) {
-        bool old = mareyi_fk_force_scalar(pass == 0);
+    /* at every SIMD level this CPU and build run */
+    const marey_simd_level old = marey_get_simd_level();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)marey_simd_level_detected(); l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
         marey_fk_local_to_model(&sk, rest, NULL, 0, 4, model);
-        mareyi_fk_force_scalar(old);
+        assert_int_equal(marey_set_simd_level(old), MAREY_OK);
         dmat4 m = d_rot_z(th1);
         /* 1e-6: entries are at most ~4.5; four float products and float cos/sin of the
          * half angles put the error at a few ulps (ulp(4) = 4.8e-7). */
@@ -135,11 +137,13 @@ static void test_trs_order_and_root(void **state)
     for (int i = 0; i < 16; i++) root.m[i] = (float)droot.m[i];
     dmat4 m0 = d_mul(droot, d_mul(d_translate(1, 2, 3), d_mul(d_rot_y(0.5), d_scale(2, 0.5, 3))));
     dmat4 m1 = d_mul(m0, d_mul(d_translate(-1, 0.25, 4), d_mul(d_rot_x(-1.2), d_scale(1.5, 1, 0.75))));
-    for (int pass = 0; pass < 2; pass++) {
-        bool old = mareyi_fk_force_scalar(pass == 0);
+    /* at every SIMD level this CPU and build run */
+    const marey_simd_level old = marey_get_simd_level();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)marey_simd_level_detected(); l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
         marey_mat4 model[2];
         marey_fk_local_to_model(&sk, local, &root, 0, 2, model);
-        mareyi_fk_force_scalar(old);
+        assert_int_equal(marey_set_simd_level(old), MAREY_OK);
         /* Entries up to ~30: 2e-5 is ~10 ulps there. */
         assert_mat_near(&model[0], &m0, 2e-5);
         assert_mat_near(&model[1], &m1, 2e-5);
@@ -268,19 +272,33 @@ static void test_ranges(void **state)
 
 static float frand(float lo, float hi) { return lo + (hi - lo) * (float)rand() / (float)RAND_MAX; }
 
-/* The AVX2 kernels against the scalar reference on a random 1000-joint tree. */
+/* Column-wise relative closeness of two model-matrix arrays. */
+static void assert_models_near(const marey_mat4 *got, const marey_mat4 *ref, int begin, int n, double rel)
+{
+    for (int i = begin; i < n; i++)
+        for (int c = 0; c < 4; c++) {
+            double mag = 1.0;
+            for (int k = 0; k < 4; k++) mag = fmax(mag, fabs(ref[i].m[c * 4 + k]));
+            for (int k = 0; k < 4; k++) assert_near(got[i].m[c * 4 + k], ref[i].m[c * 4 + k], rel * mag);
+        }
+}
+
+/* The kernels of every SIMD level this CPU and build run (behind marey_fk_local_to_model
+ * and marey_fk_skin_matrices) against the scalar reference on a random 1000-joint tree; a
+ * scalar-only build checks the dispatch at the scalar level. */
 static void test_simd_matches_scalar(void **state)
 {
     (void)state;
-    if (!mareyi_fk_has_avx2()) MAREY_SKIP("no AVX2+FMA on this CPU; only the scalar kernel runs");
     enum { N = 1003 }; /* not a multiple of 8: the tail batch is exercised */
     int32_t *parents = malloc(N * sizeof *parents);
     marey_transform *local = malloc(N * sizeof *local);
-    marey_mat4 *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b);
+    marey_mat4 *a = malloc(N * sizeof *a);
+    /* 64-byte aligned (one store a joint at AVX-512) and 16 bytes off (four stores) */
+    marey_mat4 *c64 = aligned_alloc(64, (N + 1) * sizeof *c64);
     assert_non_null(parents);
     assert_non_null(local);
     assert_non_null(a);
-    assert_non_null(b);
+    assert_non_null(c64);
     srand(42);
     for (int i = 0; i < N; i++) {
         /* Mostly chains (parent = i-1, the register path) and random earlier parents. */
@@ -291,39 +309,8 @@ static void test_simd_matches_scalar(void **state)
         local[i] = trs(frand(-1, 1), frand(-1, 1), frand(-1, 1), q, frand(0.8f, 1.25f),
                        frand(0.8f, 1.25f), frand(0.8f, 1.25f));
     }
+    marey_skeleton sk = {N, parents, NULL, local, NULL};
     marey_mat4 root = {{0.5f, 0.1f, 0, 0, -0.1f, 0.5f, 0, 0, 0, 0, 0.5f, 0, 3, 4, 5, 1}};
-    for (int r = 0; r < 2; r++) {
-        const marey_mat4 *rp = r ? &root : NULL;
-        mareyi_fk_local_to_model_scalar(parents, local, rp, 0, N, a);
-        mareyi_fk_local_to_model_avx2(parents, local, rp, 0, N, b);
-        /* The two differ only by FMA contraction (one rounding instead of two per
-         * product). Errors compound down the tree, so the bound is relative to the
-         * column's size: 1e-5 ≈ 80 ulps, a depth of ~50 joints of a few ulps each. */
-        for (int i = 0; i < N; i++)
-            for (int c = 0; c < 4; c++) {
-                double mag = 1.0;
-                for (int k = 0; k < 4; k++) mag = fmax(mag, fabs(a[i].m[c * 4 + k]));
-                for (int k = 0; k < 4; k++) assert_near(b[i].m[c * 4 + k], a[i].m[c * 4 + k], 1e-5 * mag);
-            }
-        if (!mareyi_fk_has_avx512()) continue;
-        /* The AVX-512 kernel, into a 64-byte aligned buffer (one store a joint) and one
-         * 16 bytes off (four stores): the same FMA contraction summed in another order,
-         * hence the same bound. */
-        marey_mat4 *c64 = aligned_alloc(64, (N + 1) * sizeof *c64);
-        assert_non_null(c64);
-        for (int off = 0; off < 2; off++) {
-            marey_mat4 *cm = off ? (marey_mat4 *)(void *)((char *)c64 + 16) : c64;
-            mareyi_fk_local_to_model_avx512(parents, local, rp, 0, N, cm);
-            for (int i = 0; i < N; i++)
-                for (int c = 0; c < 4; c++) {
-                    double mag = 1.0;
-                    for (int k = 0; k < 4; k++) mag = fmax(mag, fabs(a[i].m[c * 4 + k]));
-                    for (int k = 0; k < 4; k++) assert_near(cm[i].m[c * 4 + k], a[i].m[c * 4 + k], 1e-5 * mag);
-                }
-        }
-        free(c64);
-    }
-    /* Skinning matrices, with `out` a separate array. */
     enum { S = 77 };
     uint32_t joints[S];
     marey_mat4 ibm[S], sa[S], sb[S];
@@ -331,33 +318,52 @@ static void test_simd_matches_scalar(void **state)
         joints[k] = (uint32_t)(rand() % N);
         for (int i = 0; i < 16; i++) ibm[k].m[i] = frand(-1, 1);
     }
-    mareyi_fk_skin_matrices_scalar(a, joints, ibm, S, sa);
-    mareyi_fk_skin_matrices_avx2(a, joints, ibm, S, sb);
-    for (int k = 0; k < S; k++)
-        for (int i = 0; i < 16; i++) {
-            /* Sums of 4 products of entries up to ~|model| · 1: 1e-5 relative. */
-            double mag = 1.0;
-            for (int j = 0; j < 16; j++) mag = fmax(mag, fabs(a[joints[k]].m[j]));
-            assert_near(sb[k].m[i], sa[k].m[i], 1e-5 * mag);
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
+        print_message("level %s\n", marey_simd_level_name((marey_simd_level)l));
+        for (int r = 0; r < 2; r++) {
+            const marey_mat4 *rp = r ? &root : NULL;
+            mareyi_fk_local_to_model_scalar(parents, local, rp, 0, N, a);
+            for (int off = 0; off < 2; off++) {
+                marey_mat4 *cm = off ? (marey_mat4 *)(void *)((char *)c64 + 16) : c64;
+                marey_fk_local_to_model(&sk, local, rp, 0, N, cm);
+                /* The SIMD kernels differ from the reference only by FMA contraction (one
+                 * rounding instead of two per product) and summation order. Errors compound
+                 * down the tree, so the bound is relative to the column's size: 1e-5 ≈ 80
+                 * ulps, a depth of ~50 joints of a few ulps each. */
+                assert_models_near(cm, a, 0, N, 1e-5);
+            }
         }
-    /* No inverse binds: the model matrices themselves. */
-    marey_fk_skin_matrices(a, joints, NULL, S, sb);
-    for (int k = 0; k < S; k++) assert_memory_equal(&sb[k], &a[joints[k]], sizeof sb[k]);
+        /* Skinning matrices, with `out` a separate array. */
+        mareyi_fk_skin_matrices_scalar(a, joints, ibm, S, sa);
+        marey_fk_skin_matrices(a, joints, ibm, S, sb);
+        for (int k = 0; k < S; k++)
+            for (int i = 0; i < 16; i++) {
+                /* Sums of 4 products of entries up to ~|model| · 1: 1e-5 relative. */
+                double mag = 1.0;
+                for (int j = 0; j < 16; j++) mag = fmax(mag, fabs(a[joints[k]].m[j]));
+                assert_near(sb[k].m[i], sa[k].m[i], 1e-5 * mag);
+            }
+        /* No inverse binds: the model matrices themselves. */
+        marey_fk_skin_matrices(a, joints, NULL, S, sb);
+        for (int k = 0; k < S; k++) assert_memory_equal(&sb[k], &a[joints[k]], sizeof sb[k]);
+    }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
     free(parents);
     free(local);
     free(a);
-    free(b);
+    free(c64);
 }
 
-
 /* Ranges that end on a whole batch of 8 joints, in arrays allocated to the exact size (so
- * that the sanitizers see any read past the last transform): the AVX2 kernel reads the
- * last batch's transforms without running past the array, and agrees with the scalar
- * reference as in test_simd_matches_scalar. */
+ * that the sanitizers see any read past the last transform): the SIMD kernels read the
+ * last batch's transforms without running past the array, and agree with the scalar
+ * reference as in test_simd_matches_scalar; at every level this CPU and build run. */
 static void test_simd_exact_batches(void **state)
 {
     (void)state;
-    if (!mareyi_fk_has_avx2()) MAREY_SKIP("no AVX2+FMA on this CPU; only the scalar kernel runs");
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
     for (int N = 8; N <= 24; N += 8) {
         int32_t *parents = malloc((size_t)N * sizeof *parents);
         marey_transform *local = malloc((size_t)N * sizeof *local);
@@ -374,20 +380,18 @@ static void test_simd_exact_batches(void **state)
             local[i] = trs(frand(-1, 1), frand(-1, 1), frand(-1, 1), q, frand(0.8f, 1.25f),
                            frand(0.8f, 1.25f), frand(0.8f, 1.25f));
         }
-        mareyi_fk_local_to_model_scalar(parents, local, NULL, 0, (uint32_t)N, a);
-        mareyi_fk_local_to_model_avx2(parents, local, NULL, 0, (uint32_t)N, b);
-        /* Shallow trees (depth <= 24): the 1e-5 relative bound of test_simd_matches_scalar. */
-        for (int i = 0; i < N; i++)
-            for (int k = 0; k < 16; k++) assert_near(b[i].m[k], a[i].m[k], 1e-5 * fmax(1.0, fabs(a[i].m[k])));
-        if (mareyi_fk_has_avx512()) {
-            /* The AVX-512 kernel's last batch reads no further than the AVX2 one's. */
-            mareyi_fk_local_to_model_avx512(parents, local, NULL, 0, (uint32_t)N, b);
+        marey_skeleton sk = {(uint32_t)N, parents, NULL, local, NULL};
+        marey_mat4 root = {{0.5f, 0.1f, 0, 0, -0.1f, 0.5f, 0, 0, 0, 0, 0.5f, 0, 3, 4, 5, 1}};
+        for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+            assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
+            mareyi_fk_local_to_model_scalar(parents, local, NULL, 0, (uint32_t)N, a);
+            marey_fk_local_to_model(&sk, local, NULL, 0, (uint32_t)N, b);
+            /* Shallow trees (depth <= 24): the 1e-5 relative bound of test_simd_matches_scalar. */
             for (int i = 0; i < N; i++)
                 for (int k = 0; k < 16; k++) assert_near(b[i].m[k], a[i].m[k], 1e-5 * fmax(1.0, fabs(a[i].m[k])));
             /* A range starting inside a batch, with a root. */
-            marey_mat4 root = {{0.5f, 0.1f, 0, 0, -0.1f, 0.5f, 0, 0, 0, 0, 0.5f, 0, 3, 4, 5, 1}};
             mareyi_fk_local_to_model_scalar(parents, local, &root, 3, (uint32_t)N, a);
-            mareyi_fk_local_to_model_avx512(parents, local, &root, 3, (uint32_t)N, b);
+            marey_fk_local_to_model(&sk, local, &root, 3, (uint32_t)N, b);
             for (int i = 3; i < N; i++)
                 for (int k = 0; k < 16; k++) assert_near(b[i].m[k], a[i].m[k], 1e-5 * fmax(1.0, fabs(a[i].m[k])));
         }
@@ -396,6 +400,7 @@ static void test_simd_exact_batches(void **state)
         free(a);
         free(b);
     }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
 }
 
 int main(void)
