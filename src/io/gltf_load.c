@@ -479,7 +479,6 @@ static marey_result load_external(ctx *c, const char *uri, const char *path, buf
 static marey_result load_buffer(ctx *c, const cJSON *b, const char *p, uint32_t i, void *elem,
                                 void *user)
 {
-    (void)user;
     buffer_data *bd = (buffer_data *)elem;
     uint64_t length;
     TRY(get_uint(c, b, "byteLength", p, true, UINT64_MAX >> 11, 0, &length));
@@ -515,8 +514,6 @@ static marey_result load_buffer(ctx *c, const cJSON *b, const char *p, uint32_t 
 static marey_result load_view(ctx *c, const cJSON *v, const char *p, uint32_t i, void *elem,
                               void *user)
 {
-    (void)i;
-    (void)user;
     view_data *view = (view_data *)elem;
     int32_t buf;
     uint64_t off, len, stride;
@@ -829,8 +826,6 @@ static marey_result expect_type(ctx *c, const accessor *a, const char *where, co
 static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
                                   void *user)
 {
-    (void)i;
-    (void)user;
     marey_material *mat = (marey_material *)elem;
     TRY(get_name(c, m, p, &mat->name));
     for (int k = 0; k < 4; k++) mat->base_color[k] = 1.0f;
@@ -982,7 +977,6 @@ static marey_result load_skin_sets(ctx *c, const cJSON *attrs, const char *pp,
 static marey_result load_target(ctx *c, const cJSON *tj, const char *tp, uint32_t t, void *elem,
                                 void *user)
 {
-    (void)t;
     const marey_primitive *prim = (const marey_primitive *)user;
     marey_morph_target *mt = (marey_morph_target *)elem;
     uint32_t tn = prim->vertex_count;
@@ -1062,8 +1056,6 @@ static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, uint
 static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
                               void *user)
 {
-    (void)i;
-    (void)user;
     marey_mesh *mesh = (marey_mesh *)elem;
     TRY(get_name(c, m, p, &mesh->name));
     TRY(LOAD_OBJECTS(c, m, p, "primitives", true, mesh->primitives, mesh->primitive_count,
@@ -1107,8 +1099,6 @@ static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i,
 static marey_result load_camera(ctx *c, const cJSON *cj, const char *p, uint32_t i, void *elem,
                                 void *user)
 {
-    (void)i;
-    (void)user;
     marey_camera_info *cam = (marey_camera_info *)elem;
     char tp[PATH_MAX_LEN], fp[PATH_MAX_LEN];
     const char *type;
@@ -1236,8 +1226,6 @@ static marey_result load_node(ctx *c, const cJSON *nj, const char *p, uint32_t i
 static marey_result load_children(ctx *c, const cJSON *nj, const char *p, uint32_t i, void *elem,
                                   void *user)
 {
-    (void)elem;
-    (void)user;
     marey_asset *as = c->asset;
     const cJSON *children;
     uint32_t n;
@@ -1283,7 +1271,6 @@ static marey_result load_nodes(ctx *c)
 static marey_result load_scene(ctx *c, const cJSON *sj, const char *p, uint32_t s, void *elem,
                                void *user)
 {
-    (void)elem;
     marey_asset *as = c->asset;
     int32_t scene = *(const int32_t *)user;
     const cJSON *nodes;
@@ -1330,8 +1317,6 @@ static marey_result load_scenes(ctx *c)
 static marey_result load_skin(ctx *c, const cJSON *sj, const char *p, uint32_t i, void *elem,
                               void *user)
 {
-    (void)i;
-    (void)user;
     marey_asset *as = c->asset;
     marey_skin *skin = (marey_skin *)elem;
     TRY(get_name(c, sj, p, &skin->name));
@@ -1419,8 +1404,6 @@ static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const
 static marey_result load_channel(ctx *c, const cJSON *ch, const char *p, uint32_t k, void *elem,
                                  void *user)
 {
-    (void)k;
-    (void)elem;
     anim_ctx *an = (anim_ctx *)user;
     marey_clip *clip = an->clip;
     marey_track *track = &clip->tracks[clip->track_count];
@@ -1575,8 +1558,6 @@ static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const
 static marey_result load_animation(ctx *c, const cJSON *aj, const char *p, uint32_t i, void *elem,
                                    void *user)
 {
-    (void)i;
-    (void)user;
     marey_clip *clip = (marey_clip *)elem;
     TRY(get_name(c, aj, p, &clip->name));
     anim_ctx an = {aj, p, 0, clip};

@@ -216,7 +216,8 @@ static void test_glb_layout_and_header(void **state)
     /* every buffer view 4-byte aligned, targets on vertex and index data only */
     cJSON *v;
     cJSON_ArrayForEach(v, get(d.json, "bufferViews")) {
-        assert_int_equal((size_t)num(v, "byteOffset") % 4, 0);
+        cJSON *off = get(v, "byteOffset"); /* absent: 0 */
+        if (off) assert_int_equal((size_t)cJSON_GetNumberValue(off) % 4, 0);
     }
     doc_free(&d);
     marey_asset_free(a);
