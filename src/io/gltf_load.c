@@ -143,9 +143,13 @@ static marey_result alloc_array(ctx *c, const char *path, size_t count, size_t s
                     "needs %zu bytes, more than the memory limit leaves (%zu bytes)",
                     count * size, limit_left(c));
     *out = marey_arena_array(c->arena, count, size);
-    if (!*out)
-        return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory allocating %zu bytes",
+    if (!*out) {
+        /* The arena rounds up and adds block headers, so its own limit can still refuse. */
+        marey_result r = mareyi_arena_failure(c->arena);
+        return fail(c, r, path, "%s allocating %zu bytes",
+                    r == MAREY_ERROR_LIMIT ? "over the memory limit" : "out of memory",
                     count * size);
+    }
     return MAREY_OK;
 }
 #define ALLOC(c, path, count, ptr) alloc_array((c), (path), (count), sizeof *(ptr), (void **)&(ptr))

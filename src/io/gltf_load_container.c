@@ -1,8 +1,6 @@
 /* The byte-level parts of glTF loading: the GLB container and base64 data: URIs. */
 #include "gltf_load_internal.h"
 
-#include <errno.h>
-#include <stdio.h>
 #include <string.h>
 
 static uint32_t read_u32le(const uint8_t *p)
@@ -160,52 +158,4 @@ void mareyi_base64_decode(const char *text, size_t length, uint8_t *out)
             out[o++] = (uint8_t)(acc >> bits);
         }
     }
-}
-
-/* ---- files ------------------------------------------------------------------------------
- * The glTF loader reads its files with the services' mareyi_file_read (src/io/services.h);
- * this older reader stays only for the OBJ reader, which still calls it. */
-
-marey_result mareyi_read_file(const char *path, const marey_allocator *allocator, size_t max_size,
-                              void **out_data, size_t *out_size, marey_error *error)
-{
-    *out_data = NULL;
-    *out_size = 0;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        mareyi_error_where(error, path, "", 0, 0);
-        return mareyi_fail(error, MAREY_ERROR_IO, "cannot open the file: %s", strerror(errno));
-    }
-    long end = -1;
-    if (fseek(f, 0, SEEK_END) == 0) end = ftell(f);
-    if (end < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        fclose(f);
-        mareyi_error_where(error, path, "", 0, 0);
-        return mareyi_fail(error, MAREY_ERROR_IO, "cannot read the file (not a regular file?)");
-    }
-    if ((unsigned long)end >= max_size) {
-        fclose(f);
-        mareyi_error_where(error, path, "", 0, 0);
-        return mareyi_fail(error, MAREY_ERROR_LIMIT,
-                           "the file has %ld bytes, more than the memory limit allows (%zu)", end,
-                           max_size);
-    }
-    size_t n = (size_t)end;
-    char *data = (char *)marey_alloc(allocator, n + 1);
-    if (!data) {
-        fclose(f);
-        mareyi_error_where(error, path, "", 0, 0);
-        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory reading %zu bytes", n);
-    }
-    size_t got = n ? fread(data, 1, n, f) : 0;
-    fclose(f);
-    if (got != n) {
-        marey_free(allocator, data, n + 1);
-        mareyi_error_where(error, path, "", 0, 0);
-        return mareyi_fail(error, MAREY_ERROR_IO, "short read: %zu of %zu bytes", got, n);
-    }
-    data[n] = '\0';
-    *out_data = data;
-    *out_size = n;
-    return MAREY_OK;
 }

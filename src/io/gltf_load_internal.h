@@ -41,11 +41,4 @@ bool mareyi_base64_decoded_size(const char *text, size_t length, size_t *out_siz
                                 size_t *bad_offset);
 void mareyi_base64_decode(const char *text, size_t length, uint8_t *out);
 
-/* Reads a whole file with the allocator, refusing files of `max_size` bytes or more.
- * The data gets a terminating NUL byte after its *out_size bytes; release it with
- * marey_free(allocator, *out_data, *out_size + 1). Kept for the OBJ reader only: new code
- * reads files with mareyi_file_read (services.h), released with marey_buffer_free. */
-marey_result mareyi_read_file(const char *path, const marey_allocator *allocator, size_t max_size,
-                              void **out_data, size_t *out_size, marey_error *error);
-
 #endif
