@@ -69,6 +69,8 @@ typedef enum marey_result {
     MAREY_ERROR_UNREACHABLE,      /* an IK target is out of reach; the closest pose is returned */
     MAREY_ERROR_BUFFER_TOO_SMALL, /* a caller-owned buffer is smaller than needed */
     MAREY_ERROR_NO_DEVICE,        /* no OpenGL/EGL device could be opened */
+    MAREY_ERROR_GPU,              /* the device refused the work: a shader failed to compile
+                                     or link, a framebuffer is incomplete, an OpenGL error */
     MAREY_RESULT_COUNT
 } marey_result;
 

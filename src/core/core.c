@@ -20,6 +20,7 @@ const char *marey_result_string(marey_result result)
     case MAREY_ERROR_UNREACHABLE: return "target unreachable";
     case MAREY_ERROR_BUFFER_TOO_SMALL: return "buffer too small";
     case MAREY_ERROR_NO_DEVICE: return "no graphics device";
+    case MAREY_ERROR_GPU: return "graphics device error";
     case MAREY_RESULT_COUNT: break;
     }
     return "unknown result";

@@ -71,7 +71,7 @@ static GLuint compile_shader_defines(GLenum type, const char *src, const char *d
     if (!ok) {
         char log[1024] = "";
         glGetShaderInfoLog(s, sizeof log, NULL, log);
-        mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "%s shader compilation failed: %s",
+        mareyi_fail(error, MAREY_ERROR_GPU, "%s shader compilation failed: %s",
                     type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
         glDeleteShader(s);
         return 0;
@@ -107,7 +107,7 @@ static GLuint link(const char *vs, const char *fs, const char *fs_defines, const
     if (!ok) {
         char log[1024] = "";
         glGetProgramInfoLog(p, sizeof log, NULL, log);
-        mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "shader link failed: %s", log);
+        mareyi_fail(error, MAREY_ERROR_GPU, "shader link failed: %s", log);
         glDeleteProgram(p);
         return 0;
     }

@@ -218,7 +218,7 @@ marey_result marey_renderer_create(const marey_render_options *options, marey_re
     GLenum st2 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (st1 != GL_FRAMEBUFFER_COMPLETE || st2 != GL_FRAMEBUFFER_COMPLETE) {
         marey_renderer_destroy(r);
-        return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "offscreen framebuffer incomplete (0x%x, 0x%x)",
+        return mareyi_fail(error, MAREY_ERROR_GPU, "offscreen framebuffer incomplete (0x%x, 0x%x)",
                            st1, st2);
     }
 
@@ -226,7 +226,7 @@ marey_result marey_renderer_create(const marey_render_options *options, marey_re
     r->line.id = r->mesh.id ? mareyi_gl_program(mareyi_shader_line_vert, mareyi_shader_line_frag, error) : 0;
     if (!r->mesh.id || !r->line.id) {
         marey_renderer_destroy(r);
-        return MAREY_ERROR_NO_DEVICE;
+        return MAREY_ERROR_GPU;
     }
     GLuint p = r->mesh.id;
     r->mesh.model = glGetUniformLocation(p, "u_model");
@@ -646,7 +646,7 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
                                                             : mareyi_shader_skin_lbs_vert,
                                                       mareyi_shader_mesh_frag, "#define MAREY_SKINNED 1\n",
                                                       error);
-        if (!r->skinned[which]) return MAREY_ERROR_NO_DEVICE;
+        if (!r->skinned[which]) return MAREY_ERROR_GPU;
     }
     GLuint p = r->skinned[which];
     glUseProgram(p);
@@ -685,7 +685,7 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
     glDrawElements(GL_TRIANGLES, (GLsizei)count, GL_UNSIGNED_INT, 0);
     glBindVertexArray(0);
     GLenum e = glGetError();
-    if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "OpenGL error 0x%x drawing a skinned mesh", e);
+    if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x drawing a skinned mesh", e);
     return MAREY_OK;
 }
 
@@ -767,7 +767,7 @@ marey_result marey_render_end(marey_renderer *r, uint8_t *rgba, marey_error *err
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, (GLsizei)r->width, (GLsizei)r->height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     GLenum e = glGetError();
-    if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "OpenGL error 0x%x", e);
+    if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x", e);
     /* GL's rows go bottom to top; images go top to bottom. */
     size_t row = (size_t)r->width * 4;
     uint8_t *tmp = r->row;

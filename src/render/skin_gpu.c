@@ -209,7 +209,7 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {
         marey_skin_gpu_destroy(g);
-        return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "OpenGL error 0x%x while uploading the mesh", (unsigned)e);
+        return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x while uploading the mesh", (unsigned)e);
     }
     return MAREY_OK;
 }
@@ -234,7 +234,7 @@ marey_result marey_skin_gpu_create(const marey_skin_gpu_mesh *mesh, marey_skin_g
                                   : 0;
     if (!g->program[0] || !g->program[1]) {
         marey_skin_gpu_destroy(g);
-        return MAREY_ERROR_NO_DEVICE;
+        return MAREY_ERROR_GPU;
     }
     r = upload(g, mesh, error);
     if (r == MAREY_OK) *out = g;
@@ -348,7 +348,7 @@ marey_result marey_skin_gpu_run(marey_skin_gpu *g, marey_skinning_method method,
     if (!m) {
         GLenum e = glGetError();
         glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, 0);
-        return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "cannot read the transform feedback buffer (0x%x)", (unsigned)e);
+        return mareyi_fail(error, MAREY_ERROR_GPU, "cannot read the transform feedback buffer (0x%x)", (unsigned)e);
     }
     for (uint32_t v = 0; v < g->vertex_count; v++) {
         memcpy(out_positions + 3 * (size_t)v, m + 6 * (size_t)v, 12);
@@ -358,6 +358,6 @@ marey_result marey_skin_gpu_run(marey_skin_gpu *g, marey_skinning_method method,
     glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, 0);
     glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, 0);
     GLenum e = glGetError();
-    if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "OpenGL error 0x%x while skinning", (unsigned)e);
+    if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x while skinning", (unsigned)e);
     return MAREY_OK;
 }

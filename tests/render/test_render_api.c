@@ -11,6 +11,8 @@
 #include "marey/render.h"
 #include "marey/view.h"
 
+#include "gl_internal.h"
+
 #include <stdlib.h>
 #include <string.h>
 
@@ -245,6 +247,30 @@ static void test_view_draw_skeleton(void **state)
     marey_asset_free(a);
 }
 
+/* A shader that does not compile is the device refusing the work (MAREY_ERROR_GPU), not the
+ * absence of a device: the render tests skip only on MAREY_ERROR_NO_DEVICE, so a broken
+ * shader must not read as "no GPU". */
+static void test_broken_shader_is_gpu_error(void **state)
+{
+    (void)state;
+    EGLDisplay display;
+    EGLContext context;
+    marey_error err = {0};
+    marey_result r = mareyi_gl_open(&display, &context, &err);
+    MAREY_REQUIRE_DEVICE(r, err.message);
+    assert_int_equal(r, MAREY_OK);
+    static const char vert[] = "#version 300 es\nvoid main() { gl_Position = vec4(0.0); }\n";
+    static const char bad_frag[] = "#version 300 es\nprecision mediump float;\nout vec4 c;\n"
+                                   "void main() { c = undefined_name; }\n";
+    memset(&err, 0, sizeof err);
+    GLuint p = mareyi_gl_program(vert, bad_frag, &err);
+    assert_int_equal(p, 0);
+    assert_int_equal(err.result, MAREY_ERROR_GPU);
+    assert_non_null(strstr(err.message, "shader"));
+    assert_string_equal(marey_result_string(MAREY_ERROR_GPU), "graphics device error");
+    mareyi_gl_close(display, context);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -254,6 +280,7 @@ int main(void)
         cmocka_unit_test(test_lines_and_points),
         cmocka_unit_test(test_view_joint_positions),
         cmocka_unit_test(test_view_draw_skeleton),
+        cmocka_unit_test(test_broken_shader_is_gpu_error),
     };
     return marey_test_run(tests, setup, teardown);
 }
