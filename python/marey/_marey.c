@@ -1,0 +1,1444 @@
+/* marey._marey: the CPython extension behind the `marey` package.
+ *
+ * Plain C over the CPython and numpy C APIs, linked statically with marey-io and
+ * marey-core. The Python layer (marey/__init__.py) adds the error classes, named tuples
+ * and argument defaults; everything that touches an array or the library is here.
+ *
+ * Threads: an Asset or a Chain keeps per-object scratch (a player, a workspace), so its
+ * methods run with the GIL held, one at a time per object. Chain.solve_many copies its
+ * inputs, releases the GIL and solves on its own threads, each with its own workspace
+ * (marey_ik_solve uses no global state and only reads the problem).
+ *
+ * Matrices: marey stores 4x4 matrices column-major (m[col*4 + row]) acting on column
+ * vectors; numpy arrays returned here are row-major (N, 4, 4) with W[r, c] = m[c*4 + r],
+ * so that W @ [x, y, z, 1] transforms a point, as in the library. */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include "marey/asset.h"
+#include "marey/core.h"
+#include "marey/io.h"
+#include "marey/kinematics.h"
+#include "marey/math.h"
+#include "marey/player.h"
+#include "marey/pose.h"
+#include "marey/skin.h"
+#include "marey/urdf.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* ---- errors ------------------------------------------------------------------------------ */
+
+/* marey_result -> exception class, set once by marey/__init__.py (_set_error_classes). */
+static PyObject *error_classes; /* dict int -> class */
+static PyObject *error_base;    /* marey.Error */
+
+static PyObject *set_error_classes(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *base, *classes;
+    if (!PyArg_ParseTuple(args, "OO!", &base, &PyDict_Type, &classes)) return NULL;
+    Py_INCREF(base);
+    Py_INCREF(classes);
+    Py_XSETREF(error_base, base);
+    Py_XSETREF(error_classes, classes);
+    Py_RETURN_NONE;
+}
+
+static int set_attr_string(PyObject *o, const char *name, const char *value)
+{
+    PyObject *v = value && value[0] ? PyUnicode_DecodeUTF8(value, (Py_ssize_t)strlen(value), "replace")
+                                    : (Py_INCREF(Py_None), Py_None);
+    if (!v) return -1;
+    int rc = PyObject_SetAttrString(o, name, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+static int set_attr_uint(PyObject *o, const char *name, unsigned long long value, bool known)
+{
+    PyObject *v = known ? PyLong_FromUnsignedLongLong(value) : (Py_INCREF(Py_None), Py_None);
+    if (!v) return -1;
+    int rc = PyObject_SetAttrString(o, name, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/* Raises the class for `r` with the error record's fields as attributes: result, message,
+ * file, path, line, column, byte_offset (None where unknown). Returns NULL. */
+static PyObject *raise_marey(marey_result r, const marey_error *err)
+{
+    marey_error local;
+    if (!err || err->result == MAREY_OK) {
+        memset(&local, 0, sizeof local);
+        local.result = r;
+        local.byte_offset = UINT64_MAX;
+        snprintf(local.message, sizeof local.message, "%s", marey_result_string(r));
+        err = &local;
+    }
+    char text[MAREY_ERROR_MESSAGE_MAX + MAREY_ERROR_FILE_MAX + MAREY_ERROR_PATH_MAX + 64];
+    marey_error_format(err, text, sizeof text);
+    PyObject *cls = NULL;
+    if (error_classes) {
+        PyObject *key = PyLong_FromLong((long)r);
+        if (!key) return NULL;
+        cls = PyDict_GetItemWithError(error_classes, key);
+        Py_DECREF(key);
+        if (!cls && PyErr_Occurred()) return NULL;
+    }
+    if (!cls) cls = error_base ? error_base : PyExc_RuntimeError;
+    PyObject *exc = PyObject_CallFunction(cls, "s", text);
+    if (!exc) return NULL;
+    if (set_attr_uint(exc, "result", (unsigned long long)r, true) < 0 ||
+        set_attr_string(exc, "message", err->message[0] ? err->message : marey_result_string(r)) < 0 ||
+        set_attr_string(exc, "file", err->file) < 0 || set_attr_string(exc, "path", err->path) < 0 ||
+        set_attr_uint(exc, "line", err->line, err->line != 0) < 0 ||
+        set_attr_uint(exc, "column", err->column, err->column != 0) < 0 ||
+        set_attr_uint(exc, "byte_offset", err->byte_offset, err->byte_offset != UINT64_MAX) < 0) {
+        Py_DECREF(exc);
+        return NULL;
+    }
+    PyErr_SetObject((PyObject *)Py_TYPE(exc), exc);
+    Py_DECREF(exc);
+    return NULL;
+}
+
+/* ---- array helpers ----------------------------------------------------------------------- */
+
+/* A C-contiguous array of `type` from `obj` (a new reference; no copy when obj already is
+ * one), or NULL with a ValueError naming `name`. `shape` gives the trailing dimensions
+ * that must match (-1: any); `min_nd`/`max_nd` bound the number of dimensions. */
+static PyArrayObject *as_array(PyObject *obj, int type, const char *name, int min_nd, int max_nd,
+                               int tail_nd, const npy_intp *tail)
+{
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, type, 0, 0, NPY_ARRAY_CARRAY_RO);
+    if (!a) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: expected an array of %s", name,
+                     type == NPY_FLOAT32 ? "float32" : type == NPY_FLOAT64 ? "float64" : type == NPY_UINT16 ? "uint16" : "numbers");
+        return NULL;
+    }
+    int nd = PyArray_NDIM(a);
+    bool ok = nd >= min_nd && nd <= max_nd && nd >= tail_nd;
+    for (int i = 0; ok && i < tail_nd; i++)
+        if (tail[i] >= 0 && PyArray_DIM(a, nd - tail_nd + i) != tail[i]) ok = false;
+    if (!ok) {
+        char want[96] = "", *p = want;
+        for (int i = 0; i < tail_nd; i++)
+            p += snprintf(p, sizeof want - (size_t)(p - want), i ? ", %ld" : "(..., %ld", (long)tail[i]);
+        if (tail_nd) snprintf(p, sizeof want - (size_t)(p - want), ")");
+        PyErr_Format(PyExc_ValueError, "%s: expected %d to %d dimensions %s, got shape of %d dimensions", name,
+                     min_nd, max_nd, want, nd);
+        Py_DECREF(a);
+        return NULL;
+    }
+    return a;
+}
+
+/* A strict check for arrays written in place: the dtype, the trailing dimension
+ * contiguous and the rows equally strided (so a byte stride describes them). */
+static bool check_rows(PyArrayObject *a, int type, npy_intp cols, const char *name)
+{
+    if (PyArray_TYPE(a) != type || PyArray_NDIM(a) != 2 || PyArray_DIM(a, 1) != cols ||
+        PyArray_STRIDE(a, 1) != PyArray_ITEMSIZE(a) || PyArray_STRIDE(a, 0) < cols * PyArray_ITEMSIZE(a) ||
+        !PyArray_ISALIGNED(a)) {
+        PyErr_Format(PyExc_ValueError,
+                     "%s: expected a (V, %ld) %s array whose rows are contiguous", name, (long)cols,
+                     type == NPY_FLOAT32 ? "float32" : "uint16");
+        return false;
+    }
+    return true;
+}
+
+static void mat4_to_rows(const marey_mat4 *m, float *out)
+{
+    for (int r = 0; r < 4; r++)
+        for (int c = 0; c < 4; c++) out[r * 4 + c] = m->m[c * 4 + r];
+}
+
+/* ---- Asset ------------------------------------------------------------------------------- */
+
+typedef struct {
+    PyObject_HEAD
+    marey_asset *asset;
+    marey_player player;
+    bool player_ready;
+    void *scratch;
+    size_t scratch_size;
+    float *positions; /* the largest primitive's vertex_count × 3 */
+} AssetObject;
+
+static void asset_dealloc(AssetObject *self)
+{
+    if (self->player_ready) marey_player_free(&self->player);
+    free(self->scratch);
+    free(self->positions);
+    marey_asset_free(self->asset);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyTypeObject AssetType;
+
+static PyObject *load(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *path_obj = NULL, *bytes = NULL;
+    PyTypeObject *cls = &AssetType;
+    if (!PyArg_ParseTuple(args, "O|O!", &path_obj, &PyType_Type, &cls)) return NULL;
+    if (!PyType_IsSubtype(cls, &AssetType)) {
+        PyErr_SetString(PyExc_TypeError, "cls must derive from marey._marey.Asset");
+        return NULL;
+    }
+    if (!PyUnicode_FSConverter(path_obj, &bytes)) return NULL;
+    const char *path = PyBytes_AS_STRING(bytes);
+    marey_asset *a = NULL;
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_asset_load_file(path, NULL, &a, &err);
+    Py_END_ALLOW_THREADS
+    Py_DECREF(bytes);
+    if (r != MAREY_OK) return raise_marey(r, &err);
+    AssetObject *o = (AssetObject *)cls->tp_alloc(cls, 0);
+    if (!o) {
+        marey_asset_free(a);
+        return NULL;
+    }
+    o->asset = a;
+    r = marey_player_init(&o->player, a, NULL, &err);
+    if (r != MAREY_OK) {
+        Py_DECREF(o);
+        return raise_marey(r, &err);
+    }
+    o->player_ready = true;
+    uint32_t most = 1;
+    for (uint32_t m = 0; m < a->mesh_count; m++)
+        for (uint32_t k = 0; k < a->meshes[m].primitive_count; k++)
+            if (a->meshes[m].primitives[k].vertex_count > most) most = a->meshes[m].primitives[k].vertex_count;
+    o->positions = malloc((size_t)most * 3 * sizeof(float));
+    if (!o->positions) {
+        Py_DECREF(o);
+        return PyErr_NoMemory();
+    }
+    return (PyObject *)o;
+}
+
+static PyObject *string_or_none(const char *s)
+{
+    if (!s) Py_RETURN_NONE;
+    return PyUnicode_DecodeUTF8(s, (Py_ssize_t)strlen(s), "replace");
+}
+
+/* [(name, parent, mesh, skin, in_scene)] in file order. */
+static PyObject *asset_node_info(AssetObject *self, PyObject *unused)
+{
+    (void)unused;
+    const marey_asset *a = self->asset;
+    PyObject *list = PyList_New(a->node_count);
+    if (!list) return NULL;
+    for (uint32_t i = 0; i < a->node_count; i++) {
+        const marey_node *n = &a->nodes[i];
+        PyObject *name = string_or_none(n->name);
+        if (!name) goto fail;
+        PyObject *t = Py_BuildValue("(NiiiO)", name, (int)n->parent, (int)n->mesh, (int)n->skin,
+                                    n->in_scene ? Py_True : Py_False);
+        if (!t) goto fail;
+        PyList_SET_ITEM(list, i, t);
+    }
+    return list;
+fail:
+    Py_DECREF(list);
+    return NULL;
+}
+
+/* [(name, duration)]. */
+static PyObject *asset_clip_info(AssetObject *self, PyObject *unused)
+{
+    (void)unused;
+    const marey_asset *a = self->asset;
+    PyObject *list = PyList_New(a->clip_count);
+    if (!list) return NULL;
+    for (uint32_t i = 0; i < a->clip_count; i++) {
+        PyObject *name = string_or_none(a->clips[i].name);
+        if (!name) goto fail;
+        PyObject *t = Py_BuildValue("(Nd)", name, (double)a->clips[i].duration);
+        if (!t) goto fail;
+        PyList_SET_ITEM(list, i, t);
+    }
+    return list;
+fail:
+    Py_DECREF(list);
+    return NULL;
+}
+
+/* [(name, [(mode, vertex_count, index_count, influence_count, target_count)])]. */
+static PyObject *asset_mesh_info(AssetObject *self, PyObject *unused)
+{
+    (void)unused;
+    const marey_asset *a = self->asset;
+    PyObject *list = PyList_New(a->mesh_count);
+    if (!list) return NULL;
+    for (uint32_t i = 0; i < a->mesh_count; i++) {
+        const marey_mesh *m = &a->meshes[i];
+        PyObject *prims = PyList_New(m->primitive_count);
+        if (!prims) goto fail;
+        for (uint32_t k = 0; k < m->primitive_count; k++) {
+            const marey_primitive *p = &m->primitives[k];
+            PyObject *t = Py_BuildValue("(iIIII)", (int)p->mode, p->vertex_count, p->index_count,
+                                        p->influence_count, p->target_count);
+            if (!t) {
+                Py_DECREF(prims);
+                goto fail;
+            }
+            PyList_SET_ITEM(prims, k, t);
+        }
+        PyObject *name = string_or_none(m->name);
+        if (!name) {
+            Py_DECREF(prims);
+            goto fail;
+        }
+        PyObject *t = Py_BuildValue("(NN)", name, prims);
+        if (!t) goto fail;
+        PyList_SET_ITEM(list, i, t);
+    }
+    return list;
+fail:
+    Py_DECREF(list);
+    return NULL;
+}
+
+/* The drawn primitives, in the order `marey sample` lists them: nodes of the default
+ * scene with a mesh, by node then primitive: [(node, mesh, primitive, skinned, vertex_count)]. */
+static PyObject *asset_drawn_info(AssetObject *self, PyObject *unused)
+{
+    (void)unused;
+    const marey_asset *a = self->asset;
+    PyObject *list = PyList_New(0);
+    if (!list) return NULL;
+    for (uint32_t i = 0; i < a->node_count; i++) {
+        const marey_node *n = &a->nodes[i];
+        if (!n->in_scene || n->mesh < 0) continue;
+        const marey_mesh *m = &a->meshes[n->mesh];
+        for (uint32_t k = 0; k < m->primitive_count; k++) {
+            const marey_primitive *p = &m->primitives[k];
+            bool skinned = n->skin >= 0 && p->influence_count > 0;
+            PyObject *t = Py_BuildValue("(IiIOI)", i, (int)n->mesh, k, skinned ? Py_True : Py_False,
+                                        p->vertex_count);
+            if (!t || PyList_Append(list, t) < 0) {
+                Py_XDECREF(t);
+                Py_DECREF(list);
+                return NULL;
+            }
+            Py_DECREF(t);
+        }
+    }
+    return list;
+}
+
+/* A read-only view of one primitive stream, its base the asset (kept alive by the view). */
+static PyObject *asset_primitive_array(AssetObject *self, PyObject *args)
+{
+    unsigned mesh, prim;
+    const char *which;
+    if (!PyArg_ParseTuple(args, "IIs", &mesh, &prim, &which)) return NULL;
+    const marey_asset *a = self->asset;
+    if (mesh >= a->mesh_count || prim >= a->meshes[mesh].primitive_count) {
+        PyErr_SetString(PyExc_IndexError, "mesh or primitive out of range");
+        return NULL;
+    }
+    const marey_primitive *p = &a->meshes[mesh].primitives[prim];
+    void *data = NULL;
+    int type = NPY_FLOAT32, nd = 2;
+    npy_intp dims[2] = {p->vertex_count, 3};
+    if (!strcmp(which, "positions")) data = p->positions;
+    else if (!strcmp(which, "normals")) data = p->normals;
+    else if (!strcmp(which, "tangents")) data = p->tangents, dims[1] = 4;
+    else if (!strcmp(which, "texcoords")) data = p->texcoords, dims[1] = 2;
+    else if (!strcmp(which, "colors")) data = p->colors, dims[1] = 4;
+    else if (!strcmp(which, "joints")) data = p->joints, dims[1] = p->influence_count, type = NPY_UINT16;
+    else if (!strcmp(which, "weights")) data = p->weights, dims[1] = p->influence_count;
+    else if (!strcmp(which, "indices")) data = p->indices, nd = 1, dims[0] = p->index_count, type = NPY_UINT32;
+    else {
+        PyErr_Format(PyExc_ValueError, "which: unknown stream '%s'", which);
+        return NULL;
+    }
+    if (!data || (nd == 2 && dims[1] == 0)) Py_RETURN_NONE;
+    PyObject *arr = PyArray_New(&PyArray_Type, nd, dims, type, NULL, data, 0, NPY_ARRAY_CARRAY_RO, NULL);
+    if (!arr) return NULL;
+    Py_INCREF(self);
+    if (PyArray_SetBaseObject((PyArrayObject *)arr, (PyObject *)self) < 0) {
+        Py_DECREF(arr);
+        return NULL;
+    }
+    return arr;
+}
+
+/* clip: None (rest pose), an int index or a name; -1 = rest pose. A file without clips
+ * samples its rest pose for clip 0, as `marey sample` does. */
+static bool resolve_clip(const marey_asset *a, PyObject *clip, const marey_clip **out)
+{
+    *out = NULL;
+    if (clip == Py_None) return true;
+    if (PyUnicode_Check(clip)) {
+        const char *name = PyUnicode_AsUTF8(clip);
+        if (!name) return false;
+        for (uint32_t c = 0; c < a->clip_count; c++)
+            if (a->clips[c].name && !strcmp(a->clips[c].name, name)) {
+                *out = &a->clips[c];
+                return true;
+            }
+        PyErr_Format(PyExc_ValueError, "clip: no clip named '%s' (the asset has %u clips)", name,
+                     a->clip_count);
+        return false;
+    }
+    long v = PyLong_AsLong(clip);
+    if (v == -1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "clip: expected None, an index or a name");
+        return false;
+    }
+    if (a->clip_count == 0 && v == 0) return true;
+    if (v < 0 || v >= (long)a->clip_count) {
+        PyErr_Format(PyExc_ValueError, "clip: index %ld out of range (the asset has %u clips)", v,
+                     a->clip_count);
+        return false;
+    }
+    *out = &a->clips[v];
+    return true;
+}
+
+static void asset_evaluate(AssetObject *self, const marey_clip *clip, double t, marey_clip_wrap wrap,
+                           bool normalize)
+{
+    /* A loaded clip fits its asset (the loader checks), so evaluation cannot fail. */
+    (void)marey_player_evaluate(&self->player, clip, (float)t, wrap);
+    if (normalize) {
+        for (uint32_t j = 0; j < self->asset->skeleton.joint_count; j++)
+            self->player.pose[j].rotation = marey_quat_normalize(self->player.pose[j].rotation);
+        marey_player_update_model(&self->player);
+    }
+}
+
+/* t: a scalar (ndim 0) or a 1-D array of seconds, as float64. */
+static PyArrayObject *as_times(PyObject *t)
+{
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(t, NPY_FLOAT64, 0, 1, NPY_ARRAY_CARRAY_RO);
+    if (!a) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "t: expected a number or a 1-D array of seconds");
+    }
+    return a;
+}
+
+static PyObject *asset_sample_nodes(AssetObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"clip", "t", "loop", "normalize", NULL};
+    PyObject *clip_obj = NULL, *t_obj = NULL;
+    int loop = 0, normalize = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "|OOpp", names, &clip_obj, &t_obj, &loop, &normalize))
+        return NULL;
+    const marey_asset *a = self->asset;
+    const marey_clip *clip;
+    PyObject *zero = NULL;
+    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
+    bool ok = clip_obj && resolve_clip(a, clip_obj, &clip);
+    Py_XDECREF(zero);
+    if (!ok) return NULL;
+    PyObject *tdef = NULL;
+    if (!t_obj) t_obj = tdef = PyFloat_FromDouble(0);
+    PyArrayObject *times = t_obj ? as_times(t_obj) : NULL;
+    Py_XDECREF(tdef);
+    if (!times) return NULL;
+    int scalar = PyArray_NDIM(times) == 0;
+    npy_intp nt = scalar ? 1 : PyArray_DIM(times, 0);
+    npy_intp dims[4] = {nt, a->node_count, 4, 4};
+    PyArrayObject *out = (PyArrayObject *)(scalar ? PyArray_SimpleNew(3, dims + 1, NPY_FLOAT32)
+                                                  : PyArray_SimpleNew(4, dims, NPY_FLOAT32));
+    if (!out) {
+        Py_DECREF(times);
+        return NULL;
+    }
+    const double *tv = (const double *)PyArray_DATA(times);
+    float *o = (float *)PyArray_DATA(out);
+    for (npy_intp f = 0; f < nt; f++) {
+        asset_evaluate(self, clip, tv[f], loop ? MAREY_CLIP_LOOP : MAREY_CLIP_CLAMP, normalize);
+        for (uint32_t i = 0; i < a->node_count; i++, o += 16)
+            mat4_to_rows(&self->player.model[a->nodes[i].joint], o);
+    }
+    Py_DECREF(times);
+    return (PyObject *)out;
+}
+
+static bool parse_skinning(const char *s, marey_skinning_method *out)
+{
+    if (!marey_skinning_method_parse(s, out)) {
+        PyErr_Format(PyExc_ValueError, "skinning: expected 'lbs' or 'dqs', got '%s'", s);
+        return false;
+    }
+    return true;
+}
+
+static PyObject *asset_sample_positions(AssetObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"clip", "t", "skinning", "influences", "loop", "normalize", NULL};
+    PyObject *clip_obj = NULL, *t_obj = NULL;
+    const char *skinning = "lbs";
+    unsigned influences = 0;
+    int loop = 0, normalize = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "|OOsIpp", names, &clip_obj, &t_obj, &skinning,
+                                     &influences, &loop, &normalize))
+        return NULL;
+    const marey_asset *a = self->asset;
+    marey_pose_options po = {0};
+    if (!parse_skinning(skinning, &po.method)) return NULL;
+    po.max_influences = influences;
+    const marey_clip *clip;
+    PyObject *zero = NULL;
+    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
+    bool ok = clip_obj && resolve_clip(a, clip_obj, &clip);
+    Py_XDECREF(zero);
+    if (!ok) return NULL;
+    size_t need = 1;
+    for (uint32_t i = 0; i < a->node_count; i++) {
+        if (a->nodes[i].mesh < 0) continue;
+        for (uint32_t k = 0; k < a->meshes[a->nodes[i].mesh].primitive_count; k++) {
+            size_t s = marey_pose_primitive_scratch_size(a, i, k, &po);
+            if (s > need) need = s;
+        }
+    }
+    if (need > self->scratch_size) {
+        void *s = realloc(self->scratch, need);
+        if (!s) return PyErr_NoMemory();
+        self->scratch = s;
+        self->scratch_size = need;
+    }
+    PyObject *tdef = NULL;
+    if (!t_obj) t_obj = tdef = PyFloat_FromDouble(0);
+    PyArrayObject *times = t_obj ? as_times(t_obj) : NULL;
+    Py_XDECREF(tdef);
+    if (!times) return NULL;
+    int scalar = PyArray_NDIM(times) == 0;
+    npy_intp nt = scalar ? 1 : PyArray_DIM(times, 0);
+    const double *tv = (const double *)PyArray_DATA(times);
+    PyObject *list = PyList_New(0);
+    if (!list) goto fail;
+    /* One output array per drawn primitive, filled frame by frame. */
+    for (uint32_t i = 0; i < a->node_count; i++) {
+        const marey_node *n = &a->nodes[i];
+        if (!n->in_scene || n->mesh < 0) continue;
+        for (uint32_t k = 0; k < a->meshes[n->mesh].primitive_count; k++) {
+            npy_intp dims[3] = {nt, a->meshes[n->mesh].primitives[k].vertex_count, 3};
+            PyObject *arr = scalar ? PyArray_SimpleNew(2, dims + 1, NPY_FLOAT32)
+                                   : PyArray_SimpleNew(3, dims, NPY_FLOAT32);
+            if (!arr || PyList_Append(list, arr) < 0) {
+                Py_XDECREF(arr);
+                goto fail;
+            }
+            Py_DECREF(arr);
+        }
+    }
+    for (npy_intp f = 0; f < nt; f++) {
+        asset_evaluate(self, clip, tv[f], loop ? MAREY_CLIP_LOOP : MAREY_CLIP_CLAMP, normalize);
+        Py_ssize_t slot = 0;
+        for (uint32_t i = 0; i < a->node_count; i++) {
+            const marey_node *n = &a->nodes[i];
+            if (!n->in_scene || n->mesh < 0) continue;
+            for (uint32_t k = 0; k < a->meshes[n->mesh].primitive_count; k++, slot++) {
+                uint32_t vc = a->meshes[n->mesh].primitives[k].vertex_count;
+                float *dst = (float *)PyArray_DATA((PyArrayObject *)PyList_GET_ITEM(list, slot)) +
+                             (size_t)f * vc * 3;
+                marey_error err = {0};
+                marey_result r = marey_pose_primitive(a, self->player.model, &self->player.morph, i, k,
+                                                      &po, dst, NULL, self->scratch, self->scratch_size,
+                                                      &err);
+                if (r != MAREY_OK) {
+                    raise_marey(r, &err);
+                    goto fail;
+                }
+            }
+        }
+    }
+    Py_DECREF(times);
+    return list;
+fail:
+    Py_XDECREF(list);
+    Py_DECREF(times);
+    return NULL;
+}
+
+static PyObject *asset_save(AssetObject *self, PyObject *args)
+{
+    PyObject *path_obj, *bytes = NULL;
+    if (!PyArg_ParseTuple(args, "O", &path_obj)) return NULL;
+    if (!PyUnicode_FSConverter(path_obj, &bytes)) return NULL;
+    marey_error err = {0};
+    marey_result r;
+    const char *path = PyBytes_AS_STRING(bytes);
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_asset_write_file(self->asset, path, &err);
+    Py_END_ALLOW_THREADS
+    Py_DECREF(bytes);
+    if (r != MAREY_OK) return raise_marey(r, &err);
+    Py_RETURN_NONE;
+}
+
+static PyObject *asset_warnings(AssetObject *self, PyObject *unused)
+{
+    (void)unused;
+    const marey_asset *a = self->asset;
+    PyObject *list = PyList_New(a->warning_count);
+    if (!list) return NULL;
+    for (uint32_t i = 0; i < a->warning_count; i++) {
+        const marey_warning *w = &a->warnings[i];
+        PyObject *t = Py_BuildValue("(isIs)", (int)w->code, w->path ? w->path : "", w->line,
+                                    w->message ? w->message : "");
+        if (!t) {
+            Py_DECREF(list);
+            return NULL;
+        }
+        PyList_SET_ITEM(list, i, t);
+    }
+    return list;
+}
+
+static PyObject *asset_format(AssetObject *self, void *closure)
+{
+    (void)closure;
+    return PyUnicode_FromString(marey_asset_format_name(self->asset->format));
+}
+
+static PyMethodDef asset_methods[] = {
+    {"_node_info", (PyCFunction)asset_node_info, METH_NOARGS, NULL},
+    {"_clip_info", (PyCFunction)asset_clip_info, METH_NOARGS, NULL},
+    {"_mesh_info", (PyCFunction)asset_mesh_info, METH_NOARGS, NULL},
+    {"_drawn_info", (PyCFunction)asset_drawn_info, METH_NOARGS, NULL},
+    {"_warnings", (PyCFunction)asset_warnings, METH_NOARGS, NULL},
+    {"_primitive_array", (PyCFunction)asset_primitive_array, METH_VARARGS, NULL},
+    {"sample_nodes", (PyCFunction)(void (*)(void))asset_sample_nodes, METH_VARARGS | METH_KEYWORDS,
+     "sample_nodes(clip=0, t=0.0, loop=False, normalize=False) -> ndarray\n\n"
+     "World matrices of every node (file order) at time t of `clip` (an index, a name or\n"
+     "None for the rest pose): float32 (N, 4, 4), W[i] @ [x, y, z, 1] transforms a point.\n"
+     "With t a 1-D array of T times: (T, N, 4, 4). loop wraps t modulo the duration\n"
+     "(default: clamped); normalize renormalises every rotation first."},
+    {"sample_positions", (PyCFunction)(void (*)(void))asset_sample_positions,
+     METH_VARARGS | METH_KEYWORDS,
+     "sample_positions(clip=0, t=0.0, skinning='lbs', influences=0, loop=False, normalize=False)\n"
+     "    -> list[ndarray]\n\n"
+     "World-space vertex positions (morph targets, then skinning or the node's matrix) of\n"
+     "every drawn primitive, in the order `marey sample` lists them (Asset.drawn): one\n"
+     "float32 (V, 3) array each, or (T, V, 3) for an array of times. skinning: 'lbs' or\n"
+     "'dqs'; influences: use only the first K per vertex (0: all)."},
+    {"save", (PyCFunction)asset_save, METH_VARARGS,
+     "save(path)\n\nWrites the asset by extension (.gltf, .glb, .bvh, .obj), atomically."},
+    {NULL, NULL, 0, NULL}};
+
+static PyGetSetDef asset_getset[] = {
+    {"format", (getter)asset_format, NULL, "the format it was loaded from: 'gltf', 'glb', 'bvh', ...", NULL},
+    {NULL, NULL, NULL, NULL, NULL}};
+
+static PyTypeObject AssetType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "marey._marey.Asset",
+    .tp_basicsize = sizeof(AssetObject),
+    .tp_dealloc = (destructor)asset_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_BASETYPE,
+    .tp_doc = "A loaded asset (made by marey.load). Read-only after loading; its methods use\n"
+              "per-asset scratch, so one thread at a time per asset (the GIL sees to that).",
+    .tp_methods = asset_methods,
+    .tp_getset = asset_getset,
+};
+
+/* ---- Chain ------------------------------------------------------------------------------- */
+
+typedef struct {
+    PyObject_HEAD
+    marey_urdf *robot;
+    marey_ik_problem problem;
+    bool problem_ready;
+    marey_ik_frame *frames; /* joint_count + effector_count */
+    double *jacobian;       /* 6 × joint_count */
+    void *workspace;
+    size_t workspace_size;
+} ChainObject;
+
+static PyTypeObject ChainType;
+
+static void chain_dealloc(ChainObject *self)
+{
+    if (self->problem_ready) marey_ik_problem_free(&self->problem);
+    marey_urdf_free(self->robot);
+    free(self->frames);
+    free(self->jacobian);
+    free(self->workspace);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+/* The leaf link with the longest chain of ancestors (the default tip). */
+static const char *deepest_leaf(const marey_urdf *u)
+{
+    uint32_t best = u->root_link, best_depth = 0;
+    for (uint32_t l = 0; l < u->link_count; l++) {
+        bool leaf = true;
+        for (uint32_t j = 0; j < u->joint_count && leaf; j++)
+            if (u->joints[j].parent_link == l) leaf = false;
+        if (!leaf) continue;
+        uint32_t depth = 0;
+        for (int32_t pj = u->links[l].parent_joint; pj >= 0 && depth <= u->link_count;
+             pj = u->links[u->joints[pj].parent_link].parent_joint)
+            depth++;
+        if (depth > best_depth) best = l, best_depth = depth;
+    }
+    return u->links[best].name;
+}
+
+static PyObject *chain_from_urdf(PyObject *cls_obj, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"path", "base", "tip", NULL};
+    PyObject *path_obj, *bytes = NULL;
+    const char *base = NULL, *tip = NULL;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|zz", names, &path_obj, &base, &tip)) return NULL;
+    if (!PyUnicode_FSConverter(path_obj, &bytes)) return NULL;
+    PyTypeObject *cls = (PyTypeObject *)cls_obj;
+    marey_urdf *u = NULL;
+    marey_error err = {0};
+    marey_result r = marey_urdf_load_file(PyBytes_AS_STRING(bytes), NULL, &u, &err);
+    Py_DECREF(bytes);
+    if (r != MAREY_OK) return raise_marey(r, &err);
+    ChainObject *o = (ChainObject *)cls->tp_alloc(cls, 0);
+    if (!o) {
+        marey_urdf_free(u);
+        return NULL;
+    }
+    o->robot = u;
+    if (!base) base = u->links[u->root_link].name;
+    if (!tip) tip = deepest_leaf(u);
+    r = marey_urdf_ik_problem(u, base, tip, NULL, &o->problem, &err);
+    if (r != MAREY_OK) {
+        Py_DECREF(o);
+        return raise_marey(r, &err);
+    }
+    o->problem_ready = true;
+    uint32_t n = o->problem.joint_count;
+    o->frames = malloc(sizeof(marey_ik_frame) * (n + o->problem.effector_count + 1));
+    o->jacobian = malloc(sizeof(double) * 6 * (n ? n : 1));
+    if (!o->frames || !o->jacobian) {
+        Py_DECREF(o);
+        return PyErr_NoMemory();
+    }
+    return (PyObject *)o;
+}
+
+/* q as a contiguous float64 (dof,) array. */
+static PyArrayObject *as_q(ChainObject *self, PyObject *q, const char *name)
+{
+    npy_intp tail[1] = {self->problem.joint_count};
+    return as_array(q, NPY_FLOAT64, name, 1, 1, 1, tail);
+}
+
+static PyObject *frame_to_array(const marey_ik_frame *f)
+{
+    npy_intp dims[2] = {4, 4};
+    PyObject *out = PyArray_ZEROS(2, dims, NPY_FLOAT64, 0);
+    if (!out) return NULL;
+    double *o = (double *)PyArray_DATA((PyArrayObject *)out);
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++) o[r * 4 + c] = f->r[c * 3 + r];
+        o[r * 4 + 3] = f->t[r];
+    }
+    o[15] = 1;
+    return out;
+}
+
+static PyObject *chain_fk(ChainObject *self, PyObject *arg)
+{
+    PyArrayObject *q = as_q(self, arg, "q");
+    if (!q) return NULL;
+    uint32_t n = self->problem.joint_count;
+    marey_ik_forward(&self->problem, (const double *)PyArray_DATA(q), self->frames, self->frames + n);
+    Py_DECREF(q);
+    return frame_to_array(&self->frames[n]);
+}
+
+/* A 4x4 target (row-major, rigid) as a pose target; false with a ValueError otherwise. */
+static void target_from_rows(const double *m, bool position_only, marey_ik_target *t)
+{
+    memset(t, 0, sizeof *t);
+    marey_ik_frame f;
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++) f.r[c * 3 + r] = m[r * 4 + c];
+        f.t[r] = m[r * 4 + 3];
+    }
+    t->type = position_only ? MAREY_IK_TARGET_POSITION : MAREY_IK_TARGET_POSE;
+    memcpy(t->position, f.t, sizeof t->position);
+    marey_ik_frame_rotation_quat(&f, t->rotation);
+}
+
+static PyObject *chain_jacobian(ChainObject *self, PyObject *arg)
+{
+    PyArrayObject *q = as_q(self, arg, "q");
+    if (!q) return NULL;
+    uint32_t n = self->problem.joint_count, rows = 0;
+    marey_ik_target t = {0};
+    t.type = MAREY_IK_TARGET_POSE;
+    t.rotation[3] = 1;
+    marey_ik_jacobian(&self->problem, &t, (const double *)PyArray_DATA(q), self->frames,
+                      self->jacobian, &rows);
+    Py_DECREF(q);
+    npy_intp dims[2] = {rows, n};
+    PyObject *out = PyArray_SimpleNew(2, dims, NPY_FLOAT64);
+    if (!out) return NULL;
+    memcpy(PyArray_DATA((PyArrayObject *)out), self->jacobian, sizeof(double) * rows * n);
+    return out;
+}
+
+typedef struct solve_args {
+    marey_ik_options options;
+    bool position_only;
+} solve_args;
+
+static bool parse_solve_options(const char *solver, int max_iterations, int restarts, double tol_p,
+                                double tol_o, unsigned long long seed, int position_only,
+                                solve_args *s)
+{
+    memset(s, 0, sizeof *s);
+    if (!marey_ik_solver_parse(solver, &s->options.solver)) {
+        PyErr_Format(PyExc_ValueError,
+                     "solver: expected one of auto, pinv, dls, sdls, ccd, fabrik, got '%s'", solver);
+        return false;
+    }
+    if (max_iterations < 0) {
+        PyErr_SetString(PyExc_ValueError, "max_iterations: must be >= 0");
+        return false;
+    }
+    s->options.max_iterations = (uint32_t)max_iterations;
+    s->options.restarts = restarts;
+    s->options.tolerance_position = tol_p;
+    s->options.tolerance_orientation = tol_o;
+    s->options.random_seed = seed;
+    s->position_only = position_only != 0;
+    return true;
+}
+
+/* Success: converged and within the limits (the solvers keep q inside them). */
+static bool solve_one(const marey_ik_problem *p, const solve_args *s, const double *target_rows,
+                      double *q, void *ws, size_t ws_size, marey_result *result)
+{
+    marey_ik_target targets[8];
+    uint32_t E = p->effector_count < 8 ? p->effector_count : 8;
+    for (uint32_t e = 0; e < E; e++) memset(&targets[e], 0, sizeof targets[e]);
+    target_from_rows(target_rows, s->position_only, &targets[0]);
+    marey_ik_report rep = {0};
+    marey_result r = marey_ik_solve(p, targets, &s->options, q, ws, ws_size, &rep, NULL);
+    *result = r;
+    return r == MAREY_OK && marey_ik_within_limits(p, q, 1e-9);
+}
+
+static PyArrayObject *as_target(PyObject *obj, const char *name, int min_nd, int max_nd)
+{
+    npy_intp tail[2] = {4, 4};
+    return as_array(obj, NPY_FLOAT64, name, min_nd, max_nd, 2, tail);
+}
+
+static PyObject *chain_solve(ChainObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"target", "q0", "solver", "max_iterations", "restarts",
+                            "tolerance_position", "tolerance_orientation", "seed",
+                            "position_only", NULL};
+    PyObject *target_obj, *q0_obj = Py_None;
+    const char *solver = "pinv";
+    int max_iterations = 0, restarts = 0, position_only = 0;
+    double tol_p = 0, tol_o = 0;
+    unsigned long long seed = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|Osiiddkp", names, &target_obj, &q0_obj, &solver,
+                                     &max_iterations, &restarts, &tol_p, &tol_o, &seed,
+                                     &position_only))
+        return NULL;
+    solve_args s;
+    if (!parse_solve_options(solver, max_iterations, restarts, tol_p, tol_o, seed, position_only, &s))
+        return NULL;
+    PyArrayObject *target = as_target(target_obj, "target", 2, 2);
+    if (!target) return NULL;
+    uint32_t n = self->problem.joint_count;
+    npy_intp dims[1] = {n};
+    PyArrayObject *q = (PyArrayObject *)PyArray_ZEROS(1, dims, NPY_FLOAT64, 0);
+    if (!q) {
+        Py_DECREF(target);
+        return NULL;
+    }
+    if (q0_obj != Py_None) {
+        PyArrayObject *q0 = as_q(self, q0_obj, "q0");
+        if (!q0) {
+            Py_DECREF(target);
+            Py_DECREF(q);
+            return NULL;
+        }
+        memcpy(PyArray_DATA(q), PyArray_DATA(q0), sizeof(double) * n);
+        Py_DECREF(q0);
+    }
+    size_t need = marey_ik_workspace_size(&self->problem, &s.options);
+    if (need > self->workspace_size) {
+        void *w = realloc(self->workspace, need);
+        if (!w) {
+            Py_DECREF(target);
+            Py_DECREF(q);
+            return PyErr_NoMemory();
+        }
+        self->workspace = w;
+        self->workspace_size = need;
+    }
+    marey_result r;
+    bool ok = solve_one(&self->problem, &s, (const double *)PyArray_DATA(target),
+                        (double *)PyArray_DATA(q), self->workspace, self->workspace_size, &r);
+    Py_DECREF(target);
+    if (r != MAREY_OK && r != MAREY_ERROR_NOT_CONVERGED && r != MAREY_ERROR_UNREACHABLE) {
+        Py_DECREF(q);
+        return raise_marey(r, NULL);
+    }
+    return Py_BuildValue("(NO)", q, ok ? Py_True : Py_False);
+}
+
+typedef struct batch {
+    const marey_ik_problem *problem;
+    const solve_args *s;
+    const double *targets; /* count × 16 */
+    double *q;             /* count × n, seeds in, solutions out */
+    npy_bool *ok;
+    size_t count;
+    size_t workspace_size;
+    atomic_size_t next;
+    atomic_int failed;     /* an argument error (never expected) */
+} batch;
+
+#define BATCH_GRAIN 16
+
+static void *batch_worker(void *v)
+{
+    batch *b = (batch *)v;
+    void *ws = malloc(b->workspace_size);
+    if (!ws) {
+        atomic_store(&b->failed, MAREY_ERROR_OUT_OF_MEMORY);
+        return NULL;
+    }
+    uint32_t n = b->problem->joint_count;
+    for (;;) {
+        size_t begin = atomic_fetch_add(&b->next, BATCH_GRAIN);
+        if (begin >= b->count) break;
+        size_t end = begin + BATCH_GRAIN < b->count ? begin + BATCH_GRAIN : b->count;
+        for (size_t i = begin; i < end; i++) {
+            marey_result r;
+            b->ok[i] = solve_one(b->problem, b->s, b->targets + 16 * i, b->q + (size_t)n * i, ws,
+                                 b->workspace_size, &r);
+            if (r != MAREY_OK && r != MAREY_ERROR_NOT_CONVERGED && r != MAREY_ERROR_UNREACHABLE)
+                atomic_store(&b->failed, (int)r);
+        }
+    }
+    free(ws);
+    return NULL;
+}
+
+static PyObject *chain_solve_many(ChainObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"targets", "q0", "solver", "max_iterations", "restarts",
+                            "tolerance_position", "tolerance_orientation", "seed",
+                            "position_only", "threads", NULL};
+    PyObject *targets_obj, *q0_obj = Py_None;
+    const char *solver = "pinv";
+    int max_iterations = 0, restarts = 0, position_only = 0, threads = 0;
+    double tol_p = 0, tol_o = 0;
+    unsigned long long seed = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|Osiiddkpi", names, &targets_obj, &q0_obj, &solver,
+                                     &max_iterations, &restarts, &tol_p, &tol_o, &seed,
+                                     &position_only, &threads))
+        return NULL;
+    solve_args s;
+    if (!parse_solve_options(solver, max_iterations, restarts, tol_p, tol_o, seed, position_only, &s))
+        return NULL;
+    PyArrayObject *targets = as_target(targets_obj, "targets", 3, 3);
+    if (!targets) return NULL;
+    uint32_t n = self->problem.joint_count;
+    npy_intp count = PyArray_DIM(targets, 0);
+    npy_intp qdims[2] = {count, n};
+    PyArrayObject *q = (PyArrayObject *)PyArray_ZEROS(2, qdims, NPY_FLOAT64, 0);
+    PyArrayObject *ok = (PyArrayObject *)PyArray_ZEROS(1, qdims, NPY_BOOL, 0);
+    if (!q || !ok) goto fail;
+    if (q0_obj != Py_None) {
+        npy_intp tail[1] = {n};
+        PyArrayObject *q0 = as_array(q0_obj, NPY_FLOAT64, "q0", 1, 2, 1, tail);
+        if (!q0) goto fail;
+        if (PyArray_NDIM(q0) == 2 && PyArray_DIM(q0, 0) != count) {
+            PyErr_Format(PyExc_ValueError, "q0: expected (%ld, %u) or (%u,), one seed per target",
+                         (long)count, n, n);
+            Py_DECREF(q0);
+            goto fail;
+        }
+        double *dst = (double *)PyArray_DATA(q);
+        const double *src = (const double *)PyArray_DATA(q0);
+        for (npy_intp i = 0; i < count; i++)
+            memcpy(dst + (size_t)i * n, PyArray_NDIM(q0) == 2 ? src + (size_t)i * n : src,
+                   sizeof(double) * n);
+        Py_DECREF(q0);
+    }
+    if (threads <= 0) {
+        long c = sysconf(_SC_NPROCESSORS_ONLN);
+        threads = c > 0 ? (int)c : 1;
+    }
+    if (threads > 256) threads = 256;
+    if ((npy_intp)threads * BATCH_GRAIN > count) threads = (int)((count + BATCH_GRAIN - 1) / BATCH_GRAIN);
+    if (threads < 1) threads = 1;
+    batch b;
+    b.problem = &self->problem;
+    b.s = &s;
+    b.targets = (const double *)PyArray_DATA(targets);
+    b.q = (double *)PyArray_DATA(q);
+    b.ok = (npy_bool *)PyArray_DATA(ok);
+    b.count = (size_t)count;
+    b.workspace_size = marey_ik_workspace_size(&self->problem, &s.options);
+    atomic_init(&b.next, 0);
+    atomic_init(&b.failed, 0);
+    Py_BEGIN_ALLOW_THREADS
+    pthread_t tids[256];
+    int started = 0;
+    for (int t = 1; t < threads; t++) {
+        if (pthread_create(&tids[started], NULL, batch_worker, &b) != 0) break;
+        started++;
+    }
+    batch_worker(&b); /* this thread works too */
+    for (int t = 0; t < started; t++) pthread_join(tids[t], NULL);
+    Py_END_ALLOW_THREADS
+    Py_DECREF(targets);
+    targets = NULL;
+    if (atomic_load(&b.failed)) {
+        raise_marey((marey_result)atomic_load(&b.failed), NULL);
+        goto fail;
+    }
+    return Py_BuildValue("(NN)", q, ok);
+fail:
+    Py_XDECREF(targets);
+    Py_XDECREF(q);
+    Py_XDECREF(ok);
+    return NULL;
+}
+
+static PyObject *chain_trials(ChainObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"count", "seed", "position_only", "solver", "restarts", NULL};
+    unsigned count = 1000;
+    unsigned long long seed = 1;
+    int position_only = 0, restarts = 0;
+    const char *solver = "auto";
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "|IKpsi", names, &count, &seed, &position_only,
+                                     &solver, &restarts))
+        return NULL;
+    solve_args s;
+    if (!parse_solve_options(solver, 0, restarts, 0, 0, 0, position_only, &s)) return NULL;
+    marey_ik_trials tr = {0};
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_ik_random_trials(&self->problem, count, seed, position_only != 0, &s.options, NULL, &tr,
+                               &err);
+    Py_END_ALLOW_THREADS
+    if (r != MAREY_OK) return raise_marey(r, &err);
+    return Py_BuildValue("{s:I,s:I,s:I,s:d,s:d,s:d,s:d,s:d}", "count", tr.count, "succeeded",
+                         tr.succeeded, "converged", tr.converged, "success_rate", tr.success_rate,
+                         "mean_us", tr.mean_us, "median_us", tr.median_us, "p99_us", tr.p99_us,
+                         "mean_iterations", tr.mean_iterations);
+}
+
+static PyObject *chain_dof(ChainObject *self, void *closure)
+{
+    (void)closure;
+    return PyLong_FromUnsignedLong(self->problem.joint_count);
+}
+
+static PyObject *chain_joint_names(ChainObject *self, void *closure)
+{
+    (void)closure;
+    uint32_t n = self->problem.joint_count;
+    PyObject *list = PyList_New(n);
+    if (!list) return NULL;
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t j = self->problem.source ? self->problem.source[i] : i;
+        PyObject *s = string_or_none(j < self->robot->joint_count ? self->robot->joints[j].name : NULL);
+        if (!s) {
+            Py_DECREF(list);
+            return NULL;
+        }
+        PyList_SET_ITEM(list, i, s);
+    }
+    return list;
+}
+
+static PyObject *chain_limits(ChainObject *self, void *closure)
+{
+    (void)closure;
+    uint32_t n = self->problem.joint_count;
+    npy_intp dims[2] = {n, 2};
+    PyObject *out = PyArray_SimpleNew(2, dims, NPY_FLOAT64);
+    if (!out) return NULL;
+    double *o = (double *)PyArray_DATA((PyArrayObject *)out);
+    for (uint32_t i = 0; i < n; i++) {
+        const marey_ik_joint *j = &self->problem.joints[i];
+        o[2 * i] = j->bounded ? j->lower : -INFINITY;
+        o[2 * i + 1] = j->bounded ? j->upper : INFINITY;
+    }
+    return out;
+}
+
+static PyMethodDef chain_methods[] = {
+    {"from_urdf", (PyCFunction)(void (*)(void))chain_from_urdf, METH_VARARGS | METH_KEYWORDS | METH_CLASS,
+     "Chain.from_urdf(path, base=None, tip=None) -> Chain\n\n"
+     "The joints from link `base` (default: the root link) to link `tip` (default: the\n"
+     "deepest leaf) of a URDF robot, one parameter per revolute, continuous or prismatic\n"
+     "joint. Raises marey.Error subclasses naming the file and line."},
+    {"fk", (PyCFunction)chain_fk, METH_O,
+     "fk(q) -> ndarray\n\nThe tip's frame in the base's frame for joint values q (dof,): float64 (4, 4)."},
+    {"jacobian", (PyCFunction)chain_jacobian, METH_O,
+     "jacobian(q) -> ndarray\n\nThe geometric Jacobian at q: float64 (6, dof), position rows\n"
+     "(z_i x (p - o_i), or z_i for prismatic joints) then orientation rows (z_i)."},
+    {"solve", (PyCFunction)(void (*)(void))chain_solve, METH_VARARGS | METH_KEYWORDS,
+     "solve(target, q0=None, solver='pinv', max_iterations=0, restarts=0,\n"
+     "      tolerance_position=0.0, tolerance_orientation=0.0, seed=0, position_only=False)\n"
+     "    -> (q, ok)\n\n"
+     "Joint values that put the tip at `target` (a rigid 4x4 in the base's frame), from\n"
+     "the seed q0 (default zeros, clamped into the limits). The solution honours the joint\n"
+     "limits. ok: converged within the tolerances (0: 1e-6 m and rad) and within limits;\n"
+     "q is the closest pose found either way. solver: auto (DLS with random restarts),\n"
+     "pinv, dls, sdls, ccd, fabrik. Zero options take the library's defaults."},
+    {"solve_many", (PyCFunction)(void (*)(void))chain_solve_many, METH_VARARGS | METH_KEYWORDS,
+     "solve_many(targets, q0=None, solver='pinv', ..., threads=0) -> (q, ok)\n\n"
+     "solve() for K targets (K, 4, 4) at once: q (K, dof), ok (K,) bool. q0 is None, one\n"
+     "seed (dof,) or one per target (K, dof). Runs without the GIL on `threads` threads\n"
+     "(0: one per CPU), each with its own workspace; results do not depend on threads."},
+    {"trials", (PyCFunction)(void (*)(void))chain_trials, METH_VARARGS | METH_KEYWORDS,
+     "trials(count=1000, seed=1, position_only=False, solver='auto', restarts=0) -> dict\n\n"
+     "The library's random-target benchmark (marey_ik_random_trials, as marey-bench ik\n"
+     "runs it): success rate and solve times in microseconds."},
+    {NULL, NULL, 0, NULL}};
+
+static PyGetSetDef chain_getset[] = {
+    {"dof", (getter)chain_dof, NULL, "number of joint parameters", NULL},
+    {"joint_names", (getter)chain_joint_names, NULL, "URDF names of the moving joints, base to tip", NULL},
+    {"limits", (getter)chain_limits, NULL, "(dof, 2) float64 [lower, upper]; +-inf when unbounded", NULL},
+    {NULL, NULL, NULL, NULL, NULL}};
+
+static PyTypeObject ChainType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "marey._marey.Chain",
+    .tp_basicsize = sizeof(ChainObject),
+    .tp_dealloc = (destructor)chain_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_BASETYPE,
+    .tp_doc = "A kinematic chain of a URDF robot, for FK and IK (made by Chain.from_urdf).\n"
+              "Methods other than solve_many use per-chain scratch: one thread at a time per chain.",
+    .tp_methods = chain_methods,
+    .tp_getset = chain_getset,
+};
+
+/* ---- math -------------------------------------------------------------------------------- */
+
+static bool parse_order(const char *s, marey_euler_order *o)
+{
+    if (!marey_euler_order_parse(s, o)) {
+        PyErr_Format(PyExc_ValueError, "order: expected one of the 12 orders (XYZ, ZYX, XYX, ...), got '%s'", s);
+        return false;
+    }
+    return true;
+}
+
+/* A new float32 array shaped like `in` with its last dimension `last`. */
+static PyArrayObject *like(PyArrayObject *in, npy_intp last, int extra_nd, npy_intp extra)
+{
+    npy_intp dims[NPY_MAXDIMS];
+    int nd = PyArray_NDIM(in);
+    for (int i = 0; i < nd - 1; i++) dims[i] = PyArray_DIM(in, i);
+    dims[nd - 1] = last;
+    if (extra_nd) dims[nd] = extra;
+    return (PyArrayObject *)PyArray_SimpleNew(nd + extra_nd, dims, NPY_FLOAT32);
+}
+
+static PyObject *euler_to_quat(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"angles", "order", NULL};
+    PyObject *obj;
+    const char *order_s = "XYZ";
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|s", names, &obj, &order_s)) return NULL;
+    marey_euler_order order;
+    if (!parse_order(order_s, &order)) return NULL;
+    npy_intp tail[1] = {3};
+    PyArrayObject *in = as_array(obj, NPY_FLOAT32, "angles", 1, NPY_MAXDIMS - 1, 1, tail);
+    if (!in) return NULL;
+    PyArrayObject *out = like(in, 4, 0, 0);
+    if (out) {
+        const float *a = PyArray_DATA(in);
+        float *o = PyArray_DATA(out);
+        for (npy_intp i = 0, n = PyArray_SIZE(in) / 3; i < n; i++) {
+            marey_quat q = marey_euler_to_quat((marey_vec3){a[3 * i], a[3 * i + 1], a[3 * i + 2]}, order);
+            memcpy(o + 4 * i, &q, sizeof q);
+        }
+    }
+    Py_DECREF(in);
+    return (PyObject *)out;
+}
+
+static PyObject *quat_to_euler(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"q", "order", NULL};
+    PyObject *obj;
+    const char *order_s = "XYZ";
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O|s", names, &obj, &order_s)) return NULL;
+    marey_euler_order order;
+    if (!parse_order(order_s, &order)) return NULL;
+    npy_intp tail[1] = {4};
+    PyArrayObject *in = as_array(obj, NPY_FLOAT32, "q", 1, NPY_MAXDIMS - 1, 1, tail);
+    if (!in) return NULL;
+    PyArrayObject *out = like(in, 3, 0, 0);
+    if (out) {
+        const float *a = PyArray_DATA(in);
+        float *o = PyArray_DATA(out);
+        for (npy_intp i = 0, n = PyArray_SIZE(in) / 4; i < n; i++) {
+            marey_vec3 e;
+            (void)marey_euler_from_quat((marey_quat){a[4 * i], a[4 * i + 1], a[4 * i + 2], a[4 * i + 3]},
+                                        order, &e);
+            o[3 * i] = e.x, o[3 * i + 1] = e.y, o[3 * i + 2] = e.z;
+        }
+    }
+    Py_DECREF(in);
+    return (PyObject *)out;
+}
+
+static PyObject *quat_to_matrix(PyObject *self, PyObject *obj)
+{
+    (void)self;
+    npy_intp tail[1] = {4};
+    PyArrayObject *in = as_array(obj, NPY_FLOAT32, "q", 1, NPY_MAXDIMS - 2, 1, tail);
+    if (!in) return NULL;
+    PyArrayObject *out = like(in, 3, 1, 3);
+    if (out) {
+        const float *a = PyArray_DATA(in);
+        float *o = PyArray_DATA(out);
+        for (npy_intp i = 0, n = PyArray_SIZE(in) / 4; i < n; i++) {
+            marey_mat3 m = marey_quat_to_mat3((marey_quat){a[4 * i], a[4 * i + 1], a[4 * i + 2], a[4 * i + 3]});
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++) o[9 * i + 3 * r + c] = m.m[c * 3 + r];
+        }
+    }
+    Py_DECREF(in);
+    return (PyObject *)out;
+}
+
+static PyObject *quat_slerp(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *ao, *bo;
+    double t;
+    if (!PyArg_ParseTuple(args, "OOd", &ao, &bo, &t)) return NULL;
+    npy_intp tail[1] = {4};
+    PyArrayObject *a = as_array(ao, NPY_FLOAT32, "a", 1, NPY_MAXDIMS - 1, 1, tail);
+    if (!a) return NULL;
+    PyArrayObject *b = as_array(bo, NPY_FLOAT32, "b", 1, NPY_MAXDIMS - 1, 1, tail);
+    if (!b) {
+        Py_DECREF(a);
+        return NULL;
+    }
+    PyArrayObject *out = NULL;
+    if (!PyArray_SAMESHAPE(a, b)) {
+        PyErr_SetString(PyExc_ValueError, "b: expected the shape of a");
+    } else if ((out = like(a, 4, 0, 0))) {
+        const float *x = PyArray_DATA(a), *y = PyArray_DATA(b);
+        float *o = PyArray_DATA(out);
+        for (npy_intp i = 0, n = PyArray_SIZE(a) / 4; i < n; i++) {
+            marey_quat q = marey_quat_slerp((marey_quat){x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]},
+                                            (marey_quat){y[4 * i], y[4 * i + 1], y[4 * i + 2], y[4 * i + 3]},
+                                            (float)t);
+            memcpy(o + 4 * i, &q, sizeof q);
+        }
+    }
+    Py_DECREF(a);
+    Py_DECREF(b);
+    return (PyObject *)out;
+}
+
+/* ---- skinning ---------------------------------------------------------------------------- */
+
+static PyObject *skin(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"positions", "joints", "weights", "matrices", "out", "method", NULL};
+    PyObject *pos_o, *joints_o, *weights_o, *mat_o, *out_o = Py_None;
+    const char *method_s = "lbs";
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOOO|Os", names, &pos_o, &joints_o, &weights_o, &mat_o,
+                                     &out_o, &method_s))
+        return NULL;
+    marey_skinning_method method;
+    if (!parse_skinning(method_s, &method)) return NULL;
+    PyArrayObject *pos = NULL, *jnt = NULL, *wts = NULL, *mat = NULL, *out = NULL;
+    PyObject *result = NULL;
+    float *palette = NULL;
+    marey_dualquat *dq = NULL;
+    marey_mat3 *stretch = NULL;
+    /* Vertex streams are used where they are when their rows are contiguous (any row
+     * stride: a byte stride says it), else converted. */
+    pos = (PyArrayObject *)PyArray_FROMANY(pos_o, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED);
+    if (!pos || !check_rows(pos, NPY_FLOAT32, 3, "positions")) {
+        if (!PyErr_Occurred() || PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
+        } else if (!pos) {
+            PyErr_Clear();
+            PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
+        }
+        goto done;
+    }
+    npy_intp V = PyArray_DIM(pos, 0);
+    npy_intp jt[1] = {-1};
+    jnt = as_array(joints_o, NPY_UINT16, "joints", 2, 2, 1, jt);
+    if (!jnt) goto done;
+    wts = as_array(weights_o, NPY_FLOAT32, "weights", 2, 2, 1, jt);
+    if (!wts) goto done;
+    npy_intp K = PyArray_DIM(jnt, 1);
+    if (PyArray_DIM(jnt, 0) != V || PyArray_DIM(wts, 0) != V || PyArray_DIM(wts, 1) != K || K < 1 ||
+        K > MAREY_SKIN_MAX_INFLUENCES) {
+        PyErr_Format(PyExc_ValueError,
+                     "joints, weights: expected (V, K) arrays with V = %ld (the positions) and 1 <= K <= %d",
+                     (long)V, MAREY_SKIN_MAX_INFLUENCES);
+        goto done;
+    }
+    npy_intp mt[2] = {4, 4};
+    mat = as_array(mat_o, NPY_FLOAT32, "matrices", 3, 3, 2, mt);
+    if (!mat) goto done;
+    npy_intp J = PyArray_DIM(mat, 0);
+    if (out_o == Py_None) {
+        npy_intp dims[2] = {V, 3};
+        out = (PyArrayObject *)PyArray_SimpleNew(2, dims, NPY_FLOAT32);
+        if (!out) goto done;
+    } else {
+        if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
+            PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
+            goto done;
+        }
+        out = (PyArrayObject *)out_o;
+        Py_INCREF(out);
+        if (!check_rows(out, NPY_FLOAT32, 3, "out")) goto done;
+        if (PyArray_DIM(out, 0) != V) {
+            PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
+            goto done;
+        }
+    }
+    /* The palette in marey's column-major layout (the transpose of each numpy matrix). */
+    palette = malloc(sizeof(marey_mat4) * (size_t)(J ? J : 1));
+    if (!palette) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const float *m = PyArray_DATA(mat);
+    for (npy_intp j = 0; j < J; j++)
+        for (int r = 0; r < 4; r++)
+            for (int c = 0; c < 4; c++) palette[16 * j + c * 4 + r] = m[16 * j + r * 4 + c];
+    marey_skin_job job = {0};
+    job.vertex_count = (uint32_t)V;
+    job.influence_count = (uint32_t)K;
+    job.joints = PyArray_DATA(jnt);
+    job.weights = PyArray_DATA(wts);
+    job.weight_format = MAREY_WEIGHTS_FLOAT32;
+    job.joint_count = (uint32_t)J;
+    job.matrices = (const marey_mat4 *)palette;
+    if (method == MAREY_SKINNING_DQS) {
+        dq = malloc(sizeof *dq * (size_t)(J ? J : 1));
+        stretch = malloc(sizeof *stretch * (size_t)(J ? J : 1));
+        if (!dq || !stretch) {
+            PyErr_NoMemory();
+            goto done;
+        }
+        bool stretched = marey_skin_dualquats_from_matrices(job.matrices, (uint32_t)J, dq, stretch);
+        job.dualquats = dq;
+        job.stretch = stretched ? stretch : NULL;
+    }
+    job.in_positions = PyArray_DATA(pos);
+    job.in_position_stride = (size_t)PyArray_STRIDE(pos, 0);
+    job.out_positions = PyArray_DATA(out);
+    job.out_position_stride = (size_t)PyArray_STRIDE(out, 0);
+    marey_error err = {0};
+    marey_result r = marey_skin_validate(&job, method, true, &err);
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    marey_skin_run(&job, method, 0, job.vertex_count);
+    Py_END_ALLOW_THREADS
+    result = (PyObject *)out;
+    Py_INCREF(result);
+done:
+    free(palette);
+    free(dq);
+    free(stretch);
+    Py_XDECREF(pos);
+    Py_XDECREF(jnt);
+    Py_XDECREF(wts);
+    Py_XDECREF(mat);
+    Py_XDECREF(out);
+    return result;
+}
+
+static PyObject *simd_level(PyObject *self, PyObject *unused)
+{
+    (void)self;
+    (void)unused;
+    return PyUnicode_FromString(marey_simd_level_name(marey_get_simd_level()));
+}
+
+static PyObject *version(PyObject *self, PyObject *unused)
+{
+    (void)self;
+    (void)unused;
+    return PyUnicode_FromString(marey_version_string());
+}
+
+static PyMethodDef module_methods[] = {
+    {"_set_error_classes", set_error_classes, METH_VARARGS, NULL},
+    {"_load", load, METH_VARARGS, "_load(path, cls) -> Asset"},
+    {"euler_to_quat", (PyCFunction)(void (*)(void))euler_to_quat, METH_VARARGS | METH_KEYWORDS,
+     "euler_to_quat(angles, order='XYZ') -> ndarray\n\nQuaternions {x, y, z, w} (..., 4) of Euler angles (..., 3) in radians,\n"
+     "intrinsic order (marey/math.h)."},
+    {"quat_to_euler", (PyCFunction)(void (*)(void))quat_to_euler, METH_VARARGS | METH_KEYWORDS,
+     "quat_to_euler(q, order='XYZ') -> ndarray\n\nEuler angles (..., 3) of unit quaternions (..., 4)."},
+    {"quat_to_matrix", quat_to_matrix, METH_O,
+     "quat_to_matrix(q) -> ndarray\n\nRotation matrices (..., 3, 3) of unit quaternions (..., 4), acting on column vectors."},
+    {"quat_slerp", quat_slerp, METH_VARARGS,
+     "quat_slerp(a, b, t) -> ndarray\n\nShortest-arc spherical interpolation of quaternions (..., 4)."},
+    {"skin", (PyCFunction)(void (*)(void))skin, METH_VARARGS | METH_KEYWORDS,
+     "skin(positions, joints, weights, matrices, out=None, method='lbs') -> ndarray\n\n"
+     "Skins V vertices: positions (V, 3) float32, joints (V, K) uint16 palette indices,\n"
+     "weights (V, K) float32, matrices (J, 4, 4) float32 skinning matrices (row-major,\n"
+     "M @ [x, y, z, 1]). Writes `out` (V, 3) in place when given (it may be `positions`),\n"
+     "rows read and written where they are (any row stride). method: 'lbs' or 'dqs'."},
+    {"simd_level", simd_level, METH_NOARGS, "simd_level() -> str\n\nThe SIMD level the kernels run at."},
+    {"version", version, METH_NOARGS, "version() -> str\n\nThe library's version."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_marey",
+                                    "The C extension behind the marey package.", -1, module_methods,
+                                    NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__marey(void)
+{
+    import_array();
+    if (PyType_Ready(&AssetType) < 0 || PyType_Ready(&ChainType) < 0) return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (!m) return NULL;
+    Py_INCREF(&AssetType);
+    Py_INCREF(&ChainType);
+    if (PyModule_AddObject(m, "Asset", (PyObject *)&AssetType) < 0 ||
+        PyModule_AddObject(m, "Chain", (PyObject *)&ChainType) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

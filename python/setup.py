@@ -1,0 +1,61 @@
+"""Builds marey._marey, a CPython extension linked statically with marey-io and marey-core.
+
+The libraries come from a CMake build folder: $MAREY_BUILD_DIR, else ../build beside this
+folder (where `make` builds). The headers come from $MAREY_SOURCE_DIR/include, else
+../include. The tier archives are built position-independent, so they link into a shared
+object; their symbols stay hidden in it (--exclude-libs).
+"""
+import os
+import shutil
+import subprocess
+
+import numpy
+from setuptools import Extension, setup
+
+here = os.path.dirname(os.path.abspath(__file__))
+source = os.environ.get("MAREY_SOURCE_DIR") or os.path.dirname(here)
+build = os.environ.get("MAREY_BUILD_DIR") or os.path.join(source, "build")
+archives = [os.path.join(build, "libmarey-io.a"), os.path.join(build, "libmarey-core.a")]
+missing = [a for a in archives if not os.path.exists(a)]
+if missing:
+    raise SystemExit(
+        "marey: %s not found: build marey first (make, or cmake --build BUILD) and set "
+        "MAREY_BUILD_DIR=BUILD" % ", ".join(missing))
+
+
+def pkg_libs(*names):
+    """The link flags of marey-io's dependencies (cJSON, expat), by pkg-config when present."""
+    if shutil.which("pkg-config"):
+        try:
+            out = subprocess.run(["pkg-config", "--libs"] + list(names), check=True,
+                                 capture_output=True, text=True).stdout.split()
+            return [f[2:] for f in out if f.startswith("-l")], [f[2:] for f in out if f.startswith("-L")]
+        except subprocess.CalledProcessError:
+            pass
+    return ["cjson", "expat"], []
+
+
+libs, libdirs = pkg_libs("libcjson", "expat")
+cflags = ["-std=c11", "-Wall", "-Wextra", "-Wno-missing-field-initializers"]
+if os.environ.get("MAREY_PY_CFLAGS"):
+    cflags += os.environ["MAREY_PY_CFLAGS"].split()
+
+setup(
+    name="marey",
+    version="0.1.0",
+    description="Python bindings of marey: assets, sampling, skinning and robot IK with numpy",
+    packages=["marey"],
+    package_data={"marey": ["__init__.pyi", "py.typed"]},
+    ext_modules=[Extension(
+        "marey._marey",
+        sources=["marey/_marey.c"],
+        include_dirs=[os.path.join(source, "include"), numpy.get_include()],
+        extra_objects=archives,
+        libraries=libs + ["m", "pthread"],
+        library_dirs=libdirs,
+        extra_compile_args=cflags,
+        extra_link_args=["-Wl,--exclude-libs,ALL"] + os.environ.get("MAREY_PY_LDFLAGS", "").split(),
+    )],
+    python_requires=">=3.9",
+    install_requires=[],  # numpy is the system's (python3-numpy); nothing is fetched
+)
