@@ -1,0 +1,66 @@
+"""Lower-level pieces: rotations and the skinning kernels over caller arrays."""
+import numpy as np
+import pytest
+
+import marey
+
+
+def test_euler_quaternion_round_trip():
+    rng = np.random.default_rng(1)
+    # Tait-Bryan middle angle inside (-π/2, π/2), away from the gimbal lock.
+    e = rng.uniform([-3, -1.4, -3], [3, 1.4, 3], size=(100, 3)).astype(np.float32)
+    for order in ("XYZ", "ZYX", "YXZ"):
+        q = marey.euler_to_quat(e, order)
+        assert q.shape == (100, 4)
+        np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1, atol=1e-6)
+        # Angles from float rotations: ~1e-6 rad; near the lock the error grows as 1/cos b.
+        np.testing.assert_allclose(marey.quat_to_euler(q, order), e, atol=5e-5)
+
+
+def test_quat_to_matrix_and_slerp():
+    q = marey.euler_to_quat(np.array([0, 0, np.pi / 2], np.float32), "XYZ")
+    R = marey.quat_to_matrix(q)
+    np.testing.assert_allclose(R @ [1, 0, 0], [0, 1, 0], atol=1e-6)
+    ident = np.array([0, 0, 0, 1], np.float32)
+    half = marey.quat_slerp(ident, q, 0.5)
+    np.testing.assert_allclose(marey.quat_to_euler(half, "XYZ"), [0, 0, np.pi / 4], atol=1e-6)
+    with pytest.raises(ValueError, match="order"):
+        marey.euler_to_quat(np.zeros(3, np.float32), "XQZ")
+
+
+def test_skin_lbs_and_dqs():
+    rng = np.random.default_rng(2)
+    V = 50
+    pos = rng.normal(size=(V, 3)).astype(np.float32)
+    joints = rng.integers(0, 2, size=(V, 2)).astype(np.uint16)
+    w = rng.uniform(size=(V, 2)).astype(np.float32)
+    w /= w.sum(axis=1, keepdims=True)
+    M = np.tile(np.eye(4, dtype=np.float32), (2, 1, 1))
+    M[:, :3, 3] = [[1, 2, 3], [1, 2, 3]]
+    for method in ("lbs", "dqs"):
+        out = marey.skin(pos, joints, w, M, method=method)
+        np.testing.assert_allclose(out, pos + [1, 2, 3], atol=1e-5)
+    # In place on a strided view: rows of an interleaved (V, 6) buffer.
+    buf = np.zeros((V, 6), np.float32)
+    buf[:, :3] = pos
+    view = buf[:, :3]
+    assert marey.skin(view, joints, w, M, out=view) is view
+    np.testing.assert_allclose(buf[:, :3], pos + [1, 2, 3], atol=1e-5)
+    np.testing.assert_array_equal(buf[:, 3:], 0)
+
+
+def test_skin_rejects_bad_arrays():
+    pos = np.zeros((4, 3), np.float32)
+    j = np.zeros((4, 1), np.uint16)
+    w = np.ones((4, 1), np.float32)
+    M = np.eye(4, dtype=np.float32)[None]
+    with pytest.raises(ValueError, match="positions"):
+        marey.skin(np.zeros((4, 2), np.float32), j, w, M)
+    with pytest.raises(ValueError, match="joints"):
+        marey.skin(pos, np.zeros((3, 1), np.uint16), w, M)
+    with pytest.raises(ValueError, match="matrices"):
+        marey.skin(pos, j, w, np.eye(3, dtype=np.float32)[None])
+    with pytest.raises(ValueError, match="out"):
+        marey.skin(pos, j, w, M, out=np.zeros((4, 3), np.float64))
+    with pytest.raises(marey.Error):
+        marey.skin(pos, np.full((4, 1), 9, np.uint16), w, M)  # a joint outside the palette
