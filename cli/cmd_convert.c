@@ -8,6 +8,7 @@
 #include "marey/io.h"
 #include "marey/obj.h"
 #include "marey/kinematics.h"
+#include "marey/mcl.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -191,9 +192,10 @@ int marey_cli_convert(int argc, char **argv)
     };
     const char *pos[2] = {NULL, NULL};
     marey_cli_spec spec = {
-        "convert", "IN.(gltf|glb|bvh|obj|urdf) OUT.(gltf|glb|bvh|obj) [options]",
+        "convert", "IN.(gltf|glb|bvh|obj|urdf|mcl) OUT.(gltf|glb|bvh|obj) [options]",
         "Loads IN and writes OUT, each format chosen by its extension. .glb is binary\n"
-        "glTF, .gltf is JSON with the buffer embedded. The output is written atomically:\n"
+        "glTF, .gltf is JSON with the buffer embedded. A .mcl (marey compress) becomes its\n"
+        "skeleton and its clip, a key at every grid frame. The output is written atomically:\n"
         "on any error OUT is left as it was.\n",
         "Exit status: 0 ok, 1 IN could not be loaded or OUT written, 2 bad usage.\n",
         options, pos, 2, 0};
@@ -205,8 +207,9 @@ int marey_cli_convert(int argc, char **argv)
     if (output) out = output;
     if (!in || !out) return marey_cli_usage_error("convert", "needs IN and OUT");
     marey_asset_format fin = marey_asset_format_from_path(in), fout = marey_asset_format_from_path(out);
-    if (fin == MAREY_FORMAT_UNKNOWN)
-        return marey_cli_usage_error("convert", "'%s': unknown input format (.gltf, .glb, .bvh, .obj, .urdf)",
+    bool mcl_in = marey_cli_has_ext(in, ".mcl");
+    if (fin == MAREY_FORMAT_UNKNOWN && !mcl_in)
+        return marey_cli_usage_error("convert", "'%s': unknown input format (.gltf, .glb, .bvh, .obj, .urdf, .mcl)",
                                      in);
     if (fout == MAREY_FORMAT_UNKNOWN || fout == MAREY_FORMAT_URDF)
         return marey_cli_usage_error("convert", "'%s': unknown output format (.gltf, .glb, .bvh, .obj)",
@@ -215,7 +218,9 @@ int marey_cli_convert(int argc, char **argv)
     marey_error err;
     memset(&err, 0, sizeof err);
     marey_asset *asset = NULL;
-    marey_result r = marey_asset_load_file(in, &lo, &asset, &err);
+    /* A compressed clip decompresses to its skeleton and one clip with keys at its grid. */
+    marey_result r = mcl_in ? marey_mcl_load_asset_file(in, &lo, &asset, &err)
+                            : marey_asset_load_file(in, &lo, &asset, &err);
     if (r != MAREY_OK) {
         if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", in);
         return marey_cli_report("convert", r, &err);

@@ -6,11 +6,12 @@
 #include "marey/asset.h"
 #include "marey/bvh.h"
 #include "marey/gltf.h"
+#include "marey/mcl.h"
 
 #include <stdio.h>
 #include <string.h>
 
-const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh): nodes, skins, meshes, clips";
+const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh, .mcl): nodes, skins, meshes, clips";
 
 static const char *path_name(marey_track_path p)
 {
@@ -60,9 +61,14 @@ static unsigned clip_modes(const marey_clip *c)
     return m;
 }
 
-static void print_text(const char *file, const marey_asset *a)
+static void print_text(const char *file, const marey_asset *a, const marey_mcl *mcl)
 {
-    printf("%s: %s\n", file, marey_asset_format_name(a->format));
+    printf("%s: %s\n", file, mcl ? "mcl" : marey_asset_format_name(a->format));
+    if (mcl)
+        printf("compressed: %zu bytes, %u frames every %.9g s, %u segments, %u animated channels, "
+               "error bound %.6g at distance %.6g\n",
+               mcl->size, mcl->frame_count, mcl->period, mcl->segment_count, mcl->track_count,
+               (double)mcl->error, (double)mcl->distance);
     printf("nodes: %u\n", a->node_count);
     for (uint32_t i = 0; i < a->node_count; i++) {
         const marey_node *n = &a->nodes[i];
@@ -101,11 +107,19 @@ static void print_text(const char *file, const marey_asset *a)
     }
 }
 
-static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a)
+static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a, const marey_mcl *mcl)
 {
     marey_cli_buf_printf(b, "{\"file\":");
     marey_cli_buf_json_string(b, file);
-    marey_cli_buf_printf(b, ",\"format\":\"%s\",\"nodes\":[", marey_asset_format_name(a->format));
+    marey_cli_buf_printf(b, ",\"format\":\"%s\",", mcl ? "mcl" : marey_asset_format_name(a->format));
+    if (mcl)
+        marey_cli_buf_printf(b,
+                             "\"compressed\":{\"size\":%zu,\"frames\":%u,\"period\":%.17g,"
+                             "\"segments\":%u,\"animatedChannels\":%u,\"error\":%.9g,"
+                             "\"distance\":%.9g},",
+                             mcl->size, mcl->frame_count, mcl->period, mcl->segment_count,
+                             mcl->track_count, (double)mcl->error, (double)mcl->distance);
+    marey_cli_buf_printf(b, "\"nodes\":[");
     for (uint32_t i = 0; i < a->node_count; i++) {
         const marey_node *n = &a->nodes[i];
         marey_cli_buf_printf(b, "%s{\"index\":%u,\"name\":", i ? "," : "", i);
@@ -187,7 +201,8 @@ int marey_cli_info(int argc, char **argv)
         "info", "FILE [--json]",
         "Prints the nodes, skins (joint counts), meshes (vertex counts, influences, morph\n"
         "targets), clips (name, duration, channels, interpolation modes) and the loader's\n"
-        "warnings of FILE: .gltf or .glb (glTF 2.0), .bvh (motion capture), .obj, .urdf.\n"
+        "warnings of FILE: .gltf or .glb (glTF 2.0), .bvh (motion capture), .obj, .urdf, .mcl\n"
+        "(a compressed clip: its size, grid and bound too).\n"
         "The warnings are part of the output, so they are not printed to stderr too.\n",
         "Exit status: 0 ok, 1 the file could not be loaded, 2 bad usage.\n",
         options, &file, 1, 0};
@@ -196,12 +211,24 @@ int marey_cli_info(int argc, char **argv)
     if (!file) return marey_cli_usage_error("info", "missing FILE");
     marey_asset *asset = NULL;
     marey_error err = {0};
-    marey_result r = marey_cli_load_asset(file, true, &asset, &err);
-    if (r != MAREY_OK) return marey_cli_report("info", r, &err);
+    marey_mcl *mcl = NULL;
+    marey_result r;
+    if (marey_cli_has_ext(file, ".mcl")) {
+        /* A compressed clip: what the header says, then the clip as an asset. */
+        r = marey_mcl_load_file(file, NULL, &mcl, &err);
+        if (r == MAREY_OK && (r = marey_mcl_to_asset(mcl, NULL, &asset, &err)) != MAREY_OK)
+            snprintf(err.file, sizeof err.file, "%s", file);
+    } else {
+        r = marey_cli_load_asset(file, true, &asset, &err);
+    }
+    if (r != MAREY_OK) {
+        marey_mcl_free(mcl);
+        return marey_cli_report("info", r, &err);
+    }
     int rc = 0;
     if (json) {
         marey_cli_buf b = {0};
-        print_json(&b, file, asset);
+        print_json(&b, file, asset, mcl);
         if (b.failed) {
             rc = marey_cli_report("info", MAREY_ERROR_OUT_OF_MEMORY, NULL);
         } else if (marey_cli_write_file("-", b.data, b.size, &err) != MAREY_OK) {
@@ -209,8 +236,9 @@ int marey_cli_info(int argc, char **argv)
         }
         marey_cli_buf_free(&b);
     } else {
-        print_text(file, asset);
+        print_text(file, asset, mcl);
     }
     marey_asset_free(asset);
+    marey_mcl_free(mcl);
     return rc;
 }

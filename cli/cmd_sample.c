@@ -5,6 +5,7 @@
 
 #include "marey/asset.h"
 #include "marey/kinematics.h"
+#include "marey/mcl.h"
 #include "marey/player.h"
 #include "marey/skeleton.h"
 #include "marey/skin.h"
@@ -365,7 +366,7 @@ int marey_cli_sample(int argc, char **argv)
     marey_cli_spec spec = {
         "sample",
         "FILE [--clip N|NAME|all|none] [--times T,...] [--loop once|repeat] [options] [-o OUT.json]",
-        "Samples FILE (.gltf, .glb, .bvh, .obj, .urdf) and writes, as JSON, for every time, the\n"
+        "Samples FILE (.gltf, .glb, .bvh, .obj, .urdf, .mcl) and writes, as JSON, for every time, the\n"
         "world matrix and the local t, r, s of every node (null for nodes outside the default\n"
         "scene) and the world-space vertex positions of every primitive: morph targets,\n"
         "then skinning (or the node's world matrix). The output is always JSON.\n",
@@ -389,7 +390,9 @@ int marey_cli_sample(int argc, char **argv)
     }
     marey_asset *asset = NULL;
     marey_error err = {0};
-    marey_result r = marey_cli_load_asset(file, quiet, &asset, &err);
+    /* A compressed clip samples as its asset: its skeleton, one clip, keys at its grid. */
+    marey_result r = marey_cli_has_ext(file, ".mcl") ? marey_mcl_load_asset_file(file, NULL, &asset, &err)
+                                                     : marey_cli_load_asset(file, quiet, &asset, &err);
     if (r != MAREY_OK) {
         marey_cli_numbers_free(&times);
         return marey_cli_report("sample", r, &err);

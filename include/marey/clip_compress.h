@@ -37,6 +37,7 @@
 #ifndef MAREY_CLIP_COMPRESS_H
 #define MAREY_CLIP_COMPRESS_H
 
+#include "marey/asset.h"
 #include "marey/core.h"
 #include "marey/skeleton.h"
 
@@ -153,6 +154,19 @@ MAREY_API void marey_mcl_cursor_free(marey_mcl_cursor *cursor);
 MAREY_API marey_result marey_mcl_sample(const marey_mcl *clip, float t, marey_clip_wrap wrap,
                                         marey_mcl_cursor *cursor, marey_transform *pose,
                                         uint32_t joint_count);
+
+/* The compressed clip as an asset, for everything that takes one (the player, the glTF
+ * and BVH writers): one node per joint (its name, its parent; the rest transform is the
+ * pose at time 0), no meshes, and one clip with the .mcl's name and one track for each
+ * channel that changes over the clip, with a key at every grid frame: the runtime's
+ * output there, so both agree at every grid frame. The curves are LINEAR (slerp for
+ * rotations; STEP where the compressed track holds its samples), so between grid frames
+ * rotations differ from marey_mcl_sample's by its nlerp correction (within 1e-4 rad).
+ * options may be NULL (its allocator and memory limit are used, the format is
+ * MAREY_FORMAT_UNKNOWN). Fails with MAREY_ERROR_INVALID_ARGUMENT for NULL mcl or out,
+ * MAREY_ERROR_OUT_OF_MEMORY or MAREY_ERROR_LIMIT; on failure *out is NULL. */
+MAREY_API marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *options,
+                                          marey_asset **out, marey_error *error);
 
 #ifdef __cplusplus
 }

@@ -21,6 +21,11 @@ MAREY_API marey_result marey_mcl_load_file(const char *path, const marey_allocat
 MAREY_API marey_result marey_mcl_write_file(const char *path, const marey_buffer *mcl,
                                             marey_error *error);
 
+/* marey_mcl_load_file, then marey_mcl_to_asset: a .mcl file as an asset (options may
+ * be NULL: its allocator, memory limit and nothing else are used). Errors name the file. */
+MAREY_API marey_result marey_mcl_load_asset_file(const char *path, const marey_load_options *options,
+                                                 marey_asset **out, marey_error *error);
+
 #ifdef __cplusplus
 }
 #endif

@@ -25,3 +25,17 @@ marey_result marey_mcl_write_file(const char *path, const marey_buffer *mcl, mar
     if (r != MAREY_OK) mareyi_error_where(error, path, NULL, 0, 0);
     return r;
 }
+
+marey_result marey_mcl_load_asset_file(const char *path, const marey_load_options *options, marey_asset **out,
+                                       marey_error *error)
+{
+    if (out) *out = NULL;
+    if (!path || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path and out must not be NULL");
+    marey_mcl *mcl = NULL;
+    marey_result r = marey_mcl_load_file(path, options ? &options->allocator : NULL, &mcl, error);
+    if (r != MAREY_OK) return r;
+    r = marey_mcl_to_asset(mcl, options, out, error);
+    if (r != MAREY_OK) mareyi_error_where(error, path, NULL, 0, 0);
+    marey_mcl_free(mcl);
+    return r;
+}

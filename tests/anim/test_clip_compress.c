@@ -402,6 +402,93 @@ static void test_invalid_arguments(void **state)
     assert_null(b.data);
 }
 
+/* ---- the compressed clip as an asset ------------------------------------------------- */
+static void test_as_asset(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, 1e-4f, &b, &st);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    marey_asset *a = NULL;
+    marey_error e = {0};
+    assert_int_equal(marey_mcl_to_asset(m, NULL, &a, &e), MAREY_OK);
+    assert_int_equal(a->node_count, J);
+    assert_int_equal(a->skeleton.joint_count, J);
+    assert_int_equal(a->mesh_count, 0);
+    assert_string_equal(a->nodes[0].name, "root");
+    assert_string_equal(a->nodes[2].name, "tip");
+    assert_int_equal(a->nodes[2].parent, 1);
+    assert_int_equal(a->clip_count, 1);
+    const marey_clip *clip = &a->clips[0];
+    assert_string_equal(clip->name, "chain");
+    assert_near(clip->duration, 2.0, 0);
+    /* Only joint 0's rotation changes: joint 1's constant rotation is in the rest pose. */
+    assert_int_equal(clip->track_count, 1);
+    assert_int_equal(clip->tracks[0].path, MAREY_TRACK_ROTATION);
+    assert_int_equal(clip->tracks[0].curve.key_count, m->frame_count);
+    assert_int_equal(clip->tracks[0].curve.interp, MAREY_INTERP_LINEAR);
+    marey_quat q1 = marey_quat_from_axis_angle(marey_vec3_make(0, 1, 0), 0.3f);
+    const marey_quat r1 = a->skeleton.rest[a->nodes[1].joint].rotation;
+    /* A constant channel keeps float32 (2^-24 relative) values. */
+    assert_near(fabsf(r1.x * q1.x + r1.y * q1.y + r1.z * q1.z + r1.w * q1.w), 1.0, 1e-6);
+    /* At every grid frame the asset's clip is the runtime's output. The keys are that
+     * output, and slerp at a key returns it to within a few float ulps. */
+    marey_mcl_cursor c = {0};
+    assert_int_equal(marey_mcl_cursor_init(&c, m, NULL), MAREY_OK);
+    marey_curve_cursor cc[J];
+    memset(cc, 0, sizeof cc);
+    for (uint32_t k = 0; k < m->frame_count; k++) {
+        float t = clip->tracks[0].curve.times[k];
+        marey_transform pm[J], pa[J];
+        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_CLAMP, &c, pm, J), MAREY_OK);
+        memcpy(pa, a->skeleton.rest, sizeof pa);
+        assert_int_equal(marey_clip_sample(clip, t, MAREY_CLIP_CLAMP, cc, pa, J, NULL), MAREY_OK);
+        for (int j = 0; j < J; j++) {
+            const marey_transform *x = &pm[j], *y = &pa[a->nodes[j].joint];
+            float dot = x->rotation.x * y->rotation.x + x->rotation.y * y->rotation.y +
+                        x->rotation.z * y->rotation.z + x->rotation.w * y->rotation.w;
+            assert_near(fabsf(dot), 1.0, 4e-7);
+            assert_near(x->translation.x, y->translation.x, 1e-6);
+            assert_near(x->scale.y, y->scale.y, 1e-6);
+        }
+    }
+    marey_mcl_cursor_free(&c);
+    marey_asset_free(a);
+    assert_int_equal(marey_mcl_to_asset(NULL, NULL, &a, NULL), MAREY_ERROR_INVALID_ARGUMENT);
+    assert_null(a);
+    /* Every allocation failing in turn: out of memory, nothing left behind. */
+    for (int k = 0;; k++) {
+        counting cnt = {k, 0, 0};
+        marey_load_options lo = {0};
+        lo.allocator = (marey_allocator){c_alloc, NULL, c_free, &cnt};
+        marey_result r = marey_mcl_to_asset(m, &lo, &a, NULL);
+        if (r == MAREY_OK) {
+            marey_asset_free(a);
+            assert_int_equal(cnt.live, 0);
+            break;
+        }
+        assert_int_equal(r, MAREY_ERROR_OUT_OF_MEMORY);
+        assert_null(a);
+        assert_int_equal(cnt.live, 0);
+    }
+    /* The file form names the file. */
+    char path[512];
+    snprintf(path, sizeof path, "%s/asset.mcl", marey_test_tmpdir());
+    assert_int_equal(marey_mcl_write_file(path, &b, NULL), MAREY_OK);
+    assert_int_equal(marey_mcl_load_asset_file(path, NULL, &a, NULL), MAREY_OK);
+    assert_int_equal(a->clips[0].track_count, 1);
+    marey_asset_free(a);
+    snprintf(path, sizeof path, "%s/absent.mcl", marey_test_tmpdir());
+    assert_int_not_equal(marey_mcl_load_asset_file(path, NULL, &a, &e), MAREY_OK);
+    assert_non_null(strstr(e.file, "absent.mcl"));
+    marey_mcl_free(m);
+    marey_buffer_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -413,6 +500,7 @@ int main(void)
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_allocation_failures),
         cmocka_unit_test(test_invalid_arguments),
+        cmocka_unit_test(test_as_asset),
     };
     return marey_test_run(tests, NULL, NULL);
 }

@@ -1,0 +1,209 @@
+#!/usr/bin/env bash
+# marey compress and the .mcl readers: exit codes and messages, the printed and JSON
+# figures against the file written, the bound checked independently (virtual vertices
+# from the world matrices `marey sample` gives for the source and for the .mcl), `marey
+# info` and `marey sample` on a .mcl, and `marey convert X.mcl X.glb` keeping its poses.
+# usage: bash test_compress.sh /path/to/marey /path/to/shared
+set -u
+MAREY=$1
+SHARED=${2:-}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+. "$(dirname "$0")/lib.sh"
+command -v python3 > /dev/null 2>&1 || skip "python3 is not installed (the JSON checks)"
+
+# expect CODE DESCRIPTION -- COMMAND...: runs it, checks the exit code, keeps stderr in $T/err
+expect() {
+    local want=$1 what=$2
+    shift 3
+    "$@" > "$T/out" 2> "$T/err"
+    local rc=$?
+    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 300 "$T/err"))"
+}
+err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 300 "$T/err")"; }
+out_has() { grep -q -- "$1" "$T/out" || fail "stdout lacks '$1': $(head -c 300 "$T/out")"; }
+
+# A small BVH written here: 3 joints and an end site (a fourth joint), 40 frames of a
+# swinging arm.
+python3 - "$T/arm.bvh" <<'PY'
+import math, sys
+rows = []
+for f in range(40):
+    a = 30 * math.sin(f / 6.0)
+    rows.append("0 %.4f 0 %.4f 0 0 %.4f %.4f 0 %.4f 0 0" % (1 + 0.1 * math.sin(f / 4.0), a, 0.5 * a, 5, 2 * a))
+open(sys.argv[1], "w").write("""HIERARCHY
+ROOT hip
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT knee
+  {
+    OFFSET 0 -1 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT ankle
+    {
+      OFFSET 0 -1 0
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      End Site
+      {
+        OFFSET 0 -0.2 0.3
+      }
+    }
+  }
+}
+MOTION
+Frames: 40
+Frame Time: 0.0333333
+""" + "\n".join(rows) + "\n")
+PY
+
+# ---- usage and errors ----
+expect 0 "help" -- "$MAREY" compress --help
+out_has "usage: marey compress"
+expect 2 "no arguments" -- "$MAREY" compress
+err_has "missing IN"
+expect 2 "no output" -- "$MAREY" compress "$T/arm.bvh"
+err_has "missing -o"
+expect 2 "not a .mcl output" -- "$MAREY" compress "$T/arm.bvh" -o "$T/arm.fbx"
+err_has "must be a .mcl"
+expect 2 "zero --error" -- "$MAREY" compress "$T/arm.bvh" -o "$T/x.mcl" --error 0
+err_has "error"
+expect 2 "negative --distance" -- "$MAREY" compress "$T/arm.bvh" -o "$T/x.mcl" --distance -1
+expect 2 "unknown clip" -- "$MAREY" compress "$T/arm.bvh" -o "$T/x.mcl" --clip nosuch
+err_has "no clip 'nosuch'"
+expect 1 "missing input" -- "$MAREY" compress "$T/none.bvh" -o "$T/x.mcl"
+err_has "none.bvh"
+expect 1 "unwritable output" -- "$MAREY" compress "$T/arm.bvh" -o "$T/no/such/dir/x.mcl"
+err_has "x.mcl"
+[ ! -e "$T/x.mcl" ] || fail "an output was written for a failed run"
+printf '{"asset":{"version":"2.0"},"nodes":[{"name":"a"}],"scenes":[{"nodes":[0]}],"scene":0}' > "$T/still.gltf"
+expect 1 "no clips" -- "$MAREY" compress "$T/still.gltf" -o "$T/x.mcl"
+err_has "no clips"
+
+# ---- compressing, and the figures against the file ----
+expect 0 "compress" -- "$MAREY" compress "$T/arm.bvh" -o "$T/arm.mcl"
+out_has "ratio"
+out_has "p99"
+head -c 3 "$T/arm.mcl" | grep -q MCL || fail "arm.mcl does not start with MCL"
+E=0.001
+D=0.05
+expect 0 "compress --json" -- "$MAREY" compress "$T/arm.bvh" -o "$T/arm.mcl" --json --error $E --distance $D
+cp "$T/out" "$T/stats.json"
+python3 - "$T/stats.json" "$T/arm.mcl" $E $D <<'PY' || fail "the JSON figures"
+import json, os, sys
+s = json.load(open(sys.argv[1]))
+c = s["clips"][0]
+E, D = float(sys.argv[3]), float(sys.argv[4])
+assert c["compressedSize"] == os.path.getsize(sys.argv[2]), (c["compressedSize"], os.path.getsize(sys.argv[2]))
+assert c["rawSize"] == 4 * 40 * 40, c["rawSize"]          # 4 joints, 40 frames, 10 float32
+assert abs(c["ratio"] - c["rawSize"] / c["compressedSize"]) < 1e-6 * c["ratio"]
+assert abs(c["error"] - E) < 1e-7 and abs(c["distance"] - D) < 1e-7
+assert c["p99Error"] <= E and c["maxError"] <= 5 * E, (c["p99Error"], c["maxError"])
+assert c["joints"] == 4 and c["frames"] == 40
+PY
+
+# ---- marey info and marey sample read it ----
+expect 0 "info" -- "$MAREY" info "$T/arm.mcl"
+out_has "arm.mcl: mcl"
+out_has "compressed: "
+out_has "nodes: 4"
+out_has "clips: 1"
+expect 0 "info --json" -- "$MAREY" info --json "$T/arm.mcl"
+python3 -c '
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["format"] == "mcl" and len(j["nodes"]) == 4 and len(j["clips"]) == 1
+assert j["compressed"]["frames"] == 40 and abs(j["compressed"]["error"] - 0.001) < 1e-9
+assert [n["name"] for n in j["nodes"]] == ["hip", "knee", "ankle", "ankle/EndSite"]
+' "$T/out" || fail "info --json of a .mcl"
+printf 'MCL\032garbage' > "$T/bad.mcl"
+expect 1 "info on a malformed .mcl" -- "$MAREY" info "$T/bad.mcl"
+err_has "bad.mcl"
+expect 1 "sample of a malformed .mcl" -- "$MAREY" sample "$T/bad.mcl"
+
+# The bound, measured here: the virtual vertices D along each joint's axes, from the
+# world matrices of the source and of the .mcl, at every frame and midway between.
+TIMES=$(python3 -c 'print(",".join("%.9g" % (i * 0.0333333 / 2) for i in range(79)))')
+expect 0 "sample the source" -- "$MAREY" sample "$T/arm.bvh" --no-positions --times "$TIMES" -o "$T/src.json"
+expect 0 "sample the .mcl" -- "$MAREY" sample "$T/arm.mcl" --no-positions --times "$TIMES" -o "$T/mcl.json"
+python3 - "$T/src.json" "$T/mcl.json" $E $D <<'PY' || fail "the error measured from the sampled poses"
+import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+E, D = float(sys.argv[3]), float(sys.argv[4])
+errs = []
+for fa, fb in zip(a["clips"][0]["frames"], b["clips"][0]["frames"]):
+    for na, nb in zip(fa["nodes"], fb["nodes"]):
+        ma, mb = na["world"], nb["world"]          # column-major
+        worst = 0.0
+        for k in range(3):                         # vertex at D e_k: column k times D plus column 3
+            d = [(ma[4 * k + r] - mb[4 * k + r]) * D + ma[12 + r] - mb[12 + r] for r in range(3)]
+            worst = max(worst, sum(x * x for x in d) ** 0.5)
+        errs.append(worst)
+errs.sort()
+p99 = errs[min(len(errs) - 1, int(0.99 * len(errs)))]
+# float32 world matrices of size ~2: 1e-6 of slack over the bound.
+assert len(errs) == 79 * 4, len(errs)
+assert p99 <= E + 1e-6 and errs[-1] <= 5 * E + 1e-6, (p99, errs[-1])
+PY
+
+# ---- marey convert decompresses it; the poses do not change ----
+expect 0 "convert to glb" -- "$MAREY" convert "$T/arm.mcl" "$T/arm.glb"
+head -c 4 "$T/arm.glb" | grep -q glTF || fail "arm.glb is not a GLB"
+expect 0 "convert to bvh" -- "$MAREY" convert "$T/arm.mcl" "$T/arm2.bvh"
+grep -q "^HIERARCHY" "$T/arm2.bvh" || fail "arm2.bvh is not BVH"
+norm() { sed -e 's/"args":\[[^]]*\]//' -e 's/"model":"[^"]*"//' "$1"; }
+expect 0 "sample the glb" -- "$MAREY" sample "$T/arm.glb" --no-positions --times "$TIMES" -o "$T/glb.json"
+norm "$T/mcl.json" > "$T/a.n"
+norm "$T/glb.json" > "$T/b.n"
+cmp -s "$T/a.n" "$T/b.n" || fail "arm.mcl -> arm.glb: sampled poses differ"
+expect 1 "convert a malformed .mcl" -- "$MAREY" convert "$T/bad.mcl" "$T/x.glb"
+[ ! -e "$T/x.glb" ] || fail "an output was written for a malformed .mcl"
+
+# ---- the shared models and mocap ----
+if [ -z "$SHARED" ] || [ ! -d "$SHARED/models" ] || [ ! -d "$SHARED/mocap" ]; then
+    skip_part "../shared is absent; the shared files were not compressed"
+    finish "$fails"
+fi
+# Every clip of Fox (--clip all, by name, by index), and the shared mocap: the bound the
+# compressor reports, and the ratio over all the mocap (>= 20:1 against raw).
+expect 0 "Fox, every clip" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip all -o "$T/fox.mcl" --json
+cp "$T/out" "$T/fox.json"
+for i in 0 1 2; do [ -s "$T/fox.$i.mcl" ] || fail "--clip all wrote no fox.$i.mcl"; done
+expect 0 "Fox by name" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip Walk -o "$T/walk.mcl"
+out_has "clip 1 Walk"
+cmp -s "$T/walk.mcl" "$T/fox.1.mcl" || fail "--clip Walk and --clip all wrote different bytes"
+for f in "$SHARED"/mocap/*.bvh; do
+    b=$(basename "$f" .bvh)
+    expect 0 "$b" -- "$MAREY" compress -q "$f" -o "$T/$b.mcl" --json
+    cp "$T/out" "$T/$b.json"
+done
+python3 - "$T" <<'PY' || fail "the shared files' figures"
+import glob, json, os, sys
+raw = packed = 0
+for p in glob.glob(os.path.join(sys.argv[1], "*.json")):
+    s = json.load(open(p))
+    if "clips" not in s or "input" not in s:
+        continue
+    for c in s["clips"]:
+        E = c["error"]
+        assert c["p99Error"] <= E, (p, c["name"], c["p99Error"], E)
+        assert c["maxError"] <= 5 * E, (p, c["name"], c["maxError"], E)
+        if s["input"].endswith(".bvh"):
+            raw += c["rawSize"]
+            packed += c["compressedSize"]
+assert packed and raw / packed >= 20, raw / packed
+print("shared mocap: %.2f:1" % (raw / packed))
+PY
+for f in "$T/fox.1.mcl" "$T/cmu_12_01_walk.mcl"; do
+    expect 0 "convert $(basename "$f")" -- "$MAREY" convert -q "$f" "$T/conv.glb"
+    expect 0 "sample $(basename "$f")" -- "$MAREY" sample "$f" --no-positions -o "$T/a.json"
+    expect 0 "sample its glb" -- "$MAREY" sample "$T/conv.glb" --no-positions -o "$T/b.json"
+    norm "$T/a.json" > "$T/a.n"
+    norm "$T/b.json" > "$T/b.n"
+    cmp -s "$T/a.n" "$T/b.n" || fail "$(basename "$f") -> glb: sampled poses differ"
+done
+
+[ "$fails" -eq 0 ] && echo "ok"
+finish "$fails"

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# What marey convert writes from a .mcl (marey compress) passes the Khronos glTF-Validator
+# with no errors: every clip of Fox and every shared mocap file, compressed, then
+# decompressed to .glb and .gltf.
+# Needs node and MAREY_GLTF_VALIDATOR = a validate.mjs with the gltf-validator package
+# installed beside it (docs/convert.md says how); skips (exit 77) otherwise.
+# usage: bash test_compress_validator.sh /path/to/marey /path/to/shared
+set -u
+MAREY=$1
+SHARED=${2:-}
+V=${MAREY_GLTF_VALIDATOR:-}
+. "$(dirname "$0")/lib.sh"
+if [ -z "$V" ] || [ ! -f "$V" ]; then
+    skip "MAREY_GLTF_VALIDATOR is not set to a validate.mjs with gltf-validator installed"
+fi
+command -v node > /dev/null 2>&1 || skip "node is not installed"
+if [ -z "$SHARED" ] || [ ! -d "$SHARED/models" ] || [ ! -d "$SHARED/mocap" ]; then
+    skip "../shared is absent (the models and mocap files to compress)"
+fi
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fails=0
+outs=()
+"$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip all -o "$T/fox.mcl" > /dev/null ||
+    { echo "FAIL: compress Fox"; fails=$((fails + 1)); }
+for f in "$SHARED"/mocap/*.bvh; do
+    b=$(basename "$f" .bvh)
+    "$MAREY" compress -q "$f" -o "$T/$b.mcl" > /dev/null || { echo "FAIL: compress $b"; fails=$((fails + 1)); }
+done
+for m in "$T"/*.mcl; do
+    for ext in glb gltf; do
+        if "$MAREY" convert -q "$m" "$m.$ext"; then outs+=("$m.$ext"); else
+            echo "FAIL: convert $(basename "$m") to .$ext"; fails=$((fails + 1)); fi
+    done
+done
+[ ${#outs[@]} -gt 0 ] || { echo "FAIL: nothing converted"; exit 1; }
+node "$V" "${outs[@]}" || { echo "FAIL: the validator reports errors"; fails=$((fails + 1)); }
+[ "$fails" -eq 0 ] || exit 1
+echo "ok: ${#outs[@]} files pass the glTF validator"
