@@ -169,6 +169,18 @@ if(MAREY_RENDER_FOUND)
   target_link_libraries(marey_demo PUBLIC marey_render_static marey_io_static marey_core_static)
 endif()
 
+# The viewer (`marey view`): an application on top of marey-render and the built-in
+# scene, and the one target that links GLFW.
+if(MAREY_RENDER_FOUND AND MAREY_HAVE_GLFW)
+  file(GLOB MAREY_VIEWER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/viewer/*.c)
+  add_library(marey_viewer STATIC ${MAREY_VIEWER_SOURCES})
+  target_include_directories(marey_viewer PUBLIC ${PROJECT_SOURCE_DIR}/apps/viewer)
+  target_compile_options(marey_viewer PRIVATE ${MAREY_WARNINGS})
+  target_link_libraries(marey_viewer PUBLIC marey_demo marey_render_static PRIVATE PkgConfig::GLFW PkgConfig::GLES)
+elseif(MAREY_RENDER_FOUND)
+  message(STATUS "marey: GLFW 3 (libglfw3-dev) not found: the viewer (marey view) is left out")
+endif()
+
 set(MAREY_MISSING_TIERS "")
 foreach(t IO RENDER HEAT)
   if(NOT MAREY_${t}_FOUND)
@@ -201,6 +213,10 @@ add_executable(marey ${MAREY_CLI_SOURCES})
 target_include_directories(marey PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PROJECT_BINARY_DIR}/generated)
 target_compile_options(marey PRIVATE ${MAREY_WARNINGS})
 target_link_libraries(marey PRIVATE marey_demo marey_umbrella_static)
+if(TARGET marey_viewer)
+  target_link_libraries(marey PRIVATE marey_viewer)
+  target_compile_definitions(marey PRIVATE MAREY_HAVE_VIEWER)
+endif()
 
 # ---- benchmarks (not built by default, never run by the tests) ------------------------------
 file(GLOB MAREY_BENCH_CASES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.c)

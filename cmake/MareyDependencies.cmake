@@ -11,6 +11,7 @@
 #                 giflib (libgif-dev)                                  + marey-io
 #   marey-heat    CHOLMOD (libsuitesparse-dev)                         + marey-core
 #   tests         cmocka (libcmocka-dev)
+#   marey view    GLFW 3 (libglfw3-dev), optional; its tests: xvfb, xdotool
 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
@@ -36,6 +37,9 @@ marey_find_module(GIF libgif)
 marey_find_module(EGL egl)
 marey_find_module(GLES glesv2)
 marey_find_module(CMOCKA cmocka)
+# The viewer (apps/viewer, `marey view`) only, never a library: GLFW 3 (libglfw3-dev).
+# Optional: without it the viewer is left out and `marey view` says so.
+marey_find_module(GLFW glfw3)
 
 # CHOLMOD ships no pkg-config file on Debian 12: found by header and library name.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)

@@ -88,8 +88,20 @@ typedef struct marey_renderer marey_renderer;
  * display or context can be had. */
 MAREY_API marey_result marey_renderer_create(const marey_render_options *options,
                                              marey_renderer **out, marey_error *error);
+/* The same renderer drawing with the OpenGL ES 3 context current on this thread (a
+ * window's, made through EGL, e.g. by GLFW) into its framebuffer 0, instead of opening a
+ * headless context and an offscreen framebuffer: options->samples is unused (the window's
+ * own multisampling counts), width × height is the window framebuffer's size
+ * (marey_renderer_resize when it changes), and that context must be current whenever
+ * the renderer is used and when it is destroyed. */
+MAREY_API marey_result marey_renderer_create_current(const marey_render_options *options,
+                                                     marey_renderer **out, marey_error *error);
 MAREY_API void marey_renderer_destroy(marey_renderer *renderer);
 MAREY_API void marey_renderer_size(const marey_renderer *renderer, uint32_t *width, uint32_t *height);
+/* A renderer on the caller's context (marey_renderer_create_current) follows its window's size; called
+ * between frames. Others keep the size they were made with (MAREY_ERROR_INVALID_ARGUMENT). */
+MAREY_API marey_result marey_renderer_resize(marey_renderer *renderer, uint32_t width, uint32_t height,
+                                             marey_error *error);
 /* "OpenGL ES 3.2 Mesa ... (llvmpipe ...)" */
 MAREY_API const char *marey_renderer_description(const marey_renderer *renderer);
 
@@ -134,7 +146,15 @@ typedef struct marey_draw_skinned {
 MAREY_API marey_result marey_render_skinned(marey_renderer *renderer, const marey_draw_skinned *draw,
                                             marey_error *error);
 
-/* Finishes the frame and writes width × height × 4 bytes (RGBA, top row first). */
+/* Switches the frame to its overlay pass, for a heads-up display: from here lines and
+ * points take pixel coordinates (x right, y down from the top-left corner, z unused), are
+ * drawn over everything in the order given, and meshes are refused. Called after
+ * marey_render_end instead, it opens a frame over the picture just finished (not cleared),
+ * to be ended again. */
+MAREY_API marey_result marey_render_overlay_begin(marey_renderer *renderer, marey_error *error);
+
+/* Finishes the frame and writes width × height × 4 bytes (RGBA, top row first), or, with
+ * rgba NULL, nothing (a window on the caller's context then shows it when swapped). */
 MAREY_API marey_result marey_render_end(marey_renderer *renderer, uint8_t *rgba, marey_error *error);
 
 #ifdef __cplusplus

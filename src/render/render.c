@@ -33,6 +33,8 @@ typedef struct line_program {
 struct marey_renderer {
     EGLDisplay display;
     EGLContext context;
+    bool current; /* drawing with the caller's context into its framebuffer 0 (no EGL of its own) */
+    bool overlay; /* the frame is in its pixel-space overlay pass */
     uint32_t width, height, samples;
     GLuint fbo_ms, color_ms, depth_ms; /* multisampled target */
     GLuint fbo, color;                 /* resolved target */
@@ -136,11 +138,18 @@ static void renderer_free(marey_renderer *r)
     marey_free(&a, r, sizeof *r);
 }
 
+/* Makes the renderer's own context current; a renderer on the caller's context leaves
+ * the caller's as it is. */
+static void make_current(const marey_renderer *r)
+{
+    if (!r->current) eglMakeCurrent(r->display, EGL_NO_SURFACE, EGL_NO_SURFACE, r->context);
+}
+
 void marey_renderer_destroy(marey_renderer *r)
 {
     if (!r) return;
-    if (r->context != EGL_NO_CONTEXT && r->context) {
-        eglMakeCurrent(r->display, EGL_NO_SURFACE, EGL_NO_SURFACE, r->context);
+    if (r->current || (r->context != EGL_NO_CONTEXT && r->context)) {
+        make_current(r);
         if (r->mesh.id) glDeleteProgram(r->mesh.id);
         if (r->line.id) glDeleteProgram(r->line.id);
         for (int i = 0; i < 2; i++)
@@ -152,13 +161,13 @@ void marey_renderer_destroy(marey_renderer *r)
         glDeleteRenderbuffers(3, rbs);
         GLuint fbs[2] = {r->fbo_ms, r->fbo};
         glDeleteFramebuffers(2, fbs);
-        mareyi_gl_close(r->display, r->context);
+        if (!r->current) mareyi_gl_close(r->display, r->context);
     }
     renderer_free(r);
 }
 
-marey_result marey_renderer_create(const marey_render_options *options, marey_renderer **out,
-                                   marey_error *error)
+static marey_result renderer_create(const marey_render_options *options, bool current,
+                                    marey_renderer **out, marey_error *error)
 {
     *out = NULL;
     /* The default allocator (r->allocator zeroed): the render options name none yet. */
@@ -179,7 +188,13 @@ marey_result marey_renderer_create(const marey_render_options *options, marey_re
         renderer_free(r);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
-    marey_result res = mareyi_gl_open(&r->display, &r->context, error);
+    r->current = current;
+    marey_result res = MAREY_OK;
+    if (!r->current)
+        res = mareyi_gl_open(&r->display, &r->context, error);
+    else if (eglGetCurrentContext() == EGL_NO_CONTEXT)
+        res = mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
+                          "render: no EGL context is current on this thread");
     if (res != MAREY_OK) {
         renderer_free(r);
         return res;
@@ -187,39 +202,43 @@ marey_result marey_renderer_create(const marey_render_options *options, marey_re
     snprintf(r->description, sizeof r->description, "%s (%s)",
              (const char *)glGetString(GL_VERSION), (const char *)glGetString(GL_RENDERER));
 
-    GLint max_samples = 1;
-    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
-    if ((GLint)r->samples > max_samples) r->samples = (uint32_t)max_samples;
-    if (r->samples < 1) r->samples = 1;
+    /* On the caller's context the picture goes straight into its framebuffer 0 (a window's
+     * back buffer, multisampled as the window was made); offscreen it goes into our own. */
+    if (!r->current) {
+        GLint max_samples = 1;
+        glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+        if ((GLint)r->samples > max_samples) r->samples = (uint32_t)max_samples;
+        if (r->samples < 1) r->samples = 1;
 
-    GLuint rbs[3];
-    glGenRenderbuffers(3, rbs);
-    r->color_ms = rbs[0];
-    r->depth_ms = rbs[1];
-    r->color = rbs[2];
-    GLuint fbs[2];
-    glGenFramebuffers(2, fbs);
-    r->fbo_ms = fbs[0];
-    r->fbo = fbs[1];
-    glBindRenderbuffer(GL_RENDERBUFFER, r->color_ms);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_RGBA8, (GLsizei)r->width,
-                                     (GLsizei)r->height);
-    glBindRenderbuffer(GL_RENDERBUFFER, r->depth_ms);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_DEPTH24_STENCIL8,
-                                     (GLsizei)r->width, (GLsizei)r->height);
-    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color_ms);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->depth_ms);
-    GLenum st1 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    glBindRenderbuffer(GL_RENDERBUFFER, r->color);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, (GLsizei)r->width, (GLsizei)r->height);
-    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color);
-    GLenum st2 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    if (st1 != GL_FRAMEBUFFER_COMPLETE || st2 != GL_FRAMEBUFFER_COMPLETE) {
-        marey_renderer_destroy(r);
-        return mareyi_fail(error, MAREY_ERROR_GPU, "offscreen framebuffer incomplete (0x%x, 0x%x)",
-                           st1, st2);
+        GLuint rbs[3];
+        glGenRenderbuffers(3, rbs);
+        r->color_ms = rbs[0];
+        r->depth_ms = rbs[1];
+        r->color = rbs[2];
+        GLuint fbs[2];
+        glGenFramebuffers(2, fbs);
+        r->fbo_ms = fbs[0];
+        r->fbo = fbs[1];
+        glBindRenderbuffer(GL_RENDERBUFFER, r->color_ms);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_RGBA8, (GLsizei)r->width,
+                                         (GLsizei)r->height);
+        glBindRenderbuffer(GL_RENDERBUFFER, r->depth_ms);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_DEPTH24_STENCIL8,
+                                         (GLsizei)r->width, (GLsizei)r->height);
+        glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color_ms);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->depth_ms);
+        GLenum st1 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+        glBindRenderbuffer(GL_RENDERBUFFER, r->color);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, (GLsizei)r->width, (GLsizei)r->height);
+        glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color);
+        GLenum st2 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+        if (st1 != GL_FRAMEBUFFER_COMPLETE || st2 != GL_FRAMEBUFFER_COMPLETE) {
+            marey_renderer_destroy(r);
+            return mareyi_fail(error, MAREY_ERROR_GPU, "offscreen framebuffer incomplete (0x%x, 0x%x)",
+                               st1, st2);
+        }
     }
 
     r->mesh.id = mareyi_gl_program(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag, error);
@@ -251,6 +270,18 @@ marey_result marey_renderer_create(const marey_render_options *options, marey_re
     glGenBuffers(1, &r->ibo);
     *out = r;
     return MAREY_OK;
+}
+
+marey_result marey_renderer_create(const marey_render_options *options, marey_renderer **out,
+                                   marey_error *error)
+{
+    return renderer_create(options, false, out, error);
+}
+
+marey_result marey_renderer_create_current(const marey_render_options *options, marey_renderer **out,
+                                           marey_error *error)
+{
+    return renderer_create(options, true, out, error);
 }
 
 void marey_renderer_size(const marey_renderer *r, uint32_t *width, uint32_t *height)
@@ -304,7 +335,8 @@ marey_result marey_render_begin(marey_renderer *r, const marey_camera *camera,
                                 const marey_frame_settings *settings, marey_error *error)
 {
     if (!r || !camera) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no camera");
-    eglMakeCurrent(r->display, EGL_NO_SURFACE, EGL_NO_SURFACE, r->context);
+    make_current(r);
+    r->overlay = false;
     if (settings)
         r->settings = *settings;
     else
@@ -339,7 +371,7 @@ marey_result marey_render_begin(marey_renderer *r, const marey_camera *camera,
         else if (dist * 0.25f / s > 2) s *= 2;
         r->settings.grid_spacing = s * 0.5f;
     }
-    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->current ? 0 : r->fbo_ms);
     glViewport(0, 0, (GLsizei)r->width, (GLsizei)r->height);
     const float *bg = r->settings.background;
     if (bg[0] == 0 && bg[1] == 0 && bg[2] == 0 && bg[3] == 0)
@@ -494,6 +526,7 @@ static marey_mat4 shadow_matrix(const marey_renderer *r)
 marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, marey_error *error)
 {
     if (!r || !r->in_frame) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no frame begun");
+    if (r->overlay) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no meshes in the overlay pass");
     if (!mesh || !mesh->positions || mesh->vertex_count == 0) return MAREY_OK;
     uint32_t n = mesh->vertex_count;
     if (mesh->indices)
@@ -616,7 +649,7 @@ marey_result marey_render_skinned_create(marey_renderer *r, const marey_skin_gpu
                                          marey_skin_gpu **out, marey_error *error)
 {
     if (!r) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no renderer");
-    eglMakeCurrent(r->display, EGL_NO_SURFACE, EGL_NO_SURFACE, r->context);
+    make_current(r);
     /* Creation may happen in the middle of a frame: keep the frame's framebuffer bound. */
     GLint bound = 0;
     glGetIntegerv(GL_FRAMEBUFFER_BINDING, &bound);
@@ -628,13 +661,14 @@ marey_result marey_render_skinned_create(marey_renderer *r, const marey_skin_gpu
 void marey_render_skinned_destroy(marey_renderer *r, marey_skin_gpu *mesh)
 {
     if (!r || !mesh) return;
-    eglMakeCurrent(r->display, EGL_NO_SURFACE, EGL_NO_SURFACE, r->context);
+    make_current(r);
     marey_skin_gpu_destroy(mesh);
 }
 
 marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d, marey_error *error)
 {
     if (!r || !r->in_frame) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no frame begun");
+    if (r->overlay) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no meshes in the overlay pass");
     if (!d || !d->mesh || !d->indices || d->index_count < 3)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: skinned draw without a mesh or triangles");
     if (r->settings.style == MAREY_STYLE_WIRE)
@@ -759,11 +793,18 @@ marey_result marey_render_end(marey_renderer *r, uint8_t *rgba, marey_error *err
 {
     if (!r || !r->in_frame) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no frame begun");
     r->in_frame = false;
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_ms);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->fbo);
-    glBlitFramebuffer(0, 0, (GLint)r->width, (GLint)r->height, 0, 0, (GLint)r->width,
-                      (GLint)r->height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo);
+    r->overlay = false;
+    glEnable(GL_DEPTH_TEST);
+    if (r->current) {
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    } else {
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_ms);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->fbo);
+        glBlitFramebuffer(0, 0, (GLint)r->width, (GLint)r->height, 0, 0, (GLint)r->width,
+                          (GLint)r->height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo);
+    }
+    if (!rgba) return MAREY_OK; /* a window shows the picture itself */
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, (GLsizei)r->width, (GLsizei)r->height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     GLenum e = glGetError();
@@ -779,5 +820,48 @@ marey_result marey_render_end(marey_renderer *r, uint8_t *rgba, marey_error *err
     }
     /* The background alpha is opaque; keep the image opaque for every viewer. */
     for (size_t i = 0; i < (size_t)r->width * r->height; i++) rgba[i * 4 + 3] = 255;
+    return MAREY_OK;
+}
+
+marey_result marey_renderer_resize(marey_renderer *r, uint32_t width, uint32_t height,
+                                   marey_error *error)
+{
+    if (!r || !r->current || r->in_frame)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
+                           "render: only a renderer on the caller's context, between frames, is resized");
+    if (!width || !height || width > 16384 || height > 16384)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "image size %ux%u is out of range",
+                           width, height);
+    if (width != r->width) {
+        uint8_t *row = marey_realloc(&r->allocator, r->row, (size_t)r->width * 4, (size_t)width * 4);
+        if (!row) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+        r->row = row;
+    }
+    r->width = width;
+    r->height = height;
+    return MAREY_OK;
+}
+
+marey_result marey_render_overlay_begin(marey_renderer *r, marey_error *error)
+{
+    if (!r) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no renderer");
+    if (!r->in_frame) {
+        /* Over a picture already drawn (a finished frame, still in the framebuffer). */
+        make_current(r);
+        glBindFramebuffer(GL_FRAMEBUFFER, r->current ? 0 : r->fbo_ms);
+        glViewport(0, 0, (GLsizei)r->width, (GLsizei)r->height);
+        glEnable(GL_BLEND);
+        glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+        r->in_frame = true;
+    }
+    /* Pixels to clip space: x' = 2x/w − 1, y' = 1 − 2y/h (y down, as images go), z' = 0. */
+    memset(&r->view_proj, 0, sizeof r->view_proj);
+    r->view_proj.m[0] = 2.0f / (float)r->width;
+    r->view_proj.m[5] = -2.0f / (float)r->height;
+    r->view_proj.m[12] = -1.0f;
+    r->view_proj.m[13] = 1.0f;
+    r->view_proj.m[15] = 1.0f;
+    glDisable(GL_DEPTH_TEST);
+    r->overlay = true;
     return MAREY_OK;
 }

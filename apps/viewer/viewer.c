@@ -1,0 +1,687 @@
+/* marey view: the window, its input and its frame loop. The drawing is marey-render's
+ * (marey_view_draw, marey_demo_render_frame), on the window's context. */
+#include "viewer_internal.h"
+
+#include "demo.h"
+#include "marey/image.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <GLES3/gl3.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Scrubbing and stepping move by frames of this rate (the rate `marey render` defaults
+ * to, so frame k of the viewer is frame k of a render). */
+#define FRAME_RATE 30.0f
+#define MARGIN 16.0f        /* pixels between the timeline and the window's sides */
+#define HUD_HEIGHT 44.0f    /* the timeline and the status line, at the bottom */
+#define TEXT_SCALE 2.0f
+
+static const float speeds[] = {0.1f, 0.25f, 0.5f, 1.0f, 2.0f, 4.0f};
+#define SPEED_COUNT (int)(sizeof speeds / sizeof speeds[0])
+
+typedef struct app {
+    const marey_viewer_options *o;
+    GLFWwindow *window;
+    marey_renderer *r;
+    uint32_t fb_w, fb_h;
+    float cursor_scale; /* framebuffer pixels per window coordinate */
+    /* what is shown */
+    marey_asset *asset; /* NULL: the built-in scene */
+    marey_demo *demo;
+    uint8_t *demo_rgba; /* the built-in scene reads its frames back; here they are dropped */
+    marey_view view;
+    bool view_open;
+    uint32_t clip; /* index into asset->clips */
+    marey_view_skinning skinning;
+    marey_render_style style;
+    bool skeleton, no_ground, onion, chrono, help, loop, playing;
+    int speed; /* index into speeds */
+    float t, duration;
+    /* camera: an orbit about target */
+    marey_vec3 box_min, box_max; /* the clip's animated bounds */
+    float ground;
+    marey_vec3 target;
+    float distance, azimuth, elevation, fovy;
+    /* mouse */
+    double mx, my;
+    int dragging; /* 0 none, 1 orbit, 2 pan, 3 scrub */
+    /* frame timing */
+    double fps, last_frame;
+    uint32_t frames;
+    double first_frame;
+    mareyv_lines text, shapes;
+    char status[256];
+    const char *pending_shot; /* a screenshot for the next frame */
+    marey_result failure;
+    marey_error *error;
+} app;
+
+/* ---- overlay segment lists -------------------------------------------------------------- */
+
+void mareyv_lines_add(mareyv_lines *l, float x0, float y0, float x1, float y1)
+{
+    if (l->count == l->capacity) {
+        uint32_t nc = l->capacity ? 2 * l->capacity : 1024;
+        float *p = marey_realloc(NULL, l->points, (size_t)l->capacity * 6 * sizeof(float),
+                                 (size_t)nc * 6 * sizeof(float));
+        if (!p) {
+            l->failed = true;
+            return;
+        }
+        l->points = p;
+        l->capacity = nc;
+    }
+    float *q = l->points + 6 * (size_t)l->count++;
+    q[0] = x0, q[1] = y0, q[2] = 0, q[3] = x1, q[4] = y1, q[5] = 0;
+}
+
+void mareyv_lines_free(mareyv_lines *l)
+{
+    marey_free(NULL, l->points, (size_t)l->capacity * 6 * sizeof(float));
+    memset(l, 0, sizeof *l);
+}
+
+static marey_result fail(marey_error *error, marey_result res, const char *msg)
+{
+    if (error) {
+        memset(error, 0, sizeof *error);
+        error->result = res;
+        snprintf(error->message, sizeof error->message, "%s", msg);
+    }
+    return res;
+}
+
+/* ---- the asset, its clip and the camera --------------------------------------------------- */
+
+static void log_line(const app *a, const char *msg)
+{
+    if (a->o->log) a->o->log(msg, a->o->log_user);
+}
+
+/* Bounds of the whole clip from 24 poses, as `marey render` frames it. */
+static void clip_bounds(app *a)
+{
+    marey_vec3 mn = marey_vec3_make(INFINITY, INFINITY, INFINITY), mx = marey_vec3_neg(mn);
+    bool skip = a->view.skip_cpu_skinning;
+    a->view.skip_cpu_skinning = false; /* bounds need the skinned vertices */
+    int n = a->duration > 0 ? 24 : 1;
+    for (int i = 0; i < n; i++) {
+        marey_view_pose(&a->view, n > 1 ? a->duration * (float)i / (float)(n - 1) : 0, NULL);
+        marey_view_extend_bounds(&a->view, &mn, &mx);
+    }
+    if (!(mn.x <= mx.x)) mn = mx = marey_vec3_make(0, 0, 0);
+    a->view.skip_cpu_skinning = skip;
+    a->box_min = mn;
+    a->box_max = mx;
+    a->ground = mn.y;
+}
+
+/* F: the framing of `marey render` (azimuth 35°, elevation 15°, margin 8%). */
+static void frame_camera(app *a)
+{
+    float aspect = (float)a->fb_w / (float)(a->fb_h ? a->fb_h : 1);
+    marey_camera c = marey_camera_frame_box(a->box_min, a->box_max, aspect, marey_radians(35),
+                                            marey_radians(15), 0.08f);
+    a->target = c.target;
+    a->distance = marey_vec3_distance(c.eye, c.target);
+    a->azimuth = marey_radians(35);
+    a->elevation = marey_radians(15);
+    a->fovy = c.fovy;
+}
+
+static marey_camera current_camera(const app *a)
+{
+    marey_camera c;
+    memset(&c, 0, sizeof c);
+    /* marey_camera_frame_box's convention: the eye at azimuth about +Y from +Z. */
+    marey_vec3 back = marey_vec3_make(sinf(a->azimuth) * cosf(a->elevation), sinf(a->elevation),
+                                      cosf(a->azimuth) * cosf(a->elevation));
+    c.eye = marey_vec3_add(a->target, marey_vec3_scale(back, a->distance));
+    c.target = a->target;
+    c.up = marey_vec3_make(0, 1, 0);
+    c.fovy = a->fovy;
+    return c; /* znear, zfar: derived from the distance, as for `marey render --camera eye=` */
+}
+
+static marey_result open_view(app *a)
+{
+    if (a->view_open) marey_view_close(&a->view);
+    a->view_open = false;
+    char spec[32];
+    snprintf(spec, sizeof spec, "%u", a->clip);
+    marey_result res = marey_view_open(&a->view, a->asset, a->asset->clip_count ? spec : NULL,
+                                       a->skinning, a->error);
+    if (res != MAREY_OK) return res;
+    a->view_open = true;
+    a->duration = a->view.duration;
+    if (a->t > a->duration) a->t = a->duration;
+    clip_bounds(a);
+    if (a->skinning == MAREY_VIEW_SKIN_GPU) a->view.skip_cpu_skinning = true;
+    return MAREY_OK;
+}
+
+static const char *clip_name(const app *a)
+{
+    if (!a->asset) return "built-in scene";
+    if (!a->asset->clip_count) return "rest pose";
+    const char *n = a->asset->clips[a->clip].name;
+    return n && *n ? n : "unnamed";
+}
+
+/* ---- input: one handler per kind, for the window and for scripts alike --------------------- */
+
+static float snap_frame(float t) { return roundf(t * FRAME_RATE) / FRAME_RATE; }
+
+static void set_time(app *a, float t)
+{
+    if (t < 0) t = 0;
+    if (t > a->duration) t = a->duration;
+    a->t = t;
+}
+
+static bool on_timeline(const app *a, double y) { return y >= (double)a->fb_h - HUD_HEIGHT; }
+
+static void scrub_to(app *a, double x)
+{
+    float x0 = MARGIN, x1 = (float)a->fb_w - MARGIN;
+    float u = ((float)x - x0) / (x1 - x0);
+    u = u < 0 ? 0 : u > 1 ? 1 : u;
+    set_time(a, snap_frame(u * a->duration));
+}
+
+static void select_clip(app *a, uint32_t clip)
+{
+    if (!a->asset || clip >= a->asset->clip_count || clip == a->clip) return;
+    a->clip = clip;
+    a->t = 0;
+    if (open_view(a) != MAREY_OK) a->failure = MAREY_ERROR_INVALID_DATA;
+}
+
+static void handle_key(app *a, int key)
+{
+    switch (key) {
+    case GLFW_KEY_ESCAPE:
+    case GLFW_KEY_Q: glfwSetWindowShouldClose(a->window, GLFW_TRUE); break;
+    case GLFW_KEY_SPACE: a->playing = !a->playing; break;
+    case GLFW_KEY_LEFT:
+    case GLFW_KEY_RIGHT:
+        a->playing = false;
+        set_time(a, snap_frame(a->t) + (key == GLFW_KEY_LEFT ? -1.0f : 1.0f) / FRAME_RATE);
+        break;
+    case GLFW_KEY_HOME: set_time(a, 0); break;
+    case GLFW_KEY_END: set_time(a, a->duration); break;
+    case GLFW_KEY_LEFT_BRACKET: if (a->speed > 0) a->speed--; break;
+    case GLFW_KEY_RIGHT_BRACKET: if (a->speed + 1 < SPEED_COUNT) a->speed++; break;
+    case GLFW_KEY_R: a->loop = !a->loop; break;
+    case GLFW_KEY_F: if (a->asset) frame_camera(a); break;
+    case GLFW_KEY_H: a->help = !a->help; break;
+    case GLFW_KEY_S:
+        a->style = (marey_render_style)((a->style + 1) % MAREY_STYLE_COUNT);
+        break;
+    case GLFW_KEY_K: a->skeleton = !a->skeleton; break;
+    case GLFW_KEY_G: a->no_ground = !a->no_ground; break;
+    case GLFW_KEY_O: a->onion = !a->onion; break;
+    case GLFW_KEY_P: a->chrono = !a->chrono; break;
+    case GLFW_KEY_L:
+        if (a->asset) {
+            a->skinning = (marey_view_skinning)((a->skinning + 1) % 3);
+            if (open_view(a) != MAREY_OK) a->failure = MAREY_ERROR_INVALID_DATA;
+        }
+        break;
+    case GLFW_KEY_C:
+        if (a->asset && a->asset->clip_count) select_clip(a, (a->clip + 1) % a->asset->clip_count);
+        break;
+    default:
+        if (key >= GLFW_KEY_1 && key <= GLFW_KEY_9) select_clip(a, (uint32_t)(key - GLFW_KEY_1));
+        break;
+    }
+}
+
+static void handle_button(app *a, int button, bool press)
+{
+    if (!press) {
+        a->dragging = 0;
+        return;
+    }
+    if (on_timeline(a, a->my)) {
+        a->dragging = 3;
+        a->playing = false;
+        scrub_to(a, a->mx);
+    } else {
+        a->dragging = button == GLFW_MOUSE_BUTTON_LEFT ? 1 : 2;
+    }
+}
+
+static void handle_move(app *a, double x, double y)
+{
+    double dx = x - a->mx, dy = y - a->my;
+    a->mx = x, a->my = y;
+    if (a->dragging == 3) {
+        scrub_to(a, x);
+    } else if (a->dragging == 1) {
+        /* Orbit: a window's width turns the view about 1.5 turns. */
+        a->azimuth -= (float)dx * 0.01f;
+        a->elevation += (float)dy * 0.01f;
+        float lim = marey_radians(89);
+        a->elevation = a->elevation > lim ? lim : a->elevation < -lim ? -lim : a->elevation;
+    } else if (a->dragging == 2) {
+        /* Pan: the target moves with the cursor at the target's depth. */
+        marey_camera c = current_camera(a);
+        marey_vec3 fwd = marey_vec3_normalize(marey_vec3_sub(c.target, c.eye));
+        marey_vec3 right = marey_vec3_normalize_or(marey_vec3_cross(fwd, marey_vec3_make(0, 1, 0)),
+                                                   marey_vec3_make(1, 0, 0));
+        marey_vec3 up = marey_vec3_cross(right, fwd);
+        float per_px = 2.0f * a->distance * tanf(0.5f * a->fovy) / (float)a->fb_h;
+        a->target = marey_vec3_add(a->target, marey_vec3_add(marey_vec3_scale(right, -(float)dx * per_px),
+                                                             marey_vec3_scale(up, (float)dy * per_px)));
+    }
+}
+
+static void handle_scroll(app *a, double dy)
+{
+    a->distance *= powf(0.9f, (float)dy);
+    if (a->distance < 1e-4f) a->distance = 1e-4f;
+}
+
+static app *app_of(GLFWwindow *w) { return glfwGetWindowUserPointer(w); }
+
+static void key_cb(GLFWwindow *w, int key, int scancode, int action, int mods)
+{
+    if (action == GLFW_PRESS || action == GLFW_REPEAT) handle_key(app_of(w), key);
+}
+
+static void button_cb(GLFWwindow *w, int button, int action, int mods)
+{
+    handle_button(app_of(w), button, action == GLFW_PRESS);
+}
+
+static void cursor_cb(GLFWwindow *w, double x, double y)
+{
+    app *a = app_of(w);
+    handle_move(a, x * a->cursor_scale, y * a->cursor_scale);
+}
+
+static void scroll_cb(GLFWwindow *w, double dx, double dy) { handle_scroll(app_of(w), dy); }
+
+/* A scripted event, through the same handlers as the window's. */
+static void replay(app *a, const marey_viewer_event *e)
+{
+    switch (e->kind) {
+    case MAREY_VIEWER_KEY: handle_key(a, e->key); break;
+    case MAREY_VIEWER_SCROLL: handle_scroll(a, e->y0); break;
+    case MAREY_VIEWER_SCREENSHOT: a->pending_shot = e->path; break;
+    case MAREY_VIEWER_DRAG: {
+        int button = e->button ? GLFW_MOUSE_BUTTON_RIGHT : GLFW_MOUSE_BUTTON_LEFT;
+        handle_move(a, e->x0, e->y0);
+        handle_button(a, button, true);
+        const int steps = 16;
+        for (int i = 1; i <= steps; i++) {
+            float u = (float)i / steps;
+            handle_move(a, e->x0 + (e->x1 - e->x0) * u, e->y0 + (e->y1 - e->y0) * u);
+        }
+        handle_button(a, button, false);
+        break;
+    }
+    }
+}
+
+/* ---- the heads-up display ------------------------------------------------------------------ */
+
+static const char *const help_lines[] = {
+    "MOUSE LEFT DRAG  ORBIT     RIGHT DRAG  PAN     WHEEL  ZOOM",
+    "F  FRAME THE CLIP          TIMELINE DRAG  SCRUB",
+    "SPACE  PLAY/PAUSE          LEFT/RIGHT  STEP A FRAME    HOME/END",
+    "[ ]  SPEED *0.1 TO *4      R  LOOP",
+    "C  NEXT CLIP               1-9  CLIP BY NUMBER",
+    "S  STYLE (SHADED/INK/WIRE) K  SKELETON    G  GROUND AND SHADOWS",
+    "L  SKINNING (LBS/DQS/GPU)  O  ONION SKIN  P  CHRONOPHOTOGRAPH",
+    "H  THIS HELP               ESC/Q  QUIT",
+};
+
+static const char *skinning_name(marey_view_skinning s)
+{
+    return s == MAREY_VIEW_SKIN_DQS ? "DQS" : s == MAREY_VIEW_SKIN_GPU ? "GPU" : "LBS";
+}
+
+static marey_result draw_hud(app *a)
+{
+    marey_error *e = a->error;
+    float w = (float)a->fb_w, h = (float)a->fb_h;
+    a->text.count = a->shapes.count = 0;
+    /* The timeline: a track, the part played and the playhead. */
+    float ty = h - 32, x0 = MARGIN, x1 = w - MARGIN;
+    float u = a->duration > 0 ? a->t / a->duration : 0;
+    static const float panel[4] = {0.10f, 0.11f, 0.13f, 0.78f}, track[4] = {0.35f, 0.36f, 0.40f, 1};
+    static const float played[4] = {0.95f, 0.55f, 0.15f, 1}, white[4] = {0.96f, 0.96f, 0.96f, 1};
+    float band[6] = {0, h - HUD_HEIGHT * 0.5f, 0, w, h - HUD_HEIGHT * 0.5f, 0};
+    marey_result res = marey_render_lines(a->r, band, 1, panel, HUD_HEIGHT, false, e);
+    float seg[6] = {x0, ty, 0, x1, ty, 0};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, seg, 1, track, 6, false, e);
+    seg[3] = x0 + (x1 - x0) * u;
+    if (res == MAREY_OK && u > 0) res = marey_render_lines(a->r, seg, 1, played, 6, false, e);
+    float head[6] = {seg[3], ty - 8, 0, seg[3], ty + 8, 0};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, head, 1, white, 3, false, e);
+    /* The status line. */
+    snprintf(a->status, sizeof a->status, "%s  %.2f/%.2f S  FRAME %d  *%g%s%s  %.0f FPS  %s  %s%s%s",
+             clip_name(a), (double)a->t, (double)a->duration, (int)lroundf(a->t * FRAME_RATE),
+             (double)speeds[a->speed], a->playing ? "" : "  PAUSED", a->loop ? "  LOOP" : "", a->fps,
+             a->asset ? skinning_name(a->skinning) : "", marey_render_style_name(a->style),
+             a->onion ? "  ONION" : "", a->chrono ? "  CHRONO" : "");
+    mareyv_text(&a->text, a->status, MARGIN, h - 16, TEXT_SCALE);
+    const char *hint = "H  HELP";
+    mareyv_text(&a->text, hint, w - MARGIN - mareyv_text_width(hint, TEXT_SCALE), h - 16, TEXT_SCALE);
+    if (a->help) {
+        size_t n = sizeof help_lines / sizeof help_lines[0];
+        float lh = 14, bw = 0;
+        for (size_t i = 0; i < n; i++) {
+            float tw = mareyv_text_width(help_lines[i], TEXT_SCALE);
+            if (tw > bw) bw = tw;
+        }
+        float by0 = MARGIN, bh = lh * (float)n + 12;
+        float box[6] = {MARGIN - 8, by0 + bh * 0.5f, 0, MARGIN + bw + 8, by0 + bh * 0.5f, 0};
+        /* A line reaches half its width past its ends: shorten it by that much. */
+        box[0] += bh * 0.5f, box[3] -= bh * 0.5f;
+        if (box[3] < box[0]) box[3] = box[0];
+        if (res == MAREY_OK) res = marey_render_lines(a->r, box, 1, panel, bh, false, e);
+        for (size_t i = 0; i < n; i++) mareyv_text(&a->text, help_lines[i], MARGIN, by0 + 8 + lh * (float)i, TEXT_SCALE);
+    }
+    if (a->text.failed) return fail(e, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    if (res == MAREY_OK)
+        res = marey_render_lines(a->r, a->text.points, a->text.count, white, TEXT_SCALE, false, e);
+    return res;
+}
+
+/* ---- a frame ------------------------------------------------------------------------------- */
+
+static marey_result draw_asset(app *a)
+{
+    marey_error *e = a->error;
+    marey_view *v = &a->view;
+    marey_camera cam = current_camera(a);
+    marey_frame_settings fs;
+    memset(&fs, 0, sizeof fs);
+    fs.style = a->style;
+    fs.ground_height = a->ground;
+    fs.no_ground = a->no_ground;
+    marey_result res = marey_render_begin(a->r, &cam, &fs, e);
+    static const float before[4] = {0.35f, 0.45f, 0.95f, 1}, after[4] = {0.35f, 0.85f, 0.45f, 1};
+    if (res == MAREY_OK && a->chrono && a->duration > 0) {
+        /* A chronophotograph in place: eight poses over the clip, the older fainter. */
+        const int n = 8;
+        for (int i = 0; i < n && res == MAREY_OK; i++) {
+            marey_view_pose(v, a->duration * (float)i / (float)(n - 1), NULL);
+            res = marey_view_draw(v, a->r, 0.25f + 0.5f * (float)i / (float)(n - 1), NULL, false, e);
+        }
+    }
+    if (res == MAREY_OK && a->onion) {
+        /* Ghosts two and four frames before and after, as `marey render --onion 2`. */
+        for (int k = 2; k >= 1 && res == MAREY_OK; k--) {
+            float fade = 0.35f * (float)(2 - k + 1) / 3.0f;
+            for (int side = -1; side <= 1 && res == MAREY_OK; side += 2) {
+                float tk = a->t + (float)(side * k * 3) / FRAME_RATE;
+                if (tk < 0 || tk > a->duration) continue;
+                marey_view_pose(v, tk, NULL);
+                res = marey_view_draw(v, a->r, fade, side < 0 ? before : after, false, e);
+            }
+        }
+    }
+    if (res == MAREY_OK) res = marey_view_pose(v, a->t, e);
+    if (res == MAREY_OK) res = marey_view_draw(v, a->r, 1.0f, NULL, !a->no_ground, e);
+    if (res == MAREY_OK && (a->skeleton || !v->draw_count)) res = marey_view_draw_skeleton(v, a->r, 1.0f, e);
+    if (res == MAREY_OK) res = marey_render_overlay_begin(a->r, e);
+    return res;
+}
+
+static marey_result draw_frame(app *a, uint8_t *rgba)
+{
+    marey_result res;
+    if (a->asset) {
+        res = draw_asset(a);
+    } else {
+        marey_demo_frame_options fo;
+        memset(&fo, 0, sizeof fo);
+        fo.style = a->style;
+        fo.skeleton = a->skeleton;
+        res = marey_demo_render_frame(a->demo, a->r, a->t, &fo, a->demo_rgba, a->error);
+        if (res == MAREY_OK) res = marey_render_overlay_begin(a->r, a->error);
+    }
+    if (res == MAREY_OK) res = draw_hud(a);
+    marey_result end = marey_render_end(a->r, rgba, res == MAREY_OK ? a->error : NULL);
+    return res != MAREY_OK ? res : end;
+}
+
+static marey_result screenshot(app *a, const char *path)
+{
+    size_t bytes = (size_t)a->fb_w * a->fb_h * 4;
+    uint8_t *img = marey_alloc(NULL, bytes);
+    if (!img) return fail(a->error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    /* The frame is drawn again into the back buffer and read before it is shown. */
+    marey_result res = draw_frame(a, img);
+    if (res == MAREY_OK) res = marey_image_write_png(path, img, a->fb_w, a->fb_h, a->error);
+    marey_free(NULL, img, bytes);
+    if (res == MAREY_OK) {
+        marey_camera c = current_camera(a);
+        char msg[512];
+        snprintf(msg, sizeof msg, "wrote %s (%ux%u, t=%.4f s, frame %d, eye=%.6g,%.6g,%.6g, target=%.6g,%.6g,%.6g)",
+                 path, a->fb_w, a->fb_h, (double)a->t, (int)lroundf(a->t * FRAME_RATE), (double)c.eye.x,
+                 (double)c.eye.y, (double)c.eye.z, (double)c.target.x, (double)c.target.y,
+                 (double)c.target.z);
+        log_line(a, msg);
+    }
+    return res;
+}
+
+/* ---- the window ---------------------------------------------------------------------------- */
+
+static char glfw_message[256];
+
+static void glfw_error(int code, const char *description)
+{
+    snprintf(glfw_message, sizeof glfw_message, "%s", description ? description : "unknown error");
+}
+
+static GLFWwindow *open_window(const marey_viewer_options *o, uint32_t w, uint32_t h)
+{
+    glfwDefaultWindowHints();
+    glfwWindowHint(GLFW_CLIENT_API, GLFW_OPENGL_ES_API);
+    glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_EGL_CONTEXT_API);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 0);
+    glfwWindowHint(GLFW_DEPTH_BITS, 24);
+    glfwWindowHint(GLFW_STENCIL_BITS, 8);
+    /* 4× multisampling, as the offscreen renderer draws; without it if refused. */
+    glfwWindowHint(GLFW_SAMPLES, 4);
+    const char *title = o->title ? o->title : "marey view";
+    GLFWwindow *win = glfwCreateWindow((int)w, (int)h, title, NULL, NULL);
+    if (!win) {
+        glfwWindowHint(GLFW_SAMPLES, 0);
+        win = glfwCreateWindow((int)w, (int)h, title, NULL, NULL);
+    }
+    return win;
+}
+
+static void update_size(app *a)
+{
+    int fw = 0, fh = 0, ww = 0, wh = 0;
+    glfwGetFramebufferSize(a->window, &fw, &fh);
+    glfwGetWindowSize(a->window, &ww, &wh);
+    if (fw <= 0 || fh <= 0) return; /* minimised */
+    a->cursor_scale = ww > 0 ? (float)fw / (float)ww : 1.0f;
+    if ((uint32_t)fw == a->fb_w && (uint32_t)fh == a->fb_h) return;
+    size_t old = (size_t)a->fb_w * a->fb_h * 4;
+    if (marey_renderer_resize(a->r, (uint32_t)fw, (uint32_t)fh, NULL) != MAREY_OK) return;
+    if (!a->asset) {
+        uint8_t *p = marey_realloc(NULL, a->demo_rgba, old, (size_t)fw * (size_t)fh * 4);
+        if (!p) {
+            marey_renderer_resize(a->r, a->fb_w, a->fb_h, NULL);
+            return;
+        }
+        a->demo_rgba = p;
+    }
+    a->fb_w = (uint32_t)fw;
+    a->fb_h = (uint32_t)fh;
+}
+
+static marey_result run_loop(app *a)
+{
+    const marey_viewer_options *o = a->o;
+    uint32_t next_event = 0;
+    double start = glfwGetTime(), last = start;
+    a->first_frame = start;
+    double fps_t0 = start;
+    uint32_t fps_frames = 0;
+    marey_result res = MAREY_OK;
+    while (res == MAREY_OK && !glfwWindowShouldClose(a->window)) {
+        glfwPollEvents();
+        update_size(a);
+        double now = glfwGetTime(), elapsed = now - start;
+        if (a->playing && a->duration > 0) {
+            float t = a->t + (float)(now - last) * speeds[a->speed];
+            if (t > a->duration) t = a->loop ? fmodf(t, a->duration) : a->duration;
+            if (!a->loop && t >= a->duration) a->playing = false;
+            a->t = t;
+        }
+        last = now;
+        bool ending = o->exit_after > 0 && elapsed >= o->exit_after;
+        const marey_viewer_script *s = o->script;
+        while (s && next_event < s->count && (s->events[next_event].at <= elapsed || ending)) {
+            replay(a, &s->events[next_event++]);
+            if (a->pending_shot) {
+                res = screenshot(a, a->pending_shot);
+                a->pending_shot = NULL;
+                if (res != MAREY_OK) return res;
+            }
+        }
+        if (a->failure != MAREY_OK) return a->failure;
+        if (ending) {
+            if (o->screenshot) res = screenshot(a, o->screenshot);
+            break;
+        }
+        res = draw_frame(a, NULL);
+        if (res != MAREY_OK) break;
+        glfwSwapBuffers(a->window);
+        a->frames++;
+        fps_frames++;
+        a->last_frame = glfwGetTime();
+        if (a->last_frame - fps_t0 >= 0.5) {
+            a->fps = fps_frames / (a->last_frame - fps_t0);
+            fps_t0 = a->last_frame;
+            fps_frames = 0;
+        }
+    }
+    if (res == MAREY_OK && !(o->exit_after > 0) && o->screenshot) {
+        /* Closed by the user: the last frame is still in the back buffer's place. */
+        res = screenshot(a, o->screenshot);
+    }
+    return res;
+}
+
+marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *options,
+                              marey_viewer_stats *stats, marey_error *error)
+{
+    static const marey_viewer_options defaults;
+    const marey_viewer_options *o = options ? options : &defaults;
+    if (stats) memset(stats, 0, sizeof *stats);
+    app *a = calloc(1, sizeof *a);
+    if (!a) return fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    a->o = o;
+    a->error = error;
+    a->asset = asset;
+    a->skinning = o->skinning;
+    a->style = o->style;
+    a->speed = 3; /* ×1 */
+    a->loop = true;
+    a->playing = true;
+    a->cursor_scale = 1;
+    uint32_t w = o->width ? o->width : 1280, h = o->height ? o->height : 720;
+    marey_result res = MAREY_OK;
+    /* Everything that can fail on the input is done before a window opens. */
+    if (asset) {
+        a->clip = 0;
+        if (o->clip && asset->clip_count) {
+            marey_view probe;
+            res = marey_view_open(&probe, asset, o->clip, MAREY_VIEW_SKIN_LBS, error);
+            if (res == MAREY_OK) {
+                a->clip = (uint32_t)(probe.clip - asset->clips);
+                marey_view_close(&probe);
+            }
+        }
+    } else {
+        res = marey_demo_create(NULL, &a->demo, error);
+        if (res == MAREY_OK) a->duration = marey_demo_duration(a->demo);
+    }
+    if (res != MAREY_OK) {
+        if (a->demo) marey_demo_destroy(a->demo);
+        free(a);
+        return res;
+    }
+    glfw_message[0] = '\0';
+    glfwSetErrorCallback(glfw_error);
+    if (!glfwInit()) {
+        char msg[512];
+        snprintf(msg, sizeof msg,
+                 "no display (%s); `marey render` draws pictures without a window, or run the "
+                 "viewer under a virtual display: xvfb-run -a marey view ...",
+                 glfw_message[0] ? glfw_message : "the window system could not be opened");
+        if (a->demo) marey_demo_destroy(a->demo);
+        free(a);
+        return fail(error, MAREY_ERROR_NO_DEVICE, msg);
+    }
+    a->window = open_window(o, w, h);
+    if (!a->window) {
+        char msg[512];
+        snprintf(msg, sizeof msg, "no OpenGL ES 3 window could be made (%s); `marey render` draws "
+                 "without a window", glfw_message);
+        res = fail(error, MAREY_ERROR_NO_DEVICE, msg);
+    } else {
+        glfwSetWindowUserPointer(a->window, a);
+        glfwMakeContextCurrent(a->window);
+        glfwSwapInterval(o->exit_after > 0 ? 0 : 1); /* automated runs go as fast as they can */
+        int fw = 0, fh = 0;
+        glfwGetFramebufferSize(a->window, &fw, &fh);
+        a->fb_w = fw > 0 ? (uint32_t)fw : w;
+        a->fb_h = fh > 0 ? (uint32_t)fh : h;
+        marey_render_options ro;
+        memset(&ro, 0, sizeof ro);
+        ro.width = a->fb_w;
+        ro.height = a->fb_h;
+        res = marey_renderer_create_current(&ro, &a->r, error);
+    }
+    if (res == MAREY_OK && asset) {
+        res = open_view(a);
+        if (res == MAREY_OK) frame_camera(a);
+    }
+    if (res == MAREY_OK && !asset) {
+        a->demo_rgba = marey_alloc(NULL, (size_t)a->fb_w * a->fb_h * 4);
+        if (!a->demo_rgba) res = fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
+    if (res == MAREY_OK) {
+        glfwSetKeyCallback(a->window, key_cb);
+        glfwSetMouseButtonCallback(a->window, button_cb);
+        glfwSetCursorPosCallback(a->window, cursor_cb);
+        glfwSetScrollCallback(a->window, scroll_cb);
+        double x, y;
+        glfwGetCursorPos(a->window, &x, &y);
+        a->mx = x * a->cursor_scale, a->my = y * a->cursor_scale;
+        res = run_loop(a);
+    }
+    if (stats) {
+        stats->frames = a->frames;
+        stats->seconds = a->frames ? a->last_frame - a->first_frame : 0;
+    }
+    if (a->view_open) marey_view_close(&a->view); /* before the renderer: GPU meshes live there */
+    marey_renderer_destroy(a->r);
+    if (a->window) glfwDestroyWindow(a->window);
+    glfwTerminate();
+    marey_free(NULL, a->demo_rgba, (size_t)a->fb_w * a->fb_h * 4);
+    if (a->demo) marey_demo_destroy(a->demo);
+    mareyv_lines_free(&a->text);
+    mareyv_lines_free(&a->shapes);
+    free(a);
+    return res;
+}
