@@ -22,14 +22,16 @@ from __future__ import annotations
 from collections import namedtuple
 
 from . import _marey
-from ._marey import euler_to_quat, quat_slerp, quat_to_euler, quat_to_matrix, simd_level, skin, version
+from ._marey import (curve_eval, curve_tangents, deform, euler_to_quat, quat_slerp, quat_to_euler,
+                     quat_to_matrix, simd_level, skin, version)
 
 __all__ = [
     "Asset", "Chain", "Node", "Clip", "Mesh", "Primitive", "Drawn", "LoadWarning", "load",
     "Error", "ArgumentError", "OutOfMemoryError", "FileError", "ParseError", "InvalidDataError",
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
-    "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "simd_level", "version",
+    "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
+    "curve_eval", "curve_tangents", "simd_level", "version",
 ]
 
 

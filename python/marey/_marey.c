@@ -19,6 +19,8 @@
 
 #include "marey/asset.h"
 #include "marey/core.h"
+#include "marey/curve.h"
+#include "marey/deform.h"
 #include "marey/io.h"
 #include "marey/kinematics.h"
 #include "marey/math.h"
@@ -118,7 +120,7 @@ static PyObject *raise_marey(marey_result r, const marey_error *err)
 static PyArrayObject *as_array(PyObject *obj, int type, const char *name, int min_nd, int max_nd,
                                int tail_nd, const npy_intp *tail)
 {
-    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, type, 0, 0, NPY_ARRAY_CARRAY_RO);
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, type, 0, 0, NPY_ARRAY_CARRAY_RO | NPY_ARRAY_FORCECAST);
     if (!a) {
         PyErr_Clear();
         PyErr_Format(PyExc_ValueError, "%s: expected an array of %s", name,
@@ -429,7 +431,7 @@ static void asset_evaluate(AssetObject *self, const marey_clip *clip, double t, 
 /* t: a scalar (ndim 0) or a 1-D array of seconds, as float64. */
 static PyArrayObject *as_times(PyObject *t)
 {
-    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(t, NPY_FLOAT64, 0, 1, NPY_ARRAY_CARRAY_RO);
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(t, NPY_FLOAT64, 0, 1, NPY_ARRAY_CARRAY_RO | NPY_ARRAY_FORCECAST);
     if (!a) {
         PyErr_Clear();
         PyErr_SetString(PyExc_ValueError, "t: expected a number or a 1-D array of seconds");
@@ -1285,7 +1287,7 @@ static PyObject *skin(PyObject *self, PyObject *args, PyObject *kw)
     marey_mat3 *stretch = NULL;
     /* Vertex streams are used where they are when their rows are contiguous (any row
      * stride: a byte stride says it), else converted. */
-    pos = (PyArrayObject *)PyArray_FROMANY(pos_o, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED);
+    pos = (PyArrayObject *)PyArray_FROMANY(pos_o, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED | NPY_ARRAY_FORCECAST);
     if (!pos || !check_rows(pos, NPY_FLOAT32, 3, "positions")) {
         if (!PyErr_Occurred() || PyErr_ExceptionMatches(PyExc_TypeError)) {
             PyErr_Clear();
@@ -1387,6 +1389,296 @@ done:
     return result;
 }
 
+/* ---- curves ------------------------------------------------------------------------------ */
+
+static bool parse_named(const char *s, const char *(*name_of)(int), int count, const char *arg, int *out)
+{
+    for (int i = 0; i < count; i++) {
+        const char *n = name_of(i);
+        if (n && !strcmp(n, s)) {
+            *out = i;
+            return true;
+        }
+    }
+    PyErr_Format(PyExc_ValueError, "%s: unknown value '%s'", arg, s);
+    return false;
+}
+
+static const char *interp_name(int i) { return marey_interp_name((marey_interp)i); }
+static const char *extrap_name(int i) { return marey_extrap_name((marey_extrap)i); }
+static const char *tangent_name(int i) { return marey_tangent_mode_name((marey_tangent_mode)i); }
+
+/* times (K,), values (K,) or (K, dim): both as contiguous float32, with dim. */
+static bool curve_keys(PyObject *to, PyObject *vo, PyArrayObject **times, PyArrayObject **values,
+                       uint32_t *dim)
+{
+    *times = as_array(to, NPY_FLOAT32, "times", 1, 1, 0, NULL);
+    if (!*times) return false;
+    *values = as_array(vo, NPY_FLOAT32, "values", 1, 2, 0, NULL);
+    if (!*values) {
+        Py_CLEAR(*times);
+        return false;
+    }
+    npy_intp k = PyArray_DIM(*times, 0);
+    *dim = PyArray_NDIM(*values) == 2 ? (uint32_t)PyArray_DIM(*values, 1) : 1;
+    if (k < 1 || PyArray_DIM(*values, 0) != k || *dim < 1) {
+        PyErr_Format(PyExc_ValueError, "values: expected (%ld,) or (%ld, dim) values, one per key time",
+                     (long)k, (long)k);
+        Py_CLEAR(*times);
+        Py_CLEAR(*values);
+        return false;
+    }
+    return true;
+}
+
+static PyObject *curve_tangents(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"times", "values", "mode", "tension", "continuity", "bias", NULL};
+    PyObject *to, *vo;
+    const char *mode_s = "catmull-rom";
+    marey_tangent_options opt;
+    memset(&opt, 0, sizeof opt);
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OO|sfff", names, &to, &vo, &mode_s, &opt.tension,
+                                     &opt.continuity, &opt.bias))
+        return NULL;
+    int mode;
+    if (!parse_named(mode_s, tangent_name, MAREY_TANGENT_MODE_COUNT, "mode", &mode)) return NULL;
+    opt.mode = (marey_tangent_mode)mode;
+    PyArrayObject *times, *values;
+    uint32_t dim;
+    if (!curve_keys(to, vo, &times, &values, &dim)) return NULL;
+    PyObject *in = PyArray_NewLikeArray(values, NPY_CORDER, NULL, 0);
+    PyObject *out = PyArray_NewLikeArray(values, NPY_CORDER, NULL, 0);
+    PyObject *result = NULL;
+    if (in && out) {
+        marey_error err = {0};
+        marey_result r = marey_curve_auto_tangents(PyArray_DATA(times), PyArray_DATA(values),
+                                                   (uint32_t)PyArray_DIM(times, 0), dim, &opt,
+                                                   PyArray_DATA((PyArrayObject *)in),
+                                                   PyArray_DATA((PyArrayObject *)out), &err);
+        if (r != MAREY_OK)
+            raise_marey(r, &err);
+        else
+            result = Py_BuildValue("(OO)", in, out);
+    }
+    Py_XDECREF(in);
+    Py_XDECREF(out);
+    Py_DECREF(times);
+    Py_DECREF(values);
+    return result;
+}
+
+static PyObject *curve_eval(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"times", "values", "t", "interp", "in_tangents", "out_tangents", "pre",
+                            "post", "quat", "derivative", NULL};
+    PyObject *to, *vo, *tq, *ino = Py_None, *outo = Py_None;
+    const char *interp_s = "hermite", *pre_s = "constant", *post_s = "constant";
+    int quat = 0, want_derivative = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOO|sOOsspp", names, &to, &vo, &tq, &interp_s, &ino,
+                                     &outo, &pre_s, &post_s, &quat, &want_derivative))
+        return NULL;
+    int interp, pre, post;
+    if (!parse_named(interp_s, interp_name, MAREY_INTERP_COUNT, "interp", &interp) ||
+        !parse_named(pre_s, extrap_name, MAREY_EXTRAP_COUNT, "pre", &pre) ||
+        !parse_named(post_s, extrap_name, MAREY_EXTRAP_COUNT, "post", &post))
+        return NULL;
+    if (interp == MAREY_INTERP_BEZIER) {
+        PyErr_SetString(PyExc_ValueError, "interp: 'bezier' needs handles, which curve_eval does not take");
+        return NULL;
+    }
+    PyArrayObject *times = NULL, *values = NULL, *tin = NULL, *tout = NULL, *tt = NULL;
+    PyObject *value = NULL, *deriv = NULL, *result = NULL;
+    uint32_t dim;
+    if (!curve_keys(to, vo, &times, &values, &dim)) return NULL;
+    uint32_t K = (uint32_t)PyArray_DIM(times, 0);
+    float *own = NULL;
+    const float *in_t = NULL, *out_t = NULL;
+    if (interp == MAREY_INTERP_HERMITE) {
+        if ((ino == Py_None) != (outo == Py_None)) {
+            PyErr_SetString(PyExc_ValueError, "in_tangents, out_tangents: give both or neither");
+            goto done;
+        }
+        if (ino == Py_None) { /* Catmull-Rom, as marey_curve_auto_tangents makes them */
+            own = malloc(sizeof(float) * 2 * K * dim);
+            if (!own) {
+                PyErr_NoMemory();
+                goto done;
+            }
+            marey_error err = {0};
+            marey_result r = marey_curve_auto_tangents(PyArray_DATA(times), PyArray_DATA(values), K,
+                                                       dim, NULL, own, own + (size_t)K * dim, &err);
+            if (r != MAREY_OK) {
+                raise_marey(r, &err);
+                goto done;
+            }
+            in_t = own, out_t = own + (size_t)K * dim;
+        } else {
+            tin = as_array(ino, NPY_FLOAT32, "in_tangents", 1, 2, 0, NULL);
+            if (!tin) goto done;
+            tout = as_array(outo, NPY_FLOAT32, "out_tangents", 1, 2, 0, NULL);
+            if (!tout) goto done;
+            if (PyArray_SIZE(tin) != (npy_intp)K * dim || PyArray_SIZE(tout) != (npy_intp)K * dim) {
+                PyErr_SetString(PyExc_ValueError, "in_tangents, out_tangents: expected the shape of values");
+                goto done;
+            }
+            in_t = PyArray_DATA(tin), out_t = PyArray_DATA(tout);
+        }
+    }
+    marey_curve c;
+    memset(&c, 0, sizeof c);
+    c.type = quat ? MAREY_CURVE_QUAT : MAREY_CURVE_SCALAR;
+    c.dim = dim;
+    c.key_count = K;
+    c.times = PyArray_DATA(times);
+    c.values = PyArray_DATA(values);
+    c.in_tangents = in_t;
+    c.out_tangents = out_t;
+    c.interp = (marey_interp)interp;
+    c.pre = (marey_extrap)pre;
+    c.post = (marey_extrap)post;
+    marey_error err = {0};
+    marey_result r = marey_curve_validate(&c, &err);
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    tt = (PyArrayObject *)PyArray_FROMANY(tq, NPY_FLOAT32, 0, 1, NPY_ARRAY_CARRAY_RO | NPY_ARRAY_FORCECAST);
+    if (!tt) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "t: expected a number or a 1-D array of seconds");
+        goto done;
+    }
+    npy_intp n = PyArray_NDIM(tt) ? PyArray_DIM(tt, 0) : 1;
+    npy_intp dims[2] = {n, dim};
+    /* Scalar curves of dim 1 give (T,), others (T, dim); a scalar t drops the T. */
+    int nd = PyArray_NDIM(tt) ? (PyArray_NDIM(values) == 2 ? 2 : 1) : (PyArray_NDIM(values) == 2 ? 1 : 0);
+    npy_intp *shape = PyArray_NDIM(tt) ? dims : dims + 1;
+    value = PyArray_SimpleNew(nd, shape, NPY_FLOAT32);
+    if (want_derivative) deriv = PyArray_SimpleNew(nd, shape, NPY_FLOAT32);
+    if (!value || (want_derivative && !deriv)) goto done;
+    const float *tv = PyArray_DATA(tt);
+    float *vo_ = PyArray_DATA((PyArrayObject *)value);
+    float *dv = deriv ? PyArray_DATA((PyArrayObject *)deriv) : NULL;
+    marey_curve_cursor cursor = {0};
+    for (npy_intp i = 0; i < n; i++)
+        marey_curve_eval(&c, tv[i], &cursor, vo_ + (size_t)i * dim, dv ? dv + (size_t)i * dim : NULL);
+    if (want_derivative)
+        result = Py_BuildValue("(OO)", value, deriv);
+    else {
+        result = value;
+        Py_INCREF(result);
+    }
+done:
+    free(own);
+    Py_XDECREF(times);
+    Py_XDECREF(values);
+    Py_XDECREF(tin);
+    Py_XDECREF(tout);
+    Py_XDECREF(tt);
+    Py_XDECREF(value);
+    Py_XDECREF(deriv);
+    return result;
+}
+
+/* ---- deformers --------------------------------------------------------------------------- */
+
+static bool vec3_arg(PyObject *o, const char *name, marey_vec3 *v)
+{
+    if (!o || o == Py_None) return true;
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(o, NPY_FLOAT32, 1, 1, NPY_ARRAY_CARRAY_RO | NPY_ARRAY_FORCECAST);
+    if (!a || PyArray_DIM(a, 0) != 3) {
+        Py_XDECREF(a);
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: expected 3 numbers", name);
+        return false;
+    }
+    const float *f = PyArray_DATA(a);
+    *v = (marey_vec3){f[0], f[1], f[2]};
+    Py_DECREF(a);
+    return true;
+}
+
+static const char *deformer_name(int i) { return marey_deformer_type_name((marey_deformer_type)i); }
+
+static PyObject *deform(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"positions", "kind", "amount", "center", "axis", "ref", "z0", "z1",
+                            "curvature", "radius", "envelope", "out", NULL};
+    PyObject *po, *center = NULL, *axis = NULL, *ref = NULL, *out_o = Py_None;
+    const char *kind;
+    double amount = NAN, z0 = NAN, z1 = NAN, curvature = NAN, radius = NAN, envelope = NAN;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "Os|$dOOOdddddO", names, &po, &kind, &amount, &center,
+                                     &axis, &ref, &z0, &z1, &curvature, &radius, &envelope, &out_o))
+        return NULL;
+    int type;
+    if (!parse_named(kind, deformer_name, MAREY_DEFORMER_TYPE_COUNT, "kind", &type)) return NULL;
+    if (type == MAREY_DEFORMER_FFD) {
+        PyErr_SetString(PyExc_ValueError, "kind: 'ffd' needs a lattice, which deform does not take");
+        return NULL;
+    }
+    marey_deformer d = marey_deformer_default((marey_deformer_type)type);
+    if (!isnan(amount)) d.amount = (float)amount;
+    if (!isnan(z0)) d.z0 = (float)z0;
+    if (!isnan(z1)) d.z1 = (float)z1;
+    if (!isnan(curvature)) d.curvature = (float)curvature;
+    if (!isnan(radius)) d.radius = (float)radius;
+    if (!isnan(envelope)) d.envelope = (float)envelope;
+    if (!vec3_arg(center, "center", &d.center) || !vec3_arg(axis, "axis", &d.axis) ||
+        !vec3_arg(ref, "ref", &d.ref))
+        return NULL;
+    PyArrayObject *pos = (PyArrayObject *)PyArray_FROMANY(po, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED | NPY_ARRAY_FORCECAST);
+    if (!pos) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
+        return NULL;
+    }
+    PyArrayObject *out = NULL;
+    PyObject *result = NULL;
+    if (!check_rows(pos, NPY_FLOAT32, 3, "positions") || PyArray_STRIDE(pos, 0) % 4) goto done;
+    if (out_o == Py_None) {
+        out = (PyArrayObject *)PyArray_NewLikeArray(pos, NPY_CORDER, NULL, 0);
+        if (!out) goto done;
+    } else {
+        if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
+            PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
+            goto done;
+        }
+        out = (PyArrayObject *)out_o;
+        Py_INCREF(out);
+        if (!check_rows(out, NPY_FLOAT32, 3, "out")) goto done;
+        if (PyArray_DIM(out, 0) != PyArray_DIM(pos, 0) || PyArray_STRIDE(out, 0) % 4) {
+            PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
+            goto done;
+        }
+    }
+    marey_deform_vertices v;
+    memset(&v, 0, sizeof v);
+    v.count = (size_t)PyArray_DIM(pos, 0);
+    v.positions_in = PyArray_DATA(pos);
+    v.positions_in_stride = (size_t)PyArray_STRIDE(pos, 0);
+    v.positions_out = PyArray_DATA(out);
+    v.positions_out_stride = (size_t)PyArray_STRIDE(out, 0);
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_deform_apply(&d, 1, &v, 0, v.count, &err);
+    Py_END_ALLOW_THREADS
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    result = (PyObject *)out;
+    Py_INCREF(result);
+done:
+    Py_XDECREF(pos);
+    Py_XDECREF(out);
+    return result;
+}
+
 static PyObject *simd_level(PyObject *self, PyObject *unused)
 {
     (void)self;
@@ -1419,6 +1711,24 @@ static PyMethodDef module_methods[] = {
      "weights (V, K) float32, matrices (J, 4, 4) float32 skinning matrices (row-major,\n"
      "M @ [x, y, z, 1]). Writes `out` (V, 3) in place when given (it may be `positions`),\n"
      "rows read and written where they are (any row stride). method: 'lbs' or 'dqs'."},
+    {"curve_tangents", (PyCFunction)(void (*)(void))curve_tangents, METH_VARARGS | METH_KEYWORDS,
+     "curve_tangents(times, values, mode='catmull-rom', tension=0, continuity=0, bias=0)\n"
+     "    -> (in_tangents, out_tangents)\n\n"
+     "Automatic Hermite tangents (per second) of keys: times (K,), values (K,) or (K, dim).\n"
+     "mode: catmull-rom, cardinal, tcb, monotone, flat (docs/curves.md)."},
+    {"curve_eval", (PyCFunction)(void (*)(void))curve_eval, METH_VARARGS | METH_KEYWORDS,
+     "curve_eval(times, values, t, interp='hermite', in_tangents=None, out_tangents=None,\n"
+     "           pre='constant', post='constant', quat=False, derivative=False)\n\n"
+     "Evaluates a keyframe curve at t (a number or a 1-D array): values shaped like one key\n"
+     "(times the number of t), and with derivative=True also d(value)/dt per second.\n"
+     "interp: step, linear, hermite (tangents default to Catmull-Rom), squad (quat=True).\n"
+     "pre/post: constant, linear, cycle, cycle-offset, pingpong."},
+    {"deform", (PyCFunction)(void (*)(void))deform, METH_VARARGS | METH_KEYWORDS,
+     "deform(positions, kind, *, amount=..., center=(0,0,0), axis=(0,0,1), ref=None, z0=0, z1=1,\n"
+     "       curvature=0, radius=1, envelope=1, out=None) -> ndarray\n\n"
+     "One deformer over (V, 3) float32 positions: kind twist, vortex, bend, taper or squash\n"
+     "(marey/deform.h; unset parameters keep marey_deformer_default's values). Writes `out`\n"
+     "in place when given (it may be `positions`); any row stride."},
     {"simd_level", simd_level, METH_NOARGS, "simd_level() -> str\n\nThe SIMD level the kernels run at."},
     {"version", version, METH_NOARGS, "version() -> str\n\nThe library's version."},
     {NULL, NULL, 0, NULL}};

@@ -64,3 +64,39 @@ def test_skin_rejects_bad_arrays():
         marey.skin(pos, j, w, M, out=np.zeros((4, 3), np.float64))
     with pytest.raises(marey.Error):
         marey.skin(pos, np.full((4, 1), 9, np.uint16), w, M)  # a joint outside the palette
+
+
+def test_curves():
+    t = np.array([0, 1, 2], np.float32)
+    v = np.array([0, 1, 0], np.float32)
+    # Catmull-Rom: the middle tangent is the secant of its neighbours (0), the ends the
+    # secant of their one interval (±1); Hermite at u = 1/2 gives (P+Q)/2 + Δt(v−w)/8.
+    tin, tout = marey.curve_tangents(t, v)
+    np.testing.assert_array_equal(tout, [1, 0, -1])
+    np.testing.assert_array_equal(tin, tout)
+    np.testing.assert_allclose(marey.curve_eval(t, v, 0.5), 0.5 + 1 / 8, rtol=1e-6)
+    np.testing.assert_allclose(marey.curve_eval(t, v, [0.5, 1.5], interp="linear"), [0.5, 0.5])
+    value, d = marey.curve_eval(t, v, [0.0, 1.0, 2.0], derivative=True)
+    np.testing.assert_allclose(d, tout, atol=1e-6)
+    two = marey.curve_eval(t, np.stack([v, 2 * v], axis=1), [0.5, 2.5], post="cycle")
+    assert two.shape == (2, 2)
+    np.testing.assert_allclose(two[1], two[0], rtol=1e-6)
+    with pytest.raises(marey.Error, match="key 1"):
+        marey.curve_eval([1, 0], [0, 1], 0.5)
+    with pytest.raises(ValueError, match="interp"):
+        marey.curve_eval(t, v, 0.5, interp="cubic")
+
+
+def test_deformers():
+    p = np.array([[1, 0, 0.0], [1, 0, 1.0]], np.float32)
+    # A twist of π/2 over z in [0, 1] turns the point at z = 1 by π/2 and leaves z = 0.
+    out = marey.deform(p, "twist", amount=np.pi / 2)
+    np.testing.assert_allclose(out, [[1, 0, 0], [0, 1, 1]], atol=1e-6)
+    buf = np.zeros((2, 4), np.float32)
+    buf[:, :3] = p
+    marey.deform(buf[:, :3], "squash", amount=2.0, out=buf[:, :3])
+    assert buf[1, 2] != 1 and np.all(buf[:, 3] == 0)
+    with pytest.raises(marey.Error, match="axis"):
+        marey.deform(p, "twist", axis=(0, 0, 0))
+    with pytest.raises(ValueError, match="kind"):
+        marey.deform(p, "melt")
