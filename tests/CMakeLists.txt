@@ -64,11 +64,13 @@ if(NOT MAREY_SANITIZE AND NOT MAREY_FUZZ)
 endif()
 
 # The Python package: installed into a virtual environment in the build folder from the
-# static tiers, then its pytest suite (python/tests) against the command-line tool. Not
-# under the sanitizers, whose runtime the interpreter would have to preload.
-if(TARGET marey AND TARGET marey_io_static AND NOT MAREY_SANITIZE AND NOT MAREY_FUZZ)
+# static tiers, then its pytest suite (python/tests) against the command-line tool. Under
+# the sanitizers the extension is built with them too and the interpreter preloads their
+# runtime.
+if(TARGET marey AND TARGET marey_io_static AND NOT MAREY_FUZZ)
   add_test(NAME python.pytest COMMAND bash ${PROJECT_SOURCE_DIR}/python/tests/run_ctest.sh
-    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} $<TARGET_FILE:marey> ${MAREY_SHARED_DIR})
+    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} $<TARGET_FILE:marey> ${MAREY_SHARED_DIR}
+    $<BOOL:${MAREY_SANITIZE}> ${CMAKE_C_COMPILER})
   set_tests_properties(python.pytest PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 

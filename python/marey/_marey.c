@@ -18,6 +18,7 @@
 #include <numpy/arrayobject.h>
 
 #include "marey/asset.h"
+#include "marey/clip_runtime.h"
 #include "marey/core.h"
 #include "marey/curve.h"
 #include "marey/deform.h"
@@ -175,6 +176,13 @@ typedef struct {
     void *scratch;
     size_t scratch_size;
     float *positions; /* the largest primitive's vertex_count × 3 */
+    /* Clip runtimes (marey/clip_runtime.h), prepared on first use, in `arena`. */
+    marey_arena arena;
+    bool arena_ready;
+    marey_clip_runtime *runtimes;     /* clip_count */
+    marey_curve_cursor **cursors;     /* clip_count, NULL until prepared */
+    marey_transform *pose;            /* joint_count */
+    int32_t last_runtime;             /* the clip whose cursors are current */
 } AssetObject;
 
 static void asset_dealloc(AssetObject *self)
@@ -182,6 +190,10 @@ static void asset_dealloc(AssetObject *self)
     if (self->player_ready) marey_player_free(&self->player);
     free(self->scratch);
     free(self->positions);
+    free(self->runtimes);
+    free(self->cursors);
+    free(self->pose);
+    if (self->arena_ready) marey_arena_free(&self->arena);
     marey_asset_free(self->asset);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
@@ -225,7 +237,13 @@ static PyObject *load(PyObject *self, PyObject *args)
         for (uint32_t k = 0; k < a->meshes[m].primitive_count; k++)
             if (a->meshes[m].primitives[k].vertex_count > most) most = a->meshes[m].primitives[k].vertex_count;
     o->positions = malloc((size_t)most * 3 * sizeof(float));
-    if (!o->positions) {
+    o->runtimes = calloc(a->clip_count ? a->clip_count : 1, sizeof *o->runtimes);
+    o->cursors = calloc(a->clip_count ? a->clip_count : 1, sizeof *o->cursors);
+    o->pose = calloc(a->skeleton.joint_count ? a->skeleton.joint_count : 1, sizeof *o->pose);
+    o->last_runtime = -1;
+    marey_arena_init(&o->arena, NULL, 0);
+    o->arena_ready = true;
+    if (!o->positions || !o->runtimes || !o->cursors || !o->pose) {
         Py_DECREF(o);
         return PyErr_NoMemory();
     }
@@ -575,6 +593,80 @@ fail:
     return NULL;
 }
 
+/* Local TRS of every node (file order) by the clip runtime: the rest pose, then the clip
+ * as marey_clip_runtime_sample plays it (bit for bit marey_clip_sample's result). */
+static PyObject *asset_sample_pose(AssetObject *self, PyObject *args, PyObject *kw)
+{
+    static char *names[] = {"clip", "t", "loop", NULL};
+    PyObject *clip_obj = NULL, *t_obj = NULL;
+    int loop = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "|OOp", names, &clip_obj, &t_obj, &loop)) return NULL;
+    const marey_asset *a = self->asset;
+    const marey_clip *clip;
+    PyObject *zero = NULL;
+    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
+    bool ok = clip_obj && resolve_clip(a, clip_obj, &clip);
+    Py_XDECREF(zero);
+    if (!ok) return NULL;
+    uint32_t J = a->skeleton.joint_count;
+    int32_t ci = clip ? (int32_t)(clip - a->clips) : -1;
+    if (ci >= 0 && !self->cursors[ci]) {
+        marey_error err = {0};
+        marey_result r = marey_clip_prepare(clip, J, &self->arena, &self->runtimes[ci], &err);
+        if (r != MAREY_OK) return raise_marey(r, &err);
+        uint32_t n = self->runtimes[ci].cursor_count;
+        self->cursors[ci] = marey_arena_alloc(&self->arena, sizeof(marey_curve_cursor) * (n ? n : 1));
+        if (!self->cursors[ci]) return PyErr_NoMemory();
+    }
+    PyObject *tdef = NULL;
+    if (!t_obj) t_obj = tdef = PyFloat_FromDouble(0);
+    PyArrayObject *times = t_obj ? as_times(t_obj) : NULL;
+    Py_XDECREF(tdef);
+    if (!times) return NULL;
+    int scalar = PyArray_NDIM(times) == 0;
+    npy_intp nt = scalar ? 1 : PyArray_DIM(times, 0);
+    npy_intp dims[3] = {nt, a->node_count, 3};
+    PyObject *tr = NULL, *rot = NULL, *sc = NULL, *result = NULL;
+    tr = scalar ? PyArray_SimpleNew(2, dims + 1, NPY_FLOAT32) : PyArray_SimpleNew(3, dims, NPY_FLOAT32);
+    sc = scalar ? PyArray_SimpleNew(2, dims + 1, NPY_FLOAT32) : PyArray_SimpleNew(3, dims, NPY_FLOAT32);
+    dims[2] = 4;
+    rot = scalar ? PyArray_SimpleNew(2, dims + 1, NPY_FLOAT32) : PyArray_SimpleNew(3, dims, NPY_FLOAT32);
+    if (!tr || !rot || !sc) goto done;
+    if (ci >= 0 && ci != self->last_runtime) {
+        memset(self->cursors[ci], 0, sizeof(marey_curve_cursor) * self->runtimes[ci].cursor_count);
+        self->last_runtime = ci;
+    }
+    const double *tv = PyArray_DATA(times);
+    float *to = PyArray_DATA((PyArrayObject *)tr), *ro = PyArray_DATA((PyArrayObject *)rot),
+          *so = PyArray_DATA((PyArrayObject *)sc);
+    for (npy_intp f = 0; f < nt; f++) {
+        marey_skeleton_rest_pose(&a->skeleton, self->pose);
+        if (ci >= 0) {
+            marey_result r = marey_clip_runtime_sample(&self->runtimes[ci], (float)tv[f],
+                                                       loop ? MAREY_CLIP_LOOP : MAREY_CLIP_CLAMP,
+                                                       self->cursors[ci], self->pose, J, &self->player.morph);
+            if (r != MAREY_OK) {
+                raise_marey(r, NULL);
+                goto done;
+            }
+        }
+        for (uint32_t i = 0; i < a->node_count; i++) {
+            const marey_transform *x = &self->pose[a->nodes[i].joint];
+            size_t k = (size_t)f * a->node_count + i;
+            memcpy(to + 3 * k, &x->translation, 3 * sizeof(float));
+            memcpy(ro + 4 * k, &x->rotation, 4 * sizeof(float));
+            memcpy(so + 3 * k, &x->scale, 3 * sizeof(float));
+        }
+    }
+    result = Py_BuildValue("(OOO)", tr, rot, sc);
+done:
+    Py_XDECREF(tr);
+    Py_XDECREF(rot);
+    Py_XDECREF(sc);
+    Py_DECREF(times);
+    return result;
+}
+
 static PyObject *asset_save(AssetObject *self, PyObject *args)
 {
     PyObject *path_obj, *bytes = NULL;
@@ -637,6 +729,11 @@ static PyMethodDef asset_methods[] = {
      "every drawn primitive, in the order `marey sample` lists them (Asset.drawn): one\n"
      "float32 (V, 3) array each, or (T, V, 3) for an array of times. skinning: 'lbs' or\n"
      "'dqs'; influences: use only the first K per vertex (0: all)."},
+    {"sample_pose", (PyCFunction)(void (*)(void))asset_sample_pose, METH_VARARGS | METH_KEYWORDS,
+     "sample_pose(clip=0, t=0.0, loop=False) -> (translations, rotations, scales)\n\n"
+     "Local transforms of every node (file order) by the clip runtime (marey_clip_prepare,\n"
+     "once per clip, then marey_clip_runtime_sample): float32 (N, 3), (N, 4) {x, y, z, w}\n"
+     "and (N, 3), with a leading T for an array of times."},
     {"save", (PyCFunction)asset_save, METH_VARARGS,
      "save(path)\n\nWrites the asset by extension (.gltf, .glb, .bvh, .obj), atomically."},
     {NULL, NULL, 0, NULL}};

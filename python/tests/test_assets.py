@@ -44,6 +44,8 @@ def test_matches_cli(shared, cli, tmp_path, model):
         times = [f["t"] for f in c["frames"]]
         W = a.sample_nodes(clip, np.array(times))
         P = a.sample_positions(clip, np.array(times))
+        # The clip runtime gives marey_clip_sample's pose bit for bit (clip_runtime.h).
+        Tr, R, S = a.sample_pose(clip, np.array(times))
         assert [(d.node, d.mesh, d.primitive, d.skinned, d.vertex_count) for d in a.drawn] == \
             [(p["node"], p["mesh"], p["primitive"], p["skinned"], p["vertexCount"]) for p in c["primitiveInfo"]]
         for f, frame in enumerate(c["frames"]):
@@ -52,6 +54,10 @@ def test_matches_cli(shared, cli, tmp_path, model):
                     continue
                 # The tool prints column-major matrices; ours are row-major.
                 close(W[f, node["index"]], np.array(node["world"]).reshape(4, 4).T)
+                i = node["index"]
+                close(Tr[f, i], node["t"])
+                close(R[f, i], node["r"])
+                close(S[f, i], node["s"])
             assert len(frame["primitives"]) == len(P)
             for k, prim in enumerate(frame["primitives"]):
                 close(P[k][f], np.array(prim["positions"]).reshape(-1, 3))

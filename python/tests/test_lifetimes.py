@@ -1,5 +1,6 @@
 """Reference counts and memory stay flat over many calls."""
 import gc
+import os
 import sys
 
 import numpy as np
@@ -48,8 +49,11 @@ def test_flat_over_many_calls(shared):
     assert refs_after[:5] == refs[:5]
     # None's count moves with unrelated interpreter state; a leak per call would be 10 000.
     assert abs(refs_after[5] - refs[5]) < 100
-    # A leak of one small array per call would be > 10 000 × 100 bytes ≈ 1 MiB.
-    assert after - before < 1024, (before, after)
+    # A leak of one small array per call would be > 10 000 × 100 bytes ≈ 1 MiB. Under
+    # AddressSanitizer freed memory waits in its quarantine (up to 256 MiB), so the
+    # resident size says nothing there; its own checks watch the heap instead.
+    if "libasan" not in os.environ.get("LD_PRELOAD", ""):
+        assert after - before < 1024, (before, after)
 
 
 def test_views_keep_the_asset_alive(shared):
