@@ -177,6 +177,7 @@ typedef struct marey_asset {
 
 /* Options for every loader. Zero-initialise: zero means the default. */
 typedef struct marey_load_options {
+    MAREY_OPTIONS_BEGIN
     marey_allocator allocator;
     size_t memory_limit; /* bytes the asset may use; 0 = 1 GiB */
     /* Called once per warning as it is met (see marey/core.h); NULL: warnings are only
@@ -184,6 +185,7 @@ typedef struct marey_load_options {
     marey_warning_fn warning;
     void *warning_user;
     bool quiet; /* kept for source compatibility: the library never prints */
+    MAREY_OPTIONS_END
 } marey_load_options;
 
 /* A new empty asset whose arena uses the options' allocator and memory limit (NULL:

@@ -55,6 +55,7 @@ MAREY_API marey_result marey_bvh_load_memory(const void *data, size_t size, cons
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_bvh_write_options {
+    MAREY_OPTIONS_BEGIN
     uint32_t clip;        /* which clip of the asset (ignored when it has none) */
     float frame_time;     /* seconds per frame; 0: the clip's own key spacing, or 1/30 */
     int precision;        /* significant digits of the values; 0: 9 (float round trip) */
@@ -65,6 +66,7 @@ typedef struct marey_bvh_write_options {
     marey_warning_fn warning;
     void *warning_user;
     uint32_t *warning_count;
+    MAREY_OPTIONS_END
 } marey_bvh_write_options;
 
 /* Writes the asset's skeleton and one clip, sampled at i × frame_time.

@@ -123,6 +123,14 @@ typedef void (*marey_warning_fn)(const marey_warning *warning, void *user);
 /* "repaired", "ignored", ... */
 MAREY_API const char *marey_warning_code_string(marey_warning_code code);
 
+/* Zero guards (as ufbx has them): an options struct begins with `_begin_zero` and ends
+ * with `_end_zero`. Zero-initialise options (`= {0}`, memset, or designated initialisers
+ * such as `{.method = ...}`): a call given options whose guards are not zero (a struct
+ * left uninitialised on the stack, or filled positionally) fails with
+ * MAREY_ERROR_INVALID_ARGUMENT instead of running on garbage settings. */
+#define MAREY_OPTIONS_BEGIN uint32_t _begin_zero;
+#define MAREY_OPTIONS_END uint32_t _end_zero;
+
 /* Allocator hooks. A zeroed struct means the C library's malloc/realloc/free.
  * `realloc_fn` may be NULL, in which case marey uses alloc + copy + free. */
 typedef struct marey_allocator {

@@ -158,6 +158,7 @@ MAREY_API marey_result marey_lattice_load_file(const char *path, marey_arena *ar
 MAREY_API size_t marey_lattice_write_json(const marey_lattice *lattice, char *buf, size_t size);
 /* Options of marey_lattice_save_file. Zero-initialise; every field is optional. */
 typedef struct marey_lattice_write_options {
+    MAREY_OPTIONS_BEGIN
     marey_allocator allocator; /* the text and the temporary file name; zero: malloc */
     /* Warnings (see marey/core.h): passed to `warning` as they happen and counted into
      * *warning_count when it is not NULL. The lattice writer has none today: a lattice
@@ -165,6 +166,7 @@ typedef struct marey_lattice_write_options {
     marey_warning_fn warning;
     void *warning_user;
     uint32_t *warning_count;
+    MAREY_OPTIONS_END
 } marey_lattice_write_options;
 /* Validates the lattice and writes its JSON to `path` atomically (a temporary file beside
  * it, renamed when complete: a failure leaves no file). options may be NULL. */

@@ -109,6 +109,7 @@ typedef struct marey_gltf_write_report {
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_gltf_write_options {
+    MAREY_OPTIONS_BEGIN
     marey_gltf_container container;
     const char *generator; /* asset.generator; NULL: "marey <version>" */
     /* Keys per second when a curve must be resampled (BEZIER, SQUAD, mixed per-key
@@ -130,6 +131,7 @@ typedef struct marey_gltf_write_options {
     /* When not NULL, zeroed and then filled in by the call (on failure too: the
      * warnings met before it). */
     marey_gltf_write_report *report;
+    MAREY_OPTIONS_END
 } marey_gltf_write_options;
 
 /* Writes an asset (nodes, skins with inverse bind matrices, meshes with normals,

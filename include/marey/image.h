@@ -17,6 +17,7 @@ extern "C" {
 
 /* Options of the writers. Zero-initialise; every field is optional. */
 typedef struct marey_image_write_options {
+    MAREY_OPTIONS_BEGIN
     /* libpng's memory, the temporary file name and the GIF writer's buffers; zero:
      * malloc. giflib's own state and libpng's simplified reader take no memory functions
      * and use malloc. */
@@ -26,6 +27,7 @@ typedef struct marey_image_write_options {
     marey_warning_fn warning;
     void *warning_user;
     uint32_t *warning_count;
+    MAREY_OPTIONS_END
 } marey_image_write_options;
 
 /* Writes an 8-bit RGBA PNG atomically. options may be NULL (marey_image_write_png). */

@@ -177,6 +177,7 @@ typedef struct marey_implicit_joint_op {
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_implicit_options {
+    MAREY_OPTIONS_BEGIN
     uint32_t samples_per_bone;  /* 0: 64 */
     float support;              /* r / part radius; 0: 1.5 */
     float step;                 /* σ; 0: 0.35 (the paper's) */
@@ -203,6 +204,7 @@ typedef struct marey_implicit_options {
     float union_angle;          /* α_u, radians; 0: 100° (must exceed α_b, else the default) */
     uint32_t thread_count;      /* 0 or 1: the calling thread */
     marey_allocator allocator;
+    MAREY_OPTIONS_END
 } marey_implicit_options;
 
 typedef struct marey_implicit_report {

@@ -232,6 +232,7 @@ MAREY_API bool marey_ik_solver_parse(const char *name, marey_ik_solver *out);
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_ik_options {
+    MAREY_OPTIONS_BEGIN
     marey_ik_solver solver;
     uint32_t max_iterations;      /* per attempt; 0: 64 (pinv, dls, sdls), 200 (ccd, fabrik) */
     /* Random restarts from configurations within the limits when an attempt stalls,
@@ -251,6 +252,7 @@ typedef struct marey_ik_options {
                                      bone leaving that joint and the bone before it; 0 or
                                      NULL: no cone */
     uint64_t random_seed;         /* 0: a fixed default */
+    MAREY_OPTIONS_END
 } marey_ik_options;
 
 typedef struct marey_ik_report {
@@ -279,9 +281,11 @@ MAREY_API marey_result marey_ik_solve(const marey_ik_problem *problem,
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_ik_skeleton_options {
+    MAREY_OPTIONS_BEGIN
     /* Expand translation DOFs that are free (neither locked nor bounded). Off by default:
      * a character's bones keep their lengths; bounded translations are always expanded. */
     bool free_translations;
+    MAREY_OPTIONS_END
 } marey_ik_skeleton_options;
 
 /* A problem over the joints of `skeleton` on the paths from `root` to each of the

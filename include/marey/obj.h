@@ -104,6 +104,7 @@ MAREY_API marey_result marey_obj_load_memory(const void *data, size_t size, cons
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_obj_write_options {
+    MAREY_OPTIONS_BEGIN
     int precision; /* significant digits; 0: 9 */
     /* When set, the asset must have exactly one primitive (the one marey_obj_load gave)
      * and position_index[i] < position_count names the `v` line of its vertex i: the file
@@ -119,6 +120,7 @@ typedef struct marey_obj_write_options {
     marey_warning_fn warning;
     void *warning_user;
     uint32_t *warning_count;
+    MAREY_OPTIONS_END
 } marey_obj_write_options;
 
 /* Fills *out with the text (NUL-terminated, out->size bytes without the NUL), allocated

@@ -35,6 +35,7 @@ typedef struct marey_plot_curve {
 /* Zero-initialised: 860 wide, 440 high (640 with the derivative panel), 600 samples,
  * keys, handles and legend shown, the keys' time range plus 4% on each side. */
 typedef struct marey_plot_options {
+    MAREY_OPTIONS_BEGIN
     uint32_t width, height;
     uint32_t samples;
     bool derivative;    /* add a panel with d(value)/dt */
@@ -45,6 +46,7 @@ typedef struct marey_plot_options {
     const char *title;   /* NULL: none */
     const char *x_label; /* NULL: "time (s)" */
     const char *y_label; /* NULL: "value" */
+    MAREY_OPTIONS_END
 } marey_plot_options;
 
 /* Writes the SVG document. `length` receives its length in bytes (without the NUL).

@@ -35,8 +35,10 @@ extern "C" {
  * `model` holds the model (= world) matrices of every skeleton joint (FK of the pose).
  * Scratch memory comes from the caller (marey_pose_primitive_scratch_size bytes). */
 typedef struct marey_pose_options {
+    MAREY_OPTIONS_BEGIN
     marey_skinning_method method;
     uint32_t max_influences; /* 0: all */
+    MAREY_OPTIONS_END
 } marey_pose_options;
 
 MAREY_API size_t marey_pose_primitive_scratch_size(const marey_asset *asset, uint32_t node,

@@ -33,6 +33,7 @@ extern "C" {
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_rig_options {
+    MAREY_OPTIONS_BEGIN
     /* How the weights are computed (marey/weights.h): method (zero: Euclidean),
      * max_influences (0: 4), falloff, prune, thread_count, heat_solver, ... */
     marey_weights_options weights;
@@ -45,6 +46,7 @@ typedef struct marey_rig_options {
     /* Called once per warning (also kept in the result's `warnings`). */
     marey_warning_fn warning;
     void *warning_user;
+    MAREY_OPTIONS_END
 } marey_rig_options;
 
 /* Which input a failure is about. */

@@ -123,8 +123,10 @@ typedef struct marey_bone {
 
 /* Zero-initialise: leaves drive nothing. */
 typedef struct marey_bone_options {
+    MAREY_OPTIONS_BEGIN
     bool leaf_bones;     /* give each leaf joint a segment along its parent's direction */
     float leaf_fraction; /* its length as a fraction of the parent bone's; 0: 0.5 */
+    MAREY_OPTIONS_END
 } marey_bone_options;
 
 /* The bones of a skeleton in the pose whose model matrices are `model` (FK of the rest
@@ -181,6 +183,7 @@ MAREY_API marey_result marey_sparse_spd_solve_pcg(void *user, const marey_sparse
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_weights_options {
+    MAREY_OPTIONS_BEGIN
     marey_weights_method method;
     uint32_t max_influences; /* 1..MAREY_WEIGHTS_MAX_INFLUENCES; 0: 4 */
     float falloff;           /* EUCLIDEAN, GEODESIC: the exponent p; 0: 2 */
@@ -196,6 +199,7 @@ typedef struct marey_weights_options {
     marey_allocator allocator;
     marey_sparse_spd_solve_fn heat_solver; /* HEAT: NULL: the built-in (CG with IC(0)) */
     void *heat_solver_user;  /* its `user`; NULL: a pointer to `allocator` */
+    MAREY_OPTIONS_END
 } marey_weights_options;
 
 /* What was done. Zeroed by marey_weights_compute before it fills it. */

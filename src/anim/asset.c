@@ -9,6 +9,7 @@
 
 marey_asset *marey_asset_create(const marey_load_options *options)
 {
+    if (MAREYI_OPTIONS_DIRTY(options)) return NULL;
     marey_arena arena;
     marey_arena_init(&arena, options ? &options->allocator : NULL,
                      options && options->memory_limit ? options->memory_limit

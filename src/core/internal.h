@@ -22,6 +22,18 @@
 
 #endif
 
+/* True when `opts` (an options struct with MAREY_OPTIONS_BEGIN/END, or NULL) was not
+ * zero-initialised: its guards are not zero. */
+#define MAREYI_OPTIONS_DIRTY(opts) ((opts) && ((opts)->_begin_zero != 0 || (opts)->_end_zero != 0))
+/* Returns INVALID_ARGUMENT from the calling function for options left uninitialised. */
+#define MAREYI_CHECK_OPTIONS(opts, error)                                                        \
+    do {                                                                                         \
+        if (MAREYI_OPTIONS_DIRTY(opts))                                                          \
+            return mareyi_fail((error), MAREY_ERROR_INVALID_ARGUMENT,                            \
+                               "%s: the options were not zero-initialised (use = {0} or "       \
+                               "designated initialisers)", __func__);                            \
+    } while (0)
+
 /* Fills `error` (when not NULL) and returns `result`, so a failing path reads
  * `return mareyi_fail(err, MAREY_ERROR_PARSE, "expected '{'");`. */
 MAREYI_API marey_result mareyi_fail(marey_error *error, marey_result result, const char *fmt, ...)

@@ -740,6 +740,7 @@ static void relax_weights(marey_implicit *c, uint32_t v)
 marey_result marey_implicit_create(const marey_implicit_mesh *mesh, const marey_implicit_options *options,
                                    marey_implicit **out, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out is NULL");
     *out = NULL;
     if (!mesh || !mesh->positions || !mesh->indices || !mesh->joints || !mesh->weights ||

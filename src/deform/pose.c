@@ -73,6 +73,7 @@ static layout compute_layout(const marey_asset *a, const marey_node *nd, const m
 size_t marey_pose_primitive_scratch_size(const marey_asset *asset, uint32_t node, uint32_t primitive,
                                          const marey_pose_options *options)
 {
+    if (MAREYI_OPTIONS_DIRTY(options)) return 0;
     const marey_node *nd;
     const marey_mesh *mesh;
     const marey_primitive *p;
@@ -99,6 +100,7 @@ marey_result marey_pose_primitive(const marey_asset *asset, const marey_mat4 *mo
                                   float *out_normals, void *scratch, size_t scratch_size,
                                   marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     const marey_node *nd;
     const marey_mesh *mesh;
     const marey_primitive *p;

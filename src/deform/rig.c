@@ -81,6 +81,7 @@ static marey_result fail_input(marey_rig_report *rep, marey_rig_input input, mar
 marey_result marey_rig(const marey_asset *in, const marey_asset *sk, const marey_rig_options *options,
                        marey_asset **out_asset, marey_rig_report *report, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     marey_rig_report local_report;
     marey_rig_report *rep = report ? report : &local_report;
     memset(rep, 0, sizeof *rep);

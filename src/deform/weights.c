@@ -54,6 +54,7 @@ uint32_t marey_weights_bones_from_skeleton(const marey_skeleton *skeleton,
                                            const marey_bone_options *options,
                                            marey_bone *bones, uint32_t capacity)
 {
+    if (MAREYI_OPTIONS_DIRTY(options)) return 0;
     if (!skeleton || !model || !skeleton->joint_count || !skeleton->parents) return 0;
     bool leaves = options && options->leaf_bones;
     float frac = options && options->leaf_fraction > 0 ? options->leaf_fraction : 0.5f;
@@ -441,6 +442,7 @@ marey_result marey_weights_compute(const marey_weights_mesh *mesh, const marey_b
                                    uint16_t *out_joints, float *out_weights,
                                    marey_weights_report *report, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     double t0 = mareyi_weights_now();
     marey_weights_report local_report;
     if (!report) report = &local_report;

@@ -182,6 +182,7 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
                                     const marey_bvh_write_options *options, marey_buffer *out,
                                     marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (out) memset(out, 0, sizeof *out);
     if (!asset || !out)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
@@ -451,6 +452,7 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
 marey_result marey_bvh_write_file(const marey_asset *asset, const char *path,
                                   const marey_bvh_write_options *options, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!path)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "marey_bvh_write_file: NULL path");
     marey_buffer text;

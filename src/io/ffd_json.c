@@ -219,6 +219,7 @@ marey_result marey_lattice_save_file(const marey_lattice *lat, const char *path,
                                      const marey_lattice_write_options *options,
                                      marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     marey_result r = marey_lattice_validate(lat, error);
     if (r != MAREY_OK) return r;
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");

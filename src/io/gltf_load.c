@@ -1716,6 +1716,7 @@ marey_result marey_gltf_load_memory(const void *data, size_t size, const char *b
                                     const char *name, const marey_load_options *options,
                                     marey_asset **out_asset, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     return load_memory(data, size, base_dir, name, options, false, out_asset, error);
 }
 
@@ -1730,6 +1731,7 @@ static bool ends_with_glb(const char *path)
 marey_result marey_gltf_load_file(const char *path, const marey_load_options *options,
                                   marey_asset **out_asset, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (error) {
         memset(error, 0, sizeof *error);
         error->byte_offset = UINT64_MAX;

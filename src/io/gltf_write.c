@@ -1125,6 +1125,7 @@ marey_result marey_gltf_write_memory(const marey_asset *asset,
                                      const marey_gltf_write_options *options, marey_buffer *out,
                                      marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (options && options->report) memset(options->report, 0, sizeof *options->report);
     if (out) memset(out, 0, sizeof *out);
     if (!asset || !out)
@@ -1153,6 +1154,7 @@ static bool container_is_glb(const marey_gltf_write_options *options, const char
 marey_result marey_gltf_write_file(const marey_asset *asset, const char *path,
                                    const marey_gltf_write_options *options, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (options && options->report) memset(options->report, 0, sizeof *options->report);
     if (!asset || !path || !path[0])
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,

@@ -48,6 +48,7 @@ static marey_result unknown_format(const char *path, marey_error *error, const c
 marey_result marey_asset_load_file(const char *path, const marey_load_options *options,
                                    marey_asset **out_asset, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     *out_asset = NULL;
     switch (marey_asset_format_from_path(path)) {
     case MAREY_FORMAT_GLTF:

@@ -656,6 +656,7 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
                                    const marey_load_options *options, marey_asset **out_asset,
                                    marey_obj_info *info, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (error) {
         memset(error, 0, sizeof *error);
         error->byte_offset = UINT64_MAX;
@@ -743,6 +744,7 @@ marey_result marey_obj_load_file(const char *path, const marey_load_options *opt
                                  marey_asset **out_asset, marey_obj_info *info,
                                  marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (error) {
         memset(error, 0, sizeof *error);
         error->byte_offset = UINT64_MAX;

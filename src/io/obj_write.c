@@ -55,6 +55,7 @@ static void tri_at(const marey_primitive *p, size_t t, uint32_t out[3])
 marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_write_options *options,
                                     marey_buffer *out, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (out) memset(out, 0, sizeof *out);
     if (!asset || !out)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
@@ -191,6 +192,7 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
 marey_result marey_obj_write_file(const marey_asset *asset, const char *path,
                                   const marey_obj_write_options *options, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!path)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "marey_obj_write_file: NULL path");
     marey_buffer text;

@@ -19,6 +19,7 @@ marey_result marey_skeleton_json_load_memory(const char *text, size_t size, cons
                                              const marey_load_options *options,
                                              marey_asset **out_asset, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!out_asset) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out_asset is NULL");
     *out_asset = NULL;
     const char *file = name ? name : "<memory>";
@@ -145,6 +146,7 @@ done:
 marey_result marey_skeleton_json_load_file(const char *path, const marey_load_options *options,
                                            marey_asset **out_asset, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!out_asset) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out_asset is NULL");
     *out_asset = NULL;
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");

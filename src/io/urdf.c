@@ -342,6 +342,7 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
                                     const marey_load_options *options, marey_urdf **out,
                                     marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out is NULL");
     *out = NULL;
     if (!data && size) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "data is NULL");
@@ -411,6 +412,7 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
 marey_result marey_urdf_load_file(const char *path, const marey_load_options *options,
                                   marey_urdf **out, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (out) *out = NULL;
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");
     size_t limit = options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT;
@@ -554,6 +556,7 @@ static marey_quat quat_from_frame(const marey_ik_frame *f)
 marey_result marey_urdf_to_asset(const marey_urdf *r, const marey_load_options *options,
                                  marey_asset **out, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!r || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "robot and out are required");
     *out = NULL;
     marey_asset *a = marey_asset_create(options);

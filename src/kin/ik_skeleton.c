@@ -161,6 +161,7 @@ marey_result marey_ik_problem_from_skeleton(const marey_skeleton *s, uint32_t ro
                                             const marey_allocator *allocator, marey_ik_problem *out,
                                             marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out is NULL");
     memset(out, 0, sizeof *out);
     if (!s || !s->parents || !s->rest || !ends || end_count == 0)
@@ -350,6 +351,7 @@ marey_result marey_ik_solve_pose(marey_ik_problem *p, const marey_skeleton *s,
                                  void *workspace, size_t workspace_size, marey_ik_report *report,
                                  marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!p || !p->skeleton_map || !s || !pose || !workspace)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
                            "a skeleton problem, its skeleton, a pose and a workspace are required");

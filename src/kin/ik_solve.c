@@ -50,7 +50,7 @@ static size_t layout(uint32_t n, uint32_t E, mareyi_ik_ctx *c, uint8_t *base)
  * J (m × n) in front of everything. */
 size_t marey_ik_workspace_size(const marey_ik_problem *p, const marey_ik_options *o)
 {
-    (void)o;
+    if (MAREYI_OPTIONS_DIRTY(o)) return 0;
     if (!p || !p->joint_count) return 0;
     uint32_t n = p->joint_count, E = p->effector_count ? p->effector_count : 1;
     size_t extra = ALIGN_UP(sizeof(double) * n) +
@@ -471,6 +471,7 @@ marey_result marey_ik_solve(const marey_ik_problem *p, const marey_ik_target *ta
                             const marey_ik_options *options, double *q, void *workspace,
                             size_t workspace_size, marey_ik_report *report, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     marey_ik_options defaults = {0};
     const marey_ik_options *o = options ? options : &defaults;
     if (report) memset(report, 0, sizeof *report);

@@ -38,6 +38,7 @@ marey_result marey_ik_random_trials(const marey_ik_problem *p, uint32_t count, u
                                     bool position_only, const marey_ik_options *options,
                                     double *times_us, marey_ik_trials *out, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!out || count == 0)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "out and a positive count are required");
     memset(out, 0, sizeof *out);

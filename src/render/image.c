@@ -112,6 +112,7 @@ marey_result marey_image_write_png_with(const char *path, const uint8_t *rgba, u
                                         uint32_t height, const marey_image_write_options *options,
                                         marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     if (!path || !rgba || !width || !height)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "PNG: empty image or no path");
     marey_image_write_options o = {0};
@@ -420,6 +421,7 @@ marey_result marey_video_open_with(const char *path, marey_video_format format, 
                                    const marey_image_write_options *options,
                                    marey_video_writer **out, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     *out = NULL;
     if (!path || !width || !height || !(fps > 0))
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "video: bad size, rate or path");

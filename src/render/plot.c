@@ -279,6 +279,7 @@ marey_result marey_plot_svg(const marey_plot_curve *curves, uint32_t count,
                             const marey_plot_options *options, char *buf, size_t size,
                             size_t *length, marey_error *error)
 {
+    MAREYI_CHECK_OPTIONS(options, error);
     static const marey_plot_options defaults = {0};
     const marey_plot_options *o = options ? options : &defaults;
     if (length) *length = 0;

@@ -134,7 +134,7 @@ static void test_bones_from_skeleton(void **state)
     assert_near(bones[1].head.x, 1, 0);
     assert_near(bones[1].tail.x, 2, 0);
     assert_int_equal(bones[2].joint, 0);
-    marey_bone_options bo = {true, 0};
+    marey_bone_options bo = {.leaf_bones = true};
     assert_int_equal(marey_weights_bones_from_skeleton(&sk, model, &bo, bones, 8), 5);
     /* leaf b: from (2,0,0) along a->b for half of it */
     assert_int_equal(bones[3].joint, 2);

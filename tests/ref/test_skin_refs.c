@@ -114,7 +114,7 @@ static bool check_model(const char *name, const char *path, const char *ref_path
     uint32_t wn = marey_morph_weights_init(a, NULL, NULL, NULL);
     float *weights = calloc(wn ? wn : 1, sizeof *weights);
     marey_morph_weights mw;
-    marey_pose_options po = {MAREY_SKINNING_LBS, 4};
+    marey_pose_options po = {.method = MAREY_SKINNING_LBS, .max_influences = 4};
     size_t scratch_size = 0;
     for (uint32_t n = 0; n < a->node_count; n++)
         if (a->nodes[n].mesh >= 0)
