@@ -23,7 +23,7 @@ from collections import namedtuple
 
 from . import _marey
 from ._marey import (curve_eval, curve_tangents, deform, euler_to_quat, quat_slerp, quat_to_euler,
-                     quat_to_matrix, simd_level, skin, version)
+                     quat_to_matrix, simd_level, skin, version, weights)
 
 __all__ = [
     "Asset", "Chain", "Node", "Clip", "Mesh", "Primitive", "Drawn", "LoadWarning", "load",
@@ -31,7 +31,7 @@ __all__ = [
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
     "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
-    "curve_eval", "curve_tangents", "simd_level", "version",
+    "curve_eval", "curve_tangents", "weights", "simd_level", "version",
 ]
 
 

@@ -29,6 +29,7 @@
 #include "marey/pose.h"
 #include "marey/skin.h"
 #include "marey/urdf.h"
+#include "marey/weights.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -1776,6 +1777,91 @@ done:
     return result;
 }
 
+/* ---- automatic weights ------------------------------------------------------------------- */
+
+static PyObject *weights(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"positions", "triangles", "bones", "joints", "method", "max_influences",
+                            "falloff", "prune", "threads", NULL};
+    PyObject *po, *io, *bo, *jo = Py_None;
+    const char *method_s = "heat";
+    unsigned max_influences = 4, threads = 0;
+    float falloff = 0, prune = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOO|OsIffI", names, &po, &io, &bo, &jo, &method_s,
+                                     &max_influences, &falloff, &prune, &threads))
+        return NULL;
+    marey_weights_options opt;
+    memset(&opt, 0, sizeof opt);
+    if (!marey_weights_method_parse(method_s, &opt.method)) {
+        PyErr_Format(PyExc_ValueError, "method: expected euclid, heat or geodesic, got '%s'", method_s);
+        return NULL;
+    }
+    if (max_influences < 1 || max_influences > MAREY_WEIGHTS_MAX_INFLUENCES) {
+        PyErr_Format(PyExc_ValueError, "max_influences: expected 1 to %d", MAREY_WEIGHTS_MAX_INFLUENCES);
+        return NULL;
+    }
+    opt.max_influences = max_influences;
+    opt.falloff = falloff;
+    opt.prune = prune;
+    opt.thread_count = threads ? threads : (uint32_t)(sysconf(_SC_NPROCESSORS_ONLN) > 0 ? sysconf(_SC_NPROCESSORS_ONLN) : 1);
+    npy_intp t3[1] = {3}, t23[2] = {2, 3};
+    PyArrayObject *pos = NULL, *tri = NULL, *bon = NULL, *jnt = NULL;
+    PyObject *oj = NULL, *ow = NULL, *result = NULL;
+    marey_bone *bones = NULL;
+    pos = as_array(po, NPY_FLOAT32, "positions", 2, 2, 1, t3);
+    if (!pos) goto done;
+    tri = as_array(io, NPY_UINT32, "triangles", 2, 2, 1, t3);
+    if (!tri) goto done;
+    bon = as_array(bo, NPY_FLOAT32, "bones", 3, 3, 2, t23);
+    if (!bon) goto done;
+    npy_intp B = PyArray_DIM(bon, 0), V = PyArray_DIM(pos, 0);
+    if (jo != Py_None) {
+        jnt = as_array(jo, NPY_UINT32, "joints", 1, 1, 0, NULL);
+        if (!jnt) goto done;
+        if (PyArray_DIM(jnt, 0) != B) {
+            PyErr_SetString(PyExc_ValueError, "joints: expected one joint index per bone");
+            goto done;
+        }
+    }
+    bones = malloc(sizeof *bones * (size_t)(B ? B : 1));
+    if (!bones) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    const float *bf = PyArray_DATA(bon);
+    for (npy_intp b = 0; b < B; b++) {
+        bones[b].head = (marey_vec3){bf[6 * b], bf[6 * b + 1], bf[6 * b + 2]};
+        bones[b].tail = (marey_vec3){bf[6 * b + 3], bf[6 * b + 4], bf[6 * b + 5]};
+        bones[b].joint = jnt ? ((const uint32_t *)PyArray_DATA(jnt))[b] : (uint32_t)b;
+    }
+    npy_intp dims[2] = {V, max_influences};
+    oj = PyArray_SimpleNew(2, dims, NPY_UINT16);
+    ow = PyArray_SimpleNew(2, dims, NPY_FLOAT32);
+    if (!oj || !ow) goto done;
+    marey_weights_mesh mesh = {(uint32_t)V, PyArray_DATA(pos), (uint32_t)PyArray_DIM(tri, 0), PyArray_DATA(tri)};
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_weights_compute(&mesh, bones, (uint32_t)B, &opt, PyArray_DATA((PyArrayObject *)oj),
+                              PyArray_DATA((PyArrayObject *)ow), NULL, &err);
+    Py_END_ALLOW_THREADS
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    result = Py_BuildValue("(OO)", oj, ow);
+done:
+    free(bones);
+    Py_XDECREF(pos);
+    Py_XDECREF(tri);
+    Py_XDECREF(bon);
+    Py_XDECREF(jnt);
+    Py_XDECREF(oj);
+    Py_XDECREF(ow);
+    return result;
+}
+
 static PyObject *simd_level(PyObject *self, PyObject *unused)
 {
     (void)self;
@@ -1826,6 +1912,13 @@ static PyMethodDef module_methods[] = {
      "One deformer over (V, 3) float32 positions: kind twist, vortex, bend, taper or squash\n"
      "(marey/deform.h; unset parameters keep marey_deformer_default's values). Writes `out`\n"
      "in place when given (it may be `positions`); any row stride."},
+    {"weights", (PyCFunction)(void (*)(void))weights, METH_VARARGS | METH_KEYWORDS,
+     "weights(positions, triangles, bones, joints=None, method='heat', max_influences=4,\n"
+     "        falloff=0, prune=0, threads=0) -> (joints, weights)\n\n"
+     "Automatic skin weights (marey/weights.h) of a triangle mesh: positions (V, 3),\n"
+     "triangles (F, 3), bones (B, 2, 3) head and tail points, joints (B,) the index written\n"
+     "for each bone (default 0..B-1). method: euclid, heat (bone heat, built-in solver) or\n"
+     "geodesic. Returns (V, k) uint16 joints and float32 weights. Runs without the GIL."},
     {"simd_level", simd_level, METH_NOARGS, "simd_level() -> str\n\nThe SIMD level the kernels run at."},
     {"version", version, METH_NOARGS, "version() -> str\n\nThe library's version."},
     {NULL, NULL, 0, NULL}};

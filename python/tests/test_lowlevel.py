@@ -100,3 +100,24 @@ def test_deformers():
         marey.deform(p, "twist", axis=(0, 0, 0))
     with pytest.raises(ValueError, match="kind"):
         marey.deform(p, "melt")
+
+
+@pytest.mark.parametrize("method", ["euclid", "heat", "geodesic"])
+def test_weights_on_a_bar(method):
+    # A bar along x from 0 to 2 (a strip of quads in the xy plane) and two bones along it:
+    # the vertices near each end belong to that end's bone.
+    xs = np.linspace(0, 2, 21, dtype=np.float32)
+    pos = np.array([[x, y, 0] for x in xs for y in (0.0, 0.1)], np.float32)
+    tris = []
+    for i in range(len(xs) - 1):
+        a, b, c, d = 2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3
+        tris += [[a, c, b], [b, c, d]]
+    bones = np.array([[[0, 0.05, 0], [1, 0.05, 0]], [[1, 0.05, 0], [2, 0.05, 0]]], np.float32)
+    j, w = marey.weights(pos, np.array(tris, np.uint32), bones, joints=[3, 7], method=method,
+                         max_influences=2)
+    assert j.shape == w.shape == (len(pos), 2) and j.dtype == np.uint16
+    np.testing.assert_allclose(w.sum(axis=1), 1, atol=1e-5)
+    first = j[0][np.argmax(w[0])], j[-1][np.argmax(w[-1])]
+    assert first == (3, 7)
+    with pytest.raises(ValueError, match="bones"):
+        marey.weights(pos, np.array(tris, np.uint32), bones[:, 0])
