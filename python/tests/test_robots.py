@@ -106,3 +106,11 @@ def test_bad_arguments(chain):
         chain.solve_many(np.eye(4))
     with pytest.raises(ValueError, match="solver"):
         chain.solve(np.eye(4), solver="newton")
+
+
+def test_default_base_and_tip(shared):
+    # The root link and the deepest leaf: the whole arm.
+    ch = marey.Chain.from_urdf(shared / "robots/ur5.urdf")
+    assert ch.dof == 6 and ch.joint_names[0] == "shoulder_pan_joint"
+    with pytest.raises(marey.ArgumentError, match="nope"):
+        marey.Chain.from_urdf(shared / "robots/ur5.urdf", base="nope")
