@@ -176,7 +176,6 @@ typedef struct {
     bool player_ready;
     void *scratch;
     size_t scratch_size;
-    float *positions; /* the largest primitive's vertex_count × 3 */
     /* Clip runtimes (marey/clip_runtime.h), prepared on first use, in `arena`. */
     marey_arena arena;
     bool arena_ready;
@@ -190,7 +189,6 @@ static void asset_dealloc(AssetObject *self)
 {
     if (self->player_ready) marey_player_free(&self->player);
     free(self->scratch);
-    free(self->positions);
     free(self->runtimes);
     free(self->cursors);
     free(self->pose);
@@ -233,18 +231,13 @@ static PyObject *load(PyObject *self, PyObject *args)
         return raise_marey(r, &err);
     }
     o->player_ready = true;
-    uint32_t most = 1;
-    for (uint32_t m = 0; m < a->mesh_count; m++)
-        for (uint32_t k = 0; k < a->meshes[m].primitive_count; k++)
-            if (a->meshes[m].primitives[k].vertex_count > most) most = a->meshes[m].primitives[k].vertex_count;
-    o->positions = malloc((size_t)most * 3 * sizeof(float));
     o->runtimes = calloc(a->clip_count ? a->clip_count : 1, sizeof *o->runtimes);
     o->cursors = calloc(a->clip_count ? a->clip_count : 1, sizeof *o->cursors);
     o->pose = calloc(a->skeleton.joint_count ? a->skeleton.joint_count : 1, sizeof *o->pose);
     o->last_runtime = -1;
     marey_arena_init(&o->arena, NULL, 0);
     o->arena_ready = true;
-    if (!o->positions || !o->runtimes || !o->cursors || !o->pose) {
+    if (!o->runtimes || !o->cursors || !o->pose) {
         Py_DECREF(o);
         return PyErr_NoMemory();
     }
