@@ -23,8 +23,8 @@ if missing:
         "MAREY_BUILD_DIR=BUILD" % ", ".join(missing))
 
 
-def pkg_libs(*names):
-    """The link flags of marey-io's dependencies (cJSON, expat), by pkg-config when present."""
+def pkg_libs(names, fallback):
+    """The libraries and folders pkg-config gives for `names`, else (fallback, [])."""
     if shutil.which("pkg-config"):
         try:
             out = subprocess.run(["pkg-config", "--libs"] + list(names), check=True,
@@ -32,10 +32,20 @@ def pkg_libs(*names):
             return [f[2:] for f in out if f.startswith("-l")], [f[2:] for f in out if f.startswith("-L")]
         except subprocess.CalledProcessError:
             pass
-    return ["cjson", "expat"], []
+    return fallback, []
 
 
-libs, libdirs = pkg_libs("libcjson", "expat")
+libs, libdirs = pkg_libs(["libcjson", "expat"], ["cjson", "expat"])
+# marey.render when marey-render was built (and MAREY_PY_RENDER is not 0): its archive in
+# front, EGL, GLES, libpng and giflib behind.
+macros = []
+render = os.path.join(build, "libmarey-render.a")
+if os.path.exists(render) and os.environ.get("MAREY_PY_RENDER", "1") != "0":
+    rlibs, rdirs = pkg_libs(["egl", "glesv2", "libpng"], None)
+    if rlibs is not None:
+        archives.insert(0, render)
+        libs, libdirs = rlibs + ["gif"] + libs, rdirs + libdirs
+        macros.append(("MAREY_PY_RENDER", "1"))
 cflags = ["-std=c11", "-Wall", "-Wextra", "-Wno-missing-field-initializers"]
 if os.environ.get("MAREY_PY_CFLAGS"):
     cflags += os.environ["MAREY_PY_CFLAGS"].split()
@@ -51,6 +61,7 @@ setup(
         sources=["marey/_marey.c"],
         include_dirs=[os.path.join(source, "include"), numpy.get_include()],
         extra_objects=archives,
+        define_macros=macros,
         libraries=libs + ["m", "pthread"],
         library_dirs=libdirs,
         extra_compile_args=cflags,

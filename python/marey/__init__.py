@@ -31,7 +31,7 @@ __all__ = [
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
     "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
-    "curve_eval", "curve_tangents", "weights", "simd_level", "version",
+    "curve_eval", "curve_tangents", "weights", "render", "simd_level", "version",
 ]
 
 
@@ -194,6 +194,15 @@ class Chain(_marey.Chain):
 
     def __repr__(self):
         return "<marey.Chain %d dof: %s>" % (self.dof, ", ".join(self.joint_names))
+
+
+if hasattr(_marey, "render"):
+    render = _marey.render
+else:
+    def render(asset, clip=0, t=0.0, size=(640, 480), style="shaded", azimuth=30.0, elevation=15.0,
+               skeleton=False):
+        """Not available: this build of the package was made without marey-render."""
+        raise UnsupportedError("marey.render: the package was built without marey-render")
 
 
 def load(path) -> Asset:

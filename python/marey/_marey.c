@@ -30,6 +30,11 @@
 #include "marey/skin.h"
 #include "marey/urdf.h"
 #include "marey/weights.h"
+#ifdef MAREY_PY_RENDER
+#include "marey/render.h"
+#include "marey/view.h"
+#endif
+#include <float.h>
 
 #include <math.h>
 #include <pthread.h>
@@ -1855,6 +1860,94 @@ done:
     return result;
 }
 
+/* ---- rendering (when built with marey-render) -------------------------------------------- */
+
+#ifdef MAREY_PY_RENDER
+static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"asset", "clip", "t", "size", "style", "azimuth", "elevation", "skeleton", NULL};
+    PyObject *asset_obj, *clip_obj = NULL;
+    double t = 0, azimuth = 30, elevation = 15;
+    unsigned width = 640, height = 480;
+    const char *style_s = "shaded";
+    int skeleton = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O!|Od(II)sddp", names, &AssetType, &asset_obj, &clip_obj,
+                                     &t, &width, &height, &style_s, &azimuth, &elevation, &skeleton))
+        return NULL;
+    if (width < 1 || height < 1 || width > 8192 || height > 8192) {
+        PyErr_SetString(PyExc_ValueError, "size: expected (width, height), each 1 to 8192");
+        return NULL;
+    }
+    marey_frame_settings fs;
+    memset(&fs, 0, sizeof fs);
+    if (!marey_render_style_parse(style_s, &fs.style)) {
+        PyErr_Format(PyExc_ValueError, "style: unknown style '%s'", style_s);
+        return NULL;
+    }
+    AssetObject *ao = (AssetObject *)asset_obj;
+    const marey_clip *clip;
+    PyObject *zero = NULL;
+    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
+    bool ok = clip_obj && resolve_clip(ao->asset, clip_obj, &clip);
+    Py_XDECREF(zero);
+    if (!ok) return NULL;
+    char spec[16];
+    if (clip)
+        snprintf(spec, sizeof spec, "%d", (int)(clip - ao->asset->clips));
+    else
+        snprintf(spec, sizeof spec, "none");
+    npy_intp dims[3] = {height, width, 4};
+    PyObject *rgba = PyArray_SimpleNew(3, dims, NPY_UINT8);
+    if (!rgba) return NULL;
+    uint8_t *px = PyArray_DATA((PyArrayObject *)rgba);
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    marey_render_options ro;
+    memset(&ro, 0, sizeof ro);
+    ro.width = width;
+    ro.height = height;
+    marey_renderer *rd = NULL;
+    marey_view v;
+    memset(&v, 0, sizeof v);
+    bool view_open = false;
+    r = marey_renderer_create(&ro, &rd, &err);
+    if (r == MAREY_OK) {
+        r = marey_view_open(&v, ao->asset, spec, MAREY_VIEW_SKIN_LBS, &err);
+        view_open = r == MAREY_OK;
+    }
+    if (r == MAREY_OK) r = marey_view_pose(&v, (float)t, &err);
+    if (r == MAREY_OK) {
+        marey_vec3 lo = {FLT_MAX, FLT_MAX, FLT_MAX}, hi = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+        marey_view_extend_bounds(&v, &lo, &hi);
+        marey_camera cam = marey_camera_frame_box(lo, hi, (float)width / (float)height,
+                                                  (float)(azimuth * M_PI / 180), (float)(elevation * M_PI / 180), 0.08f);
+        fs.ground_height = lo.y;
+        r = marey_render_begin(rd, &cam, &fs, &err);
+        if (r == MAREY_OK) r = marey_view_draw(&v, rd, 1.0f, NULL, true, &err);
+        if (r == MAREY_OK && (skeleton || !v.draw_count)) r = marey_view_draw_skeleton(&v, rd, 1.0f, &err);
+        if (r == MAREY_OK) r = marey_render_end(rd, px, &err);
+    }
+    if (view_open) marey_view_close(&v);
+    marey_renderer_destroy(rd);
+    Py_END_ALLOW_THREADS
+    if (r != MAREY_OK) {
+        Py_DECREF(rgba);
+        return raise_marey(r, &err);
+    }
+    /* The RGB channels: a view of the RGBA pixels (rows top to bottom), no copy. */
+    PyObject *three = PyLong_FromLong(3);
+    PyObject *slice = three ? PySlice_New(NULL, three, NULL) : NULL;
+    Py_XDECREF(three);
+    PyObject *key = slice ? Py_BuildValue("(ON)", Py_Ellipsis, slice) : NULL;
+    PyObject *out = key ? PyObject_GetItem(rgba, key) : NULL;
+    Py_XDECREF(key);
+    Py_DECREF(rgba);
+    return out;
+}
+#endif
+
 static PyObject *simd_level(PyObject *self, PyObject *unused)
 {
     (void)self;
@@ -1912,6 +2005,14 @@ static PyMethodDef module_methods[] = {
      "triangles (F, 3), bones (B, 2, 3) head and tail points, joints (B,) the index written\n"
      "for each bone (default 0..B-1). method: euclid, heat (bone heat, built-in solver) or\n"
      "geodesic. Returns (V, k) uint16 joints and float32 weights. Runs without the GIL."},
+#ifdef MAREY_PY_RENDER
+    {"render", (PyCFunction)(void (*)(void))render, METH_VARARGS | METH_KEYWORDS,
+     "render(asset, clip=0, t=0.0, size=(640, 480), style='shaded', azimuth=30, elevation=15,\n"
+     "       skeleton=False) -> ndarray\n\n"
+     "The asset posed at time t of `clip` and drawn headless (EGL, OpenGL ES 3) as `marey\n"
+     "render` draws it, framed from azimuth/elevation degrees: an (h, w, 3) uint8 image,\n"
+     "rows top to bottom. Raises NoDeviceError when no EGL device can be opened."},
+#endif
     {"simd_level", simd_level, METH_NOARGS, "simd_level() -> str\n\nThe SIMD level the kernels run at."},
     {"version", version, METH_NOARGS, "version() -> str\n\nThe library's version."},
     {NULL, NULL, 0, NULL}};
