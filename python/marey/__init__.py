@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+import numpy as np
+
 from . import _marey
 from ._marey import (curve_eval, curve_tangents, deform, euler_to_quat, quat_slerp, quat_to_euler,
                      quat_to_matrix, simd_level, skin, version, weights)
@@ -31,7 +33,7 @@ __all__ = [
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
     "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
-    "curve_eval", "curve_tangents", "weights", "render", "simd_level", "version",
+    "curve_eval", "curve_tangents", "lattice_rest", "ffd", "weights", "render", "simd_level", "version",
 ]
 
 
@@ -194,6 +196,28 @@ class Chain(_marey.Chain):
 
     def __repr__(self):
         return "<marey.Chain %d dof: %s>" % (self.dof, ", ".join(self.joint_names))
+
+
+def lattice_rest(box_min, box_max, divisions=(2, 2, 2), basis="bernstein", degree=(0, 0, 0)):
+    """The control points of an FFD lattice over the box [box_min, box_max] at rest (where
+    the map is the identity): float32 (l + 1, m + 1, n + 1, 3) for `divisions` (l, m, n),
+    indexed [i, j, k] along x, y, z. basis: 'bernstein' (Sederberg & Parry 1986) or
+    'bspline' (clamped uniform B-splines of `degree` per axis, 0 = cubic). Move some
+    points, then pass the array to ffd()."""
+    return _marey._lattice_rest(box_min, box_max, tuple(divisions), basis, degree).transpose(2, 1, 0, 3)
+
+
+def ffd(positions, control, box_min, box_max, basis="bernstein", degree=(0, 0, 0), outside="keep",
+        out=None):
+    """Free-form deformation of (V, 3) float32 positions by the lattice over the box
+    [box_min, box_max] whose control points are `control` (l + 1, m + 1, n + 1, 3), as
+    lattice_rest() returns them (that array, edited in place, is passed without a copy).
+    outside: 'keep' leaves points outside the box, 'extrapolate' continues the end spans.
+    Writes `out` in place when given (it may be `positions`)."""
+    kji = np.asarray(control, dtype=np.float32).transpose(2, 1, 0, 3)
+    if not kji.flags.c_contiguous:
+        kji = np.ascontiguousarray(kji)
+    return _marey._ffd(positions, kji, box_min, box_max, basis, degree, outside, out)
 
 
 if hasattr(_marey, "render"):

@@ -1948,6 +1948,160 @@ static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
 }
 #endif
 
+/* ---- FFD lattices ------------------------------------------------------------------------ */
+
+/* The lattice over the box [lo, hi] with `points` control points per axis; control (its
+ * point_count) is filled with the rest positions. */
+static bool lattice_box(PyObject *lo_o, PyObject *hi_o, const uint32_t points[3], const char *basis_s,
+                        PyObject *degree_o, const char *outside_s, marey_lattice *L, marey_vec3 *control,
+                        size_t capacity)
+{
+    memset(L, 0, sizeof *L);
+    marey_vec3 lo = {0, 0, 0}, hi = {1, 1, 1}, deg = {0, 0, 0};
+    if (!vec3_arg(lo_o, "box_min", &lo) || !vec3_arg(hi_o, "box_max", &hi) || !vec3_arg(degree_o, "degree", &deg))
+        return false;
+    if (!strcmp(basis_s, "bernstein")) L->basis = MAREY_LATTICE_BERNSTEIN;
+    else if (!strcmp(basis_s, "bspline")) L->basis = MAREY_LATTICE_BSPLINE;
+    else {
+        PyErr_Format(PyExc_ValueError, "basis: expected 'bernstein' or 'bspline', got '%s'", basis_s);
+        return false;
+    }
+    if (!strcmp(outside_s, "keep")) L->outside = MAREY_LATTICE_OUTSIDE_KEEP;
+    else if (!strcmp(outside_s, "extrapolate")) L->outside = MAREY_LATTICE_OUTSIDE_EXTRAPOLATE;
+    else {
+        PyErr_Format(PyExc_ValueError, "outside: expected 'keep' or 'extrapolate', got '%s'", outside_s);
+        return false;
+    }
+    L->degree[0] = (uint32_t)deg.x, L->degree[1] = (uint32_t)deg.y, L->degree[2] = (uint32_t)deg.z;
+    uint32_t div[3] = {points[0] - 1, points[1] - 1, points[2] - 1};
+    marey_error err = {0};
+    marey_result r = marey_lattice_init_box(L, lo, hi, div, control, capacity, &err);
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        return false;
+    }
+    return true;
+}
+
+static bool lattice_points(PyObject *o, uint32_t points[3])
+{
+    npy_intp n[3];
+    if (!PyArg_ParseTuple(o, "nnn", &n[0], &n[1], &n[2])) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "divisions: expected three integers");
+        return false;
+    }
+    for (int a = 0; a < 3; a++) {
+        if (n[a] < 1 || n[a] >= MAREY_LATTICE_MAX_POINTS) {
+            PyErr_Format(PyExc_ValueError, "divisions: each 1 to %d", MAREY_LATTICE_MAX_POINTS - 1);
+            return false;
+        }
+        points[a] = (uint32_t)n[a] + 1;
+    }
+    return true;
+}
+
+/* _lattice_rest(box_min, box_max, divisions, basis, degree) -> (nk, nj, ni, 3) rest points. */
+static PyObject *lattice_rest(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *lo, *hi, *div, *degree;
+    const char *basis;
+    if (!PyArg_ParseTuple(args, "OOOsO", &lo, &hi, &div, &basis, &degree)) return NULL;
+    uint32_t pts[3];
+    if (!lattice_points(div, pts)) return NULL;
+    npy_intp dims[4] = {pts[2], pts[1], pts[0], 3};
+    PyObject *out = PyArray_SimpleNew(4, dims, NPY_FLOAT32);
+    if (!out) return NULL;
+    marey_lattice L;
+    if (!lattice_box(lo, hi, pts, basis, degree, "keep", &L, PyArray_DATA((PyArrayObject *)out),
+                     (size_t)pts[0] * pts[1] * pts[2])) {
+        Py_DECREF(out);
+        return NULL;
+    }
+    return out;
+}
+
+/* _ffd(positions, control (nk, nj, ni, 3), box_min, box_max, basis, degree, outside, out). */
+static PyObject *ffd(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *po, *co, *lo, *hi, *degree, *out_o;
+    const char *basis, *outside;
+    if (!PyArg_ParseTuple(args, "OOOOsOsO", &po, &co, &lo, &hi, &basis, &degree, &outside, &out_o))
+        return NULL;
+    npy_intp t3[1] = {3};
+    PyArrayObject *ctrl = as_array(co, NPY_FLOAT32, "control", 4, 4, 1, t3);
+    if (!ctrl) return NULL;
+    uint32_t pts[3] = {(uint32_t)PyArray_DIM(ctrl, 2), (uint32_t)PyArray_DIM(ctrl, 1), (uint32_t)PyArray_DIM(ctrl, 0)};
+    PyArrayObject *pos = NULL, *out = NULL;
+    PyObject *result = NULL;
+    marey_vec3 *rest = NULL;
+    for (int a = 0; a < 3; a++)
+        if (pts[a] < 2 || pts[a] > MAREY_LATTICE_MAX_POINTS) {
+            PyErr_Format(PyExc_ValueError, "control: expected 2 to %d points per axis", MAREY_LATTICE_MAX_POINTS);
+            goto done;
+        }
+    size_t np_ = (size_t)pts[0] * pts[1] * pts[2];
+    rest = malloc(sizeof *rest * np_);
+    if (!rest) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    marey_lattice L;
+    if (!lattice_box(lo, hi, pts, basis, degree, outside, &L, rest, np_)) goto done;
+    L.control = PyArray_DATA(ctrl);
+    pos = (PyArrayObject *)PyArray_FROMANY(po, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED | NPY_ARRAY_FORCECAST);
+    if (!pos) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
+        goto done;
+    }
+    if (!check_rows(pos, NPY_FLOAT32, 3, "positions") || PyArray_STRIDE(pos, 0) % 4) goto done;
+    if (out_o == Py_None) {
+        out = (PyArrayObject *)PyArray_NewLikeArray(pos, NPY_CORDER, NULL, 0);
+        if (!out) goto done;
+    } else {
+        if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
+            PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
+            goto done;
+        }
+        out = (PyArrayObject *)out_o;
+        Py_INCREF(out);
+        if (!check_rows(out, NPY_FLOAT32, 3, "out")) goto done;
+        if (PyArray_DIM(out, 0) != PyArray_DIM(pos, 0) || PyArray_STRIDE(out, 0) % 4) {
+            PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
+            goto done;
+        }
+    }
+    marey_deformer d = marey_deformer_default(MAREY_DEFORMER_FFD);
+    d.lattice = &L;
+    marey_deform_vertices v;
+    memset(&v, 0, sizeof v);
+    v.count = (size_t)PyArray_DIM(pos, 0);
+    v.positions_in = PyArray_DATA(pos);
+    v.positions_in_stride = (size_t)PyArray_STRIDE(pos, 0);
+    v.positions_out = PyArray_DATA(out);
+    v.positions_out_stride = (size_t)PyArray_STRIDE(out, 0);
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_deform_apply(&d, 1, &v, 0, v.count, &err);
+    Py_END_ALLOW_THREADS
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    result = (PyObject *)out;
+    Py_INCREF(result);
+done:
+    free(rest);
+    Py_XDECREF(ctrl);
+    Py_XDECREF(pos);
+    Py_XDECREF(out);
+    return result;
+}
+
 static PyObject *simd_level(PyObject *self, PyObject *unused)
 {
     (void)self;
@@ -2013,6 +2167,8 @@ static PyMethodDef module_methods[] = {
      "render` draws it, framed from azimuth/elevation degrees: an (h, w, 3) uint8 image,\n"
      "rows top to bottom. Raises NoDeviceError when no EGL device can be opened."},
 #endif
+    {"_lattice_rest", lattice_rest, METH_VARARGS, NULL},
+    {"_ffd", ffd, METH_VARARGS, NULL},
     {"simd_level", simd_level, METH_NOARGS, "simd_level() -> str\n\nThe SIMD level the kernels run at."},
     {"version", version, METH_NOARGS, "version() -> str\n\nThe library's version."},
     {NULL, NULL, 0, NULL}};

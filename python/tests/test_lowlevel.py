@@ -121,3 +121,19 @@ def test_weights_on_a_bar(method):
     assert first == (3, 7)
     with pytest.raises(ValueError, match="bones"):
         marey.weights(pos, np.array(tris, np.uint32), bones[:, 0])
+
+
+@pytest.mark.parametrize("basis", ["bernstein", "bspline"])
+def test_ffd(basis):
+    rng = np.random.default_rng(4)
+    p = rng.uniform(0.1, 0.9, size=(40, 3)).astype(np.float32)
+    g = marey.lattice_rest([0, 0, 0], [1, 1, 1], divisions=(3, 3, 3), basis=basis)
+    assert g.shape == (4, 4, 4, 3)
+    np.testing.assert_allclose(g[3, 0, 0], [1, 0, 0], atol=1e-6)  # indexed [i, j, k] along x, y, z
+    # At rest the map is the identity (linear precision), to float rounding.
+    np.testing.assert_allclose(marey.ffd(p, g, [0, 0, 0], [1, 1, 1], basis=basis), p, atol=1e-5)
+    # Moving every control point by d moves every point inside by d (partition of unity).
+    moved = marey.ffd(p, g + np.float32([0.5, 0, 0]), [0, 0, 0], [1, 1, 1], basis=basis)
+    np.testing.assert_allclose(moved - p, np.tile([0.5, 0, 0], (len(p), 1)), atol=1e-5)
+    with pytest.raises(ValueError, match="control"):
+        marey.ffd(p, g[..., :2], [0, 0, 0], [1, 1, 1])
