@@ -47,6 +47,7 @@ typedef struct app {
     float ground;
     marey_vec3 target;
     float distance, azimuth, elevation, fovy;
+    float near_k, far_k; /* the framing's znear and zfar over its distance */
     /* mouse */
     double mx, my;
     int dragging; /* 0 none, 1 orbit, 2 pan, 3 scrub */
@@ -132,6 +133,9 @@ static void frame_camera(app *a)
     a->azimuth = marey_radians(35);
     a->elevation = marey_radians(15);
     a->fovy = c.fovy;
+    /* Its depth range too: the far plane is where the ground plane ends (the horizon). */
+    a->near_k = a->distance > 0 ? c.znear / a->distance : 0;
+    a->far_k = a->distance > 0 ? c.zfar / a->distance : 0;
 }
 
 static marey_camera current_camera(const app *a)
@@ -145,7 +149,9 @@ static marey_camera current_camera(const app *a)
     c.target = a->target;
     c.up = marey_vec3_make(0, 1, 0);
     c.fovy = a->fovy;
-    return c; /* znear, zfar: derived from the distance, as for `marey render --camera eye=` */
+    c.znear = a->near_k * a->distance; /* the framing's depth range, following the zoom */
+    c.zfar = a->far_k * a->distance;
+    return c;
 }
 
 static marey_result open_view(app *a)
@@ -374,7 +380,9 @@ static marey_result draw_hud(app *a)
              a->onion ? "  ONION" : "", a->chrono ? "  CHRONO" : "");
     mareyv_text(&a->text, a->status, MARGIN, h - 16, TEXT_SCALE);
     const char *hint = "H  HELP";
-    mareyv_text(&a->text, hint, w - MARGIN - mareyv_text_width(hint, TEXT_SCALE), h - 16, TEXT_SCALE);
+    float hint_x = w - MARGIN - mareyv_text_width(hint, TEXT_SCALE);
+    if (hint_x > MARGIN + mareyv_text_width(a->status, TEXT_SCALE) + 16)
+        mareyv_text(&a->text, hint, hint_x, h - 16, TEXT_SCALE);
     if (a->help) {
         size_t n = sizeof help_lines / sizeof help_lines[0];
         float lh = 14, bw = 0;
@@ -492,17 +500,13 @@ static GLFWwindow *open_window(const marey_viewer_options *o, uint32_t w, uint32
     glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_EGL_CONTEXT_API);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 0);
-    glfwWindowHint(GLFW_DEPTH_BITS, 24);
-    glfwWindowHint(GLFW_STENCIL_BITS, 8);
-    /* 4× multisampling, as the offscreen renderer draws; without it if refused. */
-    glfwWindowHint(GLFW_SAMPLES, 4);
+    /* No depth, stencil or multisampling of its own: the renderer draws into its own 4×
+     * multisampled target and copies the resolved picture into the window. */
+    glfwWindowHint(GLFW_DEPTH_BITS, 0);
+    glfwWindowHint(GLFW_STENCIL_BITS, 0);
+    glfwWindowHint(GLFW_SAMPLES, 0);
     const char *title = o->title ? o->title : "marey view";
-    GLFWwindow *win = glfwCreateWindow((int)w, (int)h, title, NULL, NULL);
-    if (!win) {
-        glfwWindowHint(GLFW_SAMPLES, 0);
-        win = glfwCreateWindow((int)w, (int)h, title, NULL, NULL);
-    }
-    return win;
+    return glfwCreateWindow((int)w, (int)h, title, NULL, NULL);
 }
 
 static void update_size(app *a)

@@ -88,12 +88,13 @@ typedef struct marey_renderer marey_renderer;
  * display or context can be had. */
 MAREY_API marey_result marey_renderer_create(const marey_render_options *options,
                                              marey_renderer **out, marey_error *error);
-/* The same renderer drawing with the OpenGL ES 3 context current on this thread (a
- * window's, made through EGL, e.g. by GLFW) into its framebuffer 0, instead of opening a
- * headless context and an offscreen framebuffer: options->samples is unused (the window's
- * own multisampling counts), width × height is the window framebuffer's size
- * (marey_renderer_resize when it changes), and that context must be current whenever
- * the renderer is used and when it is destroyed. */
+/* The same renderer on the OpenGL ES 3 context current on this thread (a window's, made
+ * through EGL, e.g. by GLFW) instead of a headless one of its own: it draws into its own
+ * multisampled target as ever, and marey_render_end also copies the resolved picture into
+ * the context's framebuffer 0 (the window's back buffer, any format, no multisampling
+ * needed), so a window shows exactly what an offscreen renderer reads back. width ×
+ * height should be the window framebuffer's size (marey_renderer_resize when it changes);
+ * that context must be current whenever the renderer is used and when it is destroyed. */
 MAREY_API marey_result marey_renderer_create_current(const marey_render_options *options,
                                                      marey_renderer **out, marey_error *error);
 MAREY_API void marey_renderer_destroy(marey_renderer *renderer);
@@ -154,7 +155,8 @@ MAREY_API marey_result marey_render_skinned(marey_renderer *renderer, const mare
 MAREY_API marey_result marey_render_overlay_begin(marey_renderer *renderer, marey_error *error);
 
 /* Finishes the frame and writes width × height × 4 bytes (RGBA, top row first), or, with
- * rgba NULL, nothing (a window on the caller's context then shows it when swapped). */
+ * rgba NULL, nothing (a renderer on the caller's context has copied it to the window,
+ * which shows it when swapped). */
 MAREY_API marey_result marey_render_end(marey_renderer *renderer, uint8_t *rgba, marey_error *error);
 
 #ifdef __cplusplus

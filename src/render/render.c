@@ -166,6 +166,27 @@ void marey_renderer_destroy(marey_renderer *r)
     renderer_free(r);
 }
 
+/* Storage for the multisampled target and the resolved one at the renderer's size, and
+ * their completeness. */
+static void allocate_targets(marey_renderer *r, GLenum *st1, GLenum *st2)
+{
+    glBindRenderbuffer(GL_RENDERBUFFER, r->color_ms);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_RGBA8, (GLsizei)r->width,
+                                     (GLsizei)r->height);
+    glBindRenderbuffer(GL_RENDERBUFFER, r->depth_ms);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_DEPTH24_STENCIL8,
+                                     (GLsizei)r->width, (GLsizei)r->height);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color_ms);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->depth_ms);
+    *st1 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    glBindRenderbuffer(GL_RENDERBUFFER, r->color);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, (GLsizei)r->width, (GLsizei)r->height);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color);
+    *st2 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+}
+
 static marey_result renderer_create(const marey_render_options *options, bool current,
                                     marey_renderer **out, marey_error *error)
 {
@@ -202,43 +223,26 @@ static marey_result renderer_create(const marey_render_options *options, bool cu
     snprintf(r->description, sizeof r->description, "%s (%s)",
              (const char *)glGetString(GL_VERSION), (const char *)glGetString(GL_RENDERER));
 
-    /* On the caller's context the picture goes straight into its framebuffer 0 (a window's
-     * back buffer, multisampled as the window was made); offscreen it goes into our own. */
-    if (!r->current) {
-        GLint max_samples = 1;
-        glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
-        if ((GLint)r->samples > max_samples) r->samples = (uint32_t)max_samples;
-        if (r->samples < 1) r->samples = 1;
+    GLint max_samples = 1;
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    if ((GLint)r->samples > max_samples) r->samples = (uint32_t)max_samples;
+    if (r->samples < 1) r->samples = 1;
 
-        GLuint rbs[3];
-        glGenRenderbuffers(3, rbs);
-        r->color_ms = rbs[0];
-        r->depth_ms = rbs[1];
-        r->color = rbs[2];
-        GLuint fbs[2];
-        glGenFramebuffers(2, fbs);
-        r->fbo_ms = fbs[0];
-        r->fbo = fbs[1];
-        glBindRenderbuffer(GL_RENDERBUFFER, r->color_ms);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_RGBA8, (GLsizei)r->width,
-                                         (GLsizei)r->height);
-        glBindRenderbuffer(GL_RENDERBUFFER, r->depth_ms);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, (GLsizei)r->samples, GL_DEPTH24_STENCIL8,
-                                         (GLsizei)r->width, (GLsizei)r->height);
-        glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color_ms);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->depth_ms);
-        GLenum st1 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-        glBindRenderbuffer(GL_RENDERBUFFER, r->color);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, (GLsizei)r->width, (GLsizei)r->height);
-        glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color);
-        GLenum st2 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-        if (st1 != GL_FRAMEBUFFER_COMPLETE || st2 != GL_FRAMEBUFFER_COMPLETE) {
-            marey_renderer_destroy(r);
-            return mareyi_fail(error, MAREY_ERROR_GPU, "offscreen framebuffer incomplete (0x%x, 0x%x)",
-                               st1, st2);
-        }
+    GLuint rbs[3];
+    glGenRenderbuffers(3, rbs);
+    r->color_ms = rbs[0];
+    r->depth_ms = rbs[1];
+    r->color = rbs[2];
+    GLuint fbs[2];
+    glGenFramebuffers(2, fbs);
+    r->fbo_ms = fbs[0];
+    r->fbo = fbs[1];
+    GLenum st1, st2;
+    allocate_targets(r, &st1, &st2);
+    if (st1 != GL_FRAMEBUFFER_COMPLETE || st2 != GL_FRAMEBUFFER_COMPLETE) {
+        marey_renderer_destroy(r);
+        return mareyi_fail(error, MAREY_ERROR_GPU, "offscreen framebuffer incomplete (0x%x, 0x%x)",
+                           st1, st2);
     }
 
     r->mesh.id = mareyi_gl_program(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag, error);
@@ -371,7 +375,7 @@ marey_result marey_render_begin(marey_renderer *r, const marey_camera *camera,
         else if (dist * 0.25f / s > 2) s *= 2;
         r->settings.grid_spacing = s * 0.5f;
     }
-    glBindFramebuffer(GL_FRAMEBUFFER, r->current ? 0 : r->fbo_ms);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
     glViewport(0, 0, (GLsizei)r->width, (GLsizei)r->height);
     const float *bg = r->settings.background;
     if (bg[0] == 0 && bg[1] == 0 && bg[2] == 0 && bg[3] == 0)
@@ -795,16 +799,24 @@ marey_result marey_render_end(marey_renderer *r, uint8_t *rgba, marey_error *err
     r->in_frame = false;
     r->overlay = false;
     glEnable(GL_DEPTH_TEST);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_ms);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->fbo);
+    glBlitFramebuffer(0, 0, (GLint)r->width, (GLint)r->height, 0, 0, (GLint)r->width,
+                      (GLint)r->height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     if (r->current) {
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    } else {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_ms);
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r->fbo);
+        /* Into the caller's framebuffer 0 (the window's back buffer), which may differ in
+         * format and multisampling: a plain copy of the resolved picture, so the window
+         * shows exactly what an offscreen renderer would read back. */
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
         glBlitFramebuffer(0, 0, (GLint)r->width, (GLint)r->height, 0, 0, (GLint)r->width,
                           (GLint)r->height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo);
     }
-    if (!rgba) return MAREY_OK; /* a window shows the picture itself */
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo);
+    if (!rgba) {
+        GLenum e = glGetError();
+        return e == GL_NO_ERROR ? MAREY_OK : mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x", e);
+    }
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, (GLsizei)r->width, (GLsizei)r->height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     GLenum e = glGetError();
@@ -839,6 +851,10 @@ marey_result marey_renderer_resize(marey_renderer *r, uint32_t width, uint32_t h
     }
     r->width = width;
     r->height = height;
+    GLenum st1, st2;
+    allocate_targets(r, &st1, &st2);
+    if (st1 != GL_FRAMEBUFFER_COMPLETE || st2 != GL_FRAMEBUFFER_COMPLETE)
+        return mareyi_fail(error, MAREY_ERROR_GPU, "offscreen framebuffer incomplete (0x%x, 0x%x)", st1, st2);
     return MAREY_OK;
 }
 
@@ -846,9 +862,9 @@ marey_result marey_render_overlay_begin(marey_renderer *r, marey_error *error)
 {
     if (!r) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no renderer");
     if (!r->in_frame) {
-        /* Over a picture already drawn (a finished frame, still in the framebuffer). */
+        /* Over the picture just finished, still in the multisampled target. */
         make_current(r);
-        glBindFramebuffer(GL_FRAMEBUFFER, r->current ? 0 : r->fbo_ms);
+        glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_ms);
         glViewport(0, 0, (GLsizei)r->width, (GLsizei)r->height);
         glEnable(GL_BLEND);
         glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);

@@ -1,0 +1,177 @@
+#!/usr/bin/env bash
+# marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
+# a script that pauses and scrubs gives the frame `marey render` draws at that time with
+# the same camera, a drag orbits the camera with the model still in view, the help
+# overlay, the built-in scene, and the errors (bad file, bad script, no display).
+set -u
+marey=$1
+shared=$2
+tmp=$(mktemp -d)
+trap '[ -n "${MAREY_KEEP_VIEW:-}" ] && cp "$tmp"/*.png "$MAREY_KEEP_VIEW"/; rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+. "$(dirname "$0")/lib.sh"
+failures=0
+
+# Errors that need no display come first: a bad file fails with the loader's message
+# before any window is opened (so even without a display it says what is wrong).
+env -u DISPLAY -u WAYLAND_DISPLAY "$marey" view "$tmp/missing.glb" 2>"$tmp/err"
+rc=$?
+if grep -q "built without GLFW" "$tmp/err"; then
+  skip "this marey has no viewer (GLFW 3, libglfw3-dev, was not found at build time)"
+fi
+[ $rc -eq 1 ] || fail "a missing file: exit $rc, not 1"
+grep -q "missing.glb" "$tmp/err" || fail "the message names the file: $(cat "$tmp/err")"
+grep -q "display" "$tmp/err" && fail "a bad file must fail before the display is tried: $(cat "$tmp/err")"
+printf 'at 0.5 key spcae\n' >"$tmp/bad.txt"
+env -u DISPLAY -u WAYLAND_DISPLAY "$marey" view --script "$tmp/bad.txt" 2>"$tmp/err"
+rc=$?
+[ $rc -eq 1 ] || fail "a bad script: exit $rc, not 1"
+grep -q "line 1: unknown key 'spcae'" "$tmp/err" || fail "the script's message: $(cat "$tmp/err")"
+"$marey" view --screenshot "$tmp/x.jpg" 2>/dev/null; [ $? -eq 2 ] || fail "--screenshot x.jpg must exit 2"
+"$marey" view --exit-after 0 2>/dev/null; [ $? -eq 2 ] || fail "--exit-after 0 must exit 2"
+
+# No display: exit 1, suggesting `marey render` and xvfb-run.
+env -u DISPLAY -u WAYLAND_DISPLAY "$marey" view --exit-after 1 2>"$tmp/err"
+rc=$?
+[ $rc -eq 1 ] || fail "no display: exit $rc, not 1"
+grep -q "no display" "$tmp/err" && grep -q "marey render" "$tmp/err" && grep -q "xvfb-run" "$tmp/err" \
+  || fail "no display: the message: $(cat "$tmp/err")"
+
+command -v xvfb-run >/dev/null || skip "xvfb-run (Debian xvfb) is not installed: the viewer cannot be run"
+xrun() { xvfb-run -a -s "-screen 0 1280x1024x24" "$@"; }
+
+# The built-in scene opens, draws and exits on time, with its screenshot.
+xrun "$marey" view --size 320x180 --exit-after 1 --screenshot "$tmp/scene.png" 2>"$tmp/err"
+rc=$?
+if [ $rc -ne 0 ] && no_device "$tmp/err"; then
+  skip "no EGL/OpenGL ES device: $(cat "$tmp/err")"
+fi
+[ $rc -eq 0 ] || fail "built-in scene: exit $rc: $(cat "$tmp/err")"
+[ -s "$tmp/scene.png" ] || fail "built-in scene: no screenshot"
+
+fox="$shared/models/Fox/Fox.glb"
+if [ ! -f "$fox" ]; then
+  skip_part "the Fox model is not in $shared/models: its checks are not run"
+  finish $failures
+fi
+
+# Pixels of PNG files, compared (pure Python: zlib and the five PNG filters).
+cat >"$tmp/png.py" <<'EOF'
+import struct, sys, zlib
+
+def read(path):
+    data = open(path, "rb").read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
+    pos, idat, w = 8, b"", 0
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
+            assert depth == 8 and ctype in (2, 6), (depth, ctype)
+            bpp = 4 if ctype == 6 else 3
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    raw, stride, rows, prev = zlib.decompress(idat), w * bpp, [], bytearray(w * bpp)
+    for y in range(h):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - bpp] if i >= bpp else 0
+            b, c = prev[i], prev[i - bpp] if i >= bpp else 0
+            if f == 1: line[i] = (line[i] + a) & 255
+            elif f == 2: line[i] = (line[i] + b) & 255
+            elif f == 3: line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
+        prev = line
+    return rows
+
+def model_fraction(rows, top=0, bottom=None):
+    """Fox's clay colour (0.72, 0.58, 0.46) is the only warm colour in the picture: the
+    studio background and the ground are greys (r - b <= 8)."""
+    rows = rows[top:bottom]
+    n = sum(1 for r in rows for p in r if p[0] - p[2] > 25)
+    return n / float(len(rows) * len(rows[0]))
+
+def diff(a, b, bottom):
+    """Mean |a - b| per channel and the fraction of pixels off by more than 32, rows above
+    `bottom` (the viewer's timeline and status line are below it)."""
+    tot = over = n = 0
+    for ra, rb in zip(a[:bottom], b[:bottom]):
+        for pa, pb in zip(ra, rb):
+            d = [abs(x - y) for x, y in zip(pa, pb)]
+            tot += sum(d)
+            over += max(d) > 32
+            n += 1
+    return tot / (3.0 * n), over / float(n)
+
+cmd = sys.argv[1]
+if cmd == "model":
+    print("%.4f" % model_fraction(read(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])))
+elif cmd == "diff":
+    m, o = diff(read(sys.argv[2]), read(sys.argv[3]), int(sys.argv[4]))
+    print("%.3f %.4f" % (m, o))
+EOF
+py() { python3 "$tmp/png.py" "$@"; }
+ge() { python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) else 1)" "$1" "$2"; }
+
+W=480 H=270 HUD=$((270 - 48))
+# Pause, scrub the timeline (y inside the bottom 44 pixels) to x = 300, take two
+# screenshots a while apart, then orbit with a drag in the view and take a third.
+cat >"$tmp/script.txt" <<EOF
+# pause, then scrub
+at 0.2 key space
+at 0.4 drag 100,$((H - 32)) 300,$((H - 32))
+at 0.6 screenshot $tmp/a.png
+at 1.0 screenshot $tmp/b.png
+at 1.1 drag 150,120 260,150
+at 1.3 screenshot $tmp/c.png
+at 1.4 key h
+at 1.5 screenshot $tmp/d.png
+EOF
+xrun "$marey" view "$fox" --clip Run --size ${W}x${H} --script "$tmp/script.txt" --exit-after 1.8 \
+  --screenshot "$tmp/last.png" 2>"$tmp/err"
+rc=$?
+[ $rc -eq 0 ] || fail "Fox: exit $rc: $(cat "$tmp/err")"
+for s in a b c d last; do [ -s "$tmp/$s.png" ] || fail "Fox: no $s.png: $(cat "$tmp/err")"; done
+if [ $failures -eq 0 ]; then
+  # The scrub lands on frame round(u × duration × 30), u = (300 − 16) / (W − 32).
+  frame=$(grep -o "a.png ([^)]*frame [0-9]*" "$tmp/err" | grep -o "[0-9]*$")
+  expect=$(python3 -c "print(round((300 - 16) / ($W - 32.0) * 1.16 * 30))")
+  [ -n "$frame" ] || fail "the screenshot's message gives no frame: $(cat "$tmp/err")"
+  [ -n "$frame" ] && [ $((frame - expect)) -le 1 ] && [ $((expect - frame)) -le 1 ] \
+    || fail "the scrub gave frame $frame, not about $expect"
+  # A screenshot of Fox shows the model: a few percent of the view is its colour.
+  f=$(py model "$tmp/a.png" 0 $HUD)
+  ge "$f" 0.03 || fail "Fox's screenshot shows too little of the model ($f of the view)"
+  # Paused: the two screenshots are the same picture (the status line's fps aside).
+  read -r m o < <(py diff "$tmp/a.png" "$tmp/b.png" $HUD)
+  ge 0.001 "$m" || fail "paused, the picture changed (mean difference $m)"
+  # The same frame from `marey render`, whose default camera the viewer opens with: the
+  # viewer's renderer draws into the same 4x multisampled target and copies it to the
+  # window, so the pictures differ only where the camera, rebuilt from its orbit angles,
+  # rounds differently in float (an edge pixel here and there): a mean within 0.5 of 255,
+  # and at most 0.2% of the pixels off by more than 32.
+  "$marey" render "$fox" --clip Run --size ${W}x${H} --quiet -o "$tmp/r%04d.png" || fail "marey render"
+  ref=$(printf "$tmp/r%04d.png" "${frame:-0}")
+  if [ -f "$ref" ]; then
+    read -r m o < <(py diff "$tmp/a.png" "$ref" $HUD)
+    echo "viewer frame $frame against marey render: mean difference $m, $o of the pixels over 32"
+    ge 0.5 "$m" && ge 0.002 "$o" || fail "the viewer's frame $frame differs from marey render's (mean $m, over $o)"
+  else
+    fail "marey render wrote no $ref"
+  fi
+  # A drag in the view orbits: the picture changes and the model stays in view.
+  read -r m o < <(py diff "$tmp/b.png" "$tmp/c.png" $HUD)
+  ge "$o" 0.05 || fail "the drag did not change the view (only $o of the pixels changed)"
+  f=$(py model "$tmp/c.png" 0 $HUD)
+  ge "$f" 0.02 || fail "after the drag the model left the view ($f)"
+  # H draws the help over the top-left of the view.
+  read -r m o < <(py diff "$tmp/c.png" "$tmp/d.png" 120)
+  ge "$o" 0.05 || fail "H did not show the help (only $o of the top rows changed)"
+fi
+finish $failures
