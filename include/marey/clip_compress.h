@@ -16,7 +16,8 @@
  *     of the bound are constant (3 floats) or, at the identity value, default (nothing);
  *   - the others are animated: per-clip ranges (float min and extent per component),
  *     per-segment ranges (8-bit, inside the clip range), quaternions on the w >= 0
- *     hemisphere with w dropped, and a bit rate per track and segment (0 to 23 bits a
+ *     hemisphere with w dropped (relative to the track's mean rotation where its own w
+ *     comes near 0), and a bit rate per track and segment (0 to 23 bits a
  *     component) chosen against the object-space error of every joint it moves;
  *   - segments of 32 grid frames, each keeping every s-th frame (s = 1 .. 32, chosen per
  *     segment: keyframe reduction by uniform thinning, linear in between);
@@ -48,7 +49,7 @@ extern "C" {
 #endif
 
 /* The .mcl format's version this build writes and reads. */
-#define MAREY_MCL_VERSION 1u
+#define MAREY_MCL_VERSION 2u
 
 /* Zero-initialise: zero means the default. */
 typedef struct marey_compress_options {

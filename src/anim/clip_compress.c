@@ -132,6 +132,48 @@ static void channel_set(marey_transform *x, int c, const float *v)
     else x->rotation = marey_quat_make(v[0], v[1], v[2], v[3]);
 }
 
+/* r = conj(g) q in double, on r's w >= 0 hemisphere (v: q's x y z w, becomes r's). */
+static void relative_value(const float *g, float *v)
+{
+    double gx = -(double)g[0], gy = -(double)g[1], gz = -(double)g[2], gw = g[3];
+    double x = v[0], y = v[1], z = v[2], w = v[3];
+    double r[4] = {gw * x + gx * w + gy * z - gz * y, gw * y - gx * z + gy * w + gz * x,
+                   gw * z + gx * y - gy * x + gz * w, gw * w - gx * x - gy * y - gz * z};
+    double s = r[3] < 0 ? -1.0 : 1.0;
+    for (int i = 0; i < 4; i++) v[i] = (float)(s * r[i]);
+}
+
+/* A rotation track whose w comes within 0.5 of 0 (a turn of more than 120 degrees from
+ * the identity) is stored relative to its mean rotation (the normalised sum of its
+ * samples, each on the first's hemisphere) when that keeps w further from 0. */
+static void choose_basis(const marey_transform *orig, uint32_t n, uint32_t J, uint32_t j,
+                         struct mareyi_mcl_track *tr)
+{
+    double sum[4] = {0, 0, 0, 0}, wmin = 1;
+    const marey_quat q0 = orig[j].rotation;
+    for (uint32_t f = 0; f < n; f++) {
+        marey_quat q = orig[(size_t)f * J + j].rotation;
+        double d = (double)q.x * q0.x + (double)q.y * q0.y + (double)q.z * q0.z + (double)q.w * q0.w;
+        double s = d < 0 ? -1.0 : 1.0;
+        sum[0] += s * q.x, sum[1] += s * q.y, sum[2] += s * q.z, sum[3] += s * q.w;
+        if (fabs((double)q.w) < wmin) wmin = fabs((double)q.w);
+    }
+    double l = sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2] + sum[3] * sum[3]);
+    if (!(wmin < 0.5) || !(l > 1e-6 * n)) return;
+    float g[4];
+    for (int i = 0; i < 4; i++) g[i] = (float)(sum[i] / l);
+    double rmin = 1;
+    for (uint32_t f = 0; f < n; f++) {
+        const marey_quat q = orig[(size_t)f * J + j].rotation;
+        float v[4] = {q.x, q.y, q.z, q.w};
+        relative_value(g, v);
+        if (v[3] < rmin) rmin = v[3];
+    }
+    if (!(rmin > wmin)) return;
+    tr->relative = 1;
+    memcpy(tr->basis, g, sizeof g);
+}
+
 /* ---- one track of one segment ------------------------------------------------------------- */
 static uint32_t quantize(float v, float a, float b, uint32_t bits)
 {
@@ -162,6 +204,7 @@ static void track_decode(cctx *cx, uint32_t k, uint32_t f0, uint32_t len, uint32
         for (int c = 0; c < 3; c++) qq[c] = quantize(v[c], a[c], b[c], bits[c]);
         if (q) memcpy(q + 3 * m, qq, sizeof qq);
         mareyi_mcl_value(a, b, qq, rot, cx->dec + 4 * m);
+        if (tr->relative) mareyi_mcl_unrelative(tr->basis, cx->dec + 4 * m);
     }
     for (uint32_t lf = 0; lf <= len; lf++) {
         uint32_t m;
@@ -691,10 +734,13 @@ marey_result marey_clip_compress(const marey_skeleton *sk, const marey_clip *cli
                 tr->joint = j;
                 tr->channel = (uint8_t)c;
                 tr->step = cx.step[3 * j + (uint32_t)c];
+                tr->basis[3] = 1.0f;
+                if (c == MAREYI_MCL_ROTATION) choose_basis(cx.orig, n, J, j, tr);
                 float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
                 for (uint32_t f = 0; f < n; f++) {
                     float v[4];
                     channel_get(&cx.orig[(size_t)f * J + j], c, v);
+                    if (tr->relative) relative_value(tr->basis, v);
                     float *d = cx.vals + ((size_t)f * T + k) * 3;
                     for (int i = 0; i < 3; i++) {
                         d[i] = v[i];

@@ -116,6 +116,10 @@ marey_result marey_mcl_sample(const marey_mcl *clip, float t, marey_clip_wrap wr
             int rot = clip->tracks[k].channel == MAREYI_MCL_ROTATION;
             decode_sample(sg, cursor, k, m, rot, st + 6);
             decode_sample(sg, cursor, k, mb, rot, st + 10);
+            if (clip->tracks[k].relative) {
+                mareyi_mcl_unrelative(clip->tracks[k].basis, st + 6);
+                mareyi_mcl_unrelative(clip->tracks[k].basis, st + 10);
+            }
         }
         cursor->sample = m;
     }

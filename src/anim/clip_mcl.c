@@ -86,8 +86,10 @@ marey_result mareyi_mcl_write(const mareyi_mcl_desc *d, const marey_allocator *a
     names = align4(names);
     uint32_t constants = 0;
     for (size_t c = 0; c < (size_t)J * 3; c++) constants += d->kinds[c] == MAREYI_MCL_CONSTANT;
+    uint32_t relative = 0;
+    for (uint32_t k = 0; k < T; k++) relative += d->tracks[k].relative != 0;
     size_t at = MAREYI_MCL_HEADER_SIZE + (size_t)J * MAREYI_MCL_JOINT_SIZE + names +
-                (size_t)constants * 12 + (size_t)T * MAREYI_MCL_TRACK_SIZE +
+                (size_t)constants * 12 + (size_t)T * MAREYI_MCL_TRACK_SIZE + (size_t)relative * 16 +
                 (size_t)d->segment_count * MAREYI_MCL_SEGMENT_SIZE;
     size_t seg_start = at;
     for (uint32_t s = 0; s < d->segment_count; s++) {
@@ -142,12 +144,15 @@ marey_result mareyi_mcl_write(const mareyi_mcl_desc *d, const marey_allocator *a
         const struct mareyi_mcl_track *tr = &d->tracks[k];
         put_u16(w, tr->joint);
         w[2] = tr->channel;
-        w[3] = tr->step ? 1 : 0;
+        w[3] = (uint8_t)((tr->step ? 1 : 0) | (tr->relative ? 2 : 0));
         for (int i = 0; i < 3; i++) {
             put_f32(w + 4 + 4 * i, tr->min[i]);
             put_f32(w + 16 + 4 * i, tr->ext[i]);
         }
     }
+    for (uint32_t k = 0; k < T; k++)
+        if (d->tracks[k].relative)
+            for (int i = 0; i < 4; i++, w += 4) put_f32(w, d->tracks[k].basis[i]);
     size_t off = seg_start;
     for (uint32_t s = 0; s < d->segment_count; s++, w += MAREYI_MCL_SEGMENT_SIZE) {
         const mareyi_mcl_segment_desc *sd = &d->segments[s];
@@ -231,7 +236,11 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
     if (names % 4 || C > J * 3 || T > J * 3) return bad(error, MAREY_ERROR_INVALID_DATA, 20, "bad counts");
     uint64_t o_joints = MAREYI_MCL_HEADER_SIZE, o_names = o_joints + J * MAREYI_MCL_JOINT_SIZE;
     uint64_t o_const = o_names + names, o_tracks = o_const + C * 12;
-    uint64_t o_segs = o_tracks + T * MAREYI_MCL_TRACK_SIZE, o_data = o_segs + S * MAREYI_MCL_SEGMENT_SIZE;
+    uint64_t o_bases = o_tracks + T * MAREYI_MCL_TRACK_SIZE;
+    if (o_bases > fsize) return bad(error, MAREY_ERROR_INVALID_DATA, 16, "counts run past the end of the file");
+    uint64_t R = 0; /* relative tracks: one basis each after the tracks */
+    for (uint64_t k = 0; k < T; k++) R += p[o_tracks + k * MAREYI_MCL_TRACK_SIZE + 3] >> 1 & 1;
+    uint64_t o_segs = o_bases + R * 16, o_data = o_segs + S * MAREYI_MCL_SEGMENT_SIZE;
     if (o_data > fsize) return bad(error, MAREY_ERROR_INVALID_DATA, 16, "counts run past the end of the file");
 
     /* One block: the struct, the file's bytes, then the native tables. */
@@ -332,13 +341,30 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
     {
         uint8_t seen[3 * 65536 / 8 + 1];
         memset(seen, 0, sizeof seen);
+        uint32_t relative_seen = 0;
         for (uint32_t k = 0; k < T; k++) {
             const uint8_t *e = bytes + o_tracks + (size_t)k * MAREYI_MCL_TRACK_SIZE;
             struct mareyi_mcl_track *tr = &tracks[k];
             tr->joint = get_u16(e);
             tr->channel = e[2];
             tr->step = e[3] & 1;
-            MCL_CHECK(tr->joint < J && tr->channel < 3 && e[3] <= 1, e - bytes, "bad track");
+            tr->relative = e[3] >> 1 & 1;
+            MCL_CHECK(tr->joint < J && tr->channel < 3 && e[3] <= 3 &&
+                          (!tr->relative || tr->channel == MAREYI_MCL_ROTATION),
+                      e - bytes, "bad track");
+            tr->basis[0] = tr->basis[1] = tr->basis[2] = 0.0f;
+            tr->basis[3] = 1.0f;
+            if (tr->relative) {
+                const uint8_t *g = bytes + o_bases + 16 * (size_t)relative_seen++;
+                float l = 0;
+                for (int i = 0; i < 4; i++) {
+                    tr->basis[i] = get_f32(g + 4 * i);
+                    MCL_CHECK(isfinite(tr->basis[i]), g - bytes, "bad rotation basis");
+                    l += tr->basis[i] * tr->basis[i];
+                }
+                /* Written normalised in float: within a few float epsilons of 1. */
+                MCL_CHECK(fabsf(l - 1.0f) <= 1e-5f, g - bytes, "a rotation basis is not a unit quaternion");
+            }
             size_t ch = (size_t)tr->joint * 3 + tr->channel;
             MCL_CHECK(bytes[o_joints + (size_t)tr->joint * MAREYI_MCL_JOINT_SIZE + 4 + tr->channel] ==
                               MAREYI_MCL_ANIMATED && !(seen[ch >> 3] >> (ch & 7) & 1),

@@ -1,12 +1,12 @@
 /* Compressed clips: what the compressor (clip_compress.c), the format (clip_mcl.c) and the
  * runtime (clip_compressed_sample.c) share. Not installed.
  *
- * The .mcl layout, version 1 (little-endian throughout; every section starts on a 4-byte
+ * The .mcl layout, version 2 (little-endian throughout; every section starts on a 4-byte
  * boundary; offsets are from the start of the file):
  *
  *   header, 64 bytes
  *      0  u8[4]  magic "MCL" 0x1A
- *      4  u16    version (1)          6  u16 header size (64)
+ *      4  u16    version (2)          6  u16 header size (64)
  *      8  u32    file size           12  u32 CRC-32 (IEEE 802.3) of bytes [16, file size)
  *     16  u32    joint count         20  u32 track count (animated channels)
  *     24  u32    frame count         28  u32 segment count
@@ -18,8 +18,13 @@
  *   names: the clip's name, then each joint's, NUL-terminated, zero-padded to 4
  *   constants, 12 bytes each: f32 x y z, in joint then channel order (a rotation's w is
  *      sqrt(1 - x² - y² - z²): stored on the w >= 0 hemisphere)
- *   tracks, 28 bytes each: u16 joint, u8 channel, u8 flags (1: step), f32 min[3],
- *      f32 extent[3] (the clip range of each component)
+ *   tracks, 28 bytes each: u16 joint, u8 channel, u8 flags (1: step; 2: relative, rotations
+ *      only), f32 min[3], f32 extent[3] (the clip range of each component)
+ *   bases, 16 bytes each, one for each relative track in track order: f32 x y z w, a unit
+ *      quaternion g; the track stores r = conj(g) q (on r's w >= 0 hemisphere) and decodes
+ *      to g r. The compressor picks g, the track's mean rotation, for tracks whose own w
+ *      comes near 0 (turns of more than 120 degrees), where w rebuilt from x, y, z loses
+ *      precision as dw = d(x² + y² + z²) / 2w and the hemisphere flips widen the ranges.
  *   segments, 12 bytes each: u32 offset, u32 size, u16 stride, u16 sample count
  *   segment data, at each segment's offset: u16 bits[tracks] (bits of components x, y, z,
  *      0..23 each, in bits 0-4, 5-9, 10-14; bit 15 is 0), u8 range[tracks][6] (min then
@@ -54,7 +59,9 @@ struct mareyi_mcl_track {
     uint32_t joint;
     uint8_t channel; /* MAREYI_MCL_TRANSLATION, ROTATION, SCALE */
     uint8_t step;    /* hold the earlier sample (the source track was STEP) */
+    uint8_t relative; /* stored relative to basis (rotations) */
     float min[3], ext[3];
+    float basis[4];  /* x y z w; the identity when not relative */
 };
 
 struct mareyi_mcl_segment {
@@ -125,6 +132,17 @@ static inline void mareyi_mcl_value(const float *a, const float *b, const uint32
     } else {
         v[3] = 0.0f;
     }
+}
+
+/* A relative track's decoded rotation back in its joint's frame: v = g v (Hamilton
+ * product, {x, y, z, w}). Shared by the compressor and the runtime, like the rest. */
+static inline void mareyi_mcl_unrelative(const float *g, float *v)
+{
+    float x = v[0], y = v[1], z = v[2], w = v[3];
+    v[0] = g[3] * x + g[0] * w + g[1] * z - g[2] * y;
+    v[1] = g[3] * y - g[0] * z + g[1] * w + g[2] * x;
+    v[2] = g[3] * z + g[0] * y - g[1] * x + g[2] * w;
+    v[3] = g[3] * w - g[0] * x - g[1] * y - g[2] * z;
 }
 
 /* Between samples va (u = 0) and vb (u = 1): lerp, or for rotations a corrected nlerp on

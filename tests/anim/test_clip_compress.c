@@ -289,7 +289,9 @@ static void test_malformed(void **state)
     assert_non_null(strstr(e.message, "magic"));
     /* another version */
     memcpy(p, b.data, b.size);
-    p[4] = 2;
+    p[4] = MAREY_MCL_VERSION + 1;
+    assert_int_equal(load(p, b.size, &e), MAREY_ERROR_UNSUPPORTED);
+    p[4] = MAREY_MCL_VERSION - 1;
     assert_int_equal(load(p, b.size, &e), MAREY_ERROR_UNSUPPORTED);
     assert_non_null(strstr(e.message, "version"));
     /* one flipped bit anywhere after the checksum */
@@ -332,6 +334,89 @@ static void test_malformed(void **state)
         assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
     }
     /* every single byte changed, checksum refreshed: a named error or a clip that samples */
+    for (size_t i = 16; i < b.size; i++) {
+        memcpy(p, b.data, b.size);
+        p[i] ^= 0xFF;
+        refresh_crc(p, b.size);
+        marey_result r = load(p, b.size, &e);
+        assert_true(r == MAREY_OK || r == MAREY_ERROR_INVALID_DATA || r == MAREY_ERROR_PARSE);
+    }
+    free(p);
+    marey_buffer_free(&b);
+}
+
+/* ---- rotations near w = 0: stored relative to their mean ------------------------------- */
+/* Joint 0 turns about z by 2.8 + 0.6 sin(3t) rad: through the half turn, where w changes
+ * sign. */
+static void make_half_turns(fixture *f)
+{
+    make_chain(f, 0.8f);
+    for (int k = 0; k < KEYS; k++) {
+        marey_quat q = marey_quat_from_axis_angle(marey_vec3_make(0, 0, 1), 2.8f + 0.6f * sinf(3.0f * f->times[k]));
+        memcpy(f->rot[0] + 4 * k, &q, sizeof q);
+    }
+}
+
+static void test_half_turns_relative(void **state)
+{
+    (void)state;
+    fixture f;
+    make_half_turns(&f);
+    const float E = 2e-4f;
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    compress(&f, E, &b, &st);
+    assert_true(st.max_error <= E);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    assert_int_equal(m->track_count, 1);
+    assert_true(m->tracks[0].relative);
+    /* The basis is the mean turn, 2.8 rad about z (the sine averages out over 2 s). */
+    const float *g = m->tracks[0].basis;
+    assert_near(fabsf(g[2]), sinf(1.4f), 0.02);
+    assert_near(fabsf(g[3]), cosf(1.4f), 0.1);
+    marey_mcl_cursor cur = {0};
+    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
+    /* The bound as for the sine: at keys and midpoints, 2 E elsewhere. Stored absolute, the
+     * rebuilt w of these samples (|w| < 0.17) was off by up to dw = d(|v|²) / 2w. */
+    double at_keys = 0, elsewhere = 0;
+    for (int s = 0; s <= 2000; s++) {
+        float t = (float)s * 0.001f;
+        marey_transform a[J], c[J];
+        marey_skeleton_rest_pose(&f.sk, a);
+        marey_clip_sample(&f.clip, t, MAREY_CLIP_CLAMP, NULL, a, J, NULL);
+        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_CLAMP, &cur, c, J), MAREY_OK);
+        double e = pose_error(&f.sk, a, c, st.distance);
+        double frames = t * 30.0;
+        if (fabs(frames * 2 - floor(frames * 2 + 0.5)) < 1e-3)
+            at_keys = fmax(at_keys, e);
+        else
+            elsewhere = fmax(elsewhere, e);
+    }
+    assert_true(at_keys <= E * 1.001);
+    assert_true(elsewhere <= 2 * E);
+    marey_mcl_cursor_free(&cur);
+    marey_mcl_free(m);
+    /* A small turn stays absolute. */
+    marey_buffer b2 = {0};
+    make_chain(&f, 0.8f);
+    compress(&f, E, &b2, &st);
+    assert_int_equal(marey_mcl_load_memory(b2.data, b2.size, NULL, &m, NULL), MAREY_OK);
+    assert_false(m->tracks[0].relative);
+    marey_mcl_free(m);
+    marey_buffer_free(&b2);
+    /* A basis that is not a unit quaternion is refused; every byte changed is a named
+     * error or a clip that samples. The basis follows the one 28-byte track. */
+    uint8_t *p = malloc(b.size);
+    marey_error e;
+    const uint8_t *h = b.data;
+    size_t names = (size_t)h[36] | (size_t)h[37] << 8;
+    size_t basis = MAREYI_MCL_HEADER_SIZE + J * 8 + names + (size_t)st.constant_channels * 12 + 28;
+    memcpy(p, b.data, b.size);
+    p[basis + 11] ^= 0x01; /* z's exponent (bit 24 of the float): z times 4 or 1/4 */
+    refresh_crc(p, b.size);
+    assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
+    assert_non_null(strstr(e.message, "basis"));
     for (size_t i = 16; i < b.size; i++) {
         memcpy(p, b.data, b.size);
         p[i] ^= 0xFF;
@@ -501,6 +586,7 @@ int main(void)
         cmocka_unit_test(test_allocation_failures),
         cmocka_unit_test(test_invalid_arguments),
         cmocka_unit_test(test_as_asset),
+        cmocka_unit_test(test_half_turns_relative),
     };
     return marey_test_run(tests, NULL, NULL);
 }

@@ -85,7 +85,12 @@ static void check_asset(const char *label, const marey_asset *a, size_t *raw, si
         /* Float32 object space adds ~1e-7 relative to the skeleton's size (height / 18000
          * is 5.6e-5 of it): 1% on E covers the measure's own rounding. */
         assert_true(p99 <= st.error * 1.01);
-        assert_true(mx <= 5 * st.error);
+        /* The requirement is 5 E. Measured: 2.02 E at most (pybvh_test1 at random times,
+         * 30 Hz with turns of more than 90 degrees between frames, where the corrected nlerp
+         * and the source's slerp part), 0.97 E elsewhere; rotations through w = 0 (Fox's
+         * Walk and Run, 4.1 E when w was rebuilt from x, y, z) are stored relative to their
+         * mean. 2.5 E catches that coming back. */
+        assert_true(mx <= 2.5 * st.error);
         *raw += st.raw_size;
         *comp += st.compressed_size;
         free(errs);
