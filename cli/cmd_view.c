@@ -49,6 +49,11 @@ static char *read_text(const char *path, marey_error *e)
     return NULL;
 }
 
+static marey_result reload(const char *path, marey_asset **out, marey_error *error, void *quiet)
+{
+    return marey_cli_load_asset(path, *(bool *)quiet, out, error);
+}
+
 static void log_stderr(const char *message, void *quiet)
 {
     if (!*(bool *)quiet) fprintf(stderr, "marey view: %s\n", message);
@@ -61,7 +66,7 @@ int marey_cli_view(int argc, char **argv)
     double exit_after = 0;
     uint32_t size[2] = {1280, 720};
     int skinning = 0, style = 0;
-    bool quiet = false;
+    bool quiet = false, no_reload = false;
     marey_cli_option options[] = {
         {"--clip", 0, MAREY_CLI_STRING, &clip, 0, 0, "the clip to open with (default 0)", "N|NAME", NULL, 0,
          NULL, NULL, 0},
@@ -79,6 +84,10 @@ int marey_cli_view(int argc, char **argv)
          "replay timed input: lines 'at T key NAME', 'at T drag X0,Y0 X1,Y1\n"
          "[left|right]', 'at T scroll DX,DY', 'at T screenshot FILE.png'",
          "FILE", NULL, 0, NULL, NULL, 0},
+        {"--no-reload", 0, MAREY_CLI_FLAG, &no_reload, 0, 0,
+         "do not reload FILE when it changes on disk (a file that fails to\n"
+         "load keeps the last good state and shows why in the status line)", NULL, NULL, 0, NULL,
+         NULL, 0},
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };
@@ -99,7 +108,7 @@ int marey_cli_view(int argc, char **argv)
     if (screenshot && !marey_cli_has_ext(screenshot, ".png"))
         return marey_cli_usage_error("view", "--screenshot writes a .png, not '%s'", screenshot);
 #ifndef MAREY_HAVE_VIEWER
-    (void)file, (void)clip, (void)script_path, (void)exit_after, (void)skinning, (void)style;
+    (void)file, (void)clip, (void)script_path, (void)exit_after, (void)skinning, (void)style, (void)no_reload;
     fprintf(stderr, "marey view: this marey was built without GLFW 3 (libglfw3-dev), so it has no "
                     "viewer; `marey render` draws pictures without a window\n");
     return 1;
@@ -140,6 +149,11 @@ int marey_cli_view(int argc, char **argv)
     vo.style = (marey_render_style)style;
     vo.log = log_stderr;
     vo.log_user = &quiet;
+    if (file && !no_reload) {
+        vo.watch = file;
+        vo.reload = reload;
+        vo.reload_user = &quiet;
+    }
     marey_viewer_stats stats;
     marey_result res = marey_viewer_run(asset, &vo, &stats, &e);
     int rc = 0;

@@ -11,6 +11,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -32,6 +33,10 @@ typedef struct app {
     float cursor_scale; /* framebuffer pixels per window coordinate */
     /* what is shown */
     marey_asset *asset; /* NULL: the built-in scene */
+    marey_asset *owned; /* the asset last reloaded (the first one is the caller's) */
+    struct stat stamp;  /* of the watched file when last seen */
+    double next_poll;
+    char reload_error[MAREY_ERROR_MESSAGE_MAX + 64]; /* the last reload's failure, or "" */
     marey_demo *demo;
     uint8_t *demo_rgba; /* the built-in scene reads its frames back; here they are dropped */
     marey_view view;
@@ -398,6 +403,14 @@ static marey_result draw_hud(app *a)
         if (res == MAREY_OK) res = marey_render_lines(a->r, box, 1, panel, bh, false, e);
         for (size_t i = 0; i < n; i++) mareyv_text(&a->text, help_lines[i], MARGIN, by0 + 8 + lh * (float)i, TEXT_SCALE);
     }
+    if (a->reload_error[0] && res == MAREY_OK) {
+        /* The failed reload, on a red band above the timeline, until a reload succeeds. */
+        static const float alarm[4] = {0.62f, 0.10f, 0.08f, 0.88f};
+        float y = h - HUD_HEIGHT - 10;
+        float bar[6] = {0, y, 0, w, y, 0};
+        res = marey_render_lines(a->r, bar, 1, alarm, 20, false, e);
+        mareyv_text(&a->text, a->reload_error, MARGIN, y - 5, TEXT_SCALE);
+    }
     if (a->text.failed) return fail(e, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     if (res == MAREY_OK)
         res = marey_render_lines(a->r, a->text.points, a->text.count, white, TEXT_SCALE, false, e);
@@ -531,6 +544,66 @@ static void update_size(app *a)
     a->fb_h = (uint32_t)fh;
 }
 
+/* The watched file's modification time and size, or false when it cannot be read. */
+static bool file_stamp(const char *path, struct stat *st) { return stat(path, st) == 0; }
+
+static bool same_stamp(const struct stat *x, const struct stat *y)
+{
+    return x->st_size == y->st_size && x->st_mtim.tv_sec == y->st_mtim.tv_sec &&
+           x->st_mtim.tv_nsec == y->st_mtim.tv_nsec;
+}
+
+/* Polled four times a second: a changed file is loaded again. A failure (a half-written
+ * export, a broken file) keeps everything as it was and says why in the status line; the
+ * next change tries again. The clip, the time and the camera carry over. */
+static void poll_reload(app *a, double now)
+{
+    const marey_viewer_options *o = a->o;
+    if (!o->watch || !o->reload || !a->asset || now < a->next_poll) return;
+    a->next_poll = now + 0.25;
+    struct stat st;
+    if (!file_stamp(o->watch, &st) || same_stamp(&st, &a->stamp)) return;
+    a->stamp = st;
+    marey_error e = {0};
+    marey_asset *fresh = NULL;
+    marey_result res = o->reload(o->watch, &fresh, &e, o->reload_user);
+    char msg[2 * sizeof a->reload_error + 64];
+    if (res == MAREY_OK) {
+        marey_asset *old = a->asset;
+        uint32_t clip = a->clip;
+        if (a->view_open) marey_view_close(&a->view);
+        a->view_open = false;
+        a->asset = fresh;
+        a->clip = clip < fresh->clip_count ? clip : 0;
+        marey_error *keep = a->error;
+        a->error = &e;
+        res = open_view(a);
+        a->error = keep;
+        if (res == MAREY_OK) {
+            if (a->owned) marey_asset_free(a->owned);
+            a->owned = fresh;
+            (void)old;
+            a->reload_error[0] = '\0';
+            snprintf(msg, sizeof msg, "reloaded %s", o->watch);
+            log_line(a, msg);
+            return;
+        }
+        /* Loaded but not viewable: back to the last good asset. */
+        a->asset = old;
+        a->clip = clip;
+        marey_asset_free(fresh);
+        a->error = &e;
+        marey_result back = open_view(a);
+        a->error = keep;
+        if (back != MAREY_OK) a->failure = back;
+    }
+    char text[MAREY_ERROR_MESSAGE_MAX + 32];
+    marey_error_format(&e, text, sizeof text);
+    snprintf(a->reload_error, sizeof a->reload_error, "reload failed: %s", text);
+    snprintf(msg, sizeof msg, "%s: %s (keeping the last good state)", o->watch, a->reload_error);
+    log_line(a, msg);
+}
+
 static marey_result run_loop(app *a)
 {
     const marey_viewer_options *o = a->o;
@@ -544,6 +617,7 @@ static marey_result run_loop(app *a)
         glfwPollEvents();
         update_size(a);
         double now = glfwGetTime(), elapsed = now - start;
+        poll_reload(a, now);
         if (a->playing && a->duration > 0) {
             float t = a->t + (float)(now - last) * speeds[a->speed];
             if (t > a->duration) t = a->loop ? fmodf(t, a->duration) : a->duration;
@@ -656,6 +730,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
         ro.height = a->fb_h;
         res = marey_renderer_create_current(&ro, &a->r, error);
     }
+    if (o->watch) file_stamp(o->watch, &a->stamp);
     if (res == MAREY_OK && asset) {
         res = open_view(a);
         if (res == MAREY_OK) frame_camera(a);
@@ -684,6 +759,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     glfwTerminate();
     marey_free(NULL, a->demo_rgba, (size_t)a->fb_w * a->fb_h * 4);
     if (a->demo) marey_demo_destroy(a->demo);
+    if (a->owned) marey_asset_free(a->owned);
     mareyv_lines_free(&a->text);
     mareyv_lines_free(&a->shapes);
     free(a);

@@ -62,8 +62,14 @@ typedef struct marey_viewer_options {
     marey_view_skinning skinning;
     marey_render_style style;
     const char *title;          /* the window's title; NULL = "marey view" */
-    void (*log)(const char *message, void *user); /* what the viewer did (screenshots), or NULL */
+    void (*log)(const char *message, void *user); /* what the viewer did (screenshots, reloads), or NULL */
     void *log_user;
+    /* Reload: when `watch` (the file the asset came from) changes on disk, `reload` loads it
+     * again; a file that fails to load keeps the last good state and shows the loader's
+     * message in the status line. NULL: no watching. */
+    const char *watch;
+    marey_result (*reload)(const char *path, marey_asset **out, marey_error *error, void *user);
+    void *reload_user;
 } marey_viewer_options;
 
 typedef struct marey_viewer_stats {
@@ -74,7 +80,8 @@ typedef struct marey_viewer_stats {
 /* Opens the window on `asset` (NULL: the built-in scene) and runs until it is closed, Esc
  * or Q is pressed, or exit_after has passed. Fails with MAREY_ERROR_NO_DEVICE when no
  * display or no OpenGL ES 3 context can be had (the message says why), before drawing
- * anything. The asset stays the caller's. */
+ * anything. The asset stays the caller's (assets reloaded since are the viewer's, freed
+ * before it returns). */
 marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *options,
                               marey_viewer_stats *stats, marey_error *error);
 

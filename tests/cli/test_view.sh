@@ -2,7 +2,8 @@
 # marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
-# overlay, the built-in scene, and the errors (bad file, bad script, no display).
+# overlay, the built-in scene, reloading a file that changes on disk, and the errors (bad
+# file, bad script, no display).
 set -u
 marey=$1
 shared=$2
@@ -174,4 +175,27 @@ if [ $failures -eq 0 ]; then
   read -r m o < <(py diff "$tmp/c.png" "$tmp/d.png" 120)
   ge "$o" 0.05 || fail "H did not show the help (only $o of the top rows changed)"
 fi
+
+# Reload: the file changes on disk while the window is open. A broken file keeps the last
+# good state and says why (on stderr and in the status line); a good one is loaded again.
+# Each step waits for the viewer's word on the last (up to 6 s, 15 s for the start: the
+# machine may be slow).
+cp "$fox" "$tmp/fox.glb"
+printf 'at 0.1 screenshot %s\n' "$tmp/started.png" >"$tmp/reload.txt"
+xrun "$marey" view "$tmp/fox.glb" --size 160x90 --script "$tmp/reload.txt" --exit-after 14 2>"$tmp/rerr" &
+viewer=$!
+wait_for() { # FILE PATTERN [TENTHS]: up to TENTHS × 0.1 s (default 60) for PATTERN in FILE
+  for _ in $(seq "${3:-60}"); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+  return 1
+}
+wait_for "$tmp/rerr" "wrote .*started.png" 150 || fail "reload: the viewer did not start: $(cat "$tmp/rerr")"
+sleep 0.5 # a later modification time than the one the viewer noted
+echo "not a glTF file" >"$tmp/fox.glb"
+wait_for "$tmp/rerr" "reload failed" || fail "reload: a broken file was not reported: $(cat "$tmp/rerr")"
+grep -q "keeping the last good state" "$tmp/rerr" || fail "reload: the failure's message: $(cat "$tmp/rerr")"
+cp "$fox" "$tmp/fox.glb"
+wait_for "$tmp/rerr" "reloaded .*fox.glb" || fail "reload: the good file was not loaded again: $(cat "$tmp/rerr")"
+wait $viewer
+rc=$?
+[ $rc -eq 0 ] || fail "reload: exit $rc: $(cat "$tmp/rerr")"
 finish $failures
