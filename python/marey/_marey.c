@@ -103,7 +103,11 @@ static PyObject *raise_marey(marey_result r, const marey_error *err)
         if (!cls && PyErr_Occurred()) return NULL;
     }
     if (!cls) cls = error_base ? error_base : PyExc_RuntimeError;
-    PyObject *exc = PyObject_CallFunction(cls, "s", text);
+    /* File names need not be UTF-8: undecodable bytes are replaced, never an error. */
+    PyObject *msg = PyUnicode_DecodeUTF8(text, (Py_ssize_t)strlen(text), "replace");
+    if (!msg) return NULL;
+    PyObject *exc = PyObject_CallOneArg(cls, msg);
+    Py_DECREF(msg);
     if (!exc) return NULL;
     if (set_attr_uint(exc, "result", (unsigned long long)r, true) < 0 ||
         set_attr_string(exc, "message", err->message[0] ? err->message : marey_result_string(r)) < 0 ||

@@ -21,6 +21,7 @@ def test_flat_over_many_calls(shared):
     q = ch.limits.mean(axis=1)
     T = ch.fk(q)
     t = np.array([0.1, 0.2])
+    missing = shared / "models/absent.glb"
 
     def work():
         a.sample_nodes(0, 0.3)
@@ -32,6 +33,10 @@ def test_flat_over_many_calls(shared):
         try:
             a.sample_nodes("absent", 0)
         except ValueError:
+            pass
+        try:
+            marey.load(missing)
+        except marey.FileError:
             pass
 
     for _ in range(200):  # warm up: caches, free lists
