@@ -33,7 +33,7 @@ __all__ = [
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
     "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
-    "curve_eval", "curve_tangents", "lattice_rest", "ffd", "weights", "render", "simd_level", "version",
+    "curve_eval", "curve_tangents", "lattice_rest", "ffd", "weights", "render", "render_chrono", "simd_level", "version",
 ]
 
 
@@ -222,11 +222,17 @@ def ffd(positions, control, box_min, box_max, basis="bernstein", degree=(0, 0, 0
 
 if hasattr(_marey, "render"):
     render = _marey.render
+    render_chrono = _marey.render_chrono
 else:
     def render(asset, clip=0, t=0.0, size=(640, 480), style="shaded", azimuth=30.0, elevation=15.0,
                skeleton=False):
         """Not available: this build of the package was made without marey-render."""
         raise UnsupportedError("marey.render: the package was built without marey-render")
+
+    def render_chrono(asset, clip=0, count=6, t0=0.0, t1=None, spread=(0, 0, 0), size=(960, 360),
+                      style="shaded", azimuth=30.0, elevation=15.0, skeleton=False):
+        """Not available: this build of the package was made without marey-render."""
+        raise UnsupportedError("marey.render_chrono: the package was built without marey-render")
 
 
 def load(path) -> Asset:

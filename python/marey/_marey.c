@@ -1867,18 +1867,12 @@ done:
 /* ---- rendering (when built with marey-render) -------------------------------------------- */
 
 #ifdef MAREY_PY_RENDER
-static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
+/* Poses at times[0..n) drawn into one picture, older ones fainter (n > 1, as on Marey's
+ * plates), each moved by spread · t; the camera frames them all. */
+static PyObject *render_poses(AssetObject *ao, const marey_clip *clip, const double *times, int n,
+                              marey_vec3 spread, unsigned width, unsigned height, const char *style_s,
+                              double azimuth, double elevation, int skeleton)
 {
-    (void)self;
-    static char *names[] = {"asset", "clip", "t", "size", "style", "azimuth", "elevation", "skeleton", NULL};
-    PyObject *asset_obj, *clip_obj = NULL;
-    double t = 0, azimuth = 30, elevation = 15;
-    unsigned width = 640, height = 480;
-    const char *style_s = "shaded";
-    int skeleton = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "O!|Od(II)sddp", names, &AssetType, &asset_obj, &clip_obj,
-                                     &t, &width, &height, &style_s, &azimuth, &elevation, &skeleton))
-        return NULL;
     if (width < 1 || height < 1 || width > 8192 || height > 8192) {
         PyErr_SetString(PyExc_ValueError, "size: expected (width, height), each 1 to 8192");
         return NULL;
@@ -1889,13 +1883,6 @@ static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
         PyErr_Format(PyExc_ValueError, "style: unknown style '%s'", style_s);
         return NULL;
     }
-    AssetObject *ao = (AssetObject *)asset_obj;
-    const marey_clip *clip;
-    PyObject *zero = NULL;
-    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
-    bool ok = clip_obj && resolve_clip(ao->asset, clip_obj, &clip);
-    Py_XDECREF(zero);
-    if (!ok) return NULL;
     char spec[16];
     if (clip)
         snprintf(spec, sizeof spec, "%d", (int)(clip - ao->asset->clips));
@@ -1921,16 +1908,24 @@ static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
         r = marey_view_open(&v, ao->asset, spec, MAREY_VIEW_SKIN_LBS, &err);
         view_open = r == MAREY_OK;
     }
-    if (r == MAREY_OK) r = marey_view_pose(&v, (float)t, &err);
+    marey_vec3 lo = {FLT_MAX, FLT_MAX, FLT_MAX}, hi = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+    for (int i = 0; r == MAREY_OK && i < n; i++) {
+        v.offset = marey_vec3_scale(spread, (float)times[i]);
+        r = marey_view_pose(&v, (float)times[i], &err);
+        if (r == MAREY_OK) marey_view_extend_bounds(&v, &lo, &hi);
+    }
     if (r == MAREY_OK) {
-        marey_vec3 lo = {FLT_MAX, FLT_MAX, FLT_MAX}, hi = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
-        marey_view_extend_bounds(&v, &lo, &hi);
         marey_camera cam = marey_camera_frame_box(lo, hi, (float)width / (float)height,
                                                   (float)(azimuth * M_PI / 180), (float)(elevation * M_PI / 180), 0.08f);
         fs.ground_height = lo.y;
         r = marey_render_begin(rd, &cam, &fs, &err);
-        if (r == MAREY_OK) r = marey_view_draw(&v, rd, 1.0f, NULL, true, &err);
-        if (r == MAREY_OK && (skeleton || !v.draw_count)) r = marey_view_draw_skeleton(&v, rd, 1.0f, &err);
+        for (int i = 0; r == MAREY_OK && i < n; i++) {
+            v.offset = marey_vec3_scale(spread, (float)times[i]);
+            r = marey_view_pose(&v, (float)times[i], &err);
+            float opacity = n > 1 ? 0.22f + 0.78f * (float)i / (float)(n - 1) : 1.0f;
+            if (r == MAREY_OK) r = marey_view_draw(&v, rd, opacity, NULL, i == n - 1, &err);
+            if (r == MAREY_OK && (skeleton || !v.draw_count)) r = marey_view_draw_skeleton(&v, rd, opacity, &err);
+        }
         if (r == MAREY_OK) r = marey_render_end(rd, px, &err);
     }
     if (view_open) marey_view_close(&v);
@@ -1949,6 +1944,71 @@ static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
     Py_XDECREF(key);
     Py_DECREF(rgba);
     return out;
+}
+
+static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"asset", "clip", "t", "size", "style", "azimuth", "elevation", "skeleton", NULL};
+    PyObject *asset_obj, *clip_obj = NULL;
+    double t = 0, azimuth = 30, elevation = 15;
+    unsigned width = 640, height = 480;
+    const char *style_s = "shaded";
+    int skeleton = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O!|Od(II)sddp", names, &AssetType, &asset_obj, &clip_obj,
+                                     &t, &width, &height, &style_s, &azimuth, &elevation, &skeleton))
+        return NULL;
+    AssetObject *ao = (AssetObject *)asset_obj;
+    const marey_clip *clip;
+    PyObject *zero = NULL;
+    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
+    bool ok = clip_obj && resolve_clip(ao->asset, clip_obj, &clip);
+    Py_XDECREF(zero);
+    if (!ok) return NULL;
+    return render_poses(ao, clip, &t, 1, (marey_vec3){0, 0, 0}, width, height, style_s, azimuth,
+                        elevation, skeleton);
+}
+
+static PyObject *render_chrono(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"asset", "clip", "count", "t0", "t1", "spread", "size", "style", "azimuth",
+                            "elevation", "skeleton", NULL};
+    PyObject *asset_obj, *clip_obj = NULL, *spread_o = NULL, *t1_o = Py_None;
+    double t0 = 0, azimuth = 30, elevation = 15;
+    int count = 6, skeleton = 0;
+    unsigned width = 960, height = 360;
+    const char *style_s = "shaded";
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O!|OidOO(II)sddp", names, &AssetType, &asset_obj, &clip_obj,
+                                     &count, &t0, &t1_o, &spread_o, &width, &height, &style_s, &azimuth,
+                                     &elevation, &skeleton))
+        return NULL;
+    if (count < 1 || count > 256) {
+        PyErr_SetString(PyExc_ValueError, "count: expected 1 to 256 poses");
+        return NULL;
+    }
+    AssetObject *ao = (AssetObject *)asset_obj;
+    const marey_clip *clip;
+    PyObject *zero = NULL;
+    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
+    bool ok = clip_obj && resolve_clip(ao->asset, clip_obj, &clip);
+    Py_XDECREF(zero);
+    if (!ok) return NULL;
+    double t1 = clip ? clip->duration : 0;
+    if (t1_o != Py_None) {
+        t1 = PyFloat_AsDouble(t1_o);
+        if (t1 == -1 && PyErr_Occurred()) {
+            PyErr_Clear();
+            PyErr_SetString(PyExc_ValueError, "t1: expected a number of seconds or None");
+            return NULL;
+        }
+    }
+    marey_vec3 spread = {0, 0, 0};
+    if (!vec3_arg(spread_o, "spread", &spread)) return NULL;
+    double times[256];
+    for (int i = 0; i < count; i++) times[i] = count > 1 ? t0 + (t1 - t0) * i / (count - 1) : t0;
+    return render_poses(ao, clip, times, count, spread, width, height, style_s, azimuth, elevation,
+                        skeleton);
 }
 #endif
 
@@ -2170,6 +2230,12 @@ static PyMethodDef module_methods[] = {
      "The asset posed at time t of `clip` and drawn headless (EGL, OpenGL ES 3) as `marey\n"
      "render` draws it, framed from azimuth/elevation degrees: an (h, w, 3) uint8 image,\n"
      "rows top to bottom. Raises NoDeviceError when no EGL device can be opened."},
+    {"render_chrono", (PyCFunction)(void (*)(void))render_chrono, METH_VARARGS | METH_KEYWORDS,
+     "render_chrono(asset, clip=0, count=6, t0=0.0, t1=None, spread=(0, 0, 0), size=(960, 360),\n"
+     "              style='shaded', azimuth=30, elevation=15, skeleton=False) -> ndarray\n\n"
+     "A chronophotograph: `count` poses evenly spaced over [t0, t1] (t1 None: the clip's\n"
+     "duration) in one picture, older ones fainter, each moved by spread * t (units per\n"
+     "second, to lay a walk cycle out across the plate): an (h, w, 3) uint8 image."},
 #endif
     {"_lattice_rest", lattice_rest, METH_VARARGS, NULL},
     {"_ffd", ffd, METH_VARARGS, NULL},

@@ -29,3 +29,13 @@ def test_render_arguments(shared):
         draw(a, 0, 0.0, style="oil")
     with pytest.raises(ValueError, match="size"):
         draw(a, 0, 0.0, size=(0, 10))
+
+
+def test_render_chrono(shared):
+    a = marey.load(shared / "models/CesiumMan/CesiumMan.glb")
+    one = draw(a, 0, 0.0, size=(200, 100))
+    plate = marey.render_chrono(a, 0, count=4, spread=(0, 0, 1.0), size=(200, 100))
+    assert plate.shape == (100, 200, 3)
+    assert np.any(plate != one)
+    with pytest.raises(ValueError, match="count"):
+        marey.render_chrono(a, 0, count=0)
