@@ -13,9 +13,15 @@ mesh streams (Primitive.positions, ...), which are read-only views into the asse
 it alive. Errors raise marey.Error subclasses carrying .file, .path, .line, .column and
 .message; wrong shapes or dtypes raise ValueError naming the argument.
 
+Lower-level pieces take and return arrays: euler_to_quat, quat_to_euler, quat_to_matrix,
+quat_slerp; curve_eval, curve_tangents; skin (LBS/DQS over caller arrays, in place with
+out=); deform, lattice_rest, ffd; weights (automatic skin weights); Asset.sample_pose (the
+clip runtime); render and render_chrono (headless OpenGL ES, when built with marey-render).
+
 Threads: an Asset or a Chain is used by one thread at a time (its methods keep scratch in
 the object and hold the GIL); Chain.solve_many releases the GIL and solves on threads of
-its own. Different objects may be used from different threads.
+its own, and skin, deform, ffd, weights, load, save and render release it while the
+library works. Different objects may be used from different threads.
 """
 from __future__ import annotations
 
@@ -33,7 +39,8 @@ __all__ = [
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
     "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
-    "curve_eval", "curve_tangents", "lattice_rest", "ffd", "weights", "render", "render_chrono", "simd_level", "version",
+    "curve_eval", "curve_tangents", "lattice_rest", "ffd", "weights", "render", "render_chrono",
+    "simd_level", "version",
 ]
 
 
