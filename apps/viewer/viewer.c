@@ -60,7 +60,7 @@ typedef struct app {
     double fps, last_frame;
     uint32_t frames;
     double first_frame;
-    mareyv_lines text, shapes;
+    mareyv_lines text; /* the HUD's text runs, rebuilt each frame */
     char status[256];
     const char *pending_shot; /* a screenshot for the next frame */
     marey_result failure;
@@ -363,7 +363,7 @@ static marey_result draw_hud(app *a)
 {
     marey_error *e = a->error;
     float w = (float)a->fb_w, h = (float)a->fb_h;
-    a->text.count = a->shapes.count = 0;
+    a->text.count = 0;
     /* The timeline: a track, the part played and the playhead. */
     float ty = h - 32, x0 = MARGIN, x1 = w - MARGIN;
     float u = a->duration > 0 ? a->t / a->duration : 0;
@@ -761,7 +761,6 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     if (a->demo) marey_demo_destroy(a->demo);
     if (a->owned) marey_asset_free(a->owned);
     mareyv_lines_free(&a->text);
-    mareyv_lines_free(&a->shapes);
     free(a);
     return res;
 }
