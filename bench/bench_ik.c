@@ -279,7 +279,7 @@ int marey_bench_ik(int argc, char **argv)
                 rc = 1;
 #endif
         }
-        marey_ik_problem_free(&p);
+        marey_ik_problem_reset(&p);
         marey_urdf_free(robot);
     }
     marey_bench_end(&rep);

@@ -272,7 +272,7 @@ int marey_bench_render(int argc, char **argv)
     if (access(path, R_OK) != 0) {
         fprintf(stderr, "marey-bench render: SKIP Fox: %s is absent (give --shared DIR or set MAREY_SHARED)\n", path);
     } else if (marey_asset_load_file(path, &lo, &fox, &e) != MAREY_OK ||
-               marey_view_open(&v, fox, NULL, MAREY_VIEW_SKIN_LBS, &e) != MAREY_OK) {
+               marey_view_init(&v, fox, NULL, MAREY_VIEW_SKIN_LBS, &e) != MAREY_OK) {
         fprintf(stderr, "marey-bench render: Fox: %s\n", e.message);
     } else {
         c.view = &v;
@@ -297,7 +297,7 @@ int marey_bench_render(int argc, char **argv)
         double enc_base = copy_ms(&c, (size_t)c.w * c.h * 4, reps);
         report_phases(&rep, "fox", animate, animate_base, skin, skin_base, draw, empty, enc, enc_base, c.w, c.h);
         c.cam = saved;
-        marey_view_close(&v);
+        marey_view_reset(&v);
     }
     marey_asset_free(fox);
     free(c.img);

@@ -216,7 +216,7 @@ int marey_bench_sample(int argc, char **argv)
     }
     marey_bench_end(&r);
     free(ctx.rt_cursors);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
     free(times);
     free(values);
     free(tracks);

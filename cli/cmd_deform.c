@@ -2,6 +2,7 @@
  * applied to every mesh of an OBJ or glTF file, in each mesh's own (object) space. */
 #include "cli.h"
 
+#include "marey/formats.h"
 #include "marey/asset.h"
 #include "marey/deform.h"
 #include "marey/gltf.h"
@@ -667,7 +668,7 @@ done:
     free(run.specs);
     free(lat);
     free(stack);
-    marey_arena_free(&lattices);
+    marey_arena_reset(&lattices);
     marey_asset_free(asset);
     return rc;
 }

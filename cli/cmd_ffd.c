@@ -1,6 +1,7 @@
 /* marey ffd init IN --divisions l,m,n -o LATTICE.json — a rest lattice around a mesh. */
 #include "cli.h"
 
+#include "marey/formats.h"
 #include "marey/asset.h"
 #include "marey/deform.h"
 #include "marey/gltf.h"

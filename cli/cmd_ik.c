@@ -201,7 +201,7 @@ int marey_cli_ik(int argc, char **argv)
          * transforms included); the seed is the rest pose's values. */
         rest_seed = (double *)calloc(problem.joint_count, sizeof(double));
         if (!rest_seed) {
-            marey_ik_problem_free(&problem);
+            marey_ik_problem_reset(&problem);
             marey_asset_free(asset);
             marey_cli_numbers_free(&seed_pose);
             return marey_cli_report("ik", MAREY_ERROR_OUT_OF_MEMORY, NULL);
@@ -349,7 +349,7 @@ int marey_cli_ik(int argc, char **argv)
     marey_cli_buf_free(&b);
     marey_cli_numbers_free(&seed_pose);
     free(rest_seed);
-    marey_ik_problem_free(&problem);
+    marey_ik_problem_reset(&problem);
     marey_urdf_free(robot);
     marey_asset_free(asset);
     return rc;

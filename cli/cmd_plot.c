@@ -3,6 +3,7 @@
  * Marey's "courbe d'animation". */
 #include "cli.h"
 
+#include "marey/formats.h"
 #include "marey/curve.h"
 #include "marey/io.h"
 #include "marey/plot.h"
@@ -246,7 +247,7 @@ int marey_cli_plot(int argc, char **argv)
         return rc;
     }
     marey_curve_set set;
-    marey_result r = marey_curve_set_load(input, NULL, &set, &err);
+    marey_result r = marey_curve_set_load_file(input, NULL, &set, &err);
     if (r != MAREY_OK) {
         free(default_out);
         return marey_cli_report("plot", r, &err);

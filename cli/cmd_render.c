@@ -667,7 +667,7 @@ int marey_cli_render(int argc, char **argv)
                 "(--camera file uses %s)\n", asset->camera_count,
                 asset->camera_count == 1 ? "" : "s", asset->camera_count == 1 ? "it" : "them");
     marey_view v;
-    res = marey_view_open(&v, asset, o.clip, o.skinning, &e);
+    res = marey_view_init(&v, asset, o.clip, o.skinning, &e);
     if (res != MAREY_OK) {
         marey_asset_free(asset);
         return marey_cli_report("render", res, &e);
@@ -692,7 +692,7 @@ int marey_cli_render(int argc, char **argv)
     } else {
         rc = render_animation(&o, &v, r, &cs, t0, t1, ground);
     }
-    marey_view_close(&v); /* before the renderer: GPU-skinned meshes live on it */
+    marey_view_reset(&v); /* before the renderer: GPU-skinned meshes live on it */
     marey_renderer_destroy(r);
     marey_asset_free(asset);
     return rc;

@@ -2,6 +2,7 @@
  * weights (marey_rig, marey/rig.h) and writes a glTF that any viewer can play. */
 #include "cli.h"
 
+#include "marey/formats.h"
 #include "marey/asset.h"
 #include "marey/gltf.h"
 #include "marey/heat.h"

@@ -1,6 +1,7 @@
 /* Deformers: a bar twisted then bent (the lecture's "Bend + Twist"), animated by a curve,
  * then squashed, and a lattice (FFD) built around it and saved as a lattice file. Prints
  * where the bar's tip goes and whether the mesh folded. */
+#include "marey/formats.h"
 #include "marey/deform.h"
 
 #include <stdio.h>
@@ -83,7 +84,7 @@ int main(void)
     if (marey_deform_apply(&ffd, 1, &v, 0, NV, &err) != MAREY_OK) goto fail;
     printf("ffd: base vertex x %.3f -> %.3f, tip vertex x %.3f -> %.3f\n", (double)pos[0], (double)out[0],
            (double)pos[3 * (NV - 4)], (double)out[3 * (NV - 4)]);
-    if (marey_lattice_save_file(&lat, "deformers_lattice.json", NULL, &err) != MAREY_OK) goto fail;
+    if (marey_lattice_write_file(&lat, "deformers_lattice.json", NULL, &err) != MAREY_OK) goto fail;
     printf("wrote deformers_lattice.json\n");
     return 0;
 fail:

@@ -45,7 +45,7 @@ static int robot_arm(void)
     for (uint32_t i = 0; i < arm.joint_count; i++)
         printf("  %s = %.4f\n", robot->joints[arm.source[i]].name, q[i]);
     free(workspace);
-    marey_ik_problem_free(&arm);
+    marey_ik_problem_reset(&arm);
     marey_urdf_free(robot);
     return r == MAREY_OK ? 0 : 1;
 }
@@ -101,7 +101,7 @@ static int character(void)
     printf("character: %s, worst effector error %.2g, %u parameters\n", marey_result_string(r),
            report.position_error, body.joint_count);
     free(workspace);
-    marey_ik_problem_free(&body);
+    marey_ik_problem_reset(&body);
 
     /* Then lift the left foot onto a 25 cm step, the knee pointing forwards. */
     marey_vec3 step = marey_vec3_make(0.1f, 0.25f, 0.25f);

@@ -67,7 +67,7 @@ void marey_demo_destroy(marey_demo *d)
     mareyi_bars_destroy(&d->bars);
     mareyi_arm_destroy(&d->arm);
     mareyi_face_destroy(&d->face);
-    marey_arena_free(&d->arena);
+    marey_arena_reset(&d->arena);
     marey_allocator al = d->allocator;
     marey_free(&al, d, sizeof *d);
 }

@@ -136,7 +136,7 @@ marey_result mareyi_arm_create(mareyi_arm *arm, marey_arena *arena, marey_vec3 c
     arm->period = path_times[7];
     r = mareyi_keys_curve(&k, MAREY_CURVE_SCALAR, arena, &arm->path, error);
     if (r != MAREY_OK) return r;
-    r = marey_view_open(&arm->view, a, NULL, MAREY_VIEW_SKIN_LBS, error);
+    r = marey_view_init(&arm->view, a, NULL, MAREY_VIEW_SKIN_LBS, error);
     if (r != MAREY_OK) return r;
     /* The target's whole path, as segments in world space (for the faint trail). */
     marey_mat4 frame = marey_mat4_mul(arm->view.player.model[a->nodes[PEDESTAL].joint],
@@ -160,8 +160,8 @@ marey_result mareyi_arm_create(mareyi_arm *arm, marey_arena *arena, marey_vec3 c
 
 void mareyi_arm_destroy(mareyi_arm *a)
 {
-    marey_ik_problem_free(&a->problem);
-    if (a->view.asset) marey_view_close(&a->view);
+    marey_ik_problem_reset(&a->problem);
+    if (a->view.asset) marey_view_reset(&a->view);
     marey_asset_free(a->asset);
     memset(a, 0, sizeof *a);
 }

@@ -216,7 +216,7 @@ marey_result mareyi_face_create(mareyi_face *f, marey_vec3 centre, marey_error *
     a->clips[0].track_count = 1;
     a->clips[0].tracks = track;
     a->clips[0].duration = marey_clip_compute_duration(&a->clips[0]);
-    r = marey_view_open(&f->view, a, NULL, MAREY_VIEW_SKIN_LBS, error);
+    r = marey_view_init(&f->view, a, NULL, MAREY_VIEW_SKIN_LBS, error);
     if (r != MAREY_OK) return r;
     /* the neck and the foot it stands on */
     static const float steel[4] = {0.30f, 0.32f, 0.36f, 1};
@@ -229,7 +229,7 @@ marey_result mareyi_face_create(mareyi_face *f, marey_vec3 centre, marey_error *
 
 void mareyi_face_destroy(mareyi_face *f)
 {
-    if (f->view.asset) marey_view_close(&f->view);
+    if (f->view.asset) marey_view_reset(&f->view);
     marey_asset_free(f->asset);
     mareyi_mesh_free(&f->stand);
     memset(f, 0, sizeof *f);

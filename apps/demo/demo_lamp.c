@@ -286,7 +286,7 @@ marey_result mareyi_lamp_create(mareyi_lamp *l, marey_vec3 centre, marey_error *
     if (r != MAREY_OK) return r;
     l->base = a->nodes[BASE].joint;
     l->head = a->nodes[HEAD].joint;
-    r = marey_view_open(&l->view, a, NULL, MAREY_VIEW_SKIN_LBS, error);
+    r = marey_view_init(&l->view, a, NULL, MAREY_VIEW_SKIN_LBS, error);
     if (r != MAREY_OK) return r;
     mareyi_lamp_pose(l, 0);
     return MAREY_OK;
@@ -294,7 +294,7 @@ marey_result mareyi_lamp_create(mareyi_lamp *l, marey_vec3 centre, marey_error *
 
 void mareyi_lamp_destroy(mareyi_lamp *l)
 {
-    if (l->view.asset) marey_view_close(&l->view);
+    if (l->view.asset) marey_view_reset(&l->view);
     marey_asset_free(l->asset);
     memset(l, 0, sizeof *l);
 }

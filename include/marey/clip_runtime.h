@@ -55,7 +55,7 @@ typedef struct marey_clip_runtime {
 } marey_clip_runtime;
 
 /* Builds the runtime layout of `clip` for poses of joint_count joints, in `arena`
- * (marey_arena_free releases it with the rest of the arena). Tracks whose joint is out of
+ * (marey_arena_reset releases it with the rest of the arena). Tracks whose joint is out of
  * range or whose curve has no keys or the wrong shape for its path are left out and
  * reported by marey_clip_runtime_sample as marey_clip_sample reports them. Fails with
  * MAREY_ERROR_INVALID_ARGUMENT for NULL arguments or tracks NULL with track_count > 0,

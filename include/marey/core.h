@@ -181,7 +181,8 @@ MAREY_API void *marey_arena_alloc(marey_arena *arena, size_t size);
 /* Like marey_arena_alloc for count*size with an overflow check. */
 MAREY_API void *marey_arena_array(marey_arena *arena, size_t count, size_t size);
 MAREY_API char *marey_arena_strdup(marey_arena *arena, const char *s);
-MAREY_API void marey_arena_free(marey_arena *arena);
+MAREY_API void marey_arena_reset(marey_arena *arena);
+#define marey_arena_free marey_arena_reset /* the name before 0.2 */
 
 /* SIMD kernels. Skinning, FK, the clip runtime, the deformers and FFD each have a scalar
  * reference and, on x86-64 builds, AVX2+FMA and AVX-512 kernels. Which ones run is one

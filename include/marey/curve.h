@@ -211,7 +211,8 @@ MAREY_API const char *marey_ease_name(marey_ease ease);
  *   {"curves": [{"name": "x", "interpolation": "hermite", "tangents": "catmull-rom",
  *                "pre": "constant", "post": "cycle",
  *                "keys": [{"time": 0, "value": 1}, {"time": 0.5, "value": [..]}, ...]}]}
- * A loaded set lives in one arena; free it with marey_curve_set_free. */
+ * A loaded set (marey/formats.h loads them) lives in one arena; free it with
+ * marey_curve_set_free. */
 typedef struct marey_named_curve {
     const char *name;
     marey_curve curve;
@@ -223,14 +224,7 @@ typedef struct marey_curve_set {
     marey_arena arena;
 } marey_curve_set;
 
-/* Parses `size` bytes of JSON. `filename` (may be NULL) is only copied into the error.
- * Errors name the JSON path: "curves[1].keys[3].time: times must increase". On failure
- * *out is left empty (nothing to free). `allocator` may be NULL. */
-MAREY_API marey_result marey_curve_set_parse(const char *json, size_t size, const char *filename,
-                                             const marey_allocator *allocator,
-                                             marey_curve_set *out, marey_error *error);
-MAREY_API marey_result marey_curve_set_load(const char *path, const marey_allocator *allocator,
-                                            marey_curve_set *out, marey_error *error);
+/* Loading a set from its JSON is in marey/formats.h (marey-io). */
 MAREY_API void marey_curve_set_free(marey_curve_set *set);
 
 #ifdef __cplusplus

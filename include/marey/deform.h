@@ -106,7 +106,7 @@ typedef struct marey_lattice {
     marey_lattice_basis basis;
     marey_lattice_outside outside;
     /* points[0]·points[1]·points[2] points, g_ijk at i + points[0]·(j + points[1]·k).
-     * Caller-owned (or in the arena given to marey_lattice_load_json). */
+     * Caller-owned (or in the arena given to marey_lattice_load_memory). */
     marey_vec3 *control;
 } marey_lattice;
 
@@ -136,43 +136,7 @@ MAREY_API marey_result marey_lattice_init_box(marey_lattice *lattice, marey_vec3
 MAREY_API marey_vec3 marey_lattice_eval(const marey_lattice *lattice, marey_vec3 p,
                                         marey_mat3 *jacobian);
 
-/* The lattice file (JSON):
- *   { "format": "marey-lattice", "version": 1,
- *     "basis": "bernstein" | "bspline",     (optional, default "bernstein")
- *     "degree": [3, 3, 3],                  (optional, B-spline only)
- *     "outside": "keep" | "extrapolate",    (optional, default "keep")
- *     "origin": [x, y, z], "axes": [[Sx, Sy, Sz], [Tx, Ty, Tz], [Ux, Uy, Uz]],
- *     "divisions": [l, m, n],
- *     "points": [[x, y, z], ...] }          ((l+1)(m+1)(n+1), i fastest, then j, then k)
- * Errors carry the JSON path of the offending value in error->path ("points[12][1]") and,
- * for syntax errors, the line and column. The control points are allocated in `arena`.
- * `file_name` only labels errors (may be NULL). */
-MAREY_API marey_result marey_lattice_load_json(const char *text, size_t size, const char *file_name,
-                                               marey_arena *arena, marey_lattice *out,
-                                               marey_error *error);
-MAREY_API marey_result marey_lattice_load_file(const char *path, marey_arena *arena,
-                                               marey_lattice *out, marey_error *error);
-/* Writes the JSON text (NUL-terminated) into buf when size is large enough and returns
- * the length it needs without the NUL (snprintf style: call with NULL, 0 first). Floats
- * are written with 9 significant digits, so load(save(x)) == x bit for bit. */
-MAREY_API size_t marey_lattice_write_json(const marey_lattice *lattice, char *buf, size_t size);
-/* Options of marey_lattice_save_file. Zero-initialise; every field is optional. */
-typedef struct marey_lattice_write_options {
-    MAREY_OPTIONS_BEGIN
-    marey_allocator allocator; /* the text and the temporary file name; zero: malloc */
-    /* Warnings (see marey/core.h): passed to `warning` as they happen and counted into
-     * *warning_count when it is not NULL. The lattice writer has none today: a lattice
-     * that validates is written exactly. */
-    marey_warning_fn warning;
-    void *warning_user;
-    uint32_t *warning_count;
-    MAREY_OPTIONS_END
-} marey_lattice_write_options;
-/* Validates the lattice and writes its JSON to `path` atomically (a temporary file beside
- * it, renamed when complete: a failure leaves no file). options may be NULL. */
-MAREY_API marey_result marey_lattice_save_file(const marey_lattice *lattice, const char *path,
-                                               const marey_lattice_write_options *options,
-                                               marey_error *error);
+/* The lattice JSON format, its loader and writer are in marey/formats.h (marey-io). */
 
 /* ---- deformers ------------------------------------------------------------------------ */
 typedef enum marey_deformer_type {

@@ -128,11 +128,12 @@ typedef struct marey_hrbf {
 
 /* Fits h to `count` points with unit normals (both count × 3). Fails with INVALID_ARGUMENT
  * for NULLs or count < 2, INVALID_DATA for a non-finite input or a singular system (two
- * samples at the same place), OUT_OF_MEMORY. Release with marey_hrbf_free. */
+ * samples at the same place), OUT_OF_MEMORY. Release with marey_hrbf_reset. */
 MAREY_API marey_result marey_hrbf_fit(const float *points, const float *normals, uint32_t count,
                                       const marey_allocator *allocator, marey_hrbf *out,
                                       marey_error *error);
-MAREY_API void marey_hrbf_free(marey_hrbf *hrbf, const marey_allocator *allocator);
+MAREY_API void marey_hrbf_reset(marey_hrbf *hrbf, const marey_allocator *allocator);
+#define marey_hrbf_free marey_hrbf_reset /* the name before 0.2 */
 /* h(x), and ∇h(x) into gradient when not NULL. */
 MAREY_API float marey_hrbf_eval(const marey_hrbf *hrbf, marey_vec3 x, marey_vec3 *gradient);
 /* The compact reparametrisation t(h / r) above, and its derivative in h when not NULL. */

@@ -147,7 +147,7 @@ typedef struct marey_ik_problem {
      * joint index or the skeleton joint index, and for skeletons the marey_dof. */
     uint32_t *source;
     uint8_t *source_dof;
-    /* Builder-owned storage (skeleton bookkeeping); released by marey_ik_problem_free. */
+    /* Builder-owned storage (skeleton bookkeeping); released by marey_ik_problem_reset. */
     struct mareyi_ik_skeleton_map *skeleton_map;
     marey_allocator allocator;
     void *memory;
@@ -158,7 +158,8 @@ typedef struct marey_ik_problem {
 MAREY_API marey_result marey_ik_problem_validate(const marey_ik_problem *problem,
                                                  marey_error *error);
 /* Releases what a builder allocated (nothing for a problem built by hand). */
-MAREY_API void marey_ik_problem_free(marey_ik_problem *problem);
+MAREY_API void marey_ik_problem_reset(marey_ik_problem *problem);
+#define marey_ik_problem_free marey_ik_problem_reset /* the name before 0.2 */
 
 /* Forward kinematics of the problem: the frame of every joint (joint_count, or NULL) and
  * of every effector (effector_count, or NULL) for the values q. */

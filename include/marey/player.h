@@ -11,7 +11,7 @@
  *         marey_player_evaluate(&p, clip, t, MAREY_CLIP_CLAMP);  // clip NULL: rest pose
  *         ... p.model[asset->nodes[i].joint] is node i's world matrix ...
  *     }
- *     marey_player_free(&p);
+ *     marey_player_reset(&p);
  */
 #ifndef MAREY_PLAYER_H
 #define MAREY_PLAYER_H
@@ -39,7 +39,8 @@ typedef struct marey_player {
 /* Allocates the state for `asset` (allocator NULL: malloc). */
 MAREY_API marey_result marey_player_init(marey_player *player, const marey_asset *asset,
                                          const marey_allocator *allocator, marey_error *error);
-MAREY_API void marey_player_free(marey_player *player);
+MAREY_API void marey_player_reset(marey_player *player);
+#define marey_player_free marey_player_reset /* the name before 0.2 */
 
 /* Rest pose (and default morph weights), then `clip` (NULL: none) at time t, then the
  * world matrices. Morph weights: node weights override the mesh's (glTF 2.0), absent

@@ -87,7 +87,7 @@ MAREY_API marey_result marey_urdf_chain(const marey_urdf *robot, const char *bas
  * prismatic joint (fixed joints folded into the next origin, or into the effector
  * offset), problem.source[i] the URDF joint index; one effector at the tip link's frame.
  * The base link's frame is the problem's space. length_scale is the chain's length.
- * Allocates with `allocator` (NULL: malloc); release with marey_ik_problem_free. */
+ * Allocates with `allocator` (NULL: malloc); release with marey_ik_problem_reset. */
 MAREY_API marey_result marey_urdf_ik_problem(const marey_urdf *robot, const char *base,
                                              const char *tip, const marey_allocator *allocator,
                                              marey_ik_problem *out, marey_error *error);

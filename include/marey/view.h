@@ -2,7 +2,7 @@
  * targets, then skinning), and draw the meshes and the skeleton with a marey_renderer.
  *
  * This is what `marey render` and the built-in scene use; it owns the posed copies of
- * the vertices (allocated once, in marey_view_open) so that a frame allocates nothing
+ * the vertices (allocated once, in marey_view_init) so that a frame allocates nothing
  * but what the renderer needs. */
 #ifndef MAREY_VIEW_H
 #define MAREY_VIEW_H
@@ -51,11 +51,14 @@ typedef struct marey_view {
     size_t scratch_size;
 } marey_view;
 
-MAREY_API marey_result marey_view_open(marey_view *v, marey_asset *asset, const char *clip_spec,
+MAREY_API marey_result marey_view_init(marey_view *v, marey_asset *asset, const char *clip_spec,
                             marey_view_skinning skinning, marey_error *error);
 /* Releases everything; with MAREY_VIEW_SKIN_GPU, call it while the renderer it drew
  * with still exists (its GPU meshes live there). */
-MAREY_API void marey_view_close(marey_view *v);
+MAREY_API void marey_view_reset(marey_view *v);
+/* The names before 0.2. */
+#define marey_view_open marey_view_init
+#define marey_view_close marey_view_reset
 /* Poses everything at time t (clamped to the clip). */
 MAREY_API marey_result marey_view_pose(marey_view *v, float t, marey_error *error);
 /* Poses the meshes from player.pose as it is now (after IK or blending edited it):

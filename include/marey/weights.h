@@ -240,34 +240,7 @@ MAREY_API marey_result marey_weights_compute(const marey_weights_mesh *mesh,
                                              uint16_t *out_joints, float *out_weights,
                                              marey_weights_report *report, marey_error *error);
 
-/* ---- skeleton files for rigging ------------------------------------------------------------
- * A small JSON format for a skeleton to rig a mesh with (`marey rig --skeleton S.json`):
- *
- *   {"joints": [
- *      {"name": "hip",   "parent": null,  "translation": [0, 1, 0]},
- *      {"name": "knee",  "parent": "hip", "translation": [0, -0.5, 0],
- *       "rotation": [0, 0, 0, 1], "scale": [1, 1, 1]},
- *      ...]}
- *
- * Each joint: "name" (a string, required, unique), "parent" (null or absent for a root, the
- * name of a joint listed BEFORE it, or its index in the list), and its rest transform
- * relative to the parent: "translation" [x, y, z] (default 0), "rotation" a unit quaternion
- * [x, y, z, w] (the glTF order; default identity; one further than 1e-3 from unit length is
- * an error, a nearer one is renormalised), "scale" [x, y, z] (default 1). Other members are
- * ignored. Errors name the file and the JSON path: `joints[3].parent: no joint named "knee"
- * before this one`.
- *
- * The result is an asset with one node per joint (in file order, parents first) and its
- * skeleton; no meshes or clips. */
-MAREY_API marey_result marey_skeleton_json_load_file(const char *path,
-                                                     const marey_load_options *options,
-                                                     marey_asset **out_asset, marey_error *error);
-/* From memory; `name` is used in error messages (NULL: "<memory>"). */
-MAREY_API marey_result marey_skeleton_json_load_memory(const char *text, size_t size,
-                                                       const char *name,
-                                                       const marey_load_options *options,
-                                                       marey_asset **out_asset,
-                                                       marey_error *error);
+/* The skeleton JSON format used for rigging is loaded by marey/formats.h (marey-io). */
 
 #ifdef __cplusplus
 }

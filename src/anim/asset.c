@@ -16,7 +16,7 @@ marey_asset *marey_asset_create(const marey_load_options *options)
                                                       : DEFAULT_MEMORY_LIMIT);
     marey_asset *asset = (marey_asset *)marey_arena_alloc(&arena, sizeof *asset);
     if (!asset) {
-        marey_arena_free(&arena);
+        marey_arena_reset(&arena);
         return NULL;
     }
     asset->arena = arena;
@@ -32,7 +32,7 @@ void marey_asset_free(marey_asset *asset)
     if (!asset) return;
     /* The asset lives inside its own arena: copy the arena out before releasing it. */
     marey_arena arena = asset->arena;
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 static bool asset_vwarn(marey_asset *asset, marey_warning_code code, const char *path,

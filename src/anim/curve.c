@@ -606,3 +606,12 @@ float marey_ease_eval(marey_ease ease, float u, float *derivative)
     }
     return (float)bez(y, s);
 }
+
+/* A curve set is core data (its loader is in marey-io), so its release is here: a core-only
+ * program that builds a set in its own arena frees it without linking the io tier. */
+void marey_curve_set_free(marey_curve_set *set)
+{
+    if (!set) return;
+    marey_arena_reset(&set->arena);
+    memset(set, 0, sizeof *set);
+}

@@ -13,7 +13,7 @@ static uint32_t node_target_count(const marey_asset *a, const marey_node *n)
     return a->meshes[n->mesh].primitives[0].target_count;
 }
 
-void marey_player_free(marey_player *p)
+void marey_player_reset(marey_player *p)
 {
     if (!p) return;
     const marey_allocator *al = &p->allocator;
@@ -71,7 +71,7 @@ marey_result marey_player_init(marey_player *p, const marey_asset *a,
     marey_player_evaluate(p, NULL, 0, MAREY_CLIP_CLAMP);
     return MAREY_OK;
 oom:
-    marey_player_free(p);
+    marey_player_reset(p);
     return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory for the player state");
 }
 

@@ -216,7 +216,7 @@ char *marey_arena_strdup(marey_arena *arena, const char *s)
     return d;
 }
 
-void marey_arena_free(marey_arena *arena)
+void marey_arena_reset(marey_arena *arena)
 {
     if (!arena) return;
     marey_arena_block *b = arena->blocks;

@@ -504,7 +504,7 @@ void marey_implicit_destroy(marey_implicit *c)
     size_t n = c->n, jc = c->joint_count;
     if (c->fields)
         for (uint32_t j = 0; j < jc; j++) {
-            marey_hrbf_free(&c->fields[j].hrbf, al);
+            marey_hrbf_reset(&c->fields[j].hrbf, al);
             if (c->fields[j].grid) marey_free(al, c->fields[j].grid, grid_bytes(&c->fields[j]));
         }
     size_t nn = c->nbr ? c->nbr_start[n] : 0; /* nbr exists only once nbr_start is filled */

@@ -52,7 +52,7 @@ float marey_hrbf_eval(const marey_hrbf *h, marey_vec3 x, marey_vec3 *gradient)
     return f;
 }
 
-void marey_hrbf_free(marey_hrbf *h, const marey_allocator *al)
+void marey_hrbf_reset(marey_hrbf *h, const marey_allocator *al)
 {
     if (!h) return;
     marey_free(al, h->centers, (size_t)h->count * 3 * sizeof(float));
@@ -199,7 +199,7 @@ marey_result marey_hrbf_fit(const float *points, const float *normals, uint32_t 
     out->beta = marey_alloc(al, (size_t)count * 3 * sizeof(float));
     if (!out->centers || !out->alpha || !out->beta) {
         out->count = count;
-        marey_hrbf_free(out, al);
+        marey_hrbf_reset(out, al);
         marey_free(al, rhs, (size_t)n * sizeof(double));
         marey_free(al, x, (size_t)count * 3 * sizeof(double));
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");

@@ -3,6 +3,7 @@
  * Every error names the JSON path of the offending member, e.g.
  * "curves[1].keys[3].time: times must increase (1.5 after 2)".
  */
+#include "marey/formats.h"
 #include "marey/curve.h"
 
 #include "services.h"
@@ -337,7 +338,7 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     return MAREY_OK;
 }
 
-marey_result marey_curve_set_parse(const char *json, size_t size, const char *filename,
+marey_result marey_curve_set_load_memory(const char *json, size_t size, const char *filename,
                                    const marey_allocator *allocator, marey_curve_set *out,
                                    marey_error *error)
 {
@@ -376,14 +377,14 @@ marey_result marey_curve_set_parse(const char *json, size_t size, const char *fi
 done:
     cJSON_Delete(root);
     if (r != MAREY_OK) {
-        marey_arena_free(&set.arena);
+        marey_arena_reset(&set.arena);
         return r;
     }
     *out = set;
     return MAREY_OK;
 }
 
-marey_result marey_curve_set_load(const char *path, const marey_allocator *allocator,
+marey_result marey_curve_set_load_file(const char *path, const marey_allocator *allocator,
                                   marey_curve_set *out, marey_error *error)
 {
     if (out) memset(out, 0, sizeof *out);
@@ -391,14 +392,8 @@ marey_result marey_curve_set_load(const char *path, const marey_allocator *alloc
     marey_buffer data;
     marey_result r = mareyi_file_read(path, allocator, 0, &data, error);
     if (r) return r;
-    r = marey_curve_set_parse((const char *)data.data, data.size, path, allocator, out, error);
+    r = marey_curve_set_load_memory((const char *)data.data, data.size, path, allocator, out, error);
     marey_buffer_free(&data);
     return r;
 }
 
-void marey_curve_set_free(marey_curve_set *set)
-{
-    if (!set) return;
-    marey_arena_free(&set->arena);
-    memset(set, 0, sizeof *set);
-}

@@ -1,5 +1,6 @@
 /* The lattice file format (JSON, see deform.h): load with errors that name the JSON path,
  * and save with round-trip float precision. */
+#include "marey/formats.h"
 #include "deform_internal.h"
 #include "services.h"
 
@@ -38,7 +39,7 @@ static marey_result get_uint3(const mareyi_json_ctx *c, const cJSON *a, const ch
     return MAREY_OK;
 }
 
-marey_result marey_lattice_load_json(const char *text, size_t size, const char *file_name,
+marey_result marey_lattice_load_memory(const char *text, size_t size, const char *file_name,
                                      marey_arena *arena, marey_lattice *out, marey_error *error)
 {
     mareyi_json_ctx c = {file_name, error};
@@ -162,7 +163,7 @@ marey_result marey_lattice_load_file(const char *path, marey_arena *arena, marey
     marey_buffer text;
     marey_result r = mareyi_file_read(path, &arena->allocator, limit, &text, error);
     if (r) return r;
-    r = marey_lattice_load_json((const char *)text.data, text.size, path, arena, out, error);
+    r = marey_lattice_load_memory((const char *)text.data, text.size, path, arena, out, error);
     marey_buffer_free(&text);
     return r;
 }
@@ -215,7 +216,7 @@ size_t marey_lattice_write_json(const marey_lattice *lat, char *buf, size_t size
     return w.len;
 }
 
-marey_result marey_lattice_save_file(const marey_lattice *lat, const char *path,
+marey_result marey_lattice_write_file(const marey_lattice *lat, const char *path,
                                      const marey_lattice_write_options *options,
                                      marey_error *error)
 {

@@ -729,7 +729,7 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
         r = marey_asset_build_skeleton(A, &rest, error);
         if (r) mareyi_error_where(error, name, NULL, 0, 0);
     }
-    marey_arena_free(&p.scratch);
+    marey_arena_reset(&p.scratch);
     marey_free(al, p.lines.buf, p.lines.cap);
     if (r) {
         if (info) memset(info, 0, sizeof *info);

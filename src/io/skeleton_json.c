@@ -1,5 +1,6 @@
 /* The skeleton JSON format of `marey rig` (see marey/weights.h). */
 
+#include "marey/formats.h"
 #include "marey/weights.h"
 
 #include "services.h"

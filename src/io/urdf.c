@@ -352,7 +352,7 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
                      options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT);
     marey_urdf *robot = (marey_urdf *)marey_arena_alloc(&arena, sizeof *robot);
     if (!robot) {
-        marey_arena_free(&arena);
+        marey_arena_reset(&arena);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     robot->arena = arena;
@@ -428,7 +428,7 @@ void marey_urdf_free(marey_urdf *robot)
 {
     if (!robot) return;
     marey_arena arena = robot->arena;
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 int32_t marey_urdf_find_link(const marey_urdf *robot, const char *name)

@@ -254,7 +254,7 @@ marey_result marey_ik_problem_validate(const marey_ik_problem *p, marey_error *e
     return MAREY_OK;
 }
 
-void marey_ik_problem_free(marey_ik_problem *p)
+void marey_ik_problem_reset(marey_ik_problem *p)
 {
     if (!p) return;
     if (p->memory) marey_free(&p->allocator, p->memory, p->memory_size);

@@ -257,7 +257,7 @@ marey_result marey_ik_problem_from_skeleton(const marey_skeleton *s, uint32_t ro
     /* An end joint whose frame no parameter moves cannot be steered. */
     for (uint32_t e = 0; e < end_count; e++)
         if (m->frame_param[ends[e]] < 0) {
-            marey_ik_problem_free(out);
+            marey_ik_problem_reset(out);
             return mareyi_fail(error, MAREY_ERROR_INVALID_DATA,
                                "no free DOF between joint %u and end joint %u", root, ends[e]);
         }

@@ -73,7 +73,7 @@ static uint32_t *triangles_of(const marey_primitive *p, uint32_t *count)
     return out;
 }
 
-/* The view's memory comes from the default allocator (marey_view_open takes none). The
+/* The view's memory comes from the default allocator (marey_view_init takes none). The
  * sizes marey_free is told are recomputed from the asset, which the view points into and
  * which outlives it. */
 static uint32_t draw_capacity(const marey_asset *a)
@@ -99,7 +99,7 @@ static size_t palette_bytes(const marey_asset *a, const marey_view_drawable *d)
     return sizeof(marey_mat4) * (skin->joint_count ? skin->joint_count : 1);
 }
 
-void marey_view_close(marey_view *v)
+void marey_view_reset(marey_view *v)
 {
     const marey_asset *a = v->asset;
     for (uint32_t i = 0; i < v->draw_count; i++) {
@@ -117,11 +117,11 @@ void marey_view_close(marey_view *v)
         marey_free(NULL, v->bone_segments, joint_slots(a) * 6 * sizeof(float));
     }
     marey_free(NULL, v->scratch, v->scratch_size ? v->scratch_size : 1);
-    marey_player_free(&v->player);
+    marey_player_reset(&v->player);
     memset(v, 0, sizeof *v);
 }
 
-marey_result marey_view_open(marey_view *v, marey_asset *a, const char *clip_spec,
+marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spec,
                             marey_view_skinning skinning, marey_error *error)
 {
     memset(v, 0, sizeof *v);
@@ -191,7 +191,7 @@ marey_result marey_view_open(marey_view *v, marey_asset *a, const char *clip_spe
     }
     return marey_view_pose(v, 0, error);
 oom:
-    marey_view_close(v);
+    marey_view_reset(v);
     return MAREY_ERROR_OUT_OF_MEMORY;
 }
 

@@ -499,7 +499,7 @@ static void test_runtime_matches_sample(void **state)
     assert_int_equal(marey_set_simd_level(old), MAREY_OK);
     free(cur_rt);
     free(cur_ref);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 /* Tracks that share their key times (a clip baked at one rate): the blocks' lanes then
@@ -563,7 +563,7 @@ static void test_runtime_shared_times(void **state)
     }
     assert_int_equal(marey_set_simd_level(old), MAREY_OK);
     free(cur);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 /* The small clip (weights, a late track, Hermite): same results and return codes, and the
@@ -622,12 +622,12 @@ static void test_runtime_small_clip_and_arguments(void **state)
     assert_int_equal(marey_clip_prepare(&r_clip, RJ, &tiny, &rt2, &e),
                      MAREY_ERROR_OUT_OF_MEMORY);
     assert_int_equal(rt2.block_count, 0);
-    marey_arena_free(&tiny);
+    marey_arena_reset(&tiny);
     /* An empty clip prepares to nothing and samples nothing. */
     marey_clip empty = {"empty", 0, 0, NULL};
     assert_int_equal(marey_clip_prepare(&empty, 3, &arena, &rt2, &e), MAREY_OK);
     assert_int_equal(marey_clip_runtime_sample(&rt2, 0.5f, MAREY_CLIP_LOOP, NULL, p, 3, NULL), MAREY_OK);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 int main(void)

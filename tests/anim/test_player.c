@@ -179,7 +179,7 @@ static void test_init_gives_rest_pose_and_default_weights(void **state)
     assert_null(marey_player_node_weights(&p, UINT32_MAX));
     /* the cursors fit the longest clip */
     assert_int_equal(p.cursor_count, 3);
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -215,7 +215,7 @@ static void test_clamp_and_loop(void **state)
     assert_turn_at(&p, 1.5);
     assert_int_equal(marey_player_evaluate(&p, turn, -4.75f, MAREY_CLIP_LOOP), MAREY_OK);
     assert_turn_at(&p, 1.25);
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -241,10 +241,10 @@ static void test_any_order_of_times(void **state)
             assert_int_equal(marey_player_evaluate(&fresh, turn, times[i], (marey_clip_wrap)wrap), MAREY_OK);
             assert_memory_equal(p.model, fresh.model, a->skeleton.joint_count * sizeof *p.model);
             assert_memory_equal(p.morph.weights, fresh.morph.weights, p.morph.count * sizeof(float));
-            marey_player_free(&fresh);
+            marey_player_reset(&fresh);
         }
     }
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -278,7 +278,7 @@ static void test_switching_clips(void **state)
     w = marey_player_node_weights(&p, FACE);
     assert_near(w[0], 0.25, 0);
     assert_near(w[1], 0.5, 0);
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -297,7 +297,7 @@ static void test_zero_length_clip(void **state)
             assert_near(model_of(&p, ROOT)->m[13], 5, 0);
             assert_near(model_of(&p, ARM)->m[12], 1, 0);
         }
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -330,7 +330,7 @@ static void test_huge_and_non_finite_times(void **state)
             for (uint32_t j = 0; j < a->skeleton.joint_count; j++)
                 for (int k = 0; k < 16; k++) assert_true(isfinite(p.model[j].m[k]));
         }
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -349,7 +349,7 @@ static void test_update_model_after_editing_the_pose(void **state)
     assert_arm_at(&p, HALF_PI / 2, 2); /* not yet: still the evaluated matrices */
     marey_player_update_model(&p);
     assert_arm_at(&p, HALF_PI, 2);
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -379,7 +379,7 @@ static void test_clip_from_elsewhere(void **state)
     tracks[4] = tracks[0];
     assert_int_equal(marey_player_evaluate(&p, &c, 0.5f, MAREY_CLIP_CLAMP), MAREY_OK);
     assert_turn_at(&p, 0.5);
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -393,7 +393,7 @@ static void test_empty_asset(void **state)
     assert_int_equal(p.morph.count, 0);
     assert_int_equal(marey_player_evaluate(&p, NULL, 1, MAREY_CLIP_LOOP), MAREY_OK);
     assert_null(marey_player_node_weights(&p, 0));
-    marey_player_free(&p);
+    marey_player_reset(&p);
     marey_asset_free(a);
 }
 
@@ -408,8 +408,8 @@ static void test_init_rejects_no_asset(void **state)
     assert_non_null(strstr(e.message, "asset"));
     assert_null(p.asset);
     assert_null(p.pose);
-    marey_player_free(&p); /* a failed init leaves a player that frees */
-    marey_player_free(NULL);
+    marey_player_reset(&p); /* a failed init leaves a player that frees */
+    marey_player_reset(NULL);
     assert_int_equal(marey_player_init(&p, NULL, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
 }
 
@@ -442,7 +442,7 @@ static void c_free(void *user, void *ptr, size_t size)
 }
 
 /* Every allocation goes through the player's allocator and is given back by
- * marey_player_free with the size it had; each allocation failing in turn gives
+ * marey_player_reset with the size it had; each allocation failing in turn gives
  * OUT_OF_MEMORY and leaks nothing. */
 static void test_allocator_and_failures(void **state)
 {
@@ -457,7 +457,7 @@ static void test_allocator_and_failures(void **state)
     assert_true(c.live > 0);
     assert_int_equal(marey_player_evaluate(&p, &a->clips[TURN], 0.5f, MAREY_CLIP_LOOP), MAREY_OK);
     assert_int_equal(c.calls, allocations); /* playing allocates nothing */
-    marey_player_free(&p);
+    marey_player_reset(&p);
     assert_int_equal(c.live, 0);
     for (long k = 1; k <= allocations; k++) {
         c = (counting){0, 0, k};

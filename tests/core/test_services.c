@@ -355,13 +355,13 @@ static void test_arena_failure_reason(void **state)
     marey_arena_init(&a, NULL, 1024);
     assert_null(marey_arena_alloc(&a, 4096));
     assert_int_equal(mareyi_arena_failure(&a), MAREY_ERROR_LIMIT);
-    marey_arena_free(&a);
+    marey_arena_reset(&a);
     marey_test_counting_allocator c;
     marey_test_counting_init(&c, 1);
     marey_arena_init(&a, &c.allocator, 0);
     assert_null(marey_arena_alloc(&a, 16));
     assert_int_equal(mareyi_arena_failure(&a), MAREY_ERROR_OUT_OF_MEMORY);
-    marey_arena_free(&a);
+    marey_arena_reset(&a);
     marey_buffer_free(NULL); /* accepted */
 }
 

@@ -264,7 +264,7 @@ static void clip_runtime_at_every_level(void **state)
     }
     assert_int_equal(marey_set_simd_level(old), MAREY_OK);
     free(cur);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 /* The deformers and FFD at every level against the scalar level (the AVX2 kernels' bounds

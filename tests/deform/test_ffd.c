@@ -3,6 +3,7 @@
  * finite differences, AVX2 against the reference, validation and the lattice file. */
 #include "test_common.h"
 
+#include "marey/formats.h"
 #include "marey/deform.h"
 
 #include <stdlib.h>
@@ -392,11 +393,11 @@ static void expect_json_error(const char *text, marey_result want, const char *p
     marey_lattice L;
     marey_error err;
     memset(&err, 0, sizeof err);
-    marey_result r = marey_lattice_load_json(text, strlen(text), "lat.json", &arena, &L, &err);
+    marey_result r = marey_lattice_load_memory(text, strlen(text), "lat.json", &arena, &L, &err);
     if (r != want) fail_msg("result %d, want %d (%s)", (int)r, (int)want, err.message);
     if (strcmp(err.path, path) != 0) fail_msg("path '%s', want '%s' (%s)", err.path, path, err.message);
     assert_string_equal(err.file, "lat.json");
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 }
 
 static char *replace(const char *s, const char *from, const char *to)
@@ -415,7 +416,7 @@ static void test_json(void **state)
     marey_arena_init(&arena, NULL, 0);
     marey_lattice L;
     marey_error err = {0};
-    assert_int_equal(marey_lattice_load_json(good_json, strlen(good_json), NULL, &arena, &L, &err), MAREY_OK);
+    assert_int_equal(marey_lattice_load_memory(good_json, strlen(good_json), NULL, &arena, &L, &err), MAREY_OK);
     assert_int_equal(L.basis, MAREY_LATTICE_BSPLINE);
     assert_int_equal(L.points[0], 3);
     assert_int_equal(L.degree[0], 2);
@@ -425,7 +426,7 @@ static void test_json(void **state)
     L.outside = MAREY_LATTICE_OUTSIDE_EXTRAPOLATE;
     char path[512];
     snprintf(path, sizeof path, "%s/lattice.json", marey_test_tmpdir());
-    assert_int_equal(marey_lattice_save_file(&L, path, NULL, &err), MAREY_OK);
+    assert_int_equal(marey_lattice_write_file(&L, path, NULL, &err), MAREY_OK);
     marey_lattice R;
     assert_int_equal(marey_lattice_load_file(path, &arena, &R, &err), MAREY_OK);
     assert_int_equal(R.outside, MAREY_LATTICE_OUTSIDE_EXTRAPOLATE);
@@ -436,7 +437,7 @@ static void test_json(void **state)
     char small[16];
     assert_int_equal(marey_lattice_write_json(&L, small, sizeof small), need);
     assert_int_equal(strlen(small), sizeof small - 1);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 
     /* Errors name the JSON path. */
     expect_json_error(replace(good_json, "[0.5,1,0]", "[0.5,\"x\",0]"), MAREY_ERROR_INVALID_DATA, "points[4][1]");
@@ -454,10 +455,10 @@ static void test_json(void **state)
     marey_arena_init(&arena, NULL, 0);
     const char *bad = replace(good_json, "\"divisions\": [2, 1, 1],", "\"divisions\": [2, 1 1],");
     memset(&err, 0, sizeof err);
-    assert_int_equal(marey_lattice_load_json(bad, strlen(bad), "lat.json", &arena, &L, &err), MAREY_ERROR_PARSE);
+    assert_int_equal(marey_lattice_load_memory(bad, strlen(bad), "lat.json", &arena, &L, &err), MAREY_ERROR_PARSE);
     assert_int_equal(err.line, 2);
     assert_true(err.column > 60);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
     memset(&err, 0, sizeof err);
     assert_int_equal(marey_lattice_load_file("/nonexistent/dir/lat.json", &arena, &L, &err), MAREY_ERROR_IO);
 }

@@ -59,7 +59,7 @@ static void test_hrbf_reproduces_samples(void **state)
     assert_true(off < 0.04f);
     assert_true(marey_hrbf_eval(&h, marey_vec3_make(1, 0, 0), NULL) < -1.0f);
     assert_true(marey_hrbf_eval(&h, marey_vec3_make(5, 0, 0), NULL) > 1.0f);
-    marey_hrbf_free(&h, NULL);
+    marey_hrbf_reset(&h, NULL);
     /* errors */
     assert_int_equal(marey_hrbf_fit(pts, nrm, 1, NULL, &h, NULL), MAREY_ERROR_INVALID_ARGUMENT);
     float same[6] = {0, 0, 0, 0, 0, 0}, nn[6] = {1, 0, 0, 1, 0, 0};

@@ -2,6 +2,7 @@
  * FFD lattices (docs/deformers.md) and skeletons for `marey rig` (docs/weights.md). The
  * first byte picks the format; the rest is the document. A document that loads is also
  * evaluated (curves and lattices), so what the loader accepts must be safe to use. */
+#include "marey/formats.h"
 #include "marey/curve.h"
 #include "marey/deform.h"
 #include "marey/weights.h"
@@ -22,7 +23,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     memset(&err, 0, sizeof err);
     if (which == 0) {
         marey_curve_set set;
-        if (marey_curve_set_parse(text, size, "fuzz.json", NULL, &set, &err) == MAREY_OK) {
+        if (marey_curve_set_load_memory(text, size, "fuzz.json", NULL, &set, &err) == MAREY_OK) {
             for (uint32_t i = 0; i < set.count; i++) {
                 const marey_curve *c = &set.curves[i].curve;
                 if (c->dim > 64) continue;
@@ -39,12 +40,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         marey_arena arena;
         marey_arena_init(&arena, NULL, (size_t)64 << 20);
         marey_lattice lat;
-        if (marey_lattice_load_json(text, size, "fuzz.json", &arena, &lat, &err) == MAREY_OK) {
+        if (marey_lattice_load_memory(text, size, "fuzz.json", &arena, &lat, &err) == MAREY_OK) {
             marey_mat3 jac;
             for (int k = 0; k < 8; k++)
                 (void)marey_lattice_eval(&lat, marey_vec3_make((float)k * 0.3f - 1, 0.5f, (float)k * 0.1f), &jac);
         }
-        marey_arena_free(&arena);
+        marey_arena_reset(&arena);
     } else {
         marey_load_options opt;
         memset(&opt, 0, sizeof opt);

@@ -19,7 +19,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             double q[256] = {0};
             marey_ik_frame ef;
             marey_ik_forward(&p, q, NULL, &ef);
-            marey_ik_problem_free(&p);
+            marey_ik_problem_reset(&p);
         }
         marey_asset *a = NULL;
         if (marey_urdf_to_asset(r, &opts, &a, NULL) == MAREY_OK) marey_asset_free(a);

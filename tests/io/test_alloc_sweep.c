@@ -10,6 +10,7 @@
 
 #include "alloc_sweep.h"
 
+#include "marey/formats.h"
 #include "marey/bvh.h"
 #include "marey/curve.h"
 #include "marey/deform.h"
@@ -116,7 +117,7 @@ static marey_result curve_load(void *user, const marey_allocator *al, marey_erro
 {
     input *in = (input *)user;
     marey_curve_set set;
-    marey_result r = marey_curve_set_parse(in->data, in->size, "curve.json", al, &set, err);
+    marey_result r = marey_curve_set_load_memory(in->data, in->size, "curve.json", al, &set, err);
     marey_curve_set_free(&set);
     return r;
 }
@@ -125,7 +126,7 @@ static marey_result curve_load_file(void *user, const marey_allocator *al, marey
 {
     input *in = (input *)user;
     marey_curve_set set;
-    marey_result r = marey_curve_set_load(in->path, al, &set, err);
+    marey_result r = marey_curve_set_load_file(in->path, al, &set, err);
     marey_curve_set_free(&set);
     return r;
 }
@@ -137,7 +138,7 @@ static marey_result lattice_load(void *user, const marey_allocator *al, marey_er
     marey_arena_init(&arena, al, 0);
     marey_lattice lat;
     marey_result r = marey_lattice_load_file(in->path, &arena, &lat, err);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
     return r;
 }
 
@@ -221,7 +222,7 @@ static marey_result lattice_write(void *user, const marey_allocator *al, marey_e
     write_job *j = (write_job *)user;
     marey_lattice_write_options o = {0};
     o.allocator = *al;
-    return marey_lattice_save_file(j->lattice, j->path, &o, err);
+    return marey_lattice_write_file(j->lattice, j->path, &o, err);
 }
 
 static marey_result png_write(void *user, const marey_allocator *al, marey_error *err)
@@ -280,12 +281,12 @@ static void test_writers(void **state)
     marey_arena arena;
     marey_arena_init(&arena, NULL, 0);
     marey_lattice lat;
-    assert_int_equal(marey_lattice_load_json(in.data, in.size, NULL, &arena, &lat, &err), MAREY_OK);
+    assert_int_equal(marey_lattice_load_memory(in.data, in.size, NULL, &arena, &lat, &err), MAREY_OK);
     free_input(&in);
     j.lattice = &lat;
     snprintf(path, sizeof path, "%s/sweep_lattice.json", marey_test_tmpdir());
     assert_true(marey_test_alloc_sweep("lattice write", lattice_write, &j, path) >= 2);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
 
     uint8_t rgba[8 * 6 * 4];
     for (size_t i = 0; i < sizeof rgba; i++) rgba[i] = (uint8_t)(i * 37);

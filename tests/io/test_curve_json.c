@@ -1,6 +1,7 @@
 /* The JSON curve format: loading and errors that name the JSON path. */
 #include "test_common.h"
 
+#include "marey/formats.h"
 #include "marey/curve.h"
 
 #include <string.h>
@@ -8,7 +9,7 @@
 static marey_result parse(const char *json, marey_curve_set *set, marey_error *e)
 {
     memset(e, 0, sizeof *e);
-    return marey_curve_set_parse(json, strlen(json), "test.json", NULL, set, e);
+    return marey_curve_set_load_memory(json, strlen(json), "test.json", NULL, set, e);
 }
 
 static void test_load_curves(void **state)
@@ -117,7 +118,7 @@ static void test_errors_name_the_json_path(void **state)
     assert_true(e.column > 1);
     /* A missing file */
     memset(&e, 0, sizeof e);
-    assert_int_equal(marey_curve_set_load("/nonexistent/curves.json", NULL, &set, &e), MAREY_ERROR_IO);
+    assert_int_equal(marey_curve_set_load_file("/nonexistent/curves.json", NULL, &set, &e), MAREY_ERROR_IO);
     assert_string_equal(e.file, "/nonexistent/curves.json");
 }
 
@@ -134,7 +135,7 @@ static void test_load_file_roundtrip(void **state)
     fclose(f);
     marey_curve_set set;
     marey_error e = {0};
-    assert_int_equal(marey_curve_set_load(path, NULL, &set, &e), MAREY_OK);
+    assert_int_equal(marey_curve_set_load_file(path, NULL, &set, &e), MAREY_OK);
     assert_int_equal(set.count, 1);
     /* continuity 0.5 gives different in and out tangents at the middle key */
     assert_true(set.curves[0].curve.in_tangents[1] != set.curves[0].curve.out_tangents[1]);

@@ -90,7 +90,7 @@ static void test_parse_arm(void **state)
     marey_ik_forward(&p, q, NULL, &ef);
     assert_near(ef.t[1], 1.5 * cos(0.5), 1e-12);
     assert_near(ef.t[2], 0.5 - 1.5 * sin(0.5), 1e-12);
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
 
     /* As an asset: one node per link, rest = joint origins; a pose from joint values. */
     marey_asset *a = NULL;
@@ -110,7 +110,7 @@ static void test_parse_arm(void **state)
     assert_near(m.translation.x, ef.t[0], 1e-6);
     assert_near(m.translation.y, ef.t[1], 1e-6);
     assert_near(m.translation.z, ef.t[2], 1e-6);
-    marey_ik_problem_free(&p2);
+    marey_ik_problem_reset(&p2);
     marey_asset_free(a);
     marey_urdf_free(r);
 }

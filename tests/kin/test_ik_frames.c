@@ -384,7 +384,7 @@ static void test_set_pose_and_write_pose(void **state)
     assert_near(ef.t[0], model[2].translation.x, 1e-5);
     assert_near(ef.t[1], model[2].translation.y, 1e-5);
     assert_near(ef.t[2], model[2].translation.z, 1e-5);
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
 }
 
 int main(void)

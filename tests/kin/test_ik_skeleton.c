@@ -111,7 +111,7 @@ static void test_humanoid_four_effectors(void **state)
         for (int k = LKN; k <= RKN; k += RKN - LKN)
             assert_true(marey_joint_limits_check(&limits[k], rest[k], pose[k], 1e-4f));
     }
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
     free(w);
 }
 
@@ -146,7 +146,7 @@ static void test_foot_planting_on_pose(void **state)
         assert_memory_equal(&pose[i], &before[i], sizeof pose[i]);
     }
     assert_true(marey_joint_limits_check(&limits[LKN], rest[LKN], pose[LKN], 1e-4f));
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
     free(w);
 }
 
@@ -171,7 +171,7 @@ static void test_skeleton_problem_errors(void **state)
     so.free_translations = true;
     assert_int_equal(marey_ik_problem_from_skeleton(&s2, LHIP, &foot, 1, &so, NULL, &p, &err), MAREY_OK);
     assert_int_equal(p.joint_count, 3 * 6);
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
 }
 
 static marey_vec3 rotate_about(marey_quat q, marey_vec3 v) { return marey_quat_rotate(q, v); }

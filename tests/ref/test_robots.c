@@ -50,7 +50,7 @@ static void test_panda_zero_pose(void **state)
     assert_near(ef.t[1], 0.0, 1e-9);
     assert_near(ef.t[2], 0.926, 1e-9);
     assert_near(ef.r[8], -1.0, 1e-9); /* the flange's z axis points down */
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
     marey_urdf_free(r);
 }
 
@@ -70,7 +70,7 @@ static void run_benchmark(const robot_case *rc)
         assert_true(t.success_rate >= 0.99);
         assert_int_equal(t.outside_limits, 0);
     }
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
     marey_urdf_free(r);
 }
 
@@ -107,7 +107,7 @@ static void test_urdf_skeleton_pose(void **state)
     assert_near(m.translation.y, ef.t[1], 1e-5);
     assert_near(m.translation.z, ef.t[2], 1e-5);
     marey_asset_free(a);
-    marey_ik_problem_free(&p);
+    marey_ik_problem_reset(&p);
     marey_urdf_free(r);
 }
 

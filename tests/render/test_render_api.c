@@ -187,7 +187,7 @@ static void test_view_joint_positions(void **state)
     marey_asset *a = make_arm();
     marey_view v;
     marey_error e = {0};
-    assert_int_equal(marey_view_open(&v, a, NULL, MAREY_VIEW_SKIN_LBS, &e), MAREY_OK);
+    assert_int_equal(marey_view_init(&v, a, NULL, MAREY_VIEW_SKIN_LBS, &e), MAREY_OK);
     uint32_t arm = a->nodes[1].joint, root = a->nodes[0].joint;
     assert_int_equal(marey_view_pose(&v, 0, &e), MAREY_OK);
     marey_vec3 p = marey_view_joint_position(&v, arm);
@@ -211,7 +211,7 @@ static void test_view_joint_positions(void **state)
     v.offset = marey_vec3_make(0, 0, 2);
     p = marey_view_joint_position(&v, arm);
     assert_near(p.z, 2, 1e-6);
-    marey_view_close(&v);
+    marey_view_reset(&v);
     marey_asset_free(a);
 }
 
@@ -224,7 +224,7 @@ static void test_view_draw_skeleton(void **state)
     marey_asset *a = make_arm();
     marey_view v;
     marey_error e = {0};
-    assert_int_equal(marey_view_open(&v, a, NULL, MAREY_VIEW_SKIN_LBS, &e), MAREY_OK);
+    assert_int_equal(marey_view_init(&v, a, NULL, MAREY_VIEW_SKIN_LBS, &e), MAREY_OK);
     assert_int_equal(marey_view_pose(&v, 0, &e), MAREY_OK); /* the bone from (0,0,0) to (1,0,0) */
     uint8_t *none = malloc(W * H * 4), *bones = malloc(W * H * 4);
     begin();
@@ -243,7 +243,7 @@ static void test_view_draw_skeleton(void **state)
     assert_int_equal(diff_off, 0);
     free(none);
     free(bones);
-    marey_view_close(&v);
+    marey_view_reset(&v);
     marey_asset_free(a);
 }
 

@@ -120,7 +120,7 @@ static void render_view(marey_asset *a, marey_view_skinning mode, uint8_t *img)
 {
     marey_view v;
     marey_error e = {0};
-    assert_int_equal(marey_view_open(&v, a, NULL, mode, &e), MAREY_OK);
+    assert_int_equal(marey_view_init(&v, a, NULL, mode, &e), MAREY_OK);
     assert_int_equal(marey_view_pose(&v, 0, &e), MAREY_OK);
     marey_vec3 lo = marey_vec3_make(1e9f, 1e9f, 1e9f), hi = marey_vec3_make(-1e9f, -1e9f, -1e9f);
     marey_view_extend_bounds(&v, &lo, &hi);
@@ -131,7 +131,7 @@ static void render_view(marey_asset *a, marey_view_skinning mode, uint8_t *img)
     assert_int_equal(marey_render_begin(renderer, &cam, &fs, &e), MAREY_OK);
     assert_int_equal(marey_view_draw(&v, renderer, 1, NULL, true, &e), MAREY_OK);
     assert_int_equal(marey_render_end(renderer, img, &e), MAREY_OK);
-    marey_view_close(&v);
+    marey_view_reset(&v);
 }
 
 /* Tolerance: both paths compute the same sums in float, in a different order, so
@@ -177,7 +177,7 @@ static void gpu_dqs_matches_cpu_dqs(void **state)
     /* The same frame drawn by marey_render_skinned with a DQS palette. */
     marey_view v;
     marey_error e = {0};
-    assert_int_equal(marey_view_open(&v, a, NULL, MAREY_VIEW_SKIN_DQS, &e), MAREY_OK);
+    assert_int_equal(marey_view_init(&v, a, NULL, MAREY_VIEW_SKIN_DQS, &e), MAREY_OK);
     assert_int_equal(marey_view_pose(&v, 0, &e), MAREY_OK);
     marey_vec3 lo = marey_vec3_make(1e9f, 1e9f, 1e9f), hi = marey_vec3_make(-1e9f, -1e9f, -1e9f);
     marey_view_extend_bounds(&v, &lo, &hi);
@@ -216,7 +216,7 @@ static void gpu_dqs_matches_cpu_dqs(void **state)
     assert_int_equal(marey_render_skinned(renderer, &ds, &e), MAREY_ERROR_UNSUPPORTED);
     assert_int_equal(marey_render_end(renderer, gpu, &e), MAREY_OK);
     marey_render_skinned_destroy(renderer, mesh);
-    marey_view_close(&v);
+    marey_view_reset(&v);
     free(cpu);
     free(gpu);
     marey_asset_free(a);
