@@ -58,6 +58,8 @@ endforeach()
 
 # The installed package works for a program that uses it (not under the sanitizers or
 # fuzzing, whose flags an outside program would need too).
+add_test(NAME install.core_headers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_core_headers.sh
+  ${PROJECT_BINARY_DIR})
 if(NOT MAREY_SANITIZE AND NOT MAREY_FUZZ)
   add_test(NAME install.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh
     ${PROJECT_BINARY_DIR} ${CMAKE_C_COMPILER})
