@@ -1,9 +1,11 @@
 /* marey compress IN -o OUT.mcl: a clip of a glTF or BVH file compressed within an error
- * bound (marey_clip_compress), with what it measured. */
+ * bound (marey_clip_compress), with what it measured. OUT.glb / OUT.gltf: the .mcl's kept
+ * samples as a skeleton-only glTF (marey_mcl_to_asset_kept). */
 #include "cli.h"
 
 #include "marey/asset.h"
 #include "marey/clip_compress.h"
+#include "marey/gltf.h"
 #include "marey/mcl.h"
 
 #include <math.h>
@@ -31,12 +33,41 @@ static double ratio_of(const marey_compress_stats *s)
     return s->compressed_size ? (double)s->raw_size / (double)s->compressed_size : 0;
 }
 
+/* The .mcl bytes as glTF: its kept samples as LINEAR keys (float32). Reports the keys
+ * written through *keys and the file's size through stats->compressed_size. */
+static marey_result write_gltf(const char *path, const marey_buffer *mcl, bool quiet, marey_compress_stats *st,
+                               uint32_t *keys, marey_error *err)
+{
+    marey_mcl *m = NULL;
+    marey_asset *a = NULL;
+    marey_result r = marey_mcl_load_memory(mcl->data, mcl->size, NULL, &m, err);
+    if (r == MAREY_OK) r = marey_mcl_to_asset_kept(m, NULL, &a, err);
+    marey_mcl_free(m);
+    if (r != MAREY_OK) return r;
+    *keys = a->clips[0].track_count ? a->clips[0].tracks[0].curve.key_count : 0;
+    marey_gltf_write_options go;
+    memset(&go, 0, sizeof go);
+    go.container = marey_cli_has_ext(path, ".gltf") ? MAREY_GLTF_CONTAINER_EMBEDDED : MAREY_GLTF_CONTAINER_GLB;
+    go.warning = quiet ? NULL : marey_cli_warning;
+    go.warning_user = (void *)path;
+    marey_buffer b = {0};
+    r = marey_gltf_write_memory(a, &go, &b, err);
+    marey_asset_free(a);
+    if (r == MAREY_OK) {
+        r = marey_cli_write_file(path, b.data, b.size, err);
+        st->compressed_size = b.size;
+    }
+    marey_buffer_free(&b);
+    return r;
+}
+
 static void print_text(const char *in, const char *path, const marey_clip *clip, uint32_t index,
-                       const marey_compress_stats *s)
+                       const marey_compress_stats *s, uint32_t keys)
 {
     printf("%s: clip %u %s -> %s\n", in, index, clip->name ? clip->name : "(unnamed)", path);
     printf("  %u joints, %u frames at %.6g Hz, %.6g s, %u segments\n", s->joint_count, s->frame_count,
            (double)s->sample_rate, (double)clip->duration, s->segment_count);
+    if (keys) printf("  glTF: %u keys per animated channel (the kept samples), float32\n", keys);
     printf("  size: %zu bytes (raw %zu bytes, ratio %.2f:1)\n", s->compressed_size, s->raw_size,
            ratio_of(s));
     printf("  error: max %.6g, p99 %.6g (bound %.6g at distance %.6g; skeleton height %.6g)\n",
@@ -47,9 +78,11 @@ static void print_text(const char *in, const char *path, const marey_clip *clip,
 }
 
 static void put_json(marey_cli_buf *b, const char *path, const marey_clip *clip, uint32_t index,
-                     const marey_compress_stats *s)
+                     const marey_compress_stats *s, uint32_t keys)
 {
-    marey_cli_buf_printf(b, "{\"index\":%u,\"name\":", index);
+    marey_cli_buf_printf(b, "{\"index\":%u,", index);
+    if (keys) marey_cli_buf_printf(b, "\"gltfKeys\":%u,", keys);
+    marey_cli_buf_printf(b, "\"name\":");
     marey_cli_buf_json_string(b, clip->name);
     marey_cli_buf_printf(b, ",\"output\":");
     marey_cli_buf_json_string(b, path);
@@ -75,7 +108,7 @@ int marey_cli_compress(int argc, char **argv)
     marey_compress_options co;
     memset(&co, 0, sizeof co);
     marey_cli_option table[] = {
-        MAREY_CLI_OPT_OUTPUT(&out, "OUT.mcl", "the compressed clip (required)"),
+        MAREY_CLI_OPT_OUTPUT(&out, "OUT", "the compressed clip, .mcl (or .glb, .gltf); required"),
         {"--error", 0, MAREY_CLI_FLOAT, &co.error, 0, INFINITY,
          "the bound E on the virtual vertices' displacement, in the\n"
          "file's units (default: skeleton height / 18000)",
@@ -93,7 +126,7 @@ int marey_cli_compress(int argc, char **argv)
         MAREY_CLI_OPT_END,
     };
     marey_cli_spec spec = {
-        "compress", "IN.(gltf|glb|bvh) -o OUT.mcl [--error E] [--distance D] [--clip N|NAME|all] [--json]",
+        "compress", "IN.(gltf|glb|bvh) -o OUT.(mcl|glb|gltf) [--error E] [--distance D] [--clip N|NAME|all] [--json]",
         "Compresses a clip of IN into a .mcl file: constant and default channels removed,\n"
         "rotations with w dropped, range reduction per clip and per 16-frame segment, a\n"
         "bit rate per track and segment and keyframe thinning, chosen against the error\n"
@@ -101,6 +134,8 @@ int marey_cli_compress(int argc, char **argv)
         "(ACL's metric). The result is decoded and measured at every grid frame and midway\n"
         "between; the size, the ratio to raw (10 float32 per joint per frame) and the\n"
         "maximum and 99th-percentile error are printed (or as JSON with --json).\n"
+        "OUT.glb or OUT.gltf gets the .mcl's kept samples as float keys, a skeleton-only\n"
+        "glTF any viewer plays (the figures are still the .mcl's, the size the glTF's).\n"
         "The output is written atomically.\n",
         "Exit status: 0 ok, 1 IN could not be loaded or compressed or OUT written,\n"
         "2 bad usage.\n",
@@ -109,8 +144,9 @@ int marey_cli_compress(int argc, char **argv)
     if (prc != MAREY_CLI_CONTINUE) return prc;
     if (!in) return marey_cli_usage_error("compress", "missing IN");
     if (!out) return marey_cli_usage_error("compress", "missing -o OUT.mcl");
-    if (!marey_cli_has_ext(out, ".mcl"))
-        return marey_cli_usage_error("compress", "'%s': the output must be a .mcl file", out);
+    bool gltf = marey_cli_has_ext(out, ".glb") || marey_cli_has_ext(out, ".gltf");
+    if (!marey_cli_has_ext(out, ".mcl") && !gltf)
+        return marey_cli_usage_error("compress", "'%s': the output must be a .mcl, .glb or .gltf file", out);
     marey_asset *asset = NULL;
     marey_error err = {0};
     marey_result r = marey_cli_load_asset(in, quiet, &asset, &err);
@@ -159,19 +195,22 @@ int marey_cli_compress(int argc, char **argv)
         marey_buffer mcl = {0};
         marey_compress_stats st;
         memset(&st, 0, sizeof st);
+        uint32_t keys = 0;
         memset(&err, 0, sizeof err);
         if (!target) {
             rc = marey_cli_report("compress", MAREY_ERROR_OUT_OF_MEMORY, NULL);
         } else if ((r = marey_clip_compress(&asset->skeleton, clip, &co, &mcl, &st, &err)) != MAREY_OK) {
             if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", in);
             rc = marey_cli_report("compress", r, &err);
-        } else if ((r = marey_mcl_write_file(target, &mcl, &err)) != MAREY_OK) {
+        } else if ((r = gltf ? write_gltf(target, &mcl, quiet, &st, &keys, &err)
+                             : marey_mcl_write_file(target, &mcl, &err)) != MAREY_OK) {
+            if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", target);
             rc = marey_cli_report("compress", r, &err);
         } else if (json) {
             if (c > first) marey_cli_buf_append(&b, ",", 1);
-            put_json(&b, target, clip, c, &st);
+            put_json(&b, target, clip, c, &st, keys);
         } else {
-            print_text(in, target, clip, c, &st);
+            print_text(in, target, clip, c, &st, keys);
         }
         if (!rc && st.skipped_tracks)
             marey_cli_warn(quiet, in, "clip %u: %u morph-weight or unfit tracks left out", c,

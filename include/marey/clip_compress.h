@@ -168,6 +168,16 @@ MAREY_API marey_result marey_mcl_sample(const marey_mcl *clip, float t, marey_cl
  * MAREY_ERROR_OUT_OF_MEMORY or MAREY_ERROR_LIMIT; on failure *out is NULL. */
 MAREY_API marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *options,
                                           marey_asset **out, marey_error *error);
+/* As marey_mcl_to_asset, with keys only at the samples the .mcl kept (each segment's
+ * first and last frame and every stride-th frame between): the keyframe reduction the
+ * compressor chose, for writers (marey compress IN -o OUT.glb). Each key is the runtime's
+ * value at its time. Between keys the curves interpolate as the runtime does but for two
+ * things: rotations slerp (the runtime's corrected nlerp is within 1e-4 rad of it), and
+ * a frame at a segment boundary is stored by both segments, each within the bound, while
+ * the key holds one of them; so the bound is not guaranteed between keys, and the tests
+ * measure it (within E p99 on the shared clips, 2 E at most on a thinned chain). */
+MAREY_API marey_result marey_mcl_to_asset_kept(const marey_mcl *mcl, const marey_load_options *options,
+                                               marey_asset **out, marey_error *error);
 
 #ifdef __cplusplus
 }

@@ -44,8 +44,27 @@ static bool channel_steps(const marey_mcl *m, uint32_t j, int channel)
     return false;
 }
 
-marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *options, marey_asset **out,
-                                marey_error *error)
+/* The grid frames that get a key: every one, or each segment's kept samples (its first
+ * frame, every stride-th after it, its last; a boundary frame once). Returns the count. */
+static uint32_t key_frames(const marey_mcl *m, bool kept, uint32_t *frames)
+{
+    uint32_t nf = m->frame_count ? m->frame_count : 1, k = 0;
+    if (!kept) {
+        for (uint32_t f = 0; f < nf; f++) frames[f] = f;
+        return nf;
+    }
+    for (uint32_t s = 0; s < m->segment_count; s++) {
+        const struct mareyi_mcl_segment *sg = &m->segments[s];
+        for (uint32_t i = 0; i < sg->sample_count; i++) {
+            uint32_t f = sg->first_frame + (i + 1 == sg->sample_count ? sg->length : i * sg->stride);
+            if (k == 0 || f > frames[k - 1]) frames[k++] = f;
+        }
+    }
+    return k;
+}
+
+static marey_result to_asset(const marey_mcl *mcl, const marey_load_options *options, bool kept,
+                             marey_asset **out, marey_error *error)
 {
     if (out) *out = NULL;
     if (!mcl || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "mcl and out must not be NULL");
@@ -53,24 +72,30 @@ marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *
     const marey_allocator *al = options ? &options->allocator : NULL;
     if ((uint64_t)nj * nf > SIZE_MAX / sizeof(marey_transform))
         return mareyi_fail(error, MAREY_ERROR_LIMIT, "%u joints by %u frames do not fit in memory", nj, nf);
-    size_t frames_size = (size_t)nj * nf * sizeof(marey_transform);
+    size_t frames_size = (size_t)nj * nf * sizeof(marey_transform), grid_size = (size_t)nf * (sizeof(float) + 4);
     marey_transform *frames = marey_alloc(al, frames_size ? frames_size : 1);
+    float *grid = marey_alloc(al, grid_size);
+    uint32_t *keyf = grid ? (uint32_t *)(grid + nf) : NULL;
     marey_mcl_cursor cursor = {0};
     marey_asset *asset = NULL;
     marey_result r = MAREY_ERROR_OUT_OF_MEMORY;
-    if (!frames || marey_mcl_cursor_init(&cursor, mcl, al) != MAREY_OK) goto oom;
+    if (!frames || !grid || marey_mcl_cursor_init(&cursor, mcl, al) != MAREY_OK) goto oom;
     asset = marey_asset_create(options);
     if (!asset) goto oom;
     marey_arena *ar = &asset->arena;
-    float *times = marey_arena_array(ar, nf, sizeof *times);
-    if (!times) goto oom;
-    if (!grid_times(mcl, times)) {
+    if (!grid_times(mcl, grid)) {
         r = mareyi_fail(error, MAREY_ERROR_INVALID_DATA, "grid frames %g s apart do not fit float times",
                         mcl->period);
         goto fail;
     }
-    for (uint32_t f = 0; f < nf; f++)
+    /* nk keys; frames[] holds the pose at each. */
+    const uint32_t nk = key_frames(mcl, kept, keyf);
+    float *times = marey_arena_array(ar, nk, sizeof *times);
+    if (!times) goto oom;
+    for (uint32_t f = 0; f < nk; f++) {
+        times[f] = grid[keyf[f]];
         (void)marey_mcl_sample(mcl, times[f], MAREY_CLIP_CLAMP, &cursor, frames + (size_t)f * nj, nj);
+    }
 
     /* The skeleton: one node per joint, rest transforms the pose at time 0. */
     marey_node *nodes = marey_arena_array(ar, nj ? nj : 1, sizeof *nodes);
@@ -91,7 +116,7 @@ marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *
     /* One track per channel that changes over the clip, a key at every grid frame. */
     uint32_t nt = 0;
     for (uint32_t j = 0; j < nj; j++)
-        for (int c = 0; c < 3; c++) nt += channel_changes(frames, nf, nj, j, c);
+        for (int c = 0; c < 3; c++) nt += channel_changes(frames, nk, nj, j, c);
     marey_clip *clip = marey_arena_alloc(ar, sizeof *clip);
     marey_track *tracks = marey_arena_array(ar, nt ? nt : 1, sizeof *tracks);
     if (!clip || !tracks) goto oom;
@@ -100,11 +125,11 @@ marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *
     uint32_t k = 0;
     for (uint32_t j = 0; j < nj; j++)
         for (int c = 0; c < 3; c++) {
-            if (!channel_changes(frames, nf, nj, j, c)) continue;
+            if (!channel_changes(frames, nk, nj, j, c)) continue;
             uint32_t dim = c == MAREYI_MCL_ROTATION ? 4 : 3;
-            float *v = marey_arena_array(ar, (size_t)nf * dim, sizeof *v);
+            float *v = marey_arena_array(ar, (size_t)nk * dim, sizeof *v);
             if (!v) goto oom;
-            for (uint32_t f = 0; f < nf; f++) {
+            for (uint32_t f = 0; f < nk; f++) {
                 const marey_transform *x = &frames[(size_t)f * nj + j];
                 const float *src = c == MAREYI_MCL_TRANSLATION ? &x->translation.x
                                    : c == MAREYI_MCL_ROTATION  ? &x->rotation.x
@@ -118,11 +143,11 @@ marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *
                                                   : MAREY_TRACK_SCALE;
             if (c == MAREYI_MCL_ROTATION) {
                 /* Sign continuity for viewers that do not take the shorter arc. */
-                (void)marey_curve_quat_make_continuous(v, nf);
+                (void)marey_curve_quat_make_continuous(v, nk);
                 t->curve.type = MAREY_CURVE_QUAT;
             }
             t->curve.dim = dim;
-            t->curve.key_count = nf;
+            t->curve.key_count = nk;
             t->curve.times = times;
             t->curve.values = v;
             t->curve.interp = channel_steps(mcl, j, c) ? MAREY_INTERP_STEP : MAREY_INTERP_LINEAR;
@@ -134,6 +159,7 @@ marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *
     asset->clip_count = 1;
     marey_mcl_cursor_free(&cursor);
     marey_free(al, frames, frames_size ? frames_size : 1);
+    marey_free(al, grid, grid_size);
     *out = asset;
     return MAREY_OK;
 oom:
@@ -142,5 +168,18 @@ fail:
     marey_asset_free(asset);
     marey_mcl_cursor_free(&cursor);
     if (frames) marey_free(al, frames, frames_size ? frames_size : 1);
+    if (grid) marey_free(al, grid, grid_size);
     return r;
+}
+
+marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load_options *options, marey_asset **out,
+                                marey_error *error)
+{
+    return to_asset(mcl, options, false, out, error);
+}
+
+marey_result marey_mcl_to_asset_kept(const marey_mcl *mcl, const marey_load_options *options, marey_asset **out,
+                                     marey_error *error)
+{
+    return to_asset(mcl, options, true, out, error);
 }

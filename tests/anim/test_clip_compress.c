@@ -345,6 +345,55 @@ static void test_malformed(void **state)
     marey_buffer_free(&b);
 }
 
+/* The kept samples only: fewer keys, all on the grid, each the runtime's value there.
+ * A frame at a segment boundary is stored by both segments, each within the bound; the
+ * key holds the one the runtime gives at that time, so the curve may differ from the
+ * runtime's next to it by up to that step. Against the source it stays within 2 E at
+ * every grid frame (E at the keys, each end of an interpolated piece within E). */
+static void test_as_asset_kept(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 0.8f);
+    marey_buffer b = {0};
+    marey_compress_stats st;
+    /* A bound loose enough for the segments to thin: 1 % of the chain's length. */
+    compress(&f, 2e-2f, &b, &st);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    marey_asset *a = NULL, *full = NULL;
+    assert_int_equal(marey_mcl_to_asset_kept(m, NULL, &a, NULL), MAREY_OK);
+    assert_int_equal(marey_mcl_to_asset(m, NULL, &full, NULL), MAREY_OK);
+    const marey_curve *c = &a->clips[0].tracks[0].curve, *g = &full->clips[0].tracks[0].curve;
+    assert_int_equal(a->clips[0].track_count, 1);
+    assert_true(c->key_count >= 2 && c->key_count < m->frame_count);
+    /* Every key time is a grid time; the first and the last are the clip's ends. */
+    uint32_t at = 0;
+    for (uint32_t k = 0; k < c->key_count; k++) {
+        while (at < g->key_count && g->times[at] != c->times[k]) at++;
+        assert_true(at < g->key_count);
+        assert_memory_equal(c->values + 4 * k, g->values + 4 * at, 4 * sizeof(float));
+    }
+    assert_true(c->times[0] == 0 && c->times[c->key_count - 1] == m->duration);
+    marey_curve_cursor cc[J];
+    memset(cc, 0, sizeof cc);
+    double worst = 0;
+    for (uint32_t k = 0; k < g->key_count; k++) {
+        marey_transform src[J], pa[J];
+        marey_skeleton_rest_pose(&f.sk, src);
+        marey_clip_sample(&f.clip, g->times[k], MAREY_CLIP_CLAMP, NULL, src, J, NULL);
+        memcpy(pa, a->skeleton.rest, sizeof pa);
+        assert_int_equal(marey_clip_sample(&a->clips[0], g->times[k], MAREY_CLIP_CLAMP, cc, pa, J, NULL), MAREY_OK);
+        for (int j = 0; j < J; j++) assert_int_equal(a->nodes[j].joint, j); /* a chain: in order */
+        worst = fmax(worst, pose_error(&f.sk, src, pa, st.distance));
+    }
+    assert_true(worst <= 2 * st.error);
+    marey_asset_free(a);
+    marey_asset_free(full);
+    marey_mcl_free(m);
+    marey_buffer_free(&b);
+}
+
 /* ---- rotations near w = 0: stored relative to their mean ------------------------------- */
 /* Joint 0 turns about z by 2.8 + 0.6 sin(3t) rad: through the half turn, where w changes
  * sign. */
@@ -586,6 +635,7 @@ int main(void)
         cmocka_unit_test(test_allocation_failures),
         cmocka_unit_test(test_invalid_arguments),
         cmocka_unit_test(test_as_asset),
+        cmocka_unit_test(test_as_asset_kept),
         cmocka_unit_test(test_half_turns_relative),
     };
     return marey_test_run(tests, NULL, NULL);

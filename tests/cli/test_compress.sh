@@ -124,29 +124,49 @@ err_has "bad.mcl"
 expect 1 "sample of a malformed .mcl" -- "$MAREY" sample "$T/bad.mcl"
 
 # The bound, measured here: the virtual vertices D along each joint's axes, from the
-# world matrices of the source and of the .mcl, at every frame and midway between.
-TIMES=$(python3 -c 'print(",".join("%.9g" % (i * 0.0333333 / 2) for i in range(79)))')
-expect 0 "sample the source" -- "$MAREY" sample "$T/arm.bvh" --no-positions --times "$TIMES" -o "$T/src.json"
-expect 0 "sample the .mcl" -- "$MAREY" sample "$T/arm.mcl" --no-positions --times "$TIMES" -o "$T/mcl.json"
-python3 - "$T/src.json" "$T/mcl.json" $E $D <<'PY' || fail "the error measured from the sampled poses"
+# world matrices of the source and of the output (nodes matched by name), at every frame
+# and midway between. usage: measure SRC.json OUT.json E D
+cat > "$T/measure.py" <<'PY'
 import json, sys
 a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 E, D = float(sys.argv[3]), float(sys.argv[4])
+names = [n["name"] for n in b["nodes"]]
+index = {n["name"]: n["index"] for n in a["nodes"]}
+assert len(set(names)) == len(names) and all(x in index for x in names), "nodes do not match"
 errs = []
 for fa, fb in zip(a["clips"][0]["frames"], b["clips"][0]["frames"]):
-    for na, nb in zip(fa["nodes"], fb["nodes"]):
-        ma, mb = na["world"], nb["world"]          # column-major
+    for name, nb in zip(names, fb["nodes"]):
+        ma, mb = fa["nodes"][index[name]]["world"], nb["world"]   # column-major
         worst = 0.0
-        for k in range(3):                         # vertex at D e_k: column k times D plus column 3
+        for k in range(3):   # the vertex at D e_k: column k times D, plus column 3
             d = [(ma[4 * k + r] - mb[4 * k + r]) * D + ma[12 + r] - mb[12 + r] for r in range(3)]
             worst = max(worst, sum(x * x for x in d) ** 0.5)
         errs.append(worst)
+assert len(errs) == len(names) * len(a["clips"][0]["frames"]), len(errs)
 errs.sort()
 p99 = errs[min(len(errs) - 1, int(0.99 * len(errs)))]
-# float32 world matrices of size ~2: 1e-6 of slack over the bound.
-assert len(errs) == 79 * 4, len(errs)
-assert p99 <= E + 1e-6 and errs[-1] <= 5 * E + 1e-6, (p99, errs[-1])
+# float32 world matrices: 1e-6 of the skeleton's size as slack over the bound.
+slack = float(sys.argv[5]) if len(sys.argv) > 5 else 1e-6
+assert p99 <= E + slack and errs[-1] <= 5 * E + slack, (p99, errs[-1], E)
+print("%s: p99 %.3g E, max %.3g E" % (sys.argv[2].split("/")[-1], p99 / E, errs[-1] / E))
 PY
+TIMES=$(python3 -c 'print(",".join("%.9g" % (i * 0.0333333 / 2) for i in range(79)))')
+expect 0 "sample the source" -- "$MAREY" sample "$T/arm.bvh" --no-positions --times "$TIMES" -o "$T/src.json"
+expect 0 "sample the .mcl" -- "$MAREY" sample "$T/arm.mcl" --no-positions --times "$TIMES" -o "$T/mcl.json"
+python3 "$T/measure.py" "$T/src.json" "$T/mcl.json" $E $D || fail "the .mcl's error measured from the sampled poses"
+
+# ---- glTF output: the kept samples, within the same bound, valid ----
+expect 0 "compress to glb" -- "$MAREY" compress "$T/arm.bvh" -o "$T/arm_c.glb" --error $E --distance $D --json
+python3 -c '
+import json, os, sys
+c = json.load(open(sys.argv[1]))["clips"][0]
+assert c["compressedSize"] == os.path.getsize(sys.argv[2]) and 2 <= c["gltfKeys"] <= 40, c
+' "$T/out" "$T/arm_c.glb" || fail "the glTF output's figures"
+head -c 4 "$T/arm_c.glb" | grep -q glTF || fail "arm_c.glb is not a GLB"
+expect 0 "compress to gltf" -- "$MAREY" compress "$T/arm.bvh" -o "$T/arm_c.gltf" --error $E --distance $D
+grep -q '"animations"' "$T/arm_c.gltf" || fail "arm_c.gltf has no animation"
+expect 0 "sample the glTF output" -- "$MAREY" sample "$T/arm_c.glb" --no-positions --times "$TIMES" -o "$T/glbc.json"
+python3 "$T/measure.py" "$T/src.json" "$T/glbc.json" $E $D || fail "the glTF output's error measured from the sampled poses"
 
 # ---- marey convert decompresses it; the poses do not change ----
 expect 0 "convert to glb" -- "$MAREY" convert "$T/arm.mcl" "$T/arm.glb"
@@ -196,6 +216,15 @@ for p in glob.glob(os.path.join(sys.argv[1], "*.json")):
 assert packed and raw / packed >= 20, raw / packed
 print("shared mocap: %.2f:1" % (raw / packed))
 PY
+# Fox's Walk as glTF: fewer keys, the bound measured against the source (Fox's units are
+# centimetres at 1/100: float32 world matrices of size ~100 give 1e-5 of slack).
+expect 0 "Fox Walk to glb" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip Walk -o "$T/walk.glb" --json
+FE=$(python3 -c 'import json,sys; c=json.load(open(sys.argv[1]))["clips"][0]; assert c["gltfKeys"] < c["frames"], c; print(c["error"], c["distance"])' "$T/out") ||
+    fail "Fox Walk's glTF keys are not fewer than its frames"
+WT=$(python3 -c 'print(",".join("%.9g" % (i / 96.0) for i in range(69)))')
+expect 0 "sample Fox Walk" -- "$MAREY" sample "$SHARED/models/Fox/Fox.glb" --clip Walk --no-positions --times "$WT" -o "$T/fw_src.json"
+expect 0 "sample walk.glb" -- "$MAREY" sample "$T/walk.glb" --no-positions --times "$WT" -o "$T/fw_out.json"
+python3 "$T/measure.py" "$T/fw_src.json" "$T/fw_out.json" $FE 1e-5 || fail "Fox Walk as glTF: the error measured"
 for f in "$T/fox.1.mcl" "$T/cmu_12_01_walk.mcl"; do
     expect 0 "convert $(basename "$f")" -- "$MAREY" convert -q "$f" "$T/conv.glb"
     expect 0 "sample $(basename "$f")" -- "$MAREY" sample "$f" --no-positions -o "$T/a.json"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # What marey convert writes from a .mcl (marey compress) passes the Khronos glTF-Validator
 # with no errors: every clip of Fox and every shared mocap file, compressed, then
-# decompressed to .glb and .gltf.
+# decompressed to .glb and .gltf; and marey compress -o X.glb / X.gltf directly.
 # Needs node and MAREY_GLTF_VALIDATOR = a validate.mjs with the gltf-validator package
 # installed beside it (docs/convert.md says how); skips (exit 77) otherwise.
 # usage: bash test_compress_validator.sh /path/to/marey /path/to/shared
@@ -26,6 +26,15 @@ outs=()
 for f in "$SHARED"/mocap/*.bvh; do
     b=$(basename "$f" .bvh)
     "$MAREY" compress -q "$f" -o "$T/$b.mcl" > /dev/null || { echo "FAIL: compress $b"; fails=$((fails + 1)); }
+done
+# marey compress straight to glTF: the kept samples as keys.
+for ext in glb gltf; do
+    if "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip all -o "$T/direct.$ext" > /dev/null; then
+        for i in 0 1 2; do outs+=("$T/direct.$i.$ext"); done
+    else echo "FAIL: compress Fox to .$ext"; fails=$((fails + 1)); fi
+    f=$SHARED/mocap/cmu_12_01_walk.bvh
+    if "$MAREY" compress -q "$f" -o "$T/walk_direct.$ext" > /dev/null; then outs+=("$T/walk_direct.$ext"); else
+        echo "FAIL: compress $(basename "$f") to .$ext"; fails=$((fails + 1)); fi
 done
 for m in "$T"/*.mcl; do
     for ext in glb gltf; do
