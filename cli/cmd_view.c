@@ -3,6 +3,7 @@
 
 #include "marey/image.h"
 #include "marey/render.h"
+#include "marey/urdf.h"
 #include "marey/view.h"
 
 #ifdef MAREY_HAVE_VIEWER
@@ -62,7 +63,7 @@ static void log_stderr(const char *message, void *quiet)
 
 int marey_cli_view(int argc, char **argv)
 {
-    const char *file = NULL, *clip = NULL, *screenshot = NULL, *script_path = NULL;
+    const char *file = NULL, *clip = NULL, *screenshot = NULL, *script_path = NULL, *tip = NULL;
     double exit_after = 0;
     uint32_t size[2] = {1280, 720};
     int skinning = 0, style = 0;
@@ -88,6 +89,9 @@ int marey_cli_view(int argc, char **argv)
          "do not reload FILE when it changes on disk (a file that fails to\n"
          "load keeps the last good state and shows why in the status line)", NULL, NULL, 0, NULL,
          NULL, 0},
+        {"--tip", 0, MAREY_CLI_STRING, &tip, 0, 0,
+         "a .urdf arm: the link the IK target drags (default: the deepest)", "LINK", NULL, 0, NULL,
+         NULL, 0},
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };
@@ -108,7 +112,8 @@ int marey_cli_view(int argc, char **argv)
     if (screenshot && !marey_cli_has_ext(screenshot, ".png"))
         return marey_cli_usage_error("view", "--screenshot writes a .png, not '%s'", screenshot);
 #ifndef MAREY_HAVE_VIEWER
-    (void)file, (void)clip, (void)script_path, (void)exit_after, (void)skinning, (void)style, (void)no_reload;
+    (void)file, (void)clip, (void)script_path, (void)exit_after, (void)skinning, (void)style, (void)no_reload,
+        (void)tip;
     fprintf(stderr, "marey view: this marey was built without GLFW 3 (libglfw3-dev), so it has no "
                     "viewer; `marey render` draws pictures without a window\n");
     return 1;
@@ -137,6 +142,27 @@ int marey_cli_view(int argc, char **argv)
         marey_viewer_script_free(&script);
         return marey_cli_usage_error("view", "the built-in scene has no clips to pick with --clip");
     }
+    /* A URDF arm gets an IK target: the robot itself, beside the asset made from it. */
+    marey_urdf *robot = NULL;
+    if (file && marey_cli_has_ext(file, ".urdf")) {
+        marey_load_options lo = marey_cli_load_options(file, true);
+        marey_result ur = marey_urdf_load_file(file, &lo, &robot, &e);
+        if (ur == MAREY_OK && tip && marey_urdf_find_link(robot, tip) < 0) {
+            marey_urdf_free(robot);
+            marey_asset_free(asset);
+            marey_viewer_script_free(&script);
+            return marey_cli_usage_error("view", "--tip: the robot has no link '%s'", tip);
+        }
+        if (ur != MAREY_OK) {
+            marey_asset_free(asset);
+            marey_viewer_script_free(&script);
+            return marey_cli_report("view", ur, &e);
+        }
+    } else if (tip) {
+        marey_asset_free(asset);
+        marey_viewer_script_free(&script);
+        return marey_cli_usage_error("view", "--tip is for a .urdf arm");
+    }
     marey_viewer_options vo;
     memset(&vo, 0, sizeof vo);
     vo.width = size[0];
@@ -149,7 +175,9 @@ int marey_cli_view(int argc, char **argv)
     vo.style = (marey_render_style)style;
     vo.log = log_stderr;
     vo.log_user = &quiet;
-    if (file && !no_reload) {
+    vo.robot = robot;
+    vo.ik_tip = tip;
+    if (file && !no_reload && !robot) { /* a reloaded robot would leave its IK behind */
         vo.watch = file;
         vo.reload = reload;
         vo.reload_user = &quiet;
@@ -165,6 +193,7 @@ int marey_cli_view(int argc, char **argv)
                 (double)stats.frames / stats.seconds);
     }
     marey_asset_free(asset);
+    marey_urdf_free(robot);
     marey_viewer_script_free(&script);
     return rc;
 #endif

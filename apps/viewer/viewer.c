@@ -55,12 +55,13 @@ typedef struct app {
     float near_k, far_k; /* the framing's znear and zfar over its distance */
     /* mouse */
     double mx, my;
-    int dragging; /* 0 none, 1 orbit, 2 pan, 3 scrub */
+    int dragging; /* 0 none, 1 orbit, 2 pan, 3 scrub, 4 the IK target */
     /* frame timing */
     double fps, last_frame;
     uint32_t frames;
     double first_frame;
     mareyv_lines text; /* the HUD's text runs, rebuilt each frame */
+    mareyv_ik ik;      /* a URDF arm's IK target (ik.open) */
     char status[256];
     const char *pending_shot; /* a screenshot for the next frame */
     marey_result failure;
@@ -157,6 +158,32 @@ static marey_camera current_camera(const app *a)
     c.znear = a->near_k * a->distance; /* the framing's depth range, following the zoom */
     c.zfar = a->far_k * a->distance;
     return c;
+}
+
+/* Where world point p lands in the window (pixels, y down), as marey_render_begin
+ * projects it; false behind the eye. */
+static bool project(const app *a, marey_vec3 p, float *x, float *y)
+{
+    marey_camera c = current_camera(a);
+    marey_mat4 view = marey_mat4_look_at(c.eye, c.target, c.up);
+    marey_mat4 proj = marey_mat4_perspective(c.fovy, (float)a->fb_w / (float)a->fb_h, c.znear, c.zfar);
+    marey_vec4 h = marey_mat4_mul_vec4(marey_mat4_mul(proj, view), marey_vec4_make(p.x, p.y, p.z, 1));
+    if (!(h.w > 0)) return false;
+    *x = (h.x / h.w * 0.5f + 0.5f) * (float)a->fb_w;
+    *y = (0.5f - h.y / h.w * 0.5f) * (float)a->fb_h;
+    return true;
+}
+
+static void log_ik(const app *a)
+{
+    marey_vec3 tip = mareyv_ik_tip(&a->ik, &a->view), t = a->ik.target;
+    char msg[512];
+    snprintf(msg, sizeof msg, "ik: target %.6g,%.6g,%.6g, %s at %.6g,%.6g,%.6g (%.3g away, %s%s)",
+             (double)t.x, (double)t.y, (double)t.z, a->ik.tip_name, (double)tip.x, (double)tip.y,
+             (double)tip.z, (double)marey_vec3_distance(tip, t),
+             a->ik.report.result == MAREY_OK ? "converged" : marey_result_string(a->ik.report.result),
+             a->ik.report.within_limits ? ", within limits" : "");
+    log_line(a, msg);
 }
 
 static marey_result open_view(app *a)
@@ -256,10 +283,15 @@ static void handle_key(app *a, int key)
 static void handle_button(app *a, int button, bool press)
 {
     if (!press) {
+        if (a->dragging == 4) log_ik(a);
         a->dragging = 0;
         return;
     }
-    if (on_timeline(a, a->my)) {
+    float gx, gy;
+    if (a->ik.open && button == GLFW_MOUSE_BUTTON_LEFT && project(a, a->ik.target, &gx, &gy) &&
+        (a->mx - gx) * (a->mx - gx) + (a->my - gy) * (a->my - gy) <= 14.0 * 14.0) {
+        a->dragging = 4; /* the target dot, grabbed within 14 px */
+    } else if (on_timeline(a, a->my)) {
         a->dragging = 3;
         a->playing = false;
         scrub_to(a, a->mx);
@@ -274,6 +306,18 @@ static void handle_move(app *a, double x, double y)
     a->mx = x, a->my = y;
     if (a->dragging == 3) {
         scrub_to(a, x);
+    } else if (a->dragging == 4) {
+        /* The target moves in the plane facing the camera through it, with the cursor. */
+        marey_camera c = current_camera(a);
+        marey_vec3 fwd = marey_vec3_normalize(marey_vec3_sub(c.target, c.eye));
+        marey_vec3 right = marey_vec3_normalize_or(marey_vec3_cross(fwd, marey_vec3_make(0, 1, 0)),
+                                                   marey_vec3_make(1, 0, 0));
+        marey_vec3 up = marey_vec3_cross(right, fwd);
+        float depth = marey_vec3_dot(marey_vec3_sub(a->ik.target, c.eye), fwd);
+        float per_px = 2.0f * depth * tanf(0.5f * a->fovy) / (float)a->fb_h;
+        marey_vec3 t = marey_vec3_add(a->ik.target, marey_vec3_add(marey_vec3_scale(right, (float)dx * per_px),
+                                                                    marey_vec3_scale(up, -(float)dy * per_px)));
+        mareyv_ik_solve(&a->ik, &a->view, t);
     } else if (a->dragging == 1) {
         /* Orbit: a window's width turns the view about 1.5 turns. */
         a->azimuth -= (float)dx * 0.01f;
@@ -411,6 +455,28 @@ static marey_result draw_hud(app *a)
         res = marey_render_lines(a->r, bar, 1, alarm, 20, false, e);
         mareyv_text(&a->text, a->reload_error, MARGIN, y - 5, TEXT_SCALE);
     }
+    if (a->ik.open && res == MAREY_OK) {
+        /* The chain's joint values against their limits, at the top right. */
+        const marey_ik_problem *p = &a->ik.problem;
+        float lh = 14, pw = 34 * MAREYV_GLYPH_ADVANCE * TEXT_SCALE, x = w - MARGIN - pw;
+        float ph = lh * (float)p->joint_count + 12, py = MARGIN - 6 + ph * 0.5f;
+        /* a dark panel under the text (a line reaches half its width past its ends) */
+        float box[6] = {x - 8 + ph * 0.5f, py, 0, x + pw + 8 - ph * 0.5f, py, 0};
+        if (box[3] < box[0]) box[3] = box[0];
+        res = marey_render_lines(a->r, box, 1, panel, ph, false, e);
+        for (uint32_t i = 0; i < p->joint_count; i++) {
+            const marey_ik_joint *j = &p->joints[i];
+            bool prismatic = j->type == MAREY_IK_JOINT_PRISMATIC;
+            double k = prismatic ? 1.0 : 57.29577951308232; /* radians to degrees */
+            char line[96];
+            if (j->bounded)
+                snprintf(line, sizeof line, "%-12.12s %7.1f [%.0f %.0f]", a->ik.robot->joints[p->source[i]].name,
+                         a->ik.q[i] * k, j->lower * k, j->upper * k);
+            else
+                snprintf(line, sizeof line, "%-12.12s %7.1f", a->ik.robot->joints[p->source[i]].name, a->ik.q[i] * k);
+            mareyv_text(&a->text, line, x, MARGIN + lh * (float)i, TEXT_SCALE);
+        }
+    }
     if (a->text.failed) return fail(e, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     if (res == MAREY_OK)
         res = marey_render_lines(a->r, a->text.points, a->text.count, white, TEXT_SCALE, false, e);
@@ -451,9 +517,18 @@ static marey_result draw_asset(app *a)
             }
         }
     }
-    if (res == MAREY_OK) res = marey_view_pose(v, a->t, e);
+    if (res == MAREY_OK && a->ik.open) mareyv_ik_apply(&a->ik, v); /* the arm as IK left it */
+    else if (res == MAREY_OK) res = marey_view_pose(v, a->t, e);
     if (res == MAREY_OK) res = marey_view_draw(v, a->r, 1.0f, NULL, !a->no_ground, e);
     if (res == MAREY_OK && (a->skeleton || !v->draw_count)) res = marey_view_draw_skeleton(v, a->r, 1.0f, e);
+    if (res == MAREY_OK && a->ik.open) {
+        /* The target: a red dot, and a line to it from the tip. */
+        static const float target_color[4] = {0.90f, 0.12f, 0.10f, 1}, reach[4] = {0.90f, 0.12f, 0.10f, 0.6f};
+        marey_vec3 tip = mareyv_ik_tip(&a->ik, v);
+        float seg[6] = {tip.x, tip.y, tip.z, a->ik.target.x, a->ik.target.y, a->ik.target.z};
+        res = marey_render_lines(a->r, seg, 1, reach, 2, true, e);
+        if (res == MAREY_OK) res = marey_render_points(a->r, seg + 3, 1, target_color, 14, true, e);
+    }
     if (res == MAREY_OK) res = marey_render_overlay_begin(a->r, e);
     return res;
 }
@@ -734,6 +809,20 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     if (res == MAREY_OK && asset) {
         res = open_view(a);
         if (res == MAREY_OK) frame_camera(a);
+        if (res == MAREY_OK && o->robot) {
+            res = mareyv_ik_open(&a->ik, o->robot, asset, o->ik_tip, error);
+            if (res == MAREY_OK) {
+                mareyv_ik_apply(&a->ik, &a->view);
+                a->ik.target = mareyv_ik_tip(&a->ik, &a->view);
+                float gx = 0, gy = 0;
+                project(a, a->ik.target, &gx, &gy);
+                char msg[256];
+                snprintf(msg, sizeof msg, "ik: drag the target dot at pixel %.0f,%.0f (tip %s at %.6g,%.6g,%.6g, %u joints)",
+                         gx, gy, a->ik.tip_name, (double)a->ik.target.x, (double)a->ik.target.y,
+                         (double)a->ik.target.z, a->ik.problem.joint_count);
+                log_line(a, msg);
+            }
+        }
     }
     if (res == MAREY_OK && !asset) {
         a->demo_rgba = marey_alloc(NULL, (size_t)a->fb_w * a->fb_h * 4);
@@ -753,6 +842,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
         stats->frames = a->frames;
         stats->seconds = a->frames ? a->last_frame - a->first_frame : 0;
     }
+    mareyv_ik_close(&a->ik);
     if (a->view_open) marey_view_close(&a->view); /* before the renderer: GPU meshes live there */
     marey_renderer_destroy(a->r);
     if (a->window) glfwDestroyWindow(a->window);

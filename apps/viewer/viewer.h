@@ -70,6 +70,10 @@ typedef struct marey_viewer_options {
     const char *watch;
     marey_result (*reload)(const char *path, marey_asset **out, marey_error *error, void *user);
     void *reload_user;
+    /* A URDF arm (the robot the asset was made from): a target dot at its tip that a left
+     * drag moves, the chain root → ik_tip following by IK. NULL: none. */
+    const struct marey_urdf *robot;
+    const char *ik_tip; /* a link; NULL = the deepest link */
 } marey_viewer_options;
 
 typedef struct marey_viewer_stats {

@@ -4,6 +4,9 @@
 
 #include "viewer.h"
 
+#include "marey/kinematics.h"
+#include "marey/urdf.h"
+
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -24,5 +27,29 @@ void mareyv_lines_free(mareyv_lines *l);
 /* Appends the runs of `s` with its top-left corner at (x, y); draw them with width `scale`. */
 void mareyv_text(mareyv_lines *out, const char *s, float x, float y, float scale);
 float mareyv_text_width(const char *s, float scale);
+
+/* An IK target on a URDF arm's chain from its root link to `tip`. */
+typedef struct mareyv_ik {
+    bool open;
+    const marey_urdf *robot;
+    const char *tip_name;
+    uint32_t tip_joint;       /* the tip link's skeleton joint in the asset */
+    marey_ik_problem problem; /* in the root link's frame */
+    double *q;                /* problem.joint_count: the last solution */
+    double *values;           /* robot->joint_count, for marey_urdf_pose */
+    void *workspace;
+    size_t workspace_size;
+    marey_vec3 target;
+    marey_ik_report report;
+} mareyv_ik;
+
+marey_result mareyv_ik_open(mareyv_ik *ik, const marey_urdf *robot, const marey_asset *asset,
+                            const char *tip, marey_error *error);
+void mareyv_ik_close(mareyv_ik *ik);
+/* Poses the view with the current joint values. */
+void mareyv_ik_apply(mareyv_ik *ik, marey_view *v);
+/* Solves for the tip at `target` from the last solution, then poses the view. */
+marey_result mareyv_ik_solve(mareyv_ik *ik, marey_view *v, marey_vec3 target);
+marey_vec3 mareyv_ik_tip(const mareyv_ik *ik, const marey_view *v);
 
 #endif

@@ -2,8 +2,8 @@
 # marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
-# overlay, the built-in scene, reloading a file that changes on disk, and the errors (bad
-# file, bad script, no display).
+# overlay, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
+# on disk, and the errors (bad file, bad script, no display).
 set -u
 marey=$1
 shared=$2
@@ -174,6 +174,38 @@ if [ $failures -eq 0 ]; then
   # H draws the help over the top-left of the view.
   read -r m o < <(py diff "$tmp/c.png" "$tmp/d.png" 120)
   ge "$o" 0.05 || fail "H did not show the help (only $o of the top rows changed)"
+fi
+
+# IK on the Panda arm: a drag from the target dot (where the viewer says it is) moves the
+# tool frame (panda_link8) to the target. The solver's tolerance is 1e-6 m (a millionth of
+# the arm's ~1 m reach); the check allows 1e-5 m for the float round trip of the pose.
+panda="$shared/robots/panda_arm.urdf"
+if [ -f "$panda" ]; then
+  xrun "$marey" view "$panda" --size 480x270 --exit-after 0.3 2>"$tmp/ierr"
+  at=$(grep -o "target dot at pixel [0-9]*,[0-9]*" "$tmp/ierr" | grep -o "[0-9]*,[0-9]*$")
+  if [ -z "$at" ]; then
+    fail "IK: the viewer does not say where the target is: $(cat "$tmp/ierr")"
+  else
+    x0=${at%,*} y0=${at#*,}
+    printf 'at 0.2 drag %s,%s %s,%s\nat 0.4 screenshot %s\n' "$x0" "$y0" $((x0 + 60)) $((y0 - 45)) \
+      "$tmp/ik.png" >"$tmp/ik.txt"
+    xrun "$marey" view "$panda" --size 480x270 --script "$tmp/ik.txt" --exit-after 0.6 2>"$tmp/ierr" \
+      || fail "IK: exit $?: $(cat "$tmp/ierr")"
+    line=$(grep "ik: target" "$tmp/ierr")
+    echo "$line"
+    [ -n "$line" ] || fail "IK: the drag did not reach the target: $(cat "$tmp/ierr")"
+    away=$(echo "$line" | grep -o "([^ ]* away" | tr -d '(' | cut -d' ' -f1)
+    [ -n "$away" ] && ge 1e-5 "$away" || fail "IK: the tool frame is $away from the target"
+    echo "$line" | grep -q "converged, within limits" || fail "IK: not converged within the limits: $line"
+    # and the target did move: the tool is at least 5 cm from where it started
+    start=$(grep -o "tip panda_link8 at [^ ,]*,[^ ,]*,[^ ,]*" "$tmp/ierr" | grep -o "[^ ]*$")
+    target=$(echo "$line" | grep -o "target [^ ,]*,[^ ,]*,[^ ,]*" | grep -o "[^ ]*$")
+    moved=$(python3 -c "import sys; a, b = ([float(v) for v in s.split(',')] for s in sys.argv[1:3]); print(sum((x - y) ** 2 for x, y in zip(a, b)) ** 0.5)" "${start:-0,0,0}" "${target:-0,0,0}")
+    [ -n "$start" ] && ge "$moved" 0.05 || fail "IK: the target moved only $moved from the start ($start)"
+    [ -s "$tmp/ik.png" ] || fail "IK: no screenshot"
+  fi
+else
+  skip_part "the Panda arm is not in $shared/robots: the IK drag is not tried"
 fi
 
 # Reload: the file changes on disk while the window is open. A broken file keeps the last
