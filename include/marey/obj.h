@@ -90,8 +90,8 @@ typedef struct marey_obj_info {
 } marey_obj_info;
 
 /* Loads an OBJ file. options may be NULL. `info` may be NULL. On failure *out_asset is
- * NULL and `error` (may be NULL) names the file and line. Warnings go to
- * asset->warnings and, unless options->quiet, to stderr. */
+ * NULL and `error` (may be NULL) names the file and line. Warnings (with their line) go
+ * to asset->warnings and to options->warning when set; nothing is printed. */
 MAREY_API marey_result marey_obj_load_file(const char *path, const marey_load_options *options,
                                            marey_asset **out_asset, marey_obj_info *info,
                                            marey_error *error);
