@@ -19,7 +19,7 @@ static const key_name key_names[] = {
     {"space", GLFW_KEY_SPACE}, {"left", GLFW_KEY_LEFT},   {"right", GLFW_KEY_RIGHT},
     {"up", GLFW_KEY_UP},       {"down", GLFW_KEY_DOWN},   {"home", GLFW_KEY_HOME},
     {"end", GLFW_KEY_END},     {"escape", GLFW_KEY_ESCAPE}, {"esc", GLFW_KEY_ESCAPE},
-    {"[", GLFW_KEY_LEFT_BRACKET}, {"]", GLFW_KEY_RIGHT_BRACKET},
+    {"[", GLFW_KEY_LEFT_BRACKET}, {"]", GLFW_KEY_RIGHT_BRACKET}, {"tab", GLFW_KEY_TAB},
 };
 
 /* A key by name: the names above, a letter or a digit. Returns GLFW_KEY_UNKNOWN when none. */

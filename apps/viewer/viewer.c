@@ -45,6 +45,7 @@ typedef struct app {
     marey_view_skinning skinning;
     marey_render_style style;
     bool skeleton, no_ground, onion, chrono, help, loop, playing;
+    bool clip_panel; /* the clip list (Tab): click a clip to play it */
     int speed; /* index into speeds */
     float t, duration;
     /* camera: an orbit about target */
@@ -240,6 +241,33 @@ static void select_clip(app *a, uint32_t clip)
     if (open_view(a) != MAREY_OK) a->failure = MAREY_ERROR_INVALID_DATA;
 }
 
+#define HELP_LINE_COUNT 8
+#define LINE_HEIGHT 14.0f
+#define CLIP_PANEL_WIDTH (30 * MAREYV_GLYPH_ADVANCE * TEXT_SCALE)
+#define CLIP_PANEL_MAX 24
+
+/* The clip list's first line (its top, pixels) and how many lines it shows: below the help
+ * when the help is up. */
+static float clip_panel_top(const app *a)
+{
+    return a->help ? MARGIN + LINE_HEIGHT * HELP_LINE_COUNT + 12 + 10 : MARGIN;
+}
+
+static uint32_t clip_panel_count(const app *a)
+{
+    uint32_t n = a->asset ? a->asset->clip_count : 0;
+    return n < CLIP_PANEL_MAX ? n : CLIP_PANEL_MAX;
+}
+
+/* The clip under (x, y) in the clip list, or -1. */
+static int clip_panel_hit(const app *a, double x, double y)
+{
+    if (!a->clip_panel || x < MARGIN - 8 || x > MARGIN + CLIP_PANEL_WIDTH + 8) return -1;
+    double row = (y - (clip_panel_top(a) + 6)) / LINE_HEIGHT;
+    if (row < 0 || row >= clip_panel_count(a)) return -1;
+    return (int)row;
+}
+
 static void handle_key(app *a, int key)
 {
     switch (key) {
@@ -258,6 +286,7 @@ static void handle_key(app *a, int key)
     case GLFW_KEY_R: a->loop = !a->loop; break;
     case GLFW_KEY_F: if (a->asset) frame_camera(a); break;
     case GLFW_KEY_H: a->help = !a->help; break;
+    case GLFW_KEY_TAB: a->clip_panel = !a->clip_panel; break;
     case GLFW_KEY_S:
         a->style = (marey_render_style)((a->style + 1) % MAREY_STYLE_COUNT);
         break;
@@ -288,7 +317,11 @@ static void handle_button(app *a, int button, bool press)
         return;
     }
     float gx, gy;
-    if (a->ik.open && button == GLFW_MOUSE_BUTTON_LEFT && project(a, a->ik.target, &gx, &gy) &&
+    int clip_hit = button == GLFW_MOUSE_BUTTON_LEFT ? clip_panel_hit(a, a->mx, a->my) : -1;
+    if (clip_hit >= 0) {
+        select_clip(a, (uint32_t)clip_hit); /* a click in the clip list */
+        a->dragging = 0;
+    } else if (a->ik.open && button == GLFW_MOUSE_BUTTON_LEFT && project(a, a->ik.target, &gx, &gy) &&
         (a->mx - gx) * (a->mx - gx) + (a->my - gy) * (a->my - gy) <= 14.0 * 14.0) {
         a->dragging = 4; /* the target dot, grabbed within 14 px */
     } else if (on_timeline(a, a->my)) {
@@ -395,8 +428,10 @@ static const char *const help_lines[] = {
     "C  NEXT CLIP               1-9  CLIP BY NUMBER",
     "S  STYLE (SHADED/INK/WIRE) K  SKELETON    G  GROUND AND SHADOWS",
     "L  SKINNING (LBS/DQS/GPU)  O  ONION SKIN  P  CHRONOPHOTOGRAPH",
-    "H  THIS HELP               ESC/Q  QUIT",
+    "TAB  CLIP LIST (CLICK ONE) H  THIS HELP    ESC/Q  QUIT",
 };
+
+_Static_assert(sizeof help_lines / sizeof help_lines[0] == HELP_LINE_COUNT, "the clip list sits below the help");
 
 static const char *skinning_name(marey_view_skinning s)
 {
@@ -475,6 +510,26 @@ static marey_result draw_hud(app *a)
             else
                 snprintf(line, sizeof line, "%-12.12s %7.1f", a->ik.robot->joints[p->source[i]].name, a->ik.q[i] * k);
             mareyv_text(&a->text, line, x, MARGIN + lh * (float)i, TEXT_SCALE);
+        }
+    }
+    if (a->clip_panel && clip_panel_count(a) && res == MAREY_OK) {
+        /* The clip list: number, name and length; the current clip on a lighter band. */
+        uint32_t n = clip_panel_count(a);
+        float top = clip_panel_top(a), ph = LINE_HEIGHT * (float)n + 12;
+        float box[6] = {MARGIN - 8 + ph * 0.5f, top + ph * 0.5f, 0, MARGIN + CLIP_PANEL_WIDTH + 8 - ph * 0.5f,
+                        top + ph * 0.5f, 0};
+        if (box[3] < box[0]) box[3] = box[0];
+        res = marey_render_lines(a->r, box, 1, panel, ph, false, e);
+        static const float current[4] = {0.95f, 0.55f, 0.15f, 0.55f};
+        float cy = top + 6 + LINE_HEIGHT * ((float)a->clip + 0.5f) - 1;
+        float mark[6] = {MARGIN - 4 + 6, cy, 0, MARGIN + CLIP_PANEL_WIDTH + 4 - 6, cy, 0};
+        if (res == MAREY_OK && a->clip < n) res = marey_render_lines(a->r, mark, 1, current, 12, false, e);
+        for (uint32_t i = 0; i < n; i++) {
+            const marey_clip *c = &a->asset->clips[i];
+            char line[96];
+            snprintf(line, sizeof line, "%2u  %-18.18s %6.2f S", i + 1, c->name && *c->name ? c->name : "unnamed",
+                     (double)c->duration);
+            mareyv_text(&a->text, line, MARGIN, top + 6 + LINE_HEIGHT * (float)i + 2, TEXT_SCALE);
         }
     }
     if (a->text.failed) return fail(e, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
@@ -563,8 +618,8 @@ static marey_result screenshot(app *a, const char *path)
     if (res == MAREY_OK) {
         marey_camera c = current_camera(a);
         char msg[512];
-        snprintf(msg, sizeof msg, "wrote %s (%ux%u, t=%.4f s, frame %d, eye=%.6g,%.6g,%.6g, target=%.6g,%.6g,%.6g)",
-                 path, a->fb_w, a->fb_h, (double)a->t, (int)lroundf(a->t * FRAME_RATE), (double)c.eye.x,
+        snprintf(msg, sizeof msg, "wrote %s (%ux%u, clip %s, t=%.4f s, frame %d, eye=%.6g,%.6g,%.6g, target=%.6g,%.6g,%.6g)",
+                 path, a->fb_w, a->fb_h, clip_name(a), (double)a->t, (int)lroundf(a->t * FRAME_RATE), (double)c.eye.x,
                  (double)c.eye.y, (double)c.eye.z, (double)c.target.x, (double)c.target.y,
                  (double)c.target.z);
         log_line(a, msg);

@@ -122,7 +122,9 @@ ge() { python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.arg
 
 W=480 H=270 HUD=$((270 - 48))
 # Pause, scrub the timeline (y inside the bottom 44 pixels) to x = 300, take two
-# screenshots a while apart, then orbit with a drag in the view and take a third.
+# screenshots a while apart, then orbit with a drag in the view and take a third, show
+# the help, then the clip list (below the help: its second line's middle is at
+# y = 16 + 8 × 14 + 22 + 6 + 14 + 7 = 177) and click Walk.
 cat >"$tmp/script.txt" <<EOF
 # pause, then scrub
 at 0.2 key space
@@ -133,6 +135,9 @@ at 1.1 drag 150,120 260,150
 at 1.3 screenshot $tmp/c.png
 at 1.4 key h
 at 1.5 screenshot $tmp/d.png
+at 1.6 key tab
+at 1.65 drag 40,177 40,177
+at 1.7 screenshot $tmp/e.png
 EOF
 xrun "$marey" view "$fox" --clip Run --size ${W}x${H} --script "$tmp/script.txt" --exit-after 1.8 \
   --screenshot "$tmp/last.png" 2>"$tmp/err"
@@ -174,6 +179,8 @@ if [ $failures -eq 0 ]; then
   # H draws the help over the top-left of the view.
   read -r m o < <(py diff "$tmp/c.png" "$tmp/d.png" 120)
   ge "$o" 0.05 || fail "H did not show the help (only $o of the top rows changed)"
+  # Tab shows the clip list below the help; a click on its second line plays Walk.
+  grep -q "e.png ([0-9x]*, clip Walk," "$tmp/err" || fail "a click in the clip list did not pick Walk: $(cat "$tmp/err")"
 fi
 
 # IK on the Panda arm: a drag from the target dot (where the viewer says it is) moves the
