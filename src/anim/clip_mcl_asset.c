@@ -70,8 +70,13 @@ static marey_result to_asset(const marey_mcl *mcl, const marey_load_options *opt
     if (!mcl || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "mcl and out must not be NULL");
     const uint32_t nj = mcl->joint_count, nf = mcl->frame_count ? mcl->frame_count : 1;
     const marey_allocator *al = options ? &options->allocator : NULL;
-    if ((uint64_t)nj * nf > SIZE_MAX / sizeof(marey_transform))
-        return mareyi_fail(error, MAREY_ERROR_LIMIT, "%u joints by %u frames do not fit in memory", nj, nf);
+    /* The poses at every frame are scratch outside the asset's arena: held to the same
+     * limit as the arena (options->memory_limit, 0: 1 GiB), so that a small file claiming
+     * many frames of many joints fails instead of exhausting memory. */
+    uint64_t limit = options && options->memory_limit ? options->memory_limit : (uint64_t)1 << 30;
+    if ((uint64_t)nj * nf * sizeof(marey_transform) > limit)
+        return mareyi_fail(error, MAREY_ERROR_LIMIT, "%u joints by %u frames: past the memory limit (%llu bytes)",
+                           nj, nf, (unsigned long long)limit);
     size_t frames_size = (size_t)nj * nf * sizeof(marey_transform), grid_size = (size_t)nf * (sizeof(float) + 4);
     marey_transform *frames = marey_alloc(al, frames_size ? frames_size : 1);
     float *grid = marey_alloc(al, grid_size);

@@ -1,5 +1,6 @@
 /* libFuzzer target for the .mcl loader (marey_mcl_load_memory) and, for inputs that load,
- * the runtime: sampling at a few times, sequential and random, must stay inside the file.
+ * the runtime: sampling at a few times, sequential and random, must stay inside the file;
+ * then the clip as an asset (marey_mcl_to_asset and _kept).
  *
  * The first byte's low bit asks for the CRC-32 in the header to be recomputed over the
  * rest, so that mutations get past the checksum and reach the checks behind it. */
@@ -51,6 +52,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             marey_mcl_cursor_free(&cur);
         }
+        /* As an asset (what marey info, sample and convert do), every key or the kept
+         * ones, within a memory limit that keeps the fuzzer's runs small. */
+        marey_load_options lo;
+        memset(&lo, 0, sizeof lo);
+        lo.memory_limit = (size_t)64 << 20;
+        marey_asset *a = NULL;
+        if (marey_mcl_to_asset(m, &lo, &a, NULL) == MAREY_OK) marey_asset_free(a);
+        else if (a) abort();
+        a = NULL;
+        if (marey_mcl_to_asset_kept(m, &lo, &a, NULL) == MAREY_OK) marey_asset_free(a);
+        else if (a) abort();
         marey_mcl_free(m);
     } else if (m) {
         abort(); /* no clip on failure */
