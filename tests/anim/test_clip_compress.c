@@ -594,6 +594,15 @@ static void test_as_asset(void **state)
     marey_asset_free(a);
     assert_int_equal(marey_mcl_to_asset(NULL, NULL, &a, NULL), MAREY_ERROR_INVALID_ARGUMENT);
     assert_null(a);
+    /* The poses of every frame (the grid's frames of 3 joints, 40 bytes each) one byte
+     * past the memory limit: refused before anything is allocated. */
+    {
+        marey_load_options lim = {0};
+        lim.memory_limit = (size_t)m->frame_count * J * sizeof(marey_transform) - 1;
+        assert_int_equal(marey_mcl_to_asset(m, &lim, &a, &e), MAREY_ERROR_LIMIT);
+        assert_null(a);
+        assert_non_null(strstr(e.message, "memory limit"));
+    }
     /* Every allocation failing in turn: out of memory, nothing left behind. */
     for (int k = 0;; k++) {
         counting cnt = {k, 0, 0};
