@@ -46,6 +46,9 @@ typedef struct app {
     marey_render_style style;
     bool skeleton, no_ground, onion, chrono, help, loop, playing;
     bool clip_panel; /* the clip list (Tab): click a clip to play it */
+    bool morph_panel; /* the morph weights as sliders (M): a drag pins a weight */
+    int morph_drag;   /* the slider being dragged, or -1 */
+    float pinned[16]; /* per weight (the first 16): the pinned value, or < 0 for the clip's */
     int speed; /* index into speeds */
     float t, duration;
     /* camera: an orbit about target */
@@ -241,10 +244,36 @@ static void select_clip(app *a, uint32_t clip)
     if (open_view(a) != MAREY_OK) a->failure = MAREY_ERROR_INVALID_DATA;
 }
 
-#define HELP_LINE_COUNT 8
+#define HELP_LINE_COUNT 9
 #define LINE_HEIGHT 14.0f
 #define CLIP_PANEL_WIDTH (30 * MAREYV_GLYPH_ADVANCE * TEXT_SCALE)
 #define CLIP_PANEL_MAX 24
+#define MORPH_MAX 16
+#define SLIDER_WIDTH 160.0f
+
+static uint32_t morph_count(const app *a)
+{
+    uint32_t n = a->view_open ? a->view.player.morph.count : 0;
+    return n < MORPH_MAX ? n : MORPH_MAX;
+}
+
+/* Slider k's track: from (x0, y) to (x0 + SLIDER_WIDTH, y), at the top right. */
+static float slider_x0(const app *a) { return (float)a->fb_w - MARGIN - SLIDER_WIDTH; }
+static float slider_y(uint32_t k) { return MARGIN + 6 + LINE_HEIGHT * ((float)k + 0.5f); }
+
+static int morph_hit(const app *a, double x, double y)
+{
+    if (!a->morph_panel || x < slider_x0(a) - 8 || x > slider_x0(a) + SLIDER_WIDTH + 8) return -1;
+    double row = (y - (MARGIN + 6)) / LINE_HEIGHT;
+    if (row < 0 || row >= morph_count(a)) return -1;
+    return (int)row;
+}
+
+static void morph_set(app *a, int k, double x)
+{
+    float u = ((float)x - slider_x0(a)) / SLIDER_WIDTH;
+    a->pinned[k] = u < 0 ? 0 : u > 1 ? 1 : u;
+}
 
 /* The clip list's first line (its top, pixels) and how many lines it shows: below the help
  * when the help is up. */
@@ -287,6 +316,11 @@ static void handle_key(app *a, int key)
     case GLFW_KEY_F: if (a->asset) frame_camera(a); break;
     case GLFW_KEY_H: a->help = !a->help; break;
     case GLFW_KEY_TAB: a->clip_panel = !a->clip_panel; break;
+    case GLFW_KEY_M:
+        /* Closing the sliders gives the weights back to the clip. */
+        a->morph_panel = !a->morph_panel;
+        for (int k = 0; k < MORPH_MAX; k++) a->pinned[k] = -1;
+        break;
     case GLFW_KEY_S:
         a->style = (marey_render_style)((a->style + 1) % MAREY_STYLE_COUNT);
         break;
@@ -312,13 +346,24 @@ static void handle_key(app *a, int key)
 static void handle_button(app *a, int button, bool press)
 {
     if (!press) {
+        if (a->dragging == 5 && a->morph_drag >= 0) {
+            char msg[128];
+            snprintf(msg, sizeof msg, "morph: weight %d pinned at %.3f", a->morph_drag + 1,
+                     (double)a->pinned[a->morph_drag]);
+            log_line(a, msg);
+        }
         if (a->dragging == 4) log_ik(a);
         a->dragging = 0;
         return;
     }
     float gx, gy;
     int clip_hit = button == GLFW_MOUSE_BUTTON_LEFT ? clip_panel_hit(a, a->mx, a->my) : -1;
-    if (clip_hit >= 0) {
+    int morph = button == GLFW_MOUSE_BUTTON_LEFT ? morph_hit(a, a->mx, a->my) : -1;
+    if (morph >= 0) {
+        a->dragging = 5;
+        a->morph_drag = morph;
+        morph_set(a, morph, a->mx);
+    } else if (clip_hit >= 0) {
         select_clip(a, (uint32_t)clip_hit); /* a click in the clip list */
         a->dragging = 0;
     } else if (a->ik.open && button == GLFW_MOUSE_BUTTON_LEFT && project(a, a->ik.target, &gx, &gy) &&
@@ -339,6 +384,8 @@ static void handle_move(app *a, double x, double y)
     a->mx = x, a->my = y;
     if (a->dragging == 3) {
         scrub_to(a, x);
+    } else if (a->dragging == 5) {
+        morph_set(a, a->morph_drag, x);
     } else if (a->dragging == 4) {
         /* The target moves in the plane facing the camera through it, with the cursor. */
         marey_camera c = current_camera(a);
@@ -428,7 +475,8 @@ static const char *const help_lines[] = {
     "C  NEXT CLIP               1-9  CLIP BY NUMBER",
     "S  STYLE (SHADED/INK/WIRE) K  SKELETON    G  GROUND AND SHADOWS",
     "L  SKINNING (LBS/DQS/GPU)  O  ONION SKIN  P  CHRONOPHOTOGRAPH",
-    "TAB  CLIP LIST (CLICK ONE) H  THIS HELP    ESC/Q  QUIT",
+    "TAB  CLIP LIST (CLICK ONE) M  MORPH WEIGHT SLIDERS (DRAG)",
+    "H  THIS HELP               ESC/Q  QUIT",
 };
 
 _Static_assert(sizeof help_lines / sizeof help_lines[0] == HELP_LINE_COUNT, "the clip list sits below the help");
@@ -532,6 +580,29 @@ static marey_result draw_hud(app *a)
             mareyv_text(&a->text, line, MARGIN, top + 6 + LINE_HEIGHT * (float)i + 2, TEXT_SCALE);
         }
     }
+    if (a->morph_panel && res == MAREY_OK) {
+        /* One slider per morph weight (every mesh's, in node order): the track, the value
+         * (pinned ones orange), its number and value. */
+        uint32_t n = morph_count(a);
+        float sx0 = slider_x0(a), lx = sx0 - 12 * MAREYV_GLYPH_ADVANCE * TEXT_SCALE;
+        float ph = LINE_HEIGHT * (float)(n ? n : 1) + 12, top = MARGIN;
+        float box[6] = {lx - 8 + ph * 0.5f, top + ph * 0.5f, 0, sx0 + SLIDER_WIDTH + 8 - ph * 0.5f, top + ph * 0.5f, 0};
+        if (box[3] < box[0]) box[3] = box[0];
+        res = marey_render_lines(a->r, box, 1, panel, ph, false, e);
+        if (!n) mareyv_text(&a->text, "NO MORPH TARGETS", lx, top + 8, TEXT_SCALE);
+        for (uint32_t k = 0; k < n && res == MAREY_OK; k++) {
+            float wv = a->view.player.morph.weights[k], y = slider_y(k);
+            float wu = wv < 0 ? 0 : wv > 1 ? 1 : wv;
+            float slider[6] = {sx0, y, 0, sx0 + SLIDER_WIDTH, y, 0};
+            res = marey_render_lines(a->r, slider, 1, track, 4, false, e);
+            slider[3] = sx0 + SLIDER_WIDTH * wu;
+            if (res == MAREY_OK && wu > 0)
+                res = marey_render_lines(a->r, slider, 1, a->pinned[k] >= 0 ? played : white, 4, false, e);
+            char line[32];
+            snprintf(line, sizeof line, "W%-2u %5.2f", k + 1, (double)wv);
+            mareyv_text(&a->text, line, lx, y - 5, TEXT_SCALE);
+        }
+    }
     if (a->text.failed) return fail(e, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     if (res == MAREY_OK)
         res = marey_render_lines(a->r, a->text.points, a->text.count, white, TEXT_SCALE, false, e);
@@ -574,6 +645,10 @@ static marey_result draw_asset(app *a)
     }
     if (res == MAREY_OK && a->ik.open) mareyv_ik_apply(&a->ik, v); /* the arm as IK left it */
     else if (res == MAREY_OK) res = marey_view_pose(v, a->t, e);
+    bool pinned = false;
+    for (uint32_t k = 0; res == MAREY_OK && a->morph_panel && k < morph_count(a); k++)
+        if (a->pinned[k] >= 0) v->player.morph.weights[k] = a->pinned[k], pinned = true;
+    if (pinned) res = marey_view_pose_current(v, e); /* morph and skin again with the pins */
     if (res == MAREY_OK) res = marey_view_draw(v, a->r, 1.0f, NULL, !a->no_ground, e);
     if (res == MAREY_OK && (a->skeleton || !v->draw_count)) res = marey_view_draw_skeleton(v, a->r, 1.0f, e);
     if (res == MAREY_OK && a->ik.open) {
@@ -806,6 +881,8 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     a->loop = true;
     a->playing = true;
     a->cursor_scale = 1;
+    a->morph_drag = -1;
+    for (int k = 0; k < MORPH_MAX; k++) a->pinned[k] = -1;
     uint32_t w = o->width ? o->width : 1280, h = o->height ? o->height : 720;
     marey_result res = MAREY_OK;
     /* Everything that can fail on the input is done before a window opens. */

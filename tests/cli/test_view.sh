@@ -2,7 +2,7 @@
 # marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
-# overlay, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
+# overlay, the clip list, morph sliders, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
 # on disk, and the errors (bad file, bad script, no display).
 set -u
 marey=$1
@@ -124,7 +124,7 @@ W=480 H=270 HUD=$((270 - 48))
 # Pause, scrub the timeline (y inside the bottom 44 pixels) to x = 300, take two
 # screenshots a while apart, then orbit with a drag in the view and take a third, show
 # the help, then the clip list (below the help: its second line's middle is at
-# y = 16 + 8 × 14 + 22 + 6 + 14 + 7 = 177) and click Walk.
+# y = 16 + 9 × 14 + 22 + 6 + 14 + 7 = 191, the help being 9 lines) and click Walk.
 cat >"$tmp/script.txt" <<EOF
 # pause, then scrub
 at 0.2 key space
@@ -136,7 +136,7 @@ at 1.3 screenshot $tmp/c.png
 at 1.4 key h
 at 1.5 screenshot $tmp/d.png
 at 1.6 key tab
-at 1.65 drag 40,177 40,177
+at 1.65 drag 40,191 40,191
 at 1.7 screenshot $tmp/e.png
 EOF
 xrun "$marey" view "$fox" --clip Run --size ${W}x${H} --script "$tmp/script.txt" --exit-after 1.8 \
@@ -181,6 +181,32 @@ if [ $failures -eq 0 ]; then
   ge "$o" 0.05 || fail "H did not show the help (only $o of the top rows changed)"
   # Tab shows the clip list below the help; a click on its second line plays Walk.
   grep -q "e.png ([0-9x]*, clip Walk," "$tmp/err" || fail "a click in the clip list did not pick Walk: $(cat "$tmp/err")"
+fi
+
+# Morph sliders (M) on AnimatedMorphCube: a drag along the first slider (its track runs
+# from x = W - 16 - 160 to W - 16 at y = 16 + 6 + 7) pins weight 1 at 1, and the cube
+# changes shape.
+cube="$shared/models/AnimatedMorphCube/AnimatedMorphCube.gltf"
+if [ -f "$cube" ]; then
+  cat >"$tmp/morph.txt" <<EOF
+at 0.1 key space
+at 0.1 key home
+at 0.2 key m
+at 0.3 screenshot $tmp/m0.png
+at 0.4 drag $((W - 80)),29 $((W - 10)),29
+at 0.6 screenshot $tmp/m1.png
+EOF
+  xrun "$marey" view "$cube" --size ${W}x${H} --script "$tmp/morph.txt" --exit-after 0.8 2>"$tmp/merr" \
+    || fail "morph: exit $?: $(cat "$tmp/merr")"
+  grep -q "morph: weight 1 pinned at 1.000" "$tmp/merr" || fail "morph: the slider did not pin weight 1: $(cat "$tmp/merr")"
+  if [ -s "$tmp/m0.png" ] && [ -s "$tmp/m1.png" ]; then
+    read -r m o < <(py diff "$tmp/m0.png" "$tmp/m1.png" $HUD)
+    ge "$o" 0.02 || fail "morph: the pinned weight did not change the cube ($o of the pixels changed)"
+  else
+    fail "morph: no screenshots: $(cat "$tmp/merr")"
+  fi
+else
+  skip_part "AnimatedMorphCube is not in $shared/models: the morph sliders are not tried"
 fi
 
 # IK on the Panda arm: a drag from the target dot (where the viewer says it is) moves the
