@@ -182,7 +182,7 @@ static void bench_clip(marey_bench_report *r, const char *label, const marey_ske
     }
     free(rc);
     free(pose);
-    marey_arena_free(&arena);
+    marey_arena_reset(&arena);
     marey_mcl_cursor_free(&cur);
     marey_mcl_free(m);
     marey_buffer_free(&b);
