@@ -47,6 +47,8 @@ typedef struct app {
     bool skeleton, no_ground, onion, chrono, help, loop, playing;
     bool clip_panel; /* the clip list (Tab): click a clip to play it */
     bool morph_panel; /* the morph weights as sliders (M): a drag pins a weight */
+    bool node_panel;  /* the node tree (N): a click selects a node, whose curves show */
+    int32_t selected; /* the selected node, or -1 */
     int morph_drag;   /* the slider being dragged, or -1 */
     float pinned[16]; /* per weight (the first 16): the pinned value, or < 0 for the clip's */
     int speed; /* index into speeds */
@@ -251,6 +253,40 @@ static void select_clip(app *a, uint32_t clip)
 #define MORPH_MAX 16
 #define SLIDER_WIDTH 160.0f
 
+/* The node tree, below the clip list (or where it would be): as many rows as fit above
+ * the timeline. */
+static float clip_panel_top(const app *a);
+static uint32_t clip_panel_count(const app *a);
+static float node_panel_top(const app *a)
+{
+    float top = clip_panel_top(a);
+    if (a->clip_panel && clip_panel_count(a)) top += LINE_HEIGHT * (float)clip_panel_count(a) + 12 + 10;
+    return top;
+}
+
+static uint32_t node_panel_rows(const app *a)
+{
+    if (!a->asset) return 0;
+    float room = (float)a->fb_h - HUD_HEIGHT - 12 - node_panel_top(a) - 12;
+    uint32_t fit = room > 0 ? (uint32_t)(room / LINE_HEIGHT) : 0;
+    return a->asset->node_count < fit ? a->asset->node_count : fit;
+}
+
+static int node_hit(const app *a, double x, double y)
+{
+    if (!a->node_panel || x < MARGIN - 8 || x > MARGIN + CLIP_PANEL_WIDTH + 8) return -1;
+    double row = (y - (node_panel_top(a) + 6)) / LINE_HEIGHT;
+    if (row < 0 || row >= node_panel_rows(a)) return -1;
+    return (int)row;
+}
+
+static uint32_t node_depth(const marey_asset *asset, uint32_t n)
+{
+    uint32_t d = 0;
+    for (int32_t p = asset->nodes[n].parent; p >= 0 && d < asset->node_count; p = asset->nodes[p].parent) d++;
+    return d;
+}
+
 static uint32_t morph_count(const app *a)
 {
     uint32_t n = a->view_open ? a->view.player.morph.count : 0;
@@ -316,6 +352,7 @@ static void handle_key(app *a, int key)
     case GLFW_KEY_F: if (a->asset) frame_camera(a); break;
     case GLFW_KEY_H: a->help = !a->help; break;
     case GLFW_KEY_TAB: a->clip_panel = !a->clip_panel; break;
+    case GLFW_KEY_N: a->node_panel = !a->node_panel; break;
     case GLFW_KEY_M:
         /* Closing the sliders gives the weights back to the clip. */
         a->morph_panel = !a->morph_panel;
@@ -359,7 +396,19 @@ static void handle_button(app *a, int button, bool press)
     float gx, gy;
     int clip_hit = button == GLFW_MOUSE_BUTTON_LEFT ? clip_panel_hit(a, a->mx, a->my) : -1;
     int morph = button == GLFW_MOUSE_BUTTON_LEFT ? morph_hit(a, a->mx, a->my) : -1;
-    if (morph >= 0) {
+    int node = button == GLFW_MOUSE_BUTTON_LEFT ? node_hit(a, a->mx, a->my) : -1;
+    if (node >= 0) {
+        a->selected = node; /* a click in the node tree */
+        a->dragging = 0;
+        uint32_t tracks = 0;
+        const marey_clip *c = a->view.clip;
+        for (uint32_t i = 0; c && i < c->track_count; i++)
+            tracks += c->tracks[i].joint == a->asset->nodes[node].joint && c->tracks[i].path != MAREY_TRACK_WEIGHTS;
+        char msg[256];
+        snprintf(msg, sizeof msg, "node: selected %s (node %d, %u tracks in the clip)",
+                 a->asset->nodes[node].name ? a->asset->nodes[node].name : "unnamed", node, tracks);
+        log_line(a, msg);
+    } else if (morph >= 0) {
         a->dragging = 5;
         a->morph_drag = morph;
         morph_set(a, morph, a->mx);
@@ -476,7 +525,7 @@ static const char *const help_lines[] = {
     "S  STYLE (SHADED/INK/WIRE) K  SKELETON    G  GROUND AND SHADOWS",
     "L  SKINNING (LBS/DQS/GPU)  O  ONION SKIN  P  CHRONOPHOTOGRAPH",
     "TAB  CLIP LIST (CLICK ONE) M  MORPH WEIGHT SLIDERS (DRAG)",
-    "H  THIS HELP               ESC/Q  QUIT",
+    "N  NODE TREE (CLICK: CURVES) H  THIS HELP  ESC/Q  QUIT",
 };
 
 _Static_assert(sizeof help_lines / sizeof help_lines[0] == HELP_LINE_COUNT, "the clip list sits below the help");
@@ -579,6 +628,76 @@ static marey_result draw_hud(app *a)
                      (double)c->duration);
             mareyv_text(&a->text, line, MARGIN, top + 6 + LINE_HEIGHT * (float)i + 2, TEXT_SCALE);
         }
+    }
+    if (a->node_panel && a->asset && res == MAREY_OK) {
+        /* The node tree: names indented by depth, the selected node marked. */
+        uint32_t n = node_panel_rows(a);
+        float top = node_panel_top(a), ph = LINE_HEIGHT * (float)(n ? n : 1) + 12;
+        float box[6] = {MARGIN - 8 + ph * 0.5f, top + ph * 0.5f, 0, MARGIN + CLIP_PANEL_WIDTH + 8 - ph * 0.5f,
+                        top + ph * 0.5f, 0};
+        if (box[3] < box[0]) box[3] = box[0];
+        res = marey_render_lines(a->r, box, 1, panel, ph, false, e);
+        static const float mark_color[4] = {0.95f, 0.55f, 0.15f, 0.55f};
+        if (res == MAREY_OK && a->selected >= 0 && (uint32_t)a->selected < n) {
+            float cy = top + 6 + LINE_HEIGHT * ((float)a->selected + 0.5f) - 1;
+            float mark[6] = {MARGIN + 2, cy, 0, MARGIN + CLIP_PANEL_WIDTH - 2, cy, 0};
+            res = marey_render_lines(a->r, mark, 1, mark_color, 12, false, e);
+        }
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t d = node_depth(a->asset, i);
+            char line[96];
+            snprintf(line, sizeof line, "%*s%s", (int)(d < 12 ? d : 12), "",
+                     a->asset->nodes[i].name ? a->asset->nodes[i].name : "unnamed");
+            line[29] = '\0';
+            mareyv_text(&a->text, line, MARGIN, top + 6 + LINE_HEIGHT * (float)i + 2, TEXT_SCALE);
+        }
+    }
+    if (a->node_panel && a->selected >= 0 && a->view.clip && a->duration > 0 && res == MAREY_OK) {
+        /* The selected node's curves over the clip, each component scaled to its track's
+         * range (x red, y green, z blue, w grey), with the playhead. */
+        const float cw = 300, ch = 110, cx0 = w - MARGIN - cw, cy1 = h - HUD_HEIGHT - 14, cy0 = cy1 - ch;
+        float box[6] = {cx0 - 6 + (ch + 12) * 0.5f, cy0 + ch * 0.5f, 0, cx0 + cw + 6 - (ch + 12) * 0.5f,
+                        cy0 + ch * 0.5f, 0};
+        res = marey_render_lines(a->r, box, 1, panel, ch + 12, false, e);
+        static const float comp[4][4] = {{0.95f, 0.30f, 0.25f, 1}, {0.35f, 0.85f, 0.35f, 1},
+                                         {0.40f, 0.60f, 1.0f, 1}, {0.75f, 0.75f, 0.75f, 1}};
+        const marey_clip *c = a->view.clip;
+        uint32_t joint = a->asset->nodes[a->selected].joint, shown = 0;
+        enum { SAMPLES = 96 };
+        float poly[SAMPLES * 6];
+        for (uint32_t i = 0; i < c->track_count && res == MAREY_OK && shown < 3; i++) {
+            const marey_track *tr = &c->tracks[i];
+            if (tr->joint != joint || tr->path == MAREY_TRACK_WEIGHTS || tr->curve.dim > 4) continue;
+            uint32_t dim = tr->curve.dim;
+            float vals[SAMPLES + 1][4], lo[4], hi[4];
+            for (uint32_t k = 0; k < dim; k++) lo[k] = INFINITY, hi[k] = -INFINITY;
+            for (int sidx = 0; sidx <= SAMPLES; sidx++) {
+                marey_curve_eval(&tr->curve, a->duration * (float)sidx / SAMPLES, NULL, vals[sidx], NULL);
+                for (uint32_t k = 0; k < dim; k++) {
+                    if (vals[sidx][k] < lo[k]) lo[k] = vals[sidx][k];
+                    if (vals[sidx][k] > hi[k]) hi[k] = vals[sidx][k];
+                }
+            }
+            for (uint32_t k = 0; k < dim && res == MAREY_OK; k++) {
+                float span = hi[k] - lo[k] > 1e-6f ? hi[k] - lo[k] : 1.0f;
+                for (int sidx = 0; sidx < SAMPLES; sidx++) {
+                    float *q = poly + 6 * sidx;
+                    q[0] = cx0 + cw * (float)sidx / SAMPLES;
+                    q[1] = cy1 - 4 - (ch - 8) * (vals[sidx][k] - lo[k]) / span;
+                    q[3] = cx0 + cw * (float)(sidx + 1) / SAMPLES;
+                    q[4] = cy1 - 4 - (ch - 8) * (vals[sidx + 1][k] - lo[k]) / span;
+                    q[2] = q[5] = 0;
+                }
+                res = marey_render_lines(a->r, poly, SAMPLES, comp[k], 1.5f, false, e);
+            }
+            static const char *const path_names[] = {"TRANSLATION", "ROTATION", "SCALE"};
+            mareyv_text(&a->text, path_names[tr->path], cx0 + 4 + 110 * (float)shown, cy0 - 2, TEXT_SCALE);
+            shown++;
+        }
+        float px = cx0 + cw * a->t / a->duration;
+        float playhead[6] = {px, cy0, 0, px, cy1, 0};
+        if (res == MAREY_OK) res = marey_render_lines(a->r, playhead, 1, white, 1.5f, false, e);
+        if (!shown) mareyv_text(&a->text, "NO TRACKS IN THIS CLIP", cx0 + 8, cy0 + ch * 0.5f - 5, TEXT_SCALE);
     }
     if (a->morph_panel && res == MAREY_OK) {
         /* One slider per morph weight (every mesh's, in node order): the track, the value
@@ -882,6 +1001,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     a->playing = true;
     a->cursor_scale = 1;
     a->morph_drag = -1;
+    a->selected = -1;
     for (int k = 0; k < MORPH_MAX; k++) a->pinned[k] = -1;
     uint32_t w = o->width ? o->width : 1280, h = o->height ? o->height : 720;
     marey_result res = MAREY_OK;

@@ -2,7 +2,7 @@
 # marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
-# overlay, the clip list, morph sliders, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
+# overlay, the clip list, the node tree and a joint's curves, morph sliders, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
 # on disk, and the errors (bad file, bad script, no display).
 set -u
 marey=$1
@@ -181,6 +181,26 @@ if [ $failures -eq 0 ]; then
   ge "$o" 0.05 || fail "H did not show the help (only $o of the top rows changed)"
   # Tab shows the clip list below the help; a click on its second line plays Walk.
   grep -q "e.png ([0-9x]*, clip Walk," "$tmp/err" || fail "a click in the clip list did not pick Walk: $(cat "$tmp/err")"
+fi
+
+# The node tree (N): a click on its sixth row (y = 16 + 6 + 5 × 14 + 7 = 99) selects
+# b_Spine01_02, whose rotation track in Run then shows as curves above the timeline.
+cat >"$tmp/nodes.txt" <<EOF
+at 0.1 key space
+at 0.1 key n
+at 0.2 screenshot $tmp/n0.png
+at 0.3 drag 40,99 40,99
+at 0.5 screenshot $tmp/n1.png
+EOF
+xrun "$marey" view "$fox" --clip Run --size ${W}x${H} --script "$tmp/nodes.txt" --exit-after 0.7 2>"$tmp/nerr" \
+  || fail "node tree: exit $?: $(cat "$tmp/nerr")"
+grep -q "node: selected b_Spine01_02 (node 5, 1 tracks in the clip)" "$tmp/nerr" \
+  || fail "node tree: the click did not select b_Spine01_02: $(cat "$tmp/nerr")"
+if [ -s "$tmp/n0.png" ] && [ -s "$tmp/n1.png" ]; then
+  read -r m o < <(py diff "$tmp/n0.png" "$tmp/n1.png" $HUD)
+  ge "$o" 0.02 || fail "node tree: no curves appeared ($o of the pixels changed)"
+else
+  fail "node tree: no screenshots: $(cat "$tmp/nerr")"
 fi
 
 # Morph sliders (M) on AnimatedMorphCube: a drag along the first slider (its track runs
