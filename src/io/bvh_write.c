@@ -48,6 +48,12 @@ typedef struct wjoint {
 static const char *const dof_names[MAREY_DOF_COUNT] = {
     "Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"};
 
+/* The blanks the reader trims around a joint name (bvh_read.c's is_blank). */
+static bool bvh_name_blank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+}
+
 static bool is_end_site_name(const char *name)
 {
     return name && strstr(name, "/EndSite") != NULL;
@@ -347,17 +353,32 @@ marey_result marey_bvh_write_memory(const marey_asset *asset,
             wput(&b, "End Site\n", 9);
         } else {
             wprintf_(&b, "%s ", sk->parents[j] < 0 ? "ROOT" : "JOINT");
-            if (name && name[0]) {
-                /* One line per name: line breaks inside a name would change the file's
-                 * structure, so they are written as underscores. */
-                for (const char *s = name; *s; s++) {
-                    char c = (*s == '\n' || *s == '\r') ? '_' : *s;
-                    wput(&b, &c, 1);
+            /* The reader takes the rest of the line, trimmed of blanks, as the name, and a
+             * last '{' as the joint's opening brace. So a name is written on one line
+             * (line breaks become underscores), without its leading and trailing blanks,
+             * and a last '{' becomes '_': the file then reads back with the same joints.
+             * A name with nothing left is written as jointN. Changed names are warned of. */
+            const char *s0 = name ? name : "", *s1 = s0 + strlen(s0);
+            while (s0 < s1 && bvh_name_blank(*s0)) s0++;
+            while (s1 > s0 && bvh_name_blank(s1[-1])) s1--;
+            bool changed = name && (s0 != name || *s1 != '\0');
+            if (s0 == s1) {
+                wprintf_(&b, "joint%u\n", j);
+            } else {
+                for (const char *c = s0; c < s1; c++) {
+                    char ch = *c;
+                    if (ch == '\n' || ch == '\r' || (c + 1 == s1 && ch == '{')) {
+                        ch = '_';
+                        changed = true;
+                    }
+                    wput(&b, &ch, 1);
                 }
                 wput(&b, "\n", 1);
-            } else {
-                wprintf_(&b, "joint%u\n", j);
             }
+            if (changed)
+                mareyi_warn(&warn, MAREY_WARNING_REPAIRED, NULL, 0,
+                            "joint %u's name is written as the BVH reader will read it (blanks "
+                            "at its ends dropped, line breaks and a last '{' as '_')", j);
         }
         windent(&b, w->depth);
         wput(&b, "{\n", 2);

@@ -770,9 +770,45 @@ static void test_round_trip_mocap(void **state)
     }
 }
 
+/* A joint name the reader takes differently from what it is: the fuzzer's input had a
+ * name ending in form feeds, '{' and a NUL ("ROOT \f\f=\f\f{\0" then "{" on the next line),
+ * which loads as the name "=\f\f{". Written as is, the last '{' read back as the joint's
+ * opening brace and the next line's '{' was unbalanced. The writer now writes names that
+ * read back to the same joints, and warns that it changed them. */
+static void test_write_names_that_read_back(void **state)
+{
+    (void)state;
+    static const char text[] = "HIERARCHY\nROOT\f\f\f\f\f=\f\f{\0\n{\nOFFSET 1 0 0\n"
+                               "CHANNELS 3 Zrotation Xrotation Zrotation\n}\nMOTION\nFrames: 1\n"
+                               "Frame Time: .5\n1 2 3\r\n1";
+    marey_asset *a = NULL, *b = NULL;
+    marey_error err = {0};
+    assert_int_equal(marey_bvh_load_memory(text, sizeof text - 1, "f.bvh", NULL, &a, &err), MAREY_OK);
+    uint32_t warnings = 0;
+    marey_bvh_write_options wo = {.warning_count = &warnings};
+    marey_buffer out = {0};
+    assert_int_equal(marey_bvh_write_memory(a, &wo, &out, &err), MAREY_OK);
+    assert_int_equal(warnings, 1);
+    assert_int_equal(marey_bvh_load_memory(out.data, out.size, "re.bvh", NULL, &b, &err), MAREY_OK);
+    assert_int_equal(b->node_count, a->node_count);
+    assert_string_equal(b->nodes[0].name, "=\f\f_");
+    marey_asset_free(b);
+    marey_buffer_free(&out);
+    /* Blanks around a name are dropped (the reader trims them); a blank name is jointN. */
+    a->nodes[0].name = (char *)" \t ";
+    if (a->skeleton.names) a->skeleton.names[0] = (char *)" \t ";
+    assert_int_equal(marey_bvh_write_memory(a, &wo, &out, &err), MAREY_OK);
+    assert_non_null(strstr((const char *)out.data, "ROOT joint0\n"));
+    assert_int_equal(marey_bvh_load_memory(out.data, out.size, "re.bvh", NULL, &b, &err), MAREY_OK);
+    marey_asset_free(b);
+    marey_buffer_free(&out);
+    marey_asset_free(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_write_names_that_read_back),
         cmocka_unit_test(test_structure),
         cmocka_unit_test(test_channel_orders),
         cmocka_unit_test(test_variants),
