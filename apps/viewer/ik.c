@@ -59,8 +59,37 @@ marey_result mareyv_ik_open(mareyv_ik *ik, const marey_urdf *robot, const marey_
     return MAREY_OK;
 }
 
+marey_result mareyv_ik_open_skeleton(mareyv_ik *ik, const marey_asset *asset, uint32_t tip,
+                                     marey_error *error)
+{
+    memset(ik, 0, sizeof *ik);
+    const marey_skeleton *sk = &asset->skeleton;
+    /* The root: three joints up from the tip (an arm or a leg: shoulder, elbow, wrist). */
+    uint32_t root = tip;
+    for (int k = 0; k < 3 && sk->parents[root] >= 0; k++) root = (uint32_t)sk->parents[root];
+    ik->asset = asset;
+    ik->tip_joint = tip;
+    ik->tip_name = sk->names && sk->names[tip] ? sk->names[tip] : "joint";
+    marey_result res = marey_ik_problem_from_skeleton(sk, root, &tip, 1, NULL, NULL, &ik->problem, error);
+    if (res != MAREY_OK) return res;
+    ik->workspace_size = marey_ik_workspace_size(&ik->problem, NULL);
+    ik->workspace = marey_alloc(NULL, ik->workspace_size ? ik->workspace_size : 1);
+    if (!ik->workspace) {
+        mareyv_ik_close(ik);
+        return ik_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory", NULL);
+    }
+    ik->open = true;
+    return MAREY_OK;
+}
+
 void mareyv_ik_close(mareyv_ik *ik)
 {
+    if (!ik->robot && ik->asset) {
+        marey_free(NULL, ik->workspace, ik->workspace_size ? ik->workspace_size : 1);
+        marey_ik_problem_reset(&ik->problem);
+        memset(ik, 0, sizeof *ik);
+        return;
+    }
     if (!ik->robot) return;
     uint32_t n = ik->problem.joint_count, jc = ik->robot->joint_count;
     marey_free(NULL, ik->q, (n ? n : 1) * sizeof *ik->q);
@@ -70,8 +99,29 @@ void mareyv_ik_close(mareyv_ik *ik)
     memset(ik, 0, sizeof *ik);
 }
 
+static marey_ik_target position_target(marey_vec3 p)
+{
+    marey_ik_target t;
+    memset(&t, 0, sizeof t);
+    t.type = MAREY_IK_TARGET_POSITION;
+    t.position[0] = p.x, t.position[1] = p.y, t.position[2] = p.z;
+    return t;
+}
+
 void mareyv_ik_apply(mareyv_ik *ik, marey_view *v)
 {
+    if (!ik->robot) {
+        /* On top of the clip's pose: the chain reaches for the target in model space (the
+         * player's model matrices are world matrices: every node is a joint). */
+        marey_ik_target t = position_target(ik->target);
+        marey_ik_options o;
+        memset(&o, 0, sizeof o);
+        o.restarts = 8;
+        marey_ik_solve_pose(&ik->problem, &ik->asset->skeleton, v->player.pose, NULL, &t, &o, ik->workspace,
+                            ik->workspace_size, &ik->report, NULL);
+        marey_view_pose_current(v, NULL);
+        return;
+    }
     for (uint32_t i = 0; i < ik->problem.joint_count; i++) ik->values[ik->problem.source[i]] = ik->q[i];
     marey_urdf_pose(ik->robot, v->asset, ik->values, v->player.pose);
     marey_view_pose_current(v, NULL);
@@ -85,6 +135,10 @@ marey_vec3 mareyv_ik_tip(const mareyv_ik *ik, const marey_view *v)
 marey_result mareyv_ik_solve(mareyv_ik *ik, marey_view *v, marey_vec3 target)
 {
     ik->target = target;
+    if (!ik->robot) { /* solved where the frame is drawn, over the clip's pose */
+        mareyv_ik_apply(ik, v);
+        return ik->report.result;
+    }
     /* The problem's space is the root link's frame, which the asset places at the origin. */
     marey_ik_target t;
     memset(&t, 0, sizeof t);

@@ -353,6 +353,29 @@ static void handle_key(app *a, int key)
     case GLFW_KEY_H: a->help = !a->help; break;
     case GLFW_KEY_TAB: a->clip_panel = !a->clip_panel; break;
     case GLFW_KEY_N: a->node_panel = !a->node_panel; break;
+    case GLFW_KEY_I:
+        /* IK on the selected node's chain (up to three bones), its target at the node. */
+        if (a->ik.open && !a->ik.robot) {
+            mareyv_ik_close(&a->ik);
+        } else if (!a->ik.open && a->asset && a->selected >= 0 && a->view_open) {
+            marey_error ie = {0};
+            uint32_t joint = a->asset->nodes[a->selected].joint;
+            if (mareyv_ik_open_skeleton(&a->ik, a->asset, joint, &ie) == MAREY_OK) {
+                a->ik.target = marey_view_joint_position(&a->view, joint);
+                float gx = 0, gy = 0;
+                project(a, a->ik.target, &gx, &gy);
+                char msg[256];
+                snprintf(msg, sizeof msg, "ik: drag the target dot at pixel %.0f,%.0f (tip %s at %.6g,%.6g,%.6g, %u parameters)",
+                         gx, gy, a->ik.tip_name, (double)a->ik.target.x, (double)a->ik.target.y,
+                         (double)a->ik.target.z, a->ik.problem.joint_count);
+                log_line(a, msg);
+            } else {
+                char msg[MAREY_ERROR_MESSAGE_MAX + 16];
+                snprintf(msg, sizeof msg, "ik: %s", ie.message);
+                log_line(a, msg);
+            }
+        }
+        break;
     case GLFW_KEY_M:
         /* Closing the sliders gives the weights back to the clip. */
         a->morph_panel = !a->morph_panel;
@@ -525,7 +548,7 @@ static const char *const help_lines[] = {
     "S  STYLE (SHADED/INK/WIRE) K  SKELETON    G  GROUND AND SHADOWS",
     "L  SKINNING (LBS/DQS/GPU)  O  ONION SKIN  P  CHRONOPHOTOGRAPH",
     "TAB  CLIP LIST (CLICK ONE) M  MORPH WEIGHT SLIDERS (DRAG)",
-    "N  NODE TREE (CLICK: CURVES) H  THIS HELP  ESC/Q  QUIT",
+    "N  NODE TREE (CLICK: CURVES) I  IK ON THE NODE  H  HELP  Q  QUIT",
 };
 
 _Static_assert(sizeof help_lines / sizeof help_lines[0] == HELP_LINE_COUNT, "the clip list sits below the help");
@@ -587,7 +610,7 @@ static marey_result draw_hud(app *a)
         res = marey_render_lines(a->r, bar, 1, alarm, 20, false, e);
         mareyv_text(&a->text, a->reload_error, MARGIN, y - 5, TEXT_SCALE);
     }
-    if (a->ik.open && res == MAREY_OK) {
+    if (a->ik.open && a->ik.robot && res == MAREY_OK) {
         /* The chain's joint values against their limits, at the top right. */
         const marey_ik_problem *p = &a->ik.problem;
         float lh = 14, pw = 34 * MAREYV_GLYPH_ADVANCE * TEXT_SCALE, x = w - MARGIN - pw;
@@ -762,8 +785,13 @@ static marey_result draw_asset(app *a)
             }
         }
     }
-    if (res == MAREY_OK && a->ik.open) mareyv_ik_apply(&a->ik, v); /* the arm as IK left it */
+    if (res == MAREY_OK && a->ik.open && a->ik.robot) mareyv_ik_apply(&a->ik, v); /* the arm as IK left it */
     else if (res == MAREY_OK) res = marey_view_pose(v, a->t, e);
+    if (res == MAREY_OK && a->ik.open && !a->ik.robot) {
+        /* the picked chain reaches for its target on top of the clip */
+        if (v->skip_cpu_skinning) v->skip_cpu_skinning = false, mareyv_ik_apply(&a->ik, v), v->skip_cpu_skinning = true;
+        else mareyv_ik_apply(&a->ik, v);
+    }
     bool pinned = false;
     for (uint32_t k = 0; res == MAREY_OK && a->morph_panel && k < morph_count(a); k++)
         if (a->pinned[k] >= 0) v->player.morph.weights[k] = a->pinned[k], pinned = true;
@@ -904,6 +932,8 @@ static void poll_reload(app *a, double now)
         res = open_view(a);
         a->error = keep;
         if (res == MAREY_OK) {
+            if (a->ik.open && !a->ik.robot) mareyv_ik_close(&a->ik); /* it solved the old skeleton */
+            a->selected = -1;
             if (a->owned) marey_asset_free(a->owned);
             a->owned = fresh;
             (void)old;

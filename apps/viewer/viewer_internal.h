@@ -28,10 +28,12 @@ void mareyv_lines_free(mareyv_lines *l);
 void mareyv_text(mareyv_lines *out, const char *s, float x, float y, float scale);
 float mareyv_text_width(const char *s, float scale);
 
-/* An IK target on a URDF arm's chain from its root link to `tip`. */
+/* An IK target on a URDF arm's chain from its root link to `tip`, or on a skeleton's
+ * chain ending at a picked joint (robot NULL). */
 typedef struct mareyv_ik {
     bool open;
     const marey_urdf *robot;
+    const marey_asset *asset; /* skeleton mode: the asset whose skeleton it solves */
     const char *tip_name;
     uint32_t tip_joint;       /* the tip link's skeleton joint in the asset */
     marey_ik_problem problem; /* in the root link's frame */
@@ -45,8 +47,13 @@ typedef struct mareyv_ik {
 
 marey_result mareyv_ik_open(mareyv_ik *ik, const marey_urdf *robot, const marey_asset *asset,
                             const char *tip, marey_error *error);
+/* A chain of up to three bones ending at skeleton joint `tip`, solved on top of the
+ * clip's pose each frame. */
+marey_result mareyv_ik_open_skeleton(mareyv_ik *ik, const marey_asset *asset, uint32_t tip,
+                                     marey_error *error);
 void mareyv_ik_close(mareyv_ik *ik);
-/* Poses the view with the current joint values. */
+/* Poses the view with the current joint values (URDF), or solves for the target on top
+ * of the view's current pose (skeleton). */
 void mareyv_ik_apply(mareyv_ik *ik, marey_view *v);
 /* Solves for the tip at `target` from the last solution, then poses the view. */
 marey_result mareyv_ik_solve(mareyv_ik *ik, marey_view *v, marey_vec3 target);

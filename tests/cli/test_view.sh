@@ -2,7 +2,8 @@
 # marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
-# overlay, the clip list, the node tree and a joint's curves, morph sliders, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
+# overlay, the clip list, the node tree and a joint's curves, IK on a picked joint, morph
+# sliders, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
 # on disk, and the errors (bad file, bad script, no display).
 set -u
 marey=$1
@@ -201,6 +202,33 @@ if [ -s "$tmp/n0.png" ] && [ -s "$tmp/n1.png" ]; then
   ge "$o" 0.02 || fail "node tree: no curves appeared ($o of the pixels changed)"
 else
   fail "node tree: no screenshots: $(cat "$tmp/nerr")"
+fi
+
+# IK on a skeleton: pick b_RightHand_08 in the node tree (row 11: y = 16 + 6 + 11 × 14 + 7
+# = 183), press I, close the tree, then drag the target dot (where the first run says it
+# is: paused at t = 0, the same camera) 40 px right and 30 up; the hand reaches it. Fox
+# is about 150 units long: 1e-4 of that (1.5e-2) is the check, the solver's tolerance
+# being 1e-6 units.
+cat >"$tmp/skik.txt" <<EOF
+at 0.05 key space
+at 0.05 key home
+at 0.1 key n
+at 0.15 drag 40,183 40,183
+at 0.2 key i
+at 0.25 key n
+EOF
+xrun "$marey" view "$fox" --clip Run --size ${W}x${H} --script "$tmp/skik.txt" --exit-after 0.4 2>"$tmp/kerr"
+at=$(grep -o "target dot at pixel [0-9]*,[0-9]* (tip b_RightHand_08" "$tmp/kerr" | grep -o "[0-9]*,[0-9]*")
+if [ -z "$at" ]; then
+  fail "skeleton IK: no target on b_RightHand_08: $(cat "$tmp/kerr")"
+else
+  x0=${at%,*} y0=${at#*,}
+  printf 'at 0.4 drag %s,%s %s,%s\n' "$x0" "$y0" $((x0 + 40)) $((y0 - 30)) >>"$tmp/skik.txt"
+  xrun "$marey" view "$fox" --clip Run --size ${W}x${H} --script "$tmp/skik.txt" --exit-after 0.7 2>"$tmp/kerr" \
+    || fail "skeleton IK: exit $?: $(cat "$tmp/kerr")"
+  line=$(grep "ik: target" "$tmp/kerr")
+  away=$(echo "$line" | grep -o "([^ ]* away" | tr -d '(' | cut -d' ' -f1)
+  [ -n "$away" ] && ge 1.5e-2 "$away" || fail "skeleton IK: the hand is ${away:-?} from the target: $(cat "$tmp/kerr")"
 fi
 
 # Morph sliders (M) on AnimatedMorphCube: a drag along the first slider (its track runs
