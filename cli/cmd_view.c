@@ -1,6 +1,8 @@
 /* marey view [FILE]: an interactive window on an asset or the built-in scene (apps/viewer). */
 #include "cli.h"
 
+#include "marey/curve.h"
+#include "marey/formats.h"
 #include "marey/image.h"
 #include "marey/render.h"
 #include "marey/urdf.h"
@@ -98,7 +100,7 @@ int marey_cli_view(int argc, char **argv)
     marey_cli_spec spec = {
         "view", "[FILE] [--clip N|NAME] [--size WxH] [--exit-after S] [--screenshot OUT.png] [--script FILE]",
         "Opens FILE (.gltf, .glb, .bvh, .obj, .urdf) in a window, drawn by the same renderer\n"
-        "as `marey render`; without FILE, the built-in scene. Needs a display: on a server,\n"
+        "as `marey render`, or plots a curve file (.json); without FILE, the built-in scene. Needs a display: on a server,\n"
         "run it under xvfb-run -a, or use `marey render` for pictures.\n"
         "\n"
         "Mouse: left drag orbits, right drag pans, the wheel zooms, dragging the timeline\n"
@@ -131,7 +133,25 @@ int marey_cli_view(int argc, char **argv)
         }
     }
     marey_asset *asset = NULL;
-    if (file) {
+    marey_curve_set curves;
+    memset(&curves, 0, sizeof curves);
+    bool have_curves = false;
+    if (file && marey_cli_has_ext(file, ".json")) {
+        /* A curve file (docs/curves.md): plotted, with the playhead. */
+        marey_result cr = marey_curve_set_load_file(file, NULL, &curves, &e);
+        if (cr != MAREY_OK) {
+            if (!e.file[0]) snprintf(e.file, sizeof e.file, "%s", file);
+            marey_viewer_script_free(&script);
+            return marey_cli_report("view", cr, &e);
+        }
+        if (!curves.count) {
+            marey_curve_set_free(&curves);
+            marey_viewer_script_free(&script);
+            fprintf(stderr, "marey view: %s: the file has no curves\n", file);
+            return 1;
+        }
+        have_curves = true;
+    } else if (file) {
         /* The loader's message, before any window opens. */
         marey_result lr = marey_cli_load_asset(file, quiet, &asset, &e);
         if (lr != MAREY_OK) {
@@ -176,8 +196,9 @@ int marey_cli_view(int argc, char **argv)
     vo.log = log_stderr;
     vo.log_user = &quiet;
     vo.robot = robot;
+    vo.curves = have_curves ? &curves : NULL;
     vo.ik_tip = tip;
-    if (file && !no_reload && !robot) { /* a reloaded robot would leave its IK behind */
+    if (file && !no_reload && !robot && !have_curves) { /* a reloaded robot would leave its IK behind */
         vo.watch = file;
         vo.reload = reload;
         vo.reload_user = &quiet;
@@ -193,6 +214,7 @@ int marey_cli_view(int argc, char **argv)
                 (double)stats.frames / stats.seconds);
     }
     marey_asset_free(asset);
+    if (have_curves) marey_curve_set_free(&curves);
     marey_urdf_free(robot);
     marey_viewer_script_free(&script);
     return rc;

@@ -3,6 +3,7 @@
 #include "viewer_internal.h"
 
 #include "demo.h"
+#include "marey/curve.h"
 #include "marey/image.h"
 
 #define GLFW_INCLUDE_NONE
@@ -38,6 +39,8 @@ typedef struct app {
     double next_poll;
     char reload_error[MAREY_ERROR_MESSAGE_MAX + 64]; /* the last reload's failure, or "" */
     marey_demo *demo;
+    const marey_curve_set *curves; /* a curve file instead of an asset */
+    float t0;                      /* the curves' first key time */
     uint8_t *demo_rgba; /* the built-in scene reads its frames back; here they are dropped */
     marey_view view;
     bool view_open;
@@ -211,6 +214,7 @@ static marey_result open_view(app *a)
 
 static const char *clip_name(const app *a)
 {
+    if (a->curves) return "curves";
     if (!a->asset) return "built-in scene";
     if (!a->asset->clip_count) return "rest pose";
     const char *n = a->asset->clips[a->clip].name;
@@ -810,10 +814,110 @@ static marey_result draw_asset(app *a)
     return res;
 }
 
+/* A curve file: every component of every curve over [t0, t0 + duration], framed with
+ * a margin, zero and the key times as faint lines, keys as dots, the values at the
+ * playhead as bigger dots, and each curve's name in its colour. */
+static marey_result draw_curves(app *a)
+{
+    marey_error *e = a->error;
+    marey_camera cam;
+    memset(&cam, 0, sizeof cam);
+    cam.eye = marey_vec3_make(0, 0, 1);
+    marey_frame_settings fs;
+    memset(&fs, 0, sizeof fs);
+    fs.no_ground = true;
+    marey_result res = marey_render_begin(a->r, &cam, &fs, e);
+    if (res == MAREY_OK) res = marey_render_overlay_begin(a->r, e);
+    const marey_curve_set *cs = a->curves;
+    float w = (float)a->fb_w, h = (float)a->fb_h;
+    float px0 = 60, px1 = w - 30, py0 = 40, py1 = h - HUD_HEIGHT - 30;
+    enum { SAMPLES = 400 };
+    /* the value range over the plotted time */
+    float lo = INFINITY, hi = -INFINITY, v[64];
+    for (uint32_t c = 0; c < cs->count; c++) {
+        uint32_t dim = cs->curves[c].curve.dim < 64 ? cs->curves[c].curve.dim : 64;
+        for (int i = 0; i <= SAMPLES; i++) {
+            marey_curve_eval(&cs->curves[c].curve, a->t0 + a->duration * (float)i / SAMPLES, NULL, v, NULL);
+            for (uint32_t k = 0; k < dim; k++) lo = fminf(lo, v[k]), hi = fmaxf(hi, v[k]);
+        }
+    }
+    if (!(hi > lo)) lo -= 1, hi += 1;
+    float pad = 0.08f * (hi - lo);
+    lo -= pad, hi += pad;
+#define PX(t) (px0 + (px1 - px0) * ((t) - a->t0) / a->duration)
+#define PY(y) (py1 - (py1 - py0) * ((y) - lo) / (hi - lo))
+    static const float axis[4] = {0.45f, 0.46f, 0.50f, 1}, faint[4] = {0.70f, 0.71f, 0.74f, 1};
+    static const float colors[6][4] = {{0.85f, 0.20f, 0.15f, 1}, {0.15f, 0.40f, 0.85f, 1}, {0.20f, 0.62f, 0.25f, 1},
+                                       {0.60f, 0.25f, 0.70f, 1}, {0.90f, 0.55f, 0.10f, 1}, {0.10f, 0.60f, 0.65f, 1}};
+    float frame[24] = {px0, py0, 0, px1, py0, 0, px1, py0, 0, px1, py1, 0,
+                       px1, py1, 0, px0, py1, 0, px0, py1, 0, px0, py0, 0};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, frame, 4, axis, 1.5f, false, e);
+    if (res == MAREY_OK && lo < 0 && hi > 0) {
+        float zero[6] = {px0, PY(0), 0, px1, PY(0), 0};
+        res = marey_render_lines(a->r, zero, 1, faint, 1, false, e);
+    }
+    static float poly[SAMPLES * 6];
+    for (uint32_t c = 0; c < cs->count && res == MAREY_OK; c++) {
+        const marey_curve *cv = &cs->curves[c].curve;
+        uint32_t dim = cv->dim < 64 ? cv->dim : 64;
+        const float *col = colors[c % 6];
+        for (uint32_t k = 0; k < dim && res == MAREY_OK; k++) {
+            float prev[2] = {0, 0};
+            for (int i = 0; i <= SAMPLES; i++) {
+                float t = a->t0 + a->duration * (float)i / SAMPLES;
+                marey_curve_eval(cv, t, NULL, v, NULL);
+                float x = PX(t), y = PY(v[k]);
+                if (i) {
+                    float *q = poly + 6 * (i - 1);
+                    q[0] = prev[0], q[1] = prev[1], q[2] = 0, q[3] = x, q[4] = y, q[5] = 0;
+                }
+                prev[0] = x, prev[1] = y;
+            }
+            res = marey_render_lines(a->r, poly, SAMPLES, col, 2, false, e);
+            /* keys */
+            for (uint32_t i = 0; i < cv->key_count && res == MAREY_OK; i++) {
+                float kt = cv->times[i];
+                if (kt < a->t0 || kt > a->t0 + a->duration) continue;
+                float dot[3] = {PX(kt), PY(cv->values[i * cv->dim + k]), 0};
+                res = marey_render_points(a->r, dot, 1, col, 7, false, e);
+            }
+            marey_curve_eval(cv, a->t0 + a->t, NULL, v, NULL);
+            float now[3] = {PX(a->t0 + a->t), PY(v[k]), 0};
+            if (res == MAREY_OK) res = marey_render_points(a->r, now, 1, col, 11, false, e);
+        }
+        char label[96];
+        snprintf(label, sizeof label, "%s", cs->curves[c].name ? cs->curves[c].name : "curve");
+        mareyv_text(&a->text, label, px0 + 8, py0 + 8 + LINE_HEIGHT * (float)c, TEXT_SCALE);
+        if (res == MAREY_OK && a->text.count) {
+            res = marey_render_lines(a->r, a->text.points, a->text.count, col, TEXT_SCALE, false, e);
+            a->text.count = 0;
+        }
+    }
+    float head[6] = {PX(a->t0 + a->t), py0, 0, PX(a->t0 + a->t), py1, 0};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, head, 1, axis, 1.5f, false, e);
+    char range[96];
+    snprintf(range, sizeof range, "%.2f", (double)hi);
+    mareyv_text(&a->text, range, 8, py0, TEXT_SCALE);
+    snprintf(range, sizeof range, "%.2f", (double)lo);
+    mareyv_text(&a->text, range, 8, py1 - 10, TEXT_SCALE);
+    snprintf(range, sizeof range, "%.2f S", (double)(a->t0 + a->duration));
+    mareyv_text(&a->text, range, px1 - mareyv_text_width(range, TEXT_SCALE), py1 + 8, TEXT_SCALE);
+    snprintf(range, sizeof range, "%.2f S", (double)a->t0);
+    mareyv_text(&a->text, range, px0, py1 + 8, TEXT_SCALE);
+    static const float ink[4] = {0.15f, 0.15f, 0.17f, 1};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, a->text.points, a->text.count, ink, TEXT_SCALE, false, e);
+    a->text.count = 0;
+#undef PX
+#undef PY
+    return res;
+}
+
 static marey_result draw_frame(app *a, uint8_t *rgba)
 {
     marey_result res;
-    if (a->asset) {
+    if (a->curves) {
+        res = draw_curves(a);
+    } else if (a->asset) {
         res = draw_asset(a);
     } else {
         marey_demo_frame_options fo;
@@ -884,7 +988,7 @@ static void update_size(app *a)
     if ((uint32_t)fw == a->fb_w && (uint32_t)fh == a->fb_h) return;
     size_t old = (size_t)a->fb_w * a->fb_h * 4;
     if (marey_renderer_resize(a->r, (uint32_t)fw, (uint32_t)fh, NULL) != MAREY_OK) return;
-    if (!a->asset) {
+    if (a->demo) {
         uint8_t *p = marey_realloc(NULL, a->demo_rgba, old, (size_t)fw * (size_t)fh * 4);
         if (!p) {
             marey_renderer_resize(a->r, a->fb_w, a->fb_h, NULL);
@@ -1046,6 +1150,17 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
                 marey_view_close(&probe);
             }
         }
+    } else if (o->curves && o->curves->count) {
+        /* The keys' time range, and as far again past it to show the extrapolation. */
+        a->curves = o->curves;
+        float t0 = INFINITY, t1 = -INFINITY;
+        for (uint32_t c = 0; c < o->curves->count; c++) {
+            const marey_curve *cv = &o->curves->curves[c].curve;
+            t0 = fminf(t0, cv->times[0]);
+            t1 = fmaxf(t1, cv->times[cv->key_count - 1]);
+        }
+        a->t0 = t0;
+        a->duration = t1 > t0 ? 2 * (t1 - t0) : 1;
     } else {
         res = marey_demo_create(NULL, &a->demo, error);
         if (res == MAREY_OK) a->duration = marey_demo_duration(a->demo);
@@ -1106,7 +1221,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
             }
         }
     }
-    if (res == MAREY_OK && !asset) {
+    if (res == MAREY_OK && a->demo) {
         a->demo_rgba = marey_alloc(NULL, (size_t)a->fb_w * a->fb_h * 4);
         if (!a->demo_rgba) res = fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }

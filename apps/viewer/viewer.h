@@ -74,6 +74,9 @@ typedef struct marey_viewer_options {
      * drag moves, the chain root → ik_tip following by IK. NULL: none. */
     const struct marey_urdf *robot;
     const char *ik_tip; /* a link; NULL = the deepest link */
+    /* With no asset: a curve file's curves, plotted over their keys' time range (and as
+     * far again past it, to show the extrapolation) with the playhead. */
+    const struct marey_curve_set *curves;
 } marey_viewer_options;
 
 typedef struct marey_viewer_stats {
@@ -81,7 +84,7 @@ typedef struct marey_viewer_stats {
     double seconds;   /* from the first frame to the last */
 } marey_viewer_stats;
 
-/* Opens the window on `asset` (NULL: the built-in scene) and runs until it is closed, Esc
+/* Opens the window on `asset` (NULL: options->curves, or the built-in scene) and runs until it is closed, Esc
  * or Q is pressed, or exit_after has passed. Fails with MAREY_ERROR_NO_DEVICE when no
  * display or no OpenGL ES 3 context can be had (the message says why), before drawing
  * anything. The asset stays the caller's (assets reloaded since are the viewer's, freed

@@ -3,7 +3,7 @@
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
 # overlay, the clip list, the node tree and a joint's curves, IK on a picked joint, morph
-# sliders, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
+# sliders, a curve file's plot, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
 # on disk, and the errors (bad file, bad script, no display).
 set -u
 marey=$1
@@ -230,6 +230,25 @@ else
   away=$(echo "$line" | grep -o "([^ ]* away" | tr -d '(' | cut -d' ' -f1)
   [ -n "$away" ] && ge 1.5e-2 "$away" || fail "skeleton IK: the hand is ${away:-?} from the target: $(cat "$tmp/kerr")"
 fi
+
+# A curve file is plotted: its first curve is drawn red, so some of the plot is warm.
+cat >"$tmp/curves.json" <<'EOF'
+{"curves": [{"name": "bounce", "tangents": "monotone", "post": "pingpong",
+             "keys": [{"time": 0, "value": 0}, {"time": 0.4, "value": 1.2}, {"time": 1, "value": 0}]}]}
+EOF
+xrun "$marey" view "$tmp/curves.json" --size ${W}x${H} --exit-after 0.4 --screenshot "$tmp/curves.png" 2>"$tmp/cerr" \
+  || fail "curves: exit $?: $(cat "$tmp/cerr")"
+if [ -s "$tmp/curves.png" ]; then
+  f=$(py model "$tmp/curves.png" 0 $HUD)
+  ge "$f" 0.002 || fail "curves: the plot shows no red curve ($f of the pixels)"
+else
+  fail "curves: no screenshot: $(cat "$tmp/cerr")"
+fi
+echo '{"curves": [{"keys": [{"time": 1, "value": 0}, {"time": 0, "value": 1}]}]}' >"$tmp/bad.json"
+env -u DISPLAY -u WAYLAND_DISPLAY "$marey" view "$tmp/bad.json" 2>"$tmp/cerr"
+rc=$?
+[ $rc -eq 1 ] && grep -q "bad.json" "$tmp/cerr" && ! grep -q "display" "$tmp/cerr" \
+  || fail "curves: a bad curve file must fail (exit 1) with the loader's message first: exit $rc: $(cat "$tmp/cerr")"
 
 # Morph sliders (M) on AnimatedMorphCube: a drag along the first slider (its track runs
 # from x = W - 16 - 160 to W - 16 at y = 16 + 6 + 7) pins weight 1 at 1, and the cube
