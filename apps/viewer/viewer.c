@@ -856,7 +856,7 @@ static marey_result draw_curves(app *a)
         float zero[6] = {px0, PY(0), 0, px1, PY(0), 0};
         res = marey_render_lines(a->r, zero, 1, faint, 1, false, e);
     }
-    static float poly[SAMPLES * 6];
+    float poly[SAMPLES * 6];
     for (uint32_t c = 0; c < cs->count && res == MAREY_OK; c++) {
         const marey_curve *cv = &cs->curves[c].curve;
         uint32_t dim = cv->dim < 64 ? cv->dim : 64;
@@ -1123,8 +1123,9 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     static const marey_viewer_options defaults;
     const marey_viewer_options *o = options ? options : &defaults;
     if (stats) memset(stats, 0, sizeof *stats);
-    app *a = calloc(1, sizeof *a);
+    app *a = marey_alloc(NULL, sizeof *a);
     if (!a) return fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    memset(a, 0, sizeof *a);
     a->o = o;
     a->error = error;
     a->asset = asset;
@@ -1167,7 +1168,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     }
     if (res != MAREY_OK) {
         if (a->demo) marey_demo_destroy(a->demo);
-        free(a);
+        marey_free(NULL, a, sizeof *a);
         return res;
     }
     glfw_message[0] = '\0';
@@ -1179,7 +1180,7 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
                  "viewer under a virtual display: xvfb-run -a marey view ...",
                  glfw_message[0] ? glfw_message : "the window system could not be opened");
         if (a->demo) marey_demo_destroy(a->demo);
-        free(a);
+        marey_free(NULL, a, sizeof *a);
         return fail(error, MAREY_ERROR_NO_DEVICE, msg);
     }
     a->window = open_window(o, w, h);
@@ -1248,6 +1249,6 @@ marey_result marey_viewer_run(marey_asset *asset, const marey_viewer_options *op
     if (a->demo) marey_demo_destroy(a->demo);
     if (a->owned) marey_asset_free(a->owned);
     mareyv_lines_free(&a->text);
-    free(a);
+    marey_free(NULL, a, sizeof *a);
     return res;
 }
