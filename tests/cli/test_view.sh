@@ -3,7 +3,8 @@
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
 # overlay, the clip list, the node tree and a joint's curves, IK on a picked joint, morph
-# sliders, a curve file's plot, the built-in scene, an IK drag on the Panda arm, reloading a file that changes
+# sliders, a curve file's plot, real X
+# input (xdotool: a key, a resize), the built-in scene, an IK drag on the Panda arm, reloading a file that changes
 # on disk, and the errors (bad file, bad script, no display).
 set -u
 marey=$1
@@ -306,6 +307,28 @@ if [ -f "$panda" ]; then
   fi
 else
   skip_part "the Panda arm is not in $shared/robots: the IK drag is not tried"
+fi
+
+# Real X input through xdotool (the window's own callbacks, not a script): H pressed in
+# the window shows the help (a dark panel over the top-left of the view), and a resize of
+# the window gives a screenshot of the new size.
+if command -v xdotool >/dev/null; then
+  xrun bash -c '"$1" view "$2" --size 480x270 --exit-after 4 --screenshot "$3" & v=$!
+    for _ in $(seq 100); do w=$(xdotool search --name "marey view" 2>/dev/null | head -1); [ -n "$w" ] && break; sleep 0.1; done
+    sleep 0.5; xdotool key --window "$w" h; xdotool windowsize "$w" 640 400; wait $v' \
+    _ "$marey" "$fox" "$tmp/x11.png" 2>"$tmp/xerr" || fail "xdotool: exit $?: $(cat "$tmp/xerr")"
+  size=$(python3 -c "import struct, sys; d = open(sys.argv[1], 'rb').read(24); print('%dx%d' % struct.unpack('>II', d[16:24]))" "$tmp/x11.png" 2>/dev/null)
+  [ "$size" = "640x400" ] || fail "xdotool: the resized window's screenshot is ${size:-missing}, not 640x400: $(cat "$tmp/xerr")"
+  dark=$(python3 - "$tmp/png.py" "$tmp/x11.png" <<'EOF'
+import sys
+exec(open(sys.argv[1]).read().split("cmd = sys.argv[1]")[0])
+rows = read(sys.argv[2])[20:120]
+print("%.3f" % (sum(1 for r in rows for p in r[16:300] if max(p) < 80) / (100.0 * 284)))
+EOF
+)
+  ge "${dark:-0}" 0.4 || fail "xdotool: H pressed in the window did not show the help (${dark:-?} of the top-left is dark)"
+else
+  skip_part "xdotool is not installed: real X input is not tried"
 fi
 
 # Reload: the file changes on disk while the window is open. A broken file keeps the last
