@@ -3,6 +3,10 @@
 
 #include "marey/curve.h"
 #include "marey/formats.h"
+#include "marey/heat.h"
+#include "marey/io.h"
+#include "marey/rig.h"
+#include "marey/weights.h"
 #include "marey/image.h"
 #include "marey/render.h"
 #include "marey/urdf.h"
@@ -66,6 +70,8 @@ static void log_stderr(const char *message, void *quiet)
 int marey_cli_view(int argc, char **argv)
 {
     const char *file = NULL, *clip = NULL, *screenshot = NULL, *script_path = NULL, *tip = NULL;
+    const char *skeleton_path = NULL;
+    int weights_method = MAREY_WEIGHTS_METHOD_HEAT;
     double exit_after = 0;
     uint32_t size[2] = {1280, 720};
     int skinning = 0, style = 0;
@@ -94,6 +100,13 @@ int marey_cli_view(int argc, char **argv)
         {"--tip", 0, MAREY_CLI_STRING, &tip, 0, 0,
          "a .urdf arm: the link the IK target drags (default: the deepest)", "LINK", NULL, 0, NULL,
          NULL, 0},
+        {"--skeleton", 0, MAREY_CLI_STRING, &skeleton_path, 0, 0,
+         "skin FILE (an .obj, .gltf or .glb mesh) to this skeleton (.json, .bvh, .gltf,\n"
+         ".glb) with automatic weights, as `marey rig` does, and view the result with\n"
+         "the skeleton file's clips", "SKELETON", NULL, 0, NULL, NULL, 0},
+        {"--weights", 0, MAREY_CLI_CHOICE, &weights_method, 0, 0,
+         "with --skeleton: the weights, euclid, heat (default) or geodesic", NULL,
+         "euclid|heat|geodesic", 0, NULL, NULL, 0},
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };
@@ -115,7 +128,7 @@ int marey_cli_view(int argc, char **argv)
         return marey_cli_usage_error("view", "--screenshot writes a .png, not '%s'", screenshot);
 #ifndef MAREY_HAVE_VIEWER
     (void)file, (void)clip, (void)script_path, (void)exit_after, (void)skinning, (void)style, (void)no_reload,
-        (void)tip;
+        (void)tip, (void)skeleton_path, (void)weights_method;
     fprintf(stderr, "marey view: this marey was built without GLFW 3 (libglfw3-dev), so it has no "
                     "viewer; `marey render` draws pictures without a window\n");
     return 1;
@@ -162,6 +175,45 @@ int marey_cli_view(int argc, char **argv)
         marey_viewer_script_free(&script);
         return marey_cli_usage_error("view", "the built-in scene has no clips to pick with --clip");
     }
+    /* --skeleton: the mesh rigged to it in memory (marey_rig, marey/rig.h). The rigged
+     * asset shares the inputs' data, so they stay loaded until it is freed. */
+    marey_asset *rig_mesh = NULL, *rig_skeleton = NULL;
+    if (skeleton_path) {
+        if (!asset || have_curves) {
+            marey_viewer_script_free(&script);
+            if (have_curves) marey_curve_set_free(&curves);
+            return marey_cli_usage_error("view", "--skeleton needs a mesh FILE (.obj, .gltf or .glb)");
+        }
+        marey_load_options lo = marey_cli_load_options(skeleton_path, quiet);
+        marey_result sr = marey_cli_has_ext(skeleton_path, ".json")
+                              ? marey_skeleton_json_load_file(skeleton_path, &lo, &rig_skeleton, &e)
+                              : marey_asset_load_file(skeleton_path, &lo, &rig_skeleton, &e);
+        marey_asset *rigged = NULL;
+        marey_rig_report rep;
+        if (sr == MAREY_OK) {
+            marey_rig_options ro;
+            memset(&ro, 0, sizeof ro);
+            ro.weights.method = (marey_weights_method)weights_method;
+            ro.weights.heat_solver = marey_heat_cholmod_solve;
+            ro.warning = quiet ? NULL : marey_cli_warning;
+            ro.warning_user = (void *)file;
+            memset(&e, 0, sizeof e);
+            sr = marey_rig(asset, rig_skeleton, &ro, &rigged, &rep, &e);
+            if (sr != MAREY_OK && !e.file[0])
+                snprintf(e.file, sizeof e.file, "%s",
+                         rep.failed_input == MAREY_RIG_INPUT_SKELETON ? skeleton_path : file);
+        } else if (!e.file[0]) {
+            snprintf(e.file, sizeof e.file, "%s", skeleton_path);
+        }
+        if (sr != MAREY_OK) {
+            marey_asset_free(rig_skeleton);
+            marey_asset_free(asset);
+            marey_viewer_script_free(&script);
+            return marey_cli_report("view", sr, &e);
+        }
+        rig_mesh = asset;
+        asset = rigged;
+    }
     /* A URDF arm gets an IK target: the robot itself, beside the asset made from it. */
     marey_urdf *robot = NULL;
     if (file && marey_cli_has_ext(file, ".urdf")) {
@@ -198,7 +250,8 @@ int marey_cli_view(int argc, char **argv)
     vo.robot = robot;
     vo.curves = have_curves ? &curves : NULL;
     vo.ik_tip = tip;
-    if (file && !no_reload && !robot && !have_curves) { /* a reloaded robot would leave its IK behind */
+    /* A reloaded robot would leave its IK behind, and a reloaded mesh its rig. */
+    if (file && !no_reload && !robot && !have_curves && !skeleton_path) {
         vo.watch = file;
         vo.reload = reload;
         vo.reload_user = &quiet;
@@ -213,7 +266,9 @@ int marey_cli_view(int argc, char **argv)
         fprintf(stderr, "marey view: %u frames in %.2f s (%.1f fps)\n", stats.frames, stats.seconds,
                 (double)stats.frames / stats.seconds);
     }
-    marey_asset_free(asset);
+    marey_asset_free(asset); /* the rigged asset before the inputs it shares data with */
+    marey_asset_free(rig_skeleton);
+    marey_asset_free(rig_mesh);
     if (have_curves) marey_curve_set_free(&curves);
     marey_urdf_free(robot);
     marey_viewer_script_free(&script);

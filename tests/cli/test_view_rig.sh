@@ -1,0 +1,153 @@
+#!/usr/bin/env bash
+# marey view MESH --skeleton SKELETON: the mesh is rigged in memory (marey_rig, as
+# `marey rig` does) and viewed with the skeleton file's clip. A cylinder OBJ and a BVH
+# whose elbow bends by 90° over the clip: scrubbed to the end, the view shows the same
+# picture as `marey view` of the glTF that `marey rig` writes from the same inputs, and a
+# different one from the start of the clip (the bend). Errors name their file.
+# usage: bash test_view_rig.sh /path/to/marey [/path/to/shared]
+set -u
+marey=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+. "$(dirname "$0")/lib.sh"
+failures=0
+
+"$marey" view --help >"$tmp/help" 2>&1
+grep -q -- "--skeleton" "$tmp/help" || fail "view --help lists --skeleton: $(head -c 300 "$tmp/help")"
+env -u DISPLAY "$marey" view 2>"$tmp/err" | true
+if grep -q "built without GLFW" "$tmp/err"; then
+  skip "this marey has no viewer (GLFW 3, libglfw3-dev, was not found at build time)"
+fi
+
+# A closed cylinder along y from 0 to 2, radius 0.25 (21 rings of 12 vertices, two caps).
+awk 'BEGIN {
+    R = 21; S = 12; pi = atan2(0, -1);
+    for (i = 0; i < R; i++) for (k = 0; k < S; k++)
+        printf "v %.6f %.6f %.6f\n", 0.25 * cos(2 * pi * k / S), 2.0 * i / (R - 1), 0.25 * sin(2 * pi * k / S);
+    printf "v 0 0 0\nv 0 2 0\n";
+    for (i = 0; i < R - 1; i++) for (k = 0; k < S; k++) {
+        a = i * S + k + 1; b = i * S + (k + 1) % S + 1; c = a + S; d = b + S;
+        printf "f %d %d %d\nf %d %d %d\n", a, c, d, a, d, b;
+    }
+    c0 = R * S + 1; c1 = c0 + 1;
+    for (k = 0; k < S; k++) {
+        a = k + 1; b = (k + 1) % S + 1;
+        printf "f %d %d %d\n", c0, b, a;
+        printf "f %d %d %d\n", c1, (R - 1) * S + a, (R - 1) * S + b;
+    }
+}' >"$tmp/arm.obj"
+cat >"$tmp/arm.bvh" <<'BVH'
+HIERARCHY
+ROOT shoulder
+{
+  OFFSET 0 0.1 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT elbow
+  {
+    OFFSET 0 0.9 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 0.9 0
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.5
+0 0.1 0 0 0 0 0 0 0
+0 0.1 0 0 0 0 45 0 0
+0 0.1 0 0 0 0 90 0 0
+BVH
+
+# Errors before any window: a missing skeleton, a skeleton for nothing to rig.
+env -u DISPLAY "$marey" view "$tmp/arm.obj" --skeleton "$tmp/none.bvh" 2>"$tmp/err"
+rc=$?
+[ $rc -eq 1 ] || fail "a missing skeleton: exit $rc, not 1"
+grep -q "none.bvh" "$tmp/err" || fail "the message names the skeleton: $(cat "$tmp/err")"
+"$marey" view --skeleton "$tmp/arm.bvh" 2>"$tmp/err"
+[ $? -eq 2 ] || fail "--skeleton without a mesh must exit 2: $(cat "$tmp/err")"
+"$marey" view "$tmp/arm.obj" --skeleton "$tmp/arm.bvh" --weights harmonic 2>/dev/null
+[ $? -eq 2 ] || fail "--weights harmonic must exit 2"
+
+command -v xvfb-run >/dev/null || skip "xvfb-run (Debian xvfb) is not installed: the viewer cannot be run"
+xrun() { xvfb-run -a -s "-screen 0 1280x1024x24" "$@"; }
+
+"$marey" rig "$tmp/arm.obj" --skeleton "$tmp/arm.bvh" --weights heat -q -o "$tmp/rigged.glb" \
+  || fail "marey rig"
+
+W=320 H=240
+# Pause, scrub to the clip's end (the timeline is the bottom 44 pixels, 16 in from each
+# side), screenshot; then back to its start, screenshot.
+cat >"$tmp/script.txt" <<EOF2
+at 0.2 key space
+at 0.3 drag $((W - 10)),$((H - 32)) $((W - 10)),$((H - 32))
+at 0.5 screenshot $tmp/end.png
+at 0.6 drag 10,$((H - 32)) 10,$((H - 32))
+at 0.8 screenshot $tmp/start.png
+EOF2
+xrun "$marey" view "$tmp/arm.obj" --skeleton "$tmp/arm.bvh" --size ${W}x${H} \
+  --script "$tmp/script.txt" --exit-after 1 2>"$tmp/err"
+rc=$?
+if [ $rc -ne 0 ] && no_device "$tmp/err"; then
+  skip "no EGL/OpenGL ES device: $(cat "$tmp/err")"
+fi
+[ $rc -eq 0 ] || fail "view --skeleton: exit $rc: $(cat "$tmp/err")"
+mv "$tmp/end.png" "$tmp/mem_end.png" 2>/dev/null
+mv "$tmp/start.png" "$tmp/mem_start.png" 2>/dev/null
+xrun "$marey" view "$tmp/rigged.glb" --size ${W}x${H} --script "$tmp/script.txt" --exit-after 1 \
+  2>"$tmp/err" || fail "view rigged.glb: $(cat "$tmp/err")"
+
+for f in mem_end mem_start end; do [ -s "$tmp/$f.png" ] || fail "no $f.png"; done
+if [ $failures -eq 0 ]; then
+  read -r same bend < <(python3 - "$tmp" $((H - 48)) <<'PY'
+import struct, sys, zlib
+def read(path):
+    data = open(path, "rb").read()
+    pos, idat = 8, b""
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
+            bpp = 4 if ctype == 6 else 3
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    raw, stride, rows, prev = zlib.decompress(idat), w * bpp, [], bytearray(w * bpp)
+    for y in range(h):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - bpp] if i >= bpp else 0
+            b, c = prev[i], prev[i - bpp] if i >= bpp else 0
+            if f == 1: line[i] = (line[i] + a) & 255
+            elif f == 2: line[i] = (line[i] + b) & 255
+            elif f == 3: line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
+        prev = line
+    return rows
+def mean_diff(a, b, bottom):
+    tot = n = 0
+    for ra, rb in zip(a[:bottom], b[:bottom]):
+        for pa, pb in zip(ra, rb):
+            tot += sum(abs(x - y) for x, y in zip(pa, pb)); n += 3
+    return tot / n
+d, bottom = sys.argv[1], int(sys.argv[2])
+print("%.3f %.3f" % (mean_diff(read(d + "/mem_end.png"), read(d + "/end.png"), bottom),
+                     mean_diff(read(d + "/mem_end.png"), read(d + "/mem_start.png"), bottom)))
+PY
+)
+  echo "rigged in memory vs marey rig's file: mean difference $same; clip end vs start: $bend"
+  # The same asset either way: the same picture, up to rounding at edges (mean ≤ 0.5 of 255).
+  python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 0.5 else 1)" "$same" \
+    || fail "the mesh rigged in memory does not look like marey rig's file (mean difference $same)"
+  # The elbow bends by 90°: the end of the clip is another picture (mean ≥ 1 of 255).
+  python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= 1.0 else 1)" "$bend" \
+    || fail "scrubbing the rigged mesh does not move it (mean difference $bend)"
+fi
+finish $failures
