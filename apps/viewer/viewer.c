@@ -562,6 +562,187 @@ static const char *skinning_name(marey_view_skinning s)
     return s == MAREY_VIEW_SKIN_DQS ? "DQS" : s == MAREY_VIEW_SKIN_GPU ? "GPU" : "LBS";
 }
 
+/* ---- the selected node's curves ------------------------------------------------------------ */
+
+/* A "nice" tick step (1, 2 or 5 times a power of ten) giving about `target` ticks, as
+ * `marey plot` picks them (src/render/plot.c). */
+static float nice_step(float range, int target)
+{
+    double raw = (double)range / target, mag = pow(10.0, floor(log10(raw))), norm = raw / mag;
+    return (float)((norm < 1.5 ? 1 : norm < 3 ? 2 : norm < 7 ? 5 : 10) * mag);
+}
+
+static int tick_decimals(float step)
+{
+    int d = (int)-floor(log10((double)step) + 1e-9);
+    return d < 0 ? 0 : d > 6 ? 6 : d;
+}
+
+/* Draws the text added to a->text since `from` in `color`, then drops it. */
+static marey_result flush_text(app *a, uint32_t from, const float color[4])
+{
+    marey_result res = MAREY_OK;
+    if (a->text.count > from)
+        res = marey_render_lines(a->r, a->text.points + 6 * (size_t)from, a->text.count - from, color, TEXT_SCALE,
+                                 false, a->error);
+    a->text.count = from;
+    return res;
+}
+
+/* The selected node's tracks in the current clip, drawn as `marey plot` draws them: one
+ * value axis shared by every component, its range over the samples and the keys padded by
+ * 6% (a flat range widened so it shows), ticks at 1, 2 or 5 times a power of ten with their
+ * values, a faint grid and zero line, key dots, the legend of component names in their
+ * palette colours, and the playhead. The panel sits right of the node tree above the
+ * timeline and everything stays inside it. */
+static marey_result draw_node_curves(app *a)
+{
+    marey_error *e = a->error;
+    float w = (float)a->fb_w, h = (float)a->fb_h;
+    /* `marey plot`'s palette (0x1f77b4, 0xd62728, ...), one colour per component */
+    static const float palette[8][4] = {
+        {0.12f, 0.47f, 0.71f, 1}, {0.84f, 0.15f, 0.16f, 1}, {0.17f, 0.63f, 0.17f, 1}, {1.00f, 0.50f, 0.05f, 1},
+        {0.58f, 0.40f, 0.74f, 1}, {0.55f, 0.34f, 0.29f, 1}, {0.89f, 0.47f, 0.76f, 1}, {0.09f, 0.75f, 0.81f, 1}};
+    static const float panel[4] = {0.10f, 0.11f, 0.13f, 0.85f}, grid[4] = {0.24f, 0.25f, 0.28f, 1};
+    static const float zero_line[4] = {0.42f, 0.43f, 0.47f, 1}, axis[4] = {0.80f, 0.80f, 0.82f, 1};
+    static const float white[4] = {0.96f, 0.96f, 0.96f, 1};
+    static const char *const path_names[] = {"TRANS", "ROT", "SCALE"};
+    static const char *const xyzw[] = {".X", ".Y", ".Z", ".W"};
+    const marey_clip *c = a->view.clip;
+    uint32_t joint = a->asset->nodes[a->selected].joint;
+    enum { SAMPLES = 240, MAX_TRACKS = 3 };
+    const marey_track *tracks[MAX_TRACKS];
+    uint32_t nt = 0;
+    for (uint32_t i = 0; i < c->track_count && nt < MAX_TRACKS; i++) {
+        const marey_track *tr = &c->tracks[i];
+        if (tr->joint == joint && tr->path < 3 && tr->curve.dim <= 4 && tr->curve.key_count) tracks[nt++] = tr;
+    }
+    /* The panel: right of the node tree, up to 560 × 220, above the timeline. */
+    float rx0 = MARGIN + CLIP_PANEL_WIDTH + 8 + 12, rx1 = w - MARGIN;
+    if (rx1 - rx0 > 560) rx0 = rx1 - 560;
+    float ry1 = h - HUD_HEIGHT - 12, ry0 = ry1 - fminf(220, (ry1 - MARGIN) * 0.6f);
+    if (rx1 - rx0 < 120 || ry1 - ry0 < 70) return MAREY_OK; /* no room for a readable plot */
+    float box[6] = {rx0 + (ry1 - ry0) * 0.5f, (ry0 + ry1) * 0.5f, 0, rx1 - (ry1 - ry0) * 0.5f, (ry0 + ry1) * 0.5f, 0};
+    if (box[3] < box[0]) box[3] = box[0];
+    marey_result res = marey_render_lines(a->r, box, 1, panel, ry1 - ry0, false, e);
+    uint32_t from = a->text.count;
+    if (!nt) {
+        mareyv_text(&a->text, "NO TRACKS IN THIS CLIP", rx0 + 8, (ry0 + ry1) * 0.5f - 5, TEXT_SCALE);
+        return res == MAREY_OK ? flush_text(a, from, white) : res;
+    }
+    /* The legend, a row (or more) of coloured names across the top. */
+    float lx = rx0 + 8, ly = ry0 + 6;
+    uint32_t slot = 0;
+    for (uint32_t j = 0; j < nt && res == MAREY_OK; j++) {
+        for (uint32_t k = 0; k < tracks[j]->curve.dim && res == MAREY_OK; k++, slot++) {
+            char name[16];
+            snprintf(name, sizeof name, "%s%s", path_names[tracks[j]->path], tracks[j]->curve.dim > 1 ? xyzw[k] : "");
+            float iw = 14 + mareyv_text_width(name, TEXT_SCALE) + 12;
+            if (lx + iw > rx1 - 4 && lx > rx0 + 8) lx = rx0 + 8, ly += LINE_HEIGHT;
+            float swatch[6] = {lx, ly + 5, 0, lx + 10, ly + 5, 0};
+            res = marey_render_lines(a->r, swatch, 1, palette[slot % 8], 3, false, e);
+            mareyv_text(&a->text, name, lx + 14, ly, TEXT_SCALE);
+            if (res == MAREY_OK) res = flush_text(a, from, palette[slot % 8]);
+            lx += iw;
+        }
+    }
+    /* The value range over the samples and the keys, padded as `marey plot` pads it. */
+    float lo = INFINITY, hi = -INFINITY, v[4];
+    for (uint32_t j = 0; j < nt; j++) {
+        const marey_curve *cv = &tracks[j]->curve;
+        for (int s = 0; s <= SAMPLES; s++) {
+            marey_curve_eval(cv, a->duration * (float)s / SAMPLES, NULL, v, NULL);
+            for (uint32_t k = 0; k < cv->dim; k++) lo = fminf(lo, v[k]), hi = fmaxf(hi, v[k]);
+        }
+        for (uint32_t i = 0; i < cv->key_count; i++)
+            if (cv->times[i] >= 0 && cv->times[i] <= a->duration)
+                for (uint32_t k = 0; k < cv->dim; k++)
+                    lo = fminf(lo, cv->values[i * cv->dim + k]), hi = fmaxf(hi, cv->values[i * cv->dim + k]);
+    }
+    if (!(lo <= hi)) lo = -1, hi = 1;
+    if (hi - lo <= 1e-6f * (fabsf(lo) + fabsf(hi)) || hi == lo) {
+        float d = fabsf(lo) > 0 ? 0.5f * fabsf(lo) : 1.0f;
+        lo -= d, hi += d;
+    } else {
+        float pad = 0.06f * (hi - lo);
+        lo -= pad, hi += pad;
+    }
+    /* The plot area: room on the left for the widest value label, below for the times. */
+    float py0 = ly + LINE_HEIGHT + 6, py1 = ry1 - 8 - 10 - 6;
+    int vticks = (int)((py1 - py0) / 20) > 3 ? (int)((py1 - py0) / 20) : 3;
+    float vs = nice_step(hi - lo, vticks);
+    int vd = tick_decimals(vs);
+    char label[32];
+    float label_w = 0;
+    /* the ticks by index, not by adding steps, so they stay on the grid and end */
+    for (int i = 0, i0 = (int)ceilf(lo / vs); i < 64 && (float)(i0 + i) * vs <= hi + 1e-4f * vs; i++) {
+        float t = (float)(i0 + i) * vs;
+        snprintf(label, sizeof label, "%.*f", vd, fabsf(t) < 1e-4f * vs ? 0.0 : (double)t);
+        label_w = fmaxf(label_w, mareyv_text_width(label, TEXT_SCALE));
+    }
+    float px0 = rx0 + 8 + label_w + 8, px1 = rx1 - 10;
+    if (px1 - px0 < 40 || py1 - py0 < 24) return res == MAREY_OK ? flush_text(a, from, white) : res;
+#define PX(t) (px0 + (px1 - px0) * (t) / a->duration)
+#define PY(y) (py1 - (py1 - py0) * ((y) - lo) / (hi - lo))
+    /* grid lines and ticks, with their values */
+    for (int i = 0, i0 = (int)ceilf(lo / vs); i < 64 && (float)(i0 + i) * vs <= hi + 1e-4f * vs && res == MAREY_OK;
+         i++) {
+        float t = (float)(i0 + i) * vs, y = PY(t), tv = fabsf(t) < 1e-4f * vs ? 0.0f : t;
+        float g[12] = {px0, y, 0, px1, y, 0, px0 - 4, y, 0, px0, y, 0};
+        res = marey_render_lines(a->r, g, 1, tv == 0 ? zero_line : grid, 1, false, e);
+        if (res == MAREY_OK) res = marey_render_lines(a->r, g + 6, 1, axis, 1, false, e);
+        snprintf(label, sizeof label, "%.*f", vd, (double)tv);
+        mareyv_text(&a->text, label, px0 - 6 - mareyv_text_width(label, TEXT_SCALE), y - 5, TEXT_SCALE);
+    }
+    int tticks = (int)((px1 - px0) / 70) > 2 ? (int)((px1 - px0) / 70) : 2;
+    float ts = nice_step(a->duration, tticks);
+    int td = tick_decimals(ts);
+    for (int i = 0; i < 64 && (float)i * ts <= a->duration + 1e-4f * ts && res == MAREY_OK; i++) {
+        float t = (float)i * ts, x = PX(t);
+        float g[12] = {x, py0, 0, x, py1, 0, x, py1, 0, x, py1 + 4, 0};
+        res = marey_render_lines(a->r, g, 1, grid, 1, false, e);
+        if (res == MAREY_OK) res = marey_render_lines(a->r, g + 6, 1, axis, 1, false, e);
+        snprintf(label, sizeof label, "%.*f", td, (double)t);
+        float tw = mareyv_text_width(label, TEXT_SCALE), tx = x - tw * 0.5f;
+        if (tx + tw > rx1 - 4) tx = rx1 - 4 - tw;
+        mareyv_text(&a->text, label, tx, py1 + 7, TEXT_SCALE);
+    }
+    float frame[24] = {px0, py0, 0, px1, py0, 0, px1, py0, 0, px1, py1, 0,
+                       px1, py1, 0, px0, py1, 0, px0, py1, 0, px0, py0, 0};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, frame, 4, axis, 1, false, e);
+    if (res == MAREY_OK) res = flush_text(a, from, white);
+    /* the components, then their keys as dots ringed in the component's colour */
+    float poly[SAMPLES * 6];
+    slot = 0;
+    for (uint32_t j = 0; j < nt && res == MAREY_OK; j++) {
+        const marey_curve *cv = &tracks[j]->curve;
+        for (uint32_t k = 0; k < cv->dim && res == MAREY_OK; k++, slot++) {
+            float prev[2] = {0, 0};
+            for (int s = 0; s <= SAMPLES; s++) {
+                float t = a->duration * (float)s / SAMPLES;
+                marey_curve_eval(cv, t, NULL, v, NULL);
+                if (s) {
+                    float *q = poly + 6 * (s - 1);
+                    q[0] = prev[0], q[1] = prev[1], q[2] = 0, q[3] = PX(t), q[4] = PY(v[k]), q[5] = 0;
+                }
+                prev[0] = PX(t), prev[1] = PY(v[k]);
+            }
+            res = marey_render_lines(a->r, poly, SAMPLES, palette[slot % 8], 2, false, e);
+            for (uint32_t i = 0; i < cv->key_count && res == MAREY_OK; i++) {
+                if (cv->times[i] < 0 || cv->times[i] > a->duration) continue;
+                float dot[3] = {PX(cv->times[i]), PY(cv->values[i * cv->dim + k]), 0};
+                res = marey_render_points(a->r, dot, 1, palette[slot % 8], 7, false, e);
+                if (res == MAREY_OK) res = marey_render_points(a->r, dot, 1, white, 3, false, e);
+            }
+        }
+    }
+    float head[6] = {PX(a->t), py0, 0, PX(a->t), py1, 0};
+    if (res == MAREY_OK) res = marey_render_lines(a->r, head, 1, white, 1.5f, false, e);
+#undef PX
+#undef PY
+    return res;
+}
+
 static marey_result draw_hud(app *a)
 {
     marey_error *e = a->error;
@@ -679,53 +860,8 @@ static marey_result draw_hud(app *a)
             mareyv_text(&a->text, line, MARGIN, top + 6 + LINE_HEIGHT * (float)i + 2, TEXT_SCALE);
         }
     }
-    if (a->node_panel && a->selected >= 0 && a->view.clip && a->duration > 0 && res == MAREY_OK) {
-        /* The selected node's curves over the clip, each component scaled to its track's
-         * range (x red, y green, z blue, w grey), with the playhead. */
-        const float cw = 300, ch = 110, cx0 = w - MARGIN - cw, cy1 = h - HUD_HEIGHT - 14, cy0 = cy1 - ch;
-        float box[6] = {cx0 - 6 + (ch + 12) * 0.5f, cy0 + ch * 0.5f, 0, cx0 + cw + 6 - (ch + 12) * 0.5f,
-                        cy0 + ch * 0.5f, 0};
-        res = marey_render_lines(a->r, box, 1, panel, ch + 12, false, e);
-        static const float comp[4][4] = {{0.95f, 0.30f, 0.25f, 1}, {0.35f, 0.85f, 0.35f, 1},
-                                         {0.40f, 0.60f, 1.0f, 1}, {0.75f, 0.75f, 0.75f, 1}};
-        const marey_clip *c = a->view.clip;
-        uint32_t joint = a->asset->nodes[a->selected].joint, shown = 0;
-        enum { SAMPLES = 96 };
-        float poly[SAMPLES * 6];
-        for (uint32_t i = 0; i < c->track_count && res == MAREY_OK && shown < 3; i++) {
-            const marey_track *tr = &c->tracks[i];
-            if (tr->joint != joint || tr->path == MAREY_TRACK_WEIGHTS || tr->curve.dim > 4) continue;
-            uint32_t dim = tr->curve.dim;
-            float vals[SAMPLES + 1][4], lo[4], hi[4];
-            for (uint32_t k = 0; k < dim; k++) lo[k] = INFINITY, hi[k] = -INFINITY;
-            for (int sidx = 0; sidx <= SAMPLES; sidx++) {
-                marey_curve_eval(&tr->curve, a->duration * (float)sidx / SAMPLES, NULL, vals[sidx], NULL);
-                for (uint32_t k = 0; k < dim; k++) {
-                    if (vals[sidx][k] < lo[k]) lo[k] = vals[sidx][k];
-                    if (vals[sidx][k] > hi[k]) hi[k] = vals[sidx][k];
-                }
-            }
-            for (uint32_t k = 0; k < dim && res == MAREY_OK; k++) {
-                float span = hi[k] - lo[k] > 1e-6f ? hi[k] - lo[k] : 1.0f;
-                for (int sidx = 0; sidx < SAMPLES; sidx++) {
-                    float *q = poly + 6 * sidx;
-                    q[0] = cx0 + cw * (float)sidx / SAMPLES;
-                    q[1] = cy1 - 4 - (ch - 8) * (vals[sidx][k] - lo[k]) / span;
-                    q[3] = cx0 + cw * (float)(sidx + 1) / SAMPLES;
-                    q[4] = cy1 - 4 - (ch - 8) * (vals[sidx + 1][k] - lo[k]) / span;
-                    q[2] = q[5] = 0;
-                }
-                res = marey_render_lines(a->r, poly, SAMPLES, comp[k], 1.5f, false, e);
-            }
-            static const char *const path_names[] = {"TRANSLATION", "ROTATION", "SCALE"};
-            mareyv_text(&a->text, path_names[tr->path], cx0 + 4 + 110 * (float)shown, cy0 - 2, TEXT_SCALE);
-            shown++;
-        }
-        float px = cx0 + cw * a->t / a->duration;
-        float playhead[6] = {px, cy0, 0, px, cy1, 0};
-        if (res == MAREY_OK) res = marey_render_lines(a->r, playhead, 1, white, 1.5f, false, e);
-        if (!shown) mareyv_text(&a->text, "NO TRACKS IN THIS CLIP", cx0 + 8, cy0 + ch * 0.5f - 5, TEXT_SCALE);
-    }
+    if (a->node_panel && a->selected >= 0 && a->view.clip && a->duration > 0 && res == MAREY_OK)
+        res = draw_node_curves(a);
     if (a->morph_panel && res == MAREY_OK) {
         /* One slider per morph weight (every mesh's, in node order): the track, the value
          * (pinned ones orange), its number and value. */

@@ -118,6 +118,11 @@ if cmd == "model":
 elif cmd == "diff":
     m, o = diff(read(sys.argv[2]), read(sys.argv[3]), int(sys.argv[4]))
     print("%.3f %.4f" % (m, o))
+elif cmd == "near":
+    # near PNG X0 Y0 X1 Y1 R G B TOL: the pixels of the rectangle within TOL of (R, G, B)
+    x0, y0, x1, y1, r, g, b, tol = (int(v) for v in sys.argv[3:11])
+    rows = read(sys.argv[2])[y0:y1]
+    print(sum(1 for row in rows for p in row[x0:x1] if max(abs(p[0] - r), abs(p[1] - g), abs(p[2] - b)) <= tol))
 EOF
 py() { python3 "$tmp/png.py" "$@"; }
 ge() { python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) else 1)" "$1" "$2"; }
@@ -186,7 +191,8 @@ if [ $failures -eq 0 ]; then
 fi
 
 # The node tree (N): a click on its sixth row (y = 16 + 6 + 5 × 14 + 7 = 99) selects
-# b_Spine01_02, whose rotation track in Run then shows as curves above the timeline.
+# b_Spine01_02, whose rotation track in Run then shows as curves above the timeline,
+# plotted as `marey plot` plots them (axes with tick values, legend, key dots).
 cat >"$tmp/nodes.txt" <<EOF
 at 0.1 key space
 at 0.1 key n
@@ -201,6 +207,22 @@ grep -q "node: selected b_Spine01_02 (node 5, 1 tracks in the clip)" "$tmp/nerr"
 if [ -s "$tmp/n0.png" ] && [ -s "$tmp/n1.png" ]; then
   read -r m o < <(py diff "$tmp/n0.png" "$tmp/n1.png" $HUD)
   ge "$o" 0.02 || fail "node tree: no curves appeared ($o of the pixels changed)"
+  # The curves panel at 480x270 (right of the tree, above the timeline): x 276..464,
+  # y 95..214. The value tick labels (white on the dark panel) sit in x 280..322 over the
+  # plot's height, the time tick labels in y 196..210 below it; the component curves and
+  # their key dots use `marey plot`'s palette: ROT.Y red (214, 38, 41), ROT.Z green
+  # (43, 161, 43), ROT.W orange (255, 128, 13), none of which the studio shows.
+  dark=$(py near "$tmp/n1.png" 280 100 322 192 53 55 59 12)
+  ylab=$(py near "$tmp/n1.png" 280 100 322 192 245 245 245 24)
+  xlab=$(py near "$tmp/n1.png" 324 196 464 210 245 245 245 24)
+  [ "$dark" -ge 1500 ] || fail "node curves: no dark panel behind the value axis ($dark pixels)"
+  [ "$ylab" -ge 60 ] || fail "node curves: no value tick labels ($ylab light pixels)"
+  [ "$xlab" -ge 60 ] || fail "node curves: no time tick labels ($xlab light pixels)"
+  for rgb in "214 38 41" "43 161 43" "255 128 13"; do
+    n=$(py near "$tmp/n1.png" 276 95 464 214 $rgb 30)
+    n0=$(py near "$tmp/n0.png" 276 95 464 214 $rgb 30)
+    [ "$n" -ge 100 ] && [ "$n0" -lt 10 ] || fail "node curves: colour $rgb: $n pixels ($n0 before the click)"
+  done
 else
   fail "node tree: no screenshots: $(cat "$tmp/nerr")"
 fi
