@@ -328,7 +328,7 @@ int marey_cli_demo(int argc, char **argv)
         {"--fps", 0, MAREY_CLI_FLOAT, &o.fps, 0, 120, "frame rate of the film (default 24)", "X", NULL,
          MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
         {"--style", 0, MAREY_CLI_CHOICE, &style, 0, 0, "shaded (default), ink (outlines and flat fills) or wire",
-         NULL, "shaded|ink|wire", 0, NULL, NULL, 0},
+         NULL, "shaded|ink|wire|unlit", 0, NULL, NULL, 0},
         {"--skeleton", 0, MAREY_CLI_FLAG, &o.frame.skeleton, 0, 0,
          "draw bones and joints over the lamp, the bars and the arm", NULL, NULL, 0, NULL, NULL, 0},
         {"--format", 0, MAREY_CLI_CHOICE, &format, 0, 0,
@@ -343,7 +343,7 @@ int marey_cli_demo(int argc, char **argv)
         MAREY_CLI_OPT_END,
     };
     marey_cli_spec spec = {
-        "demo", "[-o DIR] [--size 960x540] [--fps 24] [--style shaded|ink|wire] [options]",
+        "demo", "[-o DIR] [--size 960x540] [--fps 24] [--style shaded|ink|wire|unlit] [options]",
         "Renders the built-in scene, made in code and needing no input, into DIR (default\n"
         "out/): a jumping desk lamp (slow in/out, anticipation, squash and stretch, follow-\n"
         "through, arcs), a twisted bar skinned by LBS beside one skinned by DQS, an arm\n"

@@ -1,6 +1,7 @@
 #version 300 es
 // Mesh fragment stage. u_mode: 0 shaded (Blinn-Phong key light + sky/ground hemisphere
-// fill), 1 ink-and-paint fill (two flat tones), 2 a flat colour (outlines, shadows).
+// fill), 1 ink-and-paint fill (two flat tones), 2 a flat colour (outlines, shadows), 3 unlit
+// (the surface's own colour, gamma-encoded, no light).
 // Vertex colours are linear; the output is gamma-encoded for display.
 precision highp float;
 precision highp int;
@@ -35,6 +36,10 @@ void main()
     vec3 l = normalize(u_light_dir);
     vec3 base = BASE_COLOR.rgb;
     float alpha = BASE_COLOR.a * u_opacity;
+    if (u_mode == 3) {
+        o_color = vec4(pow(clamp(base, 0.0, 1.0), vec3(1.0 / 2.2)), alpha);
+        return;
+    }
     if (u_mode == 1) {
         float tone = dot(n, l) > 0.25 ? 1.0 : 0.6;
         o_color = vec4(pow(base * tone, vec3(1.0 / 2.2)), alpha);

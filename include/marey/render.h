@@ -32,10 +32,12 @@ typedef enum marey_render_style {
     MAREY_STYLE_SHADED = 0,
     MAREY_STYLE_INK,
     MAREY_STYLE_WIRE,
+    MAREY_STYLE_UNLIT, /* each surface in its own colour, no lighting: what the asset's
+                          colours are, as an artist checks them (glTF's KHR_materials_unlit) */
     MAREY_STYLE_COUNT
 } marey_render_style;
 
-/* "shaded", "ink", "wire" ↔ style. */
+/* "shaded", "ink", "wire", "unlit" ↔ style. */
 MAREY_API const char *marey_render_style_name(marey_render_style style);
 MAREY_API bool marey_render_style_parse(const char *name, marey_render_style *out);
 

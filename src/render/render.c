@@ -69,8 +69,15 @@ const char *marey_render_style_name(marey_render_style style)
     case MAREY_STYLE_SHADED: return "shaded";
     case MAREY_STYLE_INK: return "ink";
     case MAREY_STYLE_WIRE: return "wire";
+    case MAREY_STYLE_UNLIT: return "unlit";
     default: return NULL;
     }
+}
+
+/* shaders/mesh_frag.glsl's u_mode for a style's surfaces: 0 shaded, 1 ink fill, 3 unlit. */
+static int mesh_shader_mode(marey_render_style style)
+{
+    return style == MAREY_STYLE_INK ? 1 : style == MAREY_STYLE_UNLIT ? 3 : 0;
 }
 
 bool marey_render_style_parse(const char *name, marey_render_style *out)
@@ -643,7 +650,7 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
         glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
         glDisable(GL_POLYGON_OFFSET_FILL);
     }
-    set_mesh_uniforms(r, model.m, nm.m, NULL, 0, style == MAREY_STYLE_INK ? 1 : 0, NULL, opacity);
+    set_mesh_uniforms(r, model.m, nm.m, NULL, 0, mesh_shader_mode(style), NULL, opacity);
     glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
     glBindVertexArray(0);
     return MAREY_OK;
@@ -717,7 +724,7 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
         glClear(GL_STENCIL_BUFFER_BIT);
     }
     glUniformMatrix4fv(vp, 1, GL_FALSE, r->view_proj.m);
-    glUniform1i(glGetUniformLocation(p, "u_mode"), r->settings.style == MAREY_STYLE_INK ? 1 : 0);
+    glUniform1i(glGetUniformLocation(p, "u_mode"), mesh_shader_mode(r->settings.style));
     glUniform4fv(glGetUniformLocation(p, "u_base_color"), 1, base);
     glUniform1f(glGetUniformLocation(p, "u_opacity"), opacity);
     glDrawElements(GL_TRIANGLES, (GLsizei)count, GL_UNSIGNED_INT, 0);

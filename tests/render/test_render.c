@@ -144,6 +144,39 @@ static void test_styles_differ(void **state)
     free(empty);
 }
 
+/* Unlit: every pixel of the sphere is its colour, gamma-encoded, whatever the light:
+ * 255 (0.8, 0.2, 0.1)^(1/2.2) = (230.4, 122.7, 89.5), to the rounding of an 8-bit target
+ * (±1). Only the multisampled silhouette blends with the background, so most of the disc
+ * (it covers about a fifth of the frame) is exactly that colour, where shading varies. */
+static void test_unlit_is_the_colour(void **state)
+{
+    (void)state;
+    REQUIRE_RENDERER();
+    uint8_t *unlit = malloc(W * H * 4), *shaded = malloc(W * H * 4);
+    draw(MAREY_STYLE_UNLIT, unlit, true);
+    draw(MAREY_STYLE_SHADED, shaded, true);
+    const int want[3] = {230, 123, 90};
+    int exact_unlit = 0, exact_shaded = 0;
+    for (int i = 0; i < W * H; i++) {
+        bool u = true, sh = true;
+        for (int c = 0; c < 3; c++) {
+            u = u && abs((int)unlit[i * 4 + c] - want[c]) <= 1;
+            sh = sh && abs((int)shaded[i * 4 + c] - want[c]) <= 1;
+        }
+        exact_unlit += u;
+        exact_shaded += sh;
+    }
+    const uint8_t *c = px(unlit, W / 2, H / 2);
+    for (int k = 0; k < 3; k++) assert_true(abs((int)c[k] - want[k]) <= 1);
+    assert_true(exact_unlit > W * H / 8);
+    assert_true(exact_shaded < exact_unlit / 10);
+    assert_string_equal(marey_render_style_name(MAREY_STYLE_UNLIT), "unlit");
+    marey_render_style st;
+    assert_true(marey_render_style_parse("unlit", &st) && st == MAREY_STYLE_UNLIT);
+    free(unlit);
+    free(shaded);
+}
+
 static void test_errors(void **state)
 {
     (void)state;
@@ -178,6 +211,7 @@ int main(void)
         cmocka_unit_test(test_sphere_is_centred),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_styles_differ),
+        cmocka_unit_test(test_unlit_is_the_colour),
         cmocka_unit_test(test_errors),
     };
     return marey_test_run(tests, setup, teardown);

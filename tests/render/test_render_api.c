@@ -42,7 +42,7 @@ static int teardown(void **state)
 static void test_style_names(void **state)
 {
     (void)state;
-    const char *names[MAREY_STYLE_COUNT] = {"shaded", "ink", "wire"};
+    const char *names[MAREY_STYLE_COUNT] = {"shaded", "ink", "wire", "unlit"};
     for (int s = 0; s < MAREY_STYLE_COUNT; s++) {
         assert_string_equal(marey_render_style_name((marey_render_style)s), names[s]);
         marey_render_style back = MAREY_STYLE_COUNT;
