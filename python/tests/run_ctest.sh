@@ -51,6 +51,10 @@ if ! env "${build_env[@]}" MAREY_BUILD_DIR="$build" MAREY_SOURCE_DIR="$src" \
     exit 1
 fi
 cd "$build/python" || exit 1
-LD_PRELOAD=$preload ASAN_OPTIONS=detect_leaks=0${ASAN_OPTIONS:+:$ASAN_OPTIONS} \
+# The interpreter itself does not free everything at exit (interned objects, module
+# state), so LeakSanitizer is off for it, last so that it wins over a detect_leaks=1 the
+# caller set; the extension's own leaks are caught by the reference-count and memory
+# tests, and ASan's other checks stay on.
+LD_PRELOAD=$preload ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 \
 MAREY_PYTEST_CTEST=1 MAREY_BUILD_DIR=$build MAREY_CLI=$cli MAREY_SHARED=$shared \
     "$venv/bin/python" -m pytest -q -rs -p no:cacheprovider "$src/python/tests"

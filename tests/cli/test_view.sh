@@ -41,7 +41,11 @@ grep -q "no display" "$tmp/err" && grep -q "marey render" "$tmp/err" && grep -q 
   || fail "no display: the message: $(cat "$tmp/err")"
 
 command -v xvfb-run >/dev/null || skip "xvfb-run (Debian xvfb) is not installed: the viewer cannot be run"
-xrun() { xvfb-run -a -s "-screen 0 1280x1024x24" "$@"; }
+# Under AddressSanitizer, the GL driver that GLFW loads for the window (Mesa's, dlopened
+# and unloaded at exit, so its frames read "<unknown module>") leaks a few bytes at exit:
+# leak checking is off for the windowed runs only; marey's own allocations are checked
+# by the headless render tests, and ASan's other checks stay on.
+xrun() { ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 xvfb-run -a -s "-screen 0 1280x1024x24" "$@"; }
 
 # The built-in scene opens, draws and exits on time, with its screenshot.
 xrun "$marey" view --size 320x180 --exit-after 1 --screenshot "$tmp/scene.png" 2>"$tmp/err"

@@ -28,7 +28,9 @@ static void test_deformer_type_names(void **state)
 static void test_lattice_axis_degree(void **state)
 {
     (void)state;
+    /* Zeroed: validation reads the control points (they must be finite). */
     marey_vec3 ctrl[6 * 4 * 2];
+    memset(ctrl, 0, sizeof ctrl);
     marey_lattice L;
     memset(&L, 0, sizeof L);
     L.axes[0] = marey_vec3_make(1, 0, 0);
