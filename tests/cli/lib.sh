@@ -47,3 +47,24 @@ finish() {
 # two messages of marey's EGL set-up (src/render/gl_context.c). Any other failure of a
 # rendering command is a failure of the test, never a skip.
 no_device() { grep -q "no EGL display could be opened\|no OpenGL ES 3 context" "$1"; }
+
+# A closed cylinder OBJ along y from 0 to 2, radius 0.25: 21 rings of 12 vertices and two
+# cap centres, quads split into triangles (1-based OBJ indices). Usage: cylinder_obj FILE
+cylinder_obj() {
+    awk 'BEGIN {
+        R = 21; S = 12; pi = atan2(0, -1);
+        for (i = 0; i < R; i++) for (k = 0; k < S; k++)
+            printf "v %.6f %.6f %.6f\n", 0.25 * cos(2 * pi * k / S), 2.0 * i / (R - 1), 0.25 * sin(2 * pi * k / S);
+        printf "v 0 0 0\nv 0 2 0\n";
+        for (i = 0; i < R - 1; i++) for (k = 0; k < S; k++) {
+            a = i * S + k + 1; b = i * S + (k + 1) % S + 1; c = a + S; d = b + S;
+            printf "f %d %d %d\nf %d %d %d\n", a, c, d, a, d, b;
+        }
+        c0 = R * S + 1; c1 = c0 + 1;
+        for (k = 0; k < S; k++) {
+            a = k + 1; b = (k + 1) % S + 1;
+            printf "f %d %d %d\n", c0, b, a;
+            printf "f %d %d %d\n", c1, (R - 1) * S + a, (R - 1) * S + b;
+        }
+    }' >"$1"
+}

@@ -12,7 +12,8 @@ shared=$2
 tmp=$(mktemp -d)
 trap '[ -n "${MAREY_KEEP_VIEW:-}" ] && cp "$tmp"/*.png "$MAREY_KEEP_VIEW"/; rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-. "$(dirname "$0")/lib.sh"
+here=$(cd "$(dirname "$0")" && pwd)
+. "$here/lib.sh"
 failures=0
 
 # Errors that need no display come first: a bad file fails with the loader's message
@@ -62,73 +63,8 @@ if [ ! -f "$fox" ]; then
   finish $failures
 fi
 
-# Pixels of PNG files, compared (pure Python: zlib and the five PNG filters).
-cat >"$tmp/png.py" <<'EOF'
-import struct, sys, zlib
-
-def read(path):
-    data = open(path, "rb").read()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    pos, idat, w = 8, b"", 0
-    while pos < len(data):
-        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + n]
-        if kind == b"IHDR":
-            w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
-            assert depth == 8 and ctype in (2, 6), (depth, ctype)
-            bpp = 4 if ctype == 6 else 3
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + n
-    raw, stride, rows, prev = zlib.decompress(idat), w * bpp, [], bytearray(w * bpp)
-    for y in range(h):
-        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
-        for i in range(stride):
-            a = line[i - bpp] if i >= bpp else 0
-            b, c = prev[i], prev[i - bpp] if i >= bpp else 0
-            if f == 1: line[i] = (line[i] + a) & 255
-            elif f == 2: line[i] = (line[i] + b) & 255
-            elif f == 3: line[i] = (line[i] + (a + b) // 2) & 255
-            elif f == 4:
-                p = a + b - c
-                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
-        rows.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
-        prev = line
-    return rows
-
-def model_fraction(rows, top=0, bottom=None):
-    """Fox's clay colour (0.72, 0.58, 0.46) is the only warm colour in the picture: the
-    studio background and the ground are greys (r - b <= 8)."""
-    rows = rows[top:bottom]
-    n = sum(1 for r in rows for p in r if p[0] - p[2] > 25)
-    return n / float(len(rows) * len(rows[0]))
-
-def diff(a, b, bottom):
-    """Mean |a - b| per channel and the fraction of pixels off by more than 32, rows above
-    `bottom` (the viewer's timeline and status line are below it)."""
-    tot = over = n = 0
-    for ra, rb in zip(a[:bottom], b[:bottom]):
-        for pa, pb in zip(ra, rb):
-            d = [abs(x - y) for x, y in zip(pa, pb)]
-            tot += sum(d)
-            over += max(d) > 32
-            n += 1
-    return tot / (3.0 * n), over / float(n)
-
-cmd = sys.argv[1]
-if cmd == "model":
-    print("%.4f" % model_fraction(read(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])))
-elif cmd == "diff":
-    m, o = diff(read(sys.argv[2]), read(sys.argv[3]), int(sys.argv[4]))
-    print("%.3f %.4f" % (m, o))
-elif cmd == "near":
-    # near PNG X0 Y0 X1 Y1 R G B TOL: the pixels of the rectangle within TOL of (R, G, B)
-    x0, y0, x1, y1, r, g, b, tol = (int(v) for v in sys.argv[3:11])
-    rows = read(sys.argv[2])[y0:y1]
-    print(sum(1 for row in rows for p in row[x0:x1] if max(abs(p[0] - r), abs(p[1] - g), abs(p[2] - b)) <= tol))
-EOF
-py() { python3 "$tmp/png.py" "$@"; }
+# Pixels of PNG files, compared (tests/cli/pngpixels.py).
+py() { python3 "$here/pngpixels.py" "$@"; }
 ge() { python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) else 1)" "$1" "$2"; }
 
 W=480 H=270 HUD=$((270 - 48))
@@ -345,9 +281,10 @@ if command -v xdotool >/dev/null; then
     _ "$marey" "$fox" "$tmp/x11.png" 2>"$tmp/xerr" || fail "xdotool: exit $?: $(cat "$tmp/xerr")"
   size=$(python3 -c "import struct, sys; d = open(sys.argv[1], 'rb').read(24); print('%dx%d' % struct.unpack('>II', d[16:24]))" "$tmp/x11.png" 2>/dev/null)
   [ "$size" = "640x400" ] || fail "xdotool: the resized window's screenshot is ${size:-missing}, not 640x400: $(cat "$tmp/xerr")"
-  dark=$(python3 - "$tmp/png.py" "$tmp/x11.png" <<'EOF'
+  dark=$(python3 - "$here" "$tmp/x11.png" <<'EOF'
 import sys
-exec(open(sys.argv[1]).read().split("cmd = sys.argv[1]")[0])
+sys.path.insert(0, sys.argv[1])
+from pngpixels import read
 rows = read(sys.argv[2])[20:120]
 print("%.3f" % (sum(1 for r in rows for p in r[16:300] if max(p) < 80) / (100.0 * 284)))
 EOF

@@ -10,7 +10,8 @@ marey=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-. "$(dirname "$0")/lib.sh"
+here=$(cd "$(dirname "$0")" && pwd)
+. "$here/lib.sh"
 failures=0
 
 "$marey" view --help >"$tmp/help" 2>&1
@@ -20,23 +21,8 @@ if grep -q "built without GLFW" "$tmp/err"; then
   skip "this marey has no viewer (GLFW 3, libglfw3-dev, was not found at build time)"
 fi
 
-# A closed cylinder along y from 0 to 2, radius 0.25 (21 rings of 12 vertices, two caps).
-awk 'BEGIN {
-    R = 21; S = 12; pi = atan2(0, -1);
-    for (i = 0; i < R; i++) for (k = 0; k < S; k++)
-        printf "v %.6f %.6f %.6f\n", 0.25 * cos(2 * pi * k / S), 2.0 * i / (R - 1), 0.25 * sin(2 * pi * k / S);
-    printf "v 0 0 0\nv 0 2 0\n";
-    for (i = 0; i < R - 1; i++) for (k = 0; k < S; k++) {
-        a = i * S + k + 1; b = i * S + (k + 1) % S + 1; c = a + S; d = b + S;
-        printf "f %d %d %d\nf %d %d %d\n", a, c, d, a, d, b;
-    }
-    c0 = R * S + 1; c1 = c0 + 1;
-    for (k = 0; k < S; k++) {
-        a = k + 1; b = (k + 1) % S + 1;
-        printf "f %d %d %d\n", c0, b, a;
-        printf "f %d %d %d\n", c1, (R - 1) * S + a, (R - 1) * S + b;
-    }
-}' >"$tmp/arm.obj"
+# The cylinder of test_rig.sh, along y from 0 to 2, radius 0.25.
+cylinder_obj "$tmp/arm.obj"
 cat >"$tmp/arm.bvh" <<'BVH'
 HIERARCHY
 ROOT shoulder
@@ -105,47 +91,9 @@ xrun "$marey" view "$tmp/rigged.glb" --size ${W}x${H} --script "$tmp/script.txt"
 
 for f in mem_end mem_start end; do [ -s "$tmp/$f.png" ] || fail "no $f.png"; done
 if [ $failures -eq 0 ]; then
-  read -r same bend < <(python3 - "$tmp" $((H - 48)) <<'PY'
-import struct, sys, zlib
-def read(path):
-    data = open(path, "rb").read()
-    pos, idat = 8, b""
-    while pos < len(data):
-        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + n]
-        if kind == b"IHDR":
-            w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
-            bpp = 4 if ctype == 6 else 3
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + n
-    raw, stride, rows, prev = zlib.decompress(idat), w * bpp, [], bytearray(w * bpp)
-    for y in range(h):
-        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
-        for i in range(stride):
-            a = line[i - bpp] if i >= bpp else 0
-            b, c = prev[i], prev[i - bpp] if i >= bpp else 0
-            if f == 1: line[i] = (line[i] + a) & 255
-            elif f == 2: line[i] = (line[i] + b) & 255
-            elif f == 3: line[i] = (line[i] + (a + b) // 2) & 255
-            elif f == 4:
-                p = a + b - c
-                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
-        rows.append([tuple(line[x * bpp:x * bpp + 3]) for x in range(w)])
-        prev = line
-    return rows
-def mean_diff(a, b, bottom):
-    tot = n = 0
-    for ra, rb in zip(a[:bottom], b[:bottom]):
-        for pa, pb in zip(ra, rb):
-            tot += sum(abs(x - y) for x, y in zip(pa, pb)); n += 3
-    return tot / n
-d, bottom = sys.argv[1], int(sys.argv[2])
-print("%.3f %.3f" % (mean_diff(read(d + "/mem_end.png"), read(d + "/end.png"), bottom),
-                     mean_diff(read(d + "/mem_end.png"), read(d + "/mem_start.png"), bottom)))
-PY
-)
+  # Mean |a - b| per channel above the timeline and status line (tests/cli/pngpixels.py).
+  read -r same _ < <(python3 "$here/pngpixels.py" diff "$tmp/mem_end.png" "$tmp/end.png" $((H - 48)))
+  read -r bend _ < <(python3 "$here/pngpixels.py" diff "$tmp/mem_end.png" "$tmp/mem_start.png" $((H - 48)))
   echo "rigged in memory vs marey rig's file: mean difference $same; clip end vs start: $bend"
   # The same asset either way: the same picture, up to rounding at edges (mean ≤ 0.5 of 255).
   python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 0.5 else 1)" "$same" \
