@@ -50,7 +50,9 @@ typedef struct marey_primitive {
     float *normals;   /* vertex_count × 3, or NULL */
     float *tangents;  /* vertex_count × 4 (w: handedness), or NULL */
     float *texcoords; /* vertex_count × 2 (TEXCOORD_0), or NULL */
-    float *colors;    /* vertex_count × 4 (COLOR_0, RGB gets alpha 1), or NULL */
+    float *texcoords1; /* vertex_count × 2 (TEXCOORD_1), or NULL */
+    float *colors;    /* vertex_count × 4 linear RGBA (COLOR_0: float, or normalised unsigned
+                         byte/short converted by the glTF rules; RGB gets alpha 1), or NULL */
     /* Skinning: influence_count influences per vertex, 4 per JOINTS_n/WEIGHTS_n set
      * (8 with JOINTS_1/WEIGHTS_1). Joint values index the skin's joint list. Weights are
      * as stored in the file, not renormalised. 0 and NULL when unskinned. */
@@ -86,14 +88,85 @@ typedef enum marey_alpha_mode {
     MAREY_ALPHA_BLEND
 } marey_alpha_mode;
 
+/* Texture wrapping and filtering: the glTF sampler values mapped to small enums
+ * (glTF 2.0 §5.26). The zero value is glTF's default when the sampler leaves it out:
+ * REPEAT, and a filter the viewer picks (marey: LINEAR, LINEAR_MIPMAP_LINEAR). */
+typedef enum marey_texture_wrap {
+    MAREY_WRAP_REPEAT = 0,        /* 10497 */
+    MAREY_WRAP_MIRRORED_REPEAT,   /* 33648 */
+    MAREY_WRAP_CLAMP_TO_EDGE      /* 33071 */
+} marey_texture_wrap;
+
+typedef enum marey_texture_filter {
+    MAREY_FILTER_DEFAULT = 0,
+    MAREY_FILTER_NEAREST,                /* 9728 */
+    MAREY_FILTER_LINEAR,                 /* 9729 */
+    MAREY_FILTER_NEAREST_MIPMAP_NEAREST, /* 9984 (min only) */
+    MAREY_FILTER_LINEAR_MIPMAP_NEAREST,  /* 9985 (min only) */
+    MAREY_FILTER_NEAREST_MIPMAP_LINEAR,  /* 9986 (min only) */
+    MAREY_FILTER_LINEAR_MIPMAP_LINEAR    /* 9987 (min only) */
+} marey_texture_filter;
+
+typedef struct marey_sampler {
+    char *name;
+    marey_texture_filter mag_filter, min_filter;
+    marey_texture_wrap wrap_s, wrap_t;
+} marey_sampler;
+
+/* An image as the file holds it: encoded bytes (PNG, JPEG, ...), not pixels. The io tier
+ * reads the bytes from wherever the file puts them (GLB binary chunk, bufferView, data:
+ * URI, relative file) and never decodes them; marey/image.h decodes them (render tier),
+ * and the writers copy them byte for byte. */
+typedef struct marey_image {
+    char *name;       /* may be NULL */
+    char *uri;        /* the uri as written when it names a file (not data:), else NULL */
+    char *mime_type;  /* "image/png", "image/jpeg", ...: from the file, else sniffed from
+                         the bytes' signature; NULL when neither tells */
+    const uint8_t *data; /* the encoded bytes, or NULL when they could not be read (a
+                            warning says why; textures using it are dropped) */
+    size_t size;
+} marey_image;
+
+typedef struct marey_texture {
+    char *name;      /* may be NULL */
+    int32_t source;  /* index into images, or -1 (no usable image: the texture is dropped) */
+    int32_t sampler; /* index into samplers, or -1 for the default sampler */
+} marey_texture;
+
+/* A material's use of a texture (glTF textureInfo). */
+typedef struct marey_texture_ref {
+    int32_t texture;   /* index into asset.textures, or -1 for none */
+    uint32_t texcoord; /* the TEXCOORD_n set it reads: 0 or 1 */
+    float scale;       /* normalTexture.scale or occlusionTexture.strength; 1 otherwise */
+    /* KHR_texture_transform: uv' = T(offset) · R(rotation) · S(uv_scale) · uv, with the
+     * extension's matrices (rotation in radians, counter-clockwise in UV space).
+     * transform_texcoord overrides texcoord when the extension gives texCoord. The
+     * identity (offset 0, rotation 0, uv_scale 1) when has_transform is false. */
+    bool has_transform;
+    float offset[2];
+    float rotation;
+    float uv_scale[2];
+} marey_texture_ref;
+
+/* glTF 2.0 §5.19 materials with pbrMetallicRoughness, and the extensions marey honours:
+ * KHR_materials_unlit, KHR_materials_emissive_strength, KHR_texture_transform. Colour
+ * factors are linear; colour textures (base colour, emissive) hold sRGB-encoded values,
+ * data textures (metallic-roughness, normal, occlusion) linear ones. */
 typedef struct marey_material {
     char *name;
     float base_color[4]; /* linear RGBA factor; (1,1,1,1) by default */
-    int32_t base_color_texture; /* index into the file's textures, or -1 */
-    float metallic, roughness;
+    marey_texture_ref base_color_texture;
+    float metallic, roughness; /* factors; 1 and 1 by default */
+    marey_texture_ref metallic_roughness_texture; /* B: metalness, G: roughness */
+    marey_texture_ref normal_texture;             /* tangent space; .scale scales XY */
+    marey_texture_ref occlusion_texture;          /* R; .scale is the strength */
+    marey_texture_ref emissive_texture;
+    float emissive[3];        /* linear factor; 0 by default */
+    float emissive_strength;  /* KHR_materials_emissive_strength; 1 by default */
     marey_alpha_mode alpha_mode;
     float alpha_cutoff;
     bool double_sided;
+    bool unlit;               /* KHR_materials_unlit */
 } marey_material;
 
 typedef struct marey_node {
@@ -170,6 +243,14 @@ typedef struct marey_asset {
     /* Cameras (glTF `cameras`); nodes[i].camera indexes them. 0 and NULL when none. */
     uint32_t camera_count;
     marey_camera_info *cameras;
+    /* Textures, their images (encoded bytes) and samplers, indexed by materials. 0 and NULL
+     * when none. */
+    uint32_t texture_count;
+    marey_texture *textures;
+    uint32_t image_count;
+    marey_image *images;
+    uint32_t sampler_count;
+    marey_sampler *samplers;
     /* The options' warning callback, called by marey_asset_warn as each warning is kept. */
     marey_warning_fn warning;
     void *warning_user;

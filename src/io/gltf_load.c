@@ -833,7 +833,7 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
     marey_material *mat = (marey_material *)elem;
     TRY(get_name(c, m, p, &mat->name));
     for (int k = 0; k < 4; k++) mat->base_color[k] = 1.0f;
-    mat->base_color_texture = -1;
+    mat->base_color_texture.texture = -1;
     mat->metallic = mat->roughness = 1.0f;
     mat->alpha_cutoff = 0.5f;
     const cJSON *pbr;
@@ -850,7 +850,7 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
             char tp[PATH_MAX_LEN];
             pathf(tp, "%s.baseColorTexture", pp);
             TRY(get_index(c, tex, "index", tp, true, c->texture_count, "textures",
-                          &mat->base_color_texture));
+                          &mat->base_color_texture.texture));
         }
     }
     const char *mode;

@@ -772,7 +772,7 @@ static bool write_materials(mareyi_gw *w)
             add_str(w, o, "alphaMode", "BLEND");
         }
         if (m->double_sided) add(w, o, "doubleSided", cJSON_CreateTrue());
-        if (m->base_color_texture >= 0) textures++;
+        if (m->base_color_texture.texture >= 0) textures++;
     }
     if (textures)
         mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "materials",

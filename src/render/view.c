@@ -164,7 +164,7 @@ marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spe
                 memcpy(d->color, m->base_color, sizeof d->color);
                 /* Textures are not drawn: a textured material with a white factor would
                  * come out blank, so it gets the neutral clay colour instead. */
-                if (m->base_color_texture >= 0 && m->base_color[0] == 1 && m->base_color[1] == 1 &&
+                if (m->base_color_texture.texture >= 0 && m->base_color[0] == 1 && m->base_color[1] == 1 &&
                     m->base_color[2] == 1)
                     d->color[0] = 0.72f, d->color[1] = 0.58f, d->color[2] = 0.46f;
             }

@@ -145,7 +145,7 @@ static marey_asset *fx_skinned_asset(void)
     mat->base_color[1] = 0.5f;
     mat->base_color[2] = 0.25f;
     mat->base_color[3] = 1;
-    mat->base_color_texture = -1;
+    mat->base_color_texture.texture = -1;
     mat->metallic = 0;
     mat->roughness = 0.5f;
     mat->alpha_mode = MAREY_ALPHA_OPAQUE;

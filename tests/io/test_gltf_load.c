@@ -488,7 +488,7 @@ static void test_influences_and_materials(void **state)
     assert_near(m->roughness, 1, 0);
     assert_int_equal(m->alpha_mode, MAREY_ALPHA_BLEND);
     assert_true(m->double_sided);
-    assert_int_equal(m->base_color_texture, -1);
+    assert_int_equal(m->base_color_texture.texture, -1);
     assert_near(a->materials[1].base_color[1], 1, 0);
     assert_near(a->materials[1].alpha_cutoff, 0.5, 0);
     assert_int_equal(p->material, 0);
