@@ -117,7 +117,8 @@ endfunction()
 
 # Link names of the pkg-config dependencies, for the installed static targets.
 set(MAREY_IO_PC_LINK_NAMES ${CJSON_LIBRARIES} ${EXPAT_LIBRARIES})
-set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES})
+set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES}
+  ${JPEG_LIBRARIES})
 
 marey_add_tier(core FOLDERS core math anim kin deform)
 # marey/math.h's inline functions call libm (sqrtf, sinf, ...), so whoever includes the

@@ -8,7 +8,7 @@
 #   marey-core    libc, libm, pthread
 #   marey-io      cJSON (libcjson-dev), expat (libexpat1-dev)          + marey-core
 #   marey-render  EGL, GLES 3 (libegl-dev, libgles-dev), libpng (libpng-dev),
-#                 giflib (libgif-dev)                                  + marey-io
+#                 giflib (libgif-dev), libjpeg (libjpeg62-turbo-dev)   + marey-io
 #   marey-heat    CHOLMOD (libsuitesparse-dev)                         + marey-core
 #   tests         cmocka (libcmocka-dev)
 #   marey view    GLFW 3 (libglfw3-dev), optional; its tests: xvfb, xdotool
@@ -34,6 +34,7 @@ marey_find_module(CJSON libcjson)
 marey_find_module(EXPAT expat)
 marey_find_module(PNG libpng)
 marey_find_module(GIF libgif)
+marey_find_module(JPEG libjpeg)
 marey_find_module(EGL egl)
 marey_find_module(GLES glesv2)
 marey_find_module(CMOCKA cmocka)
@@ -68,11 +69,12 @@ if(NOT MAREY_HAVE_EXPAT)
   set(MAREY_IO_FOUND OFF)
 endif()
 
-set(MAREY_RENDER_BUILD_DEPS PkgConfig::EGL PkgConfig::GLES PkgConfig::PNG PkgConfig::GIF)
-set(MAREY_RENDER_PC_REQUIRES "egl glesv2 libpng libgif")
+set(MAREY_RENDER_BUILD_DEPS PkgConfig::EGL PkgConfig::GLES PkgConfig::PNG PkgConfig::GIF
+  PkgConfig::JPEG)
+set(MAREY_RENDER_PC_REQUIRES "egl glesv2 libpng libgif libjpeg")
 set(MAREY_RENDER_PC_LIBS "")
 set(MAREY_RENDER_FOUND ${MAREY_IO_FOUND})
-foreach(d EGL GLES PNG GIF)
+foreach(d EGL GLES PNG GIF JPEG)
   if(NOT MAREY_HAVE_${d})
     set(MAREY_RENDER_FOUND OFF)
   endif()
