@@ -179,6 +179,8 @@ static int png_dec_run(png_dec *d, const decode_limits *lim)
     }
     for (png_uint_32 y = 0; y < h; y++) d->rows[y] = d->pixels + (size_t)y * w * 4;
     png_read_image(d->png, d->rows);
+    /* The chunks after the image, to IEND: a file cut anywhere is refused. */
+    png_read_end(d->png, NULL);
     return 0;
 }
 
@@ -205,12 +207,13 @@ static marey_result decode_png(const uint8_t *data, size_t size, const decode_li
     d.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &d, png_dec_error, png_dec_warning,
                                      &d, png_dec_alloc, png_dec_free);
     if (d.png) d.info = png_create_info_struct(d.png);
+    if (!d.info) d.oom = true;
     int failed = d.info ? png_dec_run(&d, lim) : 1;
     if (d.png) png_destroy_read_struct(&d.png, d.info ? &d.info : NULL, NULL);
     marey_free(&d.allocator, d.rows, d.rows_size);
     if (failed) {
         marey_free(&d.allocator, d.pixels, d.pixels_size);
-        if (d.oom || !d.info)
+        if (d.oom)
             return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory decoding a PNG");
         if (d.truncated)
             return mareyi_fail(error, MAREY_ERROR_PARSE,
