@@ -272,7 +272,12 @@ marey_result mareyi_demo_asset_arrays(marey_asset *a, uint32_t mesh_count, const
     if (!a->materials || !a->meshes) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     for (uint32_t i = 0; i < count; i++) {
         memcpy(a->materials[i].base_color, colors[i], 16);
+        /* no textures (a zero would name texture 0) */
         a->materials[i].base_color_texture.texture = -1;
+        a->materials[i].metallic_roughness_texture.texture = -1;
+        a->materials[i].normal_texture.texture = -1;
+        a->materials[i].occlusion_texture.texture = -1;
+        a->materials[i].emissive_texture.texture = -1;
         a->materials[i].roughness = roughness;
     }
     return MAREY_OK;
