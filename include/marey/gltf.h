@@ -27,7 +27,7 @@ extern "C" {
  *     bufferViews with byteStride; accessors of every component type, normalised integers
  *     dequantised by the spec's rules (max(c/127, -1), c/255, max(c/32767, -1), c/65535),
  *     matrix column padding, sparse accessors over their base or over zeros;
- *     KHR_mesh_quantization (the only extension allowed in extensionsRequired);
+ *     KHR_mesh_quantization;
  *   - nodes (matrix kept in node.matrix and decomposed into the rest TRS, or TRS as given,
  *     rotations not renormalised); the default scene (`scene`, else scene 0; every node
  *     when there are no scenes) sets node.in_scene;
@@ -43,8 +43,17 @@ extern "C" {
  *     in_tangents/values/out_tangents, per second as glTF stores them); constant
  *     extrapolation; duration = the largest last key time. Channels on other paths
  *     (KHR_animation_pointer) or without a node are skipped with a warning;
- *   - materials: base colour factor and texture index, metallic, roughness, alpha mode
- *     and cutoff, double-sided. Textures, images, cameras are not read.
+ *   - TEXCOORD_1, and COLOR_0 as FLOAT or normalised UNSIGNED_BYTE/UNSIGNED_SHORT;
+ *   - images as encoded bytes (never decoded here) from a bufferView, a data: URI (base64
+ *     or percent-encoded) or a relative file beside the .gltf; an image that cannot be
+ *     read is a warning (data NULL), not a failure; samplers; textures;
+ *   - materials: every glTF 2.0 field (pbrMetallicRoughness with both textures, normal,
+ *     occlusion and emissive textures, emissive factor, alpha mode and cutoff,
+ *     double-sided), KHR_materials_unlit, KHR_materials_emissive_strength and
+ *     KHR_texture_transform on every texture reference; cameras.
+ *   Extensions honoured: KHR_mesh_quantization, KHR_texture_transform,
+ *   KHR_materials_unlit, KHR_materials_emissive_strength. Any other in extensionsUsed is
+ *   one warning each; one in extensionsRequired fails with MAREY_ERROR_UNSUPPORTED.
  *
  * Memory: everything lives in the asset's arena. options->memory_limit bounds the arena
  * plus what loading needs on the side (the file, decoded buffers, cJSON's tree, whose size

@@ -1,7 +1,8 @@
 /* glTF 2.0 loading: JSON (through cJSON and the services' getters) to a marey_asset.
  *
  * The order of the passes follows the dependencies: buffers and bufferViews (checked
- * against each other once), materials, meshes, cameras, nodes (then the parents-first skeleton),
+ * against each other once), images (their encoded bytes), samplers, textures, materials,
+ * meshes, cameras, nodes (then the parents-first skeleton),
  * skins, scenes, animations. Accessors are read where they are used, so every error about
  * their data names the JSON path of the property that uses them. Every top-level array
  * (and the arrays inside meshes and animations) goes through load_objects, which checks
@@ -25,6 +26,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define PATH_MAX_LEN MAREY_ERROR_PATH_MAX
@@ -85,7 +87,9 @@ typedef struct ctx {
     buffer_data *buffers;
     uint32_t view_count;
     view_data *views;
-    uint32_t texture_count;
+    uint32_t texture_count; /* the counts of the arrays materials and textures index, */
+    uint32_t image_count;   /* known before those arrays are read */
+    uint32_t sampler_count;
     const uint8_t *glb_bin;
     size_t glb_bin_size;
     bool is_glb;
@@ -433,6 +437,37 @@ static marey_result load_data_uri(ctx *c, const char *uri, const char *path, buf
     return MAREY_OK;
 }
 
+/* "<base_dir>/<uri>" with the URI percent-decoded (RFC 3986) into `full`. What can go
+ * wrong: a "%00" (which no file name can hold) or running out of memory. */
+typedef enum uri_path_status { URI_PATH_OK, URI_PATH_NUL, URI_PATH_OOM } uri_path_status;
+
+static uri_path_status uri_file_path(ctx *c, const char *uri, mareyi_strbuf *full)
+{
+    mareyi_strbuf_init(full, c->allocator);
+    mareyi_strbuf_puts(full, c->base_dir);
+    if (full->size && full->data[full->size - 1] != '/') mareyi_strbuf_putc(full, '/');
+    size_t ulen = strlen(uri);
+    for (size_t i = 0; i < ulen; i++) {
+        if (uri[i] == '%' && i + 2 < ulen + 1 && hex_value(uri[i + 1]) >= 0 &&
+            hex_value(uri[i + 2]) >= 0) {
+            char ch = (char)(hex_value(uri[i + 1]) * 16 + hex_value(uri[i + 2]));
+            if (ch == '\0') {
+                mareyi_strbuf_free(full);
+                return URI_PATH_NUL;
+            }
+            mareyi_strbuf_putc(full, ch);
+            i += 2;
+        } else {
+            mareyi_strbuf_putc(full, uri[i]);
+        }
+    }
+    if (full->failed || !full->data) {
+        mareyi_strbuf_free(full);
+        return URI_PATH_OOM;
+    }
+    return URI_PATH_OK;
+}
+
 static marey_result load_external(ctx *c, const char *uri, const char *path, buffer_data *b)
 {
     if (!c->base_dir)
@@ -441,30 +476,10 @@ static marey_result load_external(ctx *c, const char *uri, const char *path, buf
     if (has_scheme(uri) || uri[0] == '/')
         return fail(c, MAREY_ERROR_UNSUPPORTED, path,
                     "only relative file URIs are supported, not \"%s\"", uri);
-    /* Percent-decode (RFC 3986) into "<base_dir>/<uri>". */
     mareyi_strbuf full;
-    mareyi_strbuf_init(&full, c->allocator);
-    mareyi_strbuf_puts(&full, c->base_dir);
-    if (full.size && full.data[full.size - 1] != '/') mareyi_strbuf_putc(&full, '/');
-    size_t ulen = strlen(uri);
-    for (size_t i = 0; i < ulen; i++) {
-        if (uri[i] == '%' && i + 2 < ulen + 1 && hex_value(uri[i + 1]) >= 0 &&
-            hex_value(uri[i + 2]) >= 0) {
-            char ch = (char)(hex_value(uri[i + 1]) * 16 + hex_value(uri[i + 2]));
-            if (ch == '\0') {
-                mareyi_strbuf_free(&full);
-                return fail(c, MAREY_ERROR_INVALID_DATA, path, "the URI contains %%00");
-            }
-            mareyi_strbuf_putc(&full, ch);
-            i += 2;
-        } else {
-            mareyi_strbuf_putc(&full, uri[i]);
-        }
-    }
-    if (full.failed || !full.data) {
-        mareyi_strbuf_free(&full);
-        return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
-    }
+    uri_path_status st = uri_file_path(c, uri, &full);
+    if (st == URI_PATH_NUL) return fail(c, MAREY_ERROR_INVALID_DATA, path, "the URI contains %%00");
+    if (st == URI_PATH_OOM) return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
     size_t left = limit_left(c);
     marey_error sub = {0};
     marey_result r = left ? mareyi_file_read(full.data, c->allocator, left - 1, &b->owned, &sub)
@@ -825,7 +840,305 @@ static marey_result expect_type(ctx *c, const accessor *a, const char *where, co
                 a->index, a->type, t1, t2 ? " or " : "", t2 ? t2 : "");
 }
 
+/* ---- images, samplers, textures ------------------------------------------------------------
+ * An image is kept as its encoded bytes (in the arena), never decoded here. Whatever keeps
+ * an image from being read (a missing or unreadable file, a URI with a scheme, broken
+ * base64) is a warning and leaves image.data NULL: the textures that use it are dropped,
+ * not the asset. A malformed reference (an index out of range) is an error, as anywhere
+ * else. */
+
+/* The bytes of a data: URI ("data:[<media type>][;base64],<data>", RFC 2397) into the
+ * arena; *media gets the media type's span (not NUL-terminated), *media_len its length. */
+static marey_result image_data_uri(ctx *c, const char *uri, const char *up, marey_image *img,
+                                   const char **media, size_t *media_len)
+{
+    const char *comma = strchr(uri, ',');
+    if (!comma) return warn(c, MAREY_WARNING_IGNORED, up, "data: URI without a comma; the image is dropped");
+    const char *head = uri + 5;
+    size_t head_len = (size_t)(comma - head);
+    bool b64 = head_len >= 7 && !strncmp(comma - 7, ";base64", 7);
+    size_t mlen = strcspn(head, ";,");
+    *media = head;
+    *media_len = mlen;
+    const char *text = comma + 1;
+    size_t len = strlen(text), size = 0, bad = 0;
+    if (b64) {
+        if (!mareyi_base64_decoded_size(text, len, &size, &bad))
+            return warn(c, MAREY_WARNING_IGNORED, up,
+                        bad < len ? "bad base64 at offset %zu of the data; the image is dropped"
+                                  : "bad base64 (%zu characters is not a valid encoded length); "
+                                    "the image is dropped",
+                        bad < len ? bad : len);
+    } else {
+        size = len; /* at most: every escape makes three characters one byte */
+    }
+    if (size == 0) return warn(c, MAREY_WARNING_IGNORED, up, "the data: URI holds no bytes; the image is dropped");
+    uint8_t *data;
+    TRY(alloc_array(c, up, size, 1, (void **)&data));
+    if (b64) {
+        mareyi_base64_decode(text, len, data);
+    } else if (!mareyi_percent_decode(text, len, data, &size, &bad)) {
+        return warn(c, MAREY_WARNING_IGNORED, up,
+                    "bad percent-encoding at offset %zu of the data; the image is dropped", bad);
+    }
+    img->data = data;
+    img->size = size;
+    return MAREY_OK;
+}
+
+/* A file beside the glTF: relative URIs only, with no ".." segment, so that a file cannot
+ * make marey read outside its own directory. */
+static marey_result image_file(ctx *c, const char *uri, const char *up, marey_image *img)
+{
+    TRY(dup_string(c, up, uri, &img->uri));
+    if (has_scheme(uri))
+        return warn(c, MAREY_WARNING_UNSUPPORTED, up,
+                    "image \"%s\" is not read: marey reads only relative file URIs and data: "
+                    "URIs; the image is dropped",
+                    uri);
+    if (uri[0] == '/' || uri[0] == '\\')
+        return warn(c, MAREY_WARNING_UNSUPPORTED, up,
+                    "image \"%s\" is not read: an absolute path; the image is dropped", uri);
+    for (const char *s = uri; *s; s++) {
+        bool at_start = s == uri || s[-1] == '/' || s[-1] == '\\';
+        if (at_start && s[0] == '.' && s[1] == '.' && (s[2] == '\0' || s[2] == '/' || s[2] == '\\'))
+            return warn(c, MAREY_WARNING_UNSUPPORTED, up,
+                        "image \"%s\" is not read: it leaves the file's directory (\"..\"); the "
+                        "image is dropped",
+                        uri);
+    }
+    if (!c->base_dir)
+        return warn(c, MAREY_WARNING_IGNORED, up,
+                    "image \"%s\" is not read: no base directory was given; the image is dropped",
+                    uri);
+    mareyi_strbuf full;
+    uri_path_status st = uri_file_path(c, uri, &full);
+    if (st == URI_PATH_NUL)
+        return warn(c, MAREY_WARNING_IGNORED, up, "the URI contains %%00; the image is dropped");
+    if (st == URI_PATH_OOM) return fail(c, MAREY_ERROR_OUT_OF_MEMORY, up, "out of memory");
+    size_t left = limit_left(c);
+    marey_error sub = {0};
+    marey_buffer file = {0};
+    marey_result r = left ? mareyi_file_read(full.data, c->allocator, left - 1, &file, &sub)
+                          : MAREY_ERROR_LIMIT;
+    mareyi_strbuf_free(&full);
+    if (r == MAREY_ERROR_OUT_OF_MEMORY || r == MAREY_ERROR_LIMIT) {
+        if (r == MAREY_ERROR_LIMIT && !left) snprintf(sub.message, sizeof sub.message, "no memory left");
+        return fail(c, r, up, "cannot load image \"%s\": %s", uri, sub.message);
+    }
+    if (r != MAREY_OK)
+        return warn(c, MAREY_WARNING_IGNORED, up, "cannot read image \"%s\": %s; the image is dropped",
+                    uri, sub.message);
+    if (file.size == 0) {
+        marey_buffer_free(&file);
+        return warn(c, MAREY_WARNING_IGNORED, up, "image \"%s\" is empty; the image is dropped", uri);
+    }
+    c->transient += file.capacity;
+    uint8_t *data;
+    r = alloc_array(c, up, file.size, 1, (void **)&data);
+    c->transient -= file.capacity;
+    if (r == MAREY_OK) {
+        memcpy(data, file.data, file.size);
+        img->data = data;
+        img->size = file.size;
+    }
+    marey_buffer_free(&file);
+    return r;
+}
+
+static marey_result load_image(ctx *c, const cJSON *ij, const char *p, uint32_t i, void *elem,
+                               void *user)
+{
+    marey_image *img = (marey_image *)elem;
+    TRY(get_name(c, ij, p, &img->name));
+    const char *uri, *mime;
+    int32_t view;
+    TRY(get_string(c, ij, "uri", p, false, &uri));
+    TRY(get_string(c, ij, "mimeType", p, false, &mime));
+    TRY(get_index(c, ij, "bufferView", p, false, c->view_count, "bufferViews", &view));
+    char up[PATH_MAX_LEN];
+    pathf(up, "%s.uri", p);
+    const char *media = NULL;
+    size_t media_len = 0;
+    if (uri && view >= 0)
+        return fail(c, MAREY_ERROR_INVALID_DATA, p, "the image has both a uri and a bufferView");
+    if (view >= 0) {
+        const view_data *v = &c->views[view];
+        uint8_t *data;
+        char vp[PATH_MAX_LEN];
+        pathf(vp, "%s.bufferView", p);
+        TRY(alloc_array(c, vp, (size_t)v->length, 1, (void **)&data));
+        memcpy(data, c->buffers[v->buffer].data + v->offset, (size_t)v->length);
+        img->data = data;
+        img->size = (size_t)v->length;
+    } else if (!uri) {
+        TRY(warn(c, MAREY_WARNING_IGNORED, p,
+                 "the image has neither a uri nor a bufferView; it is dropped"));
+    } else if (!strncmp(uri, "data:", 5)) {
+        TRY(image_data_uri(c, uri, up, img, &media, &media_len));
+    } else {
+        TRY(image_file(c, uri, up, img));
+    }
+    /* The MIME type: the image's own, else a data: URI's image/... media type, else the
+     * signature of the bytes. */
+    if (mime) return dup_string(c, p, mime, &img->mime_type);
+    if (media && media_len > 6 && !strncmp(media, "image/", 6)) {
+        TRY(alloc_array(c, p, media_len + 1, 1, (void **)&img->mime_type));
+        memcpy(img->mime_type, media, media_len);
+        img->mime_type[media_len] = '\0';
+        return MAREY_OK;
+    }
+    return dup_string(c, p, mareyi_image_sniff(img->data, img->size), &img->mime_type);
+}
+
+/* A GL enum property mapped to marey's enum: values[k] becomes first + k; absent is
+ * `def`; a value not in the table is a warning and `def`. */
+static marey_result get_gl_enum(ctx *c, const cJSON *o, const char *key, const char *p,
+                                const uint32_t *values, uint32_t n, int first, int def, int *out)
+{
+    uint64_t v;
+    *out = def;
+    TRY(get_uint(c, o, key, p, false, UINT32_MAX, UINT64_MAX, &v));
+    if (v == UINT64_MAX) return MAREY_OK;
+    for (uint32_t k = 0; k < n; k++)
+        if (values[k] == v) {
+            *out = first + (int)k;
+            return MAREY_OK;
+        }
+    char kp[PATH_MAX_LEN];
+    mareyi_json_path_key(kp, sizeof kp, p, key);
+    return warn(c, MAREY_WARNING_REPAIRED, kp, "unknown value %llu; the default is used",
+                (unsigned long long)v);
+}
+
+static marey_result load_sampler(ctx *c, const cJSON *sj, const char *p, uint32_t i, void *elem,
+                                 void *user)
+{
+    static const uint32_t filters[6] = {9728, 9729, 9984, 9985, 9986, 9987};
+    static const uint32_t wraps[3] = {10497, 33648, 33071};
+    marey_sampler *s = (marey_sampler *)elem;
+    int mag, min, ws, wt;
+    TRY(get_name(c, sj, p, &s->name));
+    TRY(get_gl_enum(c, sj, "magFilter", p, filters, 2, MAREY_FILTER_NEAREST, 0, &mag));
+    TRY(get_gl_enum(c, sj, "minFilter", p, filters, 6, MAREY_FILTER_NEAREST, 0, &min));
+    TRY(get_gl_enum(c, sj, "wrapS", p, wraps, 3, MAREY_WRAP_REPEAT, MAREY_WRAP_REPEAT, &ws));
+    TRY(get_gl_enum(c, sj, "wrapT", p, wraps, 3, MAREY_WRAP_REPEAT, MAREY_WRAP_REPEAT, &wt));
+    s->mag_filter = (marey_texture_filter)mag;
+    s->min_filter = (marey_texture_filter)min;
+    s->wrap_s = (marey_texture_wrap)ws;
+    s->wrap_t = (marey_texture_wrap)wt;
+    return MAREY_OK;
+}
+
+static bool image_is_png_or_jpeg(const marey_image *img)
+{
+    return img->mime_type &&
+           (!strcmp(img->mime_type, "image/png") || !strcmp(img->mime_type, "image/jpeg"));
+}
+
+/* The texture extensions that name another image (in a format marey does not decode) in
+ * place of the core source. */
+static const char *const alternative_source_extensions[] = {"KHR_texture_basisu",
+                                                            "EXT_texture_webp"};
+
+static marey_result load_texture(ctx *c, const cJSON *tj, const char *p, uint32_t i, void *elem,
+                                 void *user)
+{
+    marey_texture *t = (marey_texture *)elem;
+    TRY(get_name(c, tj, p, &t->name));
+    TRY(get_index(c, tj, "source", p, false, c->image_count, "images", &t->source));
+    TRY(get_index(c, tj, "sampler", p, false, c->sampler_count, "samplers", &t->sampler));
+    const cJSON *ext;
+    TRY(get_object(c, tj, "extensions", p, false, &ext));
+    char ep[PATH_MAX_LEN];
+    pathf(ep, "%s.extensions", p);
+    int32_t alt = -1;
+    const char *alt_name = NULL;
+    for (size_t k = 0; ext && k < sizeof alternative_source_extensions / sizeof(char *); k++) {
+        const cJSON *e;
+        TRY(get_object(c, ext, alternative_source_extensions[k], ep, false, &e));
+        if (!e) continue;
+        char xp[PATH_MAX_LEN];
+        pathf(xp, "%s.%s", ep, alternative_source_extensions[k]);
+        int32_t s;
+        TRY(get_index(c, e, "source", xp, false, c->image_count, "images", &s));
+        /* Such an image is KTX2 or WebP by the extension's definition; one that is in fact
+         * PNG or JPEG can be used. Otherwise the core source stands in for it. */
+        if (s >= 0 && image_is_png_or_jpeg(&c->asset->images[s])) {
+            t->source = s;
+            return MAREY_OK;
+        }
+        if (s >= 0) {
+            alt = s;
+            alt_name = alternative_source_extensions[k];
+        }
+    }
+    if (t->source >= 0) return MAREY_OK;
+    if (alt >= 0)
+        return warn(c, MAREY_WARNING_UNSUPPORTED, p,
+                    "the texture has only a %s image (image %d, %s), which marey does not "
+                    "decode; the texture is dropped",
+                    alt_name, alt,
+                    c->asset->images[alt].mime_type ? c->asset->images[alt].mime_type
+                                                    : "of unknown type");
+    return warn(c, MAREY_WARNING_IGNORED, p, "the texture has no source; it is dropped");
+}
+
 /* ---- materials --------------------------------------------------------------------------- */
+
+static void texture_ref_init(marey_texture_ref *ref)
+{
+    memset(ref, 0, sizeof *ref);
+    ref->texture = -1;
+    ref->scale = 1.0f;
+    ref->uv_scale[0] = ref->uv_scale[1] = 1.0f;
+}
+
+/* A textureInfo `key` of `parent` (at `pp`) into *ref: index, texCoord, `scale_key`
+ * ("scale", "strength" or NULL) and KHR_texture_transform. A coordinate set other than 0
+ * and 1 is a warning and the reference is dropped (marey reads TEXCOORD_0 and 1). */
+static marey_result load_texture_info(ctx *c, const cJSON *parent, const char *key,
+                                      const char *pp, const char *scale_key,
+                                      marey_texture_ref *ref)
+{
+    texture_ref_init(ref);
+    const cJSON *t;
+    TRY(get_object(c, parent, key, pp, false, &t));
+    if (!t) return MAREY_OK;
+    char tp[PATH_MAX_LEN];
+    pathf(tp, "%s.%s", pp, key);
+    int32_t index;
+    uint64_t set;
+    TRY(get_index(c, t, "index", tp, true, c->texture_count, "textures", &index));
+    TRY(get_uint(c, t, "texCoord", tp, false, UINT32_MAX, 0, &set));
+    if (scale_key) TRY(get_float(c, t, scale_key, tp, 1.0f, &ref->scale));
+    char sp[PATH_MAX_LEN];
+    pathf(sp, "%s.texCoord", tp);
+    const cJSON *ext, *tt = NULL;
+    TRY(get_object(c, t, "extensions", tp, false, &ext));
+    char ep[PATH_MAX_LEN];
+    pathf(ep, "%s.extensions", tp);
+    if (ext) TRY(get_object(c, ext, "KHR_texture_transform", ep, false, &tt));
+    if (tt) {
+        char xp[PATH_MAX_LEN];
+        pathf(xp, "%s.KHR_texture_transform", ep);
+        ref->has_transform = true;
+        TRY(get_floats(c, tt, "offset", xp, 2, ref->offset, NULL));
+        TRY(get_float(c, tt, "rotation", xp, 0.0f, &ref->rotation));
+        TRY(get_floats(c, tt, "scale", xp, 2, ref->uv_scale, NULL));
+        if (get(tt, "texCoord")) {
+            TRY(get_uint(c, tt, "texCoord", xp, false, UINT32_MAX, 0, &set));
+            pathf(sp, "%s.texCoord", xp);
+        }
+    }
+    if (set > 1)
+        return warn(c, MAREY_WARNING_UNSUPPORTED, sp,
+                    "TEXCOORD_%llu is not read (marey reads sets 0 and 1); the texture is dropped",
+                    (unsigned long long)set);
+    ref->texture = index;
+    ref->texcoord = (uint32_t)set;
+    return MAREY_OK;
+}
 
 static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
                                   void *user)
@@ -833,9 +1146,11 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
     marey_material *mat = (marey_material *)elem;
     TRY(get_name(c, m, p, &mat->name));
     for (int k = 0; k < 4; k++) mat->base_color[k] = 1.0f;
-    mat->base_color_texture.texture = -1;
     mat->metallic = mat->roughness = 1.0f;
     mat->alpha_cutoff = 0.5f;
+    mat->emissive_strength = 1.0f;
+    texture_ref_init(&mat->base_color_texture);
+    texture_ref_init(&mat->metallic_roughness_texture);
     const cJSON *pbr;
     TRY(get_object(c, m, "pbrMetallicRoughness", p, false, &pbr));
     if (pbr) {
@@ -844,15 +1159,14 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
         TRY(get_floats(c, pbr, "baseColorFactor", pp, 4, mat->base_color, NULL));
         TRY(get_float(c, pbr, "metallicFactor", pp, 1.0f, &mat->metallic));
         TRY(get_float(c, pbr, "roughnessFactor", pp, 1.0f, &mat->roughness));
-        const cJSON *tex;
-        TRY(get_object(c, pbr, "baseColorTexture", pp, false, &tex));
-        if (tex) {
-            char tp[PATH_MAX_LEN];
-            pathf(tp, "%s.baseColorTexture", pp);
-            TRY(get_index(c, tex, "index", tp, true, c->texture_count, "textures",
-                          &mat->base_color_texture.texture));
-        }
+        TRY(load_texture_info(c, pbr, "baseColorTexture", pp, NULL, &mat->base_color_texture));
+        TRY(load_texture_info(c, pbr, "metallicRoughnessTexture", pp, NULL,
+                              &mat->metallic_roughness_texture));
     }
+    TRY(load_texture_info(c, m, "normalTexture", p, "scale", &mat->normal_texture));
+    TRY(load_texture_info(c, m, "occlusionTexture", p, "strength", &mat->occlusion_texture));
+    TRY(load_texture_info(c, m, "emissiveTexture", p, NULL, &mat->emissive_texture));
+    TRY(get_floats(c, m, "emissiveFactor", p, 3, mat->emissive, NULL));
     const char *mode;
     TRY(get_string(c, m, "alphaMode", p, false, &mode));
     if (mode) {
@@ -870,6 +1184,25 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
     }
     TRY(get_float(c, m, "alphaCutoff", p, 0.5f, &mat->alpha_cutoff));
     TRY(get_bool(c, m, "doubleSided", p, &mat->double_sided));
+    const cJSON *ext, *e;
+    TRY(get_object(c, m, "extensions", p, false, &ext));
+    if (!ext) return MAREY_OK;
+    char ep[PATH_MAX_LEN];
+    pathf(ep, "%s.extensions", p);
+    TRY(get_object(c, ext, "KHR_materials_unlit", ep, false, &e));
+    mat->unlit = e != NULL;
+    TRY(get_object(c, ext, "KHR_materials_emissive_strength", ep, false, &e));
+    if (e) {
+        char xp[PATH_MAX_LEN];
+        pathf(xp, "%s.KHR_materials_emissive_strength", ep);
+        TRY(get_float(c, e, "emissiveStrength", xp, 1.0f, &mat->emissive_strength));
+        if (mat->emissive_strength < 0.0f) {
+            char sp[PATH_MAX_LEN];
+            pathf(sp, "%s.emissiveStrength", xp);
+            mat->emissive_strength = 1.0f;
+            TRY(warn(c, MAREY_WARNING_REPAIRED, sp, "a negative strength; 1 is used"));
+        }
+    }
     return MAREY_OK;
 }
 
@@ -912,6 +1245,46 @@ static marey_result read_attribute(ctx *c, const cJSON *attrs, const char *seman
         for (uint32_t k = 0; k < want; k++)
             dst[(size_t)v * want + k] = k < a.comps ? tmp[(size_t)v * a.comps + k] : 1.0f;
     *out = dst;
+    return MAREY_OK;
+}
+
+/* COLOR_0 is FLOAT or normalised UNSIGNED_BYTE / UNSIGNED_SHORT (glTF 2.0 §3.7.2.1); any
+ * other type has no colour meaning. */
+static marey_result check_color_type(ctx *c, const cJSON *attrs, const char *ap)
+{
+    if (!get(attrs, "COLOR_0")) return MAREY_OK;
+    char p[PATH_MAX_LEN];
+    pathf(p, "%s.COLOR_0", ap);
+    int32_t index;
+    TRY(get_index(c, attrs, "COLOR_0", ap, true, c->accessor_count, "accessors", &index));
+    accessor a;
+    TRY(accessor_open(c, index, p, &a));
+    if (a.ctype == CT_FLOAT ||
+        (a.normalized && (a.ctype == CT_UNSIGNED_BYTE || a.ctype == CT_UNSIGNED_SHORT)))
+        return MAREY_OK;
+    return fail(c, MAREY_ERROR_INVALID_DATA, p,
+                "accessor %d has componentType %s%s; COLOR_0 must be FLOAT or normalized "
+                "UNSIGNED_BYTE or UNSIGNED_SHORT",
+                index, ctype_name(a.ctype), a.normalized ? " (normalized)" : "");
+}
+
+/* TEXCOORD_2..., COLOR_1...: sets marey does not read, one warning each. */
+static marey_result warn_unread_sets(ctx *c, const cJSON *attrs, const char *ap)
+{
+    const cJSON *e;
+    cJSON_ArrayForEach(e, attrs)
+    {
+        const char *k = e->string;
+        unsigned long set = 0;
+        const char *digits = !strncmp(k, "TEXCOORD_", 9) ? k + 9 : !strncmp(k, "COLOR_", 6) ? k + 6 : NULL;
+        if (!digits || !*digits || strspn(digits, "0123456789") != strlen(digits)) continue;
+        set = strtoul(digits, NULL, 10);
+        if (set < (k[0] == 'T' ? 2ul : 1ul)) continue;
+        char p[PATH_MAX_LEN];
+        pathf(p, "%s.%s", ap, k);
+        TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p, "%s is not read (marey reads TEXCOORD_0, "
+                 "TEXCOORD_1 and COLOR_0)", k));
+    }
     return MAREY_OK;
 }
 
@@ -1008,8 +1381,11 @@ static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, uint
     TRY(read_attribute(c, attrs, "NORMAL", ap, &n, "VEC3", NULL, 3, &prim->normals));
     TRY(read_attribute(c, attrs, "TANGENT", ap, &n, "VEC4", NULL, 4, &prim->tangents));
     TRY(read_attribute(c, attrs, "TEXCOORD_0", ap, &n, "VEC2", NULL, 2, &prim->texcoords));
+    TRY(read_attribute(c, attrs, "TEXCOORD_1", ap, &n, "VEC2", NULL, 2, &prim->texcoords1));
+    TRY(check_color_type(c, attrs, ap));
     TRY(read_attribute(c, attrs, "COLOR_0", ap, &n, "VEC4", "VEC3", 4, &prim->colors));
     prim->vertex_count = n;
+    TRY(warn_unread_sets(c, attrs, ap));
     TRY(load_skin_sets(c, attrs, ap, prim));
 
     uint64_t mode;
@@ -1574,9 +1950,23 @@ static marey_result load_animation(ctx *c, const cJSON *aj, const char *p, uint3
 
 /* ---- top level ------------------------------------------------------------------------------ */
 
+/* The extensions marey honours: their data is read and used (docs/gltf.md lists them). */
+static const char *const honoured_extensions[] = {
+    "KHR_mesh_quantization", "KHR_materials_unlit", "KHR_materials_emissive_strength",
+    "KHR_texture_transform"};
+
 static bool extension_supported(const char *name)
 {
-    return !strcmp(name, "KHR_mesh_quantization");
+    for (size_t k = 0; k < sizeof honoured_extensions / sizeof honoured_extensions[0]; k++)
+        if (!strcmp(name, honoured_extensions[k])) return true;
+    return false;
+}
+
+static bool extension_has_fallback(const char *name)
+{
+    for (size_t k = 0; k < sizeof alternative_source_extensions / sizeof(char *); k++)
+        if (!strcmp(name, alternative_source_extensions[k])) return true;
+    return false;
 }
 
 static marey_result check_asset_and_extensions(ctx *c)
@@ -1606,8 +1996,14 @@ static marey_result check_asset_and_extensions(ctx *c)
             if (l == 0)
                 return fail(c, MAREY_ERROR_UNSUPPORTED, p,
                             "the file requires extension %s, which marey does not support", name);
-            TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p,
-                     "extension %s is not supported; its data is ignored", name));
+            if (extension_has_fallback(name))
+                TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p,
+                         "extension %s is not supported: its images are not decoded, textures "
+                         "use their core source (PNG or JPEG) where they have one",
+                         name));
+            else
+                TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p,
+                         "extension %s is not supported; its data is ignored", name));
         }
     }
     return MAREY_OK;
@@ -1628,6 +2024,11 @@ static marey_result load_all(ctx *c)
     LOAD_OBJECTS(c, c->root, "", (key), false, array, count, fn, NULL)
     TRY(TOP("buffers", c->buffers, c->buffer_count, load_buffer));
     TRY(TOP("bufferViews", c->views, c->view_count, load_view));
+    TRY(TOP("images", as->images, as->image_count, load_image));
+    c->image_count = as->image_count;
+    TRY(TOP("samplers", as->samplers, as->sampler_count, load_sampler));
+    c->sampler_count = as->sampler_count;
+    TRY(TOP("textures", as->textures, as->texture_count, load_texture));
     TRY(TOP("materials", as->materials, as->material_count, load_material));
     TRY(TOP("meshes", as->meshes, as->mesh_count, load_mesh));
     TRY(TOP("cameras", as->cameras, as->camera_count, load_camera));

@@ -1,4 +1,5 @@
-/* The byte-level parts of glTF loading: the GLB container and base64 data: URIs. */
+/* The byte-level parts of glTF loading: the GLB container, base64 and percent-encoded
+ * data: URIs, image signatures. */
 #include "gltf_load_internal.h"
 
 #include <string.h>
@@ -158,4 +159,48 @@ void mareyi_base64_decode(const char *text, size_t length, uint8_t *out)
             out[o++] = (uint8_t)(acc >> bits);
         }
     }
+}
+
+/* ---- percent-encoded data: URIs ------------------------------------------------------- */
+
+static int hex_digit(char ch)
+{
+    if (ch >= '0' && ch <= '9') return ch - '0';
+    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
+    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
+    return -1;
+}
+
+bool mareyi_percent_decode(const char *text, size_t length, uint8_t *out, size_t *out_size,
+                           size_t *bad_offset)
+{
+    size_t o = 0;
+    for (size_t i = 0; i < length; i++) {
+        if (text[i] != '%') {
+            out[o++] = (uint8_t)text[i];
+            continue;
+        }
+        if (length - i < 3 || hex_digit(text[i + 1]) < 0 || hex_digit(text[i + 2]) < 0) {
+            *bad_offset = i;
+            return false;
+        }
+        out[o++] = (uint8_t)(hex_digit(text[i + 1]) * 16 + hex_digit(text[i + 2]));
+        i += 2;
+    }
+    *out_size = o;
+    return true;
+}
+
+/* ---- image signatures ------------------------------------------------------------------ */
+
+const char *mareyi_image_sniff(const uint8_t *data, size_t size)
+{
+    static const uint8_t png[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+    static const uint8_t ktx2[12] = {0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, 0x0D, 0x0A, 0x1A, 0x0A};
+    if (!data) return NULL;
+    if (size >= 8 && !memcmp(data, png, 8)) return "image/png";
+    if (size >= 3 && data[0] == 0xFF && data[1] == 0xD8 && data[2] == 0xFF) return "image/jpeg";
+    if (size >= 12 && !memcmp(data, "RIFF", 4) && !memcmp(data + 8, "WEBP", 4)) return "image/webp";
+    if (size >= 12 && !memcmp(data, ktx2, 12)) return "image/ktx2";
+    return NULL;
 }

@@ -41,4 +41,15 @@ bool mareyi_base64_decoded_size(const char *text, size_t length, size_t *out_siz
                                 size_t *bad_offset);
 void mareyi_base64_decode(const char *text, size_t length, uint8_t *out);
 
+/* Percent-decoding of the data of a data: URI without ";base64" (RFC 2397, RFC 3986
+ * section 2.1): "%XX" is the byte 0xXX, every other character stands for itself. Writes
+ * at most `length` bytes to `out` and their count to *out_size; false (with the offset of
+ * the bad '%' in *bad_offset) when a '%' is not followed by two hexadecimal digits. */
+bool mareyi_percent_decode(const char *text, size_t length, uint8_t *out, size_t *out_size,
+                           size_t *bad_offset);
+
+/* The MIME type told by an encoded image's signature: "image/png", "image/jpeg",
+ * "image/webp", "image/ktx2", or NULL when none matches. */
+const char *mareyi_image_sniff(const uint8_t *data, size_t size);
+
 #endif

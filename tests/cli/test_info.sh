@@ -51,7 +51,7 @@ check "skin joint count" grep -q "2 joints" "$TMP/out"
 check "influences" grep -q "3 vertices, 4 influences" "$TMP/out"
 "$MAREY" info "$SEEDS/sparse_morph.gltf" >"$TMP/out"
 check "morph targets and warnings" grep -q "1 morph targets" "$TMP/out"
-check "unknown extension warned" grep -q "KHR_texture_transform is not supported" "$TMP/out"
+check "unknown extension warned" grep -q "EXT_lights_image_based is not supported" "$TMP/out"
 "$MAREY" info --json "$SEEDS/skin.glb" >"$TMP/out.json"; check "--json exits 0" test $? -eq 0
 check "--json output" grep -q '"format":"glb"' "$TMP/out.json"
 check "--json skins" grep -q '"skins":\[{"index":0,"name":null,"joints":2}\]' "$TMP/out.json"

@@ -474,11 +474,10 @@ static void test_influences_and_materials(void **state)
     assert_near(p->weights[8 + 0], 128.0 / 255.0, 1e-7);
     assert_near(p->weights[16 + 4], 0.2, 1e-7);
     assert_near(p->weights[0], 1, 0);
-    /* The unknown extension is a warning, not a failure. */
-    assert_int_equal(a->warning_count, 1);
-    assert_non_null(strstr(a->warnings[0].message, "KHR_materials_unlit"));
-    assert_int_equal(a->warnings[0].code, MAREY_WARNING_UNSUPPORTED);
-    assert_string_equal(a->warnings[0].path, "extensionsUsed[0]");
+    /* KHR_materials_unlit is honoured: no warning. */
+    assert_int_equal(a->warning_count, 0);
+    assert_true(a->materials[0].unlit);
+    assert_false(a->materials[1].unlit);
     assert_int_equal(a->material_count, 2);
     const marey_material *m = &a->materials[0];
     assert_string_equal(m->name, "red");
@@ -1140,6 +1139,416 @@ static void test_bad_cameras(void **state)
                  MAREY_ERROR_INVALID_DATA, "nodes[0].camera: cameras index 1 is out of range (1 cameras)");
 }
 
+
+/* ---- images, samplers, textures, materials ---------------------------------------------------
+ * io never decodes images, so any bytes serve: what matters is that they arrive intact and
+ * that their MIME type is the file's or their signature's. */
+
+static const uint8_t fake_png[12] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 1, 2, 3, 4};
+static const uint8_t fake_ktx2[13] = {0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB,
+                                      0x0D, 0x0A, 0x1A, 0x0A, 7};
+
+static bool has_warning(const marey_asset *a, const char *path, const char *needle)
+{
+    for (uint32_t i = 0; i < a->warning_count; i++)
+        if ((!path || (a->warnings[i].path && !strcmp(a->warnings[i].path, path))) &&
+            strstr(a->warnings[i].message, needle))
+            return true;
+    return false;
+}
+
+static void print_warnings(const marey_asset *a)
+{
+    for (uint32_t i = 0; i < a->warning_count; i++)
+        print_message("warning %u: %s: %s\n", i, a->warnings[i].path ? a->warnings[i].path : "",
+                      a->warnings[i].message);
+}
+
+/* The triangle's buffer (44 bytes) followed by: TEXCOORD_0 (3 × VEC2 float, 24 bytes),
+ * TEXCOORD_1 (24 bytes), COLOR_0 as normalised UNSIGNED_BYTE VEC3 with a stride of 4 (12 bytes),
+ * the fake PNG (12 bytes). */
+#define TEX_BIN_SIZE (44 + 24 + 24 + 12 + 12)
+static void tex_bin(uint8_t bin[TEX_BIN_SIZE])
+{
+    tri_bin(bin);
+    const float uv0[6] = {0, 0, 1, 0, 0, 1}, uv1[6] = {0.5f, 0.5f, 0.25f, 0.75f, 1, 1};
+    memcpy(bin + 44, uv0, 24);
+    memcpy(bin + 68, uv1, 24);
+    const uint8_t col[12] = {255, 0, 0, 0, 0, 255, 0, 0, 0, 0, 51, 0};
+    memcpy(bin + 92, col, 12);
+    memcpy(bin + 104, fake_png, 12);
+}
+
+#define TEX_VIEWS                                                                              \
+    "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,"       \
+    "\"byteLength\":6},{\"buffer\":0,\"byteOffset\":44,\"byteLength\":48},"   \
+    "{\"buffer\":0,\"byteOffset\":104,\"byteLength\":12},"                                 \
+    "{\"buffer\":0,\"byteOffset\":92,\"byteLength\":12,\"byteStride\":4}],"
+#define TEX_ACCESSORS                                                                          \
+    "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"  \
+    "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"              \
+    "{\"bufferView\":2,\"componentType\":5126,\"count\":3,\"type\":\"VEC2\"},"                \
+    "{\"bufferView\":2,\"byteOffset\":24,\"componentType\":5126,\"count\":3,\"type\":\"VEC2\"}," \
+    "{\"bufferView\":4,\"componentType\":5121,\"normalized\":true,"                        \
+    "\"count\":3,\"type\":\"VEC3\"}],"
+
+static void test_textures(void **state)
+{
+    (void)state;
+    uint8_t bin[TEX_BIN_SIZE];
+    tex_bin(bin);
+    char *png64 = base64(fake_png, sizeof fake_png), *ktx64 = base64(fake_ktx2, sizeof fake_ktx2);
+    char *json = make_json(
+        bin, sizeof bin,
+        "{" ASSET ",\"buffers\":[{\"uri\":\"@BUF@\",\"byteLength\":%d}]," TEX_VIEWS TEX_ACCESSORS
+        "\"images\":[{\"bufferView\":3,\"mimeType\":\"image/png\",\"name\":\"view\"},"
+        "{\"uri\":\"data:application/octet-stream;base64,%s\"},"
+        "{\"uri\":\"data:image/jpeg,%%FF%%D8%%FFab%%20c\"},"
+        "{\"uri\":\"http://example.com/far.png\"},"
+        "{\"uri\":\"../up.png\"},"
+        "{\"uri\":\"beside.png\"},"
+        "{\"uri\":\"data:image/ktx2;base64,%s\"},"
+        "{\"uri\":\"data:image/png;base64,@@@@\"}],"
+        "\"samplers\":[{\"magFilter\":9728,\"minFilter\":9984,\"wrapS\":33071,\"wrapT\":33648},"
+        "{},{\"magFilter\":9987,\"wrapS\":1}],"
+        "\"textures\":[{\"source\":0,\"sampler\":0},{\"source\":1},{},"
+        "{\"source\":2,\"extensions\":{\"KHR_texture_basisu\":{\"source\":6}}},"
+        "{\"extensions\":{\"EXT_texture_webp\":{\"source\":6}}},"
+        "{\"source\":6,\"extensions\":{\"EXT_texture_webp\":{\"source\":1}}}],"
+        "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,"
+        "\"extensions\":{\"KHR_texture_transform\":{\"offset\":[0.5,0.25],\"rotation\":1.5,"
+        "\"scale\":[2,3],\"texCoord\":1}}},\"metallicRoughnessTexture\":{\"index\":1,\"texCoord\":1}},"
+        "\"normalTexture\":{\"index\":2,\"scale\":0.5},\"occlusionTexture\":{\"index\":3,"
+        "\"strength\":0.25},\"emissiveTexture\":{\"index\":4,\"texCoord\":2},"
+        "\"emissiveFactor\":[1,0.5,0.25],\"alphaMode\":\"MASK\",\"alphaCutoff\":0.3,"
+        "\"extensions\":{\"KHR_materials_emissive_strength\":{\"emissiveStrength\":4},"
+        "\"KHR_materials_unlit\":{}}},{}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":2,"
+        "\"TEXCOORD_1\":3,\"COLOR_0\":4,\"TEXCOORD_2\":2},\"indices\":1,\"material\":0}]}],"
+        "\"nodes\":[{\"mesh\":0}],"
+        "\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_unlit\","
+        "\"KHR_materials_emissive_strength\",\"KHR_texture_basisu\",\"EXT_texture_webp\","
+        "\"KHR_materials_sheen\"]}",
+        TEX_BIN_SIZE, png64, ktx64);
+    free(png64);
+    free(ktx64);
+    marey_asset *a;
+    marey_error err;
+    if (load_text(json, &a, &err) != MAREY_OK) fail_msg("%s: %s", err.path, err.message);
+    print_warnings(a);
+    /* Images: bytes intact, MIME types from the file, the data: URI or the signature. */
+    assert_int_equal(a->image_count, 8);
+    assert_string_equal(a->images[0].name, "view");
+    assert_int_equal(a->images[0].size, sizeof fake_png);
+    assert_memory_equal(a->images[0].data, fake_png, sizeof fake_png);
+    assert_string_equal(a->images[0].mime_type, "image/png");
+    assert_null(a->images[0].uri);
+    assert_int_equal(a->images[1].size, sizeof fake_png);
+    assert_memory_equal(a->images[1].data, fake_png, sizeof fake_png);
+    assert_string_equal(a->images[1].mime_type, "image/png"); /* sniffed */
+    assert_int_equal(a->images[2].size, 7);
+    assert_memory_equal(a->images[2].data, "\xFF\xD8\xFF" "ab c", 7);
+    assert_string_equal(a->images[2].mime_type, "image/jpeg");
+    /* Not read: a URI with a scheme, one leaving the directory, a file without a base
+     * directory, bad base64. Each is a warning at its uri, and the asset loads. */
+    for (int k = 3; k <= 7; k++)
+        if (k != 6) assert_null(a->images[k].data);
+    assert_true(has_warning(a, "images[3].uri", "http://example.com/far.png"));
+    assert_true(has_warning(a, "images[4].uri", "\"..\""));
+    assert_true(has_warning(a, "images[5].uri", "no base directory"));
+    assert_true(has_warning(a, "images[7].uri", "bad base64"));
+    assert_string_equal(a->images[3].uri, "http://example.com/far.png");
+    assert_string_equal(a->images[5].uri, "beside.png");
+    assert_string_equal(a->images[6].mime_type, "image/ktx2");
+    assert_string_equal(a->images[7].mime_type, "image/png"); /* the data: URI's own */
+    /* Samplers: GL enums mapped; an unknown value is a warning and the default. */
+    assert_int_equal(a->sampler_count, 3);
+    assert_int_equal(a->samplers[0].mag_filter, MAREY_FILTER_NEAREST);
+    assert_int_equal(a->samplers[0].min_filter, MAREY_FILTER_NEAREST_MIPMAP_NEAREST);
+    assert_int_equal(a->samplers[0].wrap_s, MAREY_WRAP_CLAMP_TO_EDGE);
+    assert_int_equal(a->samplers[0].wrap_t, MAREY_WRAP_MIRRORED_REPEAT);
+    assert_int_equal(a->samplers[1].mag_filter, MAREY_FILTER_DEFAULT);
+    assert_int_equal(a->samplers[1].wrap_s, MAREY_WRAP_REPEAT);
+    assert_int_equal(a->samplers[2].mag_filter, MAREY_FILTER_DEFAULT); /* a min-only value */
+    assert_true(has_warning(a, "samplers[2].magFilter", "unknown value 9987"));
+    assert_true(has_warning(a, "samplers[2].wrapS", "unknown value 1"));
+    /* Textures: source and sampler; none is a warning; an extension's KTX2 image gives way
+     * to the core source, a PNG one is used. */
+    assert_int_equal(a->texture_count, 6);
+    assert_int_equal(a->textures[0].source, 0);
+    assert_int_equal(a->textures[0].sampler, 0);
+    assert_int_equal(a->textures[1].source, 1);
+    assert_int_equal(a->textures[1].sampler, -1);
+    assert_int_equal(a->textures[2].source, -1);
+    assert_true(has_warning(a, "textures[2]", "no source"));
+    assert_int_equal(a->textures[3].source, 2);
+    assert_int_equal(a->textures[4].source, -1);
+    assert_true(has_warning(a, "textures[4]", "EXT_texture_webp image (image 6, image/ktx2)"));
+    assert_int_equal(a->textures[5].source, 1);
+    /* Materials: every textureInfo, the transform, texCoord 2 dropped with a warning. */
+    const marey_material *m = &a->materials[0];
+    assert_int_equal(m->base_color_texture.texture, 0);
+    assert_true(m->base_color_texture.has_transform);
+    assert_int_equal(m->base_color_texture.texcoord, 1); /* the extension's texCoord */
+    assert_near(m->base_color_texture.offset[0], 0.5, 0);
+    assert_near(m->base_color_texture.offset[1], 0.25, 0);
+    assert_near(m->base_color_texture.rotation, 1.5, 0);
+    assert_near(m->base_color_texture.uv_scale[0], 2, 0);
+    assert_near(m->base_color_texture.uv_scale[1], 3, 0);
+    assert_near(m->base_color_texture.scale, 1, 0);
+    assert_int_equal(m->metallic_roughness_texture.texture, 1);
+    assert_int_equal(m->metallic_roughness_texture.texcoord, 1);
+    assert_false(m->metallic_roughness_texture.has_transform);
+    assert_near(m->metallic_roughness_texture.uv_scale[1], 1, 0);
+    assert_int_equal(m->normal_texture.texture, 2);
+    assert_near(m->normal_texture.scale, 0.5, 0);
+    assert_int_equal(m->occlusion_texture.texture, 3);
+    assert_near(m->occlusion_texture.scale, 0.25, 0);
+    assert_int_equal(m->emissive_texture.texture, -1);
+    assert_true(has_warning(a, "materials[0].emissiveTexture.texCoord", "TEXCOORD_2"));
+    assert_near(m->emissive[0], 1, 0);
+    assert_near(m->emissive[2], 0.25, 0);
+    assert_near(m->emissive_strength, 4, 0);
+    assert_true(m->unlit);
+    assert_int_equal(m->alpha_mode, MAREY_ALPHA_MASK);
+    assert_near(m->alpha_cutoff, 0.3, 1e-7);
+    /* The defaults of an empty material: no texture anywhere (index 0 is a texture). */
+    const marey_material *d = &a->materials[1];
+    const marey_texture_ref *refs[5] = {&d->base_color_texture, &d->metallic_roughness_texture,
+                                        &d->normal_texture, &d->occlusion_texture,
+                                        &d->emissive_texture};
+    for (int k = 0; k < 5; k++) {
+        assert_int_equal(refs[k]->texture, -1);
+        assert_near(refs[k]->scale, 1, 0);
+    }
+    assert_near(d->emissive_strength, 1, 0);
+    assert_near(d->emissive[0], 0, 0);
+    assert_false(d->unlit);
+    /* Vertex data: both coordinate sets, normalised unsigned-byte RGB colours with alpha 1
+     * (c / 255 exactly as a float). */
+    const marey_primitive *p = &a->meshes[0].primitives[0];
+    assert_near(p->texcoords[2], 1, 0);
+    assert_near(p->texcoords1[3], 0.75, 0);
+    assert_near(p->colors[0], 1, 0);
+    assert_near(p->colors[3], 1, 0);
+    assert_near(p->colors[5], 1, 0);
+    assert_near(p->colors[10], (float)(51.0 / 255.0), 0);
+    assert_true(has_warning(a, "meshes[0].primitives[0].attributes.TEXCOORD_2", "not read"));
+    /* Extensions: the honoured ones say nothing, the others one warning each. */
+    assert_false(has_warning(a, "extensionsUsed[0]", ""));
+    assert_false(has_warning(a, "extensionsUsed[2]", ""));
+    assert_true(has_warning(a, "extensionsUsed[3]", "core source"));
+    assert_true(has_warning(a, "extensionsUsed[4]", "EXT_texture_webp"));
+    assert_true(has_warning(a, "extensionsUsed[5]", "KHR_materials_sheen"));
+    marey_asset_free(a);
+    free(json);
+}
+
+/* COLOR_0 as normalised UNSIGNED_SHORT VEC4. */
+static void test_color_ushort(void **state)
+{
+    (void)state;
+    uint8_t bin[36 + 24];
+    memcpy(bin, tri_pos, 36);
+    const uint16_t col[12] = {65535, 0, 0, 32768, 0, 65535, 0, 65535, 0, 0, 13107, 0};
+    memcpy(bin + 36, col, 24);
+    char *json = make_json(
+        bin, sizeof bin,
+        "{" ASSET ",\"buffers\":[{\"uri\":\"@BUF@\",\"byteLength\":60}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":60}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+        "{\"bufferView\":0,\"byteOffset\":36,\"componentType\":5123,\"normalized\":true,"
+        "\"count\":3,\"type\":\"VEC4\"}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"COLOR_0\":1}}]}],"
+        "\"nodes\":[{\"mesh\":0}]}");
+    marey_asset *a;
+    marey_error err;
+    assert_int_equal(load_text(json, &a, &err), MAREY_OK);
+    const float *c = a->meshes[0].primitives[0].colors;
+    assert_near(c[0], 1, 0);
+    assert_near(c[3], (float)(32768.0 / 65535.0), 0);
+    assert_near(c[10], (float)(13107.0 / 65535.0), 0);
+    assert_near(c[11], 0, 0);
+    marey_asset_free(a);
+    /* An unnormalised unsigned byte colour has no colour meaning: refused. */
+    char *bad = strstr(json, "\"normalized\":true,");
+    memset(bad, ' ', 18);
+    expect_error(json, MAREY_ERROR_INVALID_DATA, "attributes.COLOR_0: accessor 1 has componentType "
+                                                 "UNSIGNED_SHORT; COLOR_0 must be FLOAT");
+    free(json);
+}
+
+/* Indices out of range are errors naming the property; required unknown extensions too. */
+static void test_bad_textures(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *extra, *needle;
+        marey_result code;
+    } cases[] = {
+        {"\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":1}}}],"
+         "\"textures\":[{}]",
+         "materials[0].pbrMetallicRoughness.baseColorTexture.index: textures index 1 is out of "
+         "range (1 textures)",
+         MAREY_ERROR_INVALID_DATA},
+        {"\"materials\":[{\"normalTexture\":{}}],\"textures\":[{}]",
+         "materials[0].normalTexture.index", MAREY_ERROR_INVALID_DATA},
+        {"\"materials\":[{\"emissiveTexture\":{\"index\":0}}]",
+         "materials[0].emissiveTexture.index: textures index 0 is out of range (0 textures)",
+         MAREY_ERROR_INVALID_DATA},
+        {"\"textures\":[{\"source\":2}],\"images\":[{\"uri\":\"data:,a\"}]",
+         "textures[0].source: images index 2 is out of range (1 images)", MAREY_ERROR_INVALID_DATA},
+        {"\"textures\":[{\"sampler\":0}]", "textures[0].sampler: samplers index 0",
+         MAREY_ERROR_INVALID_DATA},
+        {"\"textures\":[{\"extensions\":{\"KHR_texture_basisu\":{\"source\":0}}}]",
+         "textures[0].extensions.KHR_texture_basisu.source: images index 0",
+         MAREY_ERROR_INVALID_DATA},
+        {"\"images\":[{\"bufferView\":9}]", "images[0].bufferView: bufferViews index 9",
+         MAREY_ERROR_INVALID_DATA},
+        {"\"images\":[{\"bufferView\":0,\"uri\":\"x.png\"}]", "both a uri and a bufferView",
+         MAREY_ERROR_INVALID_DATA},
+        {"\"images\":[{\"uri\":7}]", "images[0].uri", MAREY_ERROR_INVALID_DATA},
+        {"\"samplers\":[{\"wrapS\":\"REPEAT\"}]", "samplers[0].wrapS", MAREY_ERROR_INVALID_DATA},
+        {"\"materials\":[{\"occlusionTexture\":{\"index\":0,\"strength\":\"x\"}}],"
+         "\"textures\":[{}]",
+         "materials[0].occlusionTexture.strength", MAREY_ERROR_INVALID_DATA},
+        {"\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,"
+         "\"extensions\":{\"KHR_texture_transform\":{\"offset\":[1]}}}}}],\"textures\":[{}]",
+         "baseColorTexture.extensions.KHR_texture_transform.offset", MAREY_ERROR_INVALID_DATA},
+        {"\"extensionsRequired\":[\"KHR_texture_basisu\"],\"extensionsUsed\":[\"KHR_texture_basisu\"]",
+         "extensionsRequired[0]: the file requires extension KHR_texture_basisu",
+         MAREY_ERROR_UNSUPPORTED},
+        {"\"extensionsRequired\":[\"EXT_meshopt_compression\"]",
+         "requires extension EXT_meshopt_compression", MAREY_ERROR_UNSUPPORTED},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char *json = tri_json(NULL, NULL, cases[k].extra);
+        expect_error(json, cases[k].code, cases[k].needle);
+        free(json);
+    }
+    /* The honoured extensions may be required. */
+    char *json = tri_json(NULL, NULL,
+                          "\"extensionsRequired\":[\"KHR_texture_transform\",\"KHR_materials_unlit\","
+                          "\"KHR_materials_emissive_strength\",\"KHR_mesh_quantization\"],"
+                          "\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_unlit\","
+                          "\"KHR_materials_emissive_strength\",\"KHR_mesh_quantization\"]");
+    marey_asset *a;
+    marey_error err;
+    assert_int_equal(load_text(json, &a, &err), MAREY_OK);
+    assert_int_equal(a->warning_count, 0);
+    marey_asset_free(a);
+    free(json);
+}
+
+/* An image in the GLB's BIN chunk, and one in a file beside a .gltf (read through
+ * marey_gltf_load_file, with a percent-encoded space in its name); a missing one is a
+ * warning naming it. */
+static void test_image_sources(void **state)
+{
+    (void)state;
+    uint8_t bin[44 + 12], glb[4096];
+    tri_bin(bin);
+    memcpy(bin + 44, fake_png, sizeof fake_png);
+    const char *json =
+        "{" ASSET ",\"buffers\":[{\"byteLength\":56}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":6},"
+        "{\"buffer\":0,\"byteOffset\":44,\"byteLength\":12}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}],"
+        "\"images\":[{\"bufferView\":2}],\"textures\":[{\"source\":0}],"
+        "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1,\"material\":0}]}],"
+        "\"nodes\":[{\"mesh\":0}]}";
+    size_t n = make_glb(glb, sizeof glb, json, bin, sizeof bin);
+    marey_asset *a;
+    marey_error err;
+    marey_load_options opts = {0};
+    assert_int_equal(marey_gltf_load_memory(glb, n, NULL, "t.glb", &opts, &a, &err), MAREY_OK);
+    assert_int_equal(a->image_count, 1);
+    assert_int_equal(a->images[0].size, sizeof fake_png);
+    assert_memory_equal(a->images[0].data, fake_png, sizeof fake_png);
+    /* No mimeType: sniffed (the spec requires one with a bufferView; readers cope). */
+    assert_string_equal(a->images[0].mime_type, "image/png");
+    assert_int_equal(a->materials[0].base_color_texture.texture, 0);
+    marey_asset_free(a);
+
+    char img_path[1200], gltf_path[1200];
+    snprintf(img_path, sizeof img_path, "%s/tex ture.png", marey_test_tmpdir());
+    snprintf(gltf_path, sizeof gltf_path, "%s/textured.gltf", marey_test_tmpdir());
+    FILE *f = fopen(img_path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(fake_png, 1, sizeof fake_png, f), sizeof fake_png);
+    fclose(f);
+    char *text = tri_json(NULL, NULL,
+                          "\"images\":[{\"uri\":\"tex%20ture.png\",\"mimeType\":\"image/png\"},"
+                          "{\"uri\":\"nothere.jpg\"},{\"uri\":\"/etc/passwd\"}]");
+    f = fopen(gltf_path, "wb");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+    free(text);
+    assert_int_equal(marey_gltf_load_file(gltf_path, &opts, &a, &err), MAREY_OK);
+    assert_int_equal(a->image_count, 3);
+    assert_int_equal(a->images[0].size, sizeof fake_png);
+    assert_memory_equal(a->images[0].data, fake_png, sizeof fake_png);
+    assert_string_equal(a->images[0].uri, "tex%20ture.png");
+    assert_null(a->images[1].data);
+    assert_null(a->images[1].mime_type);
+    assert_true(has_warning(a, "images[1].uri", "cannot read image \"nothere.jpg\""));
+    assert_null(a->images[2].data);
+    assert_true(has_warning(a, "images[2].uri", "absolute path"));
+    assert_int_equal(a->warning_count, 2);
+    marey_asset_free(a);
+}
+
+/* The shared Khronos models: Fox embeds a PNG, CesiumMan a JPEG, each in a bufferView of
+ * the BIN chunk (sizes and end bytes read from the files with a GLB reader of our own). */
+static void test_shared_textures(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *rel, *mime;
+        size_t size;
+        uint8_t head[4], tail[4];
+        marey_texture_filter mag, min;
+    } models[] = {
+        {"models/Fox/Fox.glb", "image/png", 26764, {0x89, 0x50, 0x4e, 0x47},
+         {0xae, 0x42, 0x60, 0x82}, MAREY_FILTER_LINEAR, MAREY_FILTER_LINEAR_MIPMAP_LINEAR},
+        {"models/CesiumMan/CesiumMan.glb", "image/jpeg", 209908, {0xff, 0xd8, 0xff, 0xe1},
+         {0xc5, 0x5f, 0xff, 0xd9}, MAREY_FILTER_LINEAR, MAREY_FILTER_NEAREST_MIPMAP_LINEAR},
+    };
+    for (size_t k = 0; k < 2; k++) {
+        const char *path;
+        MAREY_REQUIRE_SHARED(models[k].rel, path);
+        marey_asset *a;
+        marey_error err;
+        marey_load_options opts = {0};
+        if (marey_gltf_load_file(path, &opts, &a, &err) != MAREY_OK)
+            fail_msg("%s: %s", path, err.message);
+        assert_int_equal(a->warning_count, 0);
+        assert_int_equal(a->image_count, 1);
+        assert_int_equal(a->texture_count, 1);
+        assert_int_equal(a->sampler_count, 1);
+        const marey_image *img = &a->images[0];
+        assert_string_equal(img->mime_type, models[k].mime);
+        assert_int_equal(img->size, models[k].size);
+        assert_memory_equal(img->data, models[k].head, 4);
+        assert_memory_equal(img->data + img->size - 4, models[k].tail, 4);
+        assert_int_equal(a->textures[0].source, 0);
+        assert_int_equal(a->textures[0].sampler, 0);
+        assert_int_equal(a->samplers[0].mag_filter, models[k].mag);
+        assert_int_equal(a->samplers[0].min_filter, models[k].min);
+        assert_int_equal(a->samplers[0].wrap_s, MAREY_WRAP_REPEAT);
+        assert_int_equal(a->material_count, 1);
+        assert_int_equal(a->materials[0].base_color_texture.texture, 0);
+        assert_int_equal(a->materials[0].base_color_texture.texcoord, 0);
+        assert_int_equal(a->materials[0].normal_texture.texture, -1);
+        assert_near(a->materials[0].metallic, 0, 0);
+        assert_non_null(a->meshes[0].primitives[0].texcoords);
+        marey_asset_free(a);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1166,6 +1575,11 @@ int main(void)
         cmocka_unit_test(test_bad_animations),
         cmocka_unit_test(test_cameras),
         cmocka_unit_test(test_bad_cameras),
+        cmocka_unit_test(test_textures),
+        cmocka_unit_test(test_color_ushort),
+        cmocka_unit_test(test_bad_textures),
+        cmocka_unit_test(test_image_sources),
+        cmocka_unit_test(test_shared_textures),
     };
     return marey_test_run(tests, NULL, NULL);
 }
