@@ -478,17 +478,21 @@ static int render_animation(const render_opts *o, marey_view *v, marey_renderer 
             cam = file_camera(cs, v, min, max);
         }
         res = marey_render_begin(r, &cam, &fs, &e);
+        /* The current pose first, opaque: the ghosts then blend over it where they pass in
+         * front and are hidden where they pass behind, so it never shows their holes. The
+         * ghosts may come from outside the rendered range, as long as the clip has them. */
+        if (res == MAREY_OK) marey_view_pose(v, t, NULL);
+        if (res == MAREY_OK) res = marey_view_draw(v, r, 1.0f, NULL, true, &e);
         for (int k = o->onion; res == MAREY_OK && k >= 1; k--) {
             float fade = 0.35f * (float)(o->onion - k + 1) / (float)(o->onion + 1);
             for (int side = -1; side <= 1 && res == MAREY_OK; side += 2) {
                 float tk = t + (float)(side * k * onion_step) / o->fps;
-                if (tk < t0 || tk > t1) continue;
+                if (tk < 0 || tk > fmaxf(v->duration, t1)) continue;
                 marey_view_pose(v, tk, NULL);
                 res = marey_view_draw(v, r, fade, side < 0 ? before : after, false, &e);
             }
         }
-        if (res == MAREY_OK) marey_view_pose(v, t, NULL);
-        if (res == MAREY_OK) res = marey_view_draw(v, r, 1.0f, NULL, true, &e);
+        if (o->onion && res == MAREY_OK) marey_view_pose(v, t, NULL); /* for the skeleton */
         if (res == MAREY_OK && (o->skeleton || !v->draw_count)) res = marey_view_draw_skeleton(v, r, 1.0f, &e);
         if (res == MAREY_OK) res = marey_render_end(r, img, &e);
         if (res == MAREY_OK) res = marey_video_add_frame(w, img, &e);

@@ -518,6 +518,21 @@ static void compute_normals(const float *pos, size_t stride, uint32_t n, const u
     }
 }
 
+/* Draws the bound triangles. A translucent surface (opacity < 1: onion-skin ghosts, faded
+ * poses) first fills the depth buffer alone, so that the colour pass (depth test LEQUAL, same
+ * program and vertices, hence the same depths) blends only its nearest layer: without it,
+ * the faces behind blend through the ones in front and the mesh looks inside out, and the
+ * result depends on the triangle order. */
+static void draw_translucent_aware(float opacity, uint32_t index_count)
+{
+    if (opacity < 1.0f) {
+        glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+        glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
+        glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    }
+    glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
+}
+
 /* Planar shadow (Blinn 1988, "Me and my (fake) shadow"): every vertex projected onto the
  * ground plane P = (0, 1, 0, -g) along the light L = (l, 0): S = (P·L) I − L Pᵀ, lifted a
  * hair above the ground. */
@@ -651,7 +666,7 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
         glDisable(GL_POLYGON_OFFSET_FILL);
     }
     set_mesh_uniforms(r, model.m, nm.m, NULL, 0, mesh_shader_mode(style), NULL, opacity);
-    glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
+    draw_translucent_aware(opacity, index_count);
     glBindVertexArray(0);
     return MAREY_OK;
 }
@@ -727,7 +742,7 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
     glUniform1i(glGetUniformLocation(p, "u_mode"), mesh_shader_mode(r->settings.style));
     glUniform4fv(glGetUniformLocation(p, "u_base_color"), 1, base);
     glUniform1f(glGetUniformLocation(p, "u_opacity"), opacity);
-    glDrawElements(GL_TRIANGLES, (GLsizei)count, GL_UNSIGNED_INT, 0);
+    draw_translucent_aware(opacity, count);
     glBindVertexArray(0);
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x drawing a skinned mesh", e);
