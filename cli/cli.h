@@ -41,6 +41,30 @@ void marey_cli_warn(bool quiet, const char *file, const char *fmt, ...)
  * outlive the load. */
 marey_load_options marey_cli_load_options(const char *path, bool quiet);
 
+/* --package-path DIR (repeatable, or DIR:DIR:...; the handler's user is the command's
+ * name, for its messages): the directories URDF meshes named
+ * package://NAME/... are found in (DIR/NAME/...), before those of ROS_PACKAGE_PATH.
+ * marey_cli_load_options passes them on (marey_cli_package_paths). */
+int marey_cli_package_path_option(void *user, const char *option, const char *value);
+void marey_cli_package_paths(marey_load_options *options);
+
+/* marey ik --render OUT.png: the robot (URDF, its asset made here with the package path)
+ * or the skeleton asset in the solved pose q of `problem`, the target (x, y, z in the
+ * base link's frame, or model space for a skeleton) drawn as a red dot and cross, the
+ * tip (link or joint `tip`) as a white dot. Returns the exit status (0, or 1 with a
+ * message). */
+struct marey_urdf;
+struct marey_ik_problem;
+int marey_cli_ik_render(const char *out, const uint32_t size[2], const char *input,
+                        const struct marey_urdf *robot, struct marey_asset *skeleton_asset,
+                        const struct marey_ik_problem *problem, const char *base, const char *tip,
+                        const double *q, const double target[3], bool quiet);
+#define MAREY_CLI_OPT_PACKAGE_PATH(command)                                                    \
+    {"--package-path", 0, MAREY_CLI_CALL, NULL, 0, 0,                                          \
+     "URDF meshes package://NAME/PATH are looked for in\nDIR/NAME/PATH (repeatable, or "       \
+     "DIR:DIR; then\nROS_PACKAGE_PATH, then beside the URDF)",                                 \
+     "DIR", NULL, 0, marey_cli_package_path_option, (void *)(command), 0}
+
 /* Loads any supported file by its extension (marey_asset_load_file); a file with no known
  * extension is tried as glTF, which tells .gltf from .glb by its content. Warnings as
  * marey_cli_load_options; an error without a file names `path`. */

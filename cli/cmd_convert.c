@@ -187,6 +187,7 @@ int marey_cli_convert(int argc, char **argv)
          "glTF output: keys per second for curves glTF cannot express\n"
          "(Bezier, squad, mixed interpolation); default 30",
          "R", NULL, MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
+        MAREY_CLI_OPT_PACKAGE_PATH("convert"),
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };

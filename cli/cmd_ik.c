@@ -55,7 +55,8 @@ static int emit(const char *text_or_json, marey_cli_buf *b)
 
 int marey_cli_ik(int argc, char **argv)
 {
-    const char *urdf = NULL, *file = NULL, *base = NULL, *tip = NULL, *chain = NULL;
+    const char *urdf = NULL, *file = NULL, *base = NULL, *tip = NULL, *chain = NULL, *render = NULL;
+    uint32_t render_size[2] = {640, 480};
     marey_cli_numbers target = {NULL, 0}, seed_pose = {NULL, 0};
     marey_ik_options opts = {0};
     bool json = false, position_only = false, quiet = false;
@@ -97,7 +98,14 @@ int marey_cli_ik(int argc, char **argv)
          "N", NULL, 0, NULL, NULL, 0},
         {"--restarts", 0, MAREY_CLI_UINT, &restarts, 0, 1000000, "solver budget: random restarts",
          "N", NULL, 0, NULL, NULL, 0},
+        {"--render", 0, MAREY_CLI_STRING, &render, 0, 0,
+         "also draw the solution into OUT.png: the arm in the solved\npose (a URDF's visual meshes, through "
+         "--package-path),\nthe target as a red dot and cross, the tip as a white dot",
+         "OUT.png", NULL, 0, NULL, NULL, 0},
+        {"--size", 0, MAREY_CLI_SIZE, render_size, 16, 8192, "the --render picture's size (default 640x480)",
+         "WxH", NULL, 0, NULL, NULL, 0},
         MAREY_CLI_OPT_JSON(&json),
+        MAREY_CLI_OPT_PACKAGE_PATH("ik"),
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };
@@ -131,6 +139,8 @@ int marey_cli_ik(int argc, char **argv)
         rc = marey_cli_usage_error("ik", "give --target or --random N");
     } else if (random_n && target.values) {
         rc = marey_cli_usage_error("ik", "--target and --random exclude each other");
+    } else if (render && random_n) {
+        rc = marey_cli_usage_error("ik", "--render draws one solution: give --target, not --random");
     } else if (target.values && target.count != 3 && target.count != 7) {
         rc = marey_cli_usage_error("ik", "--target takes x,y,z or x,y,z,qx,qy,qz,qw, not %zu numbers",
                                    target.count);
@@ -341,6 +351,11 @@ int marey_cli_ik(int argc, char **argv)
         }
         rc = emit("", &b);
         if (rc == 0 && r != MAREY_OK) rc = 3;
+        if (render && (rc == 0 || rc == 3)) { /* the closest pose is drawn too */
+            int rrc = marey_cli_ik_render(render, render_size, urdf ? urdf : file, robot, asset, &problem, base,
+                                          urdf ? tip : strstr(chain, "..") + 2, q, tv, quiet);
+            if (rrc) rc = rrc;
+        }
     done_single:
         free(q);
         free(ws);

@@ -194,6 +194,7 @@ int marey_cli_info(int argc, char **argv)
     bool json = false, quiet = false;
     marey_cli_option options[] = {
         MAREY_CLI_OPT_JSON(&json),
+        MAREY_CLI_OPT_PACKAGE_PATH("info"),
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };

@@ -621,6 +621,7 @@ int marey_cli_render(int argc, char **argv)
         {"--duration", 0, MAREY_CLI_FLOAT, &o.duration, 0, INFINITY,
          "the length of the time range (default: to the end of the clip)", "S", NULL, 0, NULL, NULL, 0},
         MAREY_CLI_OPT_JSON(&o.json),
+        MAREY_CLI_OPT_PACKAGE_PATH("render"),
         MAREY_CLI_OPT_QUIET(&o.quiet),
         MAREY_CLI_OPT_END,
     };

@@ -360,6 +360,7 @@ int marey_cli_sample(int argc, char **argv)
         {"--no-positions", 0, MAREY_CLI_FLAG, &no_positions, 0, 0, "leave the vertex positions out",
          NULL, NULL, 0, NULL, NULL, 0},
         MAREY_CLI_OPT_OUTPUT(&out, "OUT.json", "output file (default: standard output)"),
+        MAREY_CLI_OPT_PACKAGE_PATH("sample"),
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };

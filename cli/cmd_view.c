@@ -107,6 +107,7 @@ int marey_cli_view(int argc, char **argv)
         {"--weights", 0, MAREY_CLI_CHOICE, &weights_method, 0, 0,
          "with --skeleton: the weights, euclid, heat (default) or geodesic", NULL,
          "euclid|heat|geodesic", 0, NULL, NULL, 0},
+        MAREY_CLI_OPT_PACKAGE_PATH("view"),
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };

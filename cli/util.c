@@ -228,6 +228,7 @@ marey_load_options marey_cli_load_options(const char *path, bool quiet)
         opts.warning = marey_cli_warning;
         opts.warning_user = (void *)path;
     }
+    marey_cli_package_paths(&opts);
     return opts;
 }
 

@@ -218,8 +218,19 @@ typedef enum marey_asset_format {
     MAREY_FORMAT_GLB,
     MAREY_FORMAT_BVH,
     MAREY_FORMAT_OBJ,
-    MAREY_FORMAT_URDF
+    MAREY_FORMAT_URDF,
+    MAREY_FORMAT_STL
 } marey_asset_format;
+
+/* Which axis of the asset's space points up. glTF, BVH and OBJ are +Y up (the view's
+ * convention); URDF is +Z up (ROS REP 103: x forward, y left, z up). A viewer draws a
+ * Z-up asset upright by turning the whole asset by Rx(−90°), which takes +Z to +Y and +Y
+ * to −Z (x stays): world = Rx(−90°) · model (marey_view does; see docs/urdf.md). The
+ * asset's own data (nodes, meshes, poses) stays in its own axes. */
+typedef enum marey_up_axis {
+    MAREY_UP_Y = 0,
+    MAREY_UP_Z
+} marey_up_axis;
 
 typedef struct marey_asset {
     marey_asset_format format;
@@ -254,6 +265,7 @@ typedef struct marey_asset {
     /* The options' warning callback, called by marey_asset_warn as each warning is kept. */
     marey_warning_fn warning;
     void *warning_user;
+    marey_up_axis up_axis; /* MAREY_UP_Y unless the format says otherwise (URDF: Z) */
 } marey_asset;
 
 /* Options for every loader. Zero-initialise: zero means the default. */
@@ -266,6 +278,12 @@ typedef struct marey_load_options {
     marey_warning_fn warning;
     void *warning_user;
     bool quiet; /* kept for source compatibility: the library never prints */
+    /* URDF: the directories `package://NAME/PATH` resolves in, in order (DIR/NAME/PATH, or
+     * DIR/PATH when DIR is itself named NAME), as ROS_PACKAGE_PATH lists them. The library
+     * never reads the environment: callers that honour ROS_PACKAGE_PATH pass its entries
+     * here (the marey tool does). NULL/0: none (the URDF's own folders are still tried). */
+    const char *const *package_paths;
+    uint32_t package_path_count;
     MAREY_OPTIONS_END
 } marey_load_options;
 

@@ -1,24 +1,34 @@
 /* marey/obj.h — Wavefront OBJ meshes in and out (positions, normals, texture coordinates,
- * polygonal faces).
+ * polygonal faces, and materials from .mtl files: diffuse colour, opacity, diffuse
+ * texture).
  *
  * Reading. Statements, one per line (a backslash at the end of a line joins the next one;
  * CRLF and LF line ends; `#` starts a comment):
  *   v x y z [w | r g b | w r g b]   a position; w and vertex colours are read and ignored
  *                                   (w only weights rational curves, which marey does not
  *                                   read; a w other than 1 is reported once as a warning)
- *   vt u [v [w]]                    a texture coordinate (v defaults to 0, w is ignored)
+ *   vt u [v [w]]                    a texture coordinate (v defaults to 0, w is ignored),
+ *                                   stored as (u, 1 − v): OBJ's v runs up from the bottom
+ *                                   of the image, marey's (glTF's) down from the top
  *   vn x y z                        a normal (kept as written, not renormalised)
  *   f c1 c2 c3 ...                  a polygon of at least 3 corners, each `v`, `v/vt`,
  *                                   `v//vn` or `v/vt/vn`; indices are 1-based, negative
  *                                   ones count back from the last element read so far
  *                                   (−1 is the last); positive ones may refer forward
- *   o g s usemtl mtllib             accepted and ignored, except that the first `o` name
+ *   mtllib FILE...                  material libraries, relative to the OBJ's directory
+ *                                   (marey_obj_load_file only; from memory: a warning)
+ *   usemtl NAME                     the material of the faces that follow
+ *   o g s                           accepted and ignored, except that the first `o` name
  *                                   names the mesh and node (else the file's base name)
  *   l p                             lines and points: ignored with a warning
  *   anything else                   ignored with a warning naming the line
- * All faces go into one mesh with one MAREY_PRIMITIVE_TRIANGLES primitive: groups,
- * objects and materials do not split it, so that the vertex order below holds for the
- * whole file. A file with vertices but no face gives a MAREY_PRIMITIVE_POINTS primitive;
+ * All faces go into one mesh with one MAREY_PRIMITIVE_TRIANGLES primitive: groups and
+ * objects do not split it, so that the vertex order below holds for the whole file. Only
+ * faces of different materials do: when they use more than one (no material counting as
+ * one), the mesh gets one primitive per material, in order of first use, each with the
+ * faces of that material in file order and the vertices they use in the order below (a
+ * vertex two materials share is in both; one no face uses is left out).
+ * A file with vertices but no face gives a MAREY_PRIMITIVE_POINTS primitive;
  * a file with no vertex gives a node without a mesh. The asset has one node (the
  * skeleton is built, one joint with the identity rest transform).
  *
@@ -45,6 +55,19 @@
  * A vertex that no face uses gets texture coordinate (0, 0) and normal (0, 0, 1) when
  * the file gives it none (a vt or vn of the same index).
  *
+ * Materials (.mtl). Statements read: `newmtl NAME`, `Kd r [g b]` (the base colour
+ * factor, taken as linear), `d a` (opacity) or `Tr t` (transparency: opacity 1 − t; `d`
+ * wins when both are given), `map_Kd [options] FILE` (the diffuse texture, relative to the
+ * .mtl's directory; options such as -s, -o, -clamp are skipped and ignored). Every other
+ * statement is ignored. Each material becomes a marey_material: base_color = (Kd, opacity),
+ * metallic 0, roughness 1, BLEND when the opacity is below 1, else OPAQUE; a map_Kd file
+ * becomes a marey_image (its bytes, its uri as written, its mime type from the bytes'
+ * signature or the name's extension) and a marey_texture (default sampler) that
+ * base_color_texture names. Materials are in .mtl order; each primitive's `material`
+ * indexes them (-1: none). Not errors, warnings: a .mtl or texture file that cannot be
+ * read (left out), a bad statement in a .mtl (skipped; the warning names the .mtl file and
+ * line), a usemtl name no .mtl defines (its faces get no material).
+ *
  * Errors name the file and line: "bunny.obj:1203: face index 5012 out of range (4000
  * vertices)" (marey_error_format of error->file, error->line and the message). Faults:
  * a bad or non-finite number, too few or too many values, an index of 0, out of range or
@@ -53,9 +76,14 @@
  * options' memory limit (MAREY_ERROR_LIMIT).
  *
  * Writing. `v`, then `vt` and `vn` when the primitive has them, then `f` (one per
- * triangle), 9 significant digits (enough for float to round-trip). Each mesh is written
- * as an `o` block, each primitive as a `g` group, in asset order, with the positions as
- * stored in the mesh (node transforms are not applied). TRIANGLES, TRIANGLE_STRIP and
+ * triangle), 9 significant digits (enough for float to round-trip). Node transforms are
+ * applied: each node (of the scene) that holds a mesh is written as an `o` block where its
+ * world matrix (the parents' matrices times its own, from the rest transforms) places it,
+ * normals by the inverse transpose and renormalised, corners reversed under a mirroring
+ * matrix so that faces keep their outward side; a skinned mesh is written as stored (its
+ * bind pose: glTF ignores the transform of a skinned mesh's node), and so is a mesh no
+ * node holds. Each primitive is a `g` group. The file's header comment says so. Texture
+ * coordinates are written as (u, 1 − v). Materials are not written. TRIANGLES, TRIANGLE_STRIP and
  * TRIANGLE_FAN primitives are written as triangles, POINTS as vertices only; LINES are
  * refused (MAREY_ERROR_UNSUPPORTED). Every vertex gets its own v, vt and vn line, so the
  * written file reads back with the same vertex count and order — except when a
@@ -84,8 +112,9 @@ typedef struct marey_obj_info {
     uint32_t face_count;            /* `f` lines (polygons before triangulation) */
     bool split;                     /* the split case above (vertex_count > position_count
                                        possible) */
-    /* For each vertex of the primitive, its 0-based `v` line; in the asset's arena,
-     * NULL when the file has no vertex. Identity in the direct case. */
+    /* For each vertex of the mesh's primitives (the first primitive's, then the next
+     * one's, ...), its 0-based `v` line; in the asset's arena, NULL when the file has no
+     * vertex. Identity in the direct case of a file with one material. */
     const uint32_t *position_index;
 } marey_obj_info;
 
@@ -106,11 +135,12 @@ MAREY_API marey_result marey_obj_load_memory(const void *data, size_t size, cons
 typedef struct marey_obj_write_options {
     MAREY_OPTIONS_BEGIN
     int precision; /* significant digits; 0: 9 */
-    /* When set, the asset must have exactly one primitive (the one marey_obj_load gave)
-     * and position_index[i] < position_count names the `v` line of its vertex i: the file
-     * gets position_count `v` lines, line k holding the position of the first vertex
-     * that maps to k (a line no vertex maps to is written as 0 0 0), and faces refer to
-     * them. From marey_obj_info, to write back the `v` lines of a split-case file. */
+    /* When set, the asset must have exactly one mesh (the one marey_obj_load gave) and
+     * position_index[i] < position_count names the `v` line of its vertex i (counted over
+     * its primitives one after the other): the mesh is written once, with position_count
+     * `v` lines before its groups, line k holding the position of the first vertex that
+     * maps to k (a line no vertex maps to is written as 0 0 0), and faces refer to them.
+     * From marey_obj_info, to write back the `v` lines of a split-case file. */
     const uint32_t *position_index;
     uint32_t position_count;
     marey_allocator allocator; /* the text, scratch and temporary file name; zero: malloc */

@@ -1,10 +1,12 @@
-/* Wavefront OBJ reader: see marey/obj.h for what is read and the vertex order.
+/* Wavefront OBJ reader: see marey/obj.h for what is read, the vertex order and the
+ * materials.
  *
  * Two passes over the text: the first counts v, vt, vn lines, faces and corners so that
  * every array is allocated once at its exact size (and the memory limit is checked before
  * anything large is parsed, and positive indices, which may point forward, can be checked
  * at once); the second parses. Triangulation and the vertex layout come last, when every
- * position is known. */
+ * position is known. Material libraries (mtllib) are read when met; the usemtl names are
+ * matched with their definitions at the end, so a usemtl may come before its mtllib. */
 #include "marey/obj.h"
 #include "services.h"
 
@@ -99,6 +101,18 @@ static size_t tokenize(char *s, char **tok, size_t max)
 
 /* ---- the parser state ------------------------------------------------------------------ */
 
+/* A material of a .mtl file, as read. */
+typedef struct obj_mtl {
+    char *name;
+    float kd[3];
+    float alpha;
+    bool has_d;      /* `d` given: it wins over `Tr` */
+    char *map_uri;   /* map_Kd as written, or NULL */
+    char *map_path;  /* map_Kd resolved against the .mtl's directory */
+    const char *file; /* the .mtl file, for warnings */
+    uint32_t line;    /* of map_Kd */
+} obj_mtl;
+
 typedef struct obj_parser {
     const char *name;
     marey_error *error;
@@ -113,7 +127,18 @@ typedef struct obj_parser {
     uint32_t *cv, *ct, *cn; /* per corner, NONE when absent */
     uint32_t *face_start;   /* nf + 1 */
     char *object_name;
-    bool warned_w, warned_lines;
+    /* Materials: the base directory for mtllib (NULL when loaded from memory), the usemtl
+     * names met (a face keeps the index of the one in effect, or -1), the definitions
+     * read from the mtllib files. All in the scratch arena. */
+    const char *base_dir;
+    int32_t cur_name;
+    int32_t *face_name; /* nf */
+    char **names;
+    uint32_t name_count, name_cap;
+    obj_mtl *mtls;
+    uint32_t mtl_count, mtl_cap;
+    int32_t *name_material; /* per usemtl name: index into asset materials, or -1 */
+    bool warned_w, warned_lines, warned_mtl_memory;
     bool warn_failed; /* a warning could not be stored: fail with OUT_OF_MEMORY */
     /* unknown statements already reported (first few distinct keywords) */
     char unknown[16][16];
@@ -289,6 +314,7 @@ static marey_result parse_face(obj_parser *p, char *rest)
     if (corners < 3)
         return failf(p, MAREY_ERROR_INVALID_DATA, "face with %zu corner%s (at least 3 needed)",
                      corners, corners == 1 ? "" : "s");
+    p->face_name[p->jf] = p->cur_name;
     p->face_start[++p->jf] = (uint32_t)p->jc;
     return MAREY_OK;
 }
@@ -300,6 +326,375 @@ static void warn_unknown(obj_parser *p, const char *k)
     if (p->unknown_count == 16) return;
     snprintf(p->unknown[p->unknown_count++], sizeof p->unknown[0], "%s", k);
     warnf(p, "unknown statement '%.15s' ignored (and any later ones)", k);
+}
+
+/* ---- materials (.mtl) -------------------------------------------------------------------- */
+
+/* Room for one more element in a scratch-arena array (grown by doubling; the old block
+ * stays in the arena until the load ends). */
+static bool grow(marey_arena *ar, void **arr, uint32_t *cap, uint32_t count, size_t elem)
+{
+    if (count < *cap) return true;
+    if (*cap > UINT32_MAX / 4) return false;
+    uint32_t ncap = *cap ? *cap * 2 : 8;
+    void *n = marey_arena_array(ar, ncap, elem);
+    if (!n) return false;
+    if (count) memcpy(n, *arr, (size_t)count * elem);
+    *arr = n;
+    *cap = ncap;
+    return true;
+}
+
+static char *trim(char *s)
+{
+    while (is_space(*s)) s++;
+    size_t n = strlen(s);
+    while (n && is_space(s[n - 1])) s[--n] = '\0';
+    return s;
+}
+
+/* dir + name ("" dir: name alone). In the scratch arena. */
+static char *join_path(obj_parser *p, const char *dir, const char *name)
+{
+    size_t a = strlen(dir), b = strlen(name);
+    char *s = (char *)marey_arena_alloc(&p->scratch, a + b + 2);
+    if (!s) return NULL;
+    memcpy(s, dir, a);
+    size_t o = a;
+    if (a && dir[a - 1] != '/') s[o++] = '/';
+    memcpy(s + o, name, b + 1);
+    return s;
+}
+
+/* The directory part of a path, with its slash ("" when none). */
+static char *dir_of(marey_arena *ar, const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    size_t n = slash ? (size_t)(slash - path) + 1 : 0;
+    char *s = (char *)marey_arena_alloc(ar, n + 1);
+    if (s) memcpy(s, path, n);
+    return s;
+}
+
+static int32_t usemtl_index(obj_parser *p, const char *name)
+{
+    for (uint32_t i = 0; i < p->name_count; i++)
+        if (!strcmp(p->names[i], name)) return (int32_t)i;
+    if (p->name_count >= INT32_MAX - 1 ||
+        !grow(&p->scratch, (void **)&p->names, &p->name_cap, p->name_count, sizeof *p->names))
+        return -2;
+    char *copy = marey_arena_strdup(&p->scratch, name);
+    if (!copy) return -2;
+    p->names[p->name_count] = copy;
+    return (int32_t)p->name_count++;
+}
+
+/* A map_Kd line after the keyword: options (-o u v w, -s u v w, -clamp on, -bm 1, ...)
+ * come first, each with its values; the rest of the line is the file name, which may hold
+ * spaces. */
+static char *map_file_name(char *s)
+{
+    for (;;) {
+        s = trim(s);
+        if (*s != '-') return s;
+        while (*s && !is_space(*s)) s++;
+        /* the option's values: numbers, on/off, or one word for -type/-imfchan */
+        for (;;) {
+            char *t = s;
+            while (is_space(*t)) t++;
+            char *e = t;
+            while (*e && !is_space(*e)) e++;
+            if (e == t) return e;
+            char save = *e;
+            *e = '\0';
+            char *end = NULL;
+            (void)strtod(t, &end);
+            bool value = (end && *end == '\0') || !strcmp(t, "on") || !strcmp(t, "off") ||
+                         (strlen(t) == 1 && strchr("rgbmlz", t[0]));
+            *e = save;
+            /* a lone last word is the file name, even if it reads as a value */
+            char *after = e;
+            while (is_space(*after)) after++;
+            if (!value || !*after) break;
+            s = e;
+        }
+    }
+}
+
+/* Reads one .mtl file: newmtl, Kd, d, Tr, map_Kd; everything else is ignored. A bad
+ * statement is a warning that names the .mtl file and line, and is skipped. */
+static marey_result read_mtl(obj_parser *p, const char *path, const marey_buffer *text)
+{
+    obj_lines ml;
+    memset(&ml, 0, sizeof ml);
+    ml.data = (const char *)text->data;
+    ml.size = text->size;
+    ml.next_line = 1;
+    ml.limit = p->lines.limit;
+    ml.al = p->lines.al;
+    const char *dir = dir_of(&p->scratch, path);
+    const char *file = marey_arena_strdup(&p->scratch, path);
+    marey_result r = MAREY_OK;
+    if (!dir || !file) r = arena_fail(p, &p->scratch);
+    obj_mtl *cur = NULL;
+    uint32_t line = 0;
+    int got = 0;
+    char *tok[5];
+    while (!r && (got = lines_next(&ml, &line)) == 1) {
+        char *s = ml.buf;
+        while (is_space(*s)) s++;
+        if (!*s) continue;
+        char *k = s;
+        while (*s && !is_space(*s)) s++;
+        if (*s) *s++ = '\0';
+        if (!strcmp(k, "newmtl")) {
+            s = trim(s);
+            if (!grow(&p->scratch, (void **)&p->mtls, &p->mtl_cap, p->mtl_count, sizeof *p->mtls) ||
+                !(s = marey_arena_strdup(&p->scratch, s))) {
+                r = arena_fail(p, &p->scratch);
+                break;
+            }
+            cur = &p->mtls[p->mtl_count++];
+            memset(cur, 0, sizeof *cur);
+            cur->name = s;
+            cur->kd[0] = cur->kd[1] = cur->kd[2] = 1.0f;
+            cur->alpha = 1.0f;
+            cur->file = file;
+            continue;
+        }
+        bool kd = !strcmp(k, "Kd"), d = !strcmp(k, "d"), tr = !strcmp(k, "Tr");
+        bool map = !strcmp(k, "map_Kd");
+        if (!kd && !d && !tr && !map) continue;
+        if (!cur) {
+            if (!marey_asset_warn_at(p->asset, MAREY_WARNING_IGNORED, file, line,
+                                     "%s before any newmtl: ignored", k))
+                p->warn_failed = true;
+            continue;
+        }
+        if (map) {
+            char *name = map_file_name(s);
+            if (!*name) continue;
+            /* Exporters on Windows write backslashes; a path that leaves the .mtl's
+             * directory is read as it stands (the user's own files). */
+            for (char *c = name; *c; c++)
+                if (*c == '\\') *c = '/';
+            cur->map_uri = marey_arena_strdup(&p->scratch, name);
+            cur->map_path = name[0] == '/' ? cur->map_uri : join_path(p, dir, name);
+            cur->line = line;
+            if (!cur->map_uri || !cur->map_path) r = arena_fail(p, &p->scratch);
+            continue;
+        }
+        size_t n = tokenize(s, tok, 4);
+        float val[3] = {0, 0, 0};
+        bool ok = n >= 1 && n <= (kd ? 3u : 1u) && (kd || n == 1);
+        for (size_t i = 0; ok && i < n; i++) ok = parse_float(tok[i], &val[i]);
+        if (!ok) {
+            if (!marey_asset_warn_at(p->asset, MAREY_WARNING_IGNORED, file, line,
+                                     "bad %s in material '%s': ignored (Kd takes r [g b], d and "
+                                     "Tr one value)",
+                                     k, cur->name))
+                p->warn_failed = true;
+            continue;
+        }
+        if (kd) {
+            if (n == 1) val[1] = val[2] = val[0];
+            memcpy(cur->kd, val, sizeof cur->kd);
+        } else if (d) {
+            cur->alpha = val[0];
+            cur->has_d = true;
+        } else if (!cur->has_d) {
+            cur->alpha = 1.0f - val[0];
+        }
+    }
+    if (!r && got < 0) {
+        if (got == -2 || !ml.oom) {
+            if (!marey_asset_warn_at(p->asset, MAREY_WARNING_IGNORED, file, line,
+                                     "%s: the rest of the file is not read", got == -2
+                                         ? "NUL byte (not a .mtl file?)" : "line too long"))
+                p->warn_failed = true;
+        } else {
+            r = failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+        }
+    }
+    marey_free(ml.al, ml.buf, ml.cap);
+    return r;
+}
+
+/* mtllib FILE...: the files, relative to the OBJ's directory. A file that cannot be read
+ * is a warning (its materials are left out). The whole rest of the line is tried first
+ * as one name, since names may hold spaces; then each word. */
+static marey_result parse_mtllib(obj_parser *p, char *rest)
+{
+    rest = trim(rest);
+    if (!*rest) return MAREY_OK;
+    if (!p->base_dir) {
+        if (!p->warned_mtl_memory) {
+            p->warned_mtl_memory = true;
+            warnf(p, "mtllib %.200s not read: the OBJ was read from memory, with no directory "
+                     "to find it in (and any later ones)", rest);
+        }
+        return MAREY_OK;
+    }
+    char *names[16];
+    size_t count = 0;
+    char whole[1024];
+    snprintf(whole, sizeof whole, "%s", rest);
+    for (int attempt = 0; attempt < 2; attempt++) {
+        if (attempt == 0) {
+            names[0] = whole;
+            count = 1;
+        } else {
+            if (!strpbrk(rest, " \t")) break;
+            count = tokenize(rest, names, 16);
+            if (count > 16) count = 16;
+        }
+        bool all_read = true;
+        for (size_t i = 0; i < count; i++) {
+            char *path = names[i][0] == '/' ? names[i] : join_path(p, p->base_dir, names[i]);
+            if (!path) return arena_fail(p, &p->scratch);
+            marey_buffer text;
+            marey_error e;
+            memset(&e, 0, sizeof e);
+            marey_result r = mareyi_file_read(path, p->lines.al, p->lines.limit, &text, &e);
+            if (r == MAREY_ERROR_OUT_OF_MEMORY) return failf(p, r, "out of memory");
+            if (r) {
+                /* a whole-line name that is not a file: try the words */
+                if (attempt == 0 && strpbrk(rest, " \t")) {
+                    all_read = false;
+                    break;
+                }
+                warnf(p, "mtllib %.200s: cannot read %.300s (%.200s); its materials are left out",
+                      names[i], path, e.message);
+                continue;
+            }
+            r = read_mtl(p, path, &text);
+            marey_buffer_free(&text);
+            if (r) return r;
+        }
+        if (all_read) break;
+    }
+    return MAREY_OK;
+}
+
+/* The sniffed type of an image's bytes, else the name's extension, else NULL. */
+static const char *image_mime(const uint8_t *d, size_t n, const char *name)
+{
+    if (n >= 8 && !memcmp(d, "\x89PNG\r\n\x1a\n", 8)) return "image/png";
+    if (n >= 3 && d[0] == 0xff && d[1] == 0xd8 && d[2] == 0xff) return "image/jpeg";
+    const char *dot = strrchr(name, '.');
+    if (dot && (!strcmp(dot, ".png") || !strcmp(dot, ".PNG"))) return "image/png";
+    if (dot && (!strcmp(dot, ".jpg") || !strcmp(dot, ".jpeg") || !strcmp(dot, ".JPG") ||
+                !strcmp(dot, ".JPEG")))
+        return "image/jpeg";
+    return NULL;
+}
+
+/* The asset's materials, textures and images from the .mtl definitions (a map_Kd file
+ * that cannot be read is a warning: that material keeps its colour, without texture),
+ * and each usemtl name matched with its material (an unknown one is a warning; its faces
+ * get no material). */
+static marey_result build_materials(obj_parser *p)
+{
+    marey_asset *A = p->asset;
+    marey_arena *ar = &A->arena;
+    p->name_material = (int32_t *)marey_arena_array(&p->scratch, p->name_count + 1, sizeof(int32_t));
+    if (!p->name_material) return arena_fail(p, &p->scratch);
+    for (uint32_t i = 0; i < p->name_count; i++) {
+        p->name_material[i] = -1;
+        for (uint32_t m = 0; m < p->mtl_count; m++)
+            if (!strcmp(p->mtls[m].name, p->names[i])) {
+                p->name_material[i] = (int32_t)m;
+                break;
+            }
+        if (p->name_material[i] < 0 &&
+            !marey_asset_warn_at(A, MAREY_WARNING_IGNORED, NULL, 0,
+                                 "usemtl %.200s: no such material in the mtllib files; its faces "
+                                 "have no material",
+                                 p->names[i]))
+            return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
+    if (!p->mtl_count) return MAREY_OK;
+    uint32_t maps = 0;
+    for (uint32_t m = 0; m < p->mtl_count; m++) maps += p->mtls[m].map_path != NULL;
+    A->materials = (marey_material *)marey_arena_array(ar, p->mtl_count, sizeof *A->materials);
+    if (!A->materials) return arena_fail(p, ar);
+    if (maps) {
+        A->images = (marey_image *)marey_arena_array(ar, maps, sizeof *A->images);
+        A->textures = (marey_texture *)marey_arena_array(ar, maps, sizeof *A->textures);
+        if (!A->images || !A->textures) return arena_fail(p, ar);
+    }
+    A->material_count = p->mtl_count;
+    marey_texture_ref none;
+    memset(&none, 0, sizeof none);
+    none.texture = -1;
+    none.scale = 1.0f;
+    none.uv_scale[0] = none.uv_scale[1] = 1.0f;
+    for (uint32_t m = 0; m < p->mtl_count; m++) {
+        const obj_mtl *o = &p->mtls[m];
+        marey_material *mt = &A->materials[m];
+        memset(mt, 0, sizeof *mt);
+        mt->name = marey_arena_strdup(ar, o->name);
+        if (!mt->name) return arena_fail(p, ar);
+        memcpy(mt->base_color, o->kd, sizeof o->kd);
+        mt->base_color[3] = o->alpha < 0 ? 0 : o->alpha > 1 ? 1 : o->alpha;
+        mt->base_color_texture = mt->metallic_roughness_texture = mt->normal_texture = none;
+        mt->occlusion_texture = mt->emissive_texture = none;
+        /* A diffuse surface: MTL's Kd/d model has no metal. */
+        mt->metallic = 0.0f;
+        mt->roughness = 1.0f;
+        mt->emissive_strength = 1.0f;
+        mt->alpha_cutoff = 0.5f;
+        mt->alpha_mode = mt->base_color[3] < 1.0f ? MAREY_ALPHA_BLEND : MAREY_ALPHA_OPAQUE;
+        if (!o->map_path) continue;
+        /* One image and texture per file, shared by the materials that name it. */
+        int32_t tex = -1;
+        for (uint32_t q = 0; q < m && tex < 0; q++)
+            if (p->mtls[q].map_path && !strcmp(p->mtls[q].map_path, o->map_path))
+                tex = A->materials[q].base_color_texture.texture;
+        if (tex < 0) {
+            marey_buffer bytes;
+            marey_error e;
+            memset(&e, 0, sizeof e);
+            marey_result r = mareyi_file_read(o->map_path, p->lines.al, p->lines.limit, &bytes, &e);
+            if (r == MAREY_ERROR_OUT_OF_MEMORY) return failf(p, r, "out of memory");
+            if (r) {
+                if (!marey_asset_warn_at(A, MAREY_WARNING_IGNORED, o->file, o->line,
+                                         "map_Kd %.200s of material '%.100s': cannot read %.300s "
+                                         "(%.200s); the material has no texture",
+                                         o->map_uri, o->name, o->map_path, e.message))
+                    return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+                continue;
+            }
+            size_t size = bytes.size;
+            uint8_t *data = size ? (uint8_t *)marey_arena_alloc(ar, size) : NULL;
+            if (size && data) memcpy(data, bytes.data, size);
+            marey_buffer_free(&bytes);
+            if (!size) {
+                if (!marey_asset_warn_at(A, MAREY_WARNING_IGNORED, o->file, o->line,
+                                         "map_Kd %.200s of material '%.100s' is empty; the "
+                                         "material has no texture",
+                                         o->map_uri, o->name))
+                    return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+                continue;
+            }
+            if (!data) return arena_fail(p, ar);
+            marey_image *im = &A->images[A->image_count];
+            memset(im, 0, sizeof *im);
+            im->uri = marey_arena_strdup(ar, o->map_uri);
+            const char *mime = image_mime(data, size, o->map_uri);
+            im->mime_type = mime ? marey_arena_strdup(ar, mime) : NULL;
+            if (!im->uri || (mime && !im->mime_type)) return arena_fail(p, ar);
+            im->data = data;
+            im->size = size;
+            marey_texture *t = &A->textures[A->texture_count];
+            t->name = NULL;
+            t->source = (int32_t)A->image_count++;
+            t->sampler = -1;
+            tex = (int32_t)A->texture_count++;
+        }
+        mt->base_color_texture.texture = tex;
+    }
+    return MAREY_OK;
 }
 
 static marey_result parse_pass(obj_parser *p)
@@ -335,6 +730,9 @@ static marey_result parse_pass(obj_parser *p)
                 return failf(p, MAREY_ERROR_PARSE, "vt needs 1 to 3 values, found %zu", n);
             float val[3] = {0, 0, 0};
             if ((r = parse_floats(p, "vt", tok, n, val))) return r;
+            /* OBJ's v runs up from the bottom of the image, glTF's (marey's) down from
+             * the top. */
+            val[1] = 1.0f - val[1];
             memcpy(p->vt + 2 * p->ivt++, val, 2 * sizeof(float));
         } else if (!strcmp(k, "vn")) {
             size_t n = tokenize(s, tok, 8);
@@ -352,9 +750,15 @@ static marey_result parse_pass(obj_parser *p)
                 p->object_name = marey_arena_strdup(&p->asset->arena, s);
                 if (!p->object_name) return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
             }
-        } else if (!strcmp(k, "g") || !strcmp(k, "s") || !strcmp(k, "usemtl") ||
-                   !strcmp(k, "mtllib")) {
-            /* accepted: groups, smoothing groups and materials do not split the mesh */
+        } else if (!strcmp(k, "usemtl")) {
+            s = trim(s);
+            int32_t idx = *s ? usemtl_index(p, s) : -1;
+            if (idx == -2) return arena_fail(p, &p->scratch);
+            p->cur_name = idx;
+        } else if (!strcmp(k, "mtllib")) {
+            if ((r = parse_mtllib(p, s))) return r;
+        } else if (!strcmp(k, "g") || !strcmp(k, "s")) {
+            /* accepted: groups and smoothing groups do not split the mesh */
         } else if (!strcmp(k, "l") || !strcmp(k, "p")) {
             if (!p->warned_lines) {
                 p->warned_lines = true;
@@ -479,6 +883,98 @@ static uint64_t hash3(uint32_t a, uint32_t b, uint32_t c)
     return h ^ (h >> 29);
 }
 
+/* The whole mesh before a split by material (in the scratch arena). */
+typedef struct obj_whole {
+    uint32_t V;
+    const float *P, *T, *N;
+    const uint32_t *pidx, *idx;
+} obj_whole;
+
+static int cmp_u32(const void *a, const void *b)
+{
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* One primitive per material group: the faces of the group in file order, the vertices
+ * they use in increasing order of their index in the whole mesh. position_index covers
+ * the primitives' vertices one after the other. */
+static marey_result split_materials(obj_parser *p, marey_mesh *mesh, marey_primitive *prims,
+                                    uint32_t ngroups, const int32_t *gmat,
+                                    const uint32_t *face_group, const uint32_t *face_tri,
+                                    const obj_whole *w, marey_obj_info *info)
+{
+    marey_arena *ar = &p->asset->arena, *sc = &p->scratch;
+    size_t nf = p->nf;
+    /* Faces ordered by group (a stable counting sort). */
+    uint32_t *start = (uint32_t *)marey_arena_array(sc, (size_t)ngroups + 1, sizeof *start);
+    uint32_t *order = (uint32_t *)marey_arena_array(sc, nf, sizeof *order);
+    uint32_t *stamp = (uint32_t *)marey_arena_array(sc, w->V, sizeof *stamp);
+    uint32_t *remap = (uint32_t *)marey_arena_array(sc, w->V, sizeof *remap);
+    uint32_t *list = (uint32_t *)marey_arena_array(sc, w->V, sizeof *list);
+    uint32_t *count = (uint32_t *)marey_arena_array(sc, ngroups, sizeof *count);
+    if (!start || !order || !stamp || !remap || !list || !count) return arena_fail(p, sc);
+    for (size_t f = 0; f < nf; f++) start[face_group[f] + 1]++;
+    for (uint32_t g = 0; g < ngroups; g++) start[g + 1] += start[g];
+    {
+        uint32_t *fill = (uint32_t *)marey_arena_array(sc, ngroups, sizeof *fill);
+        if (!fill) return arena_fail(p, sc);
+        for (size_t f = 0; f < nf; f++) order[start[face_group[f]] + fill[face_group[f]]++] = (uint32_t)f;
+    }
+    /* Vertex counts per group (stamps g + 1), then the layout (stamps ngroups + g + 1). */
+    size_t total = 0;
+    for (uint32_t g = 0; g < ngroups; g++) {
+        for (uint32_t q = start[g]; q < start[g + 1]; q++)
+            for (uint32_t k = face_tri[order[q]]; k < face_tri[order[q] + 1]; k++)
+                if (stamp[w->idx[k]] != g + 1) stamp[w->idx[k]] = g + 1, count[g]++;
+        total += count[g];
+    }
+    uint32_t *pidx = (uint32_t *)marey_arena_array(ar, total ? total : 1, sizeof *pidx);
+    if (!pidx) return arena_fail(p, ar);
+    size_t base = 0;
+    for (uint32_t g = 0; g < ngroups; g++) {
+        uint32_t n = 0;
+        size_t nidx = 0;
+        for (uint32_t q = start[g]; q < start[g + 1]; q++) {
+            nidx += face_tri[order[q] + 1] - face_tri[order[q]];
+            for (uint32_t k = face_tri[order[q]]; k < face_tri[order[q] + 1]; k++) {
+                uint32_t v = w->idx[k];
+                if (stamp[v] != ngroups + g + 1) stamp[v] = ngroups + g + 1, list[n++] = v;
+            }
+        }
+        qsort(list, n, sizeof *list, cmp_u32);
+        marey_primitive *pr = &prims[g];
+        memset(pr, 0, sizeof *pr);
+        pr->mode = MAREY_PRIMITIVE_TRIANGLES;
+        pr->vertex_count = n;
+        pr->material = gmat[g];
+        pr->index_count = (uint32_t)nidx;
+        pr->positions = (float *)marey_arena_array(ar, (size_t)n * 3, sizeof(float));
+        pr->texcoords = w->T ? (float *)marey_arena_array(ar, (size_t)n * 2, sizeof(float)) : NULL;
+        pr->normals = w->N ? (float *)marey_arena_array(ar, (size_t)n * 3, sizeof(float)) : NULL;
+        pr->indices = (uint32_t *)marey_arena_array(ar, nidx, sizeof(uint32_t));
+        if (!pr->positions || (w->T && !pr->texcoords) || (w->N && !pr->normals) || !pr->indices)
+            return arena_fail(p, ar);
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t v = list[i];
+            remap[v] = i;
+            pidx[base + i] = w->pidx[v];
+            memcpy(pr->positions + 3 * (size_t)i, w->P + 3 * (size_t)v, 3 * sizeof(float));
+            if (w->T) memcpy(pr->texcoords + 2 * (size_t)i, w->T + 2 * (size_t)v, 2 * sizeof(float));
+            if (w->N) memcpy(pr->normals + 3 * (size_t)i, w->N + 3 * (size_t)v, 3 * sizeof(float));
+        }
+        size_t o = 0;
+        for (uint32_t q = start[g]; q < start[g + 1]; q++)
+            for (uint32_t k = face_tri[order[q]]; k < face_tri[order[q] + 1]; k++)
+                pr->indices[o++] = remap[w->idx[k]];
+        base += n;
+    }
+    mesh->primitive_count = ngroups;
+    mesh->primitives = prims;
+    if (info) info->position_index = pidx;
+    return MAREY_OK;
+}
+
 static marey_result build(obj_parser *p, marey_obj_info *info)
 {
     marey_asset *A = p->asset;
@@ -578,13 +1074,37 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     }
     if (!V) return MAREY_OK;
 
+    /* The material of each face; the distinct ones (no material included) in order of
+     * first use. With more than one, the mesh is built whole in the scratch arena and then
+     * split into one primitive per material. */
+    uint32_t M = A->material_count;
+    int32_t *group_of = (int32_t *)marey_arena_array(sc, (size_t)M + 1, sizeof *group_of);
+    int32_t *gmat = (int32_t *)marey_arena_array(sc, (size_t)M + 1, sizeof *gmat);
+    uint32_t *face_group = (uint32_t *)marey_arena_array(sc, p->nf + 1, sizeof *face_group);
+    if (!group_of || !gmat || !face_group) return arena_fail(p, sc);
+    for (uint32_t m = 0; m <= M; m++) group_of[m] = -1;
+    uint32_t ngroups = 0;
+    for (size_t f = 0; f < p->nf; f++) {
+        int32_t nm = p->face_name[f];
+        int32_t m = nm >= 0 ? p->name_material[nm] : -1;
+        uint32_t key = m < 0 ? M : (uint32_t)m;
+        if (group_of[key] < 0) {
+            group_of[key] = (int32_t)ngroups;
+            gmat[ngroups++] = m;
+        }
+        face_group[f] = (uint32_t)group_of[key];
+    }
+    bool split_by_material = ngroups > 1;
+    marey_arena *dst = split_by_material ? sc : ar;
+
     marey_mesh *mesh = (marey_mesh *)marey_arena_alloc(ar, sizeof *mesh);
-    marey_primitive *prim = (marey_primitive *)marey_arena_alloc(ar, sizeof *prim);
-    float *P = (float *)marey_arena_array(ar, (size_t)V * 3, sizeof *P);
-    float *T = tex ? (float *)marey_arena_array(ar, (size_t)V * 2, sizeof *T) : NULL;
-    float *N = nrm ? (float *)marey_arena_array(ar, (size_t)V * 3, sizeof *N) : NULL;
-    uint32_t *pidx = (uint32_t *)marey_arena_array(ar, V, sizeof *pidx);
-    uint32_t *idx = tri ? (uint32_t *)marey_arena_array(ar, tri * 3, sizeof *idx) : NULL;
+    marey_primitive *prim = (marey_primitive *)marey_arena_array(ar, ngroups ? ngroups : 1, sizeof *prim);
+    float *P = (float *)marey_arena_array(dst, (size_t)V * 3, sizeof *P);
+    float *T = tex ? (float *)marey_arena_array(dst, (size_t)V * 2, sizeof *T) : NULL;
+    float *N = nrm ? (float *)marey_arena_array(dst, (size_t)V * 3, sizeof *N) : NULL;
+    uint32_t *pidx = (uint32_t *)marey_arena_array(dst, V, sizeof *pidx);
+    uint32_t *idx = tri ? (uint32_t *)marey_arena_array(dst, tri * 3, sizeof *idx) : NULL;
+    uint32_t *face_tri = (uint32_t *)marey_arena_array(sc, p->nf + 1, sizeof *face_tri);
     tri_scratch ts;
     ts.x = (double *)marey_arena_array(sc, maxclip, sizeof(double));
     ts.y = (double *)marey_arena_array(sc, maxclip, sizeof(double));
@@ -593,7 +1113,7 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     ts.reflex = (uint8_t *)marey_arena_array(sc, maxclip, 1);
     uint32_t *local = (uint32_t *)marey_arena_array(sc, 3 * (maxn - 2), sizeof *local);
     if (!mesh || !prim || !P || (tex && !T) || (nrm && !N) || !pidx || (tri && !idx) || !ts.x ||
-        !ts.y || !ts.prev || !ts.next || !ts.reflex || !local)
+        !ts.y || !ts.prev || !ts.next || !ts.reflex || !local || !face_tri)
         return arena_fail(p, ar->limit_hit ? ar : sc);
     for (uint32_t i = 0; i < V; i++) {
         uint32_t v = i < nv ? i : ex_v[i - nv];
@@ -618,9 +1138,18 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     size_t o = 0;
     for (size_t f = 0; f < p->nf; f++) {
         uint32_t s0 = p->face_start[f], n = p->face_start[f + 1] - s0;
+        face_tri[f] = (uint32_t)o;
         triangulate(p->v, p->cv + s0, n, &ts, local);
         for (uint32_t k = 0; k < 3 * (n - 2); k++) idx[o++] = vert[s0 + local[k]];
     }
+    face_tri[p->nf] = (uint32_t)o;
+    mesh->name = A->nodes[0].name;
+    A->mesh_count = 1;
+    A->meshes = mesh;
+    A->nodes[0].mesh = 0;
+    if (split_by_material)
+        return split_materials(p, mesh, prim, ngroups, gmat, face_group, face_tri,
+                               &(obj_whole){V, P, T, N, pidx, idx}, info);
     prim->mode = tri ? MAREY_PRIMITIVE_TRIANGLES : MAREY_PRIMITIVE_POINTS;
     prim->vertex_count = V;
     prim->positions = P;
@@ -628,13 +1157,9 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
     prim->texcoords = T;
     prim->index_count = (uint32_t)(tri * 3);
     prim->indices = idx;
-    prim->material = -1;
-    mesh->name = A->nodes[0].name;
+    prim->material = ngroups ? gmat[0] : -1;
     mesh->primitive_count = 1;
     mesh->primitives = prim;
-    A->mesh_count = 1;
-    A->meshes = mesh;
-    A->nodes[0].mesh = 0;
     if (info) info->position_index = pidx;
     return MAREY_OK;
 }
@@ -652,11 +1177,12 @@ static char *base_name(marey_arena *ar, const char *name)
     return s;
 }
 
-marey_result marey_obj_load_memory(const void *data, size_t size, const char *name,
-                                   const marey_load_options *options, marey_asset **out_asset,
-                                   marey_obj_info *info, marey_error *error)
+/* base_dir: where mtllib files are looked for (with its trailing slash, "" for the
+ * current directory), NULL when the text came from memory. */
+static marey_result load_text(const void *data, size_t size, const char *name,
+                              const char *base_dir, const marey_load_options *options,
+                              marey_asset **out_asset, marey_obj_info *info, marey_error *error)
 {
-    MAREYI_CHECK_OPTIONS(options, error);
     if (error) {
         memset(error, 0, sizeof *error);
         error->byte_offset = UINT64_MAX;
@@ -685,6 +1211,8 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
     p.name = name;
     p.error = error;
     p.asset = A;
+    p.base_dir = base_dir;
+    p.cur_name = -1;
     const marey_allocator *al = options ? &options->allocator : NULL;
     marey_arena_init(&p.scratch, al, limit);
     p.lines.data = (const char *)data;
@@ -703,12 +1231,14 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
         p.ct = (uint32_t *)marey_arena_array(sc, p.ncorner ? p.ncorner : 1, sizeof(uint32_t));
         p.cn = (uint32_t *)marey_arena_array(sc, p.ncorner ? p.ncorner : 1, sizeof(uint32_t));
         p.face_start = (uint32_t *)marey_arena_array(sc, p.nf + 1, sizeof(uint32_t));
-        if (!p.v || !p.vt || !p.vn || !p.cv || !p.ct || !p.cn || !p.face_start)
+        p.face_name = (int32_t *)marey_arena_array(sc, p.nf + 1, sizeof(int32_t));
+        if (!p.v || !p.vt || !p.vn || !p.cv || !p.ct || !p.cn || !p.face_start || !p.face_name)
             r = failf(&p, mareyi_arena_failure(sc),
                       "%zu vertices and %zu face corners do not fit in memory (limit %zu bytes)",
                       p.nv, p.ncorner, limit);
     }
     if (!r) r = parse_pass(&p);
+    if (!r) r = build_materials(&p);
     if (!r && p.warn_failed) r = failf(&p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory keeping a warning");
     if (!r) {
         A->nodes = (marey_node *)marey_arena_alloc(&A->arena, sizeof *A->nodes);
@@ -740,6 +1270,14 @@ marey_result marey_obj_load_memory(const void *data, size_t size, const char *na
     return MAREY_OK;
 }
 
+marey_result marey_obj_load_memory(const void *data, size_t size, const char *name,
+                                   const marey_load_options *options, marey_asset **out_asset,
+                                   marey_obj_info *info, marey_error *error)
+{
+    MAREYI_CHECK_OPTIONS(options, error);
+    return load_text(data, size, name, NULL, options, out_asset, info, error);
+}
+
 marey_result marey_obj_load_file(const char *path, const marey_load_options *options,
                                  marey_asset **out_asset, marey_obj_info *info,
                                  marey_error *error)
@@ -758,7 +1296,19 @@ marey_result marey_obj_load_file(const char *path, const marey_load_options *opt
     marey_buffer text;
     marey_result r = mareyi_file_read(path, options ? &options->allocator : NULL, limit, &text, error);
     if (r) return r;
-    r = marey_obj_load_memory(text.data, text.size, path, options, out_asset, info, error);
+    /* The directory of the file, for its mtllib (which names files relative to it). */
+    const char *slash = strrchr(path, '/');
+    size_t dn = slash ? (size_t)(slash - path) + 1 : 0;
+    char dir_buf[1024];
+    char *dir = dn < sizeof dir_buf ? dir_buf : (char *)marey_alloc(options ? &options->allocator : NULL, dn + 1);
+    if (!dir) {
+        marey_buffer_free(&text);
+        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
+    memcpy(dir, path, dn);
+    dir[dn] = '\0';
+    r = load_text(text.data, text.size, path, dir, options, out_asset, info, error);
+    if (dir != dir_buf) marey_free(options ? &options->allocator : NULL, dir, dn + 1);
     marey_buffer_free(&text);
     return r;
 }

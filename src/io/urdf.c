@@ -1,5 +1,5 @@
-/* URDF loading with expat: links and joints into a marey_urdf, then IK problems, an
- * asset and poses from it. */
+/* URDF loading with expat: links, joints and visuals into a marey_urdf, then IK
+ * problems, an asset (with the visual meshes, urdf_visual.c) and poses from it. */
 #include "marey/urdf.h"
 #include "services.h"
 
@@ -17,6 +17,14 @@ typedef struct parse_joint {
     bool has_parent, has_child;
 } parse_joint;
 
+/* A visual while parsing: its link, and its material's name until resolve(). */
+typedef struct parse_visual {
+    marey_urdf_visual v;
+    uint32_t link;
+    char *material_name;
+    bool has_geometry, bad;
+} parse_visual;
+
 typedef struct parser_state {
     XML_Parser xml;
     marey_urdf *robot;
@@ -25,8 +33,18 @@ typedef struct parser_state {
     marey_result result;
     int depth;
     bool in_joint;  /* inside a top-level <joint> */
-    uint32_t link_cap, joint_cap;
+    bool in_link;   /* inside a top-level <link> */
+    bool in_visual; /* inside a <link>'s <visual> */
+    bool in_geometry;
+    /* The <material> being read (robot-level, or a visual's), or NULL. */
+    marey_urdf_material *material;
+    int material_depth;
+    uint32_t link_cap, joint_cap, visual_cap, material_cap, warning_cap;
     parse_joint *pj; /* joint_count entries while parsing */
+    parse_visual *pv;
+    uint32_t visual_count;
+    marey_warning_fn warning;
+    void *warning_user;
 } parser_state;
 
 /* ---- expat's memory through marey's allocator ----------------------------------------
@@ -129,6 +147,125 @@ static bool grow(parser_state *s, void **array, uint32_t count, uint32_t *cap, s
     return true;
 }
 
+/* A recoverable problem: kept in robot->warnings and passed to the callback. */
+static void warn_at(parser_state *s, uint32_t line, marey_warning_code code, const char *fmt, ...)
+    MAREYI_PRINTF(4, 5);
+static void warn_at(parser_state *s, uint32_t line, marey_warning_code code, const char *fmt, ...)
+{
+    marey_urdf *r = s->robot;
+    char msg[MAREY_ERROR_MESSAGE_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    marey_warning w = {code, "", line, msg};
+    if (s->warning) s->warning(&w, s->warning_user);
+    if (!grow(s, (void **)&r->warnings, r->warning_count, &s->warning_cap, sizeof *r->warnings) ||
+        !(w.message = marey_arena_strdup(&r->arena, msg)))
+        return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory keeping a warning");
+    r->warnings[r->warning_count++] = w;
+}
+
+/* <color rgba> and <texture filename> of the material being read. */
+static void on_material_child(parser_state *s, const char *name, const XML_Char **atts, uint32_t line)
+{
+    marey_urdf_material *m = s->material;
+    if (!strcmp(name, "color")) {
+        const char *rgba = attr(atts, "rgba");
+        double c[4];
+        if (!rgba || !parse_numbers(rgba, c, 4)) {
+            warn_at(s, line, MAREY_WARNING_IGNORED, "material '%s': <color> without 4 rgba numbers, ignored",
+                    m->name ? m->name : "");
+            return;
+        }
+        for (int k = 0; k < 4; k++) m->color[k] = c[k] < 0 ? 0 : c[k] > 1 ? 1 : c[k];
+        m->has_color = true;
+    } else if (!strcmp(name, "texture")) {
+        const char *f = attr(atts, "filename");
+        if (!f) return;
+        m->texture = marey_arena_strdup(&s->robot->arena, f);
+        if (!m->texture) fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
+}
+
+static const char *link_name(parser_state *s) { return s->robot->links[s->robot->link_count - 1].name; }
+
+/* A visual's value that cannot be read: the visual is left out with a warning. */
+static void bad_visual(parser_state *s, uint32_t line, const char *what, const char *value)
+{
+    parse_visual *pv = &s->pv[s->visual_count - 1];
+    if (pv->bad) return;
+    pv->bad = true;
+    warn_at(s, line, MAREY_WARNING_IGNORED, "link '%s': a visual's %s '%s' is not valid; the visual is left out",
+            link_name(s), what, value ? value : "(missing)");
+}
+
+/* Inside <visual> (depth 4) and its <geometry> (depth 5). */
+static void on_visual_child(parser_state *s, const char *name, const XML_Char **atts, uint32_t line)
+{
+    marey_urdf *r = s->robot;
+    parse_visual *pv = &s->pv[s->visual_count - 1];
+    marey_urdf_visual *v = &pv->v;
+    if (s->depth == 4) {
+        if (!strcmp(name, "origin")) {
+            const char *xyz = attr(atts, "xyz"), *rpy = attr(atts, "rpy");
+            if (xyz && !parse_numbers(xyz, v->origin_xyz, 3)) return bad_visual(s, line, "origin xyz", xyz);
+            if (rpy && !parse_numbers(rpy, v->origin_rpy, 3)) return bad_visual(s, line, "origin rpy", rpy);
+        } else if (!strcmp(name, "geometry")) {
+            s->in_geometry = true;
+        } else if (!strcmp(name, "material")) {
+            const char *n = attr(atts, "name");
+            if (n && !(pv->material_name = marey_arena_strdup(&r->arena, n)))
+                return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+            v->has_material = true;
+            v->material.name = pv->material_name;
+            v->material.line = line;
+            s->material = &v->material;
+            s->material_depth = 4;
+        }
+        return;
+    }
+    if (s->depth != 5 || !s->in_geometry) return;
+    if (pv->has_geometry) {
+        warn_at(s, line, MAREY_WARNING_IGNORED, "link '%s': a visual's <geometry> has a second shape <%s>, ignored",
+                link_name(s), name);
+        return;
+    }
+    double d[3];
+    if (!strcmp(name, "mesh")) {
+        const char *f = attr(atts, "filename"), *sc = attr(atts, "scale");
+        if (!f || !*f) return bad_visual(s, line, "mesh filename", f);
+        v->geometry = MAREY_URDF_GEOMETRY_MESH;
+        if (sc) {
+            if (!parse_numbers(sc, d, 3)) return bad_visual(s, line, "mesh scale", sc);
+            memcpy(v->scale, d, sizeof d);
+        }
+        if (!(v->filename = marey_arena_strdup(&r->arena, f)))
+            return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    } else if (!strcmp(name, "box")) {
+        const char *sz = attr(atts, "size");
+        if (!sz || !parse_numbers(sz, d, 3) || d[0] < 0 || d[1] < 0 || d[2] < 0)
+            return bad_visual(s, line, "box size", sz);
+        v->geometry = MAREY_URDF_GEOMETRY_BOX;
+        memcpy(v->size, d, sizeof d);
+    } else if (!strcmp(name, "cylinder") || !strcmp(name, "sphere")) {
+        bool cyl = name[0] == 'c';
+        const char *ra = attr(atts, "radius"), *le = attr(atts, "length");
+        if (!ra || !parse_numbers(ra, &d[0], 1) || d[0] < 0) return bad_visual(s, line, "radius", ra);
+        if (cyl && (!le || !parse_numbers(le, &d[1], 1) || d[1] < 0))
+            return bad_visual(s, line, "cylinder length", le);
+        v->geometry = cyl ? MAREY_URDF_GEOMETRY_CYLINDER : MAREY_URDF_GEOMETRY_SPHERE;
+        v->radius = d[0];
+        v->length = cyl ? d[1] : 0;
+    } else {
+        warn_at(s, line, MAREY_WARNING_UNSUPPORTED, "link '%s': visual geometry <%s> is not one marey draws; "
+                "the visual is left out", link_name(s), name);
+        pv->bad = true;
+        return;
+    }
+    pv->has_geometry = true;
+}
+
 static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
 {
     parser_state *s = (parser_state *)ud;
@@ -136,6 +273,22 @@ static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
     s->depth++;
     if (s->result != MAREY_OK) return;
     uint32_t line = cur_line(s);
+    if (s->material && s->depth == s->material_depth + 1) return on_material_child(s, name, atts, line);
+    if (s->in_visual && s->depth >= 4) return on_visual_child(s, name, atts, line);
+    if (s->in_link && s->depth == 3 && !strcmp(name, "visual")) {
+        if (!grow(s, (void **)&s->pv, s->visual_count, &s->visual_cap, sizeof *s->pv))
+            return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+        parse_visual *pv = &s->pv[s->visual_count++];
+        memset(pv, 0, sizeof *pv);
+        pv->link = r->link_count - 1;
+        pv->v.scale[0] = pv->v.scale[1] = pv->v.scale[2] = 1;
+        pv->v.line = line;
+        const char *n = attr(atts, "name");
+        if (n && !(pv->v.name = marey_arena_strdup(&r->arena, n)))
+            return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+        s->in_visual = true;
+        return;
+    }
     if (s->depth == 1) {
         if (strcmp(name, "robot"))
             return fail_at(s, line, MAREY_ERROR_INVALID_DATA, "the root element is <%s>, not <robot>", name);
@@ -153,7 +306,25 @@ static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
             l->name = marey_arena_strdup(&r->arena, n);
             l->parent_joint = -1;
             l->line = line;
+            l->visual_count = 0;
+            l->visuals = NULL;
             if (!l->name) return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+            s->in_link = true;
+        } else if (!strcmp(name, "material")) {
+            const char *n = attr(atts, "name");
+            if (!n) {
+                warn_at(s, line, MAREY_WARNING_IGNORED, "a robot-level <material> without a name, ignored");
+                return;
+            }
+            if (!grow(s, (void **)&r->materials, r->material_count, &s->material_cap, sizeof *r->materials))
+                return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+            marey_urdf_material *m = &r->materials[r->material_count++];
+            memset(m, 0, sizeof *m);
+            m->line = line;
+            if (!(m->name = marey_arena_strdup(&r->arena, n)))
+                return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+            s->material = m;
+            s->material_depth = 2;
         } else if (!strcmp(name, "joint")) {
             const char *n = attr(atts, "name"), *t = attr(atts, "type");
             if (!n) return fail_at(s, line, MAREY_ERROR_INVALID_DATA, "<joint> without a name");
@@ -248,7 +419,60 @@ static void on_end(void *ud, const XML_Char *name)
 {
     parser_state *s = (parser_state *)ud;
     if (s->depth == 2 && !strcmp(name, "joint")) s->in_joint = false;
+    if (s->depth == 2 && !strcmp(name, "link")) s->in_link = false;
+    if (s->material && s->depth == s->material_depth) s->material = NULL;
+    if (s->in_visual && s->depth == 4 && !strcmp(name, "geometry")) s->in_geometry = false;
+    if (s->in_visual && s->depth == 3) {
+        s->in_visual = false;
+        s->in_geometry = false;
+        parse_visual *pv = &s->pv[s->visual_count - 1];
+        if (!pv->bad && !pv->has_geometry && s->result == MAREY_OK) {
+            pv->bad = true;
+            warn_at(s, pv->v.line, MAREY_WARNING_IGNORED, "link '%s': a visual without geometry is left out",
+                    link_name(s));
+        }
+    }
     s->depth--;
+}
+
+/* Visuals onto their links (each link's in file order), their materials merged over the
+ * robot-level ones they name. */
+static void resolve_visuals(parser_state *s)
+{
+    marey_urdf *r = s->robot;
+    uint32_t *counts = (uint32_t *)marey_arena_array(&r->arena, r->link_count, sizeof *counts);
+    if (!counts) return fail_at(s, 1, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    for (uint32_t i = 0; i < s->visual_count; i++)
+        if (!s->pv[i].bad) counts[s->pv[i].link]++;
+    for (uint32_t l = 0; l < r->link_count; l++) {
+        if (!counts[l]) continue;
+        r->links[l].visuals = (marey_urdf_visual *)marey_arena_array(&r->arena, counts[l], sizeof(marey_urdf_visual));
+        if (!r->links[l].visuals) return fail_at(s, 1, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
+    for (uint32_t i = 0; i < s->visual_count; i++) {
+        parse_visual *pv = &s->pv[i];
+        if (pv->bad) continue;
+        marey_urdf_visual *v = &pv->v;
+        if (pv->material_name) {
+            const marey_urdf_material *named = NULL;
+            for (uint32_t k = 0; k < r->material_count && !named; k++)
+                if (!strcmp(r->materials[k].name, pv->material_name)) named = &r->materials[k];
+            if (named) {
+                if (!v->material.has_color && named->has_color) {
+                    v->material.has_color = true;
+                    memcpy(v->material.color, named->color, sizeof v->material.color);
+                }
+                if (!v->material.texture) v->material.texture = named->texture;
+            } else if (!v->material.has_color && !v->material.texture) {
+                warn_at(s, v->material.line, MAREY_WARNING_IGNORED,
+                        "link '%s': material '%s' is not defined; the visual keeps the default colour",
+                        r->links[pv->link].name, pv->material_name);
+                if (s->result != MAREY_OK) return;
+            }
+        }
+        marey_urdf_link *l = &r->links[pv->link];
+        l->visuals[l->visual_count++] = *v;
+    }
 }
 
 static int32_t find_link(const marey_urdf *r, const char *name)
@@ -336,6 +560,7 @@ static void resolve(parser_state *s)
                        roots, r->links[root].name, r->links[second].name);
     }
     r->root_link = (uint32_t)root;
+    resolve_visuals(s);
 }
 
 marey_result marey_urdf_load_memory(const void *data, size_t size, const char *name,
@@ -361,6 +586,11 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
     s.robot = robot;
     s.file = file;
     s.error = error;
+    if (options) s.warning = options->warning, s.warning_user = options->warning_user;
+    if (name && !(robot->file = marey_arena_strdup(&robot->arena, name))) {
+        marey_urdf_free(robot);
+        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    }
     /* The allocator lives in the robot's arena struct until the parser is freed. */
     static const XML_Memory_Handling_Suite suite = {xml_malloc, xml_realloc, xml_free};
     const marey_allocator *saved = xml_allocator;
@@ -546,58 +776,6 @@ marey_result marey_urdf_ik_problem(const marey_urdf *r, const char *base, const 
     return MAREY_OK;
 }
 
-static marey_quat quat_from_frame(const marey_ik_frame *f)
-{
-    double q[4];
-    marey_ik_frame_rotation_quat(f, q);
-    return marey_quat_make((float)q[0], (float)q[1], (float)q[2], (float)q[3]);
-}
-
-marey_result marey_urdf_to_asset(const marey_urdf *r, const marey_load_options *options,
-                                 marey_asset **out, marey_error *error)
-{
-    MAREYI_CHECK_OPTIONS(options, error);
-    if (!r || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "robot and out are required");
-    *out = NULL;
-    marey_asset *a = marey_asset_create(options);
-    if (!a) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-    a->format = MAREY_FORMAT_URDF;
-    uint32_t n = r->link_count;
-    a->node_count = n;
-    a->nodes = (marey_node *)marey_arena_array(&a->arena, n, sizeof *a->nodes);
-    marey_transform *rest = (marey_transform *)marey_arena_array(&a->arena, n, sizeof *rest);
-    if (!a->nodes || !rest) {
-        marey_asset_free(a);
-        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-    }
-    for (uint32_t i = 0; i < n; i++) {
-        marey_node *node = &a->nodes[i];
-        node->name = marey_arena_strdup(&a->arena, r->links[i].name);
-        if (!node->name) {
-            marey_asset_free(a);
-            return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-        }
-        node->mesh = node->skin = -1;
-        node->in_scene = true;
-        int32_t pj = r->links[i].parent_joint;
-        node->parent = pj < 0 ? -1 : (int32_t)r->joints[pj].parent_link;
-        rest[i] = marey_transform_identity();
-        if (pj >= 0) {
-            const marey_urdf_joint *j = &r->joints[pj];
-            marey_ik_frame o = marey_ik_frame_from_xyz_rpy(j->origin_xyz, j->origin_rpy);
-            rest[i].translation = marey_vec3_make((float)o.t[0], (float)o.t[1], (float)o.t[2]);
-            rest[i].rotation = quat_from_frame(&o);
-        }
-    }
-    marey_result res = marey_asset_build_skeleton(a, rest, error);
-    if (res != MAREY_OK) {
-        marey_asset_free(a);
-        return res;
-    }
-    *out = a;
-    return MAREY_OK;
-}
-
 void marey_urdf_pose(const marey_urdf *r, const marey_asset *a, const double *values,
                      marey_transform *pose)
 {
@@ -618,8 +796,13 @@ void marey_urdf_pose(const marey_urdf *r, const marey_asset *a, const double *va
             }
             marey_ik_frame f = marey_ik_frame_mul(o, m);
             t.translation = marey_vec3_make((float)f.t[0], (float)f.t[1], (float)f.t[2]);
-            t.rotation = quat_from_frame(&f);
+            double fq[4];
+            marey_ik_frame_rotation_quat(&f, fq);
+            t.rotation = marey_quat_make((float)fq[0], (float)fq[1], (float)fq[2], (float)fq[3]);
         }
         pose[a->nodes[i].joint] = t;
     }
+    /* The visuals' nodes, and whatever their files brought, stay at rest. */
+    for (uint32_t i = r->link_count; i < a->node_count; i++)
+        pose[a->nodes[i].joint] = a->skeleton.rest[a->nodes[i].joint];
 }

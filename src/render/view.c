@@ -234,10 +234,25 @@ static void pose_drawable(marey_view *v, marey_view_drawable *d)
 
 static void pose_meshes(marey_view *v);
 
+/* A Z-up asset (URDF) stands upright in the view's Y-up world: world = Rx(−90°) · model,
+ * (x, y, z) → (x, z, −y), on every world matrix (marey/asset.h, marey_up_axis). */
+static void upright(marey_view *v)
+{
+    if (v->asset->up_axis != MAREY_UP_Z) return;
+    for (uint32_t j = 0; j < v->asset->skeleton.joint_count; j++) {
+        float *m = v->player.model[j].m;
+        for (int c = 0; c < 4; c++) {
+            float y = m[4 * c + 1], z = m[4 * c + 2];
+            m[4 * c + 1] = z, m[4 * c + 2] = -y;
+        }
+    }
+}
+
 marey_result marey_view_pose(marey_view *v, float t, marey_error *error)
 {
     (void)error;
     marey_player_evaluate(&v->player, v->clip, t, MAREY_CLIP_CLAMP);
+    upright(v);
     pose_meshes(v);
     return MAREY_OK;
 }
@@ -246,6 +261,7 @@ marey_result marey_view_pose_current(marey_view *v, marey_error *error)
 {
     (void)error;
     marey_player_update_model(&v->player);
+    upright(v);
     pose_meshes(v);
     return MAREY_OK;
 }

@@ -94,7 +94,8 @@ static void test_face_forms(void **state)
         assert_false(info.split);
         assert_true((p->texcoords != NULL) == (k != 1));
         assert_true((p->normals != NULL) == (k != 0));
-        if (p->texcoords) assert_near(p->texcoords[5], 1.0, 0);
+        /* vt 0 1 is stored as (0, 1 − 1): marey's v runs down from the image's top */
+        if (p->texcoords) assert_near(p->texcoords[5], 0.0, 0);
         if (p->normals) assert_near(p->normals[7], 0.5, 0); /* kept as written */
         marey_asset_free(a);
     }
@@ -264,11 +265,14 @@ static void test_statements_and_continuations(void **state)
     assert_int_equal(p->vertex_count, 3);
     assert_int_equal(p->index_count, 3);
     assert_near(p->positions[7], 1.0, 0);
-    /* vp once (both lines), l, cstype: three warnings, each with its line. */
-    assert_int_equal(a->warning_count, 3);
-    static const uint32_t lines[3] = {10, 14, 15};
-    static const char *const what[3] = {"unknown statement 'vp'", "'l'", "unknown statement 'cstype'"};
-    for (int i = 0; i < 3; i++) {
+    /* mtllib from memory (no directory to read it from), vp once (both lines), l, cstype,
+     * and the usemtl name no .mtl defined: five warnings, each with its line (the last,
+     * found when the names are matched at the end, has none). */
+    assert_int_equal(a->warning_count, 5);
+    static const uint32_t lines[5] = {1, 10, 14, 15, 0};
+    static const char *const what[5] = {"mtllib x.mtl not read", "unknown statement 'vp'", "'l'",
+                                        "unknown statement 'cstype'", "usemtl red: no such material"};
+    for (int i = 0; i < 5; i++) {
         assert_non_null(strstr(a->warnings[i].message, what[i]));
         assert_int_equal(a->warnings[i].line, lines[i]);
         assert_int_equal(a->warnings[i].code, MAREY_WARNING_IGNORED);
