@@ -78,7 +78,8 @@ MAREY_API marey_result marey_gltf_load_memory(const void *data, size_t size, con
  *     the node has one and no clip animates it; the default scene lists the roots that are
  *     in_scene (an asset where no node is in_scene puts every root in the scene); nodes
  *     outside the scene are still written, as glTF allows;
- *   - meshes: POSITION (with min/max), NORMAL, TANGENT, TEXCOORD_0, COLOR_0 as float;
+ *   - meshes: POSITION (with min/max), NORMAL, TANGENT, TEXCOORD_0, TEXCOORD_1, COLOR_0 as
+ *     float;
  *     JOINTS_n as UNSIGNED_BYTE (or UNSIGNED_SHORT past 255 joints) and WEIGHTS_n as float,
  *     4 influences per set; indices as the smallest of UNSIGNED_BYTE/SHORT/INT that holds
  *     them without the primitive restart value; morph targets with extras.targetNames.
@@ -88,8 +89,16 @@ MAREY_API marey_result marey_gltf_load_memory(const void *data, size_t size, con
  *     a joint repeated within a vertex has its weights merged. Data that needs no repair
  *     is written bit for bit;
  *   - skins with inverseBindMatrices, joints as node indices and skeleton;
- *   - materials: pbrMetallicRoughness factors, alphaMode/alphaCutoff, doubleSided
- *     (textures are not written: a warning says so);
+ *   - images as their encoded bytes, copied exactly into a bufferView of the one buffer
+ *     (the GLB BIN chunk, or the embedded .gltf's data: URI), with their mimeType (the
+ *     image's own, else its PNG/JPEG signature); an image without bytes or of unknown
+ *     type is left out with a warning and the textures using it lose their source;
+ *     samplers (defaults left out); textures;
+ *   - materials: every field marey_material holds (factors clamped to [0, 1] as the
+ *     schema wants, every texture reference with texCoord, scale/strength and
+ *     KHR_texture_transform), KHR_materials_unlit, KHR_materials_emissive_strength, and
+ *     extensionsUsed listing the extensions written. A texture index out of range fails,
+ *     except in an asset with no textures, where it is a zero-initialised "none";
  *   - one animation per clip, one channel and sampler per track. STEP and LINEAR curves
  *     stay STEP and LINEAR, HERMITE becomes CUBICSPLINE with the same per-second
  *     tangents; BEZIER, SQUAD and per-key mixes are resampled into CUBICSPLINE: every

@@ -572,6 +572,9 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
     if (p->texcoords &&
         !write_plain(w, p->texcoords, nv, 2, attrs, "TEXCOORD_0", ap, false, MAREYI_GL_ARRAY_BUFFER))
         return false;
+    if (p->texcoords1 &&
+        !write_plain(w, p->texcoords1, nv, 2, attrs, "TEXCOORD_1", ap, false, MAREYI_GL_ARRAY_BUFFER))
+        return false;
     if (p->colors &&
         !write_plain(w, p->colors, nv, 4, attrs, "COLOR_0", ap, false, MAREYI_GL_ARRAY_BUFFER))
         return false;
@@ -742,21 +745,168 @@ static bool write_skins(mareyi_gw *w)
     return w->result == MAREY_OK;
 }
 
-static bool write_materials(mareyi_gw *w)
+/* ---- images, samplers, textures, materials --------------------------------------------
+ * Images are written as their encoded bytes, copied exactly, each in a bufferView of the
+ * one buffer (the BIN chunk of a GLB, the data: URI of an embedded .gltf). An image with no
+ * bytes (the loader could not read it) is left out with a warning, and the textures that
+ * used it lose their source. The extensions used are listed in extensionsUsed. */
+
+enum { EXT_TEXTURE_TRANSFORM = 1, EXT_UNLIT = 2, EXT_EMISSIVE_STRENGTH = 4 };
+
+/* The MIME type an image is written with: its own, else its signature's. */
+static const char *image_mime(const marey_image *img)
+{
+    static const uint8_t png[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+    if (img->mime_type) return img->mime_type;
+    if (img->size >= 8 && !memcmp(img->data, png, 8)) return "image/png";
+    if (img->size >= 3 && img->data[0] == 0xFF && img->data[1] == 0xD8 && img->data[2] == 0xFF)
+        return "image/jpeg";
+    return NULL;
+}
+
+/* Writes images (filling out_index: the written index of each image, or -1), samplers and
+ * textures. */
+static bool write_textures(mareyi_gw *w, int32_t *out_index)
+{
+    const marey_asset *a = w->asset;
+    if ((a->image_count && !a->images) || (a->sampler_count && !a->samplers) ||
+        (a->texture_count && !a->textures))
+        return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, "textures",
+                              "an image, sampler or texture array is NULL with a non-zero count");
+    cJSON *images = NULL;
+    int32_t written = 0;
+    for (uint32_t i = 0; i < a->image_count && w->result == MAREY_OK; i++) {
+        const marey_image *img = &a->images[i];
+        out_index[i] = -1;
+        const char *mime = img->data && img->size ? image_mime(img) : NULL;
+        if (!img->data || !img->size || !mime) {
+            mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "",
+                           "image %u%s%s%s is left out: %s", i, img->name ? " (" : "",
+                           img->name ? img->name : "", img->name ? ")" : "",
+                           img->data && img->size ? "its format is unknown (no MIME type)"
+                                                  : "its bytes were not read");
+            continue;
+        }
+        if (!images) images = add(w, w->root, "images", cJSON_CreateArray());
+        int view = add_view(w, img->data, img->size, 0);
+        if (view < 0) return false;
+        cJSON *o = add(w, images, NULL, cJSON_CreateObject());
+        if (img->name) add_str(w, o, "name", img->name);
+        add_num(w, o, "bufferView", view);
+        add_str(w, o, "mimeType", mime);
+        out_index[i] = written++;
+    }
+    if (a->sampler_count) {
+        static const int filters[6] = {9728, 9729, 9984, 9985, 9986, 9987};
+        static const int wraps[3] = {10497, 33648, 33071};
+        cJSON *samplers = add(w, w->root, "samplers", cJSON_CreateArray());
+        for (uint32_t i = 0; i < a->sampler_count && w->result == MAREY_OK; i++) {
+            const marey_sampler *sm = &a->samplers[i];
+            char path[64];
+            snprintf(path, sizeof path, "samplers[%u]", i);
+            cJSON *o = add(w, samplers, NULL, cJSON_CreateObject());
+            if (sm->name) add_str(w, o, "name", sm->name);
+            /* magFilter has only NEAREST and LINEAR; a mipmap filter there means the
+             * viewer's choice. */
+            unsigned mag = (unsigned)sm->mag_filter, min = (unsigned)sm->min_filter;
+            if (mag > MAREY_FILTER_LINEAR) {
+                mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path,
+                               "mag filter %u is a minification filter; left to the viewer", mag);
+                mag = MAREY_FILTER_DEFAULT;
+            }
+            if (min > MAREY_FILTER_LINEAR_MIPMAP_LINEAR)
+                return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "unknown min filter %u",
+                                      min);
+            if ((unsigned)sm->wrap_s > MAREY_WRAP_CLAMP_TO_EDGE ||
+                (unsigned)sm->wrap_t > MAREY_WRAP_CLAMP_TO_EDGE)
+                return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "unknown wrap mode");
+            if (mag) add_num(w, o, "magFilter", filters[mag - 1]);
+            if (min) add_num(w, o, "minFilter", filters[min - 1]);
+            if (sm->wrap_s) add_num(w, o, "wrapS", wraps[sm->wrap_s]);
+            if (sm->wrap_t) add_num(w, o, "wrapT", wraps[sm->wrap_t]);
+        }
+    }
+    if (a->texture_count) {
+        cJSON *textures = add(w, w->root, "textures", cJSON_CreateArray());
+        for (uint32_t i = 0; i < a->texture_count && w->result == MAREY_OK; i++) {
+            const marey_texture *t = &a->textures[i];
+            char path[64];
+            snprintf(path, sizeof path, "textures[%u]", i);
+            if (t->source >= (int32_t)a->image_count || t->sampler >= (int32_t)a->sampler_count)
+                return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
+                                      "source %d or sampler %d is out of range (%u images, %u "
+                                      "samplers)",
+                                      t->source, t->sampler, a->image_count, a->sampler_count);
+            cJSON *o = add(w, textures, NULL, cJSON_CreateObject());
+            if (t->name) add_str(w, o, "name", t->name);
+            if (t->sampler >= 0) add_num(w, o, "sampler", t->sampler);
+            if (t->source >= 0 && out_index[t->source] >= 0)
+                add_num(w, o, "source", out_index[t->source]);
+            else if (t->source >= 0)
+                mareyi_gw_warn(w, MAREY_WARNING_IGNORED, path,
+                               "the texture's image %d is left out; the texture has no source",
+                               t->source);
+        }
+    }
+    return w->result == MAREY_OK;
+}
+
+/* A textureInfo (with KHR_texture_transform when the reference has one) as `key` of
+ * `parent`; nothing when the reference has no texture. */
+static bool write_texture_ref(mareyi_gw *w, cJSON *parent, const char *key,
+                              const marey_texture_ref *ref, const char *scale_key,
+                              const char *mpath, unsigned *exts)
+{
+    /* Index 0 of an asset without textures is a zero-initialised reference (asset.h:
+     * readers check 0 <= texture < texture_count), not a fault. */
+    if (ref->texture < 0 || !w->asset->texture_count) return true;
+    char path[128];
+    snprintf(path, sizeof path, "%s.%s", mpath, key);
+    if ((uint32_t)ref->texture >= w->asset->texture_count)
+        return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
+                              "texture %d is out of range (%u textures)", ref->texture,
+                              w->asset->texture_count);
+    float f[6] = {ref->scale, ref->offset[0], ref->offset[1], ref->rotation, ref->uv_scale[0],
+                  ref->uv_scale[1]};
+    if (!mareyi_gw_check_finite(w, f, ref->has_transform ? 6 : 1, path)) return false;
+    cJSON *o = add(w, parent, key, cJSON_CreateObject());
+    add_num(w, o, "index", ref->texture);
+    if (ref->texcoord) add_num(w, o, "texCoord", ref->texcoord);
+    if (scale_key) {
+        float v = ref->scale;
+        /* occlusionTexture.strength lies in [0, 1] (the schema). */
+        if (!strcmp(scale_key, "strength")) v = v < 0 ? 0.0f : v > 1 ? 1.0f : v;
+        if (v != 1) add_num(w, o, scale_key, (double)v);
+    }
+    if (ref->has_transform) {
+        cJSON *ext = add(w, o, "extensions", cJSON_CreateObject());
+        cJSON *tt = add(w, ext, "KHR_texture_transform", cJSON_CreateObject());
+        if (ref->offset[0] != 0 || ref->offset[1] != 0) float_array(w, tt, "offset", ref->offset, 2);
+        if (ref->rotation != 0) add_num(w, tt, "rotation", (double)ref->rotation);
+        if (ref->uv_scale[0] != 1 || ref->uv_scale[1] != 1)
+            float_array(w, tt, "scale", ref->uv_scale, 2);
+        *exts |= EXT_TEXTURE_TRANSFORM;
+    }
+    return w->result == MAREY_OK;
+}
+
+static float clamp01(float v) { return v < 0 ? 0.0f : v > 1 ? 1.0f : v; }
+
+static bool write_materials(mareyi_gw *w, unsigned *exts)
 {
     const marey_asset *a = w->asset;
     if (!a->material_count) return true;
     cJSON *mats = add(w, w->root, "materials", cJSON_CreateArray());
-    uint32_t textures = 0;
     for (uint32_t i = 0; i < a->material_count && w->result == MAREY_OK; i++) {
         const marey_material *m = &a->materials[i];
         char path[64];
         snprintf(path, sizeof path, "materials[%u]", i);
-        float f[6] = {m->base_color[0], m->base_color[1], m->base_color[2], m->base_color[3],
-                      m->metallic, m->roughness};
-        if (!mareyi_gw_check_finite(w, f, 6, path)) return false;
+        float f[11] = {m->base_color[0], m->base_color[1], m->base_color[2], m->base_color[3],
+                       m->metallic, m->roughness, m->emissive[0], m->emissive[1], m->emissive[2],
+                       m->emissive_strength, m->alpha_cutoff};
+        if (!mareyi_gw_check_finite(w, f, 11, path)) return false;
         /* The factors are bounded to [0, 1] by the schema. */
-        for (int k = 0; k < 6; k++) f[k] = f[k] < 0 ? 0.0f : f[k] > 1 ? 1.0f : f[k];
+        for (int k = 0; k < 9; k++) f[k] = clamp01(f[k]);
         cJSON *o = add(w, mats, NULL, cJSON_CreateObject());
         if (m->name) add_str(w, o, "name", m->name);
         cJSON *pbr = add(w, o, "pbrMetallicRoughness", cJSON_CreateObject());
@@ -764,20 +914,64 @@ static bool write_materials(mareyi_gw *w)
             float_array(w, pbr, "baseColorFactor", f, 4);
         if (f[4] != 1) add_num(w, pbr, "metallicFactor", (double)f[4]);
         if (f[5] != 1) add_num(w, pbr, "roughnessFactor", (double)f[5]);
+        char pp[96];
+        snprintf(pp, sizeof pp, "%s.pbrMetallicRoughness", path);
+        if (!write_texture_ref(w, pbr, "baseColorTexture", &m->base_color_texture, NULL, pp,
+                               exts) ||
+            !write_texture_ref(w, pbr, "metallicRoughnessTexture", &m->metallic_roughness_texture,
+                               NULL, pp, exts) ||
+            !write_texture_ref(w, o, "normalTexture", &m->normal_texture, "scale", path, exts) ||
+            !write_texture_ref(w, o, "occlusionTexture", &m->occlusion_texture, "strength", path,
+                               exts) ||
+            !write_texture_ref(w, o, "emissiveTexture", &m->emissive_texture, NULL, path, exts))
+            return false;
+        /* A strength of 0 (also a zero-initialised material's) means no emission: the
+         * factor is left at glTF's default, black. */
+        if ((f[6] != 0 || f[7] != 0 || f[8] != 0) && m->emissive_strength != 0)
+            float_array(w, o, "emissiveFactor", f + 6, 3);
         if (m->alpha_mode == MAREY_ALPHA_MASK) {
             add_str(w, o, "alphaMode", "MASK");
-            if (m->alpha_cutoff != 0.5f && isfinite(m->alpha_cutoff) && m->alpha_cutoff >= 0)
+            if (m->alpha_cutoff != 0.5f && m->alpha_cutoff >= 0)
                 add_num(w, o, "alphaCutoff", (double)m->alpha_cutoff);
         } else if (m->alpha_mode == MAREY_ALPHA_BLEND) {
             add_str(w, o, "alphaMode", "BLEND");
         }
         if (m->double_sided) add(w, o, "doubleSided", cJSON_CreateTrue());
-        if (m->base_color_texture.texture >= 0) textures++;
+        bool strength = m->emissive_strength != 1 && m->emissive_strength > 0;
+        if (m->emissive_strength < 0)
+            mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path,
+                           "a negative emissive strength is left out (1)");
+        if (!m->unlit && !strength) continue;
+        cJSON *ext = add(w, o, "extensions", cJSON_CreateObject());
+        if (m->unlit) {
+            add(w, ext, "KHR_materials_unlit", cJSON_CreateObject());
+            *exts |= EXT_UNLIT;
+        }
+        if (strength) {
+            cJSON *es = add(w, ext, "KHR_materials_emissive_strength", cJSON_CreateObject());
+            add_num(w, es, "emissiveStrength", (double)m->emissive_strength);
+            *exts |= EXT_EMISSIVE_STRENGTH;
+        }
     }
-    if (textures)
-        mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "materials",
-                       "%u base colour textures are not written (marey keeps no images)",
-                       textures);
+    return w->result == MAREY_OK;
+}
+
+/* Images, samplers, textures, materials, then extensionsUsed for what they use. */
+static bool write_looks(mareyi_gw *w)
+{
+    const marey_asset *a = w->asset;
+    unsigned exts = 0;
+    int32_t *index = NULL;
+    if (a->image_count && !(index = (int32_t *)mareyi_gw_alloc(w, a->image_count, sizeof *index)))
+        return false;
+    bool ok = write_textures(w, index) && write_materials(w, &exts);
+    mareyi_gw_free(w, index, a->image_count, sizeof *index);
+    if (!ok || !exts) return ok;
+    static const char *const names[3] = {"KHR_texture_transform", "KHR_materials_unlit",
+                                         "KHR_materials_emissive_strength"};
+    cJSON *used = add(w, w->root, "extensionsUsed", cJSON_CreateArray());
+    for (int k = 0; k < 3; k++)
+        if (exts & (1u << k)) add(w, used, NULL, cJSON_CreateString(names[k]));
     return w->result == MAREY_OK;
 }
 
@@ -901,7 +1095,7 @@ static cJSON *build_document(mareyi_gw *w, const marey_gltf_write_options *opt)
         return NULL;
     }
     if (check_asset(w, skin_ok) && mareyi_gw_mark_animated(w) && write_nodes(w, skin_ok) &&
-        write_meshes(w) && write_skins(w) && write_materials(w) && write_cameras(w))
+        write_meshes(w) && write_skins(w) && write_looks(w) && write_cameras(w))
         mareyi_gw_animations(w);
     mareyi_gw_free(w, skin_ok, a->node_count, sizeof *skin_ok);
     return w->result == MAREY_OK ? w->root : NULL;

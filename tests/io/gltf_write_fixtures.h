@@ -146,6 +146,11 @@ static marey_asset *fx_skinned_asset(void)
     mat->base_color[2] = 0.25f;
     mat->base_color[3] = 1;
     mat->base_color_texture.texture = -1;
+    mat->metallic_roughness_texture.texture = -1;
+    mat->normal_texture.texture = -1;
+    mat->occlusion_texture.texture = -1;
+    mat->emissive_texture.texture = -1;
+    mat->emissive_strength = 1;
     mat->metallic = 0;
     mat->roughness = 0.5f;
     mat->alpha_mode = MAREY_ALPHA_OPAQUE;
@@ -206,6 +211,84 @@ static marey_asset *fx_skinned_asset(void)
     c->tracks[5].path = MAREY_TRACK_WEIGHTS;
     c->tracks[5].curve = fx_curve(a, MAREY_CURVE_SCALAR, 2, 3, t3, mw_v, MAREY_INTERP_LINEAR);
     return a;
+}
+
+/* Encoded images for the writer: io copies them and never decodes them, so a signature and
+ * a few bytes stand for a PNG and a JPEG. */
+#define FX_PNG_BYTES {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 1, 2, 3, 4}
+#define FX_JPEG_BYTES {0xFF, 0xD8, 0xFF, 0xE0, 9, 8, 7}
+
+static inline marey_texture_ref fx_tex_ref(int32_t texture, uint32_t texcoord, float scale)
+{
+    marey_texture_ref r;
+    memset(&r, 0, sizeof r);
+    r.texture = texture;
+    r.texcoord = texcoord;
+    r.scale = scale;
+    r.uv_scale[0] = r.uv_scale[1] = 1;
+    return r;
+}
+
+/* Adds to the fixture asset: images 0 (PNG, with its MIME type), 1 (JPEG, type left to its
+ * signature), 2 (no bytes: left out by the writer); samplers 0 (NEAREST, clamp/mirror) and
+ * 1 (all defaults); textures 0 (image 0, sampler 0), 1 (image 1, no sampler), 2 (image 2);
+ * every texture reference of material 0 (base colour with KHR_texture_transform on set 1),
+ * emissive factor and strength, unlit; TEXCOORD_1 and COLOR_0 on the quad. */
+static inline void fx_add_textures(marey_asset *a)
+{
+    static const uint8_t fx_png_bytes[] = FX_PNG_BYTES, fx_jpeg_bytes[] = FX_JPEG_BYTES;
+    a->image_count = 3;
+    a->images = FX_NEW(a, marey_image, 3);
+    a->images[0].name = marey_arena_strdup(&a->arena, "checker");
+    a->images[0].mime_type = marey_arena_strdup(&a->arena, "image/png");
+    uint8_t *png = FX_NEW(a, uint8_t, sizeof fx_png_bytes);
+    memcpy(png, fx_png_bytes, sizeof fx_png_bytes);
+    a->images[0].data = png;
+    a->images[0].size = sizeof fx_png_bytes;
+    uint8_t *jpg = FX_NEW(a, uint8_t, sizeof fx_jpeg_bytes);
+    memcpy(jpg, fx_jpeg_bytes, sizeof fx_jpeg_bytes);
+    a->images[1].data = jpg;
+    a->images[1].size = sizeof fx_jpeg_bytes;
+    a->images[2].uri = marey_arena_strdup(&a->arena, "missing.png");
+    a->sampler_count = 2;
+    a->samplers = FX_NEW(a, marey_sampler, 2);
+    a->samplers[0].mag_filter = MAREY_FILTER_NEAREST;
+    a->samplers[0].min_filter = MAREY_FILTER_LINEAR_MIPMAP_NEAREST;
+    a->samplers[0].wrap_s = MAREY_WRAP_CLAMP_TO_EDGE;
+    a->samplers[0].wrap_t = MAREY_WRAP_MIRRORED_REPEAT;
+    a->texture_count = 3;
+    a->textures = FX_NEW(a, marey_texture, 3);
+    a->textures[0].source = 0;
+    a->textures[0].sampler = 0;
+    a->textures[0].name = marey_arena_strdup(&a->arena, "base");
+    a->textures[1].source = 1;
+    a->textures[1].sampler = -1;
+    a->textures[2].source = 2;
+    a->textures[2].sampler = 1;
+    marey_material *m = &a->materials[0];
+    m->base_color_texture = fx_tex_ref(0, 1, 1);
+    m->base_color_texture.has_transform = true;
+    m->base_color_texture.offset[0] = 0.5f;
+    m->base_color_texture.offset[1] = -0.25f;
+    m->base_color_texture.rotation = 0.75f;
+    m->base_color_texture.uv_scale[0] = 2;
+    m->base_color_texture.uv_scale[1] = 4;
+    m->metallic_roughness_texture = fx_tex_ref(1, 0, 1);
+    m->normal_texture = fx_tex_ref(1, 0, 0.5f);
+    m->occlusion_texture = fx_tex_ref(0, 1, 0.25f);
+    m->emissive_texture = fx_tex_ref(2, 0, 1);
+    m->emissive[0] = 1;
+    m->emissive[1] = 0.5f;
+    m->emissive[2] = 0.125f;
+    m->emissive_strength = 3;
+    m->unlit = true;
+    m->alpha_mode = MAREY_ALPHA_MASK;
+    m->alpha_cutoff = 0.25f;
+    marey_primitive *p = &a->meshes[0].primitives[0];
+    static const float uv1[8] = {0.5f, 0.5f, 1, 0.5f, 1, 1, 0.5f, 1};
+    static const float col[16] = {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 1, 1, 0.25f, 0.5f, 0.75f, 1};
+    p->texcoords1 = fx_floats(a, uv1, 8);
+    p->colors = fx_floats(a, col, 16);
 }
 
 #endif

@@ -7,6 +7,7 @@
 #include "io/gltf_write_fixtures.h"
 
 #include <cjson/cJSON.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -999,6 +1000,171 @@ static void test_cameras_round_trip(void **state)
     expect_error(a, MAREY_ERROR_INVALID_DATA, "cameras[0]");
 }
 
+
+/* ---- images, samplers, textures, materials ---------------------------------------------- */
+
+static bool texref_equal(const marey_texture_ref *x, const marey_texture_ref *y)
+{
+    return x->texture == y->texture && x->texcoord == y->texcoord && x->scale == y->scale &&
+           x->has_transform == y->has_transform && x->offset[0] == y->offset[0] &&
+           x->offset[1] == y->offset[1] && x->rotation == y->rotation &&
+           x->uv_scale[0] == y->uv_scale[0] && x->uv_scale[1] == y->uv_scale[1];
+}
+
+static void count_warning(const marey_warning *w, void *user)
+{
+    (void)w;
+    (*(int *)user)++;
+}
+
+/* The JSON as the spec has it (read with the independent reader), the image bytes in
+ * their bufferViews exactly, then everything back through marey's loader. */
+static void check_textures(marey_gltf_container container)
+{
+    static const uint8_t fx_png_bytes[] = FX_PNG_BYTES, fx_jpeg_bytes[] = FX_JPEG_BYTES;
+    marey_asset *a = fx_skinned_asset();
+    fx_add_textures(a);
+    doc d;
+    write_doc(a, container, &d);
+    /* Image 2 has no bytes: left out, so texture 2 has no source. */
+    cJSON *images = get(d.json, "images");
+    assert_int_equal(cJSON_GetArraySize(images), 2);
+    const uint8_t *want[2] = {fx_png_bytes, fx_jpeg_bytes};
+    const size_t want_size[2] = {sizeof fx_png_bytes, sizeof fx_jpeg_bytes};
+    const char *mime[2] = {"image/png", "image/jpeg"};
+    for (int i = 0; i < 2; i++) {
+        cJSON *img = at(images, i);
+        assert_null(get(img, "uri"));
+        assert_string_equal(cJSON_GetStringValue(get(img, "mimeType")), mime[i]);
+        cJSON *v = item(&d, "bufferViews", (int)num(img, "bufferView"));
+        size_t off = get(v, "byteOffset") ? (size_t)num(v, "byteOffset") : 0;
+        assert_int_equal((size_t)num(v, "byteLength"), want_size[i]);
+        assert_null(get(v, "target"));
+        assert_true(off + want_size[i] <= d.bin_size);
+        assert_memory_equal(d.bin + off, want[i], want_size[i]);
+    }
+    assert_string_equal(cJSON_GetStringValue(get(at(images, 0), "name")), "checker");
+    cJSON *s0 = item(&d, "samplers", 0), *s1 = item(&d, "samplers", 1);
+    assert_int_equal(num(s0, "magFilter"), 9728);
+    assert_int_equal(num(s0, "minFilter"), 9985);
+    assert_int_equal(num(s0, "wrapS"), 33071);
+    assert_int_equal(num(s0, "wrapT"), 33648);
+    assert_int_equal(cJSON_GetArraySize(s1), 0); /* defaults left out */
+    assert_int_equal(num(item(&d, "textures", 0), "source"), 0);
+    assert_int_equal(num(item(&d, "textures", 0), "sampler"), 0);
+    assert_null(get(item(&d, "textures", 1), "sampler"));
+    assert_null(get(item(&d, "textures", 2), "source"));
+    cJSON *m = item(&d, "materials", 0);
+    cJSON *bct = get(get(m, "pbrMetallicRoughness"), "baseColorTexture");
+    assert_int_equal(num(bct, "texCoord"), 1);
+    cJSON *tt = get(get(bct, "extensions"), "KHR_texture_transform");
+    assert_non_null(tt);
+    assert_true((float)cJSON_GetNumberValue(at(get(tt, "offset"), 1)) == -0.25f);
+    assert_null(get(tt, "texCoord"));
+    assert_true((float)num(get(m, "normalTexture"), "scale") == 0.5f);
+    assert_true((float)num(get(m, "occlusionTexture"), "strength") == 0.25f);
+    assert_non_null(get(get(m, "extensions"), "KHR_materials_unlit"));
+    assert_true((float)num(get(get(m, "extensions"), "KHR_materials_emissive_strength"),
+                           "emissiveStrength") == 3.0f);
+    cJSON *used = get(d.json, "extensionsUsed");
+    assert_int_equal(cJSON_GetArraySize(used), 3);
+    assert_string_equal(cJSON_GetStringValue(at(used, 0)), "KHR_texture_transform");
+    assert_string_equal(cJSON_GetStringValue(at(used, 1)), "KHR_materials_unlit");
+    assert_string_equal(cJSON_GetStringValue(at(used, 2)), "KHR_materials_emissive_strength");
+    assert_null(get(d.json, "extensionsRequired"));
+    cJSON *attrs = get(at(get(item(&d, "meshes", 0), "primitives"), 0), "attributes");
+    assert_acc_floats(&d, (int)num(attrs, "TEXCOORD_1"), a->meshes[0].primitives[0].texcoords1, 8);
+    assert_acc_floats(&d, (int)num(attrs, "COLOR_0"), a->meshes[0].primitives[0].colors, 16);
+    doc_free(&d);
+
+    /* Read back: every field as written (factors and transforms bit for bit). */
+    marey_asset *b = reload(a, container);
+    assert_int_equal(b->image_count, 2);
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(b->images[i].size, want_size[i]);
+        assert_memory_equal(b->images[i].data, want[i], want_size[i]);
+        assert_string_equal(b->images[i].mime_type, mime[i]);
+    }
+    assert_int_equal(b->sampler_count, 2);
+    assert_memory_equal(&b->samplers[0].mag_filter, &a->samplers[0].mag_filter,
+                        sizeof(marey_sampler) - offsetof(marey_sampler, mag_filter));
+    assert_int_equal(b->texture_count, 3);
+    assert_int_equal(b->textures[0].source, 0);
+    assert_string_equal(b->textures[0].name, "base");
+    assert_int_equal(b->textures[1].source, 1);
+    assert_int_equal(b->textures[1].sampler, -1);
+    assert_int_equal(b->textures[2].source, -1);
+    const marey_material *x = &a->materials[0], *y = &b->materials[0];
+    assert_true(texref_equal(&x->base_color_texture, &y->base_color_texture));
+    assert_true(texref_equal(&x->metallic_roughness_texture, &y->metallic_roughness_texture));
+    assert_true(texref_equal(&x->normal_texture, &y->normal_texture));
+    assert_true(texref_equal(&x->occlusion_texture, &y->occlusion_texture));
+    assert_true(texref_equal(&x->emissive_texture, &y->emissive_texture));
+    assert_floats_bits(x->emissive, y->emissive, 3, "emissive");
+    assert_true(y->emissive_strength == 3.0f && y->unlit);
+    assert_true(y->alpha_mode == MAREY_ALPHA_MASK && y->alpha_cutoff == 0.25f);
+    assert_floats_bits(x->base_color, y->base_color, 4, "base colour");
+    const marey_primitive *p = &a->meshes[0].primitives[0], *q = &b->meshes[0].primitives[0];
+    assert_floats_bits(p->texcoords1, q->texcoords1, 8, "TEXCOORD_1");
+    assert_floats_bits(p->colors, q->colors, 16, "COLOR_0");
+    marey_asset_free(b);
+    marey_asset_free(a);
+}
+
+static void test_textures_glb(void **state)
+{
+    (void)state;
+    check_textures(MAREY_GLTF_CONTAINER_GLB);
+}
+
+static void test_textures_embedded(void **state)
+{
+    (void)state;
+    check_textures(MAREY_GLTF_CONTAINER_EMBEDDED);
+}
+
+/* What is left out says so; bad references fail naming them. */
+static void test_texture_warnings_and_errors(void **state)
+{
+    (void)state;
+    marey_asset *a = fx_skinned_asset();
+    fx_add_textures(a);
+    marey_gltf_write_options o;
+    memset(&o, 0, sizeof o);
+    int warnings = 0;
+    o.warning = count_warning;
+    o.warning_user = &warnings;
+    marey_gltf_write_report rep;
+    o.report = &rep;
+    marey_buffer out;
+    assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
+    marey_buffer_free(&out);
+    /* image 2 left out, texture 2 without source */
+    assert_int_equal(rep.warnings_by_code[MAREY_WARNING_IGNORED], 2);
+    assert_int_equal(warnings, (int)rep.warning_count);
+    /* An asset without textures whose references were left zero-initialised (index 0)
+     * writes no texture reference. */
+    marey_asset *z = fx_skinned_asset();
+    memset(&z->materials[0].normal_texture, 0, sizeof z->materials[0].normal_texture);
+    doc d;
+    write_doc(z, MAREY_GLTF_CONTAINER_GLB, &d);
+    assert_null(get(item(&d, "materials", 0), "normalTexture"));
+    assert_null(get(d.json, "textures"));
+    assert_null(get(d.json, "extensionsUsed"));
+    doc_free(&d);
+    marey_asset_free(z);
+    a->materials[0].emissive_texture.texture = 3;
+    expect_error(a, MAREY_ERROR_INVALID_DATA, "materials[0].emissiveTexture");
+    a = fx_skinned_asset();
+    fx_add_textures(a);
+    a->textures[1].source = 3;
+    expect_error(a, MAREY_ERROR_INVALID_DATA, "textures[1]");
+    a = fx_skinned_asset();
+    fx_add_textures(a);
+    a->materials[0].base_color_texture.rotation = NAN;
+    expect_error(a, MAREY_ERROR_INVALID_DATA, "baseColorTexture");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1010,6 +1176,9 @@ int main(void)
         cmocka_unit_test(test_mesh_attributes_exact),
         cmocka_unit_test(test_morph_targets),
         cmocka_unit_test(test_skin_and_material),
+        cmocka_unit_test(test_textures_glb),
+        cmocka_unit_test(test_textures_embedded),
+        cmocka_unit_test(test_texture_warnings_and_errors),
         cmocka_unit_test(test_animation_interpolations),
         cmocka_unit_test(test_mixed_and_negative_times),
         cmocka_unit_test(test_repairs_are_reported),
