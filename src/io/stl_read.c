@@ -299,17 +299,21 @@ marey_result marey_stl_load_memory(const void *data, size_t size, const char *na
         A->node_count = 1;
         marey_node *node = &A->nodes[0];
         node->name = s.solid_name ? s.solid_name : base_name(&A->arena, name);
+        if (!node->name) {
+            mareyi_error_where(error, name, NULL, 0, 0);
+            r = mareyi_fail(error, mareyi_arena_failure(&A->arena), "out of memory");
+        }
         node->parent = -1;
         node->mesh = -1;
         node->skin = -1;
         node->camera = -1;
         node->in_scene = true;
-        if (count) {
+        if (r == MAREY_OK && count) {
             A->meshes = (marey_mesh *)marey_arena_alloc(&A->arena, sizeof *A->meshes);
             marey_primitive *p = (marey_primitive *)marey_arena_alloc(&A->arena, sizeof *p);
             float *pos = (float *)marey_arena_array(&A->arena, (size_t)count * 9, sizeof(float));
             float *nor = (float *)marey_arena_array(&A->arena, (size_t)count * 9, sizeof(float));
-            if (!A->meshes || !p || !pos || !nor || !node->name) {
+            if (!A->meshes || !p || !pos || !nor) {
                 mareyi_error_where(error, name, NULL, 0, 0);
                 r = mareyi_fail(error, mareyi_arena_failure(&A->arena),
                                 "%u triangles do not fit in the memory limit (%zu bytes)", count, limit);

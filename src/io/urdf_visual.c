@@ -34,6 +34,7 @@ typedef struct builder {
     marey_error *error;
     char dir[PATH_LEN]; /* the URDF's folder, "" for the current one */
     const char *loading; /* the mesh file being loaded, for its warnings */
+    bool warn_failed;    /* a warning could not be kept (out of memory) */
 } builder;
 
 static marey_quat quat_from_frame(const marey_ik_frame *f)
@@ -136,7 +137,19 @@ static bool resolve(const builder *b, const char *filename, char *out, size_t n,
 static void forward_warning(const marey_warning *w, void *user)
 {
     builder *b = (builder *)user;
-    marey_asset_warn_at(b->a, w->code, w->path, w->line, "%s: %s", b->loading, w->message);
+    if (!marey_asset_warn_at(b->a, w->code, w->path, w->line, "%s: %s", b->loading, w->message))
+        b->warn_failed = true;
+}
+
+static void warn(builder *b, marey_warning_code code, uint32_t line, const char *fmt, ...) MAREYI_PRINTF(4, 5);
+static void warn(builder *b, marey_warning_code code, uint32_t line, const char *fmt, ...)
+{
+    char msg[MAREY_ERROR_MESSAGE_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (!marey_asset_warn_at(b->a, code, NULL, line, "%s", msg)) b->warn_failed = true;
 }
 
 static bool has_ext(const char *s, const char *ext)
@@ -155,7 +168,7 @@ static marey_result load_mesh(builder *b, item *it)
     char path[PATH_LEN], first[PATH_LEN];
     if (!resolve(b, fname, path, sizeof path, first, sizeof first)) {
         bool pkg = !strncmp(fname, "package://", 10);
-        marey_asset_warn_at(b->a, MAREY_WARNING_IGNORED, NULL, it->v->line,
+        warn(b, MAREY_WARNING_IGNORED, it->v->line,
                             "link '%s': visual mesh '%s' not found (looked for %s%s); the visual is left out",
                             link_of(b, it), fname, first[0] ? first : "a package name and a path",
                             pkg ? " and in the package path; give --package-path DIR or set ROS_PACKAGE_PATH" : "");
@@ -178,7 +191,7 @@ static marey_result load_mesh(builder *b, item *it)
     } else if (has_ext(path, ".stl")) {
         res = marey_stl_load_file(path, &so, &it->sub, NULL, &e);
     } else {
-        marey_asset_warn_at(b->a, MAREY_WARNING_UNSUPPORTED, NULL, it->v->line,
+        warn(b, MAREY_WARNING_UNSUPPORTED, it->v->line,
                             "link '%s': visual mesh '%s': marey reads .gltf, .glb, .obj and .stl meshes; "
                             "the visual is left out", link_of(b, it), path);
         return MAREY_OK;
@@ -190,7 +203,7 @@ static marey_result load_mesh(builder *b, item *it)
     if (res != MAREY_OK) {
         char msg[MAREY_ERROR_MESSAGE_MAX + MAREY_ERROR_FILE_MAX + 64];
         marey_error_format(&e, msg, sizeof msg);
-        marey_asset_warn_at(b->a, MAREY_WARNING_IGNORED, NULL, it->v->line,
+        warn(b, MAREY_WARNING_IGNORED, it->v->line,
                             "link '%s': visual mesh '%s' cannot be read (%s); the visual is left out",
                             link_of(b, it), path, msg);
         it->sub = NULL;
@@ -202,7 +215,7 @@ static marey_result load_mesh(builder *b, item *it)
         for (uint32_t k = 0; k < s->meshes[m].primitive_count; k++)
             dropped = dropped || s->meshes[m].primitives[k].target_count;
     if (dropped)
-        marey_asset_warn_at(b->a, MAREY_WARNING_IGNORED, NULL, it->v->line,
+        warn(b, MAREY_WARNING_IGNORED, it->v->line,
                             "link '%s': visual mesh '%s': its skins, morph targets, cameras and animations "
                             "are left out", link_of(b, it), path);
     return MAREY_OK;
@@ -214,7 +227,7 @@ static marey_result load_texture(builder *b, item *it)
     const char *fname = it->v->material.texture;
     char path[PATH_LEN], first[PATH_LEN];
     if (!resolve(b, fname, path, sizeof path, first, sizeof first)) {
-        marey_asset_warn_at(b->a, MAREY_WARNING_IGNORED, NULL, it->v->material.line,
+        warn(b, MAREY_WARNING_IGNORED, it->v->material.line,
                             "link '%s': texture '%s' not found (looked for %s); drawn without it",
                             link_of(b, it), fname, first[0] ? first : "a package name and a path");
         return MAREY_OK;
@@ -229,7 +242,7 @@ static marey_result load_texture(builder *b, item *it)
     }
     if (res != MAREY_OK) {
         char msg[MAREY_ERROR_MESSAGE_MAX + MAREY_ERROR_FILE_MAX + 64];
-        marey_asset_warn_at(b->a, MAREY_WARNING_IGNORED, NULL, it->v->material.line,
+        warn(b, MAREY_WARNING_IGNORED, it->v->material.line,
                             "link '%s': texture '%s' cannot be read (%s); drawn without it", link_of(b, it),
                             path, marey_error_format(&e, msg, sizeof msg));
     }
@@ -705,6 +718,7 @@ marey_result marey_urdf_to_asset(const marey_urdf *r, const marey_load_options *
                 res = load_texture(&b, it);
         }
     if (res == MAREY_OK) res = build(&b, items, n_items);
+    if (res == MAREY_OK && b.warn_failed) res = mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory keeping a warning");
     for (uint32_t i = 0; items && i < n_items; i++) {
         marey_asset_free(items[i].sub);
         marey_buffer_free(&items[i].texture);
