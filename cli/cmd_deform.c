@@ -474,7 +474,7 @@ int marey_cli_deform(int argc, char **argv)
                  {"--vortex", MAREY_DEFORMER_VORTEX, "axis=z,angle=A[,from=Z0,to=Z1,radius=R]"},
                  {"--bend", MAREY_DEFORMER_BEND, "axis=z,angle=A|curvature=K[,from=Z0,to=Z1,ref=x]"},
                  {"--taper", MAREY_DEFORMER_TAPER, "axis=z,scale=S[,from=Z0,to=Z1]"},
-                 {"--squash", MAREY_DEFORMER_SQUASH, "axis=y,s=S"},
+                 {"--squash", MAREY_DEFORMER_SQUASH, "axis=z,s=S"},
                  {"--ffd", MAREY_DEFORMER_FFD, "LATTICE.json | file=LATTICE.json,envelope=W"}};
     static const char *const kind_help[] = {
         "twist about the axis, angle A degrees over [from, to]",

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Makes the figures of README.md and docs/ with marey alone: from the built-in scene, the
+# curve file docs/curves_example.json, the sample models of ../shared and a mesh made by
+# `marey mesh`. Every figure is a function of its command: `tests/cli/test_docs_figures.sh`
+# makes them again and compares them with the committed ones (SVG byte for byte, PNG within
+# the golden-image tolerance). The SVGs are made first, so that a machine without a
+# graphics device still makes those.
+#   scripts/docs_figures.sh OUT_DIR [MAREY] [SHARED]
+# OUT_DIR: where the figures go (docs/ to update them); MAREY: the marey binary (default
+# build/marey); SHARED: the sample data (default ../shared). Run from anywhere.
+# Left out: docs/viewer.png, a screenshot of the window of `marey view` (docs/viewer.md
+# says how it is taken), which depends on the window's timing.
+set -eu
+out=${1:?usage: scripts/docs_figures.sh OUT_DIR [MAREY] [SHARED]}
+root=$(cd "$(dirname "$0")/.." && pwd)
+abs() { case "$1" in /*) echo "$1" ;; *) echo "$PWD/$1" ;; esac; }
+out=$(abs "$out")
+marey=$(abs "${2:-$root/build/marey}")
+shared=$(abs "${3:-$root/../shared}")
+mkdir -p "$out"
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/marey-figures-XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+
+# SVG: the curve figures of the built-in scene (docs/curves.md), and the curve file drawn
+# as `marey plot docs/curves_example.json` draws it next to itself.
+# `marey demo` writes its SVGs before it opens a graphics device, so they are kept when
+# that fails; the failure is then the script's.
+demo=0
+"$marey" demo -o "$tmp/demo" --no-film --still 7.7 -q >/dev/null || demo=$?
+for f in curves_interpolation curves_hermite_basis curves_easing curves_bezier; do
+    cp "$tmp/demo/$f.svg" "$out/$f.svg"
+done
+(cd "$root" && "$marey" plot docs/curves_example.json -o "$tmp/curves_example.svg" -q >/dev/null)
+cp "$tmp/curves_example.svg" "$out/curves_example.svg"
+
+# PNG: the built-in scene (the candy wrapper at 7.7 s, the lamp's chronophotograph),
+# sample models, and the body of `marey mesh` rigged to the CMU walk (as README.md does).
+[ "$demo" = 0 ] || exit "$demo"
+cp "$tmp/demo/still.png" "$out/demo_frame.png"
+cp "$tmp/demo/chrono.png" "$out/demo_chrono.png"
+"$marey" render "$shared/models/Fox/Fox.glb" --clip Run --chrono 6 --size 800x400 -q -o "$out/fox_run_chrono.png"
+"$marey" render "$shared/models/CesiumMan/CesiumMan.glb" --style ink --skeleton --size 480x360 -q \
+    -o "$out/cesiumman_ink.png"
+walk="$shared/mocap/cmu_12_01_walk.bvh"
+"$marey" mesh body --skeleton "$walk" -o "$tmp/body.obj"
+"$marey" rig "$tmp/body.obj" --skeleton "$walk" --weights heat -q -o "$tmp/rigged.glb"
+"$marey" render "$tmp/rigged.glb" --chrono 5 --size 640x360 -q -o "$out/rigged_walk_chrono.png"
