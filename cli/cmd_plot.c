@@ -214,7 +214,8 @@ int marey_cli_plot(int argc, char **argv)
         "plot",
         "FILE.json [-o OUT.(svg|png)] [--derivative] [--samples N] [--title TEXT]\n"
         "FILE.(gltf|glb|bvh) [--clip N|NAME] [--joint NAME] [--channel C] [-o OUT] ...",
-        "Draws curves to SVG: axes with ticks, the curves, their keys and tangent handles.\n"
+        "Draws curves to SVG, or to PNG when OUT ends in .png (through the rsvg-convert\n"
+        "program): axes with ticks, the curves, their keys and tangent handles.\n"
         "A .json file is the curve format of docs/curves.md (every curve is drawn). For an\n"
         "asset, the tracks of one clip are drawn, time on x. Prints the path written (with\n"
         "--json: {\"output\": PATH}).\n",
