@@ -209,8 +209,8 @@ typedef struct marey_retarget_contact {
 typedef struct marey_retarget_report {
     uint32_t frame_count;
     float sample_rate;
-    float source_leg_length, target_leg_length; /* hip height above the lowest joint of
-                                                   each reference pose */
+    float source_leg_length, target_leg_length; /* the hips' height above the lowest joint
+                                                   below them, in each reference pose */
     float scale;                  /* target_leg_length / source_leg_length */
     uint32_t bone_count;          /* bones compared (from the arena) */
     marey_retarget_bone_quality *bones;
@@ -220,8 +220,9 @@ typedef struct marey_retarget_report {
     float source_foot_slide, result_foot_slide; /* the largest over the contacts, as a
                                                    fraction of each leg length */
     uint32_t unreachable_frames;  /* IK frames whose target was out of the limb's reach */
-    /* The worst penetration of the ground: how far the lowest joint of the result goes
-     * below the target reference pose's lowest joint (target units; 0 when never). */
+    /* The worst penetration of the ground: how far the lowest joint of the result's body
+     * (the hips and below) goes under the lowest one of the target's reference pose
+     * (target units; 0 when never). */
     float worst_penetration;
 } marey_retarget_report;
 

@@ -98,11 +98,13 @@ typedef struct limb {
     int32_t a_track, b_track, c_track; /* rotation tracks */
 } limb;
 
-/* The lowest height of the joints of a world pose. */
-static float lowest(const marey_transform *w, uint32_t n, marey_vec3 up)
+/* The lowest height of the body's joints (the hips and every joint below them: nodes
+ * beside the body, such as a root or a mesh node at the origin, do not count). */
+static float lowest(const marey_skeleton *s, const marey_transform *w, uint32_t hips, marey_vec3 up)
 {
-    float m = INFINITY;
-    for (uint32_t i = 0; i < n; i++) m = fminf(m, marey_vec3_dot(w[i].translation, up));
+    float m = marey_vec3_dot(w[hips].translation, up);
+    for (uint32_t i = hips + 1; i < s->joint_count; i++)
+        if (marey_skeleton_is_descendant(s, i, hips)) m = fminf(m, marey_vec3_dot(w[i].translation, up));
     return m;
 }
 
@@ -206,7 +208,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
     if (o.target_reference) memcpy(t_ref, o.target_reference, nt * sizeof *t_ref);
     else marey_skeleton_rest_pose(target, t_ref);
     world_of(target, t_ref, t_ref_w);
-    float s_floor_ref = lowest(s_ref_w, ns, up), t_floor = lowest(t_ref_w, nt, up);
+    float s_floor_ref = lowest(source, s_ref_w, (uint32_t)sh, up), t_floor = lowest(target, t_ref_w, (uint32_t)th, up);
     float ls = marey_vec3_dot(s_ref_w[sh].translation, up) - s_floor_ref;
     float lt = marey_vec3_dot(t_ref_w[th].translation, up) - t_floor;
     if (!(ls > 0) || !(lt > 0)) {
@@ -329,7 +331,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
         (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, NULL, s_local, ns, NULL);
         world_of(source, s_local, s_world);
         s_hips[f] = s_world[sh].translation;
-        s_floor = fminf(s_floor, lowest(s_world, ns, up));
+        s_floor = fminf(s_floor, lowest(source, s_world, (uint32_t)sh, up));
         for (int l = 0; l < MAREY_RETARGET_LIMB_COUNT; l++)
             if (limbs[l].used) limb_src[(size_t)f * MAREY_RETARGET_LIMB_COUNT + l] = s_world[limbs[l].source_joint].translation;
     }
@@ -519,7 +521,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
             bone_sum[k] += cosv;
             bone_min[k] = fminf(bone_min[k], cosv);
         }
-        worst_pen = fmaxf(worst_pen, t_floor - lowest(t_world, nt, up));
+        worst_pen = fmaxf(worst_pen, t_floor - lowest(target, t_world, (uint32_t)th, up));
         for (int l = 0; l < MAREY_RETARGET_LIMB_COUNT; l++) {
             if (!limbs[l].used) continue;
             marey_vec3 p = t_world[limbs[l].c].translation;
