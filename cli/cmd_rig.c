@@ -104,7 +104,8 @@ int marey_cli_rig(int argc, char **argv)
         "IN.(obj|glb|gltf) --skeleton SKELETON.(json|glb|gltf|bvh)\n"
         "    [--weights euclid|heat|geodesic] [options] -o OUT.(glb|gltf)",
         "Computes skinning weights of IN's meshes for the skeleton's bones in its rest pose\n"
-        "and writes OUT: the meshes (in world space), the skeleton's joints as nodes, a skin\n"
+        "and writes OUT: the meshes (in world space, with their morph targets, tangents,\n"
+        "materials and textures), the skeleton's joints as nodes, a skin\n"
         "with inverse bind matrices from the rest pose, and the skeleton file's clips (BVH\n"
         "motion, glTF animations) so the rig moves in any glTF viewer. The mesh and the\n"
         "skeleton must be in the same space and units. The output is written atomically:\n"

@@ -15,8 +15,18 @@
  * and tracks on other joints are left out, with a warning). The mesh and the skeleton
  * must be in the same space and units.
  *
- * The result shares the inputs' read-only data (materials, index and texture coordinate
- * arrays, clip keys, ...): free it before either input. Write it with marey_gltf_write_file
+ * What the mesh carries besides its shape is kept: materials, textures, images and
+ * samplers; texture coordinates and colours; tangents (xyz by the node's linear part,
+ * renormalised, w flipped by a mirroring one); morph targets, moved into world space with
+ * their node (position deltas by the linear part; normal and tangent deltas as the
+ * difference of the transformed, renormalised morphed and base directions). The output
+ * mesh holds the targets of every rigged mesh node one after the other (a primitive has
+ * zero deltas for the other nodes' targets, as glTF gives every primitive of a mesh the
+ * same targets), with their default weights (node.weights, else mesh.weights). A node
+ * whose world matrix is the identity keeps its arrays as they are.
+ *
+ * The result shares the inputs' read-only data (materials, textures, images, index and
+ * texture coordinate arrays, clip keys, ...): free it before either input. Write it with marey_gltf_write_file
  * (marey/gltf.h) to get a file any glTF viewer plays.
  *
  * In marey-core: it needs no file format. Thread-safe for distinct outputs. */

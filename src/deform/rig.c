@@ -7,12 +7,15 @@
 
 #include <string.h>
 
-/* One rigged primitive: where it comes from, its node's world matrix, and where its
- * vertices start in the concatenated mesh handed to the weights. */
+/* One rigged primitive: where it comes from (the primitive, its node), its node's world
+ * matrix, where its vertices start in the concatenated mesh handed to the weights, and
+ * where its node's morph targets start among the output mesh's. */
 typedef struct rig_part {
     const marey_primitive *src;
+    const marey_node *node;
     marey_mat4 world;
     uint32_t first_vertex;
+    uint32_t first_target;
 } rig_part;
 
 /* Scratch memory of one call, released together. */
@@ -69,6 +72,54 @@ static uint32_t select_joints(const marey_asset *s, uint8_t *keep, uint8_t *has_
     uint32_t count = 0;
     for (uint32_t j = 0; j < nj; j++) count += keep[j];
     return count;
+}
+
+static bool is_identity(const marey_mat4 *m)
+{
+    marey_mat4 id = marey_mat4_identity();
+    return !memcmp(m->m, id.m, sizeof id.m);
+}
+
+/* n vectors of 3 floats (stride `stride`) through the linear part of `m`, normalised when
+ * `unit`; into a new arena array of n × 3. */
+static float *transform_dirs(marey_arena *ar, const float *src, uint32_t n, uint32_t stride,
+                             const marey_mat3 *m, bool unit, marey_vec3 fallback)
+{
+    float *d = marey_arena_array(ar, (size_t)n * 3, sizeof(float));
+    if (!d) return NULL;
+    for (uint32_t v = 0; v < n; v++) {
+        const float *s = src + (size_t)stride * v;
+        marey_vec3 q = marey_mat3_mul_vec3(*m, marey_vec3_make(s[0], s[1], s[2]));
+        if (unit) q = marey_vec3_normalize_or(q, fallback);
+        d[3 * v] = q.x, d[3 * v + 1] = q.y, d[3 * v + 2] = q.z;
+    }
+    return d;
+}
+
+/* The morphed direction's delta in world space: f(base + delta) − f(base), f = the
+ * transform (and normalisation, as for the base) of the part; exact for positions
+ * (linear), and what a viewer that normalises the morphed normal gets for directions. */
+static float *transform_deltas(marey_arena *ar, const float *base, uint32_t base_stride,
+                               const float *delta, uint32_t n, const marey_mat3 *m, bool unit)
+{
+    float *d = marey_arena_array(ar, (size_t)n * 3, sizeof(float));
+    if (!d) return NULL;
+    for (uint32_t v = 0; v < n; v++) {
+        const float *b = base ? base + (size_t)base_stride * v : NULL, *e = delta + 3 * (size_t)v;
+        marey_vec3 q;
+        if (unit && b) {
+            marey_vec3 z = marey_vec3_make(0, 0, 1);
+            marey_vec3 b0 = marey_vec3_normalize_or(
+                marey_mat3_mul_vec3(*m, marey_vec3_make(b[0], b[1], b[2])), z);
+            marey_vec3 b1 = marey_vec3_normalize_or(
+                marey_mat3_mul_vec3(*m, marey_vec3_make(b[0] + e[0], b[1] + e[1], b[2] + e[2])), z);
+            q = marey_vec3_sub(b1, b0);
+        } else {
+            q = marey_mat3_mul_vec3(*m, marey_vec3_make(e[0], e[1], e[2]));
+        }
+        d[3 * v] = q.x, d[3 * v + 1] = q.y, d[3 * v + 2] = q.z;
+    }
+    return d;
 }
 
 static marey_result fail_input(marey_rig_report *rep, marey_rig_input input, marey_error *error,
@@ -137,6 +188,7 @@ marey_result marey_rig(const marey_asset *in, const marey_asset *sk, const marey
                 goto done;
             }
             parts[part_count].src = pr;
+            parts[part_count].node = nd;
             parts[part_count].world = nd->joint < nin ? in_model[nd->joint] : marey_mat4_identity();
             parts[part_count].first_vertex = nv;
             part_count++;
@@ -291,13 +343,67 @@ marey_result marey_rig(const marey_asset *in, const marey_asset *sk, const marey
     mn->camera = -1;
     mn->in_scene = true;
     rest[nj] = marey_transform_identity();
+    /* Morph targets: the output mesh holds every rigged mesh node's targets one after
+     * the other (a primitive gets zero deltas for the other nodes' targets: glTF gives all
+     * primitives of a mesh the same targets), and their default weights (node.weights,
+     * else mesh.weights). */
+    uint32_t target_total = 0;
+    for (uint32_t pi = 0; pi < part_count; pi++) {
+        if (pi && parts[pi].node == parts[pi - 1].node) {
+            parts[pi].first_target = parts[pi - 1].first_target;
+            continue;
+        }
+        parts[pi].first_target = target_total;
+        uint32_t most = 0;
+        const marey_mesh *m = &in->meshes[parts[pi].node->mesh];
+        for (uint32_t p = 0; p < m->primitive_count; p++)
+            if (m->primitives[p].target_count > most) most = m->primitives[p].target_count;
+        target_total += most;
+    }
+    float *out_weights = NULL;
+    if (target_total) {
+        out_weights = marey_arena_array(ar, target_total, sizeof *out_weights);
+        if (!out_weights) goto oom;
+        memset(out_weights, 0, target_total * sizeof *out_weights);
+        for (uint32_t pi = 0; pi < part_count; pi++) {
+            const marey_node *nd = parts[pi].node;
+            const marey_mesh *m = &in->meshes[nd->mesh];
+            uint32_t wc = nd->weight_count && nd->weights ? nd->weight_count : m->weights ? m->weight_count : 0;
+            const float *w = nd->weight_count && nd->weights ? nd->weights : m->weights;
+            for (uint32_t t = 0; t < wc && t < parts[pi].src->target_count; t++)
+                out_weights[parts[pi].first_target + t] = w[t];
+        }
+    }
     for (uint32_t pi = 0; pi < part_count; pi++) {
         const marey_primitive *src = parts[pi].src;
         marey_primitive *d = &prims[pi];
         uint32_t n = src->vertex_count;
         *d = *src;
-        d->target_count = 0;
+        bool identity = is_identity(&parts[pi].world);
+        marey_mat3 lin = marey_mat4_to_mat3(parts[pi].world);
+        marey_mat3 nm = marey_mat4_normal_matrix(parts[pi].world);
+        d->target_count = target_total;
         d->targets = NULL;
+        if (target_total) {
+            d->targets = marey_arena_array(ar, target_total, sizeof *d->targets);
+            if (!d->targets) goto oom;
+            memset(d->targets, 0, target_total * sizeof *d->targets);
+        }
+        for (uint32_t t = 0; t < src->target_count && src->targets; t++) {
+            const marey_morph_target *st = &src->targets[t];
+            marey_morph_target *dt = &d->targets[parts[pi].first_target + t];
+            *dt = *st; /* the name and, in world = identity, the deltas as they are */
+            if (identity) continue;
+            if (st->positions &&
+                !(dt->positions = transform_deltas(ar, NULL, 0, st->positions, n, &lin, false)))
+                goto oom;
+            if (st->normals && !(dt->normals = transform_deltas(ar, src->normals, 3, st->normals,
+                                                                n, &nm, src->normals != NULL)))
+                goto oom;
+            if (st->tangents && !(dt->tangents = transform_deltas(ar, src->tangents, 4, st->tangents,
+                                                                  n, &lin, src->tangents != NULL)))
+                goto oom;
+        }
         d->positions = marey_arena_array(ar, (size_t)n * 3, sizeof(float));
         d->joints = marey_arena_array(ar, (size_t)n * k_infl, sizeof *d->joints);
         d->weights = marey_arena_array(ar, (size_t)n * k_infl, sizeof *d->weights);
@@ -307,29 +413,40 @@ marey_result marey_rig(const marey_asset *in, const marey_asset *sk, const marey
         memcpy(d->joints, all_j + v0 * k_infl, (size_t)n * k_infl * sizeof *d->joints);
         memcpy(d->weights, all_w + v0 * k_infl, (size_t)n * k_infl * sizeof *d->weights);
         d->influence_count = k_infl;
-        if (src->normals) {
-            /* Normals by the cofactor of the node's linear part (the inverse transpose up
-             * to a positive factor), renormalised. */
-            marey_mat3 nm = marey_mat4_normal_matrix(parts[pi].world);
-            d->normals = marey_arena_array(ar, (size_t)n * 3, sizeof(float));
-            if (!d->normals) goto oom;
+        /* Normals by the cofactor of the node's linear part (the inverse transpose up to a
+         * positive factor), renormalised; tangents by the linear part, renormalised, their
+         * handedness flipped by a mirroring transform. The identity keeps them as they
+         * are. */
+        if (src->normals && !identity &&
+            !(d->normals = transform_dirs(ar, src->normals, n, 3, &nm, true, marey_vec3_make(0, 0, 1))))
+            goto oom;
+        if (src->tangents && !identity) {
+            float *dirs = transform_dirs(ar, src->tangents, n, 4, &lin, true, marey_vec3_make(1, 0, 0));
+            d->tangents = marey_arena_array(ar, (size_t)n * 4, sizeof(float));
+            if (!dirs || !d->tangents) goto oom;
+            float flip = marey_mat3_determinant(lin) < 0 ? -1.0f : 1.0f;
             for (uint32_t v = 0; v < n; v++) {
-                const float *s = src->normals + 3 * (size_t)v;
-                marey_vec3 q = marey_vec3_normalize_or(marey_mat3_mul_vec3(nm, marey_vec3_make(s[0], s[1], s[2])),
-                                                       marey_vec3_make(0, 0, 1));
-                d->normals[3 * v] = q.x, d->normals[3 * v + 1] = q.y, d->normals[3 * v + 2] = q.z;
+                memcpy(d->tangents + 4 * (size_t)v, dirs + 3 * (size_t)v, 3 * sizeof(float));
+                d->tangents[4 * (size_t)v + 3] = flip * src->tangents[4 * (size_t)v + 3];
             }
         }
-        /* Tangents would need the same care; viewers recompute them. */
-        d->tangents = NULL;
         if (src->material >= (int32_t)in->material_count) d->material = -1;
     }
     out->meshes[0].name = marey_arena_strdup(ar, "mesh");
     out->meshes[0].primitive_count = part_count;
     out->meshes[0].primitives = prims;
+    out->meshes[0].weight_count = target_total;
+    out->meshes[0].weights = out_weights;
     out->mesh_count = 1;
-    out->materials = in->materials; /* shared: the result is freed before the inputs */
+    /* Shared, read-only: the result is freed before the inputs. */
+    out->materials = in->materials;
     out->material_count = in->material_count;
+    out->textures = in->textures;
+    out->texture_count = in->texture_count;
+    out->images = in->images;
+    out->image_count = in->image_count;
+    out->samplers = in->samplers;
+    out->sampler_count = in->sampler_count;
     r = marey_asset_build_skeleton(out, rest, error);
     if (r != MAREY_OK) {
         rep->failed_input = MAREY_RIG_INPUT_SKELETON;

@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # marey rig: a cylinder OBJ written here, rigged to a JSON skeleton and to a BVH one with
 # each weights method; outputs checked by loading them back with marey info; errors name
-# their file and leave the output as it was.
+# their file and leave the output as it was. With ../shared: what the input carries besides
+# its shape is kept (AnimatedMorphCube's morph targets and tangents, Fox's material,
+# texture, sampler and image bytes).
 # usage: bash test_rig.sh /path/to/marey [/path/to/shared]
 set -u
 MAREY=$1
+SHARED=${2:-}
+HERE=$(cd "$(dirname "$0")" && pwd)
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 fails=0
@@ -121,5 +125,43 @@ err_has "badidx.obj"
 expect 1 "unwritable output" -- "$MAREY" rig "$T/arm.obj" --skeleton "$T/arm.json" -o "$T/no/such/dir.glb"
 err_has "dir.glb"
 
-[ "$fails" -eq 0 ] || { echo "$fails failure(s)"; exit 1; }
-echo "rig: all checks passed"
+# ---- what the input carries besides its shape ----
+if [ -z "$SHARED" ] || [ ! -d "$SHARED/models" ]; then
+    skip_part "../shared is absent (AnimatedMorphCube and Fox)"
+elif ! command -v python3 > /dev/null 2>&1; then
+    skip_part "python3 is not installed"
+else
+    # A node turned and scaled by 100: targets and tangents are moved into world space.
+    expect 0 "rig morph cube" -- "$MAREY" rig "$SHARED/models/AnimatedMorphCube/AnimatedMorphCube.gltf" \
+        --skeleton "$T/arm.json" --fit -q -o "$T/cube.glb"
+    python3 - "$T/cube.glb" > "$T/cube.txt" << 'PY' || fail "cube.glb: $(cat "$T/cube.txt")"
+import json, struct, sys
+raw = open(sys.argv[1], "rb").read()
+doc = json.loads(raw[20:20 + struct.unpack_from("<I", raw, 12)[0]])
+p = doc["meshes"][0]["primitives"][0]
+assert "TANGENT" in p["attributes"] and "NORMAL" in p["attributes"], p["attributes"]
+assert [sorted(t) for t in p["targets"]] == [["NORMAL", "POSITION", "TANGENT"]] * 2, p["targets"]
+assert doc["meshes"][0]["weights"] == [0, 0], doc["meshes"][0]
+m = doc["materials"][p["material"]]
+assert m["name"] == "Material" and m["pbrMetallicRoughness"]["roughnessFactor"] == 0.5, m
+PY
+    # Fox on its own skeleton: the material, texture, sampler and PNG come through as they are.
+    expect 0 "rig fox" -- "$MAREY" rig "$SHARED/models/Fox/Fox.glb" --skeleton "$SHARED/models/Fox/Fox.glb" \
+        -q -o "$T/fox.glb"
+    python3 "$HERE/gltf_images.py" "$SHARED/models/Fox/Fox.glb" > "$T/fox_in.txt"
+    python3 "$HERE/gltf_images.py" "$T/fox.glb" > "$T/fox_out.txt" || fail "reading fox.glb's images"
+    cmp -s "$T/fox_in.txt" "$T/fox_out.txt" || fail "fox.glb: the image differs: $(cat "$T/fox_out.txt")"
+    python3 - "$T/fox.glb" > "$T/fox.txt" << 'PY' || fail "fox.glb: $(cat "$T/fox.txt")"
+import json, struct, sys
+raw = open(sys.argv[1], "rb").read()
+doc = json.loads(raw[20:20 + struct.unpack_from("<I", raw, 12)[0]])
+p = doc["meshes"][0]["primitives"][0]
+assert "TEXCOORD_0" in p["attributes"], p["attributes"]
+m = doc["materials"][p["material"]]
+assert m["name"] == "fox_material" and m["pbrMetallicRoughness"]["baseColorTexture"] == {"index": 0}, m
+assert doc["textures"] == [{"sampler": 0, "source": 0}], doc["textures"]
+assert doc["samplers"] == [{"magFilter": 9729, "minFilter": 9987}], doc["samplers"]
+PY
+fi
+
+finish "$fails"

@@ -286,10 +286,107 @@ static void test_rig_alloc_failures(void **state)
     marey_asset_free((marey_asset *)in.mesh);
 }
 
+
+/* What the input mesh carries besides positions is kept: materials, textures, images and
+ * samplers (shared), texture coordinates and colours (shared), tangents and morph targets
+ * (moved into world space with the node: here a quarter turn about z, x → y, y → −x, so
+ * every value below is exact up to the rounding of cos(π/2) ≈ −4.4e-8), and the mesh's
+ * default morph weights. With the identity the arrays are shared as they are. */
+static void test_rig_keeps_targets_tangents_materials(void **state)
+{
+    (void)state;
+    marey_asset *sk = make_skeleton(3, false);
+    for (int turn = 0; turn < 2; turn++) {
+        marey_asset *mesh = make_mesh(false, false), *out = NULL;
+        marey_primitive *p = &mesh->meshes[0].primitives[0];
+        float *nrm = arena_array(mesh, TUBE_VERTICES * 3, sizeof *nrm);
+        float *tan = arena_array(mesh, TUBE_VERTICES * 4, sizeof *tan);
+        float *uv1 = arena_array(mesh, TUBE_VERTICES * 2, sizeof *uv1);
+        float *col = arena_array(mesh, TUBE_VERTICES * 4, sizeof *col);
+        float *dpos = arena_array(mesh, TUBE_VERTICES * 3, sizeof *dpos);
+        float *dnrm = arena_array(mesh, TUBE_VERTICES * 3, sizeof *dnrm);
+        for (int v = 0; v < TUBE_VERTICES; v++) {
+            nrm[3 * v] = 1;        /* +x */
+            tan[4 * v + 1] = 1;    /* +y, handedness -1 */
+            tan[4 * v + 3] = -1;
+            dpos[3 * v] = 0.25f;   /* +x/4 */
+            dnrm[3 * v] = -1;      /* morphed normal: +y */
+            dnrm[3 * v + 1] = 1;
+        }
+        p->normals = nrm;
+        p->tangents = tan;
+        p->texcoords1 = uv1;
+        p->colors = col;
+        p->material = 0;
+        p->target_count = 1;
+        p->targets = arena_array(mesh, 1, sizeof *p->targets);
+        p->targets[0].name = marey_arena_strdup(&mesh->arena, "bulge");
+        p->targets[0].positions = dpos;
+        p->targets[0].normals = dnrm;
+        mesh->meshes[0].weight_count = 1;
+        mesh->meshes[0].weights = arena_array(mesh, 1, sizeof(float));
+        mesh->meshes[0].weights[0] = 0.25f;
+        mesh->material_count = 1;
+        mesh->materials = arena_array(mesh, 1, sizeof *mesh->materials);
+        mesh->texture_count = mesh->image_count = mesh->sampler_count = 1;
+        mesh->textures = arena_array(mesh, 1, sizeof *mesh->textures);
+        mesh->images = arena_array(mesh, 1, sizeof *mesh->images);
+        mesh->samplers = arena_array(mesh, 1, sizeof *mesh->samplers);
+        marey_transform *rest = &mesh->skeleton.rest[0];
+        rest->translation = marey_vec3_make(0, 0, 0);
+        if (turn) rest->rotation = marey_quat_from_axis_angle(marey_vec3_make(0, 0, 1), 0.5f * (float)MAREY_PI);
+        marey_error err = {0};
+        assert_int_equal(marey_rig(mesh, sk, NULL, &out, NULL, &err), MAREY_OK);
+        assert_ptr_equal(out->materials, mesh->materials);
+        assert_ptr_equal(out->textures, mesh->textures);
+        assert_ptr_equal(out->images, mesh->images);
+        assert_ptr_equal(out->samplers, mesh->samplers);
+        assert_int_equal(out->texture_count, 1);
+        assert_int_equal(out->image_count, 1);
+        assert_int_equal(out->sampler_count, 1);
+        const marey_primitive *q = &out->meshes[0].primitives[0];
+        assert_int_equal(q->material, 0);
+        assert_ptr_equal(q->texcoords1, uv1);
+        assert_ptr_equal(q->colors, col);
+        assert_int_equal(q->target_count, 1);
+        assert_string_equal(q->targets[0].name, "bulge");
+        assert_int_equal(out->meshes[0].weight_count, 1);
+        assert_float_equal(out->meshes[0].weights[0], 0.25f, 0.0f);
+        assert_non_null(q->tangents);
+        if (!turn) {
+            assert_ptr_equal(q->targets[0].positions, dpos);
+            assert_ptr_equal(q->targets[0].normals, dnrm);
+            assert_ptr_equal(q->tangents, tan);
+            assert_ptr_equal(q->normals, nrm);
+        } else {
+            const float tol = 1e-7f; /* cos(π/2) in float, times values of size 1 */
+            for (int v = 0; v < TUBE_VERTICES; v++) {
+                const float *n = q->normals + 3 * v, *t = q->tangents + 4 * v;
+                const float *d = q->targets[0].positions + 3 * v, *dn = q->targets[0].normals + 3 * v;
+                assert_float_equal(n[0], 0, tol);
+                assert_float_equal(n[1], 1, tol);
+                assert_float_equal(t[0], -1, tol);
+                assert_float_equal(t[1], 0, tol);
+                assert_float_equal(t[3], -1, 0); /* a rotation keeps the handedness */
+                assert_float_equal(d[0], 0, tol);
+                assert_float_equal(d[1], 0.25f, tol);
+                /* (normalised) world normal of the morphed normal +y is −x: delta (−1, −1). */
+                assert_float_equal(dn[0], -1, tol);
+                assert_float_equal(dn[1], -1, tol);
+                assert_float_equal(dn[2], 0, tol);
+            }
+        }
+        marey_asset_free(out);
+        marey_asset_free(mesh);
+    }
+    marey_asset_free(sk);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_rig_tube),
+        cmocka_unit_test(test_rig_keeps_targets_tangents_materials),
         cmocka_unit_test(test_rig_warnings),
         cmocka_unit_test(test_rig_failures),
         cmocka_unit_test(test_rig_alloc_failures),
