@@ -279,9 +279,11 @@ static void shape_counts(marey_urdf_geometry g, uint32_t *nv, uint32_t *ni)
     }
 }
 
-/* Counter-clockwise triangles seen from outside, unit normals, and texture coordinates:
- * per face for a box, around and across the caps for a cylinder, longitude and latitude
- * for a sphere. URDF's cylinder runs along z, centred on the origin. */
+/* Counter-clockwise triangles seen from outside, unit normals, and texture coordinates
+ * (glTF's convention, v down the image): per face for a box (the image upright when +v,
+ * the face's second axis, is up), around (v = 0 at the top) and across the caps for a
+ * cylinder, longitude and latitude (v = 0 at +z) for a sphere. URDF's cylinder runs along
+ * z, centred on the origin. */
 static void make_shape(const marey_urdf_visual *v, shape *s)
 {
     uint32_t k = 0;
@@ -300,7 +302,7 @@ static void make_shape(const marey_urdf_visual *v, shape *s)
                     q[a] = 0.5 * v->size[a] *
                            (faces[f][0][a] + corner[c][0] * faces[f][1][a] + corner[c][1] * faces[f][2][a]);
                 put(s, 4 * f + c, q[0], q[1], q[2], faces[f][0][0], faces[f][0][1], faces[f][0][2],
-                    0.5 * (corner[c][0] + 1), 0.5 * (corner[c][1] + 1));
+                    0.5 * (corner[c][0] + 1), 0.5 * (1 - corner[c][1]));
             }
             tri(s, &k, 4 * f, 4 * f + 1, 4 * f + 2);
             tri(s, &k, 4 * f, 4 * f + 2, 4 * f + 3);
@@ -309,8 +311,8 @@ static void make_shape(const marey_urdf_visual *v, shape *s)
         double r = v->radius, h = 0.5 * v->length;
         for (uint32_t i = 0; i <= SIDES; i++) { /* the side, with a seam vertex pair */
             double t = 2 * pi * i / SIDES, c = cos(t), sn = sin(t);
-            put(s, 2 * i, r * c, r * sn, -h, c, sn, 0, (double)i / SIDES, 0);
-            put(s, 2 * i + 1, r * c, r * sn, h, c, sn, 0, (double)i / SIDES, 1);
+            put(s, 2 * i, r * c, r * sn, -h, c, sn, 0, (double)i / SIDES, 1);
+            put(s, 2 * i + 1, r * c, r * sn, h, c, sn, 0, (double)i / SIDES, 0);
         }
         for (uint32_t i = 0; i < SIDES; i++) {
             tri(s, &k, 2 * i, 2 * i + 2, 2 * i + 3);
@@ -322,7 +324,7 @@ static void make_shape(const marey_urdf_visual *v, shape *s)
             put(s, base, 0, 0, z, 0, 0, nz, 0.5, 0.5);
             for (uint32_t i = 0; i <= SIDES; i++) {
                 double t = 2 * pi * i / SIDES, c = cos(t), sn = sin(t);
-                put(s, base + 1 + i, r * c, r * sn, z, 0, 0, nz, 0.5 + 0.5 * c, 0.5 + 0.5 * sn);
+                put(s, base + 1 + i, r * c, r * sn, z, 0, 0, nz, 0.5 + 0.5 * c, 0.5 - 0.5 * sn);
             }
             for (uint32_t i = 0; i < SIDES; i++) {
                 if (cap) tri(s, &k, base, base + 2 + i, base + 1 + i);
@@ -336,7 +338,7 @@ static void make_shape(const marey_urdf_visual *v, shape *s)
             for (uint32_t i = 0; i <= SIDES; i++) {
                 double t = 2 * pi * i / SIDES, x = sp * cos(t), y = sp * sin(t);
                 put(s, j * (SIDES + 1) + i, r * x, r * y, r * cp, x, y, cp, (double)i / SIDES,
-                    1.0 - (double)j / RINGS);
+                    (double)j / RINGS);
             }
         }
         for (uint32_t j = 0; j < RINGS; j++)
