@@ -53,8 +53,8 @@ static marey_result check_size(marey_image_format f, uint64_t w, uint64_t h,
                            "%" PRIu64 " x %" PRIu64 " pixels", format_name(f), w, h);
     if (w > lim->max_width || h > lim->max_height || w * h > lim->max_pixels)
         return mareyi_fail(error, MAREY_ERROR_LIMIT,
-                           "%s too large: %" PRIu64 " x %" PRIu64 " pixels (%" PRIu64
-                           "), over the cap of %" PRIu32 " x %" PRIu32 " and %" PRIu64
+                           "%s too large: %" PRIu64 " x %" PRIu64 " pixels, %" PRIu64
+                           " in all, over the cap of %" PRIu32 " x %" PRIu32 " and %" PRIu64
                            " pixels (max_width, max_height, max_pixels of the decode options)",
                            format_name(f), w, h, w * h, lim->max_width, lim->max_height,
                            lim->max_pixels);
@@ -211,7 +211,9 @@ static marey_result decode_png(const uint8_t *data, size_t size, const decode_li
     int failed = d.info ? png_dec_run(&d, lim) : 1;
     if (d.png) png_destroy_read_struct(&d.png, d.info ? &d.info : NULL, NULL);
     marey_free(&d.allocator, d.rows, d.rows_size);
-    if (failed) {
+    /* An allocation that failed fails the decode even where libpng carried on without it
+     * (png_malloc_warn for an ancillary chunk): the caller asked for that memory. */
+    if (failed || d.oom) {
         marey_free(&d.allocator, d.pixels, d.pixels_size);
         if (d.oom)
             return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory decoding a PNG");
@@ -417,7 +419,8 @@ static marey_result decode_jpeg(const uint8_t *data, size_t size, const decode_l
             r = mareyi_fail(error, MAREY_ERROR_PARSE,
                             "truncated JPEG: its %zu bytes end before the image does (libjpeg: %s)",
                             size, d->message);
-        else if (d->jerr.msg_code == JERR_OUT_OF_MEMORY)
+        else if (d->jerr.msg_code == JERR_OUT_OF_MEMORY ||
+                 d->jerr.msg_code == JERR_NO_BACKING_STORE)
             r = mareyi_fail(error, MAREY_ERROR_LIMIT,
                             "JPEG needs more working memory than its size allows (libjpeg: %s)",
                             d->message);
