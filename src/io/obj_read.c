@@ -135,6 +135,8 @@ typedef struct obj_parser {
     int32_t *face_name; /* nf */
     char **names;
     uint32_t name_count, name_cap;
+    uint32_t *name_slots; /* open addressing over names (index + 1), name_slot_cap slots */
+    uint32_t name_slot_cap;
     obj_mtl *mtls;
     uint32_t mtl_count, mtl_cap;
     int32_t *name_material; /* per usemtl name: index into asset materials, or -1 */
@@ -376,17 +378,61 @@ static char *dir_of(marey_arena *ar, const char *path)
     return s;
 }
 
+static uint64_t str_hash(const char *s)
+{
+    uint64_t h = 0xcbf29ce484222325ull; /* FNV-1a */
+    for (; *s; s++) h = (h ^ (unsigned char)*s) * 0x100000001b3ull;
+    return h;
+}
+
+/* The slot of `key` in a table of `cap` slots (a power of two) holding indices + 1 into
+ * keys: its own, or the empty one where it would go. */
+static uint32_t slot_of(const uint32_t *slots, uint32_t cap, char *const *keys, const char *key)
+{
+    uint32_t h = (uint32_t)(str_hash(key) & (cap - 1));
+    while (slots[h] && strcmp(keys[slots[h] - 1], key)) h = (h + 1) & (cap - 1);
+    return h;
+}
+
+/* A table over keys[0..count), or NULL out of memory. *cap_out: its size. */
+static uint32_t *name_table(marey_arena *ar, char *const *keys, uint32_t count, uint32_t *cap_out)
+{
+    uint32_t cap = 16;
+    while (cap < 2 * (uint64_t)count + 2) {
+        if (cap >= (uint32_t)1 << 30) return NULL;
+        cap *= 2;
+    }
+    uint32_t *slots = (uint32_t *)marey_arena_array(ar, cap, sizeof *slots);
+    if (!slots) return NULL;
+    for (uint32_t i = 0; i < count; i++) {
+        uint32_t h = slot_of(slots, cap, keys, keys[i]);
+        if (!slots[h]) slots[h] = i + 1; /* the first of equal keys wins */
+    }
+    *cap_out = cap;
+    return slots;
+}
+
+/* The index of a usemtl name, added when new; -2 out of memory. */
 static int32_t usemtl_index(obj_parser *p, const char *name)
 {
-    for (uint32_t i = 0; i < p->name_count; i++)
-        if (!strcmp(p->names[i], name)) return (int32_t)i;
+    if (p->name_slots) {
+        uint32_t h = slot_of(p->name_slots, p->name_slot_cap, p->names, name);
+        if (p->name_slots[h]) return (int32_t)(p->name_slots[h] - 1);
+    }
     if (p->name_count >= INT32_MAX - 1 ||
         !grow(&p->scratch, (void **)&p->names, &p->name_cap, p->name_count, sizeof *p->names))
         return -2;
     char *copy = marey_arena_strdup(&p->scratch, name);
     if (!copy) return -2;
-    p->names[p->name_count] = copy;
-    return (int32_t)p->name_count++;
+    p->names[p->name_count++] = copy;
+    /* Rebuilt at twice the size when half full (the old table stays in the arena). */
+    if (!p->name_slots || 2 * (uint64_t)p->name_count > p->name_slot_cap) {
+        p->name_slots = name_table(&p->scratch, p->names, p->name_count, &p->name_slot_cap);
+        if (!p->name_slots) return -2;
+    } else {
+        p->name_slots[slot_of(p->name_slots, p->name_slot_cap, p->names, copy)] = p->name_count;
+    }
+    return (int32_t)(p->name_count - 1);
 }
 
 /* A map_Kd line after the keyword: options (-o u v w, -s u v w, -clamp on, -bm 1, ...)
@@ -598,21 +644,29 @@ static marey_result build_materials(obj_parser *p)
     marey_asset *A = p->asset;
     marey_arena *ar = &A->arena;
     p->name_material = (int32_t *)marey_arena_array(&p->scratch, p->name_count + 1, sizeof(int32_t));
-    if (!p->name_material) return arena_fail(p, &p->scratch);
+    /* The materials by name (the first definition of a name wins). */
+    char **mtl_names = (char **)marey_arena_array(&p->scratch, p->mtl_count + 1, sizeof(char *));
+    if (!p->name_material || !mtl_names) return arena_fail(p, &p->scratch);
+    for (uint32_t m = 0; m < p->mtl_count; m++) mtl_names[m] = p->mtls[m].name;
+    uint32_t mcap = 0;
+    uint32_t *mslots = name_table(&p->scratch, mtl_names, p->mtl_count, &mcap);
+    if (!mslots) return arena_fail(p, &p->scratch);
+    uint32_t unknown = 0;
     for (uint32_t i = 0; i < p->name_count; i++) {
-        p->name_material[i] = -1;
-        for (uint32_t m = 0; m < p->mtl_count; m++)
-            if (!strcmp(p->mtls[m].name, p->names[i])) {
-                p->name_material[i] = (int32_t)m;
-                break;
-            }
-        if (p->name_material[i] < 0 &&
+        uint32_t h = slot_of(mslots, mcap, mtl_names, p->names[i]);
+        p->name_material[i] = mslots[h] ? (int32_t)(mslots[h] - 1) : -1;
+        /* One warning per unknown name, for the first 16. */
+        if (p->name_material[i] < 0 && unknown++ < 16 &&
             !marey_asset_warn_at(A, MAREY_WARNING_IGNORED, NULL, 0,
                                  "usemtl %.200s: no such material in the mtllib files; its faces "
                                  "have no material",
                                  p->names[i]))
             return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
+    if (unknown > 16 &&
+        !marey_asset_warn_at(A, MAREY_WARNING_IGNORED, NULL, 0,
+                             "%u more usemtl names with no such material", unknown - 16))
+        return failf(p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     if (!p->mtl_count) return MAREY_OK;
     uint32_t maps = 0;
     for (uint32_t m = 0; m < p->mtl_count; m++) maps += p->mtls[m].map_path != NULL;

@@ -236,6 +236,28 @@ static void test_missing_and_broken(void **state)
     marey_asset_free(a);
 }
 
+/* Many usemtl names (looked up by hash, so this stays linear): 1000 distinct ones used
+ * three times each, none defined: 16 warnings naming them and one counting the rest. */
+static void test_many_usemtl_names(void **state)
+{
+    (void)state;
+    size_t cap = 200000, n = 0;
+    char *text = malloc(cap);
+    n += (size_t)snprintf(text + n, cap - n, "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    for (int i = 0; i < 3000; i++)
+        n += (size_t)snprintf(text + n, cap - n, "usemtl m%d\nf 1 2 3\n", i % 1000);
+    marey_asset *a = NULL;
+    marey_error err;
+    assert_int_equal(marey_obj_load_memory(text, n, "many.obj", NULL, &a, NULL, &err), MAREY_OK);
+    assert_int_equal(a->meshes[0].primitive_count, 1);
+    assert_int_equal(a->meshes[0].primitives[0].index_count, 9000);
+    assert_int_equal(a->warning_count, 17);
+    assert_non_null(strstr(a->warnings[0].message, "usemtl m0: no such material"));
+    assert_non_null(strstr(a->warnings[16].message, "984 more usemtl names"));
+    marey_asset_free(a);
+    free(text);
+}
+
 /* ---- the writer's node transforms ------------------------------------------------------- */
 
 /* A triangle in a tilted plane (its normal (0, −1, 1)/√2), held by a child node
@@ -353,6 +375,7 @@ int main(void)
         cmocka_unit_test(test_materials_and_texture),
         cmocka_unit_test(test_single_material),
         cmocka_unit_test(test_missing_and_broken),
+        cmocka_unit_test(test_many_usemtl_names),
         cmocka_unit_test(test_writer_applies_node_transforms),
     };
     return marey_test_run(tests, setup, NULL);
