@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char marey_cli_convert_summary[] = "convert between glTF (.gltf, .glb), BVH and OBJ";
+const char marey_cli_convert_summary[] = "convert between glTF (.gltf, .glb), BVH and OBJ; URDF and .mcl in";
 
 /* ---- --bones: a stick figure for viewers ------------------------------------------------- */
 

@@ -11,7 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 
-const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh, .mcl): nodes, skins, meshes, clips";
+const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh, .obj, .urdf, .mcl): nodes, skins, meshes, clips";
 
 static const char *path_name(marey_track_path p)
 {

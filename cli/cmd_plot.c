@@ -13,7 +13,7 @@
 #include <string.h>
 #include <unistd.h>
 
-const char marey_cli_plot_summary[] = "draw animation curves (a curve .json, or a clip of a .gltf/.glb/.bvh) to SVG";
+const char marey_cli_plot_summary[] = "draw animation curves (a curve .json, or a clip of a .gltf/.glb/.bvh) to SVG or PNG";
 
 /* A PNG of the plot through the rsvg-convert program (Debian's librsvg2-bin): the SVG
  * goes to a temporary file, the PNG to another, renamed into place when complete. */
