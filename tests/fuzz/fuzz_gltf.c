@@ -4,7 +4,8 @@
  * length fails with MAREY_ERROR_LIMIT instead of exhausting the fuzzer), with no base
  * directory (external URIs are refused, so nothing is read from disk). On success every
  * array the loader promises is walked, so the sanitizers see any count that does not
- * match its data. Then the same input is loaded again with an allocator that fails one
+ * match its data, and every index (material, texture, image, sampler) is checked to be in
+ * range or -1. Then the same input is loaded again with an allocator that fails one
  * allocation (which one comes from the input's length), as ufbx's fuzzer does: the load
  * must then fail with MAREY_ERROR_OUT_OF_MEMORY or succeed, and hand back every byte.
  * Seeds: tests/fuzz/corpus/gltf/. */
@@ -28,6 +29,12 @@ static void touch(const marey_asset *a)
             for (uint32_t i = 0; i < p->index_count; i++) acc += p->positions[3 * p->indices[i]];
             for (uint32_t v = 0; v < p->vertex_count * p->influence_count; v++)
                 acc += p->weights[v] + p->joints[v];
+            for (uint32_t v = 0; v < 2 * p->vertex_count; v++) {
+                if (p->texcoords) acc += p->texcoords[v];
+                if (p->texcoords1) acc += p->texcoords1[v];
+            }
+            for (uint32_t v = 0; p->colors && v < 4 * p->vertex_count; v++) acc += p->colors[v];
+            if (p->material >= (int32_t)a->material_count) abort();
             for (uint32_t t = 0; t < p->target_count; t++)
                 if (p->targets[t].positions)
                     for (uint32_t v = 0; v < 3 * p->vertex_count; v++) acc += p->targets[t].positions[v];
@@ -48,6 +55,23 @@ static void touch(const marey_asset *a)
             }
         }
     for (uint32_t n = 0; n < a->node_count; n++) acc += (float)a->joint_nodes[a->nodes[n].joint];
+    /* Images keep their bytes; every index the loader hands out is in range or -1. */
+    for (uint32_t i = 0; i < a->image_count; i++)
+        for (size_t b = 0; a->images[i].data && b < a->images[i].size; b++) acc += a->images[i].data[b];
+    for (uint32_t t = 0; t < a->texture_count; t++)
+        if (a->textures[t].source >= (int32_t)a->image_count ||
+            a->textures[t].sampler >= (int32_t)a->sampler_count)
+            abort();
+    for (uint32_t m = 0; m < a->material_count; m++) {
+        const marey_material *mt = &a->materials[m];
+        const marey_texture_ref *refs[5] = {&mt->base_color_texture, &mt->metallic_roughness_texture,
+                                            &mt->normal_texture, &mt->occlusion_texture,
+                                            &mt->emissive_texture};
+        for (int k = 0; k < 5; k++)
+            if (refs[k]->texture < -1 || refs[k]->texture >= (int32_t)a->texture_count ||
+                refs[k]->texcoord > 1)
+                abort();
+    }
     sink = acc;
 }
 

@@ -6,8 +6,10 @@
  * Inputs: the writer's fixture asset (a skinned quad, a morphed triangle, a clip with a
  * track of each interpolation), written as GLB and as embedded .gltf, so they always
  * exist; the fuzz corpus' seeds (a GLB with a skin, an animation, sparse morph targets with
- * an unknown extension, whose warning must be kept or fail as well); and a .gltf with an
- * external .bin, for the path of reading a second file. cJSON's nodes come from cJSON's
+ * an unknown extension, whose warning must be kept or fail as well; a textured quad with
+ * images in a bufferView and in data: URIs; texture fallbacks and unreadable images, seven
+ * warnings); a .gltf with an external .bin and one with an image file, for the paths of
+ * reading a second file; the fixture with textures, written. cJSON's nodes come from cJSON's
  * own allocator (see src/io/services.h), so they are outside the sweep. */
 #include "test_common.h"
 
@@ -87,7 +89,8 @@ static void test_load_corpus_files(void **state)
     static const struct {
         const char *name;
         uint32_t warnings;
-    } files[] = {{"skin.glb", 0}, {"animation.gltf", 0}, {"sparse_morph.gltf", 1}};
+    } files[] = {{"skin.glb", 0},           {"animation.gltf", 0},       {"sparse_morph.gltf", 1},
+                 {"textured_quad.glb", 0},  {"texture_fallbacks.glb", 7}};
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char path[1024];
         snprintf(path, sizeof path, "%s/tests/fuzz/corpus/gltf/%s", MAREY_SOURCE_DIR,
@@ -121,6 +124,21 @@ static void test_load_external_buffer(void **state)
     fclose(f);
     load_case lc = {NULL, 0, gltf, 0};
     marey_test_alloc_sweep("load .gltf with an external buffer", load_once, &lc, NULL);
+    /* An image file beside it, read and copied into the arena. */
+    char img[512];
+    snprintf(img, sizeof img, "%s/sweep image.png", marey_test_tmpdir());
+    f = fopen(img, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite("\x89PNG\r\n\x1a\nbytes", 1, 13, f), 13);
+    fclose(f);
+    f = fopen(gltf, "wb");
+    assert_non_null(f);
+    fputs("{\"asset\":{\"version\":\"2.0\"},\"images\":[{\"uri\":\"sweep%20image.png\"}],"
+          "\"textures\":[{\"source\":0}],\"nodes\":[{}]}",
+          f);
+    fclose(f);
+    marey_test_alloc_sweep("load .gltf with an image file", load_once, &lc, NULL);
+    remove(img);
     remove(gltf);
     remove(bin);
 }
@@ -158,7 +176,8 @@ static marey_result write_once(void *user, const marey_allocator *al, marey_erro
 static void test_write(void **state)
 {
     (void)state;
-    marey_asset *a = fx_skinned_asset();
+    marey_asset *a = fx_skinned_asset(), *t = fx_skinned_asset();
+    fx_add_textures(t);
     char glb[512], gltf[512];
     snprintf(glb, sizeof glb, "%s/sweep.glb", marey_test_tmpdir());
     snprintf(gltf, sizeof gltf, "%s/sweep.gltf", marey_test_tmpdir());
@@ -170,6 +189,8 @@ static void test_write(void **state)
         {"write .gltf to memory", {a, MAREY_GLTF_CONTAINER_EMBEDDED, NULL}},
         {"write .glb to a file", {a, MAREY_GLTF_CONTAINER_AUTO, glb}},
         {"write .gltf to a file", {a, MAREY_GLTF_CONTAINER_AUTO, gltf}},
+        {"write textures .glb to memory", {t, MAREY_GLTF_CONTAINER_GLB, NULL}},
+        {"write textures .gltf to a file", {t, MAREY_GLTF_CONTAINER_AUTO, gltf}},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         size_t n = marey_test_alloc_sweep(cases[i].what, write_once, (void *)&cases[i].wc,
@@ -177,6 +198,7 @@ static void test_write(void **state)
         print_message("%s: %zu allocations swept\n", cases[i].what, n);
         assert_true(n >= 10);
     }
+    marey_asset_free(t);
     marey_asset_free(a);
 }
 
