@@ -262,8 +262,8 @@ static marey_camera make_camera(const camera_spec *c, marey_vec3 min, marey_vec3
     return cam;
 }
 
-/* The joints whose trails are drawn: the named ones, or the three bones that travel
- * the longest path over the time range (the "arcs" worth seeing). */
+/* The joints whose trails are drawn: the named ones, or the three bones on different
+ * limbs that travel the longest paths over the time range (the "arcs" worth seeing). */
 static uint32_t pick_trail_joints(marey_view *v, const char *names, float t0, float t1,
                                   uint32_t *out, uint32_t max_out, marey_error *error)
 {
@@ -302,20 +302,156 @@ static uint32_t pick_trail_joints(marey_view *v, const char *names, float t0, fl
             prev[j] = p;
         }
     }
+    /* Limbs: a joint with two or more long branches (each at least 15 % of the subject's
+     * size: legs, arms, neck; never fingers or toes) starts a limb at each child, and
+     * every other joint belongs to its parent's limb. The trails go to the joints that
+     * travel most on different limbs, so that a walk shows a foot, the other foot and a
+     * hand rather than three fingers of one hand. */
+    int32_t *limb = calloc(jc ? jc : 1, sizeof *limb);
+    float *reach = calloc(jc ? jc : 1, sizeof *reach);
+    marey_vec3 *rest = calloc(jc ? jc : 1, sizeof *rest);
+    if (limb && reach && rest) {
+        marey_view_pose(v, t0, NULL);
+        marey_vec3 lo = {INFINITY, INFINITY, INFINITY}, hi = {-INFINITY, -INFINITY, -INFINITY};
+        for (uint32_t j = 0; j < jc; j++) {
+            rest[j] = marey_view_joint_position(v, j);
+            lo = marey_vec3_min(lo, rest[j]);
+            hi = marey_vec3_max(hi, rest[j]);
+        }
+        float size = jc ? marey_vec3_distance(lo, hi) : 0;
+        /* Parents come first: the longest chain below each joint, leaves up. */
+        for (uint32_t j = jc; j-- > 0;) {
+            int32_t p = s->parents[j];
+            if (p >= 0) reach[p] = fmaxf(reach[p], marey_vec3_distance(rest[j], rest[p]) + reach[j]);
+        }
+        for (uint32_t j = 0; j < jc; j++) {
+            int32_t p = s->parents[j];
+            if (p < 0) {
+                limb[j] = (int32_t)j;
+                continue;
+            }
+            uint32_t long_branches = 0;
+            for (uint32_t c = (uint32_t)p + 1; c < jc; c++)
+                if (s->parents[c] == p &&
+                    marey_vec3_distance(rest[c], rest[p]) + reach[c] >= 0.15f * size)
+                    long_branches++;
+            limb[j] = long_branches >= 2 ? (int32_t)j : limb[p];
+        }
+    }
     for (; n < max_out && n < 3; n++) {
         int32_t best = -1;
         for (uint32_t j = 0; j < jc; j++) {
             if (!v->is_bone[j] || travel[j] <= 0) continue;
             bool taken = false;
-            for (uint32_t k = 0; k < n; k++) taken |= out[k] == j;
+            for (uint32_t k = 0; k < n; k++)
+                taken |= out[k] == j || (limb && reach && rest && limb[out[k]] == limb[j]);
             if (!taken && (best < 0 || travel[j] > travel[best])) best = (int32_t)j;
         }
         if (best < 0) break;
         out[n] = (uint32_t)best;
     }
+    free(limb);
+    free(reach);
+    free(rest);
     free(travel);
     free(prev);
     return n;
+}
+
+/* Where a chronophotograph's poses go and how the plate sees them. */
+typedef struct chrono_layout {
+    camera_spec cs;          /* the camera, turned to a side view for a subject that travels */
+    marey_vec3 min, max;     /* bounds of every pose, spread included */
+    marey_vec3 step;         /* the shift from one pose to the next (in-place motion) */
+    marey_camera file_cam;   /* --camera file, as it is at the start of the range */
+} chrono_layout;
+
+static void chrono_layout_make(const render_opts *o, marey_view *v, const camera_spec *cs,
+                               float t0, float t1, float aspect, chrono_layout *L)
+{
+    int n = o->chrono;
+    memset(L, 0, sizeof *L);
+    L->cs = *cs;
+    animated_bounds(v, t0, t1, &L->min, &L->max);
+    marey_vec3 min = L->min, max = L->max;
+    marey_vec3 size = marey_vec3_sub(max, min);
+    float extent = marey_vec3_length(size);
+    marey_view_pose(v, t0, NULL);
+    marey_vec3 r0 = marey_view_joint_position(v, 0);
+    marey_view_pose(v, t1, NULL);
+    marey_vec3 r1 = marey_view_joint_position(v, 0);
+    marey_vec3 travel = marey_vec3_make(r1.x - r0.x, 0, r1.z - r0.z);
+    bool travels = marey_vec3_distance(r0, r1) >= 0.5f * extent;
+    /* The way the subject faces: towards its head when the head is ahead of the root (a
+     * quadruped), else along +Z, glTF's "forward". */
+    marey_vec3 facing = marey_vec3_make(0, 0, 1);
+    int32_t head = -1;
+    for (uint32_t j = 0; j < v->asset->skeleton.joint_count && head < 0; j++) {
+        const char *nm = v->asset->nodes[v->asset->joint_nodes[j]].name;
+        if (nm && (strstr(nm, "Head") || strstr(nm, "head"))) head = (int32_t)j;
+    }
+    if (head >= 0) {
+        marey_view_pose(v, t0, NULL);
+        marey_vec3 hd = marey_vec3_sub(marey_view_joint_position(v, (uint32_t)head),
+                                       marey_view_joint_position(v, 0));
+        hd.y = 0;
+        if (marey_vec3_length(hd) > 0.2f * extent) facing = hd;
+    }
+    /* Marey photographed his subjects from the side as they crossed the plate, and his
+     * plates read left to right. Without --camera, the poses are seen at a right angle to
+     * the way they go (the path of a subject that travels, else the way it faces, along
+     * which they are spread), from a little above, going towards the plate's right: the
+     * camera's right, (cos az, 0, −sin az) for marey_camera_frame_box, is that way. */
+    marey_vec3 way = travels ? travel : facing;
+    if (!o->camera && n > 1 && marey_vec3_length(way) > 1e-6f * extent) {
+        L->cs.az = marey_degrees(atan2f(-way.z, way.x));
+        L->cs.el = 10;
+    }
+    /* A file camera is taken as it is at the start of the range: one still, one view. */
+    if (cs->from_file) {
+        marey_view_pose(v, t0, NULL);
+        L->file_cam = file_camera(cs, v, min, max);
+    }
+    /* An animation that stays in place (its root travels less than half its size) is
+     * spread across the view instead, each pose one subject-width further along the
+     * camera's horizontal, the way the subject faces. */
+    if (n > 1) {
+        marey_camera probe = cs->from_file ? L->file_cam : make_camera(&L->cs, min, max, aspect);
+        marey_vec3 fwd = marey_vec3_sub(probe.target, probe.eye);
+        marey_vec3 right = marey_vec3_normalize_or(marey_vec3_make(-fwd.z, 0, fwd.x), marey_vec3_make(1, 0, 0));
+        float width = fabsf(size.x * right.x) + fabsf(size.z * right.z);
+        if (marey_vec3_dot(facing, right) < 0) right = marey_vec3_neg(right);
+        float d = -1;
+        if (o->spread && strcmp(o->spread, "auto"))
+            d = o->spread_value;
+        else
+            d = travels ? 0 : width * 0.8f;
+        L->step = marey_vec3_scale(right, d);
+        marey_vec3 total = marey_vec3_scale(L->step, (float)(n - 1));
+        L->min = marey_vec3_min(min, marey_vec3_add(min, total));
+        L->max = marey_vec3_max(max, marey_vec3_add(max, total));
+    }
+}
+
+/* The height of a chronophotograph `width` pixels wide when the user gave no --size: the
+ * plate is framed to its subjects, as wide as they spread along the view's horizontal
+ * over their height on screen (the box's extents along the camera's right and up), between
+ * 6:1 and the default 16:9. A travelling subject then fills most of the plate's height
+ * instead of a fifth of it. */
+static uint32_t chrono_plate_height(const chrono_layout *L, uint32_t width)
+{
+    float az = marey_radians(L->cs.az), el = marey_radians(L->cs.el);
+    marey_vec3 right = marey_vec3_make(cosf(az), 0, -sinf(az));
+    marey_vec3 back = marey_vec3_make(sinf(az) * cosf(el), sinf(el), cosf(az) * cosf(el));
+    marey_vec3 up = marey_vec3_cross(back, right);
+    marey_vec3 d = marey_vec3_sub(L->max, L->min);
+    float wx = fabsf(d.x * right.x) + fabsf(d.y * right.y) + fabsf(d.z * right.z);
+    float hy = fabsf(d.x * up.x) + fabsf(d.y * up.y) + fabsf(d.z * up.z);
+    float lo = (float)width / 6.0f, hi = (float)width * 9.0f / 16.0f;
+    float h = wx > 0 ? (float)width * hy / wx * 1.15f : hi; /* 1.15: the margins */
+    h = fminf(fmaxf(h, lo), hi);
+    uint32_t height = (uint32_t)lrintf(h / 2.0f) * 2u;
+    return height < 16 ? 16 : height;
 }
 
 static int render_chrono(const render_opts *o, marey_view *v, marey_renderer *r, const camera_spec *cs,
@@ -326,58 +462,12 @@ static int render_chrono(const render_opts *o, marey_view *v, marey_renderer *r,
     uint32_t trail_count = pick_trail_joints(v, o->trail, t0, t1, trails, 16, &e);
     if (trail_count == UINT32_MAX) return marey_cli_report("render", e.result, &e);
     int n = o->chrono;
-    marey_vec3 min, max;
-    animated_bounds(v, t0, t1, &min, &max);
-    /* Marey's subjects crossed the plate; an animation that stays in place (its root
-     * travels less than half its size) is spread across the view instead, each pose one
-     * subject-width further along the camera's horizontal. */
-    marey_vec3 step = marey_vec3_make(0, 0, 0);
-    /* A file camera is taken as it is at the start of the range: one still, one view. */
-    marey_camera file_cam = {0};
-    if (cs->from_file) {
-        marey_view_pose(v, t0, NULL);
-        file_cam = file_camera(cs, v, min, max);
-    }
-    if (n > 1) {
-        marey_camera probe = cs->from_file ? file_cam : make_camera(cs, min, max, (float)o->width / (float)o->height);
-        marey_vec3 fwd = marey_vec3_sub(probe.target, probe.eye);
-        marey_vec3 right = marey_vec3_normalize_or(marey_vec3_make(-fwd.z, 0, fwd.x), marey_vec3_make(1, 0, 0));
-        marey_vec3 size = marey_vec3_sub(max, min);
-        float width = fabsf(size.x * right.x) + fabsf(size.z * right.z);
-        /* Poses advance the way the subject faces: towards its head when the head is
-         * ahead of the root (a quadruped), else along +Z, glTF's "forward". */
-        marey_vec3 facing = marey_vec3_make(0, 0, 1);
-        int32_t head = -1;
-        for (uint32_t j = 0; j < v->asset->skeleton.joint_count && head < 0; j++) {
-            const char *nm = v->asset->nodes[v->asset->joint_nodes[j]].name;
-            if (nm && (strstr(nm, "Head") || strstr(nm, "head"))) head = (int32_t)j;
-        }
-        if (head >= 0) {
-            marey_view_pose(v, t0, NULL);
-            marey_vec3 hd = marey_vec3_sub(marey_view_joint_position(v, (uint32_t)head),
-                                           marey_view_joint_position(v, 0));
-            hd.y = 0;
-            if (marey_vec3_length(hd) > 0.2f * marey_vec3_length(size)) facing = hd;
-        }
-        if (marey_vec3_dot(facing, right) < 0) right = marey_vec3_neg(right);
-        float d = -1;
-        if (o->spread && strcmp(o->spread, "auto")) {
-            d = o->spread_value;
-        } else {
-            marey_view_pose(v, t0, NULL);
-            marey_vec3 r0 = marey_view_joint_position(v, 0);
-            marey_view_pose(v, t1, NULL);
-            marey_vec3 r1 = marey_view_joint_position(v, 0);
-            float extent = marey_vec3_length(size);
-            d = marey_vec3_distance(r0, r1) < 0.5f * extent ? width * 0.8f : 0;
-        }
-        step = marey_vec3_scale(right, d);
-        marey_vec3 total = marey_vec3_scale(step, (float)(n - 1));
-        min = marey_vec3_min(min, marey_vec3_add(min, total));
-        max = marey_vec3_max(max, marey_vec3_add(max, total));
-    }
+    chrono_layout L;
+    chrono_layout_make(o, v, cs, t0, t1, (float)o->width / (float)o->height, &L);
+    marey_vec3 min = L.min, max = L.max, step = L.step;
+    marey_camera file_cam = L.file_cam;
 #define SPREAD_AT(t) marey_vec3_scale(step, t1 > t0 ? (float)(n - 1) * ((t) - t0) / (t1 - t0) : 0)
-    marey_camera cam = cs->from_file ? file_cam : make_camera(cs, min, max, (float)o->width / (float)o->height);
+    marey_camera cam = cs->from_file ? file_cam : make_camera(&L.cs, min, max, (float)o->width / (float)o->height);
     marey_frame_settings fs;
     memset(&fs, 0, sizeof fs);
     fs.style = o->style;
@@ -435,9 +525,12 @@ static int render_chrono(const render_opts *o, marey_view *v, marey_renderer *r,
     char note[512];
     int len = snprintf(note, sizeof note, "%d poses", n);
     for (uint32_t k = 0; k < trail_count && len > 0 && (size_t)len < sizeof note; k++) {
-        const char *nm = v->asset->nodes[v->asset->joint_nodes[trails[k]]].name;
-        len += snprintf(note + len, sizeof note - (size_t)len, "%s%s", k ? ", " : "; trails: ",
-                        nm ? nm : "?");
+        uint32_t node = v->asset->joint_nodes[trails[k]];
+        const char *nm = v->asset->nodes[node].name;
+        if (nm)
+            len += snprintf(note + len, sizeof note - (size_t)len, "%s%s", k ? ", " : "; trails: ", nm);
+        else
+            len += snprintf(note + len, sizeof note - (size_t)len, "%snode %u", k ? ", " : "; trails: ", node);
     }
     written(o, o->out, 1, note);
     return 0;
@@ -588,7 +681,9 @@ int marey_cli_render(int argc, char **argv)
          "N|NAME|none", NULL, 0, NULL, NULL, 0},
         {"--fps", 0, MAREY_CLI_FLOAT, &o.fps, 0, 240, "frame rate (default 30)", "X", NULL,
          MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
-        {"--size", 0, MAREY_CLI_SIZE, size, 16, 8192, "image size (default 960x540)", NULL, NULL, 0, NULL,
+        {"--size", 0, MAREY_CLI_SIZE, size, 16, 8192,
+         "image size (default 960x540; a chronophotograph of a file is 960\n"
+         "wide and as high as its subjects need, from 6:1 to 16:9)", NULL, NULL, 0, NULL,
          NULL, 0},
         {"--skinning", 0, MAREY_CLI_CHOICE, &skinning, 0, 0,
          "lbs (default) or dqs on the CPU, gpu: LBS in the vertex shader", NULL, "lbs|dqs|gpu", 0,
@@ -637,6 +732,8 @@ int marey_cli_render(int argc, char **argv)
     if (prc != MAREY_CLI_CONTINUE) return prc;
     o.width = size[0];
     o.height = size[1];
+    bool size_given = false;
+    for (int i = 1; i < argc; i++) size_given |= !strncmp(argv[i], "--size", 6);
     o.skinning = (marey_view_skinning)skinning;
     o.style = (marey_render_style)style;
     if (o.spread && strcmp(o.spread, "auto")) {
@@ -686,6 +783,11 @@ int marey_cli_render(int argc, char **argv)
      * joints, for trails and the skeleton). Chronophotographs keep CPU vertices for their
      * own bounds. */
     if (o.skinning == MAREY_VIEW_SKIN_GPU && !o.chrono) v.skip_cpu_skinning = true;
+    if (o.chrono && !size_given) {
+        chrono_layout L;
+        chrono_layout_make(&o, &v, &cs, t0, t1, (float)o.width / (float)o.height, &L);
+        o.height = chrono_plate_height(&L, o.width);
+    }
     marey_renderer *r = NULL;
     marey_render_options ro = {o.width, o.height, 4};
     res = marey_renderer_create(&ro, &r, &e);
