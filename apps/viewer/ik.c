@@ -139,11 +139,16 @@ marey_result mareyv_ik_solve(mareyv_ik *ik, marey_view *v, marey_vec3 target)
         mareyv_ik_apply(ik, v);
         return ik->report.result;
     }
-    /* The problem's space is the root link's frame, which the asset places at the origin. */
+    /* The problem's space is the root link's frame: the asset places it at the origin,
+     * and the view turns it upright (URDF is Z-up), so the target goes back through it. */
+    marey_mat4 to_root;
+    marey_vec3 local = target;
+    if (marey_mat4_inverse(v->player.model[v->asset->nodes[ik->robot->root_link].joint], &to_root))
+        local = marey_mat4_transform_point(to_root, target);
     marey_ik_target t;
     memset(&t, 0, sizeof t);
     t.type = MAREY_IK_TARGET_POSITION;
-    t.position[0] = target.x, t.position[1] = target.y, t.position[2] = target.z;
+    t.position[0] = local.x, t.position[1] = local.y, t.position[2] = local.z;
     marey_ik_options o;
     memset(&o, 0, sizeof o);
     o.restarts = 8; /* interactive: a few restarts, then the closest pose */
