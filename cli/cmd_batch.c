@@ -1228,7 +1228,6 @@ static int on_sbatch(void *user, const char *option, const char *value)
 
 static bool same_file(const char *a, const char *b)
 {
-    if (!strcmp(a, b)) return true;
     struct stat sa, sb;
     return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
@@ -1335,8 +1334,12 @@ int marey_cli_batch(int argc, char **argv)
     }
     for (size_t i = 0; i < r.input_count; i++) tasks[i].selected = only.count == 0;
     for (size_t k = 0; k < only.count; k++) {
+        /* The input as the recipe names it; else the same file under another name (two
+         * inputs may be links to one file: the name decides first). */
         size_t i = 0;
-        while (i < r.input_count && !same_file(only.values[k], tasks[i].input)) i++;
+        while (i < r.input_count && strcmp(only.values[k], tasks[i].input) != 0) i++;
+        if (i == r.input_count)
+            for (i = 0; i < r.input_count && !same_file(only.values[k], tasks[i].input);) i++;
         if (i == r.input_count) {
             rc = marey_cli_usage_error("batch", "--only '%s': not an input of %s", only.values[k], recipe_path);
             goto done;
