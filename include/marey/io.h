@@ -34,6 +34,18 @@ MAREY_API marey_result marey_asset_write_file(const marey_asset *asset, const ch
 MAREY_API marey_result marey_write_file(const char *path, const void *data, size_t size,
                                         marey_error *error);
 
+/* Every writer of marey (assets, images, videos, marey_write_file) writes a temporary file
+ * beside its output and renames it into place when complete. An output path that is a
+ * symbolic link is written through: the file the link names is replaced, the link stays.
+ * New files get mode 0666 less the umask.
+ *
+ * marey_remove_partial_outputs removes the temporary files of the outputs being written
+ * at this moment, in every thread, and stops the ffmpeg process of an MP4 being encoded.
+ * It is async-signal-safe: a program's SIGINT/SIGTERM handler calls it, then restores the
+ * default action and raises the signal again, so that an interrupted run leaves no
+ * partial file behind. marey itself installs no signal handler. */
+MAREY_API void marey_remove_partial_outputs(void);
+
 #ifdef __cplusplus
 }
 #endif

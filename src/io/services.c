@@ -2,6 +2,9 @@
 #include "services.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdatomic.h>
 #include <float.h>
 #include <math.h>
 #include <stdarg.h>
@@ -138,12 +141,103 @@ static marey_result atomic_fail(marey_error *error, const char *path, const char
     return file_fail(error, MAREY_ERROR_IO, path, "%s (%s)", what, strerror(err));
 }
 
+/* The temporary files being written now, so that a signal handler can remove them
+ * (marey_remove_partial_outputs). Lock-free atomics only, since the handler may run in the
+ * middle of any of these functions: a slot is claimed by a compare-and-swap from NULL and
+ * cleared before its name is freed. A full table leaves a file untracked (it is still
+ * written and renamed as usual). Process-wide by nature, as signals are. */
+#define TEMP_SLOTS 64
+static _Atomic(char *) temp_paths[TEMP_SLOTS];
+static _Atomic int temp_writers[TEMP_SLOTS]; /* a process writing the file (ffmpeg), or 0 */
+static _Atomic unsigned temp_counter;
+
+static int temp_register(char *path)
+{
+    for (int i = 0; i < TEMP_SLOTS; i++) {
+        char *expected = NULL;
+        if (atomic_compare_exchange_strong(&temp_paths[i], &expected, path)) return i + 1;
+    }
+    return 0;
+}
+
+static void temp_unregister(mareyi_atomic_file *af)
+{
+    if (af->slot <= 0 || af->slot > TEMP_SLOTS) return;
+    atomic_store(&temp_writers[af->slot - 1], 0);
+    atomic_store(&temp_paths[af->slot - 1], NULL);
+    af->slot = 0;
+}
+
+void mareyi_atomic_set_writer(mareyi_atomic_file *af, int pid)
+{
+    if (af && af->slot > 0 && af->slot <= TEMP_SLOTS) atomic_store(&temp_writers[af->slot - 1], pid);
+}
+
+void marey_remove_partial_outputs(void)
+{
+    /* Async-signal-safe: atomic loads, kill(2) and unlink(2) only. The writer goes first,
+     * so that it cannot create the file again once it is removed. */
+    for (int i = 0; i < TEMP_SLOTS; i++) {
+        int pid = atomic_load(&temp_writers[i]);
+        if (pid > 0) kill((pid_t)pid, SIGKILL);
+        char *path = atomic_load(&temp_paths[i]);
+        if (path) unlink(path);
+    }
+}
+
 static void atomic_release(mareyi_atomic_file *af)
 {
+    temp_unregister(af);
     marey_free(&af->allocator, af->path, af->alloc_size);
     af->path = af->tmp_path = NULL;
     af->alloc_size = 0;
     af->file = NULL;
+}
+
+/* The file a path names once its symbolic links are followed (a link's target may not
+ * exist yet: it is where the output goes), in *out (allocated with al, *out_size bytes).
+ * Only the last component is followed: links among the folders are resolved by the
+ * kernel anyway, and the rename happens in the final file's own folder. */
+static marey_result follow_links(const char *path, const marey_allocator *al, char **out,
+                                 size_t *out_size, marey_error *error)
+{
+    size_t cap = strlen(path) + 1;
+    char *cur = (char *)marey_alloc(al, cap);
+    if (!cur) return file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
+    memcpy(cur, path, cap);
+    for (int hops = 0;; hops++) {
+        struct stat st;
+        if (lstat(cur, &st) != 0 || !S_ISLNK(st.st_mode)) break;
+        if (hops == 40) {
+            marey_free(al, cur, cap);
+            return atomic_fail(error, path, "cannot follow the link", ELOOP);
+        }
+        char target[4096];
+        ssize_t n = readlink(cur, target, sizeof target - 1);
+        if (n <= 0) {
+            int err = n < 0 ? errno : ENOENT;
+            marey_free(al, cur, cap);
+            return atomic_fail(error, path, "cannot follow the link", err);
+        }
+        target[n] = '\0';
+        /* A relative target is relative to the link's folder. */
+        const char *slash = strrchr(cur, '/');
+        size_t dir = target[0] != '/' && slash ? (size_t)(slash - cur) + 1 : 0;
+        size_t ncap = dir + (size_t)n + 1;
+        char *next = (char *)marey_alloc(al, ncap);
+        if (!next) {
+            marey_free(al, cur, cap);
+            return file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
+        }
+        memcpy(next, cur, dir);
+        memcpy(next + dir, target, (size_t)n + 1);
+        marey_free(al, cur, cap);
+        cur = next;
+        cap = ncap;
+    }
+    *out = cur;
+    *out_size = cap;
+    return MAREY_OK;
 }
 
 marey_result mareyi_atomic_open(mareyi_atomic_file *af, const char *path,
@@ -154,32 +248,57 @@ marey_result mareyi_atomic_open(mareyi_atomic_file *af, const char *path,
     if (!path || !path[0])
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "no path to write");
     if (allocator) af->allocator = *allocator;
-    /* One allocation holds the target name and the temporary one: "<path>.tmp.XXXXXX"
+    /* A symbolic link is written through: the file it names is replaced, the link stays. */
+    char *target = NULL;
+    size_t target_size = 0;
+    marey_result fr = follow_links(path, &af->allocator, &target, &target_size, error);
+    if (fr != MAREY_OK) return fr;
+    /* One allocation holds the target name and the temporary one: "<target>.tmp.XXXXXX"
      * in the same folder, so the final rename stays within one file system (rename(2) is
      * atomic only there). */
-    size_t n = strlen(path);
+    size_t n = target_size - 1;
     static const char suffix[] = ".tmp.XXXXXX";
-    if (n > (SIZE_MAX - sizeof suffix) / 2 - 1)
+    if (n > (SIZE_MAX - sizeof suffix) / 2 - 1) {
+        marey_free(&af->allocator, target, target_size);
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path too long");
+    }
     size_t total = (n + 1) + (n + sizeof suffix);
     char *mem = (char *)marey_alloc(&af->allocator, total);
-    if (!mem) return file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
+    if (!mem) {
+        marey_free(&af->allocator, target, target_size);
+        return file_fail(error, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory");
+    }
     af->path = mem;
     af->tmp_path = mem + n + 1;
     af->alloc_size = total;
-    memcpy(af->path, path, n + 1);
-    memcpy(af->tmp_path, path, n);
+    memcpy(af->path, target, n + 1);
+    marey_free(&af->allocator, target, target_size);
+    memcpy(af->tmp_path, af->path, n);
     memcpy(af->tmp_path + n, suffix, sizeof suffix);
-    int fd = mkstemp(af->tmp_path);
+    /* Not mkstemp: it creates mode 0600. O_EXCL with mode 0666 gives the new file what the
+     * umask allows, like any other program's output; a name taken already is retried. */
+    static const char digits[] = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ";
+    int fd = -1, err = EEXIST;
+    for (int attempt = 0; attempt < 100 && fd < 0 && err == EEXIST; attempt++) {
+        uint64_t v = ((uint64_t)getpid() << 20) ^ (uint64_t)atomic_fetch_add(&temp_counter, 1u) ^
+                     ((uint64_t)(uintptr_t)af << 7) ^ ((uint64_t)attempt * 0x9E3779B97F4A7C15ull);
+        for (int k = 0; k < 6; k++) {
+            af->tmp_path[n + sizeof suffix - 7 + k] = digits[v % 62];
+            v /= 62;
+        }
+        fd = open(af->tmp_path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        err = fd < 0 ? errno : 0;
+    }
+    /* Registered once it is ours (never before: a name another process holds must not be
+     * removed); a signal in between leaves this one file behind. */
+    if (fd >= 0) af->slot = temp_register(af->tmp_path);
     if (fd < 0) {
-        int err = errno;
         atomic_release(af);
         return atomic_fail(error, path, "cannot create a temporary file beside it", err);
     }
-    (void)fchmod(fd, 0644); /* mkstemp makes 0600; outputs are ordinary files */
     af->file = fdopen(fd, "wb");
     if (!af->file) {
-        int err = errno;
+        err = errno;
         close(fd);
         remove(af->tmp_path);
         atomic_release(af);

@@ -42,7 +42,8 @@ MAREYI_API marey_result mareyi_file_read(const char *path, const marey_allocator
                                          size_t max_size, marey_buffer *out, marey_error *error);
 
 /* Writes `size` bytes to `path` atomically: into a temporary file created beside it
- * (mkstemp, then mode 0644), renamed over `path` only once complete, so a failure never
+ * (mode 0666 less the umask; a symbolic link is written through, see mareyi_atomic_open),
+ * renamed over `path` only once complete, so a failure never
  * leaves a half-written output and never touches an existing file. The temporary name is
  * allocated with `allocator`. Errors name the path and the system's reason. */
 MAREYI_API marey_result mareyi_file_write_atomic(const char *path, const marey_allocator *allocator,
@@ -62,13 +63,21 @@ typedef struct mareyi_atomic_file {
     char *tmp_path;
     size_t alloc_size;
     marey_allocator allocator;
+    int slot; /* 1 + its entry among the temporary files a signal removes; 0: none */
 } mareyi_atomic_file;
 
+/* `path` may be a symbolic link: the file it names (followed to the end, even when that
+ * does not exist yet) is the one replaced, and the link stays. The temporary file is
+ * created with mode 0666 less the umask, as the final file will have, and is listed for
+ * marey_remove_partial_outputs (marey/io.h) until commit or abort. */
 MAREYI_API marey_result mareyi_atomic_open(mareyi_atomic_file *af, const char *path,
                                            const marey_allocator *allocator, marey_error *error);
 /* Flushes and closes the file and renames it into place. Fails (and removes the
  * temporary file) when a write had failed (ferror), the close fails or the rename does. */
 MAREYI_API marey_result mareyi_atomic_commit(mareyi_atomic_file *af, marey_error *error);
+/* Names the process (ffmpeg) that writes the temporary file by its name, so that
+ * marey_remove_partial_outputs stops it before removing the file. 0: none. */
+MAREYI_API void mareyi_atomic_set_writer(mareyi_atomic_file *af, int pid);
 /* Closes and removes the temporary file. Accepts an af that was never opened (zeroed),
  * or that is already committed or aborted. */
 MAREYI_API void mareyi_atomic_abort(mareyi_atomic_file *af);

@@ -9,6 +9,7 @@
 #include <gif_lib.h>
 #include <math.h>
 #include <png.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <spawn.h>
@@ -128,12 +129,15 @@ marey_result marey_image_write_png_with(const char *path, const uint8_t *rgba, u
     if (r) return r;
     r = write_png_stream(af.file, rgba, width, height, &c);
     if (r != MAREY_OK) {
+        /* libpng says "Write Error"; the system says why. */
+        int err = errno;
+        const char *why = ferror(af.file) && err ? strerror(err) : NULL;
         mareyi_atomic_abort(&af);
         if (r == MAREY_ERROR_OUT_OF_MEMORY)
             mareyi_fail(error, r, "out of memory writing the PNG file");
         else
-            mareyi_fail(error, r, "cannot write the PNG file%s%s", c.message[0] ? ": " : "",
-                        c.message);
+            mareyi_fail(error, r, "cannot write the PNG file%s%s%s%s%s", c.message[0] ? ": " : "",
+                        c.message, why ? " (" : "", why ? why : "", why ? ")" : "");
         mareyi_error_where(error, path, "", 0, 0);
         return r;
     }
@@ -333,6 +337,9 @@ struct marey_video_writer {
     /* MP4 */
     pid_t ffmpeg;
     int pipe_fd;
+    int log_fd;            /* ffmpeg's stderr (non-blocking), -1 once closed */
+    char log[512];         /* its first bytes: what went wrong */
+    size_t log_size;
 };
 
 bool marey_video_ffmpeg_available(void)
@@ -370,6 +377,7 @@ static void writer_free(marey_video_writer *w)
     if (!w) return;
     marey_allocator al = w->allocator;
     mareyi_atomic_abort(&w->out); /* nothing left when already committed */
+    if (w->log_fd >= 0) close(w->log_fd);
     marey_free(&al, w->path, w->path_size);
     marey_free(&al, w->hist, 32768 * sizeof *w->hist);
     marey_free(&al, w->bin_to_index, 32768);
@@ -386,8 +394,18 @@ static int gif_output(GifFileType *gif, const GifByteType *data, int size)
 
 static marey_result open_ffmpeg(marey_video_writer *w, marey_error *error)
 {
-    int fds[2];
+    int fds[2], log_fds[2];
     if (pipe(fds) != 0) return io_fail(error, w->path, "cannot create a pipe to ffmpeg");
+    if (pipe(log_fds) != 0) {
+        close(fds[0]);
+        close(fds[1]);
+        return io_fail(error, w->path, "cannot create a pipe to ffmpeg");
+    }
+    /* Our ends are not inherited by ffmpeg (nor by any other program started meanwhile,
+     * which would keep ffmpeg's input open); its stderr is read as frames are sent. */
+    (void)fcntl(fds[1], F_SETFD, FD_CLOEXEC);
+    (void)fcntl(log_fds[0], F_SETFD, FD_CLOEXEC);
+    (void)fcntl(log_fds[0], F_SETFL, O_NONBLOCK);
     int devnull = open("/dev/null", O_RDWR);
     char size[32], rate[32];
     snprintf(size, sizeof size, "%ux%u", w->width, w->height);
@@ -400,20 +418,103 @@ static marey_result open_ffmpeg(marey_video_writer *w, marey_error *error)
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_adddup2(&fa, fds[0], 0);
-    posix_spawn_file_actions_addclose(&fa, fds[1]);
     if (devnull >= 0) posix_spawn_file_actions_adddup2(&fa, devnull, 1);
+    posix_spawn_file_actions_adddup2(&fa, log_fds[1], 2);
     int rc = posix_spawnp(&w->ffmpeg, "ffmpeg", &fa, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&fa);
     close(fds[0]);
+    close(log_fds[1]);
     if (devnull >= 0) close(devnull);
     if (rc != 0) {
         close(fds[1]);
+        close(log_fds[0]);
         return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
                            "MP4 output needs the ffmpeg program, which is not installed "
                            "(apt-get install ffmpeg); write a .gif or .png instead");
     }
     w->pipe_fd = fds[1];
+    w->log_fd = log_fds[0];
+    mareyi_atomic_set_writer(&w->out, (int)w->ffmpeg);
     return MAREY_OK;
+}
+
+/* Reads what ffmpeg has written to its stderr, keeping the first bytes. `wait`: until it
+ * closes it (ffmpeg has exited), else what is there now. */
+static void drain_ffmpeg_log(marey_video_writer *w, bool wait)
+{
+    if (w->log_fd < 0) return;
+    if (wait) (void)fcntl(w->log_fd, F_SETFL, 0);
+    char buf[4096];
+    for (;;) {
+        ssize_t n = read(w->log_fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            if (n == 0 || wait) {
+                close(w->log_fd);
+                w->log_fd = -1;
+            }
+            return;
+        }
+        size_t keep = sizeof w->log - 1 - w->log_size;
+        if (keep > (size_t)n) keep = (size_t)n;
+        memcpy(w->log + w->log_size, buf, keep);
+        w->log_size += keep;
+        w->log[w->log_size] = '\0';
+    }
+}
+
+/* ffmpeg may exit 0 after "Error writing trailer" (a full disk, a file-size limit): with
+ * -loglevel error it says nothing unless something went wrong, so any error line counts,
+ * as do the system's messages for a failed write. */
+static bool ffmpeg_log_failed(const char *log)
+{
+    return strstr(log, "rror") || strstr(log, "No space left") || strstr(log, "too large");
+}
+
+/* A complete MP4 (ISO/IEC 14496-12, 4.2): top-level boxes, each a 32-bit big-endian size
+ * (1: a 64-bit size follows the type; 0: to the end of the file) and a type, that tile the
+ * file exactly, with ftyp, mdat and moov among them. A write cut short leaves the last box
+ * shorter than its size, or no moov (ffmpeg writes it at the end). */
+static bool mp4_complete(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return false;
+    bool ftyp = false, mdat = false, moov = false, ok = true;
+    uint64_t at = 0, file_size = 0;
+    if (fseek(f, 0, SEEK_END) != 0) ok = false;
+    long end = ok ? ftell(f) : -1;
+    if (end < 0) ok = false;
+    else file_size = (uint64_t)end;
+    while (ok && at < file_size) {
+        unsigned char h[16];
+        if (file_size - at < 8 || fseek(f, (long)at, SEEK_SET) != 0 || fread(h, 1, 8, f) != 8) {
+            ok = false;
+            break;
+        }
+        uint64_t size = ((uint64_t)h[0] << 24) | ((uint64_t)h[1] << 16) | ((uint64_t)h[2] << 8) | h[3];
+        uint64_t header = 8;
+        if (size == 1) {
+            if (fread(h + 8, 1, 8, f) != 8) {
+                ok = false;
+                break;
+            }
+            size = 0;
+            for (int i = 8; i < 16; i++) size = (size << 8) | h[i];
+            header = 16;
+        } else if (size == 0) {
+            size = file_size - at;
+        }
+        if (size < header || size > file_size - at) {
+            ok = false;
+            break;
+        }
+        if (!memcmp(h + 4, "ftyp", 4)) ftyp = true;
+        if (!memcmp(h + 4, "mdat", 4)) mdat = true;
+        if (!memcmp(h + 4, "moov", 4)) moov = true;
+        at += size;
+    }
+    fclose(f);
+    return ok && ftyp && mdat && moov;
 }
 
 marey_result marey_video_open_with(const char *path, marey_video_format format, uint32_t width,
@@ -448,6 +549,7 @@ marey_result marey_video_open_with(const char *path, marey_video_format format, 
     w->height = height;
     w->fps = fps;
     w->pipe_fd = -1;
+    w->log_fd = -1;
     w->path_size = strlen(path) + 1;
     w->path = (char *)marey_alloc(&w->allocator, w->path_size);
     if (!w->path) {
@@ -519,8 +621,9 @@ marey_result marey_video_open(const char *path, marey_video_format format, uint3
 }
 
 /* write() that reports a dead reader as an error instead of killing the process with
- * SIGPIPE (blocked for this thread during the write, and any pending one consumed). */
-static bool write_all_nosigpipe(int fd, const uint8_t *data, size_t size)
+ * SIGPIPE (blocked for this thread during the write, and any pending one consumed). While
+ * the pipe is full, ffmpeg's stderr is drained, so that neither side waits on the other. */
+static bool write_all_nosigpipe(marey_video_writer *w, int fd, const uint8_t *data, size_t size)
 {
     sigset_t block, old;
     sigemptyset(&block);
@@ -528,6 +631,15 @@ static bool write_all_nosigpipe(int fd, const uint8_t *data, size_t size)
     pthread_sigmask(SIG_BLOCK, &block, &old);
     bool ok = true;
     while (size) {
+        if (w->log_fd >= 0) {
+            struct pollfd p[2] = {{fd, POLLOUT, 0}, {w->log_fd, POLLIN, 0}};
+            if (poll(p, 2, -1) < 0 && errno != EINTR) {
+                ok = false;
+                break;
+            }
+            if (p[1].revents) drain_ffmpeg_log(w, false);
+            if (!(p[0].revents & (POLLOUT | POLLERR | POLLHUP))) continue;
+        }
         ssize_t n = write(fd, data, size);
         if (n < 0) {
             if (errno == EINTR) continue;
@@ -543,6 +655,28 @@ static bool write_all_nosigpipe(int fd, const uint8_t *data, size_t size)
     }
     pthread_sigmask(SIG_SETMASK, &old, NULL);
     return ok;
+}
+
+/* "WHAT (the system's reason)" when the temporary file's write failed. */
+static marey_result gif_fail(marey_video_writer *w, marey_error *error, const char *what)
+{
+    int err = errno;
+    if (w->out.file && ferror(w->out.file) && err) {
+        mareyi_fail(error, MAREY_ERROR_IO, "%s (%s)", what, strerror(err));
+        mareyi_error_where(error, w->path, NULL, 0, 0);
+        return MAREY_ERROR_IO;
+    }
+    return io_fail(error, w->path, what);
+}
+
+/* "WHAT: ffmpeg's first line" */
+static marey_result ffmpeg_fail(marey_video_writer *w, marey_error *error, const char *what)
+{
+    size_t n = strcspn(w->log, "\r\n");
+    mareyi_fail(error, MAREY_ERROR_IO, "%s%s%.*s", what, n ? ": " : "", (int)(n > 200 ? 200 : n),
+                w->log);
+    mareyi_error_where(error, w->path, NULL, 0, 0);
+    return MAREY_ERROR_IO;
 }
 
 marey_result marey_video_add_frame(marey_video_writer *w, const uint8_t *rgba, marey_error *error)
@@ -598,13 +732,15 @@ marey_result marey_video_add_frame(marey_video_writer *w, const uint8_t *rgba, m
         for (uint32_t y = 0; ok && y < w->height; y++)
             ok = EGifPutLine(w->gif, w->indices + (size_t)y * w->width, (int)w->width) != GIF_ERROR;
         GifFreeMapObject(map);
-        if (!ok) return io_fail(error, w->path, "cannot write a GIF frame");
+        if (!ok) return gif_fail(w, error, "cannot write a GIF frame");
         w->frames++;
         return MAREY_OK;
     }
     if (w->format == MAREY_VIDEO_MP4) {
-        if (!write_all_nosigpipe(w->pipe_fd, rgba, pixels * 4))
-            return io_fail(error, w->path, "ffmpeg stopped accepting frames");
+        if (!write_all_nosigpipe(w, w->pipe_fd, rgba, pixels * 4)) {
+            drain_ffmpeg_log(w, false);
+            return ffmpeg_fail(w, error, "ffmpeg stopped accepting frames");
+        }
         w->frames++;
         return MAREY_OK;
     }
@@ -621,21 +757,36 @@ marey_result marey_video_close(marey_video_writer *w, marey_error *error)
         w->gif = NULL;
     } else if (w->format == MAREY_VIDEO_MP4) {
         close(w->pipe_fd);
+        w->pipe_fd = -1;
+        drain_ffmpeg_log(w, true);
         int status = 0;
-        if (waitpid(w->ffmpeg, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-            r = MAREY_ERROR_IO;
+        pid_t got;
+        while ((got = waitpid(w->ffmpeg, &status, 0)) < 0 && errno == EINTR) {}
+        mareyi_atomic_set_writer(&w->out, 0);
+        /* No frames: said below. */
+        const char *what = NULL;
+        if (w->frames && (got < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0))
+            what = "ffmpeg failed to encode the video";
+        else if (w->frames && ffmpeg_log_failed(w->log))
+            what = "ffmpeg could not finish the video";
+        else if (w->frames && !mp4_complete(w->out.tmp_path))
+            what = "ffmpeg wrote an incomplete MP4 file (is the disk full?)";
+        if (what) {
+            ffmpeg_fail(w, error, what);
+            writer_free(w); /* removes the temporary file */
+            return MAREY_ERROR_IO;
+        }
     } else {
         writer_free(w);
         return MAREY_OK;
     }
     if (r == MAREY_OK && w->frames == 0) r = MAREY_ERROR_INVALID_ARGUMENT;
     if (r != MAREY_OK) {
-        mareyi_atomic_abort(&w->out);
         if (r == MAREY_ERROR_INVALID_ARGUMENT)
             mareyi_fail(error, r, "no frames were written");
         else
-            io_fail(error, w->path, w->format == MAREY_VIDEO_MP4 ? "ffmpeg failed to encode the video"
-                                                                 : "cannot finish the GIF file");
+            gif_fail(w, error, "cannot finish the GIF file");
+        mareyi_atomic_abort(&w->out);
     } else {
         r = mareyi_atomic_commit(&w->out, error);
     }
@@ -651,8 +802,9 @@ void marey_video_abort(marey_video_writer *w)
         EGifCloseFile(w->gif, &gerr);
     } else if (w->format == MAREY_VIDEO_MP4 && w->pipe_fd >= 0) {
         close(w->pipe_fd);
+        drain_ffmpeg_log(w, true);
         int status;
-        waitpid(w->ffmpeg, &status, 0);
+        while (waitpid(w->ffmpeg, &status, 0) < 0 && errno == EINTR) {}
     }
     writer_free(w); /* removes the temporary file */
 }
