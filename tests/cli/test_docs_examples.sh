@@ -51,6 +51,9 @@ examples() {
     ' "$1"
 }
 
+# docs/ as it was when the test started: the copy each file's examples run beside, and
+# what they must leave it as
+cp -r "$ROOT/docs" "$dir/docs"
 ran=0 not_run=""
 for doc in "$ROOT/README.md" "$ROOT"/docs/*.md; do
     rel=${doc#"$ROOT"/}
@@ -60,7 +63,7 @@ for doc in "$ROOT/README.md" "$ROOT"/docs/*.md; do
     work="$dir/clone"
     rm -rf "$work"
     mkdir -p "$work/out"
-    cp -r "$ROOT/docs" "$work/docs"
+    cp -r "$dir/docs" "$work/docs"
     while IFS="$(printf '\t')" read -r line cmd; do
         case "$cmd" in
         *"# not run:"*)
@@ -94,7 +97,7 @@ $(tail -n 20 "$dir/stderr")"
     done <<EOF
 $list
 EOF
-    diff -r "$ROOT/docs" "$work/docs" >"$dir/diff" 2>&1 ||
+    diff -r "$dir/docs" "$work/docs" >"$dir/diff" 2>&1 ||
         fail "$rel: its examples changed docs/ (outputs belong in out/):
 $(head -n 20 "$dir/diff")"
 done
