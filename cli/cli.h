@@ -65,8 +65,9 @@ int marey_cli_ik_render(const char *out, const uint32_t size[2], const char *inp
      "DIR:DIR; then\nROS_PACKAGE_PATH, then beside the URDF)",                                 \
      "DIR", NULL, 0, marey_cli_package_path_option, (void *)(command), 0}
 
-/* Loads any supported file by its extension (marey_asset_load_file); a file with no known
- * extension is tried as glTF, which tells .gltf from .glb by its content. Warnings as
+/* Loads any supported file by its extension or its content (marey_asset_load_file); stdin
+ * or a pipe with no known extension is tried as glTF, which tells .gltf from .glb by its
+ * content. Warnings as
  * marey_cli_load_options; an error without a file names `path`. */
 marey_result marey_cli_load_asset(const char *path, bool quiet, marey_asset **out,
                                   marey_error *error);
@@ -110,6 +111,29 @@ void marey_cli_progress_update(marey_cli_progress *p, size_t done);
 void marey_cli_progress_end(marey_cli_progress *p);
 
 double marey_cli_now_seconds(void);
+
+/* Installs handlers of SIGINT, SIGTERM and SIGHUP (those not ignored already) that remove
+ * the temporary files of the outputs being written (marey_remove_partial_outputs) and
+ * then end the process by the same signal. */
+void marey_cli_remove_outputs_on_signals(void);
+
+/* Creates the folders above `path` (mkdir -p of its dirname) with mode 0777 less the
+ * umask. Returns 0, or the errno of the folder that could not be made. */
+int marey_cli_make_parent_dirs(const char *path);
+
+/* "WHAT: a, b, c[, ... (N more)][ (did you mean 'x'?)]" into buf: the names of a list
+ * (about 400 characters of them) and the one nearest `wanted` by edit distance (ignoring
+ * case) when it is close; "there are no WHAT" for an empty list. */
+void marey_cli_names_hint(char *buf, size_t size, const char *what, const char *wanted,
+                          const char *(*name_at)(const void *ctx, size_t i), const void *ctx,
+                          size_t count);
+/* The same for an asset's clips ("clips: ...") and a skeleton's joints ("joints: ..."). */
+void marey_cli_clip_hint(char *buf, size_t size, const marey_asset *asset, const char *wanted);
+void marey_cli_joint_hint(char *buf, size_t size, const marey_skeleton *skeleton, const char *wanted);
+/* Checks a --clip value (an index, a name or "none") against the asset: 0, or the usage
+ * error's status (2) after "no clip 'Runn'; clips: Survey, Walk, Run (did you mean
+ * 'Run'?)". */
+int marey_cli_check_clip(const char *command, const marey_asset *asset, const char *spec);
 
 /* Runs a program (argv[0] looked up in PATH) with stdin/stdout/stderr on /dev/null and
  * waits for it. Returns its exit status, or 127 when it could not be started. */

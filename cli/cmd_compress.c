@@ -174,8 +174,9 @@ int marey_cli_compress(int argc, char **argv)
                 }
         }
         if (found < 0) {
-            int rc = marey_cli_usage_error("compress", "no clip '%s' in %s (it has %u clips)", clip_arg,
-                                           in, asset->clip_count);
+            char hint[1024];
+            marey_cli_clip_hint(hint, sizeof hint, asset, clip_arg);
+            int rc = marey_cli_usage_error("compress", "%s: no clip '%s'; %s", in, clip_arg, hint);
             marey_asset_free(asset);
             return rc;
         }

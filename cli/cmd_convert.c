@@ -13,6 +13,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 const char marey_cli_convert_summary[] = "convert between glTF (.gltf, .glb), BVH and OBJ; URDF and .mcl in";
 
@@ -209,10 +210,13 @@ int marey_cli_convert(int argc, char **argv)
     if (!in || !out) return marey_cli_usage_error("convert", "needs IN and OUT");
     marey_asset_format fin = marey_asset_format_from_path(in), fout = marey_asset_format_from_path(out);
     bool mcl_in = marey_cli_has_ext(in, ".mcl");
-    if (fin == MAREY_FORMAT_UNKNOWN && !mcl_in)
+    /* An unknown extension on a file that exists is the loader's to judge by its content
+     * (it names a folder, or a format marey does not read). */
+    struct stat in_st;
+    if (fin == MAREY_FORMAT_UNKNOWN && !mcl_in && stat(in, &in_st) != 0)
         return marey_cli_usage_error("convert", "'%s': unknown input format (.gltf, .glb, .bvh, .obj, .urdf, .mcl)",
                                      in);
-    if (fout == MAREY_FORMAT_UNKNOWN || fout == MAREY_FORMAT_URDF)
+    if (fout == MAREY_FORMAT_UNKNOWN || fout == MAREY_FORMAT_URDF || fout == MAREY_FORMAT_STL)
         return marey_cli_usage_error("convert", "'%s': unknown output format (.gltf, .glb, .bvh, .obj)",
                                      out);
     marey_load_options lo = marey_cli_load_options(in, quiet);

@@ -53,6 +53,11 @@ static int emit(const char *text_or_json, marey_cli_buf *b)
     return 0;
 }
 
+static const char *link_name_at(const void *robot, size_t i)
+{
+    return ((const marey_urdf *)robot)->links[i].name;
+}
+
 int marey_cli_ik(int argc, char **argv)
 {
     const char *urdf = NULL, *file = NULL, *base = NULL, *tip = NULL, *chain = NULL, *render = NULL;
@@ -154,6 +159,11 @@ int marey_cli_ik(int argc, char **argv)
         return rc;
     }
     opts.solver = (marey_ik_solver)solver;
+    if (opts.solver == MAREY_IK_SOLVER_FABRIK && !position_only && (random_n || tn == 7)) {
+        marey_cli_numbers_free(&seed_pose);
+        return marey_cli_usage_error("ik", "--solver fabrik solves position targets only (x,y,z, or "
+                                     "--position-only); 6D targets take auto, pinv, dls, sdls or ccd");
+    }
     if (max_iterations) opts.max_iterations = max_iterations;
     if (marey_cli_given(&spec, "--restarts")) opts.restarts = restarts == 0 ? -1 : (int32_t)restarts;
     const char *seed_s = seed_pose.values ? "" : NULL;
@@ -173,6 +183,19 @@ int marey_cli_ik(int argc, char **argv)
             return marey_cli_report("ik", r, &err);
         }
         if (!base) base = robot->links[robot->root_link].name;
+        for (int k = 0; k < 2; k++) {
+            const char *want = k ? tip : base;
+            bool found = false;
+            for (uint32_t i = 0; i < robot->link_count && !found; i++)
+                found = !strcmp(robot->links[i].name, want);
+            if (found) continue;
+            char hint[1024];
+            marey_cli_names_hint(hint, sizeof hint, "links", want, link_name_at, robot, robot->link_count);
+            marey_urdf_free(robot);
+            marey_cli_numbers_free(&seed_pose);
+            return marey_cli_usage_error("ik", "--%s: %s has no link '%s'; %s", k ? "tip" : "base", urdf,
+                                         want, hint);
+        }
         r = marey_urdf_ik_problem(robot, base, tip, NULL, &problem, &err);
         if (r != MAREY_OK) {
             marey_urdf_free(robot);
@@ -195,10 +218,12 @@ int marey_cli_ik(int argc, char **argv)
         int32_t rj = marey_skeleton_find(&asset->skeleton, root_name);
         int32_t ej = marey_skeleton_find(&asset->skeleton, dots + 2);
         if (rj < 0 || ej < 0) {
-            fprintf(stderr, "marey ik: %s: no joint named '%s'\n", file, rj < 0 ? root_name : dots + 2);
+            const char *want = rj < 0 ? root_name : dots + 2;
+            char hint[1024];
+            marey_cli_joint_hint(hint, sizeof hint, &asset->skeleton, want);
             marey_asset_free(asset);
             marey_cli_numbers_free(&seed_pose);
-            return 1;
+            return marey_cli_usage_error("ik", "--chain: %s has no joint '%s'; %s", file, want, hint);
         }
         uint32_t end = (uint32_t)ej;
         r = marey_ik_problem_from_skeleton(&asset->skeleton, (uint32_t)rj, &end, 1, NULL, NULL, &problem, &err);
@@ -285,9 +310,9 @@ int marey_cli_ik(int argc, char **argv)
             for (int k = 0; k < 4; k++) t->rotation[k] = tv[3 + k] / qn;
         }
         marey_ik_report rep;
-        r = marey_ik_solve(&problem, targets, &opts, q, ws, wsize, &rep, NULL);
+        r = marey_ik_solve(&problem, targets, &opts, q, ws, wsize, &rep, &err);
         if (r != MAREY_OK && r != MAREY_ERROR_UNREACHABLE && r != MAREY_ERROR_NOT_CONVERGED) {
-            rc = marey_cli_report("ik", r, NULL);
+            rc = marey_cli_report("ik", r, &err);
             goto done_single;
         }
         marey_ik_frame ef;

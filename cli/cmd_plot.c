@@ -123,17 +123,22 @@ static int plot_asset(const char *input, const char *output, const char *clip_sp
             if (a->clips[i].name && !strcmp(a->clips[i].name, clip_spec)) clip = &a->clips[i];
     }
     if (!clip) {
-        fprintf(stderr, "marey plot: %s: no clip '%s' (%u clips)\n", input, clip_spec, a->clip_count);
+        char hint[1024];
+        marey_cli_clip_hint(hint, sizeof hint, a, clip_spec);
+        int urc = marey_cli_usage_error("plot", "%s: no clip '%s'; %s", input, clip_spec, hint);
         marey_asset_free(a);
-        return 2;
+        return urc;
     }
     int32_t joint = -1;
     if (joint_name) {
         int32_t node = marey_asset_find_node(a, joint_name);
         if (node < 0) {
-            fprintf(stderr, "marey plot: %s: no joint or node named '%s'\n", input, joint_name);
+            char hint[1024];
+            marey_cli_joint_hint(hint, sizeof hint, &a->skeleton, joint_name);
+            int urc = marey_cli_usage_error("plot", "%s: no joint or node named '%s'; %s", input,
+                                           joint_name, hint);
             marey_asset_free(a);
-            return 2;
+            return urc;
         }
         joint = (int32_t)a->nodes[node].joint;
     } else if (clip->track_count) {

@@ -276,8 +276,11 @@ static uint32_t pick_trail_joints(marey_view *v, const char *names, float t0, fl
             int32_t j = marey_skeleton_find(s, tok);
             if (j < 0) {
                 if (error) {
+                    char hint[1024];
+                    marey_cli_joint_hint(hint, sizeof hint, s, tok);
                     error->result = MAREY_ERROR_INVALID_ARGUMENT;
-                    snprintf(error->message, sizeof error->message, "--trail: no joint named '%s'", tok);
+                    snprintf(error->message, sizeof error->message, "--trail: no joint named '%.64s'; %.380s", tok,
+                             hint);
                 }
                 return UINT32_MAX;
             }
@@ -663,6 +666,16 @@ static int render_builtin(const render_opts *o)
     return rc;
 }
 
+/* The folders of -o (frames/%04d.png needs frames/): made as mkdir -p does. Returns 0, or
+ * 1 after saying why not. */
+static int make_output_folder(const render_opts *o)
+{
+    int err = marey_cli_make_parent_dirs(o->out);
+    if (!err) return 0;
+    fprintf(stderr, "marey render: %s: cannot create its folder: %s\n", o->out, strerror(err));
+    return 1;
+}
+
 int marey_cli_render(int argc, char **argv)
 {
     render_opts o;
@@ -711,7 +724,7 @@ int marey_cli_render(int argc, char **argv)
          "in `cameras`; file: the lowest one a node places), following its\n"
          "node's animation, with its yfov and the image's aspect ratio",
          "SPEC", NULL, 0, NULL, NULL, 0},
-        {"--start", 0, MAREY_CLI_FLOAT, &o.start, 0, 0, "the start of the time range (default 0)", "S",
+        {"--start", 0, MAREY_CLI_FLOAT, &o.start, 0, 0, "the start of the time range, within the clip (default 0)", "S",
          NULL, MAREY_CLI_NO_RANGE, NULL, NULL, 0},
         {"--duration", 0, MAREY_CLI_FLOAT, &o.duration, 0, INFINITY,
          "the length of the time range (default: to the end of the clip)", "S", NULL, 0, NULL, NULL, 0},
@@ -749,7 +762,7 @@ int marey_cli_render(int argc, char **argv)
     if (o.chrono && marey_video_format_from_path(o.out) != MAREY_VIDEO_PNG_SEQUENCE)
         return marey_cli_usage_error("render", "--chrono writes one still: give -o FILE.png");
 
-    if (!o.file) return render_builtin(&o);
+    if (!o.file) return make_output_folder(&o) ? 1 : render_builtin(&o);
 
     marey_error e = {0};
     marey_load_options lo = marey_cli_load_options(o.file, o.quiet);
@@ -768,12 +781,29 @@ int marey_cli_render(int argc, char **argv)
         fprintf(stderr, "marey render: the file has %u camera%s; framing automatically "
                 "(--camera file uses %s)\n", asset->camera_count,
                 asset->camera_count == 1 ? "" : "s", asset->camera_count == 1 ? "it" : "them");
+    int clip_rc = marey_cli_check_clip("render", asset, o.clip);
+    if (clip_rc || make_output_folder(&o)) {
+        marey_asset_free(asset);
+        return clip_rc ? clip_rc : 1;
+    }
     marey_view v;
     res = marey_view_init(&v, asset, o.clip, o.skinning, &e);
     if (res != MAREY_OK) {
         marey_asset_free(asset);
         return marey_cli_report("render", res, &e);
     }
+    /* A range that starts outside the clip would show one held pose: refused. One that
+     * runs past its end holds the last pose there: said. */
+    if (v.clip && (o.start < 0 || o.start > v.duration)) {
+        double end = (double)v.duration;
+        marey_view_reset(&v);
+        marey_asset_free(asset);
+        return marey_cli_usage_error("render", "--start %g is outside the clip, which runs from 0 to "
+                                     "%g s", (double)o.start, end);
+    }
+    if (v.clip && o.duration >= 0 && o.start + o.duration > v.duration + 1e-4f)
+        marey_cli_warn(o.quiet, o.file, "the range runs to %g s, past the clip's end at %g s: the "
+                       "last pose holds", (double)(o.start + o.duration), (double)v.duration);
     float t0 = o.start, t1 = o.duration >= 0 ? o.start + o.duration : v.duration;
     if (t1 < t0) t1 = t0;
     marey_vec3 min, max;

@@ -419,8 +419,9 @@ int marey_cli_sample(int argc, char **argv)
                 }
         }
         if (found < 0) {
-            int rc = marey_cli_usage_error("sample", "no clip '%s' in %s (it has %u clips)",
-                                           clip_arg, file, asset->clip_count);
+            char hint[1024];
+            marey_cli_clip_hint(hint, sizeof hint, asset, clip_arg);
+            int rc = marey_cli_usage_error("sample", "%s: no clip '%s'; %s", file, clip_arg, hint);
             marey_asset_free(asset);
             marey_cli_numbers_free(&times);
             return rc;

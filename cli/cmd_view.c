@@ -65,6 +65,11 @@ static void log_stderr(const char *message, void *quiet)
 {
     if (!*(bool *)quiet) fprintf(stderr, "marey view: %s\n", message);
 }
+
+static const char *link_name_at(const void *robot, size_t i)
+{
+    return ((const marey_urdf *)robot)->links[i].name;
+}
 #endif
 
 int marey_cli_view(int argc, char **argv)
@@ -172,6 +177,12 @@ int marey_cli_view(int argc, char **argv)
             marey_viewer_script_free(&script);
             return marey_cli_report("view", lr, &e);
         }
+        int clip_rc = marey_cli_check_clip("view", asset, clip);
+        if (clip_rc) {
+            marey_viewer_script_free(&script);
+            marey_asset_free(asset);
+            return clip_rc;
+        }
     } else if (clip) {
         marey_viewer_script_free(&script);
         return marey_cli_usage_error("view", "the built-in scene has no clips to pick with --clip");
@@ -221,10 +232,12 @@ int marey_cli_view(int argc, char **argv)
         marey_load_options lo = marey_cli_load_options(file, true);
         marey_result ur = marey_urdf_load_file(file, &lo, &robot, &e);
         if (ur == MAREY_OK && tip && marey_urdf_find_link(robot, tip) < 0) {
+            char hint[1024];
+            marey_cli_names_hint(hint, sizeof hint, "links", tip, link_name_at, robot, robot->link_count);
             marey_urdf_free(robot);
             marey_asset_free(asset);
             marey_viewer_script_free(&script);
-            return marey_cli_usage_error("view", "--tip: the robot has no link '%s'", tip);
+            return marey_cli_usage_error("view", "--tip: the robot has no link '%s'; %s", tip, hint);
         }
         if (ur != MAREY_OK) {
             marey_asset_free(asset);

@@ -47,6 +47,11 @@ int main(int argc, char **argv)
         printf("marey %s\n", marey_version_string());
         return 0;
     }
+    const char *simd = marey_simd_level_env_unknown();
+    if (simd)
+        fprintf(stderr, "marey: warning: MAREY_SIMD_LEVEL=%s is not scalar, avx2 or avx512; "
+                        "ignored\n", simd);
+    marey_cli_remove_outputs_on_signals();
     for (size_t i = 0; i < command_count; i++)
         if (!strcmp(cmd, commands[i].name)) return commands[i].run(argc - 1, argv + 1);
     fprintf(stderr, "marey: unknown command '%s' (see 'marey --help')\n", cmd);

@@ -2,15 +2,20 @@
 
 #include "marey/gltf.h"
 #include "marey/io.h"
+#include "marey/skeleton.h"
 
+#include <errno.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <ctype.h>
 #include <time.h>
 #include <unistd.h>
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 extern char **environ;
@@ -236,9 +241,162 @@ marey_result marey_cli_load_asset(const char *path, bool quiet, marey_asset **ou
                                   marey_error *error)
 {
     marey_load_options opts = marey_cli_load_options(path, quiet);
-    marey_result r = marey_asset_format_from_path(path) == MAREY_FORMAT_UNKNOWN
+    /* A file is known by its content as well (marey_asset_load_file); what cannot be
+     * looked at first (stdin, a pipe) without a known extension is glTF's to tell. */
+    struct stat st;
+    bool regular = strcmp(path, "-") && (stat(path, &st) != 0 || S_ISREG(st.st_mode) ||
+                                         S_ISDIR(st.st_mode));
+    marey_result r = marey_asset_format_from_path(path) == MAREY_FORMAT_UNKNOWN && !regular
                          ? marey_gltf_load_file(path, &opts, out, error)
                          : marey_asset_load_file(path, &opts, out, error);
     if (r != MAREY_OK && error && !error->file[0]) snprintf(error->file, sizeof error->file, "%s", path);
     return r;
+}
+
+/* SIGINT, SIGTERM, SIGHUP: the partial outputs go, then the signal does what it would
+ * have done (the exit status says the signal), as async-signal-safe calls only. */
+static void on_fatal_signal(int sig)
+{
+    marey_remove_partial_outputs();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+void marey_cli_remove_outputs_on_signals(void)
+{
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
+    for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; i++) {
+        struct sigaction old, sa;
+        /* A signal the parent had ignored (nohup, a background job) stays ignored. */
+        if (sigaction(sigs[i], NULL, &old) != 0 || old.sa_handler == SIG_IGN) continue;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_fatal_signal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(sigs[i], &sa, NULL);
+    }
+}
+
+int marey_cli_make_parent_dirs(const char *path)
+{
+    char buf[4096];
+    size_t n = strlen(path);
+    if (n >= sizeof buf) return ENAMETOOLONG;
+    memcpy(buf, path, n + 1);
+    char *slash = strrchr(buf, '/');
+    if (!slash || slash == buf) return 0;
+    *slash = '\0';
+    /* Each prefix in turn, as mkdir -p does; a folder that exists already is fine. */
+    for (char *p = buf + 1;; p++) {
+        if (*p == '/' || *p == '\0') {
+            char c = *p;
+            *p = '\0';
+            struct stat st;
+            if (mkdir(buf, 0777) != 0 && errno != EEXIST) return errno;
+            if (stat(buf, &st) != 0) return errno;
+            if (!S_ISDIR(st.st_mode)) return ENOTDIR;
+            *p = c;
+            if (!c) break;
+        }
+    }
+    return 0;
+}
+
+/* Levenshtein distance, ignoring case, of two names (each cut at 63 characters). */
+static size_t name_distance(const char *a, const char *b)
+{
+    size_t na = strlen(a), nb = strlen(b);
+    if (na > 63) na = 63;
+    if (nb > 63) nb = 63;
+    size_t row[64];
+    for (size_t j = 0; j <= nb; j++) row[j] = j;
+    for (size_t i = 1; i <= na; i++) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= nb; j++) {
+            size_t up = row[j];
+            size_t cost = tolower((unsigned char)a[i - 1]) != tolower((unsigned char)b[j - 1]);
+            size_t best = diag + cost;
+            if (up + 1 < best) best = up + 1;
+            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+            row[j] = best;
+            diag = up;
+        }
+    }
+    return row[nb];
+}
+
+void marey_cli_names_hint(char *buf, size_t size, const char *what, const char *wanted,
+                          const char *(*name_at)(const void *ctx, size_t i), const void *ctx,
+                          size_t count)
+{
+    if (!size) return;
+    buf[0] = '\0';
+    if (!count) {
+        snprintf(buf, size, "there are no %s", what);
+        return;
+    }
+    size_t len = (size_t)snprintf(buf, size, "%s: ", what);
+    size_t shown = 0, best = SIZE_MAX, best_d = SIZE_MAX;
+    bool tie = false;
+    for (size_t i = 0; i < count; i++) {
+        const char *name = name_at(ctx, i);
+        if (!name || !*name) continue;
+        size_t d = wanted ? name_distance(wanted, name) : SIZE_MAX;
+        if (d == best_d) tie = true;
+        if (d < best_d) best_d = d, best = i, tie = false;
+        /* Up to about 400 characters of names; the rest are counted. */
+        if (len < 400 && len < size) {
+            len += (size_t)snprintf(buf + len, size - len, "%s%s", shown ? ", " : "", name);
+            shown++;
+        }
+    }
+    size_t named = 0;
+    for (size_t i = 0; i < count; i++) named += name_at(ctx, i) && *name_at(ctx, i);
+    if (shown < named && len < size)
+        len += (size_t)snprintf(buf + len, size - len, ", ... (%zu more)", named - shown);
+    /* A suggestion only when it is close (at most a third of the name's letters wrong, at
+     * least one) and the only one that close. */
+    size_t limit = wanted ? strlen(wanted) / 3 : 0;
+    if (limit < 1) limit = 1;
+    if (best != SIZE_MAX && !tie && best_d <= limit && len < size)
+        snprintf(buf + len, size - len, " (did you mean '%s'?)", name_at(ctx, best));
+}
+
+static const char *clip_name_at(const void *ctx, size_t i)
+{
+    return ((const marey_asset *)ctx)->clips[i].name;
+}
+
+static const char *joint_name_at(const void *ctx, size_t i)
+{
+    const marey_skeleton *s = ctx;
+    return s->names ? s->names[i] : NULL;
+}
+
+void marey_cli_clip_hint(char *buf, size_t size, const marey_asset *asset, const char *wanted)
+{
+    marey_cli_names_hint(buf, size, "clips", wanted, clip_name_at, asset, asset->clip_count);
+}
+
+void marey_cli_joint_hint(char *buf, size_t size, const marey_skeleton *skeleton, const char *wanted)
+{
+    marey_cli_names_hint(buf, size, "joints", wanted, joint_name_at, skeleton, skeleton->joint_count);
+}
+
+int marey_cli_check_clip(const char *command, const marey_asset *asset, const char *spec)
+{
+    if (!spec || !strcmp(spec, "none") || !asset->clip_count) return 0;
+    char *end = NULL;
+    long n = strtol(spec, &end, 10);
+    if (end != spec && *end == '\0') {
+        if (n >= 0 && n < (long)asset->clip_count) return 0;
+        return marey_cli_usage_error(command, "no clip %s: the file has %u clip%s (0..%u)", spec,
+                                     asset->clip_count, asset->clip_count == 1 ? "" : "s",
+                                     asset->clip_count - 1);
+    }
+    for (uint32_t i = 0; i < asset->clip_count; i++)
+        if (asset->clips[i].name && !strcmp(asset->clips[i].name, spec)) return 0;
+    char hint[1024];
+    marey_cli_clip_hint(hint, sizeof hint, asset, spec);
+    return marey_cli_usage_error(command, "no clip '%s'; %s", spec, hint);
 }

@@ -193,7 +193,8 @@ MAREY_API void marey_arena_reset(marey_arena *arena);
  *   MAREY_SIMD_AVX512  AVX-512 F, VL and DQ (and AVX2 + FMA)
  * The environment variable MAREY_SIMD_LEVEL=scalar|avx2|avx512, read once at the first
  * query, lowers the starting level; it exists for benchmarks and tests (a level above the
- * detected one gives the detected one, an unknown value is ignored). Every level computes
+ * detected one gives the detected one, an unknown value is ignored and reported by
+ * marey_simd_level_env_unknown, for the program to warn about). Every level computes
  * the same results within the tolerances the tests state. marey_set_simd_level may be
  * called at any time from any thread: calls already running finish with the level they
  * read. */
@@ -213,6 +214,10 @@ MAREY_API marey_result marey_set_simd_level(marey_simd_level level);
 MAREY_API marey_simd_level marey_get_simd_level(void);
 /* "scalar", "avx2", "avx512"; NULL for an unknown value. */
 MAREY_API const char *marey_simd_level_name(marey_simd_level level);
+/* The value of MAREY_SIMD_LEVEL when it was set at the first query but is none of
+ * "scalar", "avx2", "avx512" (so it was ignored); NULL when it was unset or recognised.
+ * marey never prints: the command-line tool warns about it once. */
+MAREY_API const char *marey_simd_level_env_unknown(void);
 
 MAREY_API const char *marey_version_string(void);
 

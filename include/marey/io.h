@@ -4,6 +4,11 @@
  *   .bvh         BVH motion capture (marey/bvh.h)
  *   .obj         Wavefront OBJ meshes (marey/obj.h)
  *   .urdf        robot descriptions, loaded as their link skeleton (marey/urdf.h)
+ *   .stl         STL triangle meshes, binary or ASCII (marey/stl.h), to load
+ *
+ * A file is known by its first bytes as well: a supported format under another name is
+ * loaded, a folder is said to be one, and formats marey does not read (FBX, Blender,
+ * COLLADA, 3DS, PLY, USD, Alembic, Maya) are named as such.
  *
  * These dispatch to the format's own loader or writer; use those directly for their
  * options. */
@@ -19,7 +24,7 @@ extern "C" {
 
 /* The format a path names by its extension (case-insensitive), or MAREY_FORMAT_UNKNOWN. */
 MAREY_API marey_asset_format marey_asset_format_from_path(const char *path);
-/* "gltf", "glb", "bvh", "obj", "urdf", or "unknown". */
+/* "gltf", "glb", "bvh", "obj", "urdf", "stl", or "unknown". */
 MAREY_API const char *marey_asset_format_name(marey_asset_format format);
 
 MAREY_API marey_result marey_asset_load_file(const char *path, const marey_load_options *options,

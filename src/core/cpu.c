@@ -8,6 +8,7 @@
 
 #include <pthread.h>
 #include <stdbool.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -21,6 +22,7 @@ _Atomic int mareyi_simd_active = -1;
 static pthread_once_t probe_once = PTHREAD_ONCE_INIT;
 static marey_simd_level cpu_level;      /* written once, inside probe_once */
 static marey_simd_level detected_level; /* min(cpu_level, the build's) */
+static char env_unknown[32];           /* an unrecognised MAREY_SIMD_LEVEL, or "" */
 
 #ifdef MAREYI_CPU_X86
 /* XCR0: which register states the OS saves. XGETBV itself needs CPUID.1:ECX.OSXSAVE. */
@@ -83,7 +85,8 @@ static void probe_init(void)
     marey_simd_level level = detected_level, want;
     /* Read once: for benchmarks and tests that run a whole process at one level. */
     const char *env = getenv("MAREY_SIMD_LEVEL");
-    if (env && parse_level(env, &want) && want < level) level = want;
+    if (env && *env && !parse_level(env, &want)) snprintf(env_unknown, sizeof env_unknown, "%s", env);
+    else if (env && *env && want < level) level = want;
     atomic_store_explicit(&mareyi_simd_active, (int)level, memory_order_release);
 }
 
@@ -103,6 +106,12 @@ marey_simd_level marey_simd_level_detected(void)
 {
     pthread_once(&probe_once, probe_init);
     return detected_level;
+}
+
+const char *marey_simd_level_env_unknown(void)
+{
+    pthread_once(&probe_once, probe_init);
+    return env_unknown[0] ? env_unknown : NULL;
 }
 
 marey_result marey_set_simd_level(marey_simd_level level)
