@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Writes a generated humanoid skeleton for the retarget tests: 27 joints (a root, the
-hips, two spine joints, neck, head, shoulders, arms, hands, legs, feet, toes and end
-sites), Y up, facing +Z, its left on +X.
+"""Writes a generated humanoid skeleton for the retarget tests: 26 joints (the hips, two
+spine joints, neck, head, shoulders, arms, hands, legs, feet, toes and end sites), Y up,
+facing +Z, its left on +X.
 
   humanoid.py OUT.json [--names mixamo|humanik|unreal|none] [--pose t|a] [--height H]
               [--legs F] [--rolls SEED]
@@ -49,9 +49,7 @@ def positions(height, legs, a_pose):
     h = height
     torso = 0.58 * h
     p = [None] * 27
-    # The root sits at the hips: a bone from the floor to the hips would take the legs'
-    # skin weights and stay behind when the hips move.
-    p[0] = (0.0, h, 0.0)
+    p[0] = (0.0, 0.0, 0.0)
     p[1] = (0.0, h, 0.0)
     p[2] = (0.0, h + 0.15 * torso, -0.01 * h)
     p[3] = (0.0, h + 0.55 * torso, 0.0)
@@ -110,8 +108,10 @@ def write_json(out, names, p, seed):
         s = math.sin(ang / 2)
         w.append((ax[0] / n * s, ax[1] / n * s, ax[2] / n * s, math.cos(ang / 2)))
     lines = []
-    for i in range(27):
-        par = PARENTS[i]
+    # The root node is left out (the hips are the root): a body mesh weighted to a root
+    # that never moves would stay behind when the hips move.
+    for i in range(1, 27):
+        par = PARENTS[i] if i > 1 else -1
         if par < 0:
             t, r = p[i], w[i]
         else:

@@ -37,7 +37,7 @@ for pair in "thigh_l <- LeftUpLeg" "calf_r <- RightLeg" "upperarm_l <- LeftArm" 
     set -- $pair
     grep -Eq "^ +$1 +<- $3 +.*by name" "$T/map.txt" || { echo "FAIL: the map lacks $pair"; fails=$((fails + 1)); }
 done
-grep -Eq "^ +root +\(left out: no humanoid role" "$T/map.txt" || { echo "FAIL: root is not left out"; fails=$((fails + 1)); }
+grep -Eq "^ +head_end +\(left out: no humanoid role" "$T/map.txt" || { echo "FAIL: head_end is not left out"; fails=$((fails + 1)); }
 grep -q "source names: humanik; target names: unreal" "$T/map.txt" || { echo "FAIL: conventions"; fails=$((fails + 1)); }
 [ -e "$T/out.glb" ] && { echo "FAIL: --print-map alone wrote something"; fails=$((fails + 1)); }
 
@@ -84,7 +84,7 @@ check "BVH output loads" "$MAREY" info -q "$T/out.bvh"
 grep -q '"frames":121,"sampleRate":60,' "$T/r4.json" || { echo "FAIL: --rate 60 keys"; cat "$T/r4.json"; fails=$((fails + 1)); }
 
 # An explicit map over the automatic one, "#N" for node N.
-printf '{"thigh_l": "LeftUpLeg", "#18": "LeftLeg", "head": null}\n' > "$T/map.json"
+printf '{"thigh_l": "LeftUpLeg", "#17": "LeftLeg", "head": null}\n' > "$T/map.json"
 "$MAREY" retarget "$T/walk.bvh" --to "$T/unreal.glb" --map "$T/map.json" --print-map > "$T/map3.txt" 2> "$T/err" || { cat "$T/err"; fails=$((fails + 1)); }
 grep -Eq "^ +thigh_l +<- LeftUpLeg +left upper leg, from the map" "$T/map3.txt" || { echo "FAIL: map entry"; fails=$((fails + 1)); }
 grep -Eq "^ +calf_l +<- LeftLeg +left lower leg, from the map" "$T/map3.txt" || { echo "FAIL: #N map entry"; fails=$((fails + 1)); }
