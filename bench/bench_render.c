@@ -1,6 +1,7 @@
 /* marey-bench render [--json] [--frames N] [--reps N] [--size WxH] [--shared DIR]:
- * frames per second of the built-in scene and of the Fox model (glTF sample, from the
- * reference data: DIR/models/Fox/Fox.glb, DIR from --shared, else $MAREY_SHARED, else
+ * frames per second of the built-in scene and of the textured Fox and CesiumMan models
+ * (glTF samples, from the reference data: DIR/models/Fox/Fox.glb and
+ * DIR/models/CesiumMan/CesiumMan.glb, DIR from --shared, else $MAREY_SHARED, else
  * ../shared) at 960 × 540, with the time of a frame split into
  *   animate  clip sampling, FK, IK, deformers, morph weights (the CPU work before skinning)
  *   skin     skinning (and morphing) the meshes on the CPU (for an asset, with the world
@@ -13,7 +14,8 @@
  *                  vertices), so the ratio says how far above a plain copy the work is;
  *   draw           an empty frame: clear, resolve and read back (the renderer's floor);
  *   encode         a memcpy of the frame's RGBA bytes.
- * The totals (fps) compare with the frame rate of empty frames. */
+ * The totals (fps) compare with the frame rate of empty frames. The glTF models are timed
+ * in the shaded style, and their draw again in the unlit and ink styles. */
 #include "bench.h"
 
 #include "demo_internal.h"
@@ -36,6 +38,7 @@ typedef struct ctx {
     marey_demo *scene;
     /* asset */
     marey_view *view;
+    marey_render_style style; /* of the asset's frames */
     marey_camera cam;
     float ground;
     /* copies for the baselines */
@@ -98,6 +101,7 @@ static void asset_draw(void *p)
     marey_frame_settings fs;
     memset(&fs, 0, sizeof fs);
     fs.ground_height = c->ground;
+    fs.style = c->style;
     for (uint32_t i = 0; i < c->frames; i++) {
         marey_render_begin(c->r, &c->cam, &fs, NULL);
         marey_view_draw(c->view, c->r, 1.0f, NULL, true, NULL);
@@ -180,6 +184,7 @@ static void asset_one(ctx *c, uint32_t i)
     marey_frame_settings fs;
     memset(&fs, 0, sizeof fs);
     fs.ground_height = c->ground;
+    fs.style = c->style;
     marey_render_begin(c->r, &c->cam, &fs, NULL);
     marey_view_draw(c->view, c->r, 1.0f, NULL, true, NULL);
     marey_render_end(c->r, c->img, NULL);
@@ -212,6 +217,69 @@ static const char *shared_dir(int argc, char **argv)
         if (!strcmp(argv[i], "--shared")) return argv[i + 1];
     const char *env = getenv("MAREY_SHARED");
     return env && env[0] ? env : "../shared";
+}
+
+/* The phases of one glTF asset in the shaded style, then its draw time in each of the
+ * other filled styles (the posing does not depend on the style). */
+static void bench_asset(marey_bench_report *rep, ctx *c, const char *name, const char *path, double empty,
+                        int reps)
+{
+    marey_asset *asset = NULL;
+    marey_load_options lo;
+    memset(&lo, 0, sizeof lo);
+    lo.quiet = true;
+    marey_error e = {0};
+    marey_view v;
+    memset(&v, 0, sizeof v);
+    if (access(path, R_OK) != 0) {
+        fprintf(stderr, "marey-bench render: SKIP %s: %s is absent (give --shared DIR or set MAREY_SHARED)\n",
+                name, path);
+        return;
+    }
+    if (marey_asset_load_file(path, &lo, &asset, &e) != MAREY_OK ||
+        marey_view_init(&v, asset, NULL, MAREY_VIEW_SKIN_LBS, &e) != MAREY_OK) {
+        fprintf(stderr, "marey-bench render: %s: %s\n", name, e.message);
+        marey_asset_free(asset);
+        return;
+    }
+    c->view = &v;
+    c->duration = v.duration;
+    c->style = MAREY_STYLE_SHADED;
+    marey_vec3 mn = marey_vec3_make(INFINITY, INFINITY, INFINITY), mx = marey_vec3_neg(mn);
+    for (int i = 0; i < 12; i++) {
+        marey_view_pose(&v, v.duration * (float)i / 11.0f, NULL);
+        marey_view_extend_bounds(&v, &mn, &mx);
+    }
+    c->ground = mn.y;
+    marey_camera saved = c->cam;
+    c->cam = marey_camera_frame_box(mn, mx, (float)c->w / (float)c->h, marey_radians(35), marey_radians(15), 0.08f);
+    double animate = ms_per_frame(asset_animate, c, reps);
+    double skin = ms_per_frame(asset_skin, c, reps);
+    double draw = ms_per_frame(asset_draw, c, reps);
+    size_t verts = 0;
+    for (uint32_t k = 0; k < v.draw_count; k++)
+        verts += asset->meshes[asset->nodes[v.draws[k].node].mesh].primitives[v.draws[k].primitive].vertex_count;
+    double animate_base = copy_ms(c, asset->skeleton.joint_count * (sizeof(marey_transform) + sizeof(marey_mat4)), reps);
+    double skin_base = copy_ms(c, verts * 24, reps);
+    double enc = encode_ms(c, asset_one, reps);
+    double enc_base = copy_ms(c, (size_t)c->w * c->h * 4, reps);
+    report_phases(rep, name, animate, animate_base, skin, skin_base, draw, empty, enc, enc_base, c->w, c->h);
+    char cname[128], extra[128];
+    snprintf(extra, sizeof extra, "\"width\": %u, \"height\": %u", c->w, c->h);
+    static const marey_render_style others[] = {MAREY_STYLE_UNLIT, MAREY_STYLE_INK};
+    for (size_t s = 0; s < sizeof others / sizeof others[0]; s++) {
+        c->style = others[s];
+        double d = ms_per_frame(asset_draw, c, reps);
+        snprintf(cname, sizeof cname, "%s draw %s", name, marey_render_style_name(others[s]));
+        marey_bench_case(rep, cname, d, "ms/frame", empty, "empty frame (clear + read back)", extra);
+        snprintf(cname, sizeof cname, "%s fps %s (animate+skin+draw)", name, marey_render_style_name(others[s]));
+        marey_bench_case(rep, cname, 1e3 / (animate + skin + d), "fps", 1e3 / empty, "empty frames", extra);
+    }
+    c->style = MAREY_STYLE_SHADED;
+    c->cam = saved;
+    c->view = NULL;
+    marey_view_reset(&v);
+    marey_asset_free(asset);
 }
 
 int marey_bench_render(int argc, char **argv)
@@ -260,46 +328,14 @@ int marey_bench_render(int argc, char **argv)
         fprintf(stderr, "marey-bench render: the built-in scene failed: %s\n", e.message);
     }
 
-    /* ---- Fox ---- */
-    char path[4096];
-    snprintf(path, sizeof path, "%s/models/Fox/Fox.glb", shared_dir(argc, argv));
-    marey_asset *fox = NULL;
-    marey_load_options lo;
-    memset(&lo, 0, sizeof lo);
-    lo.quiet = true;
-    marey_view v;
-    memset(&v, 0, sizeof v);
-    if (access(path, R_OK) != 0) {
-        fprintf(stderr, "marey-bench render: SKIP Fox: %s is absent (give --shared DIR or set MAREY_SHARED)\n", path);
-    } else if (marey_asset_load_file(path, &lo, &fox, &e) != MAREY_OK ||
-               marey_view_init(&v, fox, NULL, MAREY_VIEW_SKIN_LBS, &e) != MAREY_OK) {
-        fprintf(stderr, "marey-bench render: Fox: %s\n", e.message);
-    } else {
-        c.view = &v;
-        c.duration = v.duration;
-        marey_vec3 mn = marey_vec3_make(INFINITY, INFINITY, INFINITY), mx = marey_vec3_neg(mn);
-        for (int i = 0; i < 12; i++) {
-            marey_view_pose(&v, v.duration * (float)i / 11.0f, NULL);
-            marey_view_extend_bounds(&v, &mn, &mx);
-        }
-        c.ground = mn.y;
-        marey_camera saved = c.cam;
-        c.cam = marey_camera_frame_box(mn, mx, (float)c.w / (float)c.h, marey_radians(35), marey_radians(15), 0.08f);
-        double animate = ms_per_frame(asset_animate, &c, reps);
-        double skin = ms_per_frame(asset_skin, &c, reps);
-        double draw = ms_per_frame(asset_draw, &c, reps);
-        size_t verts = 0;
-        for (uint32_t k = 0; k < v.draw_count; k++)
-            verts += fox->meshes[fox->nodes[v.draws[k].node].mesh].primitives[v.draws[k].primitive].vertex_count;
-        double animate_base = copy_ms(&c, fox->skeleton.joint_count * (sizeof(marey_transform) + sizeof(marey_mat4)), reps);
-        double skin_base = copy_ms(&c, verts * 24, reps);
-        double enc = encode_ms(&c, asset_one, reps);
-        double enc_base = copy_ms(&c, (size_t)c.w * c.h * 4, reps);
-        report_phases(&rep, "fox", animate, animate_base, skin, skin_base, draw, empty, enc, enc_base, c.w, c.h);
-        c.cam = saved;
-        marey_view_reset(&v);
+    /* ---- the glTF samples, textured ---- */
+    static const struct { const char *name, *path; } assets[] = {
+        {"fox", "models/Fox/Fox.glb"}, {"cesiumman", "models/CesiumMan/CesiumMan.glb"}};
+    for (size_t k = 0; k < sizeof assets / sizeof assets[0]; k++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", shared_dir(argc, argv), assets[k].path);
+        bench_asset(&rep, &c, assets[k].name, path, empty, reps);
     }
-    marey_asset_free(fox);
     free(c.img);
     marey_renderer_destroy(c.r);
     marey_bench_end(&rep);

@@ -1,56 +1,194 @@
 #version 300 es
-// Mesh fragment stage. u_mode: 0 shaded (Blinn-Phong key light + sky/ground hemisphere
-// fill), 1 ink-and-paint fill (two flat tones), 2 a flat colour (outlines, shadows), 3 unlit
-// (the surface's own colour, gamma-encoded, no light).
-// Vertex colours are linear; the output is gamma-encoded for display.
+// Mesh fragment stage. u_mode: 0 shaded (physically based, below), 1 ink-and-paint fill
+// (two flat tones of the surface colour), 2 a flat colour (outlines, shadows), 3 unlit (the
+// surface colour, sRGB-encoded, no light).
+// The surface colour is u_base_color × vertex colour × base colour texture (an sRGB texture,
+// decoded to linear by the sampler); everything is linear until the sRGB output encoding.
+//
+// Shaded: the glTF 2.0 metallic-roughness BRDF (its Appendix B): diffuse (1 − F) c_diff / π
+// and specular D G F / (4 (n·l)(n·v)) with the GGX (Trowbridge-Reitz) distribution D,
+// Schlick-GGX (Smith) geometry G with k = (r + 1)² / 8, and Schlick's Fresnel F, under a key
+// light and a fill light, plus image-based ambient from an analytic sky: radiance
+// L(d) = A + B d.y (ground below, sky above), whose irradiance is exactly
+// E(n) = π (A + (2/3) B n.y); the specular ambient reads L along the reflection, pulled
+// towards the cosine-lobe value as roughness grows, and scales it by the environment BRDF
+// in Karis's analytic fit ("Physically Based Shading on Mobile", 2014). Occlusion darkens
+// the ambient only; emission is added; the sum is tone mapped (Khronos PBR Neutral).
 precision highp float;
 precision highp int;
 #ifdef MAREY_SKINNED
 // With the skinning vertex shaders (skin_lbs_vert, skin_dqs_vert) as the vertex stage.
 in vec3 v_position;
-in vec3 v_normal;
-uniform vec4 u_base_color;
 #define WORLD_POSITION v_position
-#define BASE_COLOR u_base_color
 #else
 in vec3 v_world;
+in vec4 v_tangent;
+#define WORLD_POSITION v_world
+#endif
 in vec3 v_normal;
 in vec4 v_color;
-#define WORLD_POSITION v_world
-#define BASE_COLOR v_color
-#endif
+in vec2 v_texcoord0;
+in vec2 v_texcoord1;
 uniform int u_mode;
 uniform vec4 u_flat_color;
 uniform vec3 u_light_dir;
 uniform vec3 u_eye;
+uniform vec3 u_view_dir;      // orthographic: towards the camera; zero: perspective
 uniform float u_opacity;
+uniform vec4 u_base_color;
+uniform vec2 u_metal_rough;   // metallic, roughness factors
+uniform vec3 u_emissive;
+uniform int u_alpha_mode;     // 0 OPAQUE, 1 MASK, 2 BLEND
+uniform float u_alpha_cutoff;
+uniform int u_textures;       // bits: 1 base colour, 2 metallic-roughness, 4 normal, 8 occlusion, 16 emissive
+uniform int u_has_tangents;
+uniform sampler2D u_tex_base;
+uniform sampler2D u_tex_mr;
+uniform sampler2D u_tex_normal;
+uniform sampler2D u_tex_occlusion;
+uniform sampler2D u_tex_emissive;
+uniform int u_uv_set[5];      // per texture in the bit order above: TEXCOORD_0 or _1
+uniform mat3 u_uv[5];         // KHR_texture_transform
+uniform float u_normal_scale;
+uniform float u_occlusion_strength;
 out vec4 o_color;
+
+const float PI = 3.14159265;
+// The sky (above) and ground (below) radiance of the ambient environment.
+const vec3 SKY = vec3(0.36, 0.40, 0.48);
+const vec3 GROUND = vec3(0.17, 0.15, 0.13);
+const vec3 KEY = vec3(2.45, 2.35, 2.2);   // key light irradiance (white, a little warm)
+const vec3 FILL = vec3(0.40, 0.45, 0.56); // fill light, cool, from the other side
+
+vec2 uv(int k)
+{
+    vec2 t = u_uv_set[k] == 1 ? v_texcoord1 : v_texcoord0;
+    return (u_uv[k] * vec3(t, 1.0)).xy;
+}
+
+vec3 srgb_encode(vec3 c)
+{
+    c = clamp(c, 0.0, 1.0);
+    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), c));
+}
+
+// Khronos PBR Neutral tone mapping: colours below 0.76 stay as they are (an asset's
+// albedo reads true), brighter ones are compressed towards white.
+vec3 tone_map(vec3 c)
+{
+    float x = min(c.r, min(c.g, c.b));
+    c -= x < 0.08 ? x - 6.25 * x * x : 0.04;
+    float peak = max(c.r, max(c.g, c.b));
+    const float start = 0.76, d = 0.24;
+    if (peak < start) return c;
+    float top = 1.0 - d * d / (peak + d - start);
+    c *= top / peak;
+    float g = 1.0 - 1.0 / (0.15 * (peak - top) + 1.0);
+    return mix(c, vec3(top), g);
+}
+
+vec3 light(vec3 n, vec3 v, vec3 l, vec3 c_diff, vec3 f0, float a, float nv)
+{
+    float nl = dot(n, l);
+    if (nl <= 0.0) return vec3(0.0);
+    vec3 h = normalize(l + v);
+    float nh = max(dot(n, h), 0.0), vh = max(dot(v, h), 0.0);
+    float a2 = a * a;
+    float d = nh * nh * (a2 - 1.0) + 1.0;
+    float D = a2 / (PI * d * d);
+    float r1 = sqrt(a) + 1.0;
+    float k = r1 * r1 / 8.0;
+    float G = nv / (nv * (1.0 - k) + k) * (nl / (nl * (1.0 - k) + k));
+    vec3 F = f0 + (1.0 - f0) * pow(1.0 - vh, 5.0);
+    return ((1.0 - F) * c_diff / PI + D * G * F / (4.0 * nv * nl)) * nl;
+}
+
 void main()
 {
+    vec4 base = u_base_color * v_color;
+    if ((u_textures & 1) != 0) base *= texture(u_tex_base, uv(0));
+    float alpha = base.a;
+    if (u_alpha_mode == 1) {
+        if (alpha < u_alpha_cutoff) discard; // the shadow and outline of a cut-out too
+        alpha = 1.0;
+    } else if (u_alpha_mode == 0) {
+        alpha = 1.0;
+    }
     if (u_mode == 2) {
         o_color = u_flat_color;
         return;
     }
-    vec3 n = normalize(v_normal);
-    if (!gl_FrontFacing) n = -n; // two-sided lighting: thin sheets and open meshes
-    vec3 l = normalize(u_light_dir);
-    vec3 base = BASE_COLOR.rgb;
-    float alpha = BASE_COLOR.a * u_opacity;
+    alpha *= u_opacity;
     if (u_mode == 3) {
-        o_color = vec4(pow(clamp(base, 0.0, 1.0), vec3(1.0 / 2.2)), alpha);
+        o_color = vec4(srgb_encode(base.rgb), alpha);
         return;
     }
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) n = -n; // two-sided lighting: thin sheets, open and double-sided meshes
+    if ((u_textures & 4) != 0) {
+        vec2 t_uv = uv(2);
+        vec3 tn = texture(u_tex_normal, t_uv).xyz * 2.0 - 1.0;
+        tn.xy *= u_normal_scale;
+        vec3 t, b;
+#ifndef MAREY_SKINNED
+        if (u_has_tangents != 0) {
+            t = v_tangent.xyz - n * dot(n, v_tangent.xyz);
+            t = dot(t, t) > 1e-20 ? normalize(t) : vec3(0.0);
+            b = cross(n, t) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
+        } else
+#endif
+        {
+            // The cotangent frame from the screen-space derivatives of the position and uv.
+            vec3 dp1 = dFdx(WORLD_POSITION), dp2 = dFdy(WORLD_POSITION);
+            vec2 duv1 = dFdx(t_uv), duv2 = dFdy(t_uv);
+            vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
+            t = dp2perp * duv1.x + dp1perp * duv2.x;
+            b = dp2perp * duv1.y + dp1perp * duv2.y;
+            float m = max(dot(t, t), dot(b, b));
+            float s = m > 1e-30 ? inversesqrt(m) : 0.0;
+            t *= s;
+            b *= s;
+        }
+        vec3 m = t * tn.x + b * tn.y + n * tn.z;
+        if (dot(m, m) > 1e-20) n = normalize(m);
+    }
+    vec3 l = normalize(u_light_dir);
     if (u_mode == 1) {
         float tone = dot(n, l) > 0.25 ? 1.0 : 0.6;
-        o_color = vec4(pow(base * tone, vec3(1.0 / 2.2)), alpha);
+        o_color = vec4(pow(clamp(base.rgb * tone, 0.0, 1.0), vec3(1.0 / 2.2)), alpha); // the 2.2 gamma of the ink look
         return;
     }
-    vec3 v = normalize(u_eye - WORLD_POSITION);
-    vec3 h = normalize(l + v);
-    float diffuse = max(dot(n, l), 0.0);
-    float hemi = 0.5 + 0.5 * n.y;
-    vec3 fill = mix(vec3(0.30, 0.27, 0.24), vec3(0.58, 0.63, 0.72), hemi);
-    float spec = pow(max(dot(n, h), 0.0), 40.0) * 0.22 * step(0.0, dot(n, l));
-    vec3 c = base * (0.55 * fill + 0.80 * diffuse * vec3(1.0, 0.96, 0.90)) + vec3(spec);
-    o_color = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), alpha);
+    float metallic = u_metal_rough.x, rough = u_metal_rough.y;
+    if ((u_textures & 2) != 0) {
+        vec4 mr = texture(u_tex_mr, uv(1));
+        rough *= mr.g;
+        metallic *= mr.b;
+    }
+    metallic = clamp(metallic, 0.0, 1.0);
+    rough = clamp(rough, 0.045, 1.0);
+    vec3 v = dot(u_view_dir, u_view_dir) > 0.0 ? u_view_dir : normalize(u_eye - WORLD_POSITION);
+    float nv = max(dot(n, v), 1e-4);
+    vec3 c_diff = base.rgb * (1.0 - metallic);
+    vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
+    float a = rough * rough;
+    vec3 fill_dir = normalize(vec3(-l.x, 0.45, -l.z));
+    vec3 c = KEY * light(n, v, l, c_diff, f0, a, nv) + FILL * light(n, v, fill_dir, c_diff, f0, a, nv);
+    // Ambient.
+    vec3 A = 0.5 * (SKY + GROUND), B = 0.5 * (SKY - GROUND);
+    vec3 irradiance = A + (2.0 / 3.0) * B * n.y; // E(n) / π
+    vec3 r = reflect(-v, n);
+    vec3 prefiltered = A + B * r.y * mix(1.0, 2.0 / 3.0, a);
+    const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
+    const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
+    vec4 rr = rough * c0 + c1;
+    float a004 = min(rr.x * rr.x, exp2(-9.28 * nv)) * rr.x + rr.y;
+    vec2 ab = vec2(-1.04, 1.04) * a004 + rr.zw;
+    vec3 ambient = c_diff * irradiance + prefiltered * (f0 * ab.x + ab.y);
+    if ((u_textures & 8) != 0)
+        ambient *= 1.0 + u_occlusion_strength * (texture(u_tex_occlusion, uv(3)).r - 1.0);
+    c += ambient;
+    vec3 e = u_emissive;
+    if ((u_textures & 16) != 0) e *= texture(u_tex_emissive, uv(4)).rgb;
+    c += e;
+    o_color = vec4(srgb_encode(tone_map(c)), alpha);
 }

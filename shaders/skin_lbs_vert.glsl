@@ -12,6 +12,11 @@ layout(location = 2) in uvec4 a_joints0;
 layout(location = 3) in uvec4 a_joints1;
 layout(location = 4) in vec4 a_weights0;
 layout(location = 5) in vec4 a_weights1;
+// Passed through to the renderer's fragment stage (marey_render_skinned); unused by the
+// transform feedback of marey_skin_gpu_run.
+layout(location = 6) in vec2 a_texcoord0;
+layout(location = 7) in vec2 a_texcoord1;
+layout(location = 8) in vec4 a_color;
 
 uniform sampler2D u_palette;     // RGBA32F; joint j: texels 3j, 3j+1, 3j+2 = rows 0..2 of M_j
 uniform int u_palette_width;     // texel i is at (i % width, i / width)
@@ -25,6 +30,9 @@ uniform mat4 u_view_projection;  // identity for transform feedback
 
 out vec3 v_position;             // world (model) space
 out vec3 v_normal;
+out vec2 v_texcoord0;
+out vec2 v_texcoord1;
+out vec4 v_color;
 
 vec4 fetch(sampler2D s, int i, int w) { return texelFetch(s, ivec2(i % w, i / w), 0); }
 
@@ -61,5 +69,8 @@ void main()
     float l2 = dot(m, m);
     v_normal = l2 > 1e-30 ? m * inversesqrt(l2) : m;
     v_position = world;
+    v_texcoord0 = a_texcoord0;
+    v_texcoord1 = a_texcoord1;
+    v_color = a_color;
     gl_Position = u_view_projection * vec4(world, 1.0);
 }

@@ -8,15 +8,25 @@
  * points, then marey_render_end, which returns the image. Meshes take positions (and
  * optionally normals and per-vertex colours) in world space, or a model matrix.
  * Styles:
- *   SHADED  Blinn-Phong with a key light, a sky/ground hemisphere fill, a ground plane
- *           with a grid and a planar shadow of every mesh;
- *   INK     "digital ink and paint": flat two-tone fills and black outlines (the
- *           back faces pushed out along the normals by a constant screen width);
- *   WIRE    triangle edges only.
+ *   SHADED  physically based: the glTF metallic-roughness BRDF (GGX distribution,
+ *           Smith/Schlick-GGX geometry, Schlick Fresnel) under a key light and a fill,
+ *           image-based ambient from an analytic sky/ground gradient, tone mapped and
+ *           sRGB-encoded; a ground plane with a grid and a planar shadow of every mesh;
+ *   INK     "digital ink and paint": flat two-tone fills in the surface's (textured)
+ *           colour and black outlines (the back faces pushed out along the normals by a
+ *           constant screen width);
+ *   WIRE    triangle edges only;
+ *   UNLIT   base colour × texture × vertex colour, sRGB-encoded, nothing else.
+ *
+ * Materials (marey_render_material) follow glTF 2.0's: textures are made once with
+ * marey_render_texture_create (the renderer owns them until marey_render_texture_destroy)
+ * and referenced by the meshes drawn. Surfaces are drawn as they come: draw the
+ * alphaMode BLEND ones after the opaque ones, back to front (marey_view_draw does).
  */
 #ifndef MAREY_RENDER_H
 #define MAREY_RENDER_H
 
+#include "marey/asset.h"
 #include "marey/core.h"
 #include "marey/math.h"
 #include "marey/skin.h"
@@ -45,6 +55,9 @@ typedef struct marey_camera {
     marey_vec3 eye, target, up; /* up (0,0,0) means +Y */
     float fovy;                 /* vertical field of view, radians; 0 = 40° */
     float znear, zfar;          /* 0 = derived from the distance to the target */
+    /* > 0: an orthographic camera whose view volume is 2 ortho_height tall (its width
+     * follows the image's aspect ratio), fovy unused; 0: perspective. */
+    float ortho_height;
 } marey_camera;
 
 /* A camera that frames the box [min, max] for an image of the given aspect ratio,
@@ -69,6 +82,61 @@ typedef struct marey_frame_settings {
     marey_vec3 light_dir;   /* towards the key light; zero = from the upper front left */
 } marey_frame_settings;
 
+typedef struct marey_renderer marey_renderer;
+
+/* ---- textures and materials ------------------------------------------------------------ */
+typedef struct marey_render_texture marey_render_texture;
+
+/* A texture's pixels and sampling. Zero-initialise: zero means the default (REPEAT, linear
+ * filtering with trilinear mipmaps). */
+typedef struct marey_render_texture_desc {
+    uint32_t width, height;
+    const uint8_t *rgba;    /* width × height × 4 bytes, rows top to bottom (glTF's UV origin is
+                               the top-left corner, so UVs address it as they are) */
+    bool srgb;              /* colour data (base colour, emissive): decoded from sRGB when
+                               sampled; false: linear data (normals, metallic-roughness) */
+    marey_texture_wrap wrap_s, wrap_t;
+    marey_texture_filter mag_filter, min_filter; /* a mipmapped min filter makes the mipmaps */
+} marey_render_texture_desc;
+
+/* Uploads a texture (GL_SRGB8_ALPHA8 or GL_RGBA8). Sizes up to 16384 per side. */
+MAREY_API marey_result marey_render_texture_create(marey_renderer *renderer,
+                                                   const marey_render_texture_desc *desc,
+                                                   marey_render_texture **out, marey_error *error);
+/* NULL is accepted. */
+MAREY_API void marey_render_texture_destroy(marey_renderer *renderer, marey_render_texture *texture);
+
+/* A material's use of a texture. */
+typedef struct marey_render_texture_ref {
+    const marey_render_texture *texture; /* NULL: none */
+    uint32_t texcoord;  /* 0: the mesh's texcoords, 1: its texcoords1 */
+    bool has_transform; /* uv' = transform · (u, v, 1), a 3 × 3 column-major matrix
+                           (KHR_texture_transform); false: the identity */
+    float transform[9];
+    float scale;        /* normal map: XY scale; occlusion: strength; unused otherwise */
+} marey_render_texture_ref;
+
+/* glTF 2.0 metallic-roughness materials. Not zero-defaulted: start from
+ * marey_render_material_default() (glTF's defaults) and change what the asset gives.
+ * Factors are linear; base colour = base_color × texture × vertex colour. */
+typedef struct marey_render_material {
+    float base_color[4];
+    marey_render_texture_ref base_color_texture;   /* sRGB */
+    float metallic, roughness;
+    marey_render_texture_ref metallic_roughness_texture; /* G roughness, B metalness */
+    marey_render_texture_ref normal_texture;       /* tangent space */
+    marey_render_texture_ref occlusion_texture;    /* R */
+    float emissive[3];                             /* × emissive strength, linear */
+    marey_render_texture_ref emissive_texture;     /* sRGB */
+    marey_alpha_mode alpha_mode;
+    float alpha_cutoff;                            /* MASK: alpha below it is cut out */
+    bool double_sided;                             /* false: back faces are culled */
+    bool unlit;                                    /* KHR_materials_unlit: base colour only */
+} marey_render_material;
+
+/* White, metallic 1, roughness 1, no textures, OPAQUE, cut-off 0.5, single-sided (glTF). */
+MAREY_API marey_render_material marey_render_material_default(void);
+
 typedef struct marey_draw_mesh {
     const float *positions;   /* vertex_count × 3 (with position_stride bytes apart) */
     size_t position_stride;   /* bytes; 0 = 12 */
@@ -82,9 +150,15 @@ typedef struct marey_draw_mesh {
     const marey_mat4 *model;  /* NULL = identity */
     float opacity;            /* 0 = 1 (opaque) */
     bool no_shadow;
+    /* With a material: color is ignored (the material's base colour is used) and colors,
+     * when given, multiply it. NULL: `color` (or clay), rough dielectric, two-sided. */
+    const marey_render_material *material;
+    const float *texcoords;   /* vertex_count × 2 (TEXCOORD_0), or NULL */
+    const float *texcoords1;  /* vertex_count × 2 (TEXCOORD_1), or NULL */
+    const float *tangents;    /* vertex_count × 4 (xyz, w handedness), or NULL: computed from
+                                 the positions, normals and the normal map's texcoords when
+                                 the material has a normal map */
 } marey_draw_mesh;
-
-typedef struct marey_renderer marey_renderer;
 
 /* Opens EGL + OpenGL ES 3. Fails with MAREY_ERROR_NO_DEVICE (and says why) when no
  * display or context can be had. */
@@ -144,6 +218,10 @@ typedef struct marey_draw_skinned {
     float color[4];                 /* all zero = clay */
     float opacity;                  /* 0 = 1 */
     bool no_shadow;
+    /* As marey_draw_mesh's: the texcoords and colours are the skinned mesh's (given to
+     * marey_render_skinned_create); a normal map takes its tangent frame from the screen-space
+     * derivatives of the position and texcoords. */
+    const marey_render_material *material;
 } marey_draw_skinned;
 
 MAREY_API marey_result marey_render_skinned(marey_renderer *renderer, const marey_draw_skinned *draw,
@@ -155,6 +233,10 @@ MAREY_API marey_result marey_render_skinned(marey_renderer *renderer, const mare
  * marey_render_end instead, it opens a frame over the picture just finished (not cleared),
  * to be ended again. */
 MAREY_API marey_result marey_render_overlay_begin(marey_renderer *renderer, marey_error *error);
+
+/* The depth of world point p in the frame begun: its distance from the eye along the view
+ * direction (for drawing translucent surfaces back to front). */
+MAREY_API float marey_render_depth(const marey_renderer *renderer, marey_vec3 p);
 
 /* Finishes the frame and writes width × height × 4 bytes (RGBA, top row first), or, with
  * rgba NULL, nothing (a renderer on the caller's context has copied it to the window,

@@ -28,6 +28,10 @@ typedef struct marey_skin_gpu_mesh {
     uint32_t joint_count;       /* palette size */
     uint32_t target_count;      /* morph targets, dense (NULL deltas count as zero) */
     const marey_morph_target *targets;
+    /* Carried to the fragment stage when drawn by a renderer (marey_render_skinned), unused
+     * by marey_skin_gpu_run: vertex_count × 2 texcoords of sets 0 and 1 and × 4 linear RGBA
+     * colours, each NULL when absent. */
+    const float *texcoords, *texcoords1, *colors;
 } marey_skin_gpu_mesh;
 
 typedef struct marey_skin_gpu marey_skin_gpu;

@@ -8,6 +8,7 @@
 #define MAREY_VIEW_H
 
 #include "marey/asset.h"
+#include "marey/image.h"
 #include "marey/player.h"
 #include "marey/render.h"
 
@@ -29,6 +30,9 @@ typedef struct marey_view_drawable {
      * first draw, and the palette sent each frame. */
     marey_skin_gpu *gpu;
     marey_mat4 *palette; /* the skin's joint count of skinning matrices */
+    /* The glTF tangents of a rigid (unskinned, unmorphed) primitive turned into world space
+     * with its node, or NULL (the renderer then computes them from the posed mesh). */
+    float *tangents;
 } marey_view_drawable;
 
 typedef struct marey_view {
@@ -49,12 +53,23 @@ typedef struct marey_view {
     bool skip_cpu_skinning; /* GPU mode: leave skinned vertices to the GPU (bounds then stale) */
     void *scratch;          /* for marey_pose_primitive */
     size_t scratch_size;
+    /* Materials: the asset's, with their textures on gpu_renderer (made on the first draw
+     * from the images decoded by marey_view_init: each used image once). */
+    marey_render_material *materials; /* asset material_count */
+    marey_render_texture **textures;  /* 2 per asset texture: linear, sRGB (NULL: unused or dropped) */
+    marey_decoded_image *images;      /* decoded, until uploaded (asset image_count) */
+    bool textures_made;
+    uint32_t *order;                  /* draw order scratch: opaque, then BLEND back to front */
+    float *depth;
 } marey_view;
 
+/* Decodes the images the materials use (marey_image_decode): one that fails is a warning
+ * through the asset's warning path (marey_asset_warn: its callback, asset->warnings) and
+ * its textures are dropped. */
 MAREY_API marey_result marey_view_init(marey_view *v, marey_asset *asset, const char *clip_spec,
                             marey_view_skinning skinning, marey_error *error);
-/* Releases everything; with MAREY_VIEW_SKIN_GPU, call it while the renderer it drew
- * with still exists (its GPU meshes live there). */
+/* Releases everything; call it while the renderer it drew with still exists (its
+ * textures and GPU meshes live there). */
 MAREY_API void marey_view_reset(marey_view *v);
 /* The names before 0.2. */
 #define marey_view_open marey_view_init
@@ -68,7 +83,9 @@ MAREY_API marey_result marey_view_pose_current(marey_view *v, marey_error *error
 MAREY_API marey_vec3 marey_view_joint_position(const marey_view *v, uint32_t joint);
 /* Bounds of the posed meshes (or the joints when there are none), widened into box. */
 MAREY_API void marey_view_extend_bounds(const marey_view *v, marey_vec3 *min, marey_vec3 *max);
-/* Draws the posed meshes; color_override NULL keeps the materials. With
+/* Draws the posed meshes; color_override NULL keeps the materials (textured, vertex
+ * coloured; alphaMode BLEND primitives after the others, back to front by the distance of
+ * their centroids along the view), an override colour draws them plain. With
  * MAREY_VIEW_SKIN_GPU, skinned primitives (up to 8 influences and 64 morph targets) are
  * skinned in the renderer's vertex stage (the wire style still uses the CPU). */
 MAREY_API marey_result marey_view_draw(marey_view *v, marey_renderer *r, float opacity,

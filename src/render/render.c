@@ -19,11 +19,33 @@ extern const char mareyi_shader_line_frag[];
 extern const char mareyi_shader_skin_lbs_vert[];
 extern const char mareyi_shader_skin_dqs_vert[];
 
+/* The uniforms of shaders/mesh_frag.glsl (shared by the mesh program and the skinned ones). */
+typedef struct surface_uniforms {
+    GLint mode, flat_color, light_dir, eye, view_dir, opacity, base_color, metal_rough, emissive,
+        alpha_mode, alpha_cutoff, textures, has_tangents, uv_set, uv, normal_scale, occlusion_strength;
+} surface_uniforms;
+
 typedef struct mesh_program {
     GLuint id;
-    GLint model, normal_matrix, view_proj, shadow, outline, viewport, mode, flat_color, light_dir,
-        eye, opacity;
+    GLint model, normal_matrix, view_proj, shadow, outline, viewport;
+    surface_uniforms s;
 } mesh_program;
+
+/* A skinned program: the skinning vertex stage and the mesh fragment stage. */
+typedef struct skinned_program {
+    GLuint id;
+    GLint view_projection;
+    surface_uniforms s;
+} skinned_program;
+
+/* The texture units of the five material maps (units 0 to 2 hold the skinning palette,
+ * stretch and morph textures). */
+#define TEXTURE_UNIT0 3
+#define MAP_COUNT 5
+
+struct marey_render_texture {
+    GLuint id;
+};
 
 typedef struct line_program {
     GLuint id;
@@ -40,14 +62,16 @@ struct marey_renderer {
     GLuint fbo, color;                 /* resolved target */
     mesh_program mesh;
     line_program line;
-    GLuint skinned[2]; /* LBS, DQS vertex stage + the mesh fragment stage; made on first use */
-    GLuint vao, vbo[3], ibo;
+    skinned_program skinned[2]; /* LBS, DQS vertex stage + the mesh fragment stage; made on first use */
+    GLuint vao, vbo[6], ibo;
     char description[256];
     /* per-frame state */
     bool in_frame;
     marey_frame_settings settings;
     marey_mat4 view_proj;
     marey_vec3 eye, light_dir;
+    marey_vec3 view_dir; /* orthographic: towards the camera; zero: perspective */
+    marey_vec3 forward;  /* the view direction (eye → target), unit */
     /* scratch, grown as needed and reused across frames */
     void *scratch_f; /* floats: packed vertex data */
     size_t scratch_f_cap;
@@ -78,6 +102,13 @@ const char *marey_render_style_name(marey_render_style style)
 static int mesh_shader_mode(marey_render_style style)
 {
     return style == MAREY_STYLE_INK ? 1 : style == MAREY_STYLE_UNLIT ? 3 : 0;
+}
+
+/* The mode of a material's surface: an unlit material (KHR_materials_unlit) is unlit in
+ * the shaded style too. */
+static int surface_mode(marey_render_style style, const marey_render_material *m)
+{
+    return style == MAREY_STYLE_SHADED && m->unlit ? 3 : mesh_shader_mode(style);
 }
 
 bool marey_render_style_parse(const char *name, marey_render_style *out)
@@ -160,8 +191,8 @@ void marey_renderer_destroy(marey_renderer *r)
         if (r->mesh.id) glDeleteProgram(r->mesh.id);
         if (r->line.id) glDeleteProgram(r->line.id);
         for (int i = 0; i < 2; i++)
-            if (r->skinned[i]) glDeleteProgram(r->skinned[i]);
-        glDeleteBuffers(3, r->vbo);
+            if (r->skinned[i].id) glDeleteProgram(r->skinned[i].id);
+        glDeleteBuffers(6, r->vbo);
         glDeleteBuffers(1, &r->ibo);
         glDeleteVertexArrays(1, &r->vao);
         GLuint rbs[3] = {r->color_ms, r->depth_ms, r->color};
@@ -192,6 +223,32 @@ static void allocate_targets(marey_renderer *r, GLenum *st1, GLenum *st2)
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->color);
     *st2 = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+}
+
+/* The fragment stage's uniforms in program p, and its samplers bound to their units. */
+static void surface_locations(GLuint p, surface_uniforms *u)
+{
+    u->mode = glGetUniformLocation(p, "u_mode");
+    u->flat_color = glGetUniformLocation(p, "u_flat_color");
+    u->light_dir = glGetUniformLocation(p, "u_light_dir");
+    u->eye = glGetUniformLocation(p, "u_eye");
+    u->view_dir = glGetUniformLocation(p, "u_view_dir");
+    u->opacity = glGetUniformLocation(p, "u_opacity");
+    u->base_color = glGetUniformLocation(p, "u_base_color");
+    u->metal_rough = glGetUniformLocation(p, "u_metal_rough");
+    u->emissive = glGetUniformLocation(p, "u_emissive");
+    u->alpha_mode = glGetUniformLocation(p, "u_alpha_mode");
+    u->alpha_cutoff = glGetUniformLocation(p, "u_alpha_cutoff");
+    u->textures = glGetUniformLocation(p, "u_textures");
+    u->has_tangents = glGetUniformLocation(p, "u_has_tangents");
+    u->uv_set = glGetUniformLocation(p, "u_uv_set");
+    u->uv = glGetUniformLocation(p, "u_uv");
+    u->normal_scale = glGetUniformLocation(p, "u_normal_scale");
+    u->occlusion_strength = glGetUniformLocation(p, "u_occlusion_strength");
+    static const char *const samplers[MAP_COUNT] = {"u_tex_base", "u_tex_mr", "u_tex_normal",
+                                                    "u_tex_occlusion", "u_tex_emissive"};
+    glUseProgram(p);
+    for (int k = 0; k < MAP_COUNT; k++) glUniform1i(glGetUniformLocation(p, samplers[k]), TEXTURE_UNIT0 + k);
 }
 
 static marey_result renderer_create(const marey_render_options *options, bool current,
@@ -265,11 +322,7 @@ static marey_result renderer_create(const marey_render_options *options, bool cu
     r->mesh.shadow = glGetUniformLocation(p, "u_shadow");
     r->mesh.outline = glGetUniformLocation(p, "u_outline");
     r->mesh.viewport = glGetUniformLocation(p, "u_viewport");
-    r->mesh.mode = glGetUniformLocation(p, "u_mode");
-    r->mesh.flat_color = glGetUniformLocation(p, "u_flat_color");
-    r->mesh.light_dir = glGetUniformLocation(p, "u_light_dir");
-    r->mesh.eye = glGetUniformLocation(p, "u_eye");
-    r->mesh.opacity = glGetUniformLocation(p, "u_opacity");
+    surface_locations(p, &r->mesh.s);
     p = r->line.id;
     r->line.view_proj = glGetUniformLocation(p, "u_view_proj");
     r->line.viewport = glGetUniformLocation(p, "u_viewport");
@@ -277,7 +330,7 @@ static marey_result renderer_create(const marey_render_options *options, bool cu
     r->line.round = glGetUniformLocation(p, "u_round");
     r->line.color = glGetUniformLocation(p, "u_color");
     glGenVertexArrays(1, &r->vao);
-    glGenBuffers(3, r->vbo);
+    glGenBuffers(6, r->vbo);
     glGenBuffers(1, &r->ibo);
     *out = r;
     return MAREY_OK;
@@ -360,9 +413,21 @@ marey_result marey_render_begin(marey_renderer *r, const marey_camera *camera,
     float znear = camera->znear > 0 ? camera->znear : dist * 0.02f;
     float zfar = camera->zfar > znear ? camera->zfar : dist * 20.0f;
     marey_mat4 view = marey_mat4_look_at(camera->eye, camera->target, up);
-    marey_mat4 proj = marey_mat4_perspective(fovy, (float)r->width / (float)r->height, znear, zfar);
+    float aspect = (float)r->width / (float)r->height;
+    marey_mat4 proj;
+    memset(&r->view_dir, 0, sizeof r->view_dir);
+    if (camera->ortho_height > 0) {
+        /* Orthographic: glTF's znear may be 0, and the view direction is the same everywhere. */
+        float h = camera->ortho_height, w = h * aspect;
+        float on = camera->znear > 0 ? camera->znear : 0, of = camera->zfar > on ? camera->zfar : on + dist * 20.0f;
+        proj = marey_mat4_ortho(-w, w, -h, h, on, of);
+        r->view_dir = marey_vec3_normalize_or(marey_vec3_sub(camera->eye, camera->target), marey_vec3_make(0, 0, 1));
+    } else {
+        proj = marey_mat4_perspective(fovy, aspect, znear, zfar);
+    }
     r->view_proj = marey_mat4_mul(proj, view);
     r->eye = camera->eye;
+    r->forward = marey_vec3_normalize_or(marey_vec3_sub(camera->target, camera->eye), marey_vec3_make(0, 0, -1));
     marey_vec3 l = r->settings.light_dir;
     if (marey_vec3_length_sq(l) == 0) {
         /* Key light from the upper front left of the camera's view. */
@@ -398,28 +463,162 @@ marey_result marey_render_begin(marey_renderer *r, const marey_camera *camera,
     glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     r->in_frame = true;
     /* The wire style keeps the grid (for orientation) but no filled ground or shadows. */
+    if (r->settings.style == MAREY_STYLE_UNLIT) r->settings.no_ground = true; /* the colours alone */
     if (!r->settings.no_ground) draw_ground(r, r->settings.style != MAREY_STYLE_WIRE);
     return MAREY_OK;
 }
 
+marey_render_material marey_render_material_default(void)
+{
+    marey_render_material m;
+    memset(&m, 0, sizeof m);
+    for (int k = 0; k < 4; k++) m.base_color[k] = 1.0f;
+    m.metallic = m.roughness = 1.0f;
+    m.alpha_cutoff = 0.5f;
+    return m;
+}
+
+/* The material of a mesh drawn without one: its colour (or clay), a rough dielectric,
+ * two-sided. */
+static marey_render_material plain_material(const float color[4])
+{
+    marey_render_material m = marey_render_material_default();
+    if (color[0] == 0 && color[1] == 0 && color[2] == 0 && color[3] == 0) {
+        static const float clay[4] = {0.72f, 0.58f, 0.46f, 1.0f};
+        memcpy(m.base_color, clay, sizeof clay);
+    } else {
+        memcpy(m.base_color, color, sizeof m.base_color);
+    }
+    m.metallic = 0.0f;
+    m.roughness = 0.6f;
+    m.double_sided = true;
+    return m;
+}
+
+/* The texture maps of a material in the shader's bit order. */
+static void material_maps(const marey_render_material *m, const marey_render_texture_ref *maps[MAP_COUNT])
+{
+    maps[0] = &m->base_color_texture;
+    maps[1] = &m->metallic_roughness_texture;
+    maps[2] = &m->normal_texture;
+    maps[3] = &m->occlusion_texture;
+    maps[4] = &m->emissive_texture;
+}
+
+/* Sets the fragment stage's uniforms (its program in use) and binds the material's
+ * textures: mode 2 draws flat (the material still cuts out MASK texels). */
+static void set_surface(const marey_renderer *r, const surface_uniforms *u, int mode, const float flat[4],
+                        float opacity, const marey_render_material *m, bool has_tangents)
+{
+    glUniform1i(u->mode, mode);
+    static const float black[4] = {0, 0, 0, 1};
+    glUniform4fv(u->flat_color, 1, flat ? flat : black);
+    glUniform3f(u->light_dir, r->light_dir.x, r->light_dir.y, r->light_dir.z);
+    glUniform3f(u->eye, r->eye.x, r->eye.y, r->eye.z);
+    glUniform3f(u->view_dir, r->view_dir.x, r->view_dir.y, r->view_dir.z);
+    glUniform1f(u->opacity, opacity);
+    glUniform4fv(u->base_color, 1, m->base_color);
+    glUniform2f(u->metal_rough, m->metallic, m->roughness);
+    glUniform3fv(u->emissive, 1, m->emissive);
+    glUniform1i(u->alpha_mode, (int)m->alpha_mode);
+    glUniform1f(u->alpha_cutoff, m->alpha_cutoff);
+    const marey_render_texture_ref *maps[MAP_COUNT];
+    material_maps(m, maps);
+    int bits = 0, sets[MAP_COUNT];
+    float uv[MAP_COUNT * 9];
+    for (int k = 0; k < MAP_COUNT; k++) {
+        sets[k] = maps[k]->texcoord == 1 ? 1 : 0;
+        memcpy(uv + 9 * k, maps[k]->has_transform ? maps[k]->transform : identity3, sizeof(float) * 9);
+        if (!maps[k]->texture) continue;
+        bits |= 1 << k;
+        glActiveTexture((GLenum)(GL_TEXTURE0 + TEXTURE_UNIT0 + k));
+        glBindTexture(GL_TEXTURE_2D, maps[k]->texture->id);
+    }
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(u->textures, bits);
+    glUniform1i(u->has_tangents, has_tangents ? 1 : 0);
+    glUniform1iv(u->uv_set, MAP_COUNT, sets);
+    glUniformMatrix3fv(u->uv, MAP_COUNT, GL_FALSE, uv);
+    glUniform1f(u->normal_scale, m->normal_texture.scale);
+    glUniform1f(u->occlusion_strength, m->occlusion_texture.scale);
+}
+
 static void set_mesh_uniforms(marey_renderer *r, const float *model, const float *normal_matrix,
                               const float *shadow, float outline, int mode, const float flat[4],
-                              float opacity)
+                              float opacity, const marey_render_material *m, bool has_tangents)
 {
-    mesh_program *m = &r->mesh;
-    glUseProgram(m->id);
-    glUniformMatrix4fv(m->model, 1, GL_FALSE, model);
-    glUniformMatrix3fv(m->normal_matrix, 1, GL_FALSE, normal_matrix);
-    glUniformMatrix4fv(m->view_proj, 1, GL_FALSE, r->view_proj.m);
-    glUniformMatrix4fv(m->shadow, 1, GL_FALSE, shadow ? shadow : identity4);
-    glUniform1f(m->outline, outline);
-    glUniform2f(m->viewport, (float)r->width, (float)r->height);
-    glUniform1i(m->mode, mode);
-    static const float black[4] = {0, 0, 0, 1};
-    glUniform4fv(m->flat_color, 1, flat ? flat : black);
-    glUniform3f(m->light_dir, r->light_dir.x, r->light_dir.y, r->light_dir.z);
-    glUniform3f(m->eye, r->eye.x, r->eye.y, r->eye.z);
-    glUniform1f(m->opacity, opacity);
+    mesh_program *p = &r->mesh;
+    glUseProgram(p->id);
+    glUniformMatrix4fv(p->model, 1, GL_FALSE, model);
+    glUniformMatrix3fv(p->normal_matrix, 1, GL_FALSE, normal_matrix);
+    glUniformMatrix4fv(p->view_proj, 1, GL_FALSE, r->view_proj.m);
+    glUniformMatrix4fv(p->shadow, 1, GL_FALSE, shadow ? shadow : identity4);
+    glUniform1f(p->outline, outline);
+    glUniform2f(p->viewport, (float)r->width, (float)r->height);
+    set_surface(r, &p->s, mode, flat, opacity, m, has_tangents);
+}
+
+/* The GL wrap and filter values. */
+static GLint gl_wrap(marey_texture_wrap w)
+{
+    return w == MAREY_WRAP_MIRRORED_REPEAT ? GL_MIRRORED_REPEAT : w == MAREY_WRAP_CLAMP_TO_EDGE ? GL_CLAMP_TO_EDGE : GL_REPEAT;
+}
+
+static GLint gl_filter(marey_texture_filter f, bool min)
+{
+    switch (f) {
+    case MAREY_FILTER_NEAREST: return GL_NEAREST;
+    case MAREY_FILTER_LINEAR: return GL_LINEAR;
+    case MAREY_FILTER_NEAREST_MIPMAP_NEAREST: return min ? GL_NEAREST_MIPMAP_NEAREST : GL_NEAREST;
+    case MAREY_FILTER_LINEAR_MIPMAP_NEAREST: return min ? GL_LINEAR_MIPMAP_NEAREST : GL_LINEAR;
+    case MAREY_FILTER_NEAREST_MIPMAP_LINEAR: return min ? GL_NEAREST_MIPMAP_LINEAR : GL_NEAREST;
+    case MAREY_FILTER_LINEAR_MIPMAP_LINEAR: return min ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR;
+    default: return min ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR;
+    }
+}
+
+marey_result marey_render_texture_create(marey_renderer *r, const marey_render_texture_desc *d,
+                                         marey_render_texture **out, marey_error *error)
+{
+    if (out) *out = NULL;
+    if (!r || !d || !out || !d->rgba)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: a texture needs a renderer, pixels and an output");
+    if (!d->width || !d->height || d->width > 16384 || d->height > 16384)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: texture size %ux%u is out of range (1 to 16384)",
+                           d->width, d->height);
+    marey_render_texture *t = marey_alloc(&r->allocator, sizeof *t);
+    if (!t) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
+    make_current(r);
+    while (glGetError() != GL_NO_ERROR) {}
+    glGenTextures(1, &t->id);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, t->id);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, d->srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, (GLsizei)d->width, (GLsizei)d->height, 0,
+                 GL_RGBA, GL_UNSIGNED_BYTE, d->rgba);
+    GLint min = gl_filter(d->min_filter, true);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, min);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, gl_filter(d->mag_filter, false));
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, gl_wrap(d->wrap_s));
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, gl_wrap(d->wrap_t));
+    if (min != GL_NEAREST && min != GL_LINEAR) glGenerateMipmap(GL_TEXTURE_2D);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    GLenum e = glGetError();
+    if (e != GL_NO_ERROR) {
+        glDeleteTextures(1, &t->id);
+        marey_free(&r->allocator, t, sizeof *t);
+        return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x uploading a %ux%u texture", e, d->width, d->height);
+    }
+    *out = t;
+    return MAREY_OK;
+}
+
+void marey_render_texture_destroy(marey_renderer *r, marey_render_texture *t)
+{
+    if (!r || !t) return;
+    make_current(r);
+    glDeleteTextures(1, &t->id);
+    marey_free(&r->allocator, t, sizeof *t);
 }
 
 static void draw_ground(marey_renderer *r, bool fill)
@@ -474,8 +673,16 @@ static void draw_ground_plane(marey_renderer *r)
     glBufferData(GL_ARRAY_BUFFER, sizeof colors, colors, GL_STREAM_DRAW);
     glEnableVertexAttribArray(2);
     glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, 0, 0);
+    static const float white[4] = {1, 1, 1, 1};
+    marey_render_material ground = plain_material(white);
+    ground.roughness = 0.8f;
+    if (r->settings.style == MAREY_STYLE_SHADED)
+        for (int k = 0; k < 3; k++) ground.base_color[k] = 0.95f; /* the studio grey of the ground */
+    glDisableVertexAttribArray(3);
+    glDisableVertexAttribArray(4);
+    glDisableVertexAttribArray(5);
     set_mesh_uniforms(r, identity4, identity3, NULL, 0, r->settings.style == MAREY_STYLE_INK ? 1 : 0,
-                      NULL, 1.0f);
+                      NULL, 1.0f, &ground, false);
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
     glDrawArrays(GL_TRIANGLES, 0, 6);
@@ -549,6 +756,93 @@ static marey_mat4 shadow_matrix(const marey_renderer *r)
     return marey_mat4_mul(lift, S);
 }
 
+/* Per-vertex tangents for a normal map: each triangle's tangent and bitangent from its
+ * positions and uvs (Lengyel's method), summed (weighted by the triangle's uv-space
+ * area, as the unnormalised solution is) at its three vertices, then made orthogonal to
+ * the vertex normal (Gram-Schmidt), with w = ±1 the handedness of (n, t, b). MikkTSpace
+ * differs in weighting by the corner angle and in splitting vertices where the tangent
+ * frame is discontinuous; on a continuous uv layout the two agree up to that weighting.
+ * acc: 6 floats per vertex of scratch. */
+static void compute_tangents(const float *pos, const float *nrm, const float *uv, uint32_t n,
+                             const uint32_t *idx, uint32_t index_count, float *acc, float *out)
+{
+    memset(acc, 0, sizeof(float) * 6 * n);
+    for (uint32_t t = 0; t + 2 < index_count; t += 3) {
+        uint32_t v[3] = {idx[t], idx[t + 1], idx[t + 2]};
+        const float *p0 = pos + 3 * v[0], *p1 = pos + 3 * v[1], *p2 = pos + 3 * v[2];
+        const float *w0 = uv + 2 * v[0], *w1 = uv + 2 * v[1], *w2 = uv + 2 * v[2];
+        float e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+        float e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+        float s1 = w1[0] - w0[0], t1 = w1[1] - w0[1], s2 = w2[0] - w0[0], t2 = w2[1] - w0[1];
+        float det = s1 * t2 - s2 * t1;
+        if (!(fabsf(det) > 1e-20f)) continue;
+        float sign = det > 0 ? 1.0f : -1.0f; /* |det| weighting: the sums without 1/det */
+        float sd[3], td[3];
+        for (int k = 0; k < 3; k++) {
+            sd[k] = sign * (t2 * e1[k] - t1 * e2[k]);
+            td[k] = sign * (s1 * e2[k] - s2 * e1[k]);
+        }
+        for (int c = 0; c < 3; c++)
+            for (int k = 0; k < 3; k++) {
+                acc[6 * v[c] + k] += sd[k];
+                acc[6 * v[c] + 3 + k] += td[k];
+            }
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        const float *nn = nrm + 3 * i, *tt = acc + 6 * i, *bb = acc + 6 * i + 3;
+        float d = nn[0] * tt[0] + nn[1] * tt[1] + nn[2] * tt[2];
+        float x[3] = {tt[0] - nn[0] * d, tt[1] - nn[1] * d, tt[2] - nn[2] * d};
+        float l = sqrtf(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        float *o = out + 4 * i;
+        if (!(l > 1e-20f)) {
+            /* no uv gradient here: any unit vector orthogonal to the normal */
+            float a[3] = {fabsf(nn[0]) < 0.9f ? 1.0f : 0.0f, fabsf(nn[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
+            float e = nn[0] * a[0] + nn[1] * a[1];
+            x[0] = a[0] - nn[0] * e, x[1] = a[1] - nn[1] * e, x[2] = -nn[2] * e;
+            l = sqrtf(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+            if (!(l > 1e-20f)) x[0] = 1, x[1] = 0, x[2] = 0, l = 1;
+        }
+        o[0] = x[0] / l, o[1] = x[1] / l, o[2] = x[2] / l;
+        float c[3] = {nn[1] * o[2] - nn[2] * o[1], nn[2] * o[0] - nn[0] * o[2], nn[0] * o[1] - nn[1] * o[0]};
+        o[3] = c[0] * bb[0] + c[1] * bb[1] + c[2] * bb[2] < 0 ? -1.0f : 1.0f;
+    }
+}
+
+/* Uploads `count` vertices of `comps` floats to buffer `vbo` as attribute `loc`, or, with
+ * data NULL, disables the attribute (its constant value then applies). */
+static void vertex_attribute(GLuint vbo, GLuint loc, int comps, const float *data, uint32_t count)
+{
+    if (!data) {
+        glDisableVertexAttribArray(loc);
+        return;
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * (size_t)comps * count), data, GL_STREAM_DRAW);
+    glEnableVertexAttribArray(loc);
+    glVertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0, 0);
+}
+
+/* Whether the material reads texture coordinate set k through any of its maps. */
+static bool uses_texcoord(const marey_render_material *m, uint32_t k)
+{
+    const marey_render_texture_ref *maps[MAP_COUNT];
+    material_maps(m, maps);
+    for (int i = 0; i < MAP_COUNT; i++)
+        if (maps[i]->texture && (maps[i]->texcoord == 1) == (k == 1)) return true;
+    return false;
+}
+
+/* The face culling of a material: single-sided ones lose their back faces. */
+static void set_culling(const marey_render_material *m, bool on)
+{
+    if (on && !m->double_sided) {
+        glEnable(GL_CULL_FACE);
+        glCullFace(GL_BACK);
+    } else {
+        glDisable(GL_CULL_FACE);
+    }
+}
+
 marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, marey_error *error)
 {
     if (!r || !r->in_frame) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no frame begun");
@@ -565,35 +859,28 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
     size_t ns = mesh->normal_stride ? mesh->normal_stride : 12;
     uint32_t index_count = mesh->indices ? mesh->index_count - mesh->index_count % 3 : n - n % 3;
     if (index_count == 0) return MAREY_OK;
-    /* Packed copies: positions, normals, colours. */
-    float *buf = scratch_floats(r, (size_t)n * 10);
+    static const float white[4] = {1, 1, 1, 1};
+    /* without a material, vertex colours replace `color` */
+    const marey_render_material plain = plain_material(mesh->colors ? white : mesh->color);
+    const marey_render_material *mat = mesh->material ? mesh->material : &plain;
+    marey_render_style style = r->settings.style;
+    const bool textured = style != MAREY_STYLE_WIRE;
+    const float *uv0 = textured && uses_texcoord(mat, 0) ? mesh->texcoords : NULL;
+    const float *uv1 = textured && uses_texcoord(mat, 1) ? mesh->texcoords1 : NULL;
+    const float *normal_uv = mat->normal_texture.texcoord == 1 ? uv1 : uv0;
+    const bool tangents = style == MAREY_STYLE_SHADED && mat->normal_texture.texture && !mat->unlit &&
+                          (mesh->tangents || normal_uv);
+    /* Packed copies: positions, normals; tangents (with 6 floats of accumulators). */
+    float *buf = scratch_floats(r, (size_t)n * (tangents && !mesh->tangents ? 16 : 6));
     if (!buf) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
-    float *pos = buf, *nrm = buf + (size_t)n * 3, *col = buf + (size_t)n * 6;
+    float *pos = buf, *nrm = buf + (size_t)n * 3;
     for (uint32_t i = 0; i < n; i++) memcpy(pos + 3 * i, (const char *)mesh->positions + i * ps, 12);
     if (mesh->normals)
         for (uint32_t i = 0; i < n; i++) memcpy(nrm + 3 * i, (const char *)mesh->normals + i * ns, 12);
     else
         compute_normals(pos, 12, n, mesh->indices, mesh->index_count, nrm);
-    float base[4] = {mesh->color[0], mesh->color[1], mesh->color[2], mesh->color[3]};
-    if (base[0] == 0 && base[1] == 0 && base[2] == 0 && base[3] == 0)
-        base[0] = 0.72f, base[1] = 0.58f, base[2] = 0.46f, base[3] = 1.0f; /* clay */
-    if (mesh->colors)
-        memcpy(col, mesh->colors, sizeof(float) * 4 * n);
-    else
-        for (uint32_t i = 0; i < n; i++) memcpy(col + 4 * i, base, sizeof base);
-    glBindVertexArray(r->vao);
-    glBindBuffer(GL_ARRAY_BUFFER, r->vbo[0]);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * 3 * n), pos, GL_STREAM_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, 0);
-    glBindBuffer(GL_ARRAY_BUFFER, r->vbo[1]);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * 3 * n), nrm, GL_STREAM_DRAW);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, 0);
-    glBindBuffer(GL_ARRAY_BUFFER, r->vbo[2]);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * 4 * n), col, GL_STREAM_DRAW);
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, 0, 0);
+    const marey_render_material own = plain_material(mesh->color);
+    const float *base = mesh->material ? mat->base_color : own.base_color; /* the wire colour */
     uint32_t *idx = NULL;
     if (mesh->indices) {
         idx = (uint32_t *)mesh->indices;
@@ -602,6 +889,23 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
         if (!idx) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
         for (uint32_t i = 0; i < index_count; i++) idx[i] = i;
     }
+    const float *tan = NULL;
+    if (tangents && mesh->tangents) {
+        tan = mesh->tangents;
+    } else if (tangents) {
+        float *t = buf + (size_t)n * 6, *acc = buf + (size_t)n * 10;
+        /* normals and uvs rotate with the model matrix alike: tangents in model space */
+        compute_tangents(pos, nrm, normal_uv, n, idx, index_count, acc, t);
+        tan = t;
+    }
+    glBindVertexArray(r->vao);
+    vertex_attribute(r->vbo[0], 0, 3, pos, n);
+    vertex_attribute(r->vbo[1], 1, 3, nrm, n);
+    vertex_attribute(r->vbo[2], 2, 4, textured ? mesh->colors : NULL, n);
+    if (!textured || !mesh->colors) glVertexAttrib4f(2, 1.0f, 1.0f, 1.0f, 1.0f);
+    vertex_attribute(r->vbo[3], 3, 2, uv0, n);
+    vertex_attribute(r->vbo[4], 4, 2, uv1, n);
+    vertex_attribute(r->vbo[5], 5, 4, tan, n);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(sizeof(uint32_t) * index_count), idx,
                  GL_STREAM_DRAW);
@@ -609,14 +913,13 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
     marey_mat4 model = mesh->model ? *mesh->model : marey_mat4_identity();
     marey_mat3 nm = marey_mat4_normal_matrix(model);
     float opacity = mesh->opacity > 0 ? mesh->opacity : 1.0f;
-    marey_render_style style = r->settings.style;
 
     /* The planar shadow; the stencil makes each shadow pixel darken once even where
      * triangles overlap. */
     if (!r->settings.no_ground && !mesh->no_shadow && style != MAREY_STYLE_WIRE) {
         marey_mat4 S = shadow_matrix(r);
         float shadow_color[4] = {0.05f, 0.05f, 0.08f, 0.28f * opacity};
-        set_mesh_uniforms(r, model.m, nm.m, S.m, 0, 2, shadow_color, 1.0f);
+        set_mesh_uniforms(r, model.m, nm.m, S.m, 0, 2, shadow_color, 1.0f, mat, false);
         glEnable(GL_STENCIL_TEST);
         glStencilFunc(GL_EQUAL, 0, 0xff);
         glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
@@ -630,7 +933,8 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
     if (style == MAREY_STYLE_WIRE) {
         /* Hidden-line wireframe: the surface fills the depth buffer only (pushed back a
          * little), then the edges are drawn as screen-space lines. */
-        set_mesh_uniforms(r, model.m, nm.m, NULL, 0, 2, NULL, 1.0f);
+        marey_render_material flat = plain;
+        set_mesh_uniforms(r, model.m, nm.m, NULL, 0, 2, NULL, 1.0f, &flat, false);
         glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
         glEnable(GL_POLYGON_OFFSET_FILL);
         glPolygonOffset(2.0f, 2.0f);
@@ -659,14 +963,16 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
          * depend on the triangles' winding: the depth offset keeps it behind). */
         static const float ink[4] = {0.05f, 0.04f, 0.04f, 1.0f};
         float ink_a[4] = {ink[0], ink[1], ink[2], opacity};
-        set_mesh_uniforms(r, model.m, nm.m, NULL, 1.8f, 2, ink_a, 1.0f);
+        set_mesh_uniforms(r, model.m, nm.m, NULL, 1.8f, 2, ink_a, 1.0f, mat, false);
         glEnable(GL_POLYGON_OFFSET_FILL);
         glPolygonOffset(4.0f, 64.0f);
         glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
         glDisable(GL_POLYGON_OFFSET_FILL);
     }
-    set_mesh_uniforms(r, model.m, nm.m, NULL, 0, mesh_shader_mode(style), NULL, opacity);
+    set_mesh_uniforms(r, model.m, nm.m, NULL, 0, surface_mode(style, mat), NULL, opacity, mat, tan != NULL);
+    set_culling(mat, true);
     draw_translucent_aware(opacity, index_count);
+    set_culling(mat, false);
     glBindVertexArray(0);
     return MAREY_OK;
 }
@@ -701,34 +1007,33 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
         return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
                            "the wire style needs the posed vertices: skin on the CPU for it");
     int which = d->method == MAREY_SKINNING_DQS ? 1 : 0;
-    if (!r->skinned[which]) {
-        r->skinned[which] = mareyi_gl_program_defines(which ? mareyi_shader_skin_dqs_vert
-                                                            : mareyi_shader_skin_lbs_vert,
-                                                      mareyi_shader_mesh_frag, "#define MAREY_SKINNED 1\n",
-                                                      error);
-        if (!r->skinned[which]) return MAREY_ERROR_GPU;
+    skinned_program *sp = &r->skinned[which];
+    if (!sp->id) {
+        sp->id = mareyi_gl_program_defines(which ? mareyi_shader_skin_dqs_vert : mareyi_shader_skin_lbs_vert,
+                                           mareyi_shader_mesh_frag, "#define MAREY_SKINNED 1\n", error);
+        if (!sp->id) return MAREY_ERROR_GPU;
+        sp->view_projection = glGetUniformLocation(sp->id, "u_view_projection");
+        surface_locations(sp->id, &sp->s);
     }
-    GLuint p = r->skinned[which];
+    GLuint p = sp->id;
     glUseProgram(p);
     mareyi_skin_gpu_bind(d->mesh, p, d->method, d->matrices, d->dualquats, d->stretch, d->morph_weights);
+    /* The constant colour of a mesh without vertex colours (an attribute's constant value
+     * is context state, not the vertex array's). */
+    glVertexAttrib4f(8, 1.0f, 1.0f, 1.0f, 1.0f);
     uint32_t count = d->index_count - d->index_count % 3;
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(sizeof(uint32_t) * count), d->indices, GL_STREAM_DRAW);
-    float base[4] = {d->color[0], d->color[1], d->color[2], d->color[3]};
-    if (base[0] == 0 && base[1] == 0 && base[2] == 0 && base[3] == 0)
-        base[0] = 0.72f, base[1] = 0.58f, base[2] = 0.46f, base[3] = 1.0f; /* clay */
+    const marey_render_material plain = plain_material(d->color);
+    const marey_render_material *mat = d->material ? d->material : &plain;
     float opacity = d->opacity > 0 ? d->opacity : 1.0f;
-    GLint vp = glGetUniformLocation(p, "u_view_projection");
-    glUniform3f(glGetUniformLocation(p, "u_light_dir"), r->light_dir.x, r->light_dir.y, r->light_dir.z);
-    glUniform3f(glGetUniformLocation(p, "u_eye"), r->eye.x, r->eye.y, r->eye.z);
     if (!r->settings.no_ground && !d->no_shadow) {
         /* The planar shadow of marey_render_mesh, folded into the view-projection. */
         marey_mat4 S = shadow_matrix(r);
         marey_mat4 vps = marey_mat4_mul(r->view_proj, S);
         float shadow_color[4] = {0.05f, 0.05f, 0.08f, 0.28f * opacity};
-        glUniformMatrix4fv(vp, 1, GL_FALSE, vps.m);
-        glUniform1i(glGetUniformLocation(p, "u_mode"), 2);
-        glUniform4fv(glGetUniformLocation(p, "u_flat_color"), 1, shadow_color);
+        glUniformMatrix4fv(sp->view_projection, 1, GL_FALSE, vps.m);
+        set_surface(r, &sp->s, 2, shadow_color, 1.0f, mat, false);
         glEnable(GL_STENCIL_TEST);
         glStencilFunc(GL_EQUAL, 0, 0xff);
         glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
@@ -738,11 +1043,11 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
         glDisable(GL_STENCIL_TEST);
         glClear(GL_STENCIL_BUFFER_BIT);
     }
-    glUniformMatrix4fv(vp, 1, GL_FALSE, r->view_proj.m);
-    glUniform1i(glGetUniformLocation(p, "u_mode"), mesh_shader_mode(r->settings.style));
-    glUniform4fv(glGetUniformLocation(p, "u_base_color"), 1, base);
-    glUniform1f(glGetUniformLocation(p, "u_opacity"), opacity);
+    glUniformMatrix4fv(sp->view_projection, 1, GL_FALSE, r->view_proj.m);
+    set_surface(r, &sp->s, surface_mode(r->settings.style, mat), NULL, opacity, mat, false);
+    set_culling(mat, true);
     draw_translucent_aware(opacity, count);
+    set_culling(mat, false);
     glBindVertexArray(0);
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) return mareyi_fail(error, MAREY_ERROR_GPU, "OpenGL error 0x%x drawing a skinned mesh", e);
@@ -813,6 +1118,11 @@ marey_result marey_render_points(marey_renderer *r, const float *points, uint32_
                                  const float color[4], float size_px, bool on_top, marey_error *error)
 {
     return emit_quads(r, points, count, true, color, size_px > 0 ? size_px : 4.0f, on_top, error);
+}
+
+float marey_render_depth(const marey_renderer *r, marey_vec3 p)
+{
+    return r ? marey_vec3_dot(marey_vec3_sub(p, r->eye), r->forward) : 0.0f;
 }
 
 marey_result marey_render_end(marey_renderer *r, uint8_t *rgba, marey_error *error)

@@ -28,7 +28,7 @@ struct marey_skin_gpu {
     EGLDisplay display;
     EGLContext context; /* EGL_NO_CONTEXT: created in the caller's context (the renderer) */
     GLuint program[2];
-    GLuint vao, buffers[4], feedback;
+    GLuint vao, buffers[7], feedback; /* positions, normals, joints, weights, uv0, uv1, colours */
     GLuint tex_palette, tex_stretch, tex_morph;
     GLuint fbo, rbo; /* 1x1: a surfaceless context has no complete default framebuffer, and
                         a draw needs one even with rasterisation off */
@@ -73,7 +73,7 @@ void marey_skin_gpu_destroy(marey_skin_gpu *g)
             eglMakeCurrent(g->display, EGL_NO_SURFACE, EGL_NO_SURFACE, g->context);
         for (int i = 0; i < 2; i++)
             if (g->program[i]) glDeleteProgram(g->program[i]);
-        glDeleteBuffers(4, g->buffers);
+        glDeleteBuffers(7, g->buffers);
         glDeleteBuffers(1, &g->feedback);
         glDeleteVertexArrays(1, &g->vao);
         GLuint t[3] = {g->tex_palette, g->tex_stretch, g->tex_morph};
@@ -160,7 +160,7 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
     }
     glGenVertexArrays(1, &g->vao);
     glBindVertexArray(g->vao);
-    glGenBuffers(4, g->buffers);
+    glGenBuffers(7, g->buffers);
     glBindBuffer(GL_ARRAY_BUFFER, g->buffers[0]);
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(V * 12), mesh->positions, GL_STATIC_DRAW);
     glEnableVertexAttribArray(0);
@@ -186,6 +186,20 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
     glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, 32, (const void *)0);
     glEnableVertexAttribArray(5);
     glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, 32, (const void *)16);
+    /* For the renderer's fragment stage: texcoords (locations 6, 7) and colours (8). */
+    const float *extra[3] = {mesh->texcoords, mesh->texcoords1, mesh->colors};
+    for (int k = 0; k < 3; k++) {
+        GLuint loc = (GLuint)(6 + k);
+        GLint comps = k == 2 ? 4 : 2;
+        if (!extra[k]) {
+            glDisableVertexAttribArray(loc);
+            continue;
+        }
+        glBindBuffer(GL_ARRAY_BUFFER, g->buffers[4 + k]);
+        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(V * 4 * (size_t)comps), extra[k], GL_STATIC_DRAW);
+        glEnableVertexAttribArray(loc);
+        glVertexAttribPointer(loc, comps, GL_FLOAT, GL_FALSE, 0, (const void *)0);
+    }
     glBindVertexArray(0);
     marey_free(NULL, jj, jw_count * sizeof *jj);
     marey_free(NULL, ww, jw_count * sizeof *ww);

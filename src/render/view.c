@@ -6,6 +6,7 @@
 #include "marey/skin.h"
 
 #include <float.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -109,8 +110,21 @@ void marey_view_reset(marey_view *v)
         marey_free(NULL, d->indices, sizeof(uint32_t) * d->index_count);
         if (d->positions) marey_free(NULL, d->positions, vertex_bytes(a, d));
         if (d->normals) marey_free(NULL, d->normals, vertex_bytes(a, d));
+        if (d->tangents) marey_free(NULL, d->tangents, vertex_bytes(a, d) / 3 * 4);
+    }
+    if (a && v->textures) {
+        for (uint32_t t = 0; t < 2 * a->texture_count; t++)
+            marey_render_texture_destroy(v->gpu_renderer, v->textures[t]);
+        marey_free(NULL, v->textures, 2 * (size_t)a->texture_count * sizeof *v->textures);
+    }
+    if (a && v->images) {
+        for (uint32_t i = 0; i < a->image_count; i++) marey_decoded_image_free(&v->images[i]);
+        marey_free(NULL, v->images, (size_t)a->image_count * sizeof *v->images);
     }
     if (a) {
+        marey_free(NULL, v->materials, (a->material_count ? a->material_count : 1) * sizeof *v->materials);
+        marey_free(NULL, v->order, draw_capacity(a) * sizeof *v->order);
+        marey_free(NULL, v->depth, draw_capacity(a) * sizeof *v->depth);
         marey_free(NULL, v->draws, draw_capacity(a) * sizeof *v->draws);
         marey_free(NULL, v->is_bone, joint_slots(a) * sizeof *v->is_bone);
         marey_free(NULL, v->joint_points, joint_slots(a) * 3 * sizeof(float));
@@ -119,6 +133,139 @@ void marey_view_reset(marey_view *v)
     marey_free(NULL, v->scratch, v->scratch_size ? v->scratch_size : 1);
     marey_player_reset(&v->player);
     memset(v, 0, sizeof *v);
+}
+
+/* The texture reference of a material for the renderer: the texture of the given colour
+ * space (made on the first draw, so only the slot is known here) and the UV matrix of
+ * KHR_texture_transform, T(offset) R(rotation) S(scale) with the extension's rotation
+ * (counter-clockwise in UV space, v down): [c s; −s c]. */
+static marey_render_texture_ref texture_ref(const marey_texture_ref *t)
+{
+    marey_render_texture_ref r;
+    memset(&r, 0, sizeof r);
+    r.texcoord = t->texcoord;
+    r.scale = t->scale;
+    if (t->has_transform) {
+        float c = cosf(t->rotation), s = sinf(t->rotation), sx = t->uv_scale[0], sy = t->uv_scale[1];
+        float m[9] = {c * sx, -s * sx, 0, s * sy, c * sy, 0, t->offset[0], t->offset[1], 1};
+        memcpy(r.transform, m, sizeof m);
+        r.has_transform = true;
+    }
+    return r;
+}
+
+/* Whether texture reference t is usable: a texture with an image that decoded. */
+static bool texture_usable(const marey_view *v, int32_t t)
+{
+    const marey_asset *a = v->asset;
+    if (t < 0 || (uint32_t)t >= a->texture_count) return false;
+    int32_t img = a->textures[t].source;
+    return img >= 0 && (uint32_t)img < a->image_count && v->images[img].pixels.data;
+}
+
+/* The renderer's materials from the asset's, and the used images decoded once each. */
+static marey_result make_materials(marey_view *v)
+{
+    marey_asset *a = v->asset;
+    v->materials = zalloc((a->material_count ? a->material_count : 1) * sizeof *v->materials);
+    if (!v->materials) return MAREY_ERROR_OUT_OF_MEMORY;
+    if (a->texture_count && a->image_count) {
+        v->images = zalloc((size_t)a->image_count * sizeof *v->images);
+        v->textures = zalloc(2 * (size_t)a->texture_count * sizeof *v->textures);
+        if (!v->images || !v->textures) return MAREY_ERROR_OUT_OF_MEMORY;
+    }
+    bool *tried = a->image_count ? zalloc(a->image_count * sizeof *tried) : NULL;
+    if (a->image_count && !tried) return MAREY_ERROR_OUT_OF_MEMORY;
+    for (uint32_t m = 0; m < a->material_count; m++) {
+        const marey_material *am = &a->materials[m];
+        const marey_texture_ref *refs[5] = {&am->base_color_texture, &am->metallic_roughness_texture,
+                                            &am->normal_texture, &am->occlusion_texture, &am->emissive_texture};
+        for (int k = 0; k < 5 && v->images; k++) {
+            int32_t t = refs[k]->texture;
+            if (t < 0 || (uint32_t)t >= a->texture_count) continue;
+            int32_t img = a->textures[t].source;
+            if (img < 0 || (uint32_t)img >= a->image_count || tried[img]) continue;
+            tried[img] = true;
+            marey_error e;
+            memset(&e, 0, sizeof e);
+            if (marey_asset_image_decode(a, (uint32_t)img, NULL, &v->images[img], &e) != MAREY_OK) {
+                if (e.result == MAREY_ERROR_OUT_OF_MEMORY) {
+                    marey_free(NULL, tried, a->image_count * sizeof *tried);
+                    return MAREY_ERROR_OUT_OF_MEMORY;
+                }
+                marey_asset_warn_at(a, MAREY_WARNING_IGNORED, NULL, 0, "%s; its textures are drawn without it",
+                                    e.message);
+            }
+        }
+        marey_render_material *r = &v->materials[m];
+        *r = marey_render_material_default();
+        memcpy(r->base_color, am->base_color, sizeof r->base_color);
+        r->metallic = am->metallic;
+        r->roughness = am->roughness;
+        for (int c = 0; c < 3; c++) r->emissive[c] = am->emissive[c] * am->emissive_strength;
+        r->alpha_mode = am->alpha_mode;
+        r->alpha_cutoff = am->alpha_cutoff;
+        r->double_sided = am->double_sided;
+        r->unlit = am->unlit;
+        r->base_color_texture = texture_ref(&am->base_color_texture);
+        r->metallic_roughness_texture = texture_ref(&am->metallic_roughness_texture);
+        r->normal_texture = texture_ref(&am->normal_texture);
+        r->occlusion_texture = texture_ref(&am->occlusion_texture);
+        r->emissive_texture = texture_ref(&am->emissive_texture);
+    }
+    marey_free(NULL, tried, a->image_count * sizeof *tried);
+    return MAREY_OK;
+}
+
+/* On the first draw: the GPU textures of the materials (each texture in the colour spaces
+ * it is used in), then the decoded pixels are released. A texture the renderer refuses
+ * is dropped with a warning. */
+static void make_textures(marey_view *v, marey_renderer *r)
+{
+    marey_asset *a = v->asset;
+    v->textures_made = true;
+    if (!v->textures) return;
+    v->gpu_renderer = r;
+    for (uint32_t m = 0; m < a->material_count; m++) {
+        const marey_material *am = &a->materials[m];
+        marey_render_material *rm = &v->materials[m];
+        const marey_texture_ref *refs[5] = {&am->base_color_texture, &am->metallic_roughness_texture,
+                                            &am->normal_texture, &am->occlusion_texture, &am->emissive_texture};
+        marey_render_texture_ref *out[5] = {&rm->base_color_texture, &rm->metallic_roughness_texture,
+                                            &rm->normal_texture, &rm->occlusion_texture, &rm->emissive_texture};
+        for (int k = 0; k < 5; k++) {
+            int32_t t = refs[k]->texture;
+            if (!texture_usable(v, t)) continue;
+            bool srgb = k == 0 || k == 4;
+            marey_render_texture **slot = &v->textures[2 * (uint32_t)t + (srgb ? 1 : 0)];
+            if (!*slot) {
+                const marey_texture *tex = &a->textures[t];
+                const marey_decoded_image *img = &v->images[tex->source];
+                marey_render_texture_desc desc;
+                memset(&desc, 0, sizeof desc);
+                desc.width = img->width;
+                desc.height = img->height;
+                desc.rgba = img->pixels.data;
+                desc.srgb = srgb;
+                if (tex->sampler >= 0 && (uint32_t)tex->sampler < a->sampler_count) {
+                    const marey_sampler *sm = &a->samplers[tex->sampler];
+                    desc.wrap_s = sm->wrap_s;
+                    desc.wrap_t = sm->wrap_t;
+                    desc.mag_filter = sm->mag_filter;
+                    desc.min_filter = sm->min_filter;
+                }
+                marey_error e;
+                memset(&e, 0, sizeof e);
+                if (marey_render_texture_create(r, &desc, slot, &e) != MAREY_OK) {
+                    marey_asset_warn_at(a, MAREY_WARNING_IGNORED, NULL, 0, "texture %d: %s; drawn without it", t,
+                                        e.message);
+                    continue;
+                }
+            }
+            out[k]->texture = *slot;
+        }
+    }
+    for (uint32_t i = 0; i < a->image_count; i++) marey_decoded_image_free(&v->images[i]);
 }
 
 marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spec,
@@ -159,14 +306,14 @@ marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spe
             }
             float white[4] = {0.8f, 0.8f, 0.8f, 1};
             memcpy(d->color, white, sizeof white);
-            if (p->material >= 0 && (uint32_t)p->material < a->material_count) {
-                const marey_material *m = &a->materials[p->material];
-                memcpy(d->color, m->base_color, sizeof d->color);
-                /* Textures are not drawn: a textured material with a white factor would
-                 * come out blank, so it gets the neutral clay colour instead. */
-                if (m->base_color_texture.texture >= 0 && m->base_color[0] == 1 && m->base_color[1] == 1 &&
-                    m->base_color[2] == 1)
-                    d->color[0] = 0.72f, d->color[1] = 0.58f, d->color[2] = 0.46f;
+            if (p->material >= 0 && (uint32_t)p->material < a->material_count)
+                memcpy(d->color, a->materials[p->material].base_color, sizeof d->color);
+            if (p->tangents && node->skin < 0 && p->target_count == 0) {
+                d->tangents = marey_alloc(NULL, vertex_bytes(a, d) / 3 * 4);
+                if (!d->tangents) {
+                    v->draw_count++;
+                    goto oom;
+                }
             }
             v->draw_count++;
         }
@@ -180,7 +327,10 @@ marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spe
         if (need > v->scratch_size) v->scratch_size = need;
     }
     v->scratch = marey_alloc(NULL, v->scratch_size ? v->scratch_size : 1);
-    if (!v->scratch) goto oom;
+    v->order = zalloc(n * sizeof *v->order);
+    v->depth = zalloc(n * sizeof *v->depth);
+    if (!v->scratch || !v->order || !v->depth) goto oom;
+    if (make_materials(v) != MAREY_OK) goto oom;
     /* Bones: the joints of the skins, or every node when there is no skin (BVH). */
     if (a->skin_count) {
         for (uint32_t s = 0; s < a->skin_count; s++)
@@ -223,6 +373,16 @@ static void pose_drawable(marey_view *v, marey_view_drawable *d)
                              v->scratch_size, NULL) != MAREY_OK) {
         /* Invalid skin data was refused at load; keep the rest shape rather than garbage. */
         memcpy(d->positions, p->positions, sizeof(float) * 3 * p->vertex_count);
+    }
+    if (d->tangents) {
+        /* A rigid primitive: its tangents turn with its node (the world matrix's 3 × 3). */
+        const float *m = v->player.model[v->asset->nodes[d->node].joint].m;
+        for (uint32_t i = 0; i < p->vertex_count; i++) {
+            const float *t = p->tangents + 4 * i;
+            float *o = d->tangents + 4 * i;
+            for (int k = 0; k < 3; k++) o[k] = m[k] * t[0] + m[4 + k] * t[1] + m[8 + k] * t[2];
+            o[3] = t[3];
+        }
     }
     if (v->offset.x != 0 || v->offset.y != 0 || v->offset.z != 0)
         for (uint32_t i = 0; i < p->vertex_count; i++) {
@@ -341,17 +501,21 @@ static marey_result make_gpu_mesh(marey_view *v, marey_view_drawable *d, marey_r
     gm.joint_count = skin->joint_count;
     gm.target_count = p->target_count;
     gm.targets = p->targets;
+    gm.texcoords = p->texcoords;
+    gm.texcoords1 = p->texcoords1;
+    gm.colors = p->colors;
     marey_result res = marey_render_skinned_create(r, &gm, &d->gpu, error);
     marey_free(NULL, w, wbytes);
     return res;
 }
 
 static marey_result draw_gpu(marey_view *v, marey_view_drawable *d, marey_renderer *r, float opacity,
-                             const float *color_override, bool shadow, marey_error *error)
+                             const float *color_override, const marey_render_material *material, bool shadow,
+                             marey_error *error)
 {
     if (v->gpu_renderer && v->gpu_renderer != r)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
-                           "a view draws its GPU-skinned meshes with one renderer only");
+                           "a view draws its GPU-skinned meshes (and its textures) with one renderer only");
     v->gpu_renderer = r;
     if (!d->gpu) {
         marey_result res = make_gpu_mesh(v, d, r, error);
@@ -375,19 +539,75 @@ static marey_result draw_gpu(marey_view *v, marey_view_drawable *d, marey_render
     ds.indices = d->indices;
     ds.index_count = d->index_count;
     memcpy(ds.color, color_override ? color_override : d->color, sizeof ds.color);
+    ds.material = color_override ? NULL : material;
     ds.opacity = opacity;
     ds.no_shadow = !shadow;
     return marey_render_skinned(r, &ds, error);
 }
 
+/* The material of a drawable, as this renderer can draw it: the view's, or a copy without
+ * textures when the view's textures live on another renderer. NULL: none. */
+static const marey_render_material *drawable_material(const marey_view *v, const marey_view_drawable *d,
+                                                      const marey_renderer *r, marey_render_material *copy)
+{
+    int32_t m = v->asset->meshes[v->asset->nodes[d->node].mesh].primitives[d->primitive].material;
+    if (m < 0 || (uint32_t)m >= v->asset->material_count) return NULL;
+    const marey_render_material *mat = &v->materials[m];
+    if (!v->textures || v->gpu_renderer == r) return mat;
+    *copy = *mat;
+    copy->base_color_texture.texture = copy->metallic_roughness_texture.texture = NULL;
+    copy->normal_texture.texture = copy->occlusion_texture.texture = copy->emissive_texture.texture = NULL;
+    return copy;
+}
+
+static bool drawable_blends(const marey_view *v, const marey_view_drawable *d)
+{
+    int32_t m = v->asset->meshes[v->asset->nodes[d->node].mesh].primitives[d->primitive].material;
+    return m >= 0 && (uint32_t)m < v->asset->material_count && v->asset->materials[m].alpha_mode == MAREY_ALPHA_BLEND;
+}
+
+/* The draw order: the opaque and masked primitives in file order, then the BLEND ones
+ * from the farthest to the nearest (their centroids' depth along the view; insertion sort:
+ * few such primitives, no allocation). */
+static uint32_t draw_order(marey_view *v, const marey_renderer *r)
+{
+    uint32_t n = 0, first_blend;
+    for (uint32_t i = 0; i < v->draw_count; i++)
+        if (!drawable_blends(v, &v->draws[i])) v->order[n++] = i;
+    first_blend = n;
+    for (uint32_t i = 0; i < v->draw_count; i++) {
+        const marey_view_drawable *d = &v->draws[i];
+        if (!drawable_blends(v, d)) continue;
+        const marey_primitive *p = &v->asset->meshes[v->asset->nodes[d->node].mesh].primitives[d->primitive];
+        double c[3] = {0, 0, 0};
+        for (uint32_t k = 0; k < p->vertex_count; k++)
+            for (int j = 0; j < 3; j++) c[j] += d->positions[3 * k + j];
+        float inv = p->vertex_count ? 1.0f / (float)p->vertex_count : 0;
+        float depth = marey_render_depth(r, marey_vec3_make((float)c[0] * inv, (float)c[1] * inv, (float)c[2] * inv));
+        uint32_t k = n++;
+        while (k > first_blend && v->depth[k - 1] < depth) {
+            v->order[k] = v->order[k - 1];
+            v->depth[k] = v->depth[k - 1];
+            k--;
+        }
+        v->order[k] = i;
+        v->depth[k] = depth;
+    }
+    return n;
+}
+
 marey_result marey_view_draw(marey_view *v, marey_renderer *r, float opacity,
                             const float *color_override, bool shadow, marey_error *error)
 {
-    for (uint32_t i = 0; i < v->draw_count; i++) {
-        marey_view_drawable *d = &v->draws[i];
+    if (!v->textures_made) make_textures(v, r);
+    uint32_t count = draw_order(v, r);
+    for (uint32_t o = 0; o < count; o++) {
+        marey_view_drawable *d = &v->draws[v->order[o]];
         const marey_primitive *p = &v->asset->meshes[v->asset->nodes[d->node].mesh].primitives[d->primitive];
+        marey_render_material copy;
+        const marey_render_material *mat = color_override ? NULL : drawable_material(v, d, r, &copy);
         if (gpu_skinnable(v, d)) {
-            marey_result res = draw_gpu(v, d, r, opacity, color_override, shadow, error);
+            marey_result res = draw_gpu(v, d, r, opacity, color_override, mat, shadow, error);
             if (res != MAREY_ERROR_UNSUPPORTED) {
                 if (res != MAREY_OK) return res;
                 continue;
@@ -409,6 +629,13 @@ marey_result marey_view_draw(marey_view *v, marey_renderer *r, float opacity,
         memcpy(m.color, color_override ? color_override : d->color, sizeof m.color);
         m.opacity = opacity;
         m.no_shadow = !shadow;
+        m.material = mat;
+        if (mat) {
+            m.colors = p->colors;
+            m.texcoords = p->texcoords;
+            m.texcoords1 = p->texcoords1;
+            m.tangents = d->tangents;
+        }
         marey_result res = marey_render_mesh(r, &m, error);
         if (res != MAREY_OK) return res;
     }

@@ -144,8 +144,8 @@ static void test_styles_differ(void **state)
     free(empty);
 }
 
-/* Unlit: every pixel of the sphere is its colour, gamma-encoded, whatever the light:
- * 255 (0.8, 0.2, 0.1)^(1/2.2) = (230.4, 122.7, 89.5), to the rounding of an 8-bit target
+/* Unlit: every pixel of the sphere is its colour, sRGB-encoded, whatever the light:
+ * 255 sRGB(0.8, 0.2, 0.1) = (231.1, 123.6, 89.0), to the rounding of an 8-bit target
  * (±1). Only the multisampled silhouette blends with the background, so most of the disc
  * (it covers about a fifth of the frame) is exactly that colour, where shading varies. */
 static void test_unlit_is_the_colour(void **state)
@@ -155,7 +155,7 @@ static void test_unlit_is_the_colour(void **state)
     uint8_t *unlit = malloc(W * H * 4), *shaded = malloc(W * H * 4);
     draw(MAREY_STYLE_UNLIT, unlit, true);
     draw(MAREY_STYLE_SHADED, shaded, true);
-    const int want[3] = {230, 123, 90};
+    const int want[3] = {231, 124, 89};
     int exact_unlit = 0, exact_shaded = 0;
     for (int i = 0; i < W * H; i++) {
         bool u = true, sh = true;

@@ -67,7 +67,7 @@ static void gpu_matches_cpu(void **state)
 {
     (void)state;
     make_data();
-    marey_skin_gpu_mesh mesh = {NV, pos, nrm, C, jnt, wts, NJ, NT, targets};
+    marey_skin_gpu_mesh mesh = {NV, pos, nrm, C, jnt, wts, NJ, NT, targets, NULL, NULL, NULL};
     marey_skin_gpu *gpu = NULL;
     marey_error err = {0};
     marey_result r = marey_skin_gpu_create(&mesh, &gpu, &err);
@@ -138,7 +138,7 @@ static void gpu_validation(void **state)
     marey_skin_gpu *gpu = NULL;
     assert_int_equal(marey_skin_gpu_create(NULL, &gpu, NULL), MAREY_ERROR_INVALID_ARGUMENT);
     make_data();
-    marey_skin_gpu_mesh mesh = {NV, pos, nrm, 9, jnt, wts, NJ, 0, NULL};
+    marey_skin_gpu_mesh mesh = {NV, pos, nrm, 9, jnt, wts, NJ, 0, NULL, NULL, NULL, NULL};
     assert_int_equal(marey_skin_gpu_create(&mesh, &gpu, NULL), MAREY_ERROR_UNSUPPORTED);
     mesh.influence_count = C;
     mesh.joint_count = 3; /* joints up to 23 */
