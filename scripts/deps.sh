@@ -13,7 +13,7 @@ PACKAGES=(
   libcmocka-dev python3 librsvg2-bin
   python3-dev python3-numpy python3-pytest python3-venv python3-setuptools python3-wheel
   libglfw3-dev xvfb xdotool
-  parallel slurm-wlm munge
+  parallel slurm-wlm munge python3-jsonschema
 )
 OPTIONAL=(ffmpeg)
 

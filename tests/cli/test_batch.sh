@@ -69,38 +69,73 @@ expect 1 "missing recipe" -- "$MAREY" batch none.json
 err_has "none.json"
 
 # ---- malformed recipes: each error names the file and the key ----
-bad() { # bad JSON KEY-OR-TEXT
+# bad JSON TEXT [schema]: marey refuses the recipe with TEXT on stderr; "schema": so does
+# docs/batch.schema.json (checked below)
+bad() {
     printf '%s\n' "$1" > bad.json
+    [ "${3:-}" = schema ] && printf '%s\n' "$1" >> schema_bad.txt
     expect 1 "recipe $1" -- "$MAREY" batch bad.json
     err_has "bad.json"
     err_has "$2"
     [ ! -e badout ] || fail "a malformed recipe made its output folder"
 }
 bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [' "bad.json:1:51: invalid JSON"
-bad '[1, 2]' "expected a JSON object"
-bad '{"inputs": "in/*.bvh", "out": "badout"}' "steps: missing required member"
-bad '{"inputs": "in/*.bvh", "steps": [{"run": "convert", "to": "glb"}]}' "out: missing required member"
-bad '{"out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "inputs: missing required member"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": []}' "steps: expected a non-empty array"
-bad '{"inputs": "in/*.bvh", "out": "badout", "step": []}' "step: unknown member"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"to": "glb"}]}' "steps[0].run: missing required member"
+bad '[1, 2]' "expected a JSON object" schema
+bad '{"inputs": "in/*.bvh", "out": "badout"}' "steps: missing required member" schema
+bad '{"inputs": "in/*.bvh", "steps": [{"run": "convert", "to": "glb"}]}' "out: missing required member" schema
+bad '{"out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "inputs: missing required member" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": []}' "steps: expected a non-empty array" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "step": []}' "step: unknown member" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"to": "glb"}]}' "steps[0].run: missing required member" schema
 bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "glb"}, {"run": "rendr", "to": "gif"}]}' "steps[1].run: unknown command 'rendr'"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "batch"}]}' "steps[0].run: 'batch' cannot be a step"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "render", "args": ["--size", 96], "to": "gif"}]}' "steps[0].args[1]: expected a string"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "render", "args": ["-o", "x.gif"], "to": "gif"}]}' "steps[0].args[0]: the output is the batch's"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "g/b"}]}' "steps[0].to: expected a file extension"
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "glb", "colour": 1}]}' "steps[0].colour: unknown member"
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "batch"}]}' "steps[0].run: 'batch' cannot be a step" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "render", "args": ["--size", 96], "to": "gif"}]}' "steps[0].args[1]: expected a string" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "render", "args": ["-o", "x.gif"], "to": "gif"}]}' "steps[0].args[0]: the output is the batch's" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "g/b"}]}' "steps[0].to: expected a file extension" schema
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "glb", "colour": 1}]}' "steps[0].colour: unknown member" schema
 bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "glb"}, {"run": "compress", "to": "glb"}]}' "steps[1].to: steps 0 and 1 would both write STEM.glb"
 bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "info"}, {"run": "convert", "from": 0, "to": "glb"}]}' "steps[1].from: step 0 writes no output"
 bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "convert", "to": "glb", "from": 3}]}' "steps[0].from: expected \"input\""
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "info", "stdout": true}]}' "steps[0].stdout: needs \"to\""
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [{"run": "info", "stdout": true}]}' "steps[0].stdout: needs \"to\"" schema
 bad '{"inputs": "in/*.fbx", "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "inputs: 'in/*.fbx' matches no file"
-bad '{"inputs": ["in/*.bvh", 3], "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "inputs[1]: expected a string"
+bad '{"inputs": ["in/*.bvh", 3], "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "inputs[1]: expected a string" schema
 bad '{"list": "nolist.txt", "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "list: 'nolist.txt': cannot open"
-bad '{"inputs": "in/*.bvh", "list": "l.txt", "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "give either inputs or list"
+bad '{"inputs": "in/*.bvh", "list": "l.txt", "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "give either inputs or list" schema
 mkdir -p in2
 ln -s "$SHARED/mocap/pirouette.bvh" in2/pirouette.bvh
 bad '{"inputs": ["in/*.bvh", "in2/*.bvh"], "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "would write the same outputs (badout/pirouette.*)"
+
+# ---- docs/batch.schema.json agrees: it takes the recipes of this test and the docs' example,
+# and refuses the malformed ones it can tell (not those that need the files or the steps'
+# outputs)
+ROOT="$(dirname "$CHECK")/../.."
+if python3 -c "import jsonschema" 2> /dev/null; then
+    cat > good.txt << 'EOF'
+{"inputs": "in/*.bvh", "out": "o", "steps": [{"run": "compress", "to": "mcl"}, {"run": "info"}, {"run": "convert", "to": "glb"}]}
+{"inputs": ["in/*.bvh", "x.bvh"], "out": "o", "steps": [{"run": "convert", "to": "glb", "suffix": "_a", "from": "input"}, {"run": "info", "args": ["--json"], "stdout": true, "to": "json", "from": 0}]}
+{"list": "l.txt", "out": "o", "description": "d", "steps": [{"run": "render", "args": ["--size", "96x72"], "to": "gif", "description": "d"}]}
+EOF
+    python3 - "$ROOT/docs/batch.schema.json" "$ROOT/docs/batch_example.json" good.txt schema_bad.txt << 'PY' || fail "docs/batch.schema.json disagrees with marey batch"
+import json, sys, jsonschema
+schema = json.load(open(sys.argv[1]))
+jsonschema.Draft202012Validator.check_schema(schema)
+v = jsonschema.Draft202012Validator(schema)
+good = [json.load(open(sys.argv[2]))] + [json.loads(l) for l in open(sys.argv[3])]
+bad = [json.loads(l) for l in open(sys.argv[4])]
+ok = True
+for g in good:
+    for e in v.iter_errors(g):
+        print("the schema refuses %s: %s" % (json.dumps(g), e.message))
+        ok = False
+for b in bad:
+    if v.is_valid(b):
+        print("the schema takes %s" % json.dumps(b))
+        ok = False
+sys.exit(0 if ok and len(bad) >= 15 else 1)
+PY
+else
+    skip_part "python3's jsonschema is not installed (Debian: python3-jsonschema): the schema is not checked"
+fi
 
 # ---- the example pipeline with --jobs 2: compress, check, decompress to glTF, preview ----
 cat > r.json << 'EOF'
