@@ -9,6 +9,7 @@
 #include "marey/view.h"
 
 #include <float.h>
+#include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +28,11 @@ int marey_cli_ik_render(const char *out, const uint32_t size[2], const char *inp
                         const double *q, const double target[3], bool quiet)
 {
     marey_error e = {0};
+    int derr = marey_cli_make_parent_dirs(out);
+    if (derr) {
+        fprintf(stderr, "marey ik: %s: cannot create its folder: %s\n", out, strerror(derr));
+        return 1;
+    }
     marey_asset *a = skeleton_asset;
     marey_result res = MAREY_OK;
     if (robot) {
