@@ -44,17 +44,18 @@ static void pole_fan(mareyi_mesh *m, uint32_t pole, uint32_t ring, uint32_t segm
 }
 
 /* The segment p0–p1 swept by a ball of radius r, welded and closed: a pole, `cap` rings
- * per hemisphere, `side` rings between the hemispheres, the other pole. p0 == p1 gives a
- * sphere. */
+ * per hemisphere, `side` rings between the hemispheres, the other pole. p0 == p1 with
+ * side 0 gives a sphere, whose two hemispheres share their equator. */
 static void capsule(mareyi_mesh *m, marey_vec3 p0, marey_vec3 p1, float r, uint32_t segments,
-                    uint32_t cap, uint32_t side, const float color[4])
+                    uint32_t cap, uint32_t side, float phase, const float color[4])
 {
     marey_vec3 axis = marey_vec3_normalize_or(marey_vec3_sub(p1, p0), marey_vec3_make(0, 1, 0));
     marey_vec3 e1, e2;
     shape_basis(axis, &e1, &e2);
     uint32_t pole0 = mareyi_mesh_vertex(m, marey_vec3_add(p0, marey_vec3_scale(axis, -r)),
                                         marey_vec3_neg(axis), color);
-    uint32_t first = m->vertex_count, rings = 2 * cap + side;
+    bool sphere = side == 0 && marey_vec3_distance(p0, p1) == 0;
+    uint32_t first = m->vertex_count, rings = 2 * cap + side - (sphere ? 1 : 0);
     for (uint32_t k = 0; k < rings; k++) {
         /* latitude from −90° (p0's pole) to +90° (p1's), the side rings at 0 */
         marey_vec3 c;
@@ -67,10 +68,10 @@ static void capsule(mareyi_mesh *m, marey_vec3 p0, marey_vec3 p1, float r, uint3
             phi = 0;
         } else {
             c = p1;
-            phi = 0.5f * MAREY_PIF * (float)(k - cap - side) / (float)cap;
+            phi = 0.5f * MAREY_PIF * (float)(k - cap - side + (sphere ? 1 : 0)) / (float)cap;
         }
         for (uint32_t s = 0; s < segments; s++) {
-            float a = 2.0f * MAREY_PIF * (float)s / (float)segments;
+            float a = 2.0f * MAREY_PIF * ((float)s + phase) / (float)segments;
             marey_vec3 radial = marey_vec3_add(marey_vec3_scale(e1, cosf(a)), marey_vec3_scale(e2, sinf(a)));
             marey_vec3 n = marey_vec3_add(marey_vec3_scale(axis, sinf(phi)), marey_vec3_scale(radial, cosf(phi)));
             mareyi_mesh_vertex(m, marey_vec3_add(c, marey_vec3_scale(n, r)), n, color);
@@ -140,8 +141,9 @@ static marey_result body(mareyi_mesh *m, const marey_skeleton *sk, uint32_t segm
     uint32_t n = sk->joint_count;
     marey_mat4 *model = malloc((size_t)n * sizeof *model);
     uint32_t *children = calloc(n, sizeof *children), *leaves = calloc(n, sizeof *leaves);
-    if (!model || !children || !leaves) {
-        free(model), free(children), free(leaves);
+    uint32_t *depth = calloc(n, sizeof *depth);
+    if (!model || !children || !leaves || !depth) {
+        free(model), free(children), free(leaves), free(depth);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     marey_fk_local_to_model(sk, sk->rest, NULL, 0, n, model);
@@ -150,6 +152,7 @@ static marey_result body(mareyi_mesh *m, const marey_skeleton *sk, uint32_t segm
         marey_vec3 p = marey_vec3_make(model[j].m[12], model[j].m[13], model[j].m[14]);
         lo = marey_vec3_min(lo, p), hi = marey_vec3_max(hi, p);
         if (sk->parents[j] >= 0) children[sk->parents[j]]++;
+        if (sk->parents[j] >= 0) depth[j] = depth[sk->parents[j]] + 1;
     }
     /* leaves below each joint, children first (parents come before their children) */
     for (uint32_t j = n; j-- > 0;) {
@@ -173,22 +176,26 @@ static marey_result body(mareyi_mesh *m, const marey_skeleton *sk, uint32_t segm
         float L = marey_vec3_distance(a, b);
         if (!(L >= 1e-4f * H)) continue;
         bones++;
+        /* A bone and its parent's bone turn their rings half a segment apart: two bones in
+         * line with the same radius (a straight leg) would otherwise put a ring of each on
+         * the same points where they meet, and welding would sew them together. */
+        float phase = (depth[j] & 1) ? 0.5f : 0.0f;
         if (!children[j]) {
             capsule(m, marey_vec3_lerp(a, b, 0.5f), marey_vec3_lerp(a, b, 0.5f),
-                    fminf(0.55f * L, 0.065f * H), segments, segments / 2, 0, clay);
+                    fminf(0.55f * L, 0.065f * H), segments, segments / 2, 0, phase, clay);
             continue;
         }
         float radius = leaves[j] >= 3 ? 0.09f * H : fminf(0.28f * L, 0.045f * H);
         /* rings along the side about every half radius, so that the limb can bend */
         float along = L / (0.5f * radius) - 1;
         uint32_t side = along < 1 ? 1 : along > 48 ? 48 : (uint32_t)along;
-        capsule(m, a, b, radius, segments, segments / 4 + 1, side, clay);
+        capsule(m, a, b, radius, segments, segments / 4 + 1, side, phase, clay);
     }
     if (!bones)
         r = mareyi_fail(error, MAREY_ERROR_INVALID_DATA,
                         "body: the skeleton has no bone longer than 1/10000 of its size");
 done:
-    free(model), free(children), free(leaves);
+    free(model), free(children), free(leaves), free(depth);
     return r;
 }
 

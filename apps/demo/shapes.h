@@ -18,7 +18,9 @@
  *              below it (the spine) gets radius 0.09 H, a bone ending at a leaf (a head,
  *              a finger tip, a BVH End Site) a sphere of radius min(0.55 L, 0.065 H) round
  *              its middle, and every other bone radius min(0.28 L, 0.045 H), L its length;
- *              bones shorter than H / 10000 are left out. Without a skeleton: a figure of
+ *              bones shorter than H / 10000 are left out. No two vertices share a
+ *              position (a bone's rings turn half a segment from its parent bone's), so
+ *              that welding coincident vertices (marey rig) never sews two capsules. Without a skeleton: a figure of
  *              22 joints in a T-pose, `height` tall (default 1.8), its feet at y ≈ 0,
  *              facing +z (marey_shape_humanoid gives that skeleton).
  *

@@ -30,6 +30,9 @@ obj_stats() {
             printf "%d %d %d %.6f\n", n, t, open + 0, vol
         }' "$1"
 }
+# Positions shared by two vertices: none in the cylinder and the bodies, whose pieces must
+# not be sewn together when marey rig welds coincident vertices.
+dups() { awk '$1 == "v" { c[$2 " " $3 " " $4]++ } END { for (k in c) if (c[k] > 1) n++; print n + 0 }' "$1"; }
 near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; exit !(d <= t && -d <= t) }'; }
 
 # 1. the cylinder: 21 rings of 12 and two cap centres, closed; its volume is that of the
@@ -58,6 +61,8 @@ case "$json" in *'"vertices":24,"triangles":12,"min":[-0.100000001,0,-0.10000000
 json=$("$MAREY" mesh body -o "$dir/body.obj" --json) || fail "mesh body exited $?"
 read -r v t open vol <<<"$(obj_stats "$dir/body.obj")"
 [ "$open" = 0 ] || fail "body: $open open edges"
+[ "$(dups "$dir/body.obj")" = 0 ] || fail "body: $(dups "$dir/body.obj") positions shared by two vertices"
+[ "$(dups "$dir/cyl.obj")" = 0 ] || fail "cylinder: positions shared by two vertices"
 awk -v v="$vol" 'BEGIN { exit !(v > 0.02 && v < 0.2) }' || fail "body volume $vol m³ (a person is about 0.07)"
 case "$json" in *'"max":[0.907'*',1.79999'*) ;; *) fail "body --json: $json" ;; esac
 json=$("$MAREY" mesh body --height 2 -o "$dir/body2.gltf" --json) || fail "body --height"
@@ -69,6 +74,8 @@ if [ -n "$SHARED" ] && [ -f "$SHARED/mocap/cmu_12_01_walk.bvh" ]; then
     "$MAREY" mesh body --skeleton "$walk" -o "$dir/walk_body.obj" || fail "body --skeleton exited $?"
     read -r v t open vol <<<"$(obj_stats "$dir/walk_body.obj")"
     [ "$open" = 0 ] && [ "$v" -gt 1000 ] || fail "walk body: $v vertices, $open open edges"
+    # the CMU legs are straight: thigh and shin meet ring to ring, turned half a segment apart
+    [ "$(dups "$dir/walk_body.obj")" = 0 ] || fail "walk body: positions shared by two vertices"
     "$MAREY" rig "$dir/walk_body.obj" --skeleton "$walk" -o "$dir/rigged.glb" -q || fail "rig of the body exited $?"
     "$MAREY" info "$dir/rigged.glb" | grep -q "^skins: 1" || fail "the rigged body has no skin"
     "$MAREY" mesh body --skeleton "$walk" --segments 6 -o "$dir/w6.obj" || fail "body --segments"
