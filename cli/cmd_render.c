@@ -194,6 +194,11 @@ static marey_camera file_camera(const camera_spec *c, const marey_view *v, marey
     cam.fovy = c->info->yfov;
     cam.znear = c->info->znear;
     cam.zfar = c->info->zfar;
+    if (c->info->type == MAREY_CAMERA_ORTHOGRAPHIC) {
+        /* ymag is half the view's height; its width follows the image (as yfov does) */
+        cam.ortho_height = fabsf(c->info->ymag);
+        if (!(cam.ortho_height > 0)) cam.ortho_height = 1;
+    }
     if (cam.zfar <= 0) {
         marey_vec3 center = marey_vec3_scale(marey_vec3_add(min, max), 0.5f);
         float reach = marey_vec3_distance(cam.eye, center) + marey_vec3_distance(max, center);
@@ -236,9 +241,6 @@ static int resolve_file_camera(camera_spec *c, const marey_asset *a)
     c->node = best;
     c->index = a->nodes[best].camera;
     c->info = &a->cameras[c->index];
-    if (c->info->type != MAREY_CAMERA_PERSPECTIVE)
-        return marey_cli_usage_error("render", "--camera file:%d: the camera is orthographic; the "
-                                     "renderer draws perspective views only", c->index);
     return 0;
 }
 
@@ -722,7 +724,7 @@ int marey_cli_render(int argc, char **argv)
          "from the animated bounds, az=35,el=15, even when the file has\n"
          "cameras); file or file:N: the glTF file's camera (N: its index\n"
          "in `cameras`; file: the lowest one a node places), following its\n"
-         "node's animation, with its yfov and the image's aspect ratio",
+         "node's animation, with its yfov (orthographic: ymag) and the image's aspect ratio",
          "SPEC", NULL, 0, NULL, NULL, 0},
         {"--start", 0, MAREY_CLI_FLOAT, &o.start, 0, 0, "the start of the time range, within the clip (default 0)", "S",
          NULL, MAREY_CLI_NO_RANGE, NULL, NULL, 0},
