@@ -117,6 +117,11 @@ double marey_cli_now_seconds(void);
  * then end the process by the same signal. */
 void marey_cli_remove_outputs_on_signals(void);
 
+/* Names a temporary file of the tool's own for those handlers to remove (up to 8 at a
+ * time; `path` must stay valid until dropped), and stops naming it. */
+void marey_cli_temp_add(const char *path);
+void marey_cli_temp_drop(const char *path);
+
 /* Creates the folders above `path` (mkdir -p of its dirname) with mode 0777 less the
  * umask. Returns 0, or the errno of the folder that could not be made. */
 int marey_cli_make_parent_dirs(const char *path);
@@ -136,7 +141,7 @@ void marey_cli_joint_hint(char *buf, size_t size, const marey_skeleton *skeleton
 int marey_cli_check_clip(const char *command, const marey_asset *asset, const char *spec);
 
 /* Runs a program (argv[0] looked up in PATH) with stdin/stdout/stderr on /dev/null and
- * waits for it. Returns its exit status, or 127 when it could not be started. */
+ * waits for it (a fatal signal meanwhile stops it too). Returns its exit status, or 127 when it could not be started. */
 int marey_cli_run(char *const argv[]);
 
 #endif

@@ -28,6 +28,8 @@ static marey_result svg_to_png(const char *path, const char *svg, size_t len, ma
     }
     snprintf(tmp_svg, n, "%s.tmp%ld.svg", path, (long)getpid());
     snprintf(tmp_png, n, "%s.tmp%ld.png", path, (long)getpid());
+    marey_cli_temp_add(tmp_svg);
+    marey_cli_temp_add(tmp_png);
     marey_result r = marey_cli_write_file(tmp_svg, svg, len, error);
     if (r == MAREY_OK) {
         char *argv[] = {"rsvg-convert", "-b", "white", "-o", tmp_png, tmp_svg, NULL};
@@ -51,6 +53,8 @@ static marey_result svg_to_png(const char *path, const char *svg, size_t len, ma
     }
     remove(tmp_svg);
     remove(tmp_png);
+    marey_cli_temp_drop(tmp_svg);
+    marey_cli_temp_drop(tmp_png);
     free(tmp_svg);
     free(tmp_png);
     return r;

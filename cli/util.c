@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,28 @@
 #include <sys/wait.h>
 
 extern char **environ;
+
+/* What a fatal signal removes besides marey's own temporaries: the tool's temporary files
+ * and the program marey_cli_run waits for (which may be writing one). */
+#define CLI_TEMPS 8
+static _Atomic(const char *) cli_temps[CLI_TEMPS];
+static _Atomic int cli_child;
+
+void marey_cli_temp_add(const char *path)
+{
+    for (int i = 0; i < CLI_TEMPS; i++) {
+        const char *expected = NULL;
+        if (atomic_compare_exchange_strong(&cli_temps[i], &expected, path)) return;
+    }
+}
+
+void marey_cli_temp_drop(const char *path)
+{
+    for (int i = 0; i < CLI_TEMPS; i++) {
+        const char *expected = path;
+        if (atomic_compare_exchange_strong(&cli_temps[i], &expected, NULL)) return;
+    }
+}
 
 int marey_cli_report(const char *command, marey_result result, const marey_error *error)
 {
@@ -196,8 +219,12 @@ int marey_cli_run(char *const argv[])
     posix_spawn_file_actions_destroy(&fa);
     if (devnull >= 0) close(devnull);
     if (rc != 0) return 127;
+    atomic_store(&cli_child, (int)pid);
     int status = 0;
-    if (waitpid(pid, &status, 0) < 0) return 127;
+    pid_t got;
+    while ((got = waitpid(pid, &status, 0)) < 0 && errno == EINTR) {}
+    atomic_store(&cli_child, 0);
+    if (got < 0) return 127;
     return WIFEXITED(status) ? WEXITSTATUS(status) : 126;
 }
 
@@ -257,6 +284,12 @@ marey_result marey_cli_load_asset(const char *path, bool quiet, marey_asset **ou
  * have done (the exit status says the signal), as async-signal-safe calls only. */
 static void on_fatal_signal(int sig)
 {
+    int child = atomic_load(&cli_child);
+    if (child > 0) kill((pid_t)child, SIGKILL);
+    for (int i = 0; i < CLI_TEMPS; i++) {
+        const char *path = atomic_load(&cli_temps[i]);
+        if (path) unlink(path);
+    }
     marey_remove_partial_outputs();
     signal(sig, SIG_DFL);
     raise(sig);
