@@ -58,12 +58,32 @@ static float smoothstep(float x)
     return x * x * (3 - 2 * x);
 }
 
+/* a · b for TRS transforms (exact for uniform scale, as marey_transform_mul), without
+ * renormalising the rotation: products of unit quaternions along a chain of tens of
+ * joints drift by a few float ulps, and every rotation that leaves this file is
+ * normalised. Inlined, it is about a third of marey_transform_mul's cost, which matters:
+ * forward kinematics is most of the work of a frame. */
+static inline marey_transform compose(const marey_transform *a, const marey_transform *b)
+{
+    marey_transform r;
+    marey_quat q = a->rotation;
+    marey_vec3 v = marey_vec3_mul(a->scale, b->translation);
+    /* v' = v + w t + q⃗ × t, t = 2 q⃗ × v */
+    marey_vec3 qv = marey_vec3_make(q.x, q.y, q.z);
+    marey_vec3 t = marey_vec3_scale(marey_vec3_cross(qv, v), 2);
+    v = marey_vec3_add(v, marey_vec3_add(marey_vec3_scale(t, q.w), marey_vec3_cross(qv, t)));
+    r.translation = marey_vec3_add(a->translation, v);
+    r.rotation = marey_quat_mul(q, b->rotation);
+    r.scale = marey_vec3_mul(a->scale, b->scale);
+    return r;
+}
+
 /* Local to world (model) transforms, parents first. */
 static void world_of(const marey_skeleton *s, const marey_transform *local, marey_transform *world)
 {
     for (uint32_t i = 0; i < s->joint_count; i++) {
         int32_t p = s->parents[i];
-        world[i] = p < 0 ? local[i] : marey_transform_mul(world[p], local[i]);
+        world[i] = p < 0 ? local[i] : compose(&world[p], &local[i]);
     }
 }
 
@@ -98,13 +118,13 @@ typedef struct limb {
     int32_t a_track, b_track, c_track; /* rotation tracks */
 } limb;
 
-/* The lowest height of the body's joints (the hips and every joint below them: nodes
- * beside the body, such as a root or a mesh node at the origin, do not count). */
-static float lowest(const marey_skeleton *s, const marey_transform *w, uint32_t hips, marey_vec3 up)
+/* The lowest height of the body's joints (body[i]: the hips and every joint below them;
+ * nodes beside the body, such as a root or a mesh node at the origin, do not count). */
+static float lowest(uint32_t n, const uint8_t *body, const marey_transform *w, marey_vec3 up)
 {
-    float m = marey_vec3_dot(w[hips].translation, up);
-    for (uint32_t i = hips + 1; i < s->joint_count; i++)
-        if (marey_skeleton_is_descendant(s, i, hips)) m = fminf(m, marey_vec3_dot(w[i].translation, up));
+    float m = INFINITY;
+    for (uint32_t i = 0; i < n; i++)
+        if (body[i]) m = fminf(m, marey_vec3_dot(w[i].translation, up));
     return m;
 }
 
@@ -193,13 +213,17 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
                                               sizeof *first_pos);
     double *bone_sum = marey_arena_array(&sc, nt, sizeof *bone_sum);
     float *bone_min = marey_arena_array(&sc, nt, sizeof *bone_min);
+    uint8_t *s_body = marey_arena_array(&sc, ns, 1), *t_body = marey_arena_array(&sc, nt, 1);
     if (!s_local || !s_world || !s_ref_w || !t_ref || !t_local || !t_world || !t_ref_w || !corr || !align ||
         !track_of || !s_hips || !limb_src || !limb_tgt || !fc || !contacts || !planted || !first_pos || !bone_sum ||
-        !bone_min) {
+        !bone_min || !s_body || !t_body) {
         r = mareyi_arena_failure(&sc);
         marey_arena_reset(&sc);
         return mareyi_fail(error, r, "retarget: out of memory for %u frames of %u and %u joints", frames, ns, nt);
     }
+
+    marey_skeleton_subtree(source, (uint32_t)sh, s_body);
+    marey_skeleton_subtree(target, (uint32_t)th, t_body);
 
     /* ---- reference poses ---- */
     if (o.source_reference) memcpy(s_local, o.source_reference, ns * sizeof *s_local);
@@ -208,7 +232,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
     if (o.target_reference) memcpy(t_ref, o.target_reference, nt * sizeof *t_ref);
     else marey_skeleton_rest_pose(target, t_ref);
     world_of(target, t_ref, t_ref_w);
-    float s_floor_ref = lowest(source, s_ref_w, (uint32_t)sh, up), t_floor = lowest(target, t_ref_w, (uint32_t)th, up);
+    float s_floor_ref = lowest(ns, s_body, s_ref_w, up), t_floor = lowest(nt, t_body, t_ref_w, up);
     float ls = marey_vec3_dot(s_ref_w[sh].translation, up) - s_floor_ref;
     float lt = marey_vec3_dot(t_ref_w[th].translation, up) - t_floor;
     if (!(ls > 0) || !(lt > 0)) {
@@ -331,7 +355,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
         (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, NULL, s_local, ns, NULL);
         world_of(source, s_local, s_world);
         s_hips[f] = s_world[sh].translation;
-        s_floor = fminf(s_floor, lowest(source, s_world, (uint32_t)sh, up));
+        s_floor = fminf(s_floor, lowest(ns, s_body, s_world, up));
         for (int l = 0; l < MAREY_RETARGET_LIMB_COUNT; l++)
             if (limbs[l].used) limb_src[(size_t)f * MAREY_RETARGET_LIMB_COUNT + l] = s_world[limbs[l].source_joint].translation;
     }
@@ -364,7 +388,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
                 float *v = POS_VALUES + (size_t)f * 3;
                 v[0] = lp.x, v[1] = lp.y, v[2] = lp.z;
             }
-            t_world[k] = p < 0 ? t_local[k] : marey_transform_mul(t_world[p], t_local[k]);
+            t_world[k] = p < 0 ? t_local[k] : compose(&t_world[p], &t_local[k]);
         }
         for (int l = 0; l < MAREY_RETARGET_LIMB_COUNT; l++)
             if (limbs[l].used) limb_tgt[(size_t)f * MAREY_RETARGET_LIMB_COUNT + l] = t_world[limbs[l].c].translation;
@@ -521,7 +545,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
             bone_sum[k] += cosv;
             bone_min[k] = fminf(bone_min[k], cosv);
         }
-        worst_pen = fmaxf(worst_pen, t_floor - lowest(target, t_world, (uint32_t)th, up));
+        worst_pen = fmaxf(worst_pen, t_floor - lowest(nt, t_body, t_world, up));
         for (int l = 0; l < MAREY_RETARGET_LIMB_COUNT; l++) {
             if (!limbs[l].used) continue;
             marey_vec3 p = t_world[limbs[l].c].translation;
