@@ -12,6 +12,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <errno.h>
 #include <string.h>
 
 const char marey_cli_retarget_summary[] = "put a motion (BVH, glTF) on a skinned glTF character";
@@ -123,7 +124,7 @@ static int apply_map_file(const char *path, const marey_asset *src, const marey_
 {
     FILE *f = fopen(path, "rb");
     if (!f) {
-        fprintf(stderr, "marey " CMD ": %s: cannot open the map file\n", path);
+        fprintf(stderr, "marey " CMD ": %s: cannot open the map file: %s\n", path, strerror(errno));
         return 1;
     }
     marey_cli_buf text = {0};

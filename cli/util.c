@@ -76,10 +76,12 @@ marey_result marey_cli_write_file(const char *path, const void *data, size_t siz
                                   marey_error *error)
 {
     if (!strcmp(path, "-")) {
+        errno = 0;
         if (fwrite(data, 1, size, stdout) != size || fflush(stdout) != 0) {
             if (error) {
                 error->result = MAREY_ERROR_IO;
-                snprintf(error->message, sizeof error->message, "cannot write to stdout");
+                snprintf(error->message, sizeof error->message, "cannot write to stdout: %s",
+                         strerror(errno ? errno : EIO));
             }
             return MAREY_ERROR_IO;
         }

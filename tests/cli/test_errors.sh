@@ -83,6 +83,11 @@ grep -q "stl" "$tmp/out" || fail "a binary .stl named .bin is read as STL: $(hea
 expect 1 "No such file or directory" "$marey" convert "$fox" -o "$tmp/no/such/x.glb"
 expect 1 "No such file or directory" "$marey" convert "$bvh" -o "$tmp/no/such/x.bvh"
 expect 1 "No such file or directory" "$marey" plot "$fox" -o "$tmp/no/such/x.svg"
+"$marey" sample "$fox" --times 0 >/dev/full 2>"$tmp/err"
+[ $? -eq 1 ] && grep -q "cannot write to stdout: No space left on device" "$tmp/err" ||
+  fail "stdout on a full device: $(cat "$tmp/err")"
+expect 1 "cannot open the map file: No such file or directory" \
+  "$marey" retarget "$bvh" --to "$cesium" --map "$tmp/no-such-map.json" -o "$tmp/r.glb"
 : >"$tmp/afile"
 expect 1 "Not a directory" "$marey" convert "$fox" -o "$tmp/afile/x.gltf"
 
