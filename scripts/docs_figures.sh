@@ -38,13 +38,13 @@ cp "$tmp/curves_example.svg" "$out/curves_example.svg"
 [ "$demo" = 0 ] || exit "$demo"
 cp "$tmp/demo/still.png" "$out/demo_frame.png"
 cp "$tmp/demo/chrono.png" "$out/demo_chrono.png"
-"$marey" render "$shared/models/Fox/Fox.glb" --clip Run --chrono 6 --size 800x400 -q -o "$out/fox_run_chrono.png"
+"$marey" render "$shared/models/Fox/Fox.glb" --clip Run --chrono 6 -q -o "$out/fox_run_chrono.png"
 "$marey" render "$shared/models/CesiumMan/CesiumMan.glb" --style ink --skeleton --size 480x360 -q \
     -o "$out/cesiumman_ink.png"
 walk="$shared/mocap/cmu_12_01_walk.bvh"
 "$marey" mesh body --skeleton "$walk" -o "$tmp/body.obj"
 "$marey" rig "$tmp/body.obj" --skeleton "$walk" --weights heat -q -o "$tmp/rigged.glb"
-"$marey" render "$tmp/rigged.glb" --chrono 5 --size 640x360 -q -o "$out/rigged_walk_chrono.png"
+"$marey" render "$tmp/rigged.glb" --chrono 5 -q -o "$out/rigged_walk_chrono.png"
 panda="$shared/robots/drake_models/franka_description/urdf/panda_arm.urdf"
 "$marey" ik --urdf "$panda" --package-path "$shared/robots" --tip panda_link8 --target 0.45,0.25,0.35 \
     --render "$out/panda_ik.png" --size 640x480 -q >/dev/null

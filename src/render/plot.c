@@ -194,6 +194,35 @@ static const char *comp_suffix(uint32_t dim, uint32_t i, char *buf, size_t size)
     return buf;
 }
 
+/* Characters (UTF-8 code points) in s. */
+static size_t utf8_length(const char *s)
+{
+    size_t n = 0;
+    for (; *s; s++) n += ((unsigned char)*s & 0xC0) != 0x80;
+    return n;
+}
+
+/* Shortens s in place to at most max characters by replacing its middle with "…", which
+ * keeps what tells curves apart: the joint's name at the front and the channel at the end.
+ * Cuts only between UTF-8 code points. The result may be one byte longer than s (two
+ * one-byte characters give way to the three-byte ellipsis): s needs that room. */
+static void elide_middle(char *s, size_t max)
+{
+    size_t n = utf8_length(s);
+    if (n <= max || max < 5) return;
+    size_t keep_tail = (max - 1) / 2, keep_head = max - 1 - keep_tail;
+    char *p = s;
+    for (size_t c = 0; c < keep_head; c++)
+        do p++; while (((unsigned char)*p & 0xC0) == 0x80);
+    const char *q = s;
+    for (size_t c = 0; c < n - keep_tail; c++)
+        do q++; while (((unsigned char)*q & 0xC0) == 0x80);
+    static const char ellipsis[] = "\xe2\x80\xa6";
+    size_t tail = strlen(q);
+    memmove(p + 3, q, tail + 1);
+    memcpy(p, ellipsis, 3);
+}
+
 /* One polyline per component, broken at non-finite values. */
 static void draw_component(svgw *w, const panel *p, const marey_curve *c, uint32_t comp,
                            uint32_t samples, bool derivative, uint32_t color, int clip_id)
@@ -250,9 +279,33 @@ static bool handle_of(const marey_curve *c, uint32_t k, uint32_t i, int side, do
     return false;
 }
 
+/* How keys are marked at a given density. A key marker is a circle 7.2 px across with
+ * its stroke: closer than 9 px apart (mocap: one key per frame), circles merge into a
+ * thick band that hides the curve. Keys 3 to 9 px apart get small dots a third of their
+ * spacing across, and handles are left out; closer than 3 px, no marker can be told from
+ * its neighbours and none is drawn (the legend says so). */
+typedef enum key_marks { KEY_MARKS_CIRCLES, KEY_MARKS_DOTS, KEY_MARKS_NONE } key_marks;
+
+static double key_spacing(const panel *p, const marey_curve *c)
+{
+    uint32_t in = 0;
+    for (uint32_t k = 0; k < c->key_count; k++) in += c->times[k] >= p->tmin && c->times[k] <= p->tmax;
+    return in > 1 ? p->w / (double)(in - 1) : INFINITY;
+}
+
+static key_marks key_marks_for(double spacing)
+{
+    return spacing >= 9 ? KEY_MARKS_CIRCLES : spacing >= 3 ? KEY_MARKS_DOTS : KEY_MARKS_NONE;
+}
+
 static void draw_keys(svgw *w, const panel *p, const marey_curve *c, uint32_t comp, uint32_t color,
                       bool keys, bool handles, int clip_id)
 {
+    double spacing = key_spacing(p, c);
+    key_marks marks = key_marks_for(spacing);
+    if (marks != KEY_MARKS_CIRCLES) handles = false;
+    if (marks == KEY_MARKS_NONE) keys = false;
+    if (!keys && !handles) return;
     w_printf(w, "<g clip-path='url(#marey-clip%d)'>\n", clip_id);
     for (uint32_t k = 0; k < c->key_count; k++) {
         double tk = c->times[k], vk = c->values[(size_t)k * c->dim + comp];
@@ -268,9 +321,12 @@ static void draw_keys(svgw *w, const panel *p, const marey_curve *c, uint32_t co
                          px(p, ht) - 2.5, py(p, hv) - 2.5, (unsigned)color);
             }
         }
-        if (keys)
+        if (keys && marks == KEY_MARKS_CIRCLES)
             w_printf(w, "<circle cx='%.2f' cy='%.2f' r='3.6' fill='white' stroke='#%06x' stroke-width='1.8'/>\n",
                      px(p, tk), py(p, vk), (unsigned)color);
+        else if (keys)
+            w_printf(w, "<circle cx='%.2f' cy='%.2f' r='%.2f' fill='#%06x'/>\n", px(p, tk), py(p, vk),
+                     spacing / 6.0, (unsigned)color);
     }
     w_printf(w, "</g>\n");
 }
@@ -342,7 +398,21 @@ marey_result marey_plot_svg(const marey_plot_curve *curves, uint32_t count,
     pad_range(&vlo, &vhi);
     pad_range(&dlo, &dhi);
 
-    const double left = 78, right = o->hide_legend ? 24 : 170, top = o->title ? 40 : 18;
+    /* The legend's column is as wide as its longest label (up to 40 % of the picture;
+     * longer labels lose their middle to an ellipsis): 12 px sans-serif averages under
+     * 7 px per character. */
+    size_t longest = 0;
+    for (uint32_t j = 0; j < count && !o->hide_legend; j++) {
+        char sb[24];
+        size_t n = curves[j].name ? utf8_length(curves[j].name) : 12;
+        n += strlen(comp_suffix(curves[j].curve->dim, curves[j].curve->dim - 1, sb, sizeof sb));
+        if (n > longest) longest = n;
+    }
+    const double char_w = 7.0, legend_max = 0.4 * width;
+    double right = o->hide_legend ? 24 : fmax(170, 14 + 28 + char_w * (double)longest + 12);
+    if (right > legend_max) right = legend_max;
+    size_t label_max = o->hide_legend ? 0 : (size_t)((right - 14 - 28 - 12) / char_w);
+    const double left = 78, top = o->title ? 40 : 18;
     const double bottom = 50, gap = 34;
     double plot_h = height - top - bottom;
     panel pv, pd;
@@ -383,8 +453,12 @@ marey_result marey_plot_svg(const marey_plot_curve *curves, uint32_t count,
     draw_axes(&w, &pv, 0, xl, yl, !o->derivative);
     if (o->derivative) draw_axes(&w, &pd, 1, xl, "d/dt (per s)", true);
 
-    uint32_t slot = 0;
+    uint32_t slot = 0, entries = 0, unlisted = 0;
+    for (uint32_t j = 0; j < count; j++) entries += curves[j].curve->dim;
+    /* Entries 18 px apart; those that do not fit beside the plot are counted instead. */
+    uint32_t room = (uint32_t)fmax(1, (plot_h - 18) / 18);
     double ly = top + 12;
+    double densest = INFINITY;
     for (uint32_t j = 0; j < count; j++) {
         const marey_curve *c = curves[j].curve;
         for (uint32_t i = 0; i < c->dim; i++, slot++) {
@@ -393,23 +467,36 @@ marey_result marey_plot_svg(const marey_plot_curve *curves, uint32_t count,
             if (o->derivative) draw_component(&w, &pd, c, i, samples, true, color, 1);
             if (!o->hide_keys || !o->hide_tangents)
                 draw_keys(&w, &pv, c, i, color, !o->hide_keys, !o->hide_tangents, 0);
-            if (!o->hide_legend) {
-                char sb[24], nb[32];
+            densest = fmin(densest, key_spacing(&pv, c));
+            if (!o->hide_legend && slot >= room - (entries > room ? 1 : 0)) {
+                unlisted++;
+            } else if (!o->hide_legend) {
+                char sb[24], nb[32], label[512];
                 double lx = pv.x + pv.w + 14;
                 w_printf(&w, "<line x1='%.2f' y1='%.2f' x2='%.2f' y2='%.2f' stroke='#%06x' stroke-width='2.5'/>",
                          lx, ly, lx + 22, ly, (unsigned)color);
                 w_printf(&w, "<text x='%.2f' y='%.2f' font-family='sans-serif' font-size='12' fill='#222'>", lx + 28, ly + 4);
-                if (curves[j].name) {
-                    w_escaped(&w, curves[j].name);
-                } else {
-                    snprintf(nb, sizeof nb, "curve %u", j);
-                    w_printf(&w, "%s", nb);
-                }
-                w_escaped(&w, comp_suffix(c->dim, i, sb, sizeof sb));
+                if (!curves[j].name) snprintf(nb, sizeof nb, "curve %u", j);
+                /* Room for elide_middle: its ellipsis (3 bytes) may replace only 2. */
+                snprintf(label, sizeof label - 2, "%s%s", curves[j].name ? curves[j].name : nb,
+                         comp_suffix(c->dim, i, sb, sizeof sb));
+                elide_middle(label, label_max);
+                w_escaped(&w, label);
                 w_printf(&w, "</text>\n");
                 ly += 18;
             }
         }
+    }
+    if (!o->hide_legend && unlisted) {
+        w_printf(&w, "<text x='%.2f' y='%.2f' font-family='sans-serif' font-size='12' fill='#555'>"
+                     "and %u more</text>\n", pv.x + pv.w + 14, ly + 4, unlisted);
+        ly += 18;
+    }
+    if (!o->hide_legend && !o->hide_keys && key_marks_for(densest) != KEY_MARKS_CIRCLES) {
+        w_printf(&w, "<text x='%.2f' y='%.2f' font-family='sans-serif' font-size='11' fill='#555'>"
+                     "%s</text>\n", pv.x + pv.w + 14, ly + 8,
+                 key_marks_for(densest) == KEY_MARKS_DOTS ? "keys as dots (dense)"
+                                                          : "keys too dense to mark");
     }
     w_printf(&w, "</svg>\n");
     if (length) *length = w.len;
