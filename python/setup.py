@@ -37,11 +37,11 @@ def pkg_libs(names, fallback):
 
 libs, libdirs = pkg_libs(["libcjson", "expat"], ["cjson", "expat"])
 # marey.render when marey-render was built (and MAREY_PY_RENDER is not 0): its archive in
-# front, EGL, GLES, libpng and giflib behind.
+# front, EGL, GLES, libpng, libjpeg and giflib behind (marey-render.pc's dependencies).
 macros = []
 render = os.path.join(build, "libmarey-render.a")
 if os.path.exists(render) and os.environ.get("MAREY_PY_RENDER", "1") != "0":
-    rlibs, rdirs = pkg_libs(["egl", "glesv2", "libpng"], None)
+    rlibs, rdirs = pkg_libs(["egl", "glesv2", "libpng", "libjpeg"], None)
     if rlibs is not None:
         archives.insert(0, render)
         libs, libdirs = rlibs + ["gif"] + libs, rdirs + libdirs
