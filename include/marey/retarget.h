@@ -25,8 +25,9 @@
  * alignment: the shortest rotation taking the target bone's reference direction (towards
  * the next mapped joint of its chain) onto the source bone's, so that a T-pose source
  * moves an A-pose target's arms where the source's go; for the hips, the rotation taking
- * the target's hip frame (up the spine, across the legs) onto the source's. Joints
- * without a direction take their parent's alignment. With options.no_alignment A_k is the
+ * the target's hip frame (up the spine, across the legs) onto the source's; the feet take
+ * the hips' (a foot is flat in either rest pose). Joints without a direction take their
+ * nearest mapped ancestor's alignment. With options.no_alignment A_k is the
  * identity (the formula for two skeletons whose reference poses already agree). Then
  * local = W_t[parent]⁻¹ · W_t, parents first. Unmapped joints keep their reference local
  * rotation; every joint but the hips keeps its reference translation.

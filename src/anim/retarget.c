@@ -264,6 +264,13 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
                 align[k] = marey_quat_normalize(marey_quat_from_mat3(marey_mat3_mul(ms, marey_mat3_transpose(mt))));
             continue;
         }
+        if (j >= 0 && (tr->role[k] == ROLE(LEFT_FOOT) || tr->role[k] == ROLE(RIGHT_FOOT))) {
+            /* Feet take the hips' alignment: a foot is flat in a T-pose and an A-pose
+             * alike, and turning it to the source foot's direction would tip a foot of
+             * another shape into the ground. */
+            align[k] = align[th];
+            continue;
+        }
         if (j >= 0 && tr->role[k] != ROLE(NONE)) {
             int32_t nk = next_joint(tr, k);
             if (nk >= 0 && map->source[nk] >= 0 && map->source[nk] != j) {
@@ -463,8 +470,9 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
                 t_local[k].rotation = marey_quat_make(v[0], v[1], v[2], v[3]);
             }
         world_of(target, t_local, t_world);
-        /* The targets of the limbs in contact: held in place horizontally, the height
-         * following the transferred motion (the ankle rises as the heel lifts). */
+        /* The goals of the limbs in contact: a foot held in place horizontally, its height
+         * following the transferred motion (the ankle rises as the heel lifts); a hand
+         * held in place. */
         marey_vec3 goal[MAREY_RETARGET_LIMB_COUNT];
         bool active[MAREY_RETARGET_LIMB_COUNT];
         float drop = 0;
@@ -474,8 +482,13 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
             if (!active[l]) continue;
             const limb *lb = &limbs[l];
             marey_vec3 free_p = limb_tgt[f * LC + l];
-            marey_vec3 hold = marey_vec3_add(horizontal(planted[c->contact], up),
-                                             marey_vec3_scale(up, marey_vec3_dot(free_p, up)));
+            marey_vec3 hold = planted[c->contact];
+            if (lb->foot) {
+                /* A foot's height follows the motion but stays at or above its reference
+                 * height (the target's legs may reach lower than its floor). */
+                float hgt = fmaxf(marey_vec3_dot(free_p, up), marey_vec3_dot(t_ref_w[lb->c].translation, up));
+                hold = marey_vec3_add(horizontal(hold, up), marey_vec3_scale(up, hgt));
+            }
             goal[l] = marey_vec3_lerp(free_p, hold, c->weight);
             /* A leg that cannot reach its goal lowers the hips by the least amount δ that
              * lets it (|v + δ·up| = reach, v = goal − hip joint): the target's legs may be

@@ -380,10 +380,10 @@ static void run_and_check(fixture *x, marey_retarget_match how)
     /* Leg length: the hips' height above the lowest joint of each rest pose (0.3·ankle). */
     double ratio = (target_props.hip_h - 0.3 * target_props.ankle_h) / (source_props.hip_h - 0.3 * source_props.ankle_h);
     print_message("mean cosine %.5f (least %.4f; without contacts %.5f), travel ratio %.4f for legs %.4f, "
-                  "foot slide %.5f%% of the leg (without contacts %.3f%%), %u contacts\n",
+                  "foot slide %.5f%% of the leg (without contacts %.3f%%), %u contacts, penetration %.5f%%\n",
                   m.mean_cos, m.min_cos, mf.mean_cos, m.dst_travel / m.src_travel, ratio,
                   100 * m.worst_slide / rep.target_leg_length, 100 * mf.worst_slide / rep.target_leg_length,
-                  rep.contact_count);
+                  rep.contact_count, 100.0 * rep.worst_penetration / rep.target_leg_length);
     assert_true(m.mean_cos >= 0.98);
     assert_true(mf.mean_cos >= 0.98);
     assert_true(fabs(m.dst_travel / m.src_travel / ratio - 1) < 0.05);
@@ -394,6 +394,10 @@ static void run_and_check(fixture *x, marey_retarget_match how)
     assert_true(rep.contact_count >= 4);
     assert_true(rep.result_foot_slide < 0.01f);
     assert_true(rep.mean_cosine >= 0.98f);
+    assert_int_equal(rep.unreachable_frames, 0);
+    /* The feet stay on the target's floor: the toes go below it by less than 1 % of the
+     * leg (the walk's feet are level, their toes at the rest height throughout). */
+    assert_true(rep.worst_penetration < 0.01f * rep.target_leg_length);
     marey_arena_reset(&arena);
 }
 
@@ -438,6 +442,61 @@ static void test_identity_retarget(void **state)
         for (int j = 0; j < J_COUNT; j++)
             assert_true(marey_vec3_distance(aw[j].translation, bw[j].translation) < 1e-4f);
     }
+    marey_arena_reset(&arena);
+    free(x);
+}
+
+/* Hands: a source standing still but for a slow sway of the spine (its hands move at
+ * under 0.13 units/s, below the 0.25 leg lengths per second of a contact): with
+ * hand_contacts the target's hands are held (one contact each, over the whole clip) and
+ * slide less than without. */
+static void test_hand_contacts(void **state)
+{
+    (void)state;
+    fixture *x = fix_new(unreal_names);
+    walk *w = &x->w;
+    for (int f = 0; f < FRAMES; f++) {
+        w->hips[f * 3] = 0, w->hips[f * 3 + 1] = x->src.pos[J_HIPS].y, w->hips[f * 3 + 2] = 0;
+        for (int j = J_HIPS; j < J_COUNT; j++) {
+            marey_quat q = x->src.rest[j].rotation;
+            if (j == J_LLA || j == J_RLA) {
+                /* Elbows bent 70° forward (a straight arm cannot hold its hand still while
+                 * the shoulder moves). */
+                marey_quat R = marey_quat_from_axis_angle(marey_vec3_make(0, 1, 0), j == J_LLA ? -1.22f : 1.22f);
+                q = marey_quat_normalize(marey_quat_mul(marey_quat_conjugate(x->src.wrot[j - 1]),
+                                                        marey_quat_mul(R, x->src.wrot[j])));
+            }
+            if (j == J_SPINE)
+                q = marey_quat_normalize(marey_quat_mul(
+                    q, marey_quat_from_axis_angle(marey_vec3_make(0, 0, 1), 0.05f * sinf(3.14159265f * (float)f / RATE))));
+            float *v = &w->rot[j][f * 4];
+            v[0] = q.x, v[1] = q.y, v[2] = q.z, v[3] = q.w;
+        }
+    }
+    marey_arena arena;
+    marey_arena_init(&arena, NULL, 0);
+    marey_retarget_map map;
+    assert_int_equal(marey_retarget_map_auto(&x->src.s, &x->dst.s, &arena, &map, NULL), MAREY_OK);
+    marey_retarget_options with = {.hand_contacts = true}, without = {0};
+    marey_clip a, b;
+    marey_retarget_report ra, rb;
+    assert_int_equal(marey_retarget_clip(&x->src.s, &w->clip, &x->dst.s, &map, &with, &arena, &a, &ra, NULL), MAREY_OK);
+    assert_int_equal(marey_retarget_clip(&x->src.s, &w->clip, &x->dst.s, &map, &without, &arena, &b, &rb, NULL),
+                     MAREY_OK);
+    uint32_t hands = 0;
+    for (uint32_t i = 0; i < ra.contact_count; i++) {
+        const marey_retarget_contact *c = &ra.contacts[i];
+        if (c->limb < MAREY_RETARGET_LIMB_LEFT_HAND) continue;
+        hands++;
+        assert_int_equal(c->first, 0);
+        assert_int_equal(c->last, FRAMES - 1);
+        print_message("hand contact %u..%u: source slide %.5f, result %.5f (leg %.3f)\n", c->first, c->last,
+                      (double)c->source_slide, (double)c->result_slide, (double)ra.target_leg_length);
+        assert_true(c->source_slide > 0.01f);
+        assert_true(c->result_slide < 1e-3f * ra.target_leg_length);
+    }
+    assert_int_equal(hands, 2);
+    for (uint32_t i = 0; i < rb.contact_count; i++) assert_true(rb.contacts[i].limb < MAREY_RETARGET_LIMB_LEFT_HAND);
     marey_arena_reset(&arena);
     free(x);
 }
@@ -552,6 +611,7 @@ int main(void)
         cmocka_unit_test(test_mixamo_to_unreal_a_pose),
         cmocka_unit_test(test_mixamo_to_unnamed_by_topology),
         cmocka_unit_test(test_identity_retarget),
+        cmocka_unit_test(test_hand_contacts),
         cmocka_unit_test(test_name_conventions),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_allocation_failures),

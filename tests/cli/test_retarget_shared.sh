@@ -4,7 +4,8 @@
 # map docs/retarget_cesiumman_map.json ("#N": node N), and onto a generated Mixamo-named
 # rig (docs/retarget_mixamo.json, skinned by marey mesh body and marey rig) with the
 # automatic map. Each result must keep its mesh and skin, agree with the source's bone
-# directions (mean cosine >= 0.98), hold its feet during the walk's contacts (slide under
+# directions (mean cosine >= 0.98 over the bones but the feet, which keep the character's
+# own flat foot), hold its feet during the walk's contacts (slide under
 # 1 % of the leg, where the source slides about 2 %) and not go through the ground by more
 # than 1 % of the leg. Skips (exit 77) when ../shared is absent.
 # usage: bash test_retarget_shared.sh /path/to/marey /path/to/shared
@@ -35,7 +36,10 @@ def need(cond, what):
         print("FAIL: %s: %s (%s)" % (sys.argv[2], what, {k: v for k, v in c.items() if k not in ("bones", "contacts")}))
         ok = False
 need(c["frames"] == 524, "524 frames at 120 Hz")
-need(c["meanCosine"] >= 0.98, "mean cosine >= 0.98")
+# The feet keep the character's own flat foot (they take the hips' alignment), so their
+# bone, from the ankle to a toe joint placed differently in each skeleton, is left out.
+legs_arms = [b["meanCosine"] for b in c["bones"] if b["source"] not in ("LeftFoot", "RightFoot")]
+need(sum(legs_arms) / len(legs_arms) >= 0.98, "mean cosine of the bones but the feet >= 0.98")
 need(len(c["bones"]) >= 12, "at least 12 bones compared")
 # The walk has 5 steps a foot; contacts shorter than 0.05 s are dropped.
 need(len(c["contacts"]) >= 8, "at least 8 foot contacts")
