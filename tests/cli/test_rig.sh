@@ -133,7 +133,7 @@ elif ! command -v python3 > /dev/null 2>&1; then
 else
     # A node turned and scaled by 100: targets and tangents are moved into world space.
     expect 0 "rig morph cube" -- "$MAREY" rig "$SHARED/models/AnimatedMorphCube/AnimatedMorphCube.gltf" \
-        --skeleton "$T/arm.json" --fit -q -o "$T/cube.glb"
+        --skeleton "$T/arm.json" -q -o "$T/cube.glb"
     python3 - "$T/cube.glb" > "$T/cube.txt" << 'PY' || fail "cube.glb: $(cat "$T/cube.txt")"
 import json, struct, sys
 raw = open(sys.argv[1], "rb").read()

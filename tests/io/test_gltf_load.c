@@ -1344,26 +1344,34 @@ static void test_textures(void **state)
     free(json);
 }
 
-/* COLOR_0 as normalised UNSIGNED_SHORT VEC4. */
+/* COLOR_0 as normalised UNSIGNED_SHORT VEC4, TEXCOORD_1 as normalised UNSIGNED_SHORT VEC2
+ * (the spec's c / 65535, computed in double and rounded once to float). */
 static void test_color_ushort(void **state)
 {
     (void)state;
-    uint8_t bin[36 + 24];
+    uint8_t bin[36 + 24 + 12];
     memcpy(bin, tri_pos, 36);
     const uint16_t col[12] = {65535, 0, 0, 32768, 0, 65535, 0, 65535, 0, 0, 13107, 0};
+    const uint16_t uv1[6] = {0, 65535, 32768, 13107, 65535, 0};
     memcpy(bin + 36, col, 24);
+    memcpy(bin + 60, uv1, 12);
     char *json = make_json(
         bin, sizeof bin,
-        "{" ASSET ",\"buffers\":[{\"uri\":\"@BUF@\",\"byteLength\":60}],"
-        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":60}],"
+        "{" ASSET ",\"buffers\":[{\"uri\":\"@BUF@\",\"byteLength\":72}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":72}],"
         "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
         "{\"bufferView\":0,\"byteOffset\":36,\"componentType\":5123,\"normalized\":true,"
-        "\"count\":3,\"type\":\"VEC4\"}],"
-        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"COLOR_0\":1}}]}],"
+        "\"count\":3,\"type\":\"VEC4\"},"
+        "{\"bufferView\":0,\"byteOffset\":60,\"componentType\":5123,\"normalized\":true,"
+        "\"count\":3,\"type\":\"VEC2\"}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"COLOR_0\":1,"
+        "\"TEXCOORD_1\":2}}]}],"
         "\"nodes\":[{\"mesh\":0}]}");
     marey_asset *a;
     marey_error err;
     assert_int_equal(load_text(json, &a, &err), MAREY_OK);
+    const float *t1 = a->meshes[0].primitives[0].texcoords1;
+    for (int k = 0; k < 6; k++) assert_true(t1[k] == (float)(uv1[k] / 65535.0));
     const float *c = a->meshes[0].primitives[0].colors;
     assert_near(c[0], 1, 0);
     assert_near(c[3], (float)(32768.0 / 65535.0), 0);
