@@ -78,6 +78,17 @@ static inline marey_transform compose(const marey_transform *a, const marey_tran
     return r;
 }
 
+/* Local to world (model) transforms of joints [begin, joint_count), parents first (the
+ * joints before `begin` are already in `world`). */
+static void world_from(const marey_skeleton *s, const marey_transform *local, marey_transform *world,
+                       uint32_t begin)
+{
+    for (uint32_t i = begin; i < s->joint_count; i++) {
+        int32_t p = s->parents[i];
+        world[i] = p < 0 ? local[i] : compose(&world[p], &local[i]);
+    }
+}
+
 /* Local to world (model) transforms, parents first. */
 static void world_of(const marey_skeleton *s, const marey_transform *local, marey_transform *world)
 {
@@ -214,9 +225,12 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
     double *bone_sum = marey_arena_array(&sc, nt, sizeof *bone_sum);
     float *bone_min = marey_arena_array(&sc, nt, sizeof *bone_min);
     uint8_t *s_body = marey_arena_array(&sc, ns, 1), *t_body = marey_arena_array(&sc, nt, 1);
+    /* One cursor per source track, zeroed before each pass over the frames: sequential
+     * sampling then finds each key in O(1). */
+    marey_curve_cursor *cursors = marey_arena_array(&sc, clip->track_count ? clip->track_count : 1, sizeof *cursors);
     if (!s_local || !s_world || !s_ref_w || !t_ref || !t_local || !t_world || !t_ref_w || !corr || !align ||
         !track_of || !s_hips || !limb_src || !limb_tgt || !fc || !contacts || !planted || !first_pos || !bone_sum ||
-        !bone_min || !s_body || !t_body) {
+        !bone_min || !s_body || !t_body || !cursors) {
         r = mareyi_arena_failure(&sc);
         marey_arena_reset(&sc);
         return mareyi_fail(error, r, "retarget: out of memory for %u frames of %u and %u joints", frames, ns, nt);
@@ -357,9 +371,10 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
 
     /* ---- pass 0: the source's hips path and floor, its limbs' paths ---- */
     float s_floor = INFINITY;
+    memset(cursors, 0, (clip->track_count ? clip->track_count : 1) * sizeof *cursors);
     for (uint32_t f = 0; f < frames; f++) {
         marey_skeleton_rest_pose(source, s_local);
-        (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, NULL, s_local, ns, NULL);
+        (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, cursors, s_local, ns, NULL);
         world_of(source, s_local, s_world);
         s_hips[f] = s_world[sh].translation;
         s_floor = fminf(s_floor, lowest(ns, s_body, s_world, up));
@@ -371,9 +386,10 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
     marey_vec3 t_hips_ref = t_ref_w[th].translation;
     marey_vec3 base = marey_vec3_sub(t_hips_ref, marey_vec3_scale(up, marey_vec3_dot(t_hips_ref, up)));
     marey_vec3 s_start = horizontal(s_hips[0], up);
+    memset(cursors, 0, (clip->track_count ? clip->track_count : 1) * sizeof *cursors);
     for (uint32_t f = 0; f < frames; f++) {
         marey_skeleton_rest_pose(source, s_local);
-        (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, NULL, s_local, ns, NULL);
+        (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, cursors, s_local, ns, NULL);
         world_of(source, s_local, s_world);
         memcpy(t_local, t_ref, nt * sizeof *t_local);
         marey_vec3 hp = marey_vec3_add(base, marey_vec3_scale(marey_vec3_sub(horizontal(s_hips[f], up), s_start), scale));
@@ -458,6 +474,7 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
     uint32_t unreachable = 0;
     float worst_pen = 0;
     for (uint32_t k = 0; k < nt; k++) bone_sum[k] = 0, bone_min[k] = 1;
+    memset(cursors, 0, (clip->track_count ? clip->track_count : 1) * sizeof *cursors);
     for (uint32_t f = 0; f < frames; f++) {
         memcpy(t_local, t_ref, nt * sizeof *t_local);
         {
@@ -541,11 +558,11 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
             v = ROT_VALUES(lb->a) + (size_t)f * 4, v[0] = qa.x, v[1] = qa.y, v[2] = qa.z, v[3] = qa.w;
             v = ROT_VALUES(lb->b) + (size_t)f * 4, v[0] = qb.x, v[1] = qb.y, v[2] = qb.z, v[3] = qb.w;
             v = ROT_VALUES(lb->c) + (size_t)f * 4, v[0] = qc.x, v[1] = qc.y, v[2] = qc.z, v[3] = qc.w;
-            world_of(target, t_local, t_world);
+            world_from(target, t_local, t_world, (uint32_t)lb->a); /* only a's subtree moved */
         }
         /* Quality: bone directions against the source's, slides, penetration. */
         marey_skeleton_rest_pose(source, s_local);
-        (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, NULL, s_local, ns, NULL);
+        (void)marey_clip_sample(clip, times[f], MAREY_CLIP_CLAMP, cursors, s_local, ns, NULL);
         world_of(source, s_local, s_world);
         for (uint32_t k = 0; k < nt; k++) {
             int32_t j = map->source[k];
