@@ -41,6 +41,17 @@ grep -Eq "^ +head_end +\(left out: no humanoid role" "$T/map.txt" || { echo "FAI
 grep -q "source names: humanik; target names: unreal" "$T/map.txt" || { echo "FAIL: conventions"; fails=$((fails + 1)); }
 [ -e "$T/out.glb" ] && { echo "FAIL: --print-map alone wrote something"; fails=$((fails + 1)); }
 
+# The map as JSON.
+"$MAREY" retarget "$T/walk.bvh" --to "$T/unreal.glb" --print-map --json > "$T/map.json.out" 2> "$T/err" &&
+    python3 - "$T/map.json.out" << 'EOF' || { echo "FAIL: --print-map --json"; cat "$T/map.json.out" "$T/err"; fails=$((fails + 1)); }
+import json, sys
+m = json.load(open(sys.argv[1]))
+j = {e["target"]: e for e in m["joints"]}
+assert m["sourceConvention"] == "humanik" and m["targetConvention"] == "unreal"
+assert j["thigh_l"]["source"] == "LeftUpLeg" and j["thigh_l"]["role"] == "left upper leg" and j["thigh_l"]["how"] == "name"
+assert j["head_end"]["source"] is None and j["head_end"]["how"] == "none"
+EOF
+
 # Retarget, with the quality report.
 if "$MAREY" retarget "$T/walk.bvh" --to "$T/unreal.glb" -o "$T/out.glb" --json > "$T/report.json" 2> "$T/err"; then
     python3 - "$T/report.json" << 'EOF' || { echo "FAIL: the report"; cat "$T/report.json"; fails=$((fails + 1)); }
