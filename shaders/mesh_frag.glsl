@@ -1,7 +1,9 @@
 #version 300 es
 // Mesh fragment stage. u_mode: 0 shaded (physically based, below), 1 ink-and-paint fill
 // (two flat tones of the surface colour), 2 a flat colour (outlines, shadows), 3 unlit (the
-// surface colour, sRGB-encoded, no light).
+// surface colour, sRGB-encoded, no light), 4 the shaded ground: the same lights and sky on
+// an upward, fully rough dielectric, diffuse only (its specular is a few percent at grazing
+// angles, and the ground covers most of the frame: llvmpipe's time goes there).
 // The surface colour is u_base_color × vertex colour × base colour texture (an sRGB texture,
 // decoded to linear by the sampler); everything is linear until the sRGB output encoding.
 //
@@ -143,7 +145,7 @@ void main()
             vec2 duv1 = dFdx(t_uv), duv2 = dFdy(t_uv);
             vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
             t = dp2perp * duv1.x + dp1perp * duv2.x;
-            b = dp2perp * duv1.y + dp1perp * duv2.y;
+            b = -(dp2perp * duv1.y + dp1perp * duv2.y); // towards decreasing v: glTF's +Y is up the image
             float m = max(dot(t, t), dot(b, b));
             float s = m > 1e-30 ? inversesqrt(m) : 0.0;
             t *= s;
@@ -153,6 +155,13 @@ void main()
         if (dot(m, m) > 1e-20) n = normalize(m);
     }
     vec3 l = normalize(u_light_dir);
+    if (u_mode == 4) {
+        vec3 fill_dir = normalize(vec3(-l.x, 0.45, -l.z));
+        vec3 A = 0.5 * (SKY + GROUND), B = 0.5 * (SKY - GROUND);
+        vec3 e = KEY * max(dot(n, l), 0.0) / PI + FILL * max(dot(n, fill_dir), 0.0) / PI + A + (2.0 / 3.0) * B * n.y;
+        o_color = vec4(srgb_encode(tone_map(base.rgb * e)), alpha);
+        return;
+    }
     if (u_mode == 1) {
         float tone = dot(n, l) > 0.25 ? 1.0 : 0.6;
         o_color = vec4(pow(clamp(base.rgb * tone, 0.0, 1.0), vec3(1.0 / 2.2)), alpha); // the 2.2 gamma of the ink look

@@ -681,7 +681,7 @@ static void draw_ground_plane(marey_renderer *r)
     glDisableVertexAttribArray(3);
     glDisableVertexAttribArray(4);
     glDisableVertexAttribArray(5);
-    set_mesh_uniforms(r, identity4, identity3, NULL, 0, r->settings.style == MAREY_STYLE_INK ? 1 : 0,
+    set_mesh_uniforms(r, identity4, identity3, NULL, 0, r->settings.style == MAREY_STYLE_INK ? 1 : 4,
                       NULL, 1.0f, &ground, false);
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
@@ -759,7 +759,8 @@ static marey_mat4 shadow_matrix(const marey_renderer *r)
 /* Per-vertex tangents for a normal map: each triangle's tangent and bitangent from its
  * positions and uvs (Lengyel's method), summed (weighted by the triangle's uv-space
  * area, as the unnormalised solution is) at its three vertices, then made orthogonal to
- * the vertex normal (Gram-Schmidt), with w = ±1 the handedness of (n, t, b). MikkTSpace
+ * the vertex normal (Gram-Schmidt), with w = ±1 the handedness of (n, t, b), b pointing
+ * towards decreasing v (glTF's green channel points up the image). MikkTSpace
  * differs in weighting by the corner angle and in splitting vertices where the tangent
  * frame is discontinuous; on a continuous uv layout the two agree up to that weighting.
  * acc: 6 floats per vertex of scratch. */
@@ -804,7 +805,9 @@ static void compute_tangents(const float *pos, const float *nrm, const float *uv
         }
         o[0] = x[0] / l, o[1] = x[1] / l, o[2] = x[2] / l;
         float c[3] = {nn[1] * o[2] - nn[2] * o[1], nn[2] * o[0] - nn[0] * o[2], nn[0] * o[1] - nn[1] * o[0]};
-        o[3] = c[0] * bb[0] + c[1] * bb[1] + c[2] * bb[2] < 0 ? -1.0f : 1.0f;
+        /* glTF's v runs down the image, and its bitangent (n × t) w points up it: towards
+         * decreasing v, against the accumulated ∂p/∂v */
+        o[3] = c[0] * bb[0] + c[1] * bb[1] + c[2] * bb[2] > 0 ? -1.0f : 1.0f;
     }
 }
 

@@ -108,6 +108,7 @@ typedef struct quad_spec {
     bool nearest;
     bool double_sided;
     const char *transform;   /* KHR_texture_transform's JSON, or NULL */
+    bool normal_map;         /* the image is the normal texture, not the base colour's */
 } quad_spec;
 
 static void put(uint8_t **p, const void *data, size_t n)
@@ -128,7 +129,7 @@ static void write_quad(const char *path, const quad_spec *q)
     size_t bin_size = 48 + 32 + 16 + 64 + (q->image_size ? q->image_size : 4); /* view 4 is never empty */
     size_t bin_padded = (bin_size + 3) & ~(size_t)3;
     char json[4096];
-    char color_attr[32] = "", material_tex[512] = "", images[256] = "", ext[128] = "";
+    char color_attr[32] = "", material_tex[512] = "", normal_tex[64] = "", images[256] = "", ext[128] = "";
     if (q->vertex_green) snprintf(color_attr, sizeof color_attr, ",\"COLOR_0\":3");
     if (q->image) {
         snprintf(material_tex, sizeof material_tex, ",\"baseColorTexture\":{\"index\":0%s%s%s}",
@@ -139,13 +140,18 @@ static void write_quad(const char *path, const quad_spec *q)
                  "\"images\":[{\"bufferView\":4,\"mimeType\":\"%s\"}]",
                  q->nearest ? 9728 : 9729, q->nearest ? 9728 : 9729, q->mime);
     }
+    if (q->normal_map) {
+        material_tex[0] = '\0';
+        snprintf(normal_tex, sizeof normal_tex, ",\"normalTexture\":{\"index\":0}");
+    }
     if (q->transform) snprintf(ext, sizeof ext, ",\"extensionsUsed\":[\"KHR_texture_transform\"]");
     int n = snprintf(
         json, sizeof json,
         "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
         "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1%s},\"indices\":2,"
         "\"material\":0}]}],"
-        "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[%g,%g,%g,%g]%s},\"alphaMode\":\"%s\","
+        "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[%g,%g,%g,%g]%s,\"metallicFactor\":0}%s,"
+        "\"alphaMode\":\"%s\","
         "\"doubleSided\":%s}]%s%s,"
         "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\","
         "\"min\":[-1,-1,0],\"max\":[1,1,0]},"
@@ -157,7 +163,7 @@ static void write_quad(const char *path, const quad_spec *q)
         "{\"buffer\":0,\"byteOffset\":96,\"byteLength\":64},{\"buffer\":0,\"byteOffset\":160,\"byteLength\":%zu}],"
         "\"buffers\":[{\"byteLength\":%zu}]}",
         color_attr, (double)q->factor[0], (double)q->factor[1], (double)q->factor[2], (double)q->factor[3],
-        material_tex, q->alpha ? q->alpha : "OPAQUE", q->double_sided ? "true" : "false", images, ext,
+        material_tex, normal_tex, q->alpha ? q->alpha : "OPAQUE", q->double_sided ? "true" : "false", images, ext,
         q->image_size ? q->image_size : 4, bin_padded);
     assert_true(n > 0 && (size_t)n < sizeof json);
     size_t json_padded = ((size_t)n + 3) & ~(size_t)3;
@@ -191,7 +197,8 @@ static char tmp_path[256];
 /* Writes q, loads it, draws it unlit (background pure red) into rgba; the loaded asset's
  * warnings are counted into *warnings when not NULL. `from_behind` looks at the quad's
  * back. */
-static void draw_quad(const quad_spec *q, uint8_t *rgba, uint32_t *warnings, bool from_behind)
+static void draw_quad_styled(const quad_spec *q, marey_render_style style, uint8_t *rgba, uint32_t *warnings,
+                             bool from_behind)
 {
     snprintf(tmp_path, sizeof tmp_path, "/tmp/marey-test-material-%d.glb", (int)getpid());
     write_quad(tmp_path, q);
@@ -213,7 +220,8 @@ static void draw_quad(const quad_spec *q, uint8_t *rgba, uint32_t *warnings, boo
     cam.zfar = 10.0f;
     marey_frame_settings fs;
     memset(&fs, 0, sizeof fs);
-    fs.style = MAREY_STYLE_UNLIT;
+    fs.style = style;
+    fs.no_ground = true;
     fs.background[0] = 1.0f, fs.background[3] = 1.0f;
     assert_int_equal(marey_render_begin(renderer, &cam, &fs, &e), MAREY_OK);
     assert_int_equal(marey_view_draw(&v, renderer, 1.0f, NULL, true, &e), MAREY_OK);
@@ -221,6 +229,11 @@ static void draw_quad(const quad_spec *q, uint8_t *rgba, uint32_t *warnings, boo
     if (warnings) *warnings = a->warning_count;
     marey_view_reset(&v);
     marey_asset_free(a);
+}
+
+static void draw_quad(const quad_spec *q, uint8_t *rgba, uint32_t *warnings, bool from_behind)
+{
+    draw_quad_styled(q, MAREY_STYLE_UNLIT, rgba, warnings, from_behind);
 }
 
 static const uint8_t *px(const uint8_t *rgba, int x, int y) { return rgba + 4 * (y * W + x); }
@@ -446,6 +459,46 @@ static void test_blend(void **state)
     free(img);
 }
 
+/* Normal maps, shaded, with the tangents computed by the renderer (the quad has none): a
+ * flat map (0.5, 0.5, 1) leaves the surface as it is, one tilted towards the light (from
+ * the upper left of the camera: up the image, green +1, and left, red −1) brightens it and
+ * one tilted away darkens it. Brightness: the green channel at the centre. */
+static int shaded_green(const char *rgb_hex)
+{
+    uint8_t tex[4] = {0, 0, 0, 255}, *png = NULL;
+    unsigned r = 0, g = 0, b = 0;
+    quad_spec q = {0};
+    q.factor[0] = q.factor[1] = q.factor[2] = 0.5f, q.factor[3] = 1;
+    if (rgb_hex) {
+        sscanf(rgb_hex, "%2x%2x%2x", &r, &g, &b);
+        tex[0] = (uint8_t)r, tex[1] = (uint8_t)g, tex[2] = (uint8_t)b;
+        q.image_size = encode_png(tex, 1, 1, &png);
+        q.image = png;
+        q.mime = "image/png";
+        q.normal_map = true;
+    }
+    uint8_t *img = malloc(W * H * 4);
+    draw_quad_styled(&q, MAREY_STYLE_SHADED, img, NULL, false);
+    int v = px(img, W / 2, H / 2)[1];
+    free(img);
+    free(png);
+    return v;
+}
+
+static void test_normal_map(void **state)
+{
+    (void)state;
+    REQUIRE_RENDERER();
+    int none = shaded_green(NULL), flat = shaded_green("8080ff");
+    int up = shaded_green("80e0c0"), down = shaded_green("8020c0");
+    int left = shaded_green("2080c0"), right = shaded_green("e080c0");
+    print_message("none %d flat %d up %d down %d left %d right %d\n", none, flat, up, down, left, right);
+    assert_true(abs(none - flat) <= 2); /* 128/255 is not exactly 0.5: a level or two */
+    assert_true(up > flat + 10);
+    assert_true(down < flat - 10);
+    assert_true(left > right + 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -457,6 +510,7 @@ int main(void)
         cmocka_unit_test(test_broken_image_is_a_warning),
         cmocka_unit_test(test_double_sided),
         cmocka_unit_test(test_blend),
+        cmocka_unit_test(test_normal_map),
     };
     return marey_test_run(tests, setup, teardown);
 }
