@@ -323,7 +323,8 @@ marey_result marey_retarget_clip(const marey_skeleton *source, const marey_clip 
         return mareyi_fail(error, r, "retarget: out of memory for %u tracks of %u keys", track_count, frames);
     }
     for (uint32_t f = 0; f < frames; f++) times[f] = fminf((float)f / rate, duration);
-    if (frames >= 2 && !(times[frames - 1] > times[frames - 2])) times[frames - 1] = duration; /* kept increasing */
+    /* Keys strictly increasing (a last key within float rounding of the one before goes). */
+    if (frames > 2 && !(times[frames - 1] > times[frames - 2])) frames--;
     tracks[0].joint = (uint32_t)th;
     tracks[0].path = MAREY_TRACK_TRANSLATION;
     tracks[0].curve.dim = 3;

@@ -185,8 +185,7 @@ static uint8_t role_of_name(const char *name, uint8_t *priority)
         if (e->sided != (p.side != SIDE_NONE)) continue;
         *priority = e->priority;
         if (!e->sided || p.side == SIDE_LEFT) return e->role;
-        /* Right-side roles follow the left ones at a fixed distance. */
-        if (e->role <= MAREY_RETARGET_ROLE_LEFT_HAND) return (uint8_t)(e->role + 4);
+        /* Each right-side role follows its left one by 4 (the enum's order). */
         return (uint8_t)(e->role + 4);
     }
     return MAREY_RETARGET_ROLE_NONE;
