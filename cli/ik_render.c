@@ -97,8 +97,8 @@ int marey_cli_ik_render(const char *out, const uint32_t size[2], const char *inp
         if (res == MAREY_OK) res = marey_image_write_png(out, img, size[0], size[1], &e);
     }
     free(img);
+    marey_view_reset(&v); /* its textures live on the renderer: first */
     marey_renderer_destroy(r);
-    marey_view_reset(&v);
     if (robot) marey_asset_free(a);
     if (res != MAREY_OK) return marey_cli_report("ik", res, &e);
     if (!quiet) fprintf(stderr, "marey ik: wrote %s (%ux%u)\n", out, size[0], size[1]);
