@@ -71,15 +71,18 @@ for doc in "$ROOT/README.md" "$ROOT"/docs/*.md; do
   $rel:$line: ${cmd##*# not run: }"
             continue ;;
         esac
+        asan=${ASAN_OPTIONS:-}
         case "$cmd" in
         xvfb-run*)
             if ! command -v xvfb-run >/dev/null; then
                 skip_part "$rel:$line: xvfb-run is not installed: $cmd"
                 continue
-            fi ;;
+            fi
+            # the GL driver of a window leaks at exit (as in test_view.sh)
+            asan=${asan:+$asan:}detect_leaks=0 ;;
         esac
         start=$(date +%s.%N)
-        (cd "$work" && PATH="$dir/bin:$PATH" timeout 300 bash -c "$cmd" </dev/null >"$dir/stdout" 2>"$dir/stderr")
+        (cd "$work" && PATH="$dir/bin:$PATH" ASAN_OPTIONS=$asan timeout 300 bash -c "$cmd" </dev/null >"$dir/stdout" 2>"$dir/stderr")
         rc=$?
         secs=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
         if [ "$rc" -ne 0 ] && no_device "$dir/stderr"; then
