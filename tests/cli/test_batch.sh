@@ -137,21 +137,21 @@ else
     skip_part "python3's jsonschema is not installed (Debian: python3-jsonschema): the schema is not checked"
 fi
 
-# ---- the example pipeline with --jobs 2: compress, check, decompress to glTF, preview ----
+# ---- a pipeline with --jobs 2: to glTF, a check, a preview (docs/batch.md's example, which
+# compresses too, runs in the docs' examples test; compressing is slow under the sanitizers) ----
 cat > r.json << 'EOF'
 {
-  "description": "compress each clip, check the .mcl, play it back as glTF, preview it",
+  "description": "each clip as glTF, checked, and a preview",
   "inputs": "in/*.bvh",
   "out": "baked",
   "steps": [
-    {"run": "compress", "to": "mcl"},
-    {"run": "info"},
     {"run": "convert", "to": "glb"},
-    {"run": "render", "args": ["--size", "96x72", "--fps", "5", "--duration", "1"], "to": "gif"}
+    {"run": "info"},
+    {"run": "render", "args": ["--size", "64x48", "--fps", "4", "--duration", "0.5"], "to": "gif"}
   ]
 }
 EOF
-STEPS=mcl,-,glb,gif
+STEPS=glb,-,gif
 expect 1 "--report before any run" -- "$MAREY" batch r.json --report
 err_has "5 of 5 tasks have not run"
 check baked $STEPS $(all_but pending)
@@ -161,7 +161,7 @@ err_has "not an input of r.json"
 expect 0 "batch --jobs 2" -- "$MAREY" batch r.json --jobs 2
 err_has "5 tasks: 5 done, 0 up to date, 0 failed"
 check baked $STEPS $(all_but done)
-for f in baked/*.mcl baked/*.glb; do
+for f in baked/*.glb; do
     "$MAREY" info "$f" > /dev/null 2> "$T/err" || fail "marey info $f: $(cat "$T/err")"
 done
 "$MAREY" info baked/pirouette.glb --json > info.json
@@ -201,9 +201,8 @@ sleep 0.05
 touch q.json
 expect 0 "the recipe touched" -- "$MAREY" batch q.json -j 2
 err_has "5 done, 0 up to date"
-expect 0 "--force" -- "$MAREY" batch q.json -j 2 --force
-err_has "5 done, 0 up to date"
-expect 0 "--only" -- "$MAREY" batch q.json --force --only "$SHARED/mocap/pirouette.bvh"
+# --force runs an up-to-date task; --only takes the input by another path too.
+expect 0 "--force --only" -- "$MAREY" batch q.json --force --only "$SHARED/mocap/pirouette.bvh"
 err_has "1 task: 1 done"
 printf 'in/pirouette.bvh\n# a comment\n\n  in/pybvh_test2.bvh  \n' > l.txt
 cat > ql.json << 'EOF'
@@ -222,7 +221,7 @@ printf 'HIERARCHY\nROOT hip\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition\n' > in/p
 expect 1 "a corrupt input" -- "$MAREY" batch r.json --jobs 2
 err_has "5 tasks: 1 done, 3 up to date, 1 failed"
 err_has "1 task failed:"
-err_has "in/pybvh_test2.bvh (step 0, compress): marey compress: in/pybvh_test2.bvh:5:"
+err_has "in/pybvh_test2.bvh (step 0, convert): marey convert: in/pybvh_test2.bvh:5:23: CHANNELS 6 lists only 1"
 check baked $STEPS $(all_but skipped pybvh_test1=done "pybvh_test2=failed:in/pybvh_test2.bvh:5:")
 expect 1 "--report with a failed task" -- "$MAREY" batch r.json --report
 err_has "1 task failed:"
@@ -232,10 +231,10 @@ expect 1 "the failure again" -- "$MAREY" batch r.json --jobs 2
 err_has "0 done, 4 up to date, 1 failed"
 
 # ---- SIGTERM to the pool mid-run ----
-# Three of the clips (the smaller ones), one task at a time: stopped once the first is done.
+# Two of the clips (the smaller ones), one task at a time: stopped once the first is done.
 rm in/pybvh_test2.bvh
 ln -s "$SHARED/mocap/pybvh_test2.bvh" in/pybvh_test2.bvh
-printf 'in/pybvh_test1.bvh\nin/pybvh_test2.bvh\nin/rotation_first_root.bvh\n' > k.txt
+printf 'in/pybvh_test2.bvh\nin/rotation_first_root.bvh\n' > k.txt
 sed 's/"baked"/"killed"/; s/"inputs": "in\/\*.bvh"/"list": "k.txt"/' r.json > k.json
 grep -q '"list": "k.txt"' k.json || fail "k.json: $(cat k.json)"
 "$MAREY" batch k.json --jobs 1 > /dev/null 2> kill.err &
@@ -267,9 +266,9 @@ sys.exit(0 if batch_check.complete(sys.argv[1]) else 1)
 ' "$f" "$(dirname "$CHECK")" || fail "SIGTERM left a partial output: $f"
     done_now=$((done_now + 1))
 done
-[ "$done_now" -lt 9 ] || fail "SIGTERM came too late to test anything (all $done_now outputs there)"
+[ "$done_now" -lt 4 ] || fail "SIGTERM came too late to test anything (all $done_now outputs there)"
 expect 0 "the rerun after SIGTERM" -- "$MAREY" batch k.json --jobs 2
-err_has "3 tasks: 2 done, 1 up to date, 0 failed"
-check killed $STEPS pybvh_test1=skipped pybvh_test2=done rotation_first_root=done
+err_has "2 tasks: 1 done, 1 up to date, 0 failed"
+check killed $STEPS pybvh_test2=skipped rotation_first_root=done
 
 finish "$fails"
