@@ -320,10 +320,21 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
         }
     }
     /* The default scene: the roots that are in it. An asset that marks no node at all
-     * (built in code with in_scene left false) gets every root. */
+     * (built in code with in_scene left false) gets every root. A Z-up asset (URDF) has
+     * them under one more node, last, that turns them upright for glTF's +Y up:
+     * Rx(−90°), as marey's view draws it (marey/asset.h). */
     cJSON *scenes = add(w, w->root, "scenes", cJSON_CreateArray());
     cJSON *scene = add(w, scenes, NULL, cJSON_CreateObject());
     cJSON *roots = NULL;
+    if (a->up_axis == MAREY_UP_Z) {
+        cJSON *up = add(w, nodes, NULL, cJSON_CreateObject());
+        add_str(w, up, "name", "Z-up to Y-up");
+        static const float rx[4] = {-0.70710678f, 0, 0, 0.70710678f};
+        float_array(w, up, "rotation", rx, 4);
+        roots = add(w, up, "children", cJSON_CreateArray());
+        cJSON *scene_nodes = add(w, scene, "nodes", cJSON_CreateArray());
+        add(w, scene_nodes, NULL, cJSON_CreateNumber(n));
+    }
     uint32_t left_out = 0;
     for (uint32_t i = 0; i < n; i++) {
         if (a->nodes[i].parent >= 0) continue;

@@ -5,6 +5,7 @@
 #include "test_common.h"
 #include "alloc_sweep.h"
 
+#include "marey/gltf.h"
 #include "marey/io.h"
 #include "marey/player.h"
 #include "marey/urdf.h"
@@ -374,6 +375,49 @@ static void test_pose_keeps_visuals(void **state)
     marey_urdf_free(r);
 }
 
+/* Written as glTF (+Y up), the robot stands: its roots under one node turning them by
+ * Rx(−90°), and the base's box (z from 0 to 0.1 in URDF) spans y from 0 to 0.1. */
+static void test_gltf_upright(void **state)
+{
+    (void)state;
+    make_package();
+    warnings ws = {0, ""};
+    marey_asset *a = load_robot(tmp_path("pkgs/tools/urdf/robot.urdf"), NULL, 0, &ws);
+    marey_buffer glb;
+    memset(&glb, 0, sizeof glb);
+    marey_error err = {0};
+    assert_int_equal(marey_gltf_write_memory(a, NULL, &glb, &err), MAREY_OK);
+    uint32_t nodes = a->node_count;
+    marey_asset_free(a);
+    marey_asset *g = NULL;
+    assert_int_equal(marey_gltf_load_memory(glb.data, glb.size, NULL, "robot.glb", NULL, &g, &err), MAREY_OK);
+    marey_buffer_free(&glb);
+    assert_int_equal(g->up_axis, MAREY_UP_Y);
+    assert_int_equal(g->node_count, nodes + 1);
+    const marey_node *up = &g->nodes[nodes];
+    assert_string_equal(up->name, "Z-up to Y-up");
+    assert_int_equal(up->parent, -1);
+    assert_int_equal(g->nodes[0].parent, (int32_t)nodes); /* the root link under it */
+    marey_player pl;
+    assert_int_equal(marey_player_init(&pl, g, NULL, NULL), MAREY_OK);
+    marey_player_evaluate(&pl, NULL, 0, MAREY_CLIP_CLAMP);
+    const marey_node *box = node_named(g, "base/visual");
+    const marey_primitive *p = &g->meshes[box->mesh].primitives[0];
+    float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+    for (uint32_t k = 0; k < p->vertex_count; k++) {
+        marey_vec3 w = marey_mat4_transform_point(pl.model[box->joint], marey_vec3_make(p->positions[3 * k],
+                                                  p->positions[3 * k + 1], p->positions[3 * k + 2]));
+        float v[3] = {w.x, w.y, w.z};
+        for (int c = 0; c < 3; c++) lo[c] = fminf(lo[c], v[c]), hi[c] = fmaxf(hi[c], v[c]);
+    }
+    marey_player_reset(&pl);
+    /* float rotation of a 0.7071 quaternion: 1e-6 */
+    assert_near(lo[1], 0, 1e-6); assert_near(hi[1], 0.1, 1e-6);
+    assert_near(lo[2], -0.1, 1e-6); assert_near(hi[2], 0.1, 1e-6);
+    assert_near(lo[0], -0.2, 1e-6); assert_near(hi[0], 0.2, 1e-6);
+    marey_asset_free(g);
+}
+
 static marey_result sweep(void *user, const marey_allocator *al, marey_error *err)
 {
     (void)user;
@@ -465,6 +509,7 @@ int main(void)
         cmocka_unit_test(test_relative_paths),
         cmocka_unit_test(test_unreadable_mesh),
         cmocka_unit_test(test_pose_keeps_visuals),
+        cmocka_unit_test(test_gltf_upright),
         cmocka_unit_test(test_allocation_failures),
         cmocka_unit_test(test_panda),
     };
