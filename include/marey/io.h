@@ -3,7 +3,7 @@
  *   .gltf .glb   glTF 2.0 (marey/gltf.h)
  *   .bvh         BVH motion capture (marey/bvh.h)
  *   .obj         Wavefront OBJ meshes (marey/obj.h)
- *   .urdf        robot descriptions, loaded as their link skeleton (marey/urdf.h)
+ *   .urdf        robots: the link skeleton with the visual meshes, Z-up (marey/urdf.h)
  *   .stl         STL triangle meshes, binary or ASCII (marey/stl.h), to load
  *
  * A file is known by its first bytes as well: a supported format under another name is
