@@ -91,8 +91,10 @@ MAREY_API marey_result marey_gltf_load_memory(const void *data, size_t size, con
  *   - skins with inverseBindMatrices, joints as node indices and skeleton;
  *   - images as their encoded bytes, copied exactly into a bufferView of the one buffer
  *     (the GLB BIN chunk, or the embedded .gltf's data: URI), with their mimeType (the
- *     image's own, else its PNG/JPEG signature); an image without bytes or of unknown
- *     type is left out with a warning and the textures using it lose their source;
+ *     image's own, else its PNG/JPEG signature); an image without bytes, of unknown
+ *     type or neither PNG nor JPEG is left out with a warning and the textures using it
+ *     lose their source; a texture reference to a TEXCOORD set that a primitive using the
+ *     material lacks is left out with a warning;
  *     samplers (defaults left out); textures;
  *   - materials: every field marey_material holds (factors clamped to [0, 1] as the
  *     schema wants, every texture reference with texCoord, scale/strength and

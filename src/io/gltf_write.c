@@ -790,12 +790,17 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
         const marey_image *img = &a->images[i];
         out_index[i] = -1;
         const char *mime = img->data && img->size ? image_mime(img) : NULL;
-        if (!img->data || !img->size || !mime) {
+        /* Core glTF images are PNG or JPEG; others (KTX2, WebP) need an extension that
+         * marey does not write. */
+        bool core = mime && (!strcmp(mime, "image/png") || !strcmp(mime, "image/jpeg"));
+        if (!core) {
             mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "",
-                           "image %u%s%s%s is left out: %s", i, img->name ? " (" : "",
+                           "image %u%s%s%s is left out: %s%s", i, img->name ? " (" : "",
                            img->name ? img->name : "", img->name ? ")" : "",
-                           img->data && img->size ? "its format is unknown (no MIME type)"
-                                                  : "its bytes were not read");
+                           !img->data || !img->size ? "its bytes were not read"
+                           : mime ? "core glTF holds PNG and JPEG, not "
+                                  : "its format is unknown (no MIME type)",
+                           img->data && img->size && mime ? mime : "");
             continue;
         }
         if (!images) images = add(w, w->root, "images", cJSON_CreateArray());
@@ -862,17 +867,43 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
     return w->result == MAREY_OK;
 }
 
+/* Bit n set: some primitive using material `mi` has no TEXCOORD_n (n = 0, 1). */
+static unsigned missing_texcoords(const marey_asset *a, uint32_t mi)
+{
+    unsigned missing = 0;
+    for (uint32_t m = 0; m < a->mesh_count; m++)
+        for (uint32_t p = 0; p < a->meshes[m].primitive_count; p++) {
+            const marey_primitive *pr = &a->meshes[m].primitives[p];
+            if (pr->material != (int32_t)mi) continue;
+            missing |= (pr->texcoords ? 0u : 1u) | (pr->texcoords1 ? 0u : 2u);
+        }
+    return missing;
+}
+
 /* A textureInfo (with KHR_texture_transform when the reference has one) as `key` of
- * `parent`; nothing when the reference has no texture. */
+ * `parent`; nothing when the reference has no texture. A reference to a coordinate set
+ * that a primitive using the material lacks is left out with a warning (the spec wants
+ * the set on every primitive that samples it). */
 static bool write_texture_ref(mareyi_gw *w, cJSON *parent, const char *key,
                               const marey_texture_ref *ref, const char *scale_key,
-                              const char *mpath, unsigned *exts)
+                              const char *mpath, unsigned missing, unsigned *exts)
 {
     /* Index 0 of an asset without textures is a zero-initialised reference (asset.h:
      * readers check 0 <= texture < texture_count), not a fault. */
     if (ref->texture < 0 || !w->asset->texture_count) return true;
     char path[128];
     snprintf(path, sizeof path, "%s.%s", mpath, key);
+    if (ref->texcoord > 1 || (missing & (1u << ref->texcoord))) {
+        if ((uint32_t)ref->texture < w->asset->texture_count)
+            mareyi_gw_warn(w, MAREY_WARNING_IGNORED, path,
+                           "left out: a primitive using the material has no TEXCOORD_%u",
+                           ref->texcoord);
+        else
+            return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
+                                  "texture %d is out of range (%u textures)", ref->texture,
+                                  w->asset->texture_count);
+        return true;
+    }
     if ((uint32_t)ref->texture >= w->asset->texture_count)
         return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
                               "texture %d is out of range (%u textures)", ref->texture,
@@ -927,14 +958,17 @@ static bool write_materials(mareyi_gw *w, unsigned *exts)
         if (f[5] != 1) add_num(w, pbr, "roughnessFactor", (double)f[5]);
         char pp[96];
         snprintf(pp, sizeof pp, "%s.pbrMetallicRoughness", path);
+        unsigned miss = a->texture_count ? missing_texcoords(a, i) : 0;
         if (!write_texture_ref(w, pbr, "baseColorTexture", &m->base_color_texture, NULL, pp,
-                               exts) ||
+                               miss, exts) ||
             !write_texture_ref(w, pbr, "metallicRoughnessTexture", &m->metallic_roughness_texture,
-                               NULL, pp, exts) ||
-            !write_texture_ref(w, o, "normalTexture", &m->normal_texture, "scale", path, exts) ||
-            !write_texture_ref(w, o, "occlusionTexture", &m->occlusion_texture, "strength", path,
+                               NULL, pp, miss, exts) ||
+            !write_texture_ref(w, o, "normalTexture", &m->normal_texture, "scale", path, miss,
                                exts) ||
-            !write_texture_ref(w, o, "emissiveTexture", &m->emissive_texture, NULL, path, exts))
+            !write_texture_ref(w, o, "occlusionTexture", &m->occlusion_texture, "strength", path,
+                               miss, exts) ||
+            !write_texture_ref(w, o, "emissiveTexture", &m->emissive_texture, NULL, path, miss,
+                               exts))
             return false;
         /* A strength of 0 (also a zero-initialised material's) means no emission: the
          * factor is left at glTF's default, black. */

@@ -1153,6 +1153,29 @@ static void test_texture_warnings_and_errors(void **state)
     assert_null(get(d.json, "extensionsUsed"));
     doc_free(&d);
     marey_asset_free(z);
+    /* A coordinate set a primitive using the material lacks: the references to it are
+     * left out (the validator wants the set); an image core glTF does not hold (KTX2)
+     * is left out too. */
+    a->meshes[0].primitives[0].texcoords1 = NULL;
+    a->images[0].mime_type = marey_arena_strdup(&a->arena, "image/ktx2");
+    assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
+    doc_glb(&d, out.data, out.size);
+    marey_buffer_free(&out);
+    cJSON *m0 = item(&d, "materials", 0);
+    assert_null(get(get(m0, "pbrMetallicRoughness"), "baseColorTexture"));
+    assert_null(get(m0, "occlusionTexture"));
+    assert_non_null(get(m0, "normalTexture"));
+    assert_int_equal(cJSON_GetArraySize(get(d.json, "images")), 1);
+    /* The transform went with its reference: unlit and emissive strength remain. */
+    assert_int_equal(cJSON_GetArraySize(get(d.json, "extensionsUsed")), 2);
+    assert_string_equal(cJSON_GetStringValue(at(get(d.json, "extensionsUsed"), 0)),
+                        "KHR_materials_unlit");
+    doc_free(&d);
+    /* images 0 and 2, textures 0 and 2 without source, two references */
+    assert_int_equal(rep.warnings_by_code[MAREY_WARNING_IGNORED], 6);
+    marey_asset_free(a);
+    a = fx_skinned_asset();
+    fx_add_textures(a);
     a->materials[0].emissive_texture.texture = 3;
     expect_error(a, MAREY_ERROR_INVALID_DATA, "materials[0].emissiveTexture");
     a = fx_skinned_asset();
