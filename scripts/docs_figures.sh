@@ -48,3 +48,10 @@ walk="$shared/mocap/cmu_12_01_walk.bvh"
 panda="$shared/robots/drake_models/franka_description/urdf/panda_arm.urdf"
 "$marey" ik --urdf "$panda" --package-path "$shared/robots" --tip panda_link8 --target 0.45,0.25,0.35 \
     --render "$out/panda_ik.png" --size 640x480 -q >/dev/null
+# docs/retarget.md: the CMU walk on the Mixamo-named rig of docs/retarget_mixamo.json
+mixamo="$root/docs/retarget_mixamo.json"
+"$marey" mesh body --skeleton "$mixamo" -o "$tmp/mixamo_body.obj"
+"$marey" rig "$tmp/mixamo_body.obj" --skeleton "$mixamo" --weights euclid -q -o "$tmp/mixamo.glb"
+"$marey" retarget "$walk" --to "$tmp/mixamo.glb" -o "$tmp/walk_mixamo.glb" -q
+"$marey" render "$tmp/walk_mixamo.glb" --chrono 8 --start 0.5 --duration 2.8 \
+    --trail mixamorig:LeftFoot,mixamorig:RightFoot --camera az=90,el=10 -q -o "$out/retarget_walk_chrono.png"
