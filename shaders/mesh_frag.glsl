@@ -10,7 +10,7 @@
 // Shaded: the glTF 2.0 metallic-roughness BRDF (its Appendix B): diffuse (1 − F) c_diff / π
 // and specular D G F / (4 (n·l)(n·v)) with the GGX (Trowbridge-Reitz) distribution D,
 // Schlick-GGX (Smith) geometry G with k = (r + 1)² / 8, and Schlick's Fresnel F, under a key
-// light and a fill light, plus image-based ambient from an analytic sky: radiance
+// light, a diffuse fill light, and image-based ambient from an analytic sky: radiance
 // L(d) = A + B d.y (ground below, sky above), whose irradiance is exactly
 // E(n) = π (A + (2/3) B n.y); the specular ambient reads L along the reflection, pulled
 // towards the cosine-lobe value as roughness grows, and scales it by the environment BRDF
@@ -101,17 +101,28 @@ vec3 light(vec3 n, vec3 v, vec3 l, vec3 c_diff, vec3 f0, float a, float nv)
     float r1 = sqrt(a) + 1.0;
     float k = r1 * r1 / 8.0;
     float G = nv / (nv * (1.0 - k) + k) * (nl / (nl * (1.0 - k) + k));
-    vec3 F = f0 + (1.0 - f0) * pow(1.0 - vh, 5.0);
+    float m = 1.0 - vh, m2 = m * m;
+    vec3 F = f0 + (1.0 - f0) * (m2 * m2 * m);
     return ((1.0 - F) * c_diff / PI + D * G * F / (4.0 * nv * nl)) * nl;
 }
 
 void main()
 {
+#ifndef MAREY_ALPHA_MASK
+    if (u_mode == 2) { // nothing to cut out: no texture to read
+        o_color = u_flat_color;
+        return;
+    }
+#endif
     vec4 base = u_base_color * v_color;
     if ((u_textures & 1) != 0) base *= texture(u_tex_base, uv(0));
     float alpha = base.a;
     if (u_alpha_mode == 1) {
+#ifdef MAREY_ALPHA_MASK
+        // Only in the program that MASK materials use: a shader that may discard loses
+        // llvmpipe's early depth test, which the others keep.
         if (alpha < u_alpha_cutoff) discard; // the shadow and outline of a cut-out too
+#endif
         alpha = 1.0;
     } else if (u_alpha_mode == 0) {
         alpha = 1.0;
@@ -181,7 +192,8 @@ void main()
     vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
     float a = rough * rough;
     vec3 fill_dir = normalize(vec3(-l.x, 0.45, -l.z));
-    vec3 c = KEY * light(n, v, l, c_diff, f0, a, nv) + FILL * light(n, v, fill_dir, c_diff, f0, a, nv);
+    // The fill is diffuse only: its highlight would be faint, and llvmpipe pays for each GGX term.
+    vec3 c = KEY * light(n, v, l, c_diff, f0, a, nv) + FILL * (c_diff / PI) * max(dot(n, fill_dir), 0.0);
     // Ambient.
     vec3 A = 0.5 * (SKY + GROUND), B = 0.5 * (SKY - GROUND);
     vec3 irradiance = A + (2.0 / 3.0) * B * n.y; // E(n) / π

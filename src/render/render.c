@@ -60,9 +60,10 @@ struct marey_renderer {
     uint32_t width, height, samples;
     GLuint fbo_ms, color_ms, depth_ms; /* multisampled target */
     GLuint fbo, color;                 /* resolved target */
-    mesh_program mesh;
+    mesh_program mesh, mesh_mask; /* mesh_mask: with MASK's discard (costs early depth tests) */
     line_program line;
-    skinned_program skinned[2]; /* LBS, DQS vertex stage + the mesh fragment stage; made on first use */
+    skinned_program skinned[2][2]; /* [LBS, DQS][without, with MASK] vertex stage + the mesh fragment
+                                      stage; made on first use */
     GLuint vao, vbo[6], ibo;
     char description[256];
     /* per-frame state */
@@ -189,9 +190,10 @@ void marey_renderer_destroy(marey_renderer *r)
     if (r->current || (r->context != EGL_NO_CONTEXT && r->context)) {
         make_current(r);
         if (r->mesh.id) glDeleteProgram(r->mesh.id);
+        if (r->mesh_mask.id) glDeleteProgram(r->mesh_mask.id);
         if (r->line.id) glDeleteProgram(r->line.id);
-        for (int i = 0; i < 2; i++)
-            if (r->skinned[i].id) glDeleteProgram(r->skinned[i].id);
+        for (int i = 0; i < 4; i++)
+            if (r->skinned[i / 2][i % 2].id) glDeleteProgram(r->skinned[i / 2][i % 2].id);
         glDeleteBuffers(6, r->vbo);
         glDeleteBuffers(1, &r->ibo);
         glDeleteVertexArrays(1, &r->vao);
@@ -310,20 +312,27 @@ static marey_result renderer_create(const marey_render_options *options, bool cu
     }
 
     r->mesh.id = mareyi_gl_program(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag, error);
-    r->line.id = r->mesh.id ? mareyi_gl_program(mareyi_shader_line_vert, mareyi_shader_line_frag, error) : 0;
-    if (!r->mesh.id || !r->line.id) {
+    r->mesh_mask.id = r->mesh.id ? mareyi_gl_program_defines(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag,
+                                                             "#define MAREY_ALPHA_MASK 1\n", error)
+                                 : 0;
+    r->line.id = r->mesh_mask.id ? mareyi_gl_program(mareyi_shader_line_vert, mareyi_shader_line_frag, error) : 0;
+    if (!r->mesh.id || !r->mesh_mask.id || !r->line.id) {
         marey_renderer_destroy(r);
         return MAREY_ERROR_GPU;
     }
-    GLuint p = r->mesh.id;
-    r->mesh.model = glGetUniformLocation(p, "u_model");
-    r->mesh.normal_matrix = glGetUniformLocation(p, "u_normal_matrix");
-    r->mesh.view_proj = glGetUniformLocation(p, "u_view_proj");
-    r->mesh.shadow = glGetUniformLocation(p, "u_shadow");
-    r->mesh.outline = glGetUniformLocation(p, "u_outline");
-    r->mesh.viewport = glGetUniformLocation(p, "u_viewport");
-    surface_locations(p, &r->mesh.s);
-    p = r->line.id;
+    mesh_program *progs[2] = {&r->mesh, &r->mesh_mask};
+    for (int k = 0; k < 2; k++) {
+        mesh_program *m = progs[k];
+        GLuint q = m->id;
+        m->model = glGetUniformLocation(q, "u_model");
+        m->normal_matrix = glGetUniformLocation(q, "u_normal_matrix");
+        m->view_proj = glGetUniformLocation(q, "u_view_proj");
+        m->shadow = glGetUniformLocation(q, "u_shadow");
+        m->outline = glGetUniformLocation(q, "u_outline");
+        m->viewport = glGetUniformLocation(q, "u_viewport");
+        surface_locations(q, &m->s);
+    }
+    GLuint p = r->line.id;
     r->line.view_proj = glGetUniformLocation(p, "u_view_proj");
     r->line.viewport = glGetUniformLocation(p, "u_viewport");
     r->line.width = glGetUniformLocation(p, "u_width");
@@ -547,7 +556,7 @@ static void set_mesh_uniforms(marey_renderer *r, const float *model, const float
                               const float *shadow, float outline, int mode, const float flat[4],
                               float opacity, const marey_render_material *m, bool has_tangents)
 {
-    mesh_program *p = &r->mesh;
+    mesh_program *p = m->alpha_mode == MAREY_ALPHA_MASK ? &r->mesh_mask : &r->mesh;
     glUseProgram(p->id);
     glUniformMatrix4fv(p->model, 1, GL_FALSE, model);
     glUniformMatrix3fv(p->normal_matrix, 1, GL_FALSE, normal_matrix);
@@ -1010,10 +1019,16 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
         return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
                            "the wire style needs the posed vertices: skin on the CPU for it");
     int which = d->method == MAREY_SKINNING_DQS ? 1 : 0;
-    skinned_program *sp = &r->skinned[which];
+    const marey_render_material plain = plain_material(d->color);
+    const marey_render_material *mat = d->material ? d->material : &plain;
+    bool mask = mat->alpha_mode == MAREY_ALPHA_MASK;
+    skinned_program *sp = &r->skinned[which][mask];
     if (!sp->id) {
         sp->id = mareyi_gl_program_defines(which ? mareyi_shader_skin_dqs_vert : mareyi_shader_skin_lbs_vert,
-                                           mareyi_shader_mesh_frag, "#define MAREY_SKINNED 1\n", error);
+                                           mareyi_shader_mesh_frag,
+                                           mask ? "#define MAREY_SKINNED 1\n#define MAREY_ALPHA_MASK 1\n"
+                                                : "#define MAREY_SKINNED 1\n",
+                                           error);
         if (!sp->id) return MAREY_ERROR_GPU;
         sp->view_projection = glGetUniformLocation(sp->id, "u_view_projection");
         surface_locations(sp->id, &sp->s);
@@ -1027,8 +1042,6 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
     uint32_t count = d->index_count - d->index_count % 3;
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(sizeof(uint32_t) * count), d->indices, GL_STREAM_DRAW);
-    const marey_render_material plain = plain_material(d->color);
-    const marey_render_material *mat = d->material ? d->material : &plain;
     float opacity = d->opacity > 0 ? d->opacity : 1.0f;
     if (!r->settings.no_ground && !d->no_shadow) {
         /* The planar shadow of marey_render_mesh, folded into the view-projection. */
@@ -1071,6 +1084,7 @@ static marey_result draw_quads(marey_renderer *r, const float *verts, uint32_t q
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 32, (void *)12);
     glEnableVertexAttribArray(2);
     glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, 32, (void *)24);
+    for (GLuint loc = 3; loc < 6; loc++) glDisableVertexAttribArray(loc); /* a mesh's texcoords, tangents */
     glUseProgram(r->line.id);
     glUniformMatrix4fv(r->line.view_proj, 1, GL_FALSE, r->view_proj.m);
     glUniform2f(r->line.viewport, (float)r->width, (float)r->height);

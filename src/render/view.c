@@ -630,8 +630,8 @@ marey_result marey_view_draw(marey_view *v, marey_renderer *r, float opacity,
         m.opacity = opacity;
         m.no_shadow = !shadow;
         m.material = mat;
+        if (!color_override) m.colors = p->colors; /* glTF's default material: white × COLOR_0 */
         if (mat) {
-            m.colors = p->colors;
             m.texcoords = p->texcoords;
             m.texcoords1 = p->texcoords1;
             m.tangents = d->tangents;
