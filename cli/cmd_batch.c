@@ -453,6 +453,12 @@ static void tasks_free(batch_task *t, size_t n, uint32_t steps)
     free(t);
 }
 
+static bool same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
 /* One task per input, with its outputs' names. Two inputs of the same stem would write the
  * same files: refused, naming both. */
 static marey_result tasks_plan(const batch_recipe *r, batch_task **out, marey_error *e)
@@ -477,6 +483,13 @@ static marey_result tasks_plan(const batch_recipe *r, batch_task **out, marey_er
             if (!s->to) continue;
             t[i].outputs[k] = str_printf("%s/%s%s.%s", r->out, t[i].stem, s->suffix, s->to);
             if (!t[i].outputs[k]) return MAREY_ERROR_OUT_OF_MEMORY;
+            char key[64];
+            snprintf(key, sizeof key, "steps[%u].to", k);
+            if (!strcmp(t[i].outputs[k], t[i].input) || same_file(t[i].outputs[k], t[i].input))
+                return fail(e, r->path, key, "%s would overwrite its input", t[i].outputs[k]);
+            const char *base = strrchr(t[i].outputs[k], '/') + 1;
+            if (!strcmp(base, "batch.json") || !strcmp(base, "index.html"))
+                return fail(e, r->path, key, "%s is the report's name", t[i].outputs[k]);
         }
     }
     return MAREY_OK;
@@ -1224,12 +1237,6 @@ static int on_sbatch(void *user, const char *option, const char *value)
     p[l->count++] = value;
     l->lines = p;
     return 0;
-}
-
-static bool same_file(const char *a, const char *b)
-{
-    struct stat sa, sb;
-    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
 static int print_failures(const batch_task *t, size_t n, const batch_recipe *r)

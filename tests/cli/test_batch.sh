@@ -101,6 +101,11 @@ bad '{"inputs": "in/*.fbx", "out": "badout", "steps": [{"run": "convert", "to": 
 bad '{"inputs": ["in/*.bvh", 3], "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "inputs[1]: expected a string" schema
 bad '{"list": "nolist.txt", "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "list: 'nolist.txt': cannot open"
 bad '{"inputs": "in/*.bvh", "list": "l.txt", "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "give either inputs or list" schema
+bad '{"inputs": "in/*.bvh", "out": "in", "steps": [{"run": "convert", "to": "bvh"}]}' "steps[0].to: in/cmu_12_01_walk.bvh would overwrite its input"
+printf 'in/pirouette.bvh\n' > l2.txt
+bad '{"list": "l2.txt", "out": "in/../in", "steps": [{"run": "info"}, {"run": "convert", "to": "bvh"}]}' "steps[1].to: in/../in/pirouette.bvh would overwrite its input"
+printf 'batch.bvh\n' > l3.txt
+bad '{"list": "l3.txt", "out": "badout", "steps": [{"run": "info", "args": ["--json"], "stdout": true, "to": "json"}]}' "steps[0].to: badout/batch.json is the report's name"
 mkdir -p in2
 ln -s "$SHARED/mocap/pirouette.bvh" in2/pirouette.bvh
 bad '{"inputs": ["in/*.bvh", "in2/*.bvh"], "out": "badout", "steps": [{"run": "convert", "to": "glb"}]}' "would write the same outputs (badout/pirouette.*)"
