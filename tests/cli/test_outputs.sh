@@ -116,13 +116,16 @@ exit $bad
 EOF
 mnt=$tmp/small
 mkdir "$mnt"
+rc=77
 if [ "$(id -u)" = 0 ]; then
   msg=$(bash "$tmp/full.sh" "$marey" "$fox" "$mnt" "$tmp/err" $formats 2>&1)
-else
-  msg=$(unshare -rm bash "$tmp/full.sh" "$marey" "$fox" "$mnt" "$tmp/err" $formats 2>&1)
+  rc=$?
 fi
-rc=$?
-if [ $rc -eq 77 ] || { [ $rc -ne 0 ] && [ -z "$msg" ]; }; then
+if [ $rc -eq 77 ] && command -v unshare >/dev/null && unshare -rm true 2>/dev/null; then
+  msg=$(unshare -rm bash "$tmp/full.sh" "$marey" "$fox" "$mnt" "$tmp/err" $formats 2>&1)
+  rc=$?
+fi
+if [ $rc -eq 77 ]; then
   skip_part "cannot mount a small tmpfs here (as root or in a user namespace): the full-disk checks"
 elif [ $rc -ne 0 ]; then
   fail "$msg"
