@@ -1,5 +1,5 @@
 #version 300 es
-// Mesh fragment stage. u_mode: 0 shaded (physically based, below), 1 ink-and-paint fill
+// Mesh fragment stage. MODE (MAREY_MODE, else u_mode): 0 shaded (physically based, below), 1 ink-and-paint fill
 // (two flat tones of the surface colour), 2 a flat colour (outlines, shadows), 3 unlit (the
 // surface colour, sRGB-encoded, no light), 4 the shaded ground: the same lights and sky on
 // an upward, fully rough dielectric, diffuse only (its specular is a few percent at grazing
@@ -31,7 +31,14 @@ in vec3 v_normal;
 in vec4 v_color;
 in vec2 v_texcoord0;
 in vec2 v_texcoord1;
+#ifdef MAREY_MODE
+// Each mode has a program of its own: llvmpipe runs both sides of a branch on a uniform
+// (masked), so one program for every mode would pay for the physically based path in all.
+#define MODE MAREY_MODE
+#else
 uniform int u_mode;
+#define MODE u_mode
+#endif
 uniform vec4 u_flat_color;
 uniform vec3 u_light_dir;
 uniform vec3 u_eye;
@@ -109,7 +116,7 @@ vec3 light(vec3 n, vec3 v, vec3 l, vec3 c_diff, vec3 f0, float a, float nv)
 void main()
 {
 #ifndef MAREY_ALPHA_MASK
-    if (u_mode == 2) { // nothing to cut out: no texture to read
+    if (MODE == 2) { // nothing to cut out: no texture to read
         o_color = u_flat_color;
         return;
     }
@@ -127,12 +134,12 @@ void main()
     } else if (u_alpha_mode == 0) {
         alpha = 1.0;
     }
-    if (u_mode == 2) {
+    if (MODE == 2) {
         o_color = u_flat_color;
         return;
     }
     alpha *= u_opacity;
-    if (u_mode == 3) {
+    if (MODE == 3) {
         o_color = vec4(srgb_encode(base.rgb), alpha);
         return;
     }
@@ -166,14 +173,14 @@ void main()
         if (dot(m, m) > 1e-20) n = normalize(m);
     }
     vec3 l = normalize(u_light_dir);
-    if (u_mode == 4) {
+    if (MODE == 4) {
         vec3 fill_dir = normalize(vec3(-l.x, 0.45, -l.z));
         vec3 A = 0.5 * (SKY + GROUND), B = 0.5 * (SKY - GROUND);
         vec3 e = KEY * max(dot(n, l), 0.0) / PI + FILL * max(dot(n, fill_dir), 0.0) / PI + A + (2.0 / 3.0) * B * n.y;
         o_color = vec4(srgb_encode(tone_map(base.rgb * e)), alpha);
         return;
     }
-    if (u_mode == 1) {
+    if (MODE == 1) {
         float tone = dot(n, l) > 0.25 ? 1.0 : 0.6;
         o_color = vec4(pow(clamp(base.rgb * tone, 0.0, 1.0), vec3(1.0 / 2.2)), alpha); // the 2.2 gamma of the ink look
         return;

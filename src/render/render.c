@@ -42,6 +42,8 @@ typedef struct skinned_program {
  * stretch and morph textures). */
 #define TEXTURE_UNIT0 3
 #define MAP_COUNT 5
+/* shaders/mesh_frag.glsl's modes: shaded, ink fill, flat, unlit, shaded ground. */
+#define MODE_COUNT 5
 
 struct marey_render_texture {
     GLuint id;
@@ -60,10 +62,12 @@ struct marey_renderer {
     uint32_t width, height, samples;
     GLuint fbo_ms, color_ms, depth_ms; /* multisampled target */
     GLuint fbo, color;                 /* resolved target */
-    mesh_program mesh, mesh_mask; /* mesh_mask: with MASK's discard (costs early depth tests) */
+    /* One program per fragment mode (shaders/mesh_frag.glsl's MAREY_MODE) and without or with
+     * MASK's discard (which costs early depth tests), made on first use. */
+    mesh_program mesh[MODE_COUNT][2];
     line_program line;
-    skinned_program skinned[2][2]; /* [LBS, DQS][without, with MASK] vertex stage + the mesh fragment
-                                      stage; made on first use */
+    skinned_program skinned[2][MODE_COUNT][2]; /* [LBS, DQS][mode][without, with MASK]: the skinning
+                                                  vertex stage + the mesh fragment stage, made on first use */
     GLuint vao, vbo[6], ibo;
     char description[256];
     /* per-frame state */
@@ -189,11 +193,13 @@ void marey_renderer_destroy(marey_renderer *r)
     if (!r) return;
     if (r->current || (r->context != EGL_NO_CONTEXT && r->context)) {
         make_current(r);
-        if (r->mesh.id) glDeleteProgram(r->mesh.id);
-        if (r->mesh_mask.id) glDeleteProgram(r->mesh_mask.id);
+        for (int i = 0; i < MODE_COUNT * 2; i++)
+            if (r->mesh[i / 2][i % 2].id) glDeleteProgram(r->mesh[i / 2][i % 2].id);
         if (r->line.id) glDeleteProgram(r->line.id);
-        for (int i = 0; i < 4; i++)
-            if (r->skinned[i / 2][i % 2].id) glDeleteProgram(r->skinned[i / 2][i % 2].id);
+        for (int i = 0; i < 2 * MODE_COUNT * 2; i++) {
+            skinned_program *sp = &r->skinned[i / (MODE_COUNT * 2)][(i / 2) % MODE_COUNT][i % 2];
+            if (sp->id) glDeleteProgram(sp->id);
+        }
         glDeleteBuffers(6, r->vbo);
         glDeleteBuffers(1, &r->ibo);
         glDeleteVertexArrays(1, &r->vao);
@@ -251,6 +257,30 @@ static void surface_locations(GLuint p, surface_uniforms *u)
                                                     "u_tex_occlusion", "u_tex_emissive"};
     glUseProgram(p);
     for (int k = 0; k < MAP_COUNT; k++) glUniform1i(glGetUniformLocation(p, samplers[k]), TEXTURE_UNIT0 + k);
+}
+
+/* The mesh program of a fragment mode, without or with MASK's discard; NULL (error set) when
+ * it does not compile. */
+static mesh_program *mesh_program_of(marey_renderer *r, int mode, bool mask, marey_error *error)
+{
+    mesh_program *m = &r->mesh[mode][mask];
+    if (m->id) return m;
+    char defines[96];
+    snprintf(defines, sizeof defines, "#define MAREY_MODE %d\n%s", mode, mask ? "#define MAREY_ALPHA_MASK 1\n" : "");
+    GLint bound = 0; /* compiling sets no state, but keep the frame's program bound */
+    glGetIntegerv(GL_CURRENT_PROGRAM, &bound);
+    m->id = mareyi_gl_program_defines(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag, defines, error);
+    if (!m->id) return NULL;
+    GLuint q = m->id;
+    m->model = glGetUniformLocation(q, "u_model");
+    m->normal_matrix = glGetUniformLocation(q, "u_normal_matrix");
+    m->view_proj = glGetUniformLocation(q, "u_view_proj");
+    m->shadow = glGetUniformLocation(q, "u_shadow");
+    m->outline = glGetUniformLocation(q, "u_outline");
+    m->viewport = glGetUniformLocation(q, "u_viewport");
+    surface_locations(q, &m->s);
+    glUseProgram((GLuint)bound);
+    return m;
 }
 
 static marey_result renderer_create(const marey_render_options *options, bool current,
@@ -311,26 +341,10 @@ static marey_result renderer_create(const marey_render_options *options, bool cu
                            st1, st2);
     }
 
-    r->mesh.id = mareyi_gl_program(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag, error);
-    r->mesh_mask.id = r->mesh.id ? mareyi_gl_program_defines(mareyi_shader_mesh_vert, mareyi_shader_mesh_frag,
-                                                             "#define MAREY_ALPHA_MASK 1\n", error)
-                                 : 0;
-    r->line.id = r->mesh_mask.id ? mareyi_gl_program(mareyi_shader_line_vert, mareyi_shader_line_frag, error) : 0;
-    if (!r->mesh.id || !r->mesh_mask.id || !r->line.id) {
+    r->line.id = mareyi_gl_program(mareyi_shader_line_vert, mareyi_shader_line_frag, error);
+    if (!r->line.id || !mesh_program_of(r, 0, false, error)) {
         marey_renderer_destroy(r);
         return MAREY_ERROR_GPU;
-    }
-    mesh_program *progs[2] = {&r->mesh, &r->mesh_mask};
-    for (int k = 0; k < 2; k++) {
-        mesh_program *m = progs[k];
-        GLuint q = m->id;
-        m->model = glGetUniformLocation(q, "u_model");
-        m->normal_matrix = glGetUniformLocation(q, "u_normal_matrix");
-        m->view_proj = glGetUniformLocation(q, "u_view_proj");
-        m->shadow = glGetUniformLocation(q, "u_shadow");
-        m->outline = glGetUniformLocation(q, "u_outline");
-        m->viewport = glGetUniformLocation(q, "u_viewport");
-        surface_locations(q, &m->s);
     }
     GLuint p = r->line.id;
     r->line.view_proj = glGetUniformLocation(p, "u_view_proj");
@@ -552,11 +566,13 @@ static void set_surface(const marey_renderer *r, const surface_uniforms *u, int 
     glUniform1f(u->occlusion_strength, m->occlusion_texture.scale);
 }
 
-static void set_mesh_uniforms(marey_renderer *r, const float *model, const float *normal_matrix,
-                              const float *shadow, float outline, int mode, const float flat[4],
-                              float opacity, const marey_render_material *m, bool has_tangents)
+static marey_result set_mesh_uniforms(marey_renderer *r, const float *model, const float *normal_matrix,
+                                      const float *shadow, float outline, int mode, const float flat[4],
+                                      float opacity, const marey_render_material *m, bool has_tangents,
+                                      marey_error *error)
 {
-    mesh_program *p = m->alpha_mode == MAREY_ALPHA_MASK ? &r->mesh_mask : &r->mesh;
+    mesh_program *p = mesh_program_of(r, mode, m->alpha_mode == MAREY_ALPHA_MASK, error);
+    if (!p) return MAREY_ERROR_GPU;
     glUseProgram(p->id);
     glUniformMatrix4fv(p->model, 1, GL_FALSE, model);
     glUniformMatrix3fv(p->normal_matrix, 1, GL_FALSE, normal_matrix);
@@ -565,6 +581,7 @@ static void set_mesh_uniforms(marey_renderer *r, const float *model, const float
     glUniform1f(p->outline, outline);
     glUniform2f(p->viewport, (float)r->width, (float)r->height);
     set_surface(r, &p->s, mode, flat, opacity, m, has_tangents);
+    return MAREY_OK;
 }
 
 /* The GL wrap and filter values. */
@@ -690,8 +707,11 @@ static void draw_ground_plane(marey_renderer *r)
     glDisableVertexAttribArray(3);
     glDisableVertexAttribArray(4);
     glDisableVertexAttribArray(5);
-    set_mesh_uniforms(r, identity4, identity3, NULL, 0, r->settings.style == MAREY_STYLE_INK ? 1 : 4,
-                      NULL, 1.0f, &ground, false);
+    if (set_mesh_uniforms(r, identity4, identity3, NULL, 0, r->settings.style == MAREY_STYLE_INK ? 1 : 4, NULL,
+                          1.0f, &ground, false, NULL) != MAREY_OK) {
+        glBindVertexArray(0);
+        return;
+    }
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
     glDrawArrays(GL_TRIANGLES, 0, 6);
@@ -931,7 +951,8 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
     if (!r->settings.no_ground && !mesh->no_shadow && style != MAREY_STYLE_WIRE) {
         marey_mat4 S = shadow_matrix(r);
         float shadow_color[4] = {0.05f, 0.05f, 0.08f, 0.28f * opacity};
-        set_mesh_uniforms(r, model.m, nm.m, S.m, 0, 2, shadow_color, 1.0f, mat, false);
+        if (set_mesh_uniforms(r, model.m, nm.m, S.m, 0, 2, shadow_color, 1.0f, mat, false, error) != MAREY_OK)
+            return MAREY_ERROR_GPU;
         glEnable(GL_STENCIL_TEST);
         glStencilFunc(GL_EQUAL, 0, 0xff);
         glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
@@ -946,7 +967,8 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
         /* Hidden-line wireframe: the surface fills the depth buffer only (pushed back a
          * little), then the edges are drawn as screen-space lines. */
         marey_render_material flat = plain;
-        set_mesh_uniforms(r, model.m, nm.m, NULL, 0, 2, NULL, 1.0f, &flat, false);
+        if (set_mesh_uniforms(r, model.m, nm.m, NULL, 0, 2, NULL, 1.0f, &flat, false, error) != MAREY_OK)
+            return MAREY_ERROR_GPU;
         glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
         glEnable(GL_POLYGON_OFFSET_FILL);
         glPolygonOffset(2.0f, 2.0f);
@@ -975,13 +997,16 @@ marey_result marey_render_mesh(marey_renderer *r, const marey_draw_mesh *mesh, m
          * depend on the triangles' winding: the depth offset keeps it behind). */
         static const float ink[4] = {0.05f, 0.04f, 0.04f, 1.0f};
         float ink_a[4] = {ink[0], ink[1], ink[2], opacity};
-        set_mesh_uniforms(r, model.m, nm.m, NULL, 1.8f, 2, ink_a, 1.0f, mat, false);
+        if (set_mesh_uniforms(r, model.m, nm.m, NULL, 1.8f, 2, ink_a, 1.0f, mat, false, error) != MAREY_OK)
+            return MAREY_ERROR_GPU;
         glEnable(GL_POLYGON_OFFSET_FILL);
         glPolygonOffset(4.0f, 64.0f);
         glDrawElements(GL_TRIANGLES, (GLsizei)index_count, GL_UNSIGNED_INT, 0);
         glDisable(GL_POLYGON_OFFSET_FILL);
     }
-    set_mesh_uniforms(r, model.m, nm.m, NULL, 0, surface_mode(style, mat), NULL, opacity, mat, tan != NULL);
+    if (set_mesh_uniforms(r, model.m, nm.m, NULL, 0, surface_mode(style, mat), NULL, opacity, mat, tan != NULL,
+                          error) != MAREY_OK)
+        return MAREY_ERROR_GPU;
     set_culling(mat, true);
     draw_translucent_aware(opacity, index_count);
     set_culling(mat, false);
@@ -1009,6 +1034,22 @@ void marey_render_skinned_destroy(marey_renderer *r, marey_skin_gpu *mesh)
     marey_skin_gpu_destroy(mesh);
 }
 
+/* The skinned program of a skinning method, fragment mode and MASK choice, made on first use. */
+static skinned_program *skinned_program_of(marey_renderer *r, int which, int mode, bool mask, marey_error *error)
+{
+    skinned_program *sp = &r->skinned[which][mode][mask];
+    if (sp->id) return sp;
+    char defines[128];
+    snprintf(defines, sizeof defines, "#define MAREY_SKINNED 1\n#define MAREY_MODE %d\n%s", mode,
+             mask ? "#define MAREY_ALPHA_MASK 1\n" : "");
+    sp->id = mareyi_gl_program_defines(which ? mareyi_shader_skin_dqs_vert : mareyi_shader_skin_lbs_vert,
+                                       mareyi_shader_mesh_frag, defines, error);
+    if (!sp->id) return NULL;
+    sp->view_projection = glGetUniformLocation(sp->id, "u_view_projection");
+    surface_locations(sp->id, &sp->s);
+    return sp;
+}
+
 marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d, marey_error *error)
 {
     if (!r || !r->in_frame) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "render: no frame begun");
@@ -1022,20 +1063,13 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
     const marey_render_material plain = plain_material(d->color);
     const marey_render_material *mat = d->material ? d->material : &plain;
     bool mask = mat->alpha_mode == MAREY_ALPHA_MASK;
-    skinned_program *sp = &r->skinned[which][mask];
-    if (!sp->id) {
-        sp->id = mareyi_gl_program_defines(which ? mareyi_shader_skin_dqs_vert : mareyi_shader_skin_lbs_vert,
-                                           mareyi_shader_mesh_frag,
-                                           mask ? "#define MAREY_SKINNED 1\n#define MAREY_ALPHA_MASK 1\n"
-                                                : "#define MAREY_SKINNED 1\n",
-                                           error);
-        if (!sp->id) return MAREY_ERROR_GPU;
-        sp->view_projection = glGetUniformLocation(sp->id, "u_view_projection");
-        surface_locations(sp->id, &sp->s);
-    }
-    GLuint p = sp->id;
-    glUseProgram(p);
-    mareyi_skin_gpu_bind(d->mesh, p, d->method, d->matrices, d->dualquats, d->stretch, d->morph_weights);
+    const int mode = surface_mode(r->settings.style, mat);
+    const bool shadow = !r->settings.no_ground && !d->no_shadow;
+    skinned_program *sp = skinned_program_of(r, which, mode, mask, error);
+    skinned_program *ss = shadow ? skinned_program_of(r, which, 2, mask, error) : NULL;
+    if (!sp || (shadow && !ss)) return MAREY_ERROR_GPU;
+    glUseProgram(sp->id);
+    mareyi_skin_gpu_bind(d->mesh, sp->id, d->method, d->matrices, d->dualquats, d->stretch, d->morph_weights);
     /* The constant colour of a mesh without vertex colours (an attribute's constant value
      * is context state, not the vertex array's). */
     glVertexAttrib4f(8, 1.0f, 1.0f, 1.0f, 1.0f);
@@ -1043,13 +1077,15 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(sizeof(uint32_t) * count), d->indices, GL_STREAM_DRAW);
     float opacity = d->opacity > 0 ? d->opacity : 1.0f;
-    if (!r->settings.no_ground && !d->no_shadow) {
+    if (shadow) {
         /* The planar shadow of marey_render_mesh, folded into the view-projection. */
         marey_mat4 S = shadow_matrix(r);
         marey_mat4 vps = marey_mat4_mul(r->view_proj, S);
         float shadow_color[4] = {0.05f, 0.05f, 0.08f, 0.28f * opacity};
-        glUniformMatrix4fv(sp->view_projection, 1, GL_FALSE, vps.m);
-        set_surface(r, &sp->s, 2, shadow_color, 1.0f, mat, false);
+        glUseProgram(ss->id);
+        mareyi_skin_gpu_bind(d->mesh, ss->id, d->method, d->matrices, d->dualquats, d->stretch, d->morph_weights);
+        glUniformMatrix4fv(ss->view_projection, 1, GL_FALSE, vps.m);
+        set_surface(r, &ss->s, 2, shadow_color, 1.0f, mat, false);
         glEnable(GL_STENCIL_TEST);
         glStencilFunc(GL_EQUAL, 0, 0xff);
         glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
@@ -1059,8 +1095,9 @@ marey_result marey_render_skinned(marey_renderer *r, const marey_draw_skinned *d
         glDisable(GL_STENCIL_TEST);
         glClear(GL_STENCIL_BUFFER_BIT);
     }
+    glUseProgram(sp->id); /* its skinning uniforms set above, the mesh's vertex array still bound */
     glUniformMatrix4fv(sp->view_projection, 1, GL_FALSE, r->view_proj.m);
-    set_surface(r, &sp->s, surface_mode(r->settings.style, mat), NULL, opacity, mat, false);
+    set_surface(r, &sp->s, mode, NULL, opacity, mat, false);
     set_culling(mat, true);
     draw_translucent_aware(opacity, count);
     set_culling(mat, false);
