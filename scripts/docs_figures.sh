@@ -39,6 +39,7 @@ cp "$tmp/curves_example.svg" "$out/curves_example.svg"
 cp "$tmp/demo/still.png" "$out/demo_frame.png"
 cp "$tmp/demo/chrono.png" "$out/demo_chrono.png"
 "$marey" render "$shared/models/Fox/Fox.glb" --clip Run --chrono 6 -q -o "$out/fox_run_chrono.png"
+"$marey" render "$shared/models/Fox/Fox.glb" --clip Run --start 0.3 --duration 0 -q -o "$out/fox_shaded.png"
 "$marey" render "$shared/models/CesiumMan/CesiumMan.glb" --style ink --skeleton --size 480x360 -q \
     -o "$out/cesiumman_ink.png"
 walk="$shared/mocap/cmu_12_01_walk.bvh"
