@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench asan clean install
+.PHONY: all deps configure build demo test bench asan fuzz clean install
 
 all: build
 
@@ -34,6 +34,10 @@ asan: deps
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DMAREY_SANITIZE=ON $(CMAKE_FLAGS)
 	cmake --build build-asan -j $(JOBS)
 	ctest --test-dir build-asan --output-on-failure -j $(JOBS)
+
+# Long fuzzing runs: make fuzz [FUZZ_TARGET=gltf] [FUZZ_SECONDS=1800] (scripts/fuzz.sh).
+fuzz: deps
+	bash scripts/fuzz.sh $(or $(FUZZ_TARGET),all) $(or $(FUZZ_SECONDS),1800)
 
 install: build
 	cmake --install $(BUILD)
