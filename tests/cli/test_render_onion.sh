@@ -48,6 +48,33 @@ changed = sum(1 for v in d if v > 4)
 assert changed > len(d) // 20, "the ghosts are not drawn (%d pixels changed)" % changed
 EOF
 
+# A golden image of that frame (tests/golden/render_fox_onion.png), with the tolerances of
+# the other golden images (tests/render/test_render_golden.c: another Mesa or a GPU moves
+# silhouettes and rounds the lighting a little, so a pixel differs only beyond 40 of 255,
+# and at most 1.5 % of pixels may, with a mean difference under 3 levels). After an
+# intended change of the renderer: MAREY_UPDATE_GOLDEN=1 ctest -R cli.render_onion, then
+# look at the image before committing it.
+golden="$here/../golden/render_fox_onion.png"
+if [ -n "${MAREY_UPDATE_GOLDEN:-}" ] && [ "${MAREY_UPDATE_GOLDEN}" != 0 ]; then
+  cp "$tmp/onion/06.png" "$golden" && echo "wrote $golden"
+else
+  PYTHONPATH="$here" python3 - "$tmp/onion/06.png" "$golden" <<'EOF' || bad "the onion frame differs from $golden"
+import sys
+from pngpixels import read
+a, b = read(sys.argv[1]), read(sys.argv[2])
+assert (len(a), len(a[0])) == (len(b), len(b[0])), "sizes differ"
+n = over = total = 0
+for ra, rb in zip(a, b):
+    for pa, pb in zip(ra, rb):
+        d = max(abs(x - y) for x, y in zip(pa, pb))
+        total += sum(abs(x - y) for x, y in zip(pa, pb)) / 3.0
+        over += d > 40
+        n += 1
+print("golden: mean %.3f, %.3f %% of pixels over 40" % (total / n, 100.0 * over / n))
+assert over <= 0.015 * n and total / n <= 3.0
+EOF
+fi
+
 # Ghosts come from the clip, not only from the rendered range: one frame still has them.
 "$marey" render "$fox" --clip Run --start 1 --duration 0 --size 320x240 --quiet \
   -o "$tmp/one.png" 2>"$tmp/err" || bad "one frame: $(cat "$tmp/err")"
