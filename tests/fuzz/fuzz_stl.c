@@ -20,8 +20,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         for (uint32_t v = 0; v < p->vertex_count; v++) {
             const float *n = p->normals + 3 * v, *x = p->positions + 3 * v;
             double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
-            /* float rounding of a unit vector: well within 1e-3 */
-            if (!(fabs(len - 1) < 1e-3) || !isfinite(x[0] + x[1] + x[2])) abort();
+            /* float rounding of a unit vector: well within 1e-3. Each coordinate is checked
+             * on its own: two finite ones near FLT_MAX may sum past it. */
+            if (!(fabs(len - 1) < 1e-3) || !isfinite(x[0]) || !isfinite(x[1]) || !isfinite(x[2])) abort();
         }
     }
     marey_asset_free(a);
