@@ -161,7 +161,11 @@ if [ -s "$tmp/n0.png" ] && [ -s "$tmp/n1.png" ]; then
   for rgb in "214 38 41" "43 161 43" "255 128 13"; do
     n=$(py near "$tmp/n1.png" 276 95 464 214 $rgb 30)
     n0=$(py near "$tmp/n0.png" 276 95 464 214 $rgb 30)
-    [ "$n" -ge 100 ] && [ "$n0" -lt 10 ] || fail "node curves: colour $rgb: $n pixels ($n0 before the click)"
+    # The Fox's own orange fur can lie in that rectangle before the click (how far the run has
+    # gone by then depends on the machine's load), so n0 is only reported. After it, the panel
+    # (85% opaque, near black) covers the scene: a pixel within 30 of these saturated colours
+    # there is drawn over the panel, so 100 of them are the curves and their dots.
+    [ "$n" -ge 100 ] || fail "node curves: colour $rgb: $n pixels ($n0 before the click)"
   done
 else
   fail "node tree: no screenshots: $(cat "$tmp/nerr")"
