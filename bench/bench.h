@@ -47,6 +47,13 @@ void marey_bench_end(marey_bench_report *r);
 long marey_bench_arg_long(int argc, char **argv, const char *flag, long def);
 bool marey_bench_has_flag(int argc, char **argv, const char *flag);
 
+/* The folder `sub` (e.g. "models", "mocap", "robots") of the reference data, into out:
+ * DIR/sub for --shared DIR, else $MAREY_SHARED/sub, else the first ../shared/sub found
+ * beside the executable's folder or one of the five above it (a build folder inside a
+ * clone finds the clone's sibling). False when that folder does not exist or out is too
+ * small: the caller skips its cases with a message. */
+bool marey_bench_shared_dir(int argc, char **argv, const char *sub, char *out, size_t size);
+
 /* A sink the compiler cannot see through, so measured work is not optimised away. */
 extern volatile float marey_bench_sink;
 

@@ -30,41 +30,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static bool file_exists(const char *p)
-{
-    struct stat st;
-    return stat(p, &st) == 0;
-}
-
-/* The robots folder: --shared, $MAREY_SHARED, or walking up from the executable to a
- * folder beside which ../shared/robots exists. */
-static bool find_robots(int argc, char **argv, char *out, size_t size)
-{
-    const char *flag = NULL;
-    for (int i = 0; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--shared")) flag = argv[i + 1];
-    const char *env = getenv("MAREY_SHARED");
-    const char *given = flag ? flag : (env && env[0] ? env : NULL);
-    if (given) {
-        snprintf(out, size, "%s/robots", given);
-        return file_exists(out);
-    }
-    char exe[PATH_MAX / 2];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n <= 0) return false;
-    exe[n] = 0;
-    for (int up = 0; up < 6; up++) {
-        char *slash = strrchr(exe, '/');
-        if (!slash) break;
-        *slash = 0;
-        if (strlen(exe) + 20 > size) return false;
-        memcpy(out, exe, strlen(exe));
-        strcpy(out + strlen(exe), "/../shared/robots");
-        if (file_exists(out)) return true;
-    }
-    return false;
-}
-
 typedef struct fk_ctx {
     const marey_ik_problem *p;
     double q[16];
@@ -215,7 +180,7 @@ int marey_bench_ik(int argc, char **argv)
 {
     marey_bench_report rep;
     char dir[PATH_MAX];
-    if (!find_robots(argc, argv, dir, sizeof dir)) {
+    if (!marey_bench_shared_dir(argc, argv, "robots", dir, sizeof dir)) {
         fprintf(stderr, "marey-bench ik: SKIP: no shared/robots folder (use --shared DIR or MAREY_SHARED)\n");
         marey_bench_begin(&rep, "ik", argc, argv);
         marey_bench_end(&rep);

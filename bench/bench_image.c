@@ -18,40 +18,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static bool exists(const char *p)
-{
-    struct stat st;
-    return stat(p, &st) == 0;
-}
-
-/* The models folder: --shared, $MAREY_SHARED, or walking up from the executable to a
- * folder beside which ../shared/models exists. */
-static bool find_models(int argc, char **argv, char *out, size_t size)
-{
-    const char *flag = NULL;
-    for (int i = 0; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--shared")) flag = argv[i + 1];
-    const char *env = getenv("MAREY_SHARED");
-    const char *given = flag ? flag : (env && env[0] ? env : NULL);
-    if (given) {
-        snprintf(out, size, "%s/models", given);
-        return exists(out);
-    }
-    char exe[PATH_MAX / 2];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n <= 0) return false;
-    exe[n] = 0;
-    for (int up = 0; up < 6; up++) {
-        char *slash = strrchr(exe, '/');
-        if (!slash) break;
-        *slash = 0;
-        if (strlen(exe) + 20 > size) return false;
-        snprintf(out, size, "%s/../shared/models", exe);
-        if (exists(out)) return true;
-    }
-    return false;
-}
-
 typedef struct decode_ctx {
     const marey_asset *asset;
     marey_decoded_image img;
@@ -81,7 +47,7 @@ int marey_bench_image(int argc, char **argv)
     marey_bench_begin(&r, "image", argc, argv);
     int reps = (int)marey_bench_arg_long(argc, argv, "--reps", 15);
     char dir[PATH_MAX / 2];
-    if (!find_models(argc, argv, dir, sizeof dir)) {
+    if (!marey_bench_shared_dir(argc, argv, "models", dir, sizeof dir)) {
         fprintf(stderr, "marey-bench image: SKIP: no shared/models folder (use --shared DIR or "
                         "MAREY_SHARED)\n");
         marey_bench_end(&r);

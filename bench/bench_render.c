@@ -2,7 +2,7 @@
  * frames per second of the built-in scene and of the textured Fox and CesiumMan models
  * (glTF samples, from the reference data: DIR/models/Fox/Fox.glb and
  * DIR/models/CesiumMan/CesiumMan.glb, DIR from --shared, else $MAREY_SHARED, else
- * ../shared) at 960 × 540, with the time of a frame split into
+ * ../shared beside the build: marey_bench_shared_dir) at 960 × 540, with the time of a frame split into
  *   animate  clip sampling, FK, IK, deformers, morph weights (the CPU work before skinning)
  *   skin     skinning (and morphing) the meshes on the CPU (for an asset, with the world
  *            matrices recomputed first: marey_view_pose_current)
@@ -211,14 +211,6 @@ static void report_phases(marey_bench_report *rep, const char *name, double anim
     marey_bench_case(rep, cname, 1e3 / (total + enc), "fps", 1e3 / (empty + enc_base), "empty frames + memcpy", extra);
 }
 
-static const char *shared_dir(int argc, char **argv)
-{
-    for (int i = 1; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--shared")) return argv[i + 1];
-    const char *env = getenv("MAREY_SHARED");
-    return env && env[0] ? env : "../shared";
-}
-
 /* The phases of one glTF asset in the shaded style, then its draw time in each of the
  * other filled styles (the posing does not depend on the style). */
 static void bench_asset(marey_bench_report *rep, ctx *c, const char *name, const char *path, double empty,
@@ -330,10 +322,16 @@ int marey_bench_render(int argc, char **argv)
 
     /* ---- the glTF samples, textured ---- */
     static const struct { const char *name, *path; } assets[] = {
-        {"fox", "models/Fox/Fox.glb"}, {"cesiumman", "models/CesiumMan/CesiumMan.glb"}};
-    for (size_t k = 0; k < sizeof assets / sizeof assets[0]; k++) {
-        char path[4096];
-        snprintf(path, sizeof path, "%s/%s", shared_dir(argc, argv), assets[k].path);
+        {"fox", "Fox/Fox.glb"}, {"cesiumman", "CesiumMan/CesiumMan.glb"}};
+    char models[4096];
+    if (!marey_bench_shared_dir(argc, argv, "models", models, sizeof models)) {
+        fprintf(stderr, "marey-bench render: SKIP the glTF samples: no shared/models folder (give --shared DIR "
+                        "or set MAREY_SHARED)\n");
+        models[0] = 0;
+    }
+    for (size_t k = 0; k < sizeof assets / sizeof assets[0] && models[0]; k++) {
+        char path[4096 + 64];
+        snprintf(path, sizeof path, "%s/%s", models, assets[k].path);
         bench_asset(&rep, &c, assets[k].name, path, empty, reps);
     }
     free(c.img);

@@ -4,7 +4,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 volatile float marey_bench_sink;
 
@@ -116,5 +118,36 @@ bool marey_bench_has_flag(int argc, char **argv, const char *flag)
 {
     for (int i = 0; i < argc; i++)
         if (!strcmp(argv[i], flag)) return true;
+    return false;
+}
+
+static bool is_dir(const char *p)
+{
+    struct stat st;
+    return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+bool marey_bench_shared_dir(int argc, char **argv, const char *sub, char *out, size_t size)
+{
+    const char *flag = NULL;
+    for (int i = 0; i + 1 < argc; i++)
+        if (!strcmp(argv[i], "--shared")) flag = argv[i + 1];
+    const char *env = getenv("MAREY_SHARED");
+    const char *given = flag ? flag : (env && env[0] ? env : NULL);
+    if (given) {
+        int n = snprintf(out, size, "%s/%s", given, sub);
+        return n > 0 && (size_t)n < size && is_dir(out);
+    }
+    char exe[4096];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0) return false;
+    exe[n] = 0;
+    for (int up = 0; up < 6; up++) {
+        char *slash = strrchr(exe, '/');
+        if (!slash) break;
+        *slash = 0;
+        int k = snprintf(out, size, "%s/../shared/%s", exe, sub);
+        if (k > 0 && (size_t)k < size && is_dir(out)) return true;
+    }
     return false;
 }
