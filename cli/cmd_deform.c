@@ -301,7 +301,7 @@ static marey_result mesh_stack(const deform_run *run, const marey_mesh *mesh, ma
         float lo = INFINITY, hi = -INFINITY;
         for (uint32_t q = 0; q < mesh->primitive_count; q++) {
             const marey_primitive *p = &mesh->primitives[q];
-            for (uint32_t v = 0; v < p->vertex_count; v++) {
+            for (uint32_t v = 0; p->positions && v < p->vertex_count; v++) {
                 float z = axis_dot(&sp->d, p->positions + 3 * (size_t)v);
                 lo = z < lo ? z : lo;
                 hi = z > hi ? z : hi;

@@ -145,7 +145,7 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
     if (prec > 17) prec = 17;
     const uint32_t *pidx = opt.position_index;
     uint32_t pcount = opt.position_count;
-    uint32_t prims = 0, point_prims = 0, morphed = 0;
+    uint32_t prims = 0, point_prims = 0, morphed = 0, no_positions = 0;
     size_t pidx_at = 0; /* position_index covers the primitives one after the other */
     for (uint32_t m = 0; m < asset->mesh_count; m++) {
         const marey_mesh *me = &asset->meshes[m];
@@ -158,9 +158,15 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
                 p->mode != MAREY_PRIMITIVE_TRIANGLE_FAN && p->mode != MAREY_PRIMITIVE_POINTS)
                 return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
                                    "meshes[%u].primitives[%u]: lines cannot be written to OBJ", m, k);
-            if (p->vertex_count && !p->positions)
-                return mareyi_fail(error, MAREY_ERROR_INVALID_DATA,
-                                   "meshes[%u].primitives[%u]: no positions", m, k);
+            /* A glTF primitive may lack POSITION; an OBJ vertex is a position. */
+            if (p->vertex_count && !p->positions) {
+                if (pidx)
+                    return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
+                                       "meshes[%u].primitives[%u]: no positions for position_index",
+                                       m, k);
+                no_positions++;
+                continue;
+            }
             if (p->indices)
                 for (uint32_t i = 0; i < p->index_count; i++)
                     if (p->indices[i] >= p->vertex_count)
@@ -185,6 +191,9 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
     if (point_prims)
         mareyi_warn(&warn, MAREY_WARNING_UNSUPPORTED, NULL, 0,
                     "%u point primitives are written as vertices without faces", point_prims);
+    if (no_positions)
+        mareyi_warn(&warn, MAREY_WARNING_IGNORED, NULL, 0,
+                    "%u primitives without positions are left out", no_positions);
     if (morphed)
         mareyi_warn(&warn, MAREY_WARNING_UNSUPPORTED, NULL, 0,
                     "the morph targets of %u primitives are not written", morphed);
@@ -264,6 +273,7 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
         for (uint32_t k = 0; k < me->primitive_count && !b.failed; k++) {
             const marey_primitive *p = &me->primitives[k];
             uint32_t nv = p->vertex_count;
+            if (nv && !p->positions) continue; /* left out, said above */
             if (me->primitive_count > 1) {
                 put(&b, "g ", 2);
                 put_name(&b, oname, "mesh", in->mesh);

@@ -293,6 +293,8 @@ marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spe
         const marey_mesh *mesh = &a->meshes[node->mesh];
         for (uint32_t k = 0; k < mesh->primitive_count; k++) {
             const marey_primitive *p = &mesh->primitives[k];
+            /* Without POSITION (glTF allows it, for extensions) there is nothing to draw. */
+            if (!p->positions) continue;
             marey_view_drawable *d = &v->draws[v->draw_count];
             d->indices = triangles_of(p, &d->index_count);
             if (!d->indices) continue;
