@@ -20,6 +20,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
 endif()
 
+# The WebAssembly build (emcmake cmake, `make web`) is its own small project: web/CMakeLists.txt.
+if(EMSCRIPTEN)
+  add_subdirectory(web)
+  return()
+endif()
+
 include(GNUInstallDirs)
 include(cmake/MareyDependencies.cmake)
 

@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench asan fuzz clean install
+.PHONY: all deps configure build demo test bench asan fuzz clean install web
 
 all: build
 
@@ -38,6 +38,17 @@ asan: deps
 # Long fuzzing runs: make fuzz [FUZZ_TARGET=gltf] [FUZZ_SECONDS=1800] (scripts/fuzz.sh).
 fuzz: deps
 	bash scripts/fuzz.sh $(or $(FUZZ_TARGET),all) $(or $(FUZZ_SECONDS),1800)
+
+# The WebAssembly build: build-web/marey.js + marey.wasm (and the page), with Debian's
+# emscripten, offline (docs/web.md). Its JavaScript tools need Debian's node modules.
+WEB_BUILD ?= build-web
+WEB_ENV = NODE_PATH=$(if $(NODE_PATH),$(NODE_PATH):)/usr/share/nodejs
+web:
+	@command -v emcc >/dev/null 2>&1 || { echo "make web: emcc not found; install emscripten" \
+	  "(Debian: sudo apt-get install emscripten) or put emcc on PATH" >&2; exit 1; }
+	@command -v emcmake >/dev/null 2>&1 || { echo "make web: emcmake not found (it comes with emscripten)" >&2; exit 1; }
+	$(WEB_ENV) emcmake cmake -S . -B $(WEB_BUILD) -DCMAKE_BUILD_TYPE=Release $(WEB_CMAKE_FLAGS) >/dev/null
+	$(WEB_ENV) cmake --build $(WEB_BUILD) -j $(JOBS)
 
 install: build
 	cmake --install $(BUILD)

@@ -1,0 +1,80 @@
+# The WebAssembly build (`make web`): emcmake cmake -S . -B build-web, from the top-level
+# CMakeLists.txt when EMSCRIPTEN is set. It builds one executable, marey_web, written as
+# build-web/marey.js + build-web/marey.wasm (a factory createMarey(), -sMODULARIZE), from
+# marey-core and the parts of marey-io that need no system library, plus the bindings in
+# web/*.c. Left out (see docs/web.md): threads (no -pthread: marey_skin_pool_create and the
+# weights solvers' threads fall back or fail as on a one-core machine), EGL, CHOLMOD
+# (marey-heat), libpng/libjpeg/giflib (images stay encoded bytes; the page decodes them),
+# expat (URDF), ffmpeg (MP4), and the x86 SIMD kernels.
+
+set(MAREY_WEB_WARNINGS -Wall -Wextra -Wshadow -Wno-unused-parameter)
+if(MAREY_WERROR)
+  list(APPEND MAREY_WEB_WARNINGS -Werror)
+endif()
+
+# ---- the sources of marey_web: the one place to add to ------------------------------------
+# MAREY_WEB_LIB_FOLDERS: src/ folders whose .c files go into the library part (an archive,
+# so only what the bindings reach is linked). MAREY_WEB_LIB_EXCLUDE: files of those folders
+# left out (regular expressions on the path). MAREY_WEB_SOURCES: files linked into the
+# executable as they are (bindings, the page's C code, the renderer sources); append to it,
+# e.g. list(APPEND MAREY_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/viewer_web.c).
+set(MAREY_WEB_LIB_FOLDERS core math anim kin deform io)
+set(MAREY_WEB_LIB_EXCLUDE
+  "_(avx2|avx512)\\.c$"          # x86 kernels: the scalar references run instead
+  "/src/io/urdf[^/]*\\.c$"       # URDF reads XML with expat, which has no wasm build here
+)
+set(MAREY_WEB_SOURCES
+  ${PROJECT_SOURCE_DIR}/web/marey_web.c
+  ${PROJECT_SOURCE_DIR}/web/marey_load_web.c
+)
+# Functions the page calls through the module besides the EMSCRIPTEN_KEEPALIVE ones.
+set(MAREY_WEB_EXPORTS _malloc _free)
+# ---- end of the source list ------------------------------------------------------------------
+
+# marey-io builds for wasm once it reads JSON with its own code (src/io/json.h); while its
+# files still include cJSON, which has no wasm build, the module is core only (no loading).
+file(READ ${PROJECT_SOURCE_DIR}/src/io/services.h MAREY_WEB_SERVICES_H)
+if(MAREY_WEB_SERVICES_H MATCHES "cJSON")
+  message(WARNING "marey web: src/io still needs cJSON: the module is built without marey-io (no loading)")
+  list(REMOVE_ITEM MAREY_WEB_LIB_FOLDERS io)
+  list(REMOVE_ITEM MAREY_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/marey_load_web.c)
+endif()
+
+set(MAREY_WEB_LIB_SOURCES "")
+foreach(f ${MAREY_WEB_LIB_FOLDERS})
+  file(GLOB s CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${f}/*.c)
+  list(APPEND MAREY_WEB_LIB_SOURCES ${s})
+endforeach()
+foreach(x ${MAREY_WEB_LIB_EXCLUDE})
+  list(FILTER MAREY_WEB_LIB_SOURCES EXCLUDE REGEX "${x}")
+endforeach()
+
+file(GLOB MAREY_WEB_SRC_DIRS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/src/*)
+list(FILTER MAREY_WEB_SRC_DIRS EXCLUDE REGEX "\\.[ch]$")
+
+add_library(marey_web_lib STATIC ${MAREY_WEB_LIB_SOURCES})
+target_include_directories(marey_web_lib PUBLIC ${PROJECT_SOURCE_DIR}/include
+  PRIVATE ${MAREY_WEB_SRC_DIRS})
+target_compile_options(marey_web_lib PRIVATE ${MAREY_WEB_WARNINGS})
+target_compile_definitions(marey_web_lib PRIVATE MAREY_NO_SIMD)
+
+add_executable(marey_web ${MAREY_WEB_SOURCES})
+target_include_directories(marey_web PRIVATE ${PROJECT_SOURCE_DIR}/web ${MAREY_WEB_SRC_DIRS})
+target_compile_options(marey_web PRIVATE ${MAREY_WEB_WARNINGS})
+target_link_libraries(marey_web PRIVATE marey_web_lib)
+list(JOIN MAREY_WEB_EXPORTS "," MAREY_WEB_EXPORT_LIST)
+target_link_options(marey_web PRIVATE
+  -sMODULARIZE=1 -sEXPORT_NAME=createMarey
+  -sALLOW_MEMORY_GROWTH=1
+  -sFULL_ES3=1 -sUSE_WEBGL2=1
+  -sEXPORTED_FUNCTIONS=${MAREY_WEB_EXPORT_LIST}
+  -sEXPORTED_RUNTIME_METHODS=UTF8ToString,stringToUTF8,lengthBytesUTF8,FS
+)
+set_target_properties(marey_web PROPERTIES OUTPUT_NAME marey SUFFIX .js
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# The JavaScript API beside the module, so build-web/ is a folder a page can be served from.
+add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/marey_api.js
+  COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/web/marey_api.js ${PROJECT_BINARY_DIR}/marey_api.js
+  DEPENDS ${PROJECT_SOURCE_DIR}/web/marey_api.js)
+add_custom_target(marey_web_api ALL DEPENDS ${PROJECT_BINARY_DIR}/marey_api.js)
