@@ -96,7 +96,7 @@ function(marey_add_tier name)
   target_compile_options(${obj} PRIVATE ${MAREY_WARNINGS})
   target_compile_definitions(${obj} PRIVATE MAREY_SHARED_BUILD
     $<$<NOT:$<BOOL:${MAREY_SIMD}>>:MAREY_NO_SIMD>)
-  set_target_properties(${obj} PROPERTIES C_VISIBILITY_PRESET hidden)
+  set_target_properties(${obj} PROPERTIES C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden)
   target_link_libraries(${obj} PRIVATE ${MAREY_${up}_BUILD_DEPS})
   add_library(marey_${name}_static STATIC $<TARGET_OBJECTS:${obj}>)
   add_library(marey_${name} SHARED $<TARGET_OBJECTS:${obj}>)
@@ -130,13 +130,17 @@ endfunction()
 set(MAREY_IO_PC_LINK_NAMES ${CJSON_LIBRARIES} ${EXPAT_LIBRARIES})
 set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES}
   ${JPEG_LIBRARIES})
+if(MAREY_HAVE_WEBP)
+  list(APPEND MAREY_RENDER_PC_LINK_NAMES ${WEBP_LIBRARIES})
+endif()
 
 marey_add_tier(core FOLDERS core math anim kin deform)
 # marey/math.h's inline functions call libm (sqrtf, sinf, ...), so whoever includes the
 # headers links libm too: the shared target says so, as marey-core.pc's Libs does.
 target_link_libraries(marey_core INTERFACE m)
 if(MAREY_IO_FOUND)
-  marey_add_tier(io FOLDERS io DEPS core)
+  # EXTRA: the C++ shim over libdraco when MAREY_DRACO is on (cmake/MareyDependencies.cmake).
+  marey_add_tier(io FOLDERS io DEPS core EXTRA ${MAREY_IO_EXTRA_SOURCES})
 endif()
 if(MAREY_RENDER_FOUND)
   # GLSL sources in shaders/ are compiled into the library as strings (mareyi_shader_NAME),

@@ -9,7 +9,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config clang libclang-rt-dev
   libcjson-dev libexpat1-dev libpng-dev libgif-dev libjpeg62-turbo-dev libsuitesparse-dev
-  libmeshoptimizer-dev
+  libmeshoptimizer-dev libdraco-dev libwebp-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   libcmocka-dev python3 librsvg2-bin
   python3-dev python3-numpy python3-pytest python3-venv python3-setuptools python3-wheel

@@ -15,6 +15,14 @@ function(marey_add_test_dir dir prefix)
     target_compile_definitions(${exe} PRIVATE MAREY_SHARED_DIR="${MAREY_SHARED_DIR}"
       MAREY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MAREY_BINARY_DIR="${PROJECT_BINARY_DIR}")
     target_link_libraries(${exe} PRIVATE marey_demo marey_umbrella_static PkgConfig::CMOCKA)
+    # A C++ companion (test_NAME.cpp: libdraco's encoder, for the Draco tests) is built in
+    # when libdraco is (MAREY_DRACO); without it those tests skip.
+    if(MAREY_DRACO AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/${name}.cpp)
+      target_sources(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/${name}.cpp)
+      target_compile_options(${exe} PRIVATE ${MAREY_WARNINGS})
+      target_link_libraries(${exe} PRIVATE ${MAREY_DRACO_TARGET})
+      target_compile_definitions(${exe} PRIVATE MAREYT_HAVE_DRACO_ENCODER)
+    endif()
     add_test(NAME ${prefix}.${short} COMMAND ${exe})
     set_tests_properties(${prefix}.${short} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout"
       SKIP_RETURN_CODE 77)
