@@ -15,6 +15,7 @@ PACKAGES=(
   python3-dev python3-numpy python3-pytest python3-venv python3-setuptools python3-wheel
   libglfw3-dev xvfb xdotool
   parallel slurm-wlm munge python3-jsonschema
+  emscripten chromium  # make web (docs/web.md) and the page tested in headless Chromium
 )
 OPTIONAL=(ffmpeg)
 
