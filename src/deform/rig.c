@@ -189,7 +189,10 @@ marey_result marey_rig(const marey_asset *in, const marey_asset *sk, const marey
             }
             parts[part_count].src = pr;
             parts[part_count].node = nd;
-            parts[part_count].world = nd->joint < nin ? in_model[nd->joint] : marey_mat4_identity();
+            /* A skinned mesh as stored (its bind shape): its joints place it, and glTF
+             * ignores its node's transform and its parents'. */
+            bool skinned = nd->skin >= 0 && (uint32_t)nd->skin < in->skin_count && pr->influence_count;
+            parts[part_count].world = !skinned && nd->joint < nin ? in_model[nd->joint] : marey_mat4_identity();
             parts[part_count].first_vertex = nv;
             part_count++;
             nv += pr->vertex_count;
