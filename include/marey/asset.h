@@ -46,7 +46,8 @@ typedef struct marey_morph_target {
 typedef struct marey_primitive {
     marey_primitive_mode mode;
     uint32_t vertex_count;
-    float *positions; /* vertex_count × 3 */
+    float *positions; /* vertex_count × 3, or NULL: a glTF primitive without POSITION
+                         (valid; loaded with a warning, never drawn or posed) */
     float *normals;   /* vertex_count × 3, or NULL */
     float *tangents;  /* vertex_count × 4 (w: handedness), or NULL */
     float *texcoords; /* vertex_count × 2 (TEXCOORD_0), or NULL */
