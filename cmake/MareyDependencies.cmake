@@ -9,10 +9,8 @@
 #   marey-io      cJSON (libcjson-dev), expat (libexpat1-dev)          + marey-core
 #                 meshoptimizer (libmeshoptimizer-dev), optional
 #                 libdraco (libdraco-dev, C++), optional (MAREY_DRACO)
-#                 libdraco (libdraco-dev, C++), optional (MAREY_DRACO)
 #   marey-render  EGL, GLES 3 (libegl-dev, libgles-dev), libpng (libpng-dev),
 #                 giflib (libgif-dev), libjpeg (libjpeg62-turbo-dev)   + marey-io
-#                 libwebp (libwebp-dev), optional
 #                 libwebp (libwebp-dev), optional
 #   marey-heat    CHOLMOD (libsuitesparse-dev)                         + marey-core
 #   tests         cmocka (libcmocka-dev)
@@ -126,47 +124,6 @@ if(MAREY_DRACO)
 elseif(NOT MAREY_DRACO_TARGET)
   list(APPEND MAREY_MISSING "draco (KHR_draco_mesh_compression)")
 endif()
-# libdraco (libdraco-dev, C++) decodes KHR_draco_mesh_compression through the C shim
-# src/io/gltf_draco.cpp, the one C++ source of the tiers. Optional (MAREY_DRACO, ON when
-# found), for the same reason: without it the extension stays refused by name and its
-# tests skip. Found through pkg-config, else by header and library name.
-pkg_check_modules(DRACO QUIET IMPORTED_TARGET draco)
-if(DRACO_FOUND)
-  set(MAREY_DRACO_TARGET PkgConfig::DRACO)
-else()
-  find_path(DRACO_INCLUDE_DIR draco/compression/decode.h)
-  find_library(DRACO_LIBRARY draco)
-  if(DRACO_INCLUDE_DIR AND DRACO_LIBRARY)
-    add_library(marey_dep_draco_lib INTERFACE IMPORTED)
-    set_target_properties(marey_dep_draco_lib PROPERTIES INTERFACE_INCLUDE_DIRECTORIES
-      "${DRACO_INCLUDE_DIR}" INTERFACE_LINK_LIBRARIES "${DRACO_LIBRARY}")
-    set(MAREY_DRACO_TARGET marey_dep_draco_lib)
-  endif()
-endif()
-if(MAREY_DRACO_TARGET)
-  set(MAREY_DRACO_DEFAULT ON)
-else()
-  set(MAREY_DRACO_DEFAULT OFF)
-endif()
-option(MAREY_DRACO "Decode KHR_draco_mesh_compression through libdraco (C++)" ${MAREY_DRACO_DEFAULT})
-if(MAREY_DRACO AND NOT MAREY_DRACO_TARGET)
-  message(WARNING "MAREY_DRACO: libdraco (libdraco-dev) not found; KHR_draco_mesh_compression stays unsupported")
-  set(MAREY_DRACO OFF CACHE BOOL "" FORCE)
-endif()
-if(MAREY_DRACO)
-  enable_language(CXX)
-  # The shim is C++ and libdraco's C++ runtime is libstdc++: C programs that link the
-  # static tier need it named (the shared tier records it itself).
-  add_library(marey_dep_draco INTERFACE IMPORTED)
-  set_target_properties(marey_dep_draco PROPERTIES INTERFACE_COMPILE_DEFINITIONS MAREY_HAVE_DRACO
-    INTERFACE_LINK_LIBRARIES "${MAREY_DRACO_TARGET};stdc++")
-  list(APPEND MAREY_IO_BUILD_DEPS marey_dep_draco)
-  string(APPEND MAREY_IO_PC_LIBS " -ldraco -lstdc++")
-  string(STRIP "${MAREY_IO_PC_LIBS}" MAREY_IO_PC_LIBS)
-  set(MAREY_IO_EXTRA_SOURCES ${PROJECT_SOURCE_DIR}/src/io/gltf_draco.cpp)
-elseif(NOT MAREY_DRACO_TARGET)
-  list(APPEND MAREY_MISSING "draco (KHR_draco_mesh_compression)")
-endif()
 set(MAREY_IO_FOUND ${MAREY_HAVE_CJSON})
 if(NOT MAREY_HAVE_EXPAT)
   set(MAREY_IO_FOUND OFF)
@@ -190,20 +147,6 @@ if(WEBP_FOUND)
   add_library(marey_dep_webp_flag INTERFACE IMPORTED)
   set_target_properties(marey_dep_webp_flag PROPERTIES INTERFACE_COMPILE_DEFINITIONS MAREY_HAVE_WEBP)
   list(APPEND MAREY_IO_BUILD_DEPS marey_dep_webp_flag)
-  string(APPEND MAREY_RENDER_PC_REQUIRES " libwebp")
-else()
-  set(MAREY_HAVE_WEBP OFF)
-  list(APPEND MAREY_MISSING "libwebp (EXT_texture_webp)")
-endif()
-# libwebp (libwebp-dev) decodes EXT_texture_webp images; optional like the other codecs
-# the WebAssembly build lacks: without it WebP textures are refused as unsupported.
-pkg_check_modules(WEBP QUIET IMPORTED_TARGET libwebp)
-if(WEBP_FOUND)
-  set(MAREY_HAVE_WEBP ON)
-  add_library(marey_dep_webp INTERFACE IMPORTED)
-  set_target_properties(marey_dep_webp PROPERTIES INTERFACE_COMPILE_DEFINITIONS MAREY_HAVE_WEBP
-    INTERFACE_LINK_LIBRARIES PkgConfig::WEBP)
-  list(APPEND MAREY_RENDER_BUILD_DEPS marey_dep_webp)
   string(APPEND MAREY_RENDER_PC_REQUIRES " libwebp")
 else()
   set(MAREY_HAVE_WEBP OFF)
