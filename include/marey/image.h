@@ -1,4 +1,4 @@
-/* marey/image.h — decoding textures (PNG, JPEG) and writing rendered frames: PNG,
+/* marey/image.h — decoding textures (PNG, JPEG, WebP) and writing rendered frames: PNG,
  * animated GIF, MP4 (through ffmpeg).
  *
  * Pixels are 8-bit RGBA, rows top to bottom. Every writer produces its file atomically:
@@ -47,15 +47,18 @@ MAREY_API marey_result marey_image_read_png(const char *path, const marey_alloca
                                             uint32_t *height, marey_error *error);
 
 /* ---- decoding textures ------------------------------------------------------------------
- * marey_image_decode turns the encoded bytes of a PNG (libpng) or a JPEG (libjpeg) into
- * 8-bit RGBA, rows top to bottom. The format is sniffed from the bytes' signature; the
- * mime type, when given, only names the format in the error for bytes that are neither.
+ * marey_image_decode turns the encoded bytes of a PNG (libpng), a JPEG (libjpeg) or a WebP
+ * (libwebp, when marey was built with it) into 8-bit RGBA, rows top to bottom. The format
+ * is sniffed from the bytes' signature; the mime type, when given, only names the format
+ * in the error for bytes that are none of them.
  *   PNG: every colour type and bit depth: grey, grey + alpha, palette (with tRNS), RGB
  *        (with tRNS: the matching colour gets alpha 0), RGBA; 16-bit channels are scaled to
  *        8 bits; Adam7 interlacing. Gamma and colour chunks are ignored (values are kept as
  *        stored, which glTF expects: sRGB for colour textures, linear for data).
  *   JPEG: baseline and progressive, greyscale, YCbCr/RGB, and CMYK/YCCK (converted to RGB,
  *        Adobe's inverted CMYK recognised by its APP14 marker); alpha is 255.
+ *   WebP: lossy (VP8, with or without an ALPH chunk) and lossless (VP8L) still images; an
+ *        animation is MAREY_ERROR_UNSUPPORTED. Without libwebp every WebP is UNSUPPORTED.
  * The size is checked against the caps from the header, before any pixel memory is
  * allocated, so an image bomb (a small file claiming 100000 × 100000) fails at once with
  * MAREY_ERROR_LIMIT. Truncated or corrupt data fails with MAREY_ERROR_PARSE, and bytes of
@@ -64,7 +67,8 @@ MAREY_API marey_result marey_image_read_png(const char *path, const marey_alloca
 typedef enum marey_image_format {
     MAREY_IMAGE_FORMAT_UNKNOWN = 0,
     MAREY_IMAGE_FORMAT_PNG,
-    MAREY_IMAGE_FORMAT_JPEG
+    MAREY_IMAGE_FORMAT_JPEG,
+    MAREY_IMAGE_FORMAT_WEBP
 } marey_image_format;
 
 /* The default caps. 16384 per side is the largest texture OpenGL ES 3 drivers commonly
@@ -78,7 +82,8 @@ typedef enum marey_image_format {
 typedef struct marey_image_decode_options {
     MAREY_OPTIONS_BEGIN
     /* The pixels and libpng's memory; zero: malloc. libjpeg's working memory comes from
-     * its own memory manager (malloc), bounded by max_pixels as well. */
+     * its own memory manager (malloc), bounded by max_pixels as well; libwebp's (its
+     * decoder state, not the pixels) from malloc. */
     marey_allocator allocator;
     /* Caps on width, height (each) and width × height; zero: the defaults above. */
     uint32_t max_width, max_height;
@@ -100,13 +105,13 @@ typedef struct marey_decoded_image {
     marey_buffer pixels;       /* width × height × 4 bytes of RGBA, rows top to bottom */
 } marey_decoded_image;
 
-/* The format the bytes' signature shows (PNG: 89 50 4E 47 0D 0A 1A 0A; JPEG: FF D8 FF),
- * or MAREY_IMAGE_FORMAT_UNKNOWN. */
+/* The format the bytes' signature shows (PNG: 89 50 4E 47 0D 0A 1A 0A; JPEG: FF D8 FF;
+ * WebP: "RIFF", 4 size bytes, "WEBP"), or MAREY_IMAGE_FORMAT_UNKNOWN. */
 MAREY_API marey_image_format marey_image_sniff(const uint8_t *data, size_t size);
 
 /* Decodes `size` bytes at `data` into *out (zeroed first; empty on failure). mime_type
  * and options may be NULL. Errors: MAREY_ERROR_INVALID_ARGUMENT (no data or no output),
- * MAREY_ERROR_UNSUPPORTED (neither PNG nor JPEG), MAREY_ERROR_LIMIT (larger than the
+ * MAREY_ERROR_UNSUPPORTED (not PNG, JPEG or WebP), MAREY_ERROR_LIMIT (larger than the
  * caps: the message gives both sizes), MAREY_ERROR_PARSE (truncated or corrupt: the
  * message says which, with libpng's or libjpeg's reason), MAREY_ERROR_OUT_OF_MEMORY. */
 MAREY_API marey_result marey_image_decode(const uint8_t *data, size_t size, const char *mime_type,

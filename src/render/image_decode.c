@@ -1,4 +1,5 @@
-/* Texture decoding: PNG through libpng, JPEG through libjpeg, into 8-bit RGBA.
+/* Texture decoding: PNG through libpng, JPEG through libjpeg, WebP through libwebp (when
+ * built with it: MAREY_HAVE_WEBP), into 8-bit RGBA.
  *
  * Both libraries report errors by longjmp. Each decoder keeps everything it changes after
  * setjmp (the library's state, the pixel buffer, the row pointers) in a context struct
@@ -18,6 +19,9 @@
 /* jpeglib.h needs stdio.h (FILE, size_t) first. */
 #include <jerror.h>
 #include <jpeglib.h>
+#ifdef MAREY_HAVE_WEBP
+#include <webp/decode.h>
+#endif
 
 /* A progressive JPEG may hold any number of scans, each a full pass over the coefficients:
  * a small file can ask for hours of work. Real encoders write at most a few dozen
@@ -31,7 +35,10 @@ typedef struct decode_limits {
 
 static const char *format_name(marey_image_format f)
 {
-    return f == MAREY_IMAGE_FORMAT_PNG ? "PNG" : f == MAREY_IMAGE_FORMAT_JPEG ? "JPEG" : "image";
+    return f == MAREY_IMAGE_FORMAT_PNG    ? "PNG"
+           : f == MAREY_IMAGE_FORMAT_JPEG ? "JPEG"
+           : f == MAREY_IMAGE_FORMAT_WEBP ? "WebP"
+                                          : "image";
 }
 
 marey_image_format marey_image_sniff(const uint8_t *data, size_t size)
@@ -41,6 +48,9 @@ marey_image_format marey_image_sniff(const uint8_t *data, size_t size)
     if (size >= 8 && !memcmp(data, png_sig, 8)) return MAREY_IMAGE_FORMAT_PNG;
     if (size >= 3 && data[0] == 0xff && data[1] == 0xd8 && data[2] == 0xff)
         return MAREY_IMAGE_FORMAT_JPEG;
+    /* RIFF container (RFC 9649, section 2.5): "RIFF", the 32-bit size, "WEBP". */
+    if (size >= 12 && !memcmp(data, "RIFF", 4) && !memcmp(data + 8, "WEBP", 4))
+        return MAREY_IMAGE_FORMAT_WEBP;
     return MAREY_IMAGE_FORMAT_UNKNOWN;
 }
 
@@ -441,6 +451,79 @@ static marey_result decode_jpeg(const uint8_t *data, size_t size, const decode_l
     return r;
 }
 
+/* ---- WebP ------------------------------------------------------------------------------- */
+
+#ifdef MAREY_HAVE_WEBP
+static const char *webp_status_name(VP8StatusCode st)
+{
+    switch (st) {
+    case VP8_STATUS_OUT_OF_MEMORY: return "out of memory";
+    case VP8_STATUS_INVALID_PARAM: return "invalid parameter";
+    case VP8_STATUS_BITSTREAM_ERROR: return "bitstream error";
+    case VP8_STATUS_UNSUPPORTED_FEATURE: return "unsupported feature";
+    case VP8_STATUS_SUSPENDED: return "suspended";
+    case VP8_STATUS_USER_ABORT: return "aborted";
+    case VP8_STATUS_NOT_ENOUGH_DATA: return "not enough data";
+    default: return "error";
+    }
+}
+
+/* libwebp's advanced API: the header's features first (size, alpha, animation), the caps
+ * checked, then a decode straight into our RGBA buffer (external memory: libwebp
+ * allocates only its own working state, through malloc). */
+static marey_result decode_webp(const uint8_t *data, size_t size, const decode_limits *lim,
+                                const marey_allocator *allocator, marey_decoded_image *out,
+                                marey_error *error)
+{
+    WebPDecoderConfig config;
+    if (!WebPInitDecoderConfig(&config))
+        return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED, "libwebp's version does not match its header");
+    VP8StatusCode st = WebPGetFeatures(data, size, &config.input);
+    if (st == VP8_STATUS_NOT_ENOUGH_DATA)
+        return mareyi_fail(error, MAREY_ERROR_PARSE,
+                           "truncated WebP: %zu bytes, too few for its header", size);
+    if (st != VP8_STATUS_OK)
+        return mareyi_fail(error, MAREY_ERROR_PARSE, "corrupt WebP header: libwebp: %s",
+                           webp_status_name(st));
+    if (config.input.has_animation)
+        return mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
+                           "unsupported WebP: an animation (glTF textures are still images)");
+    marey_result r = check_size(MAREY_IMAGE_FORMAT_WEBP, (uint64_t)(uint32_t)config.input.width,
+                                (uint64_t)(uint32_t)config.input.height, lim, error);
+    if (r) return r;
+    uint32_t w = (uint32_t)config.input.width, h = (uint32_t)config.input.height;
+    size_t bytes = (size_t)w * h * 4;
+    uint8_t *pixels = (uint8_t *)marey_alloc(allocator, bytes);
+    if (!pixels) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory decoding a WebP");
+    config.output.colorspace = MODE_RGBA;
+    config.output.is_external_memory = 1;
+    config.output.u.RGBA.rgba = pixels;
+    config.output.u.RGBA.stride = (int)w * 4;
+    config.output.u.RGBA.size = bytes;
+    st = WebPDecode(data, size, &config);
+    WebPFreeDecBuffer(&config.output);
+    if (st != VP8_STATUS_OK) {
+        marey_free(allocator, pixels, bytes);
+        if (st == VP8_STATUS_OUT_OF_MEMORY)
+            return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory in libwebp");
+        if (st == VP8_STATUS_NOT_ENOUGH_DATA)
+            return mareyi_fail(error, MAREY_ERROR_PARSE,
+                               "truncated WebP: its %zu bytes end before the image does", size);
+        return mareyi_fail(error, MAREY_ERROR_PARSE, "corrupt WebP: libwebp: %s",
+                           webp_status_name(st));
+    }
+    out->width = w;
+    out->height = h;
+    out->channels = config.input.has_alpha ? 4 : 3;
+    out->format = MAREY_IMAGE_FORMAT_WEBP;
+    out->pixels.data = pixels;
+    out->pixels.size = bytes;
+    out->pixels.capacity = bytes;
+    out->pixels.allocator = *allocator;
+    return MAREY_OK;
+}
+#endif
+
 /* ---- the API ---------------------------------------------------------------------------- */
 
 marey_result marey_image_decode(const uint8_t *data, size_t size, const char *mime_type,
@@ -466,13 +549,22 @@ marey_result marey_image_decode(const uint8_t *data, size_t size, const char *mi
     case MAREY_IMAGE_FORMAT_JPEG:
         r = decode_jpeg(data, size, &lim, &o.allocator, &warn, out, error);
         break;
+    case MAREY_IMAGE_FORMAT_WEBP:
+#ifdef MAREY_HAVE_WEBP
+        r = decode_webp(data, size, &lim, &o.allocator, out, error);
+#else
+        r = mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
+                        "unsupported image (WebP): this build has no WebP decoder (libwebp)");
+#endif
+        break;
     default:
         if (mime_type && *mime_type)
             r = mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
-                            "unsupported image (%s): the bytes are neither PNG nor JPEG", mime_type);
+                            "unsupported image (%s): the bytes are neither PNG nor JPEG nor WebP",
+                            mime_type);
         else
             r = mareyi_fail(error, MAREY_ERROR_UNSUPPORTED,
-                            "unsupported image: the bytes are neither PNG nor JPEG");
+                            "unsupported image: the bytes are neither PNG nor JPEG nor WebP");
         break;
     }
     if (o.warning_count) *o.warning_count = warn.count;
