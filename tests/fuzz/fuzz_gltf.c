@@ -9,6 +9,7 @@
  * allocation (which one comes from the input's length), as ufbx's fuzzer does: the load
  * must then fail with MAREY_ERROR_OUT_OF_MEMORY or succeed, and hand back every byte.
  * Seeds: tests/fuzz/corpus/gltf/. */
+#include "fuzz_alloc.h"
 #include "marey/gltf.h"
 
 #include <stddef.h>
@@ -75,35 +76,6 @@ static void touch(const marey_asset *a)
     sink = acc;
 }
 
-/* Fails its fail_at-th allocation; counts the bytes outstanding (a header keeps each
- * block's size, so a free given the wrong size is caught too). */
-typedef struct failing {
-    size_t count, fail_at, outstanding;
-} failing;
-
-static void *f_alloc(void *user, size_t size)
-{
-    failing *f = (failing *)user;
-    if (++f->count == f->fail_at) return NULL;
-    unsigned char *p = (unsigned char *)malloc(16 + (size ? size : 1));
-    if (!p) return NULL;
-    memcpy(p, &size, sizeof size);
-    f->outstanding += size;
-    return p + 16;
-}
-
-static void f_free(void *user, void *ptr, size_t size)
-{
-    failing *f = (failing *)user;
-    if (!ptr) return;
-    unsigned char *p = (unsigned char *)ptr - 16;
-    size_t real;
-    memcpy(&real, p, sizeof real);
-    if (real != size) abort();
-    f->outstanding -= real;
-    free(p);
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -115,10 +87,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         touch(asset);
         marey_asset_free(asset);
     }
-    failing f = {0, 1 + size % 7, 0};
-    opts.allocator.alloc_fn = f_alloc;
-    opts.allocator.free_fn = f_free;
-    opts.allocator.user = &f;
+    fuzz_failing f;
+    opts.allocator = fuzz_failing_allocator(&f, 1 + size % 7);
     asset = NULL;
     marey_result r = marey_gltf_load_memory(data, size, NULL, "fuzz.gltf", &opts, &asset, &err);
     if (r == MAREY_OK) touch(asset);

@@ -9,6 +9,7 @@
  * succeed, and hand back every byte either way.
  * Seeds: tests/fuzz/corpus/image/ (PNG of every colour type, interlaced and 16-bit;
  * baseline, progressive, greyscale and CMYK JPEG; a few pixels each). */
+#include "fuzz_alloc.h"
 #include "marey/image.h"
 
 #include <stddef.h>
@@ -28,33 +29,6 @@ static void touch(const marey_decoded_image *img)
     sink = acc;
 }
 
-typedef struct failing {
-    size_t count, fail_at, outstanding;
-} failing;
-
-static void *f_alloc(void *user, size_t size)
-{
-    failing *f = (failing *)user;
-    if (++f->count == f->fail_at) return NULL;
-    unsigned char *p = (unsigned char *)malloc(16 + (size ? size : 1));
-    if (!p) return NULL;
-    memcpy(p, &size, sizeof size);
-    f->outstanding += size;
-    return p + 16;
-}
-
-static void f_free(void *user, void *ptr, size_t size)
-{
-    failing *f = (failing *)user;
-    if (!ptr) return;
-    unsigned char *p = (unsigned char *)ptr - 16;
-    size_t real;
-    memcpy(&real, p, sizeof real);
-    if (real != size) abort();
-    f->outstanding -= real;
-    free(p);
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -69,10 +43,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     else if (img.pixels.data || img.width) abort(); /* a failure leaves the output empty */
     marey_decoded_image_free(&img);
 
-    failing f = {0, 1 + size % 5, 0};
-    opts.allocator.alloc_fn = f_alloc;
-    opts.allocator.free_fn = f_free;
-    opts.allocator.user = &f;
+    fuzz_failing f;
+    opts.allocator = fuzz_failing_allocator(&f, 1 + size % 5);
     r = marey_image_decode(data, size, NULL, &opts, &img, &err);
     if (r == MAREY_OK) touch(&img);
     marey_decoded_image_free(&img);
