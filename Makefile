@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench asan fuzz clean install web
+.PHONY: all deps configure build demo test bench asan fuzz clean install web web-bench
 
 all: build
 
@@ -49,6 +49,12 @@ web:
 	@command -v emcmake >/dev/null 2>&1 || { echo "make web: emcmake not found (it comes with emscripten)" >&2; exit 1; }
 	$(WEB_ENV) emcmake cmake -S . -B $(WEB_BUILD) -DCMAKE_BUILD_TYPE=Release $(WEB_CMAKE_FLAGS) >/dev/null
 	$(WEB_ENV) cmake --build $(WEB_BUILD) -j $(JOBS)
+
+# marey-bench's sample and skin cases in wasm (Node) beside the native ones, one run.
+web-bench: web configure
+	$(WEB_ENV) cmake --build $(WEB_BUILD) -j $(JOBS) --target marey_web_bench
+	cmake --build $(BUILD) -j $(JOBS) --target marey-bench
+	node bench/web/bench.mjs --web $(WEB_BUILD) --native $(BUILD)/marey-bench
 
 install: build
 	cmake --install $(BUILD)

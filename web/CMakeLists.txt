@@ -40,6 +40,25 @@ if(MAREY_WEB_SERVICES_H MATCHES "cJSON")
   list(REMOVE_ITEM MAREY_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/marey_load_web.c)
 endif()
 
+# The viewer page (web/index.html, web/viewer.js, web/viewer_web.c, which loads files) and
+# the renderer it draws with, in WebGL 2 through Emscripten's HTML5 API
+# (src/render/gl_context_web.c in place of EGL; no image decoder: the page decodes images).
+if("io" IN_LIST MAREY_WEB_LIB_FOLDERS)
+  include(${PROJECT_SOURCE_DIR}/cmake/MareyShaders.cmake)
+  marey_generate_shaders(${PROJECT_BINARY_DIR}/generated/marey_shaders.c)
+  foreach(f render.c view.c skin_gpu.c gl_context.c gl_context_web.c)
+    list(APPEND MAREY_WEB_SOURCES ${PROJECT_SOURCE_DIR}/src/render/${f})
+  endforeach()
+  list(APPEND MAREY_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/viewer_web.c
+    ${PROJECT_BINARY_DIR}/generated/marey_shaders.c)
+  foreach(f index.html viewer.js)
+    add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/${f}
+      COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/web/${f} ${PROJECT_BINARY_DIR}/${f}
+      DEPENDS ${PROJECT_SOURCE_DIR}/web/${f})
+  endforeach()
+  add_custom_target(marey_web_page ALL DEPENDS ${PROJECT_BINARY_DIR}/index.html ${PROJECT_BINARY_DIR}/viewer.js)
+endif()
+
 set(MAREY_WEB_LIB_SOURCES "")
 foreach(f ${MAREY_WEB_LIB_FOLDERS})
   file(GLOB s CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${f}/*.c)
@@ -78,3 +97,20 @@ add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/marey_api.js
   COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/web/marey_api.js ${PROJECT_BINARY_DIR}/marey_api.js
   DEPENDS ${PROJECT_SOURCE_DIR}/web/marey_api.js)
 add_custom_target(marey_web_api ALL DEPENDS ${PROJECT_BINARY_DIR}/marey_api.js)
+
+# ---- marey-bench's sampling and skinning cases in wasm (not built by default) --------------
+# `make web-bench` builds build-web/marey-bench.js (run by Node) and runs
+# bench/web/bench.mjs, which sets its figures beside the native marey-bench's.
+file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_bench_cases.inc
+  CONTENT "MAREY_BENCH(sample)\nMAREY_BENCH(skin)\n")
+add_executable(marey_web_bench EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/bench/main.c
+  ${PROJECT_SOURCE_DIR}/bench/common.c ${PROJECT_SOURCE_DIR}/bench/bench_sample.c
+  ${PROJECT_SOURCE_DIR}/bench/bench_skin.c)
+target_include_directories(marey_web_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench
+  ${PROJECT_BINARY_DIR}/generated ${MAREY_WEB_SRC_DIRS})
+target_compile_options(marey_web_bench PRIVATE ${MAREY_WEB_WARNINGS})
+target_link_libraries(marey_web_bench PRIVATE marey_web_lib)
+target_link_options(marey_web_bench PRIVATE -sALLOW_MEMORY_GROWTH=1 -sENVIRONMENT=node -sEXIT_RUNTIME=1
+  -sSINGLE_FILE=1) # the wasm inside the .js: emscripten 3.1.6 would fetch() a path under Node 18+
+set_target_properties(marey_web_bench PROPERTIES OUTPUT_NAME marey-bench SUFFIX .js
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
