@@ -9,9 +9,16 @@
  *   compress_*   MB/s of raw input through marey_clip_compress, one thread, against a
  *                memcpy of the raw bytes in the same run;
  *   sequential_* / random_*   marey_mcl_sample ns/joint (600 samples at 60 Hz, and 600
- *                random times), against the uncompressed prepared runtime
- *                (marey_clip_prepare + marey_clip_runtime_sample) on the same clip in
- *                the same run. */
+ *                random times) with the kernel of the detected SIMD level (AVX2 where
+ *                the CPU has it), against the uncompressed prepared runtime
+ *                (marey_clip_prepare + marey_clip_runtime_sample, at its own detected
+ *                level) on the same clip in the same run;
+ *   sequential_scalar_* / random_scalar_*   the same with the scalar kernel. The three
+ *                are timed in turn, one run of each per round, and each is the median of
+ *                its rounds: on a loaded machine a burst of load then falls on all three.
+ *                They are timed in thread CPU time, not wall time (see cpu_now).
+ * --sampling-only leaves out the compression-speed cases (one compression per clip
+ * remains, for the clip to sample). */
 #include "bench.h"
 
 #include "marey/bvh.h"
@@ -24,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 enum { SAMPLES = 600 };
@@ -71,6 +79,7 @@ typedef struct run_ctx {
     marey_transform *pose;
     const float *times;
     bool compressed;
+    marey_simd_level level; /* the compressed kernel's */
 } run_ctx;
 
 static void run_sample(void *p)
@@ -87,6 +96,45 @@ static void run_sample(void *p)
         else
             marey_clip_runtime_sample(c->rt, c->times[s], MAREY_CLIP_LOOP, c->rc, c->pose, J, NULL);
         marey_bench_sink += c->pose[s % J].rotation.x;
+    }
+}
+
+/* This thread's CPU time in seconds: on the shared machine a process may get a third of
+ * a core, and wall time would count the time it waits for one. */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Medians of nv variants timed in turn (thread CPU time): every round runs each once
+ * untimed, to bring its data back into the caches the others used, then once timed, at
+ * its SIMD level. */
+static void interleaved_medians(run_ctx *v, int nv, int reps, double *out)
+{
+    enum { MAXR = 101, MAXV = 4 };
+    if (reps < 1) reps = 1;
+    if (reps > MAXR) reps = MAXR;
+    static double t[MAXV][MAXR];
+    const marey_simd_level old = marey_get_simd_level();
+    for (int r = 0; r < reps; r++)
+        for (int i = 0; i < nv; i++) {
+            marey_set_simd_level(v[i].compressed ? v[i].level : old);
+            run_sample(&v[i]);
+            double t0 = cpu_now();
+            run_sample(&v[i]);
+            t[i][r] = cpu_now() - t0;
+        }
+    marey_set_simd_level(old);
+    for (int i = 0; i < nv; i++) {
+        for (int a = 1; a < reps; a++) /* insertion sort: reps is small */
+            for (int b = a; b > 0 && t[i][b] < t[i][b - 1]; b--) {
+                double x = t[i][b];
+                t[i][b] = t[i][b - 1];
+                t[i][b - 1] = x;
+            }
+        out[i] = t[i][reps / 2];
     }
 }
 
@@ -117,7 +165,7 @@ static void run_copy(void *p)
 }
 
 static void bench_clip(marey_bench_report *r, const char *label, const marey_skeleton *sk, const marey_clip *clip,
-                       int reps, size_t *raw_total, size_t *comp_total)
+                       int reps, bool speed, size_t *raw_total, size_t *comp_total)
 {
     marey_buffer b = {0};
     marey_compress_stats st;
@@ -137,17 +185,19 @@ static void bench_clip(marey_bench_report *r, const char *label, const marey_ske
     snprintf(name, sizeof name, "ratio_%s", label);
     marey_bench_case(r, name, (double)st.raw_size / (double)st.compressed_size, "x raw", 1.0, "raw", extra);
 
-    comp_ctx cc = {sk, clip};
-    int creps = st.raw_size > ((size_t)8 << 20) ? 1 : 3;
-    double ct = marey_bench_median(run_compress, &cc, creps);
-    copy_ctx cp = {malloc(st.raw_size), malloc(st.raw_size), st.raw_size};
-    memset(cp.src, 1, cp.n);
-    double mt = marey_bench_median(run_copy, &cp, reps);
-    free(cp.dst);
-    free(cp.src);
-    snprintf(name, sizeof name, "compress_%s", label);
-    marey_bench_case(r, name, (double)st.raw_size / ct / 1e6, "MB/s", (double)st.raw_size / mt / 1e6,
-                     "memcpy of the raw bytes", "\"acl_mb_per_s_one_thread\": 12.7");
+    if (speed) {
+        comp_ctx cc = {sk, clip};
+        int creps = st.raw_size > ((size_t)8 << 20) ? 1 : 3;
+        double ct = marey_bench_median(run_compress, &cc, creps);
+        copy_ctx cp = {malloc(st.raw_size), malloc(st.raw_size), st.raw_size};
+        memset(cp.src, 1, cp.n);
+        double mt = marey_bench_median(run_copy, &cp, reps);
+        free(cp.dst);
+        free(cp.src);
+        snprintf(name, sizeof name, "compress_%s", label);
+        marey_bench_case(r, name, (double)st.raw_size / ct / 1e6, "MB/s", (double)st.raw_size / mt / 1e6,
+                         "memcpy of the raw bytes", "\"acl_mb_per_s_one_thread\": 12.7");
+    }
 
     marey_mcl *m = NULL;
     marey_mcl_cursor cur = {0};
@@ -171,14 +221,20 @@ static void bench_clip(marey_bench_report *r, const char *label, const marey_ske
     const char *modes[2] = {"sequential", "random"};
     const float *ts[2] = {seq, rnd};
     double per = 1e9 / ((double)SAMPLES * sk->joint_count);
+    const marey_simd_level top = marey_get_simd_level();
     for (int k = 0; k < 2; k++) {
-        run_ctx c = {sk, clip, m, &cur, &rt, rc, pose, ts[k], true};
-        double tc = marey_bench_median(run_sample, &c, reps) * per;
-        c.compressed = false;
-        double tu = marey_bench_median(run_sample, &c, reps) * per;
+        run_ctx v[3] = {{sk, clip, m, &cur, &rt, rc, pose, ts[k], true, top},
+                        {sk, clip, m, &cur, &rt, rc, pose, ts[k], true, MAREY_SIMD_SCALAR},
+                        {sk, clip, m, &cur, &rt, rc, pose, ts[k], false, top}};
+        double tm[3];
+        interleaved_medians(v, 3, reps, tm);
+        const char *ozz = k == 0 ? "\"ozz_ns_per_joint\": 16" : "\"ozz_ns_per_joint\": \"34-90\"";
+        snprintf(extra, sizeof extra, "\"kernel\": \"%s\", %s",
+                 top >= MAREY_SIMD_AVX2 ? "avx2" : "scalar", ozz);
         snprintf(name, sizeof name, "%s_%s", modes[k], label);
-        marey_bench_case(r, name, tc, "ns/joint", tu, "prepared runtime (uncompressed)",
-                         k == 0 ? "\"ozz_ns_per_joint\": 16" : "\"ozz_ns_per_joint\": \"34-90\"");
+        marey_bench_case(r, name, tm[0] * per, "ns/joint", tm[2] * per, "prepared runtime (uncompressed)", extra);
+        snprintf(name, sizeof name, "%s_scalar_%s", modes[k], label);
+        marey_bench_case(r, name, tm[1] * per, "ns/joint", tm[2] * per, "prepared runtime (uncompressed)", ozz);
     }
     free(rc);
     free(pose);
@@ -193,6 +249,7 @@ int marey_bench_compress(int argc, char **argv)
     marey_bench_report r;
     marey_bench_begin(&r, "compress", argc, argv);
     int reps = (int)marey_bench_arg_long(argc, argv, "--reps", 9);
+    bool speed = !marey_bench_has_flag(argc, argv, "--sampling-only");
     srand(1);
     size_t raw = 0, comp = 0;
     char dir[PATH_MAX / 2];
@@ -207,7 +264,7 @@ int marey_bench_compress(int argc, char **argv)
                 marey_asset_free(a);
                 continue;
             }
-            bench_clip(&r, files[i], &a->skeleton, &a->clips[0], reps, &raw, &comp);
+            bench_clip(&r, files[i], &a->skeleton, &a->clips[0], reps, speed, &raw, &comp);
             marey_asset_free(a);
         }
         marey_bench_case(&r, "ratio_all_shared_mocap", (double)raw / (double)comp, "x raw", 20.0,
@@ -255,7 +312,7 @@ int marey_bench_compress(int argc, char **argv)
     static char gname[] = "generated";
     marey_clip clip = {gname, 60.0f, GJ * 3, tracks};
     size_t graw = 0, gcomp = 0;
-    bench_clip(&r, "generated_64_joints_60s", &sk, &clip, reps, &graw, &gcomp);
+    bench_clip(&r, "generated_64_joints_60s", &sk, &clip, reps, speed, &graw, &gcomp);
     free(times);
     free(vals);
     free(tracks);

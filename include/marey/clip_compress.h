@@ -19,7 +19,7 @@
  *     hemisphere with w dropped (relative to the track's mean rotation where its own w
  *     comes near 0), and a bit rate per track and segment (0 to 23 bits a
  *     component) chosen against the object-space error of every joint it moves;
- *   - segments of 32 grid frames, each keeping every s-th frame (s = 1 .. 32, chosen per
+ *   - segments of 16 grid frames, each keeping every s-th frame (s = 1 .. 16, chosen per
  *     segment: keyframe reduction by uniform thinning, linear in between);
  *   - the result is decoded with the runtime below and measured at every grid frame and
  *     midway between grid frames; segments over the bound get more bits until they are
@@ -28,10 +28,13 @@
  * The runtime samples the compressed bytes directly into local transforms: no
  * decompression of the clip. It writes every joint (default channels get the identity
  * values), so the caller need not fill the pose first. A caller-owned cursor holds the
- * decoded segment header and the two samples around the last time: sequential playback
- * decodes each sample once, random access decodes two; the result is the same, bit for
- * bit. Sampling allocates nothing; a loaded clip is read-only and may be sampled from
- * many threads, each with its own cursor.
+ * decoded segment header and the samples of it decoded so far: sequential playback
+ * decodes each sample once, random access at most two; the result is the same, bit for
+ * bit. An AVX2 kernel (8 tracks at a time) runs where the CPU has it and the build
+ * has SIMD kernels (marey_simd_level, marey/core.h); it gives the scalar reference's
+ * result bit for bit, so a cursor may be used across level changes. Sampling allocates
+ * nothing; a loaded clip is read-only and may be sampled from many threads, each with its
+ * own cursor.
  *
  * Morph-weight tracks are not compressed (left out, counted in the stats).
  */
@@ -91,6 +94,8 @@ MAREY_API marey_result marey_clip_compress(const marey_skeleton *skeleton, const
 
 struct mareyi_mcl_track;
 struct mareyi_mcl_segment;
+struct mareyi_mcl_block;
+struct mareyi_mcl_lanes;
 
 /* A loaded .mcl: one allocation, released by marey_mcl_free. Read-only. */
 typedef struct marey_mcl {
@@ -106,6 +111,8 @@ typedef struct marey_mcl {
     const marey_transform *base;  /* joint_count: constant and default channels */
     const struct mareyi_mcl_track *tracks;
     const struct mareyi_mcl_segment *segments;
+    const struct mareyi_mcl_block *blocks; /* the tracks 8 at a time, for the kernels */
+    uint32_t block_count;
     const uint8_t *data;     /* the file's bytes (a copy, owned) */
     size_t size;
     marey_allocator allocator;
@@ -126,15 +133,17 @@ MAREY_API marey_result marey_mcl_load_memory(const void *data, size_t size,
 MAREY_API void marey_mcl_free(marey_mcl *clip);
 
 /* The caller-owned sampling context (ozz's SamplingJob::Context): allocated once for a
- * clip, then reused for every sample of it. Zero-initialise, then marey_mcl_cursor_init. */
+ * clip, then reused for every sample of it. Zero-initialise, then marey_mcl_cursor_init.
+ * It holds the decoded segment (each track's dequantisation and bit offsets) and every
+ * kept sample of it decoded so far, each decoded once while the cursor stays in the
+ * segment: sequential playback decodes each sample once, a random time at most two. */
 typedef struct marey_mcl_cursor {
     const marey_mcl *clip; /* the clip it was made for */
     uint32_t segment;      /* the decoded segment, UINT32_MAX when none */
-    uint32_t sample;       /* the first of the two decoded samples, UINT32_MAX when none */
-    uint32_t frame_bits;   /* bits of one sample in that segment */
-    float *track_state;    /* per track: dequantisation (6), samples a and b (8) */
-    uint32_t *bit_offset;  /* per track: bit offset inside a sample */
-    uint8_t *bits;         /* per track: bits per component */
+    uint32_t decoded;      /* bit m: kept sample m of that segment is decoded */
+    struct mareyi_mcl_lanes *lanes; /* per block of 8 tracks: dequantisation, bit offsets */
+    float *samples;        /* per kept sample, per block: 4 components of 8 tracks */
+    void *memory;          /* the one allocation behind lanes and samples */
     marey_allocator allocator;
     size_t alloc_size;
 } marey_mcl_cursor;

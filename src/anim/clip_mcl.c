@@ -195,6 +195,37 @@ static marey_result bad(marey_error *error, marey_result r, uint64_t at, const c
     return r;
 }
 
+/* The runtime's per-block tables (clip_mcl_internal.h): lanes past the last track repeat it. */
+static void build_blocks(const struct mareyi_mcl_track *tracks, uint32_t T, struct mareyi_mcl_block *blocks)
+{
+    const uint32_t L = MAREYI_MCL_LANES;
+    for (uint32_t b = 0; b * L < T; b++) {
+        struct mareyi_mcl_block *bk = &blocks[b];
+        memset(bk, 0, sizeof *bk);
+        bk->lanes = T - b * L < L ? T - b * L : L;
+        for (uint32_t l = 0; l < L; l++) {
+            uint32_t src = l < bk->lanes ? l : bk->lanes - 1, k = b * L + src;
+            const struct mareyi_mcl_track *tr = &tracks[k];
+            for (int c = 0; c < 3; c++) {
+                bk->min[c][l] = tr->min[c];
+                bk->ext[c][l] = tr->ext[c];
+            }
+            for (int c = 0; c < 4; c++) bk->basis[c][l] = tr->basis[c];
+            bk->rotation[l] = tr->channel == MAREYI_MCL_ROTATION ? -1 : 0;
+            bk->step[l] = tr->step ? -1 : 0;
+            bk->relative[l] = tr->relative ? -1 : 0;
+            bk->track[l] = k;
+            bk->source[l] = src;
+            size_t off = (size_t)tr->joint * sizeof(marey_transform);
+            if (tr->channel == MAREYI_MCL_ROTATION) off += offsetof(marey_transform, rotation);
+            if (tr->channel == MAREYI_MCL_SCALE) off += offsetof(marey_transform, scale);
+            bk->offset[l] = (uint32_t)off;
+            if (l < bk->lanes && tr->channel == MAREYI_MCL_ROTATION) bk->rotation_bits |= 1u << l;
+            if (tr->relative) bk->any_relative = 1;
+        }
+    }
+}
+
 marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_allocator *allocator,
                                    marey_mcl **out, marey_error *error)
 {
@@ -247,7 +278,8 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
     size_t a_struct = align4(sizeof(marey_mcl)) + 12, a_bytes = align4((size_t)fsize);
     size_t sz = a_struct + a_bytes + (size_t)J * sizeof(int32_t) + (size_t)J * sizeof(char *) +
                 (size_t)J * sizeof(marey_transform) + (size_t)T * sizeof(struct mareyi_mcl_track) +
-                (size_t)S * sizeof(struct mareyi_mcl_segment) + 64;
+                (size_t)S * sizeof(struct mareyi_mcl_segment) +
+                (size_t)((T + MAREYI_MCL_LANES - 1) / MAREYI_MCL_LANES) * sizeof(struct mareyi_mcl_block) + 96;
     marey_allocator al = allocator ? *allocator : (marey_allocator){0};
     uint8_t *blk = marey_alloc(&al, sz);
     if (!blk) return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory (%zu bytes)", sz);
@@ -267,6 +299,10 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
     struct mareyi_mcl_segment *segs = (struct mareyi_mcl_segment *)(blk + at);
     at += (size_t)S * sizeof *segs;
     at = (at + 7) & ~(size_t)7;
+    at = (at + 31) & ~(size_t)31;
+    struct mareyi_mcl_block *blocks = (struct mareyi_mcl_block *)(blk + at);
+    const uint32_t B = (uint32_t)((T + MAREYI_MCL_LANES - 1) / MAREYI_MCL_LANES);
+    at += (size_t)B * sizeof *blocks;
     char **nm = (char **)(blk + at);
     at += (size_t)J * sizeof(char *);
     int32_t *parents = (int32_t *)(blk + at);
@@ -414,6 +450,7 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
         sg->samples = d + head;
     }
 #undef MCL_CHECK
+    build_blocks(tracks, (uint32_t)T, blocks);
     m->joint_count = (uint32_t)J;
     m->parents = parents;
     m->names = nm;
@@ -427,6 +464,8 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
     m->base = base;
     m->tracks = tracks;
     m->segments = segs;
+    m->blocks = blocks;
+    m->block_count = B;
     m->data = bytes;
     m->size = (size_t)fsize;
     *out = m;

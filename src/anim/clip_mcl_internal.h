@@ -222,4 +222,52 @@ static inline uint32_t mareyi_mcl_read_bits(const uint8_t *p, size_t off, uint32
     return (w >> (off & 7)) & ((1u << bits) - 1u);
 }
 
+/* ---- The runtime's lanes (clip_compressed_sample.c and clip_compressed_sample_avx2.c) ----
+ * Tracks go 8 to a block, in track order. Lanes of the last block past the last track
+ * repeat it, in every table of both kernels, so that each lane's reads stay inside the
+ * file; they are never stored into a pose. Both kernels compute every float of this state
+ * with the same operations in the same order, so either may continue what the other
+ * began. */
+#define MAREYI_MCL_LANES 8u
+
+/* What the loader derives from the tracks for each block (read-only). */
+struct mareyi_mcl_block {
+    float min[3][8], ext[3][8]; /* the clip range of each component */
+    float basis[4][8];          /* x y z w; the identity where not relative */
+    int32_t rotation[8], step[8], relative[8]; /* -1 where set, else 0 */
+    uint32_t track[8];          /* each lane's track (the last one again for padding) */
+    uint32_t source[8];         /* each lane's lane holding its track (min(l, lanes - 1)) */
+    uint32_t offset[8];         /* byte offset of each lane's channel in a pose */
+    uint32_t lanes;             /* lanes in use, 1 .. 8 */
+    uint32_t rotation_bits;     /* bit l: lane l is a rotation */
+    uint32_t any_relative;      /* some lane is relative */
+};
+
+/* What the cursor holds for each block of its decoded segment. */
+struct mareyi_mcl_lanes {
+    float a[3][8], b[3][8]; /* v = a + b q per component (mareyi_mcl_dequant) */
+    uint32_t off[3][8];     /* bit offset of each component inside a sample */
+    uint32_t mask[3][8];    /* (1 << bits) - 1 */
+};
+
+/* A decoded sample of a block in the cursor: [component][lane], w 0 for vec3 lanes. */
+#define MAREYI_MCL_SAMPLE_FLOATS (4u * MAREYI_MCL_LANES)
+
+/* The kernels: the segment's lanes; kept samples m[0 .. count) (count 1 or 2) of segment
+ * sg into slots[i] (block_count blocks of MAREYI_MCL_SAMPLE_FLOATS each); the blend of
+ * slots sa and sb at u into pose (the tracks' channels only). */
+#define MAREYI_MCL_KERNELS(suffix)                                                               \
+    void mareyi_mcl_segment_##suffix(const marey_mcl *clip, const struct mareyi_mcl_segment *sg,   \
+                                     struct mareyi_mcl_lanes *lanes);                              \
+    void mareyi_mcl_decode_##suffix(const marey_mcl *clip, const struct mareyi_mcl_segment *sg,    \
+                                    const struct mareyi_mcl_lanes *lanes, uint32_t count,          \
+                                    const uint32_t *m, float *const *slots);                       \
+    void mareyi_mcl_blend_##suffix(const marey_mcl *clip, const float *sa, const float *sb, float u, \
+                                   marey_transform *pose);
+MAREYI_MCL_KERNELS(scalar)
+#ifndef MAREY_NO_SIMD
+MAREYI_MCL_KERNELS(avx2)
+MAREYI_MCL_KERNELS(avx512)
+#endif
+
 #endif

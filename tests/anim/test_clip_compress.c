@@ -477,6 +477,102 @@ static void test_half_turns_relative(void **state)
     marey_buffer_free(&b);
 }
 
+/* ---- the SIMD kernels against the scalar reference ------------------------------------ */
+/* 5 joints with a translation, a rotation and a scale track each: 15 tracks, so a full
+ * block of 8 and one of 7 with a padding lane; joint 0 turns through the half turn (a
+ * relative track), joint 1's translation is STEP, the rest are sines of their own
+ * frequency. Every level this CPU and build run gives the scalar kernel's poses bit for
+ * bit, sequentially at 60 and 240 Hz, at random times, and with the level changing
+ * between calls on one cursor (both kernels fill the cursor with the same floats). */
+static void test_kernels_agree(void **state)
+{
+    (void)state;
+    enum { KJ = 5, KK = 61 };
+    static int32_t par[KJ];
+    static marey_transform rest[KJ];
+    static float times[KK], vals[KJ * 3][KK * 4];
+    static marey_track tr[KJ * 3];
+    for (int j = 0; j < KJ; j++) {
+        par[j] = j - 1;
+        rest[j] = marey_transform_identity();
+        if (j) rest[j].translation = marey_vec3_make(1, 0, 0);
+    }
+    for (int k = 0; k < KK; k++) times[k] = (float)k / 30.0f;
+    for (int i = 0; i < KJ * 3; i++) {
+        marey_track_path path = (marey_track_path)(i % 3);
+        int j = i / 3;
+        float w = 1.0f + 0.7f * (float)i;
+        for (int k = 0; k < KK; k++) {
+            float sn = sinf(w * times[k]);
+            if (path == MAREY_TRACK_ROTATION) {
+                float angle = j == 0 ? 2.8f + 0.6f * sn : 0.5f * sn;
+                marey_quat q = marey_quat_from_axis_angle(
+                    marey_vec3_normalize(marey_vec3_make(0.3f * (float)j, 1.0f, 0.5f)), angle);
+                memcpy(vals[i] + 4 * k, &q, sizeof q);
+            } else if (path == MAREY_TRACK_TRANSLATION) {
+                float x = j == 1 ? (float)(k / 7) * 0.05f : 0.1f * sn;
+                vals[i][3 * k] = (j ? 1.0f : 0.0f) + x, vals[i][3 * k + 1] = 0.05f * sn, vals[i][3 * k + 2] = 0;
+            } else {
+                vals[i][3 * k] = vals[i][3 * k + 1] = vals[i][3 * k + 2] = 1.0f + 0.1f * sn;
+            }
+        }
+        marey_curve c = {path == MAREY_TRACK_ROTATION ? MAREY_CURVE_QUAT : MAREY_CURVE_SCALAR,
+                         path == MAREY_TRACK_ROTATION ? 4u : 3u, KK, times, vals[i], NULL, NULL, NULL, NULL,
+                         j == 1 && path == MAREY_TRACK_TRANSLATION ? MAREY_INTERP_STEP : MAREY_INTERP_LINEAR,
+                         MAREY_EXTRAP_CONSTANT, MAREY_EXTRAP_CONSTANT};
+        tr[i] = (marey_track){(uint32_t)j, path, c};
+    }
+    marey_skeleton sk = {KJ, par, NULL, rest, NULL};
+    static char name[] = "kernels";
+    marey_clip clip = {name, 2.0f, KJ * 3, tr};
+    marey_buffer b = {0};
+    marey_compress_options o = {0};
+    o.error = 1e-4f;
+    assert_int_equal(marey_clip_compress(&sk, &clip, &o, &b, NULL, NULL), MAREY_OK);
+    marey_mcl *m = NULL;
+    assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+    assert_int_equal(m->track_count, KJ * 3);
+    assert_int_equal(m->block_count, 2);
+    assert_true(m->tracks[1].relative);
+    assert_true(m->tracks[3].step);
+    enum { N = 1500 };
+    static float ts[N];
+    static marey_transform ref[N][KJ];
+    srand(9);
+    for (int s = 0; s < N; s++)
+        ts[s] = s < 300 ? (float)s / 60.0f : s < 900 ? (float)(s - 300) / 240.0f
+                                                     : -0.2f + 2.4f * (float)rand() / (float)RAND_MAX;
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    marey_mcl_cursor cur = {0};
+    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
+    assert_int_equal(marey_set_simd_level(MAREY_SIMD_SCALAR), MAREY_OK);
+    for (int s = 0; s < N; s++) {
+        marey_mcl_cursor_reset(&cur);
+        assert_int_equal(marey_mcl_sample(m, ts[s], MAREY_CLIP_CLAMP, &cur, ref[s], KJ), MAREY_OK);
+    }
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
+        marey_mcl_cursor_reset(&cur);
+        for (int s = 0; s < N; s++) {
+            marey_transform p[KJ];
+            assert_int_equal(marey_mcl_sample(m, ts[s], MAREY_CLIP_CLAMP, &cur, p, KJ), MAREY_OK);
+            assert_memory_equal(p, ref[s], sizeof p);
+        }
+    }
+    for (int s = 0; s < N; s++) {
+        marey_transform p[KJ];
+        assert_int_equal(marey_set_simd_level((marey_simd_level)(s % ((int)top + 1))), MAREY_OK);
+        assert_int_equal(marey_mcl_sample(m, ts[s], MAREY_CLIP_CLAMP, &cur, p, KJ), MAREY_OK);
+        assert_memory_equal(p, ref[s], sizeof p);
+    }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
+    /* The STEP translation holds its sample between grid frames. */
+    assert_true(ref[1][1].translation.x == ref[0][1].translation.x);
+    marey_mcl_cursor_free(&cur);
+    marey_mcl_free(m);
+    marey_buffer_free(&b);
+}
+
 /* ---- allocation failures -------------------------------------------------------------- */
 typedef struct counting {
     int fail_at, calls, live;
@@ -646,6 +742,7 @@ int main(void)
         cmocka_unit_test(test_as_asset),
         cmocka_unit_test(test_as_asset_kept),
         cmocka_unit_test(test_half_turns_relative),
+        cmocka_unit_test(test_kernels_agree),
     };
     return marey_test_run(tests, NULL, NULL);
 }

@@ -29,6 +29,66 @@ static void model(const marey_skeleton *sk, marey_transform *pose, marey_transfo
     }
 }
 
+/* Every SIMD kernel against the scalar reference, bit for bit (they do the same float
+ * operations in the same order: src/anim/clip_compressed_sample_avx2.c), at the grid
+ * frames, midway between and `extra` random times: a sequential cursor (ascending times),
+ * random access (one cursor over the shuffled times), a cursor reset before each call,
+ * and one cursor whose level changes on every call. A scalar-only build (MAREY_SIMD=OFF)
+ * or CPU has the reference alone, which this compares with itself. */
+static void check_kernels(const char *label, const marey_mcl *m, uint32_t extra)
+{
+    const uint32_t J = m->joint_count, n = m->frame_count, ns = 2 * n - 1 + extra;
+    float *ts = malloc(ns * sizeof *ts);
+    marey_transform *ref = malloc((size_t)ns * J * sizeof *ref), *got = malloc(J * sizeof *got);
+    for (uint32_t s = 0; s < 2 * n - 1; s++) {
+        double ta = fmin((s / 2) * m->period, m->duration), tb = fmin((s / 2 + 1) * m->period, m->duration);
+        ts[s] = (float)(s & 1 ? 0.5 * (ta + tb) : ta);
+    }
+    srand(11);
+    for (uint32_t s = 2 * n - 1; s < ns; s++) ts[s] = m->duration * (float)rand() / (float)RAND_MAX;
+    uint32_t *order = malloc(ns * sizeof *order); /* a shuffle of 0 .. ns - 1 */
+    for (uint32_t s = 0; s < ns; s++) order[s] = s;
+    for (uint32_t s = ns - 1; s > 0; s--) {
+        uint32_t r = (uint32_t)rand() % (s + 1), x = order[s];
+        order[s] = order[r];
+        order[r] = x;
+    }
+    const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
+    marey_mcl_cursor cur = {0};
+    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
+    assert_int_equal(marey_set_simd_level(MAREY_SIMD_SCALAR), MAREY_OK);
+    for (uint32_t s = 0; s < ns; s++) {
+        marey_mcl_cursor_reset(&cur);
+        assert_int_equal(marey_mcl_sample(m, ts[s], MAREY_CLIP_CLAMP, &cur, ref + (size_t)s * J, J), MAREY_OK);
+    }
+    for (int l = MAREY_SIMD_SCALAR; l <= (int)top; l++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
+        for (int mode = 0; mode < 3; mode++) {
+            marey_mcl_cursor_reset(&cur);
+            for (uint32_t i = 0; i < ns; i++) {
+                uint32_t s = mode == 1 ? order[i] : i;
+                if (mode == 2) marey_mcl_cursor_reset(&cur);
+                assert_int_equal(marey_mcl_sample(m, ts[s], MAREY_CLIP_CLAMP, &cur, got, J), MAREY_OK);
+                assert_memory_equal(got, ref + (size_t)s * J, J * sizeof *got);
+            }
+        }
+    }
+    marey_mcl_cursor_reset(&cur);
+    for (uint32_t s = 0; s < ns; s++) {
+        assert_int_equal(marey_set_simd_level((marey_simd_level)(s % ((uint32_t)top + 1))), MAREY_OK);
+        assert_int_equal(marey_mcl_sample(m, ts[s], MAREY_CLIP_CLAMP, &cur, got, J), MAREY_OK);
+        assert_memory_equal(got, ref + (size_t)s * J, J * sizeof *got);
+    }
+    assert_int_equal(marey_set_simd_level(old), MAREY_OK);
+    print_message("%s: kernels up to %s equal the scalar reference at %u times\n", label,
+                  marey_simd_level_name(top), ns);
+    marey_mcl_cursor_free(&cur);
+    free(order);
+    free(ts);
+    free(ref);
+    free(got);
+}
+
 /* Compresses every clip of the asset; adds the raw and compressed sizes. */
 static void check_asset(const char *label, const marey_asset *a, size_t *raw, size_t *comp)
 {
@@ -75,6 +135,7 @@ static void check_asset(const char *label, const marey_asset *a, size_t *raw, si
                 errs[ne++] = worst;
             }
         }
+        check_kernels(label, m, 500);
         qsort(errs, ne, sizeof *errs, cmp_double);
         double p99 = errs[(size_t)(0.99 * (double)(ne - 1))], mx = errs[ne - 1];
         print_message("%s clip %u: %u joints, %u frames at %.4g Hz, %zu -> %zu bytes (%.2f:1), E %.4g, "
