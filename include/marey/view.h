@@ -57,7 +57,8 @@ typedef struct marey_view {
      * from the images decoded by marey_view_init: each used image once). */
     marey_render_material *materials; /* asset material_count */
     marey_render_texture **textures;  /* 2 per asset texture: linear, sRGB (NULL: unused or dropped) */
-    marey_decoded_image *images;      /* decoded, until uploaded (asset image_count) */
+    marey_decoded_image *images;      /* decoded, until uploaded (asset image_count); the
+                                         WebAssembly build decodes none: its page fills them */
     bool textures_made;
     uint32_t *order;                  /* draw order scratch: opaque, then BLEND back to front */
     float *depth;

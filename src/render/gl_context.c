@@ -1,8 +1,10 @@
 #include "gl_internal.h"
 #include "internal.h"
 
-#include <EGL/eglext.h>
 #include <string.h>
+
+#ifndef __EMSCRIPTEN__ /* the browser's WebGL 2 contexts are in gl_context_web.c */
+#include <EGL/eglext.h>
 
 static EGLDisplay open_display(void)
 {
@@ -51,6 +53,14 @@ void mareyi_gl_close(EGLDisplay display, EGLContext context)
     eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display, context);
 }
+
+bool mareyi_gl_make_current(EGLDisplay display, EGLContext context)
+{
+    return eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context) == EGL_TRUE;
+}
+
+bool mareyi_gl_has_current(void) { return eglGetCurrentContext() != EGL_NO_CONTEXT; }
+#endif
 
 /* Compiles `src`, with `defines` (or NULL) inserted after its first line (#version). */
 static GLuint compile_shader_defines(GLenum type, const char *src, const char *defines,

@@ -4,8 +4,6 @@
 #include "marey/render.h"
 #include "skin_gpu_internal.h"
 
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
 #include <GLES3/gl3.h>
 #include <math.h>
 #include <stdio.h>
@@ -185,7 +183,7 @@ static void renderer_free(marey_renderer *r)
  * the caller's as it is. */
 static void make_current(const marey_renderer *r)
 {
-    if (!r->current) eglMakeCurrent(r->display, EGL_NO_SURFACE, EGL_NO_SURFACE, r->context);
+    if (!r->current) mareyi_gl_make_current(r->display, r->context);
 }
 
 void marey_renderer_destroy(marey_renderer *r)
@@ -309,9 +307,9 @@ static marey_result renderer_create(const marey_render_options *options, bool cu
     marey_result res = MAREY_OK;
     if (!r->current)
         res = mareyi_gl_open(&r->display, &r->context, error);
-    else if (eglGetCurrentContext() == EGL_NO_CONTEXT)
+    else if (!mareyi_gl_has_current())
         res = mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT,
-                          "render: no EGL context is current on this thread");
+                          "render: no OpenGL ES context is current on this thread");
     if (res != MAREY_OK) {
         renderer_free(r);
         return res;

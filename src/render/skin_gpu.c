@@ -70,7 +70,7 @@ void marey_skin_gpu_destroy(marey_skin_gpu *g)
     if (!g) return;
     if (g->context != EGL_NO_CONTEXT || g->vao) {
         if (g->context != EGL_NO_CONTEXT)
-            eglMakeCurrent(g->display, EGL_NO_SURFACE, EGL_NO_SURFACE, g->context);
+            mareyi_gl_make_current(g->display, g->context);
         for (int i = 0; i < 2; i++)
             if (g->program[i]) glDeleteProgram(g->program[i]);
         glDeleteBuffers(7, g->buffers);
@@ -342,7 +342,7 @@ marey_result marey_skin_gpu_run(marey_skin_gpu *g, marey_skinning_method method,
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "LBS needs matrices");
     if (g->influence_count && method == MAREY_SKINNING_DQS && !dualquats)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "DQS needs dual quaternions");
-    if (!eglMakeCurrent(g->display, EGL_NO_SURFACE, EGL_NO_SURFACE, g->context))
+    if (!mareyi_gl_make_current(g->display, g->context))
         return mareyi_fail(error, MAREY_ERROR_NO_DEVICE, "cannot make the skinning context current");
     GLuint p = g->program[method == MAREY_SKINNING_DQS];
     glUseProgram(p);

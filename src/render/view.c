@@ -118,7 +118,7 @@ void marey_view_reset(marey_view *v)
         marey_free(NULL, v->textures, 2 * (size_t)a->texture_count * sizeof *v->textures);
     }
     if (a && v->images) {
-        for (uint32_t i = 0; i < a->image_count; i++) marey_decoded_image_free(&v->images[i]);
+        for (uint32_t i = 0; i < a->image_count; i++) marey_buffer_free(&v->images[i].pixels);
         marey_free(NULL, v->images, (size_t)a->image_count * sizeof *v->images);
     }
     if (a) {
@@ -186,6 +186,8 @@ static marey_result make_materials(marey_view *v)
             int32_t img = a->textures[t].source;
             if (img < 0 || (uint32_t)img >= a->image_count || tried[img]) continue;
             tried[img] = true;
+#ifndef __EMSCRIPTEN__ /* no PNG or JPEG decoder in the WebAssembly build: its page decodes the
+                          image with the browser's and puts the pixels in v->images */
             marey_error e;
             memset(&e, 0, sizeof e);
             if (marey_asset_image_decode(a, (uint32_t)img, NULL, &v->images[img], &e) != MAREY_OK) {
@@ -196,6 +198,7 @@ static marey_result make_materials(marey_view *v)
                 marey_asset_warn_at(a, MAREY_WARNING_IGNORED, NULL, 0, "%s; its textures are drawn without it",
                                     e.message);
             }
+#endif
         }
         marey_render_material *r = &v->materials[m];
         *r = marey_render_material_default();
@@ -265,7 +268,7 @@ static void make_textures(marey_view *v, marey_renderer *r)
             out[k]->texture = *slot;
         }
     }
-    for (uint32_t i = 0; i < a->image_count; i++) marey_decoded_image_free(&v->images[i]);
+    for (uint32_t i = 0; i < a->image_count; i++) marey_buffer_free(&v->images[i].pixels);
 }
 
 marey_result marey_view_init(marey_view *v, marey_asset *a, const char *clip_spec,
