@@ -127,7 +127,7 @@ function(marey_add_tier name)
 endfunction()
 
 # Link names of the pkg-config dependencies, for the installed static targets.
-set(MAREY_IO_PC_LINK_NAMES ${CJSON_LIBRARIES} ${EXPAT_LIBRARIES})
+set(MAREY_IO_PC_LINK_NAMES ${EXPAT_LIBRARIES})
 set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES}
   ${JPEG_LIBRARIES})
 if(MAREY_HAVE_WEBP)
@@ -217,6 +217,9 @@ endforeach()
 file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/marey_cli_commands.inc CONTENT "${MAREY_CLI_TABLE}")
 add_executable(marey ${MAREY_CLI_SOURCES})
 target_include_directories(marey PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PROJECT_BINARY_DIR}/generated)
+# `marey batch` reads its recipes and records with the io tier's JSON reader (src/io/json.h).
+set_property(SOURCE cli/cmd_batch.c APPEND PROPERTY INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/src/io
+  ${PROJECT_SOURCE_DIR}/src/core)
 target_compile_options(marey PRIVATE ${MAREY_WARNINGS})
 target_link_libraries(marey PRIVATE marey_demo marey_umbrella_static)
 if(TARGET marey_viewer)

@@ -8,7 +8,7 @@
 
 #include "marey/core.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -54,7 +54,7 @@ typedef struct batch_step {
 
 typedef struct batch_recipe {
     const char *path;
-    cJSON *root; /* owns every string above and below */
+    mareyi_json *root; /* owns every string above and below */
     const char *out;
     batch_step *steps;
     uint32_t step_count;
@@ -256,11 +256,11 @@ static bool known_command(const char *name)
     return false;
 }
 
-static marey_result parse_step(batch_recipe *r, const cJSON *s, uint32_t index, marey_error *e)
+static marey_result parse_step(batch_recipe *r, const mareyi_json *s, uint32_t index, marey_error *e)
 {
     char at[64], key[96];
     snprintf(at, sizeof at, "steps[%u]", index);
-    if (!cJSON_IsObject(s)) return fail(e, r->path, at, "expected an object");
+    if (!mareyi_json_is_object(s)) return fail(e, r->path, at, "expected an object");
     batch_step *st = &r->steps[index];
     st->suffix = "";
     st->from = -1;
@@ -269,55 +269,56 @@ static marey_result parse_step(batch_recipe *r, const cJSON *s, uint32_t index, 
             st->from = k;
             break;
         }
-    for (const cJSON *m = s->child; m; m = m->next) {
-        snprintf(key, sizeof key, "%s.%s", at, m->string);
-        if (!strcmp(m->string, "run")) {
-            if (!cJSON_IsString(m)) return fail(e, r->path, key, "expected a string (a marey command)");
-            st->run = m->valuestring;
+    const mareyi_json *m;
+    MAREYI_JSON_FOR_EACH(m, s) {
+        snprintf(key, sizeof key, "%s.%s", at, m->key);
+        if (!strcmp(m->key, "run")) {
+            if (!mareyi_json_is_string(m)) return fail(e, r->path, key, "expected a string (a marey command)");
+            st->run = m->string;
             if (!strcmp(st->run, "batch") || !strcmp(st->run, "view"))
                 return fail(e, r->path, key, "'%s' cannot be a step", st->run);
             if (!known_command(st->run))
                 return fail(e, r->path, key, "unknown command '%s' (see 'marey --help')", st->run);
-        } else if (!strcmp(m->string, "args")) {
-            if (!cJSON_IsArray(m)) return fail(e, r->path, key, "expected an array of strings");
-            uint32_t n = (uint32_t)cJSON_GetArraySize(m);
+        } else if (!strcmp(m->key, "args")) {
+            if (!mareyi_json_is_array(m)) return fail(e, r->path, key, "expected an array of strings");
+            uint32_t n = (uint32_t)mareyi_json_size(m);
             st->args = calloc(n ? n : 1, sizeof *st->args);
             if (!st->args) return MAREY_ERROR_OUT_OF_MEMORY;
-            const cJSON *a = m->child;
-            for (uint32_t i = 0; i < n; i++, a = a->next) {
+            for (uint32_t i = 0; i < n; i++) {
+                const mareyi_json *a = mareyi_json_at(m, i);
                 snprintf(key, sizeof key, "%s.args[%u]", at, i);
-                if (!cJSON_IsString(a)) return fail(e, r->path, key, "expected a string");
-                if (!strcmp(a->valuestring, "-o") || !strcmp(a->valuestring, "--output") ||
-                    !strncmp(a->valuestring, "--output=", 9))
+                if (!mareyi_json_is_string(a)) return fail(e, r->path, key, "expected a string");
+                if (!strcmp(a->string, "-o") || !strcmp(a->string, "--output") ||
+                    !strncmp(a->string, "--output=", 9))
                     return fail(e, r->path, key, "the output is the batch's to name (leave out '%s')",
-                                a->valuestring);
-                st->args[i] = a->valuestring;
+                                a->string);
+                st->args[i] = a->string;
             }
             st->arg_count = n;
-        } else if (!strcmp(m->string, "to")) {
-            if (!cJSON_IsString(m) || !safe_extension(m->valuestring))
+        } else if (!strcmp(m->key, "to")) {
+            if (!mareyi_json_is_string(m) || !safe_extension(m->string))
                 return fail(e, r->path, key, "expected a file extension (letters and digits, such as \"glb\")");
-            st->to = m->valuestring;
-        } else if (!strcmp(m->string, "suffix")) {
-            if (!cJSON_IsString(m) || strchr(m->valuestring, '/'))
+            st->to = m->string;
+        } else if (!strcmp(m->key, "suffix")) {
+            if (!mareyi_json_is_string(m) || strchr(m->string, '/'))
                 return fail(e, r->path, key, "expected a string without '/'");
-            st->suffix = m->valuestring;
-        } else if (!strcmp(m->string, "stdout")) {
-            if (!cJSON_IsBool(m)) return fail(e, r->path, key, "expected true or false");
-            st->capture = cJSON_IsTrue(m);
-        } else if (!strcmp(m->string, "from")) {
-            if (cJSON_IsString(m) && !strcmp(m->valuestring, "input")) {
+            st->suffix = m->string;
+        } else if (!strcmp(m->key, "stdout")) {
+            if (!mareyi_json_is_bool(m)) return fail(e, r->path, key, "expected true or false");
+            st->capture = mareyi_json_is_true(m);
+        } else if (!strcmp(m->key, "from")) {
+            if (mareyi_json_is_string(m) && !strcmp(m->string, "input")) {
                 st->from = -1;
-            } else if (cJSON_IsNumber(m) && m->valuedouble >= 0 && m->valuedouble < index &&
-                       m->valuedouble == (double)(int32_t)m->valuedouble) {
-                st->from = (int32_t)m->valuedouble;
+            } else if (mareyi_json_is_number(m) && m->number >= 0 && m->number < index &&
+                       m->number == (double)(int32_t)m->number) {
+                st->from = (int32_t)m->number;
                 if (!r->steps[st->from].to)
                     return fail(e, r->path, key, "step %d writes no output", st->from);
             } else {
                 return fail(e, r->path, key, "expected \"input\" or the index of an earlier step (0 to %d)",
                             (int)index - 1);
             }
-        } else if (strcmp(m->string, "description") != 0) {
+        } else if (strcmp(m->key, "description") != 0) {
             return fail(e, r->path, key, "unknown member (a step has run, args, to, suffix, stdout, from, description)");
         }
     }
@@ -344,7 +345,7 @@ static void recipe_free(batch_recipe *r)
     free(r->steps);
     for (size_t i = 0; i < r->input_count; i++) free(r->inputs[i]);
     free(r->inputs);
-    cJSON_Delete(r->root);
+    mareyi_json_free(r->root);
     memset(r, 0, sizeof *r);
 }
 
@@ -361,65 +362,51 @@ static marey_result recipe_load(const char *path, batch_recipe *r, marey_error *
     size_t size = 0;
     char *text = read_text(path, &size, NULL, e);
     if (!text) return e->result;
-    const char *end = NULL;
-    r->root = cJSON_ParseWithLengthOpts(text, size, &end, false);
-    if (!r->root) {
-        /* Where the parser stopped, as a line and column. */
-        size_t off = end && end >= text && end <= text + size ? (size_t)(end - text) : size;
-        uint32_t line = 1, col = 1;
-        for (size_t i = 0; i < off; i++) {
-            if (text[i] == '\n') line++, col = 1;
-            else col++;
-        }
-        free(text);
-        fail(e, path, NULL, "invalid JSON");
-        e->result = MAREY_ERROR_PARSE;
-        e->line = line;
-        e->column = col;
-        e->byte_offset = off;
-        return MAREY_ERROR_PARSE;
-    }
+    /* The parser's error names the file, the line and column and what it expected. */
+    mareyi_json_options jo = {.file = path};
+    marey_result pr = mareyi_json_parse(text, size, &jo, &r->root, e);
     free(text);
-    const cJSON *root = r->root;
-    if (!cJSON_IsObject(root)) return fail(e, path, NULL, "expected a JSON object (inputs, out, steps)");
-    const cJSON *inputs = NULL, *list = NULL, *out = NULL, *steps = NULL;
-    for (const cJSON *m = root->child; m; m = m->next) {
-        if (!strcmp(m->string, "inputs")) inputs = m;
-        else if (!strcmp(m->string, "list")) list = m;
-        else if (!strcmp(m->string, "out")) out = m;
-        else if (!strcmp(m->string, "steps")) steps = m;
-        else if (strcmp(m->string, "$schema") != 0 && strcmp(m->string, "description") != 0)
-            return fail(e, path, m->string, "unknown member (a recipe has inputs or list, out, steps, description)");
+    if (pr != MAREY_OK) return pr;
+    const mareyi_json *root = r->root;
+    if (!mareyi_json_is_object(root)) return fail(e, path, NULL, "expected a JSON object (inputs, out, steps)");
+    const mareyi_json *inputs = NULL, *list = NULL, *out = NULL, *steps = NULL;
+    const mareyi_json *m;
+    MAREYI_JSON_FOR_EACH(m, root) {
+        if (!strcmp(m->key, "inputs")) inputs = m;
+        else if (!strcmp(m->key, "list")) list = m;
+        else if (!strcmp(m->key, "out")) out = m;
+        else if (!strcmp(m->key, "steps")) steps = m;
+        else if (strcmp(m->key, "$schema") != 0 && strcmp(m->key, "description") != 0)
+            return fail(e, path, m->key, "unknown member (a recipe has inputs or list, out, steps, description)");
     }
     if (!out) return fail(e, path, "out", "missing required member (the output folder)");
-    if (!cJSON_IsString(out) || !*out->valuestring) return fail(e, path, "out", "expected a folder name");
-    r->out = out->valuestring;
+    if (!mareyi_json_is_string(out) || !*out->string) return fail(e, path, "out", "expected a folder name");
+    r->out = out->string;
     if (!steps) return fail(e, path, "steps", "missing required member");
-    if (!cJSON_IsArray(steps) || cJSON_GetArraySize(steps) == 0)
+    if (!mareyi_json_is_array(steps) || mareyi_json_size(steps) == 0)
         return fail(e, path, "steps", "expected a non-empty array of steps");
-    r->step_count = (uint32_t)cJSON_GetArraySize(steps);
+    r->step_count = (uint32_t)mareyi_json_size(steps);
     if (!(r->steps = calloc(r->step_count, sizeof *r->steps))) return MAREY_ERROR_OUT_OF_MEMORY;
-    uint32_t i = 0;
-    for (const cJSON *s = steps->child; s; s = s->next, i++) {
-        marey_result res = parse_step(r, s, i, e);
+    for (uint32_t i = 0; i < r->step_count; i++) {
+        marey_result res = parse_step(r, mareyi_json_at(steps, i), i, e);
         if (res != MAREY_OK) return res;
     }
     if (!inputs == !list)
         return fail(e, path, inputs ? "list" : "inputs",
                     inputs ? "give either inputs or list, not both" : "missing required member (or a list)");
     if (list) {
-        if (!cJSON_IsString(list) || !*list->valuestring) return fail(e, path, "list", "expected a file name");
-        return add_list(r, list->valuestring, e);
+        if (!mareyi_json_is_string(list) || !*list->string) return fail(e, path, "list", "expected a file name");
+        return add_list(r, list->string, e);
     }
-    if (cJSON_IsString(inputs)) return add_pattern(r, inputs->valuestring, "inputs", e);
-    if (!cJSON_IsArray(inputs) || cJSON_GetArraySize(inputs) == 0)
+    if (mareyi_json_is_string(inputs)) return add_pattern(r, inputs->string, "inputs", e);
+    if (!mareyi_json_is_array(inputs) || mareyi_json_size(inputs) == 0)
         return fail(e, path, "inputs", "expected a pattern or a non-empty array of patterns");
-    i = 0;
-    for (const cJSON *p = inputs->child; p; p = p->next, i++) {
+    for (uint32_t i = 0; i < (uint32_t)mareyi_json_size(inputs); i++) {
+        const mareyi_json *p = mareyi_json_at(inputs, i);
         char key[32];
         snprintf(key, sizeof key, "inputs[%u]", i);
-        if (!cJSON_IsString(p)) return fail(e, path, key, "expected a string (a file or a pattern)");
-        marey_result res = add_pattern(r, p->valuestring, key, e);
+        if (!mareyi_json_is_string(p)) return fail(e, path, key, "expected a string (a file or a pattern)");
+        marey_result res = add_pattern(r, p->string, key, e);
         if (res != MAREY_OK) return res;
     }
     return MAREY_OK;
@@ -506,23 +493,23 @@ static char *record_path(const batch_recipe *r, const batch_task *t)
 }
 
 /* The task's record when it is at least as new as its input and the recipe (else it
- * describes another version of them): NULL when there is none. Release with cJSON_Delete. */
-static cJSON *record_load(const batch_recipe *r, const batch_task *t)
+ * describes another version of them): NULL when there is none. Release with mareyi_json_free. */
+static mareyi_json *record_load(const batch_recipe *r, const batch_task *t)
 {
     char *path = record_path(r, t);
     if (!path) return NULL;
     struct stat rs, is;
-    cJSON *root = NULL;
+    mareyi_json *root = NULL;
     if (stat(path, &rs) == 0 && newer_or_same(rs.st_mtim, r->mtime) &&
         (stat(t->input, &is) != 0 || newer_or_same(rs.st_mtim, is.st_mtim))) {
         marey_error e;
         size_t size = 0;
         char *text = read_text(path, &size, NULL, &e);
-        if (text) root = cJSON_ParseWithLength(text, size);
+        if (text && mareyi_json_parse(text, size, NULL, &root, &e) != MAREY_OK) root = NULL;
         free(text);
-        const cJSON *in = cJSON_GetObjectItemCaseSensitive(root, "input");
-        if (!cJSON_IsString(in) || strcmp(in->valuestring, t->input) != 0) {
-            cJSON_Delete(root);
+        const mareyi_json *in = mareyi_json_get(root, "input");
+        if (!mareyi_json_is_string(in) || strcmp(in->string, t->input) != 0) {
+            mareyi_json_free(root);
             root = NULL;
         }
     }
@@ -530,10 +517,10 @@ static cJSON *record_load(const batch_recipe *r, const batch_task *t)
     return root;
 }
 
-static const char *record_status(const cJSON *rec)
+static const char *record_status(const mareyi_json *rec)
 {
-    const cJSON *s = cJSON_GetObjectItemCaseSensitive(rec, "status");
-    return cJSON_IsString(s) ? s->valuestring : "";
+    const mareyi_json *s = mareyi_json_get(rec, "status");
+    return mareyi_json_is_string(s) ? s->string : "";
 }
 
 /* Up to date: every output exists and is at least as new as the input and the recipe,
@@ -552,10 +539,10 @@ static bool task_up_to_date(const batch_recipe *r, const batch_task *t)
             return false;
         outputs++;
     }
-    cJSON *rec = record_load(r, t);
+    mareyi_json *rec = record_load(r, t);
     bool ok = rec ? strcmp(record_status(rec), "failed") != 0 && (outputs || !strcmp(record_status(rec), "done"))
                   : outputs > 0;
-    cJSON_Delete(rec);
+    mareyi_json_free(rec);
     return ok;
 }
 
@@ -685,33 +672,36 @@ static marey_result record_write(const batch_recipe *r, const batch_task *t, mar
 static void task_from_record(const batch_recipe *r, batch_task *t, task_status if_up_to_date)
 {
     bool fresh = task_up_to_date(r, t);
-    cJSON *rec = record_load(r, t);
+    mareyi_json *rec = record_load(r, t);
     const char *status = record_status(rec);
     if (!strcmp(status, "failed")) {
         t->status = TASK_FAILED;
-        const cJSON *err = cJSON_GetObjectItemCaseSensitive(rec, "error");
-        const cJSON *step = cJSON_GetObjectItemCaseSensitive(rec, "failedStep");
+        const mareyi_json *err = mareyi_json_get(rec, "error");
+        const mareyi_json *step = mareyi_json_get(rec, "failedStep");
         free(t->error);
-        t->error = cJSON_IsString(err) ? strdup(err->valuestring) : NULL;
-        t->failed_step = cJSON_IsNumber(step) ? step->valueint : -1;
+        t->error = mareyi_json_is_string(err) ? strdup(err->string) : NULL;
+        t->failed_step = mareyi_json_is_number(step) && step->number >= 0 && step->number <= INT_MAX
+                             ? (int)step->number
+                             : -1;
     } else {
         t->status = fresh ? if_up_to_date : TASK_PENDING;
     }
-    const cJSON *secs = cJSON_GetObjectItemCaseSensitive(rec, "seconds");
-    if (t->status != TASK_PENDING && t->status != TASK_SKIPPED && cJSON_IsNumber(secs))
-        t->seconds = secs->valuedouble;
-    const cJSON *w = cJSON_GetObjectItemCaseSensitive(rec, "warnings");
-    const cJSON *wc = cJSON_GetObjectItemCaseSensitive(rec, "warningCount");
-    if (t->status != TASK_PENDING && cJSON_IsArray(w)) {
+    const mareyi_json *secs = mareyi_json_get(rec, "seconds");
+    if (t->status != TASK_PENDING && t->status != TASK_SKIPPED && mareyi_json_is_number(secs))
+        t->seconds = secs->number;
+    const mareyi_json *w = mareyi_json_get(rec, "warnings");
+    const mareyi_json *wc = mareyi_json_get(rec, "warningCount");
+    if (t->status != TASK_PENDING && mareyi_json_is_array(w)) {
         marey_cli_buf_free(&t->warnings);
-        for (const cJSON *x = w->child; x; x = x->next)
-            if (cJSON_IsString(x)) {
+        const mareyi_json *x;
+        MAREYI_JSON_FOR_EACH(x, w)
+            if (mareyi_json_is_string(x)) {
                 if (t->warnings.size) marey_cli_buf_append(&t->warnings, ",", 1);
-                marey_cli_buf_json_string(&t->warnings, x->valuestring);
+                marey_cli_buf_json_string(&t->warnings, x->string);
             }
-        t->warning_count = cJSON_IsNumber(wc) ? (uint32_t)wc->valuedouble : 0;
+        t->warning_count = mareyi_json_is_number(wc) ? (uint32_t)wc->number : 0;
     }
-    cJSON_Delete(rec);
+    mareyi_json_free(rec);
 }
 
 static void html_text(marey_cli_buf *b, const char *s)

@@ -35,7 +35,7 @@ def pkg_libs(names, fallback):
     return fallback, []
 
 
-libs, libdirs = pkg_libs(["libcjson", "expat"], ["cjson", "expat"])
+libs, libdirs = pkg_libs(["expat"], ["expat"])
 # marey.render when marey-render was built (and MAREY_PY_RENDER is not 0): its archive in
 # front, EGL, GLES, libpng, libjpeg and giflib behind (marey-render.pc's dependencies).
 macros = []

@@ -1,6 +1,6 @@
 /* marey/formats.h — marey's own JSON formats (marey-io): curve sets, FFD lattices and
  * skeletons for rigging. Their data types are core (marey/curve.h, deform.h, asset.h);
- * reading and writing them needs the io tier (cJSON and files).
+ * reading and writing them needs the io tier (its JSON reader and files).
  */
 #ifndef MAREY_FORMATS_H
 #define MAREY_FORMATS_H

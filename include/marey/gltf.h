@@ -56,11 +56,10 @@ extern "C" {
  *   one warning each; one in extensionsRequired fails with MAREY_ERROR_UNSUPPORTED.
  *
  * Memory: everything lives in the asset's arena. options->memory_limit bounds the arena
- * plus what loading needs on the side (the file, decoded buffers, cJSON's tree, whose size
- * is bounded from the text before parsing), checked before each allocation: a hostile
- * count or length fails with MAREY_ERROR_LIMIT. Every allocation goes through
- * options->allocator except cJSON's tree (cJSON's allocator is process-global, so marey
- * leaves it alone; the tree is bounded by the memory limit instead); when the allocator
+ * plus what loading needs on the side (the file, decoded buffers, the JSON tree, which the
+ * parser counts as it allocates), checked before each allocation: a hostile count or
+ * length fails with MAREY_ERROR_LIMIT. Every allocation, the JSON tree's included, goes
+ * through options->allocator; when the allocator
  * fails, loading fails with MAREY_ERROR_OUT_OF_MEMORY and holds nothing. The loader never
  * prints: warnings (with the JSON path they are about) go to asset->warnings and to
  * options->warning as they are met. */
@@ -137,8 +136,8 @@ typedef struct marey_gltf_write_options {
      * piece per original segment. */
     float resample_rate;
     /* Every allocation of the writer (scratch arrays, the binary buffer, the output of
-     * marey_gltf_write_memory, the temporary file name) but cJSON's document tree, which
-     * comes from cJSON's own allocator. Zero: malloc/realloc/free. When it fails the write
+     * marey_gltf_write_memory, the temporary file name, the JSON document tree and its
+     * text). Zero: malloc/realloc/free. When it fails the write
      * fails with MAREY_ERROR_OUT_OF_MEMORY, holds nothing and leaves no file. */
     marey_allocator allocator;
     /* Called once per repair or approximation (resampling, normalised weights, dropped

@@ -29,31 +29,31 @@ static marey_result fail_at(loader *ld, marey_result r, const char *path, const 
 }
 
 /* A finite number that fits a float. */
-static marey_result get_float(loader *ld, const cJSON *item, const char *path, float *out)
+static marey_result get_float(loader *ld, const mareyi_json *item, const char *path, float *out)
 {
     return mareyi_json_float(&ld->json, item, NULL, path, true, out);
 }
 
 /* A number (dim 1) or an array of dim numbers. */
-static marey_result get_vector(loader *ld, const cJSON *item, const char *path, uint32_t dim,
+static marey_result get_vector(loader *ld, const mareyi_json *item, const char *path, uint32_t dim,
                                float *out)
 {
-    if (cJSON_IsNumber(item)) {
+    if (mareyi_json_is_number(item)) {
         if (dim != 1)
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                            "expected an array of %u numbers like the first key's value", dim);
         return get_float(ld, item, path, out);
     }
-    if (!cJSON_IsArray(item))
+    if (!mareyi_json_is_array(item))
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected a number or an array of numbers");
-    int n = cJSON_GetArraySize(item);
+    int n = mareyi_json_size(item);
     if ((uint32_t)n != dim)
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                        "expected %u components like the first key's value, got %d", dim, n);
     char sub[MAREY_ERROR_PATH_MAX];
     int i = 0;
-    const cJSON *e;
-    cJSON_ArrayForEach(e, item)
+    const mareyi_json *e;
+    MAREYI_JSON_FOR_EACH(e, item)
     {
         mareyi_json_path_index(sub, sizeof sub, path, (size_t)i);
         marey_result r = get_float(ld, e, sub, &out[i]);
@@ -71,16 +71,16 @@ static int lookup(const char *s, const char *const *names, int count)
     return -1;
 }
 
-static marey_result get_enum(loader *ld, const cJSON *obj, const char *member, const char *base,
+static marey_result get_enum(loader *ld, const mareyi_json *obj, const char *member, const char *base,
                              const char *const *names, int count, const char *what, int *out)
 {
-    const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, member);
+    const mareyi_json *item = mareyi_json_get(obj, member);
     if (!item) return MAREY_OK; /* keep the default */
     char path[MAREY_ERROR_PATH_MAX];
     mareyi_json_path_key(path, sizeof path, base, member);
-    if (!cJSON_IsString(item))
+    if (!mareyi_json_is_string(item))
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected a string naming the %s", what);
-    int v = lookup(item->valuestring, names, count);
+    int v = lookup(item->string, names, count);
     if (v < 0) {
         char list[256] = "";
         size_t len = 0;
@@ -90,7 +90,7 @@ static marey_result get_enum(loader *ld, const cJSON *obj, const char *member, c
                 if (w > 0 && (size_t)w < sizeof list - len) len += (size_t)w;
             }
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "unknown %s '%s' (%s)", what,
-                       item->valuestring, list);
+                       item->string, list);
     }
     *out = v;
     return MAREY_OK;
@@ -106,16 +106,16 @@ static const char *const ease_names[MAREY_EASE_COUNT] = {"linear", "in", "out", 
 static const char *const type_names[2] = {"scalar", "quat"};
 
 /* One handle: [t, v] for a scalar curve, [[t, v], ...] (dim pairs) otherwise. */
-static marey_result get_handle(loader *ld, const cJSON *item, const char *path, uint32_t dim,
+static marey_result get_handle(loader *ld, const mareyi_json *item, const char *path, uint32_t dim,
                                float *handles_key, int slot)
 {
-    if (!cJSON_IsArray(item))
+    if (!mareyi_json_is_array(item))
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path,
                        dim == 1 ? "expected [time, value]" : "expected %u [time, value] pairs", dim);
     char sub[MAREY_ERROR_PATH_MAX];
     if (dim == 1) {
         float tv[2];
-        if (cJSON_GetArraySize(item) != 2)
+        if (mareyi_json_size(item) != 2)
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected [time, value]");
         marey_result r = get_vector(ld, item, path, 2, tv);
         if (r) return r;
@@ -123,12 +123,12 @@ static marey_result get_handle(loader *ld, const cJSON *item, const char *path, 
         handles_key[slot * 2 + 1] = tv[1];
         return MAREY_OK;
     }
-    if ((uint32_t)cJSON_GetArraySize(item) != dim)
+    if ((uint32_t)mareyi_json_size(item) != dim)
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected %u [time, value] pairs", dim);
     for (uint32_t i = 0; i < dim; i++) {
         mareyi_json_path_index(sub, sizeof sub, path, i);
         float tv[2];
-        marey_result r = get_vector(ld, cJSON_GetArrayItem(item, (int)i), sub, 2, tv);
+        marey_result r = get_vector(ld, mareyi_json_at(item, (int)i), sub, 2, tv);
         if (r) return r;
         handles_key[(size_t)i * 4 + slot * 2 + 0] = tv[0];
         handles_key[(size_t)i * 4 + slot * 2 + 1] = tv[1];
@@ -136,39 +136,39 @@ static marey_result get_handle(loader *ld, const cJSON *item, const char *path, 
     return MAREY_OK;
 }
 
-static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, marey_named_curve *out)
+static marey_result load_curve(loader *ld, const mareyi_json *cj, uint32_t index, marey_named_curve *out)
 {
     char base[MAREY_ERROR_PATH_MAX], path[MAREY_ERROR_PATH_MAX];
     marey_result r;
     mareyi_json_path_index(base, sizeof base, "curves", index);
-    if (!cJSON_IsObject(cj)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, base, "expected an object");
+    if (!mareyi_json_is_object(cj)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, base, "expected an object");
 
-    const cJSON *name = cJSON_GetObjectItemCaseSensitive(cj, "name");
+    const mareyi_json *name = mareyi_json_get(cj, "name");
     char defname[32];
     snprintf(defname, sizeof defname, "curve%u", index);
-    if (name && !cJSON_IsString(name)) {
+    if (name && !mareyi_json_is_string(name)) {
         mareyi_json_path_key(path, sizeof path, base, "name");
         return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected a string");
     }
-    out->name = marey_arena_strdup(ld->arena, name ? name->valuestring : defname);
+    out->name = marey_arena_strdup(ld->arena, name ? name->string : defname);
     if (!out->name) return fail_at(ld, MAREY_ERROR_OUT_OF_MEMORY, base, "out of memory");
 
     int type = MAREY_CURVE_SCALAR;
     if ((r = get_enum(ld, cj, "type", base, type_names, 2, "curve type", &type))) return r;
 
-    const cJSON *keys = cJSON_GetObjectItemCaseSensitive(cj, "keys");
+    const mareyi_json *keys = mareyi_json_get(cj, "keys");
     mareyi_json_path_key(path, sizeof path, base, "keys");
-    if (!cJSON_IsArray(keys)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected an array of keys");
-    int nkeys = cJSON_GetArraySize(keys);
+    if (!mareyi_json_is_array(keys)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "expected an array of keys");
+    int nkeys = mareyi_json_size(keys);
     if (nkeys < 1) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "a curve needs at least one key");
     uint32_t n = (uint32_t)nkeys;
 
     /* The first key's value sets the dimension. */
-    const cJSON *k0 = cJSON_GetArrayItem(keys, 0);
-    const cJSON *v0 = cJSON_IsObject(k0) ? cJSON_GetObjectItemCaseSensitive(k0, "value") : NULL;
+    const mareyi_json *k0 = mareyi_json_at(keys, 0);
+    const mareyi_json *v0 = mareyi_json_is_object(k0) ? mareyi_json_get(k0, "value") : NULL;
     uint32_t dim = 1;
-    if (cJSON_IsArray(v0)) {
-        int d = cJSON_GetArraySize(v0);
+    if (mareyi_json_is_array(v0)) {
+        int d = mareyi_json_size(v0);
         if (d < 1) {
             mareyi_json_path_key(path, sizeof path, base, "keys[0].value");
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "a value needs at least one component");
@@ -205,7 +205,7 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     static const char *const tcb_members[3] = {"tension", "continuity", "bias"};
     float *tcb_defaults[3] = {&topt.tension, &topt.continuity, &topt.bias};
     for (int j = 0; j < 3; j++) {
-        const cJSON *it = cJSON_GetObjectItemCaseSensitive(cj, tcb_members[j]);
+        const mareyi_json *it = mareyi_json_get(cj, tcb_members[j]);
         if (!it) continue;
         mareyi_json_path_key(path, sizeof path, base, tcb_members[j]);
         if ((r = get_float(ld, it, path, tcb_defaults[j]))) return r;
@@ -224,18 +224,18 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
     /* Pass 1: times, values, interpolations, per-key TCB. */
     bool any_bezier = false;
     for (uint32_t k = 0; k < n; k++) {
-        const cJSON *key = cJSON_GetArrayItem(keys, (int)k);
+        const mareyi_json *key = mareyi_json_at(keys, (int)k);
         char kp[MAREY_ERROR_PATH_MAX];
         mareyi_json_path_index(mareyi_json_path_key(kp, sizeof kp, base, "keys"), sizeof kp, kp, k);
-        if (!cJSON_IsObject(key)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, kp, "expected an object");
-        const cJSON *t = cJSON_GetObjectItemCaseSensitive(key, "time");
+        if (!mareyi_json_is_object(key)) return fail_at(ld, MAREY_ERROR_INVALID_DATA, kp, "expected an object");
+        const mareyi_json *t = mareyi_json_get(key, "time");
         mareyi_json_path_key(path, sizeof path, kp, "time");
         if (!t) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "missing");
         if ((r = get_float(ld, t, path, &times[k]))) return r;
         if (k > 0 && !(times[k] > times[k - 1]))
             return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "times must increase (%g after %g)",
                            (double)times[k], (double)times[k - 1]);
-        const cJSON *v = cJSON_GetObjectItemCaseSensitive(key, "value");
+        const mareyi_json *v = mareyi_json_get(key, "value");
         mareyi_json_path_key(path, sizeof path, kp, "value");
         if (!v) return fail_at(ld, MAREY_ERROR_INVALID_DATA, path, "missing");
         if ((r = get_vector(ld, v, path, dim, values + (size_t)k * dim))) return r;
@@ -255,7 +255,7 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
         if (ki == MAREY_INTERP_BEZIER && k + 1 < n) any_bezier = true;
         float kt[3] = {topt.tension, topt.continuity, topt.bias};
         for (int j = 0; j < 3; j++) {
-            const cJSON *it = cJSON_GetObjectItemCaseSensitive(key, tcb_members[j]);
+            const mareyi_json *it = mareyi_json_get(key, tcb_members[j]);
             if (!it) continue;
             mareyi_json_path_key(path, sizeof path, kp, tcb_members[j]);
             if ((r = get_float(ld, it, path, &kt[j]))) return r;
@@ -268,12 +268,12 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
 
     /* Pass 2: explicit tangents override the automatic ones key by key. */
     for (uint32_t k = 0; k < n; k++) {
-        const cJSON *key = cJSON_GetArrayItem(keys, (int)k);
+        const mareyi_json *key = mareyi_json_at(keys, (int)k);
         char kp[MAREY_ERROR_PATH_MAX];
         mareyi_json_path_index(mareyi_json_path_key(kp, sizeof kp, base, "keys"), sizeof kp, kp, k);
-        const cJSON *both_t = cJSON_GetObjectItemCaseSensitive(key, "tangent");
-        const cJSON *in = cJSON_GetObjectItemCaseSensitive(key, "in");
-        const cJSON *outt = cJSON_GetObjectItemCaseSensitive(key, "out");
+        const mareyi_json *both_t = mareyi_json_get(key, "tangent");
+        const mareyi_json *in = mareyi_json_get(key, "in");
+        const mareyi_json *outt = mareyi_json_get(key, "out");
         if (both_t) {
             mareyi_json_path_key(path, sizeof path, kp, "tangent");
             if ((r = get_vector(ld, both_t, path, dim, tin + (size_t)k * dim))) return r;
@@ -300,17 +300,17 @@ static marey_result load_curve(loader *ld, const cJSON *cj, uint32_t index, mare
         else
             marey_curve_handles_from_tangents(times, values, n, dim, tin, tout, handles);
         for (uint32_t k = 0; k < n; k++) {
-            const cJSON *key = cJSON_GetArrayItem(keys, (int)k);
-            const cJSON *h = cJSON_GetObjectItemCaseSensitive(key, "handles");
+            const mareyi_json *key = mareyi_json_at(keys, (int)k);
+            const mareyi_json *h = mareyi_json_get(key, "handles");
             if (!h) continue;
             char kp[MAREY_ERROR_PATH_MAX];
             mareyi_json_path_index(mareyi_json_path_key(kp, sizeof kp, base, "keys"), sizeof kp, kp, k);
             mareyi_json_path_key(kp, sizeof kp, kp, "handles");
-            if (!cJSON_IsObject(h))
+            if (!mareyi_json_is_object(h))
                 return fail_at(ld, MAREY_ERROR_INVALID_DATA, kp, "expected {\"in\": ..., \"out\": ...}");
             static const char *const slots[2] = {"in", "out"};
             for (int s = 0; s < 2; s++) {
-                const cJSON *hs = cJSON_GetObjectItemCaseSensitive(h, slots[s]);
+                const mareyi_json *hs = mareyi_json_get(h, slots[s]);
                 if (!hs) continue;
                 mareyi_json_path_key(path, sizeof path, kp, slots[s]);
                 if ((r = get_handle(ld, hs, path, dim, handles + (size_t)k * dim * 4, s))) return r;
@@ -346,20 +346,20 @@ marey_result marey_curve_set_load_memory(const char *json, size_t size, const ch
     memset(out, 0, sizeof *out);
     if (!json) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "json is NULL");
     loader ld = {NULL, {filename, error}};
-    mareyi_json_options jo = {.file = filename};
-    cJSON *root = NULL;
+    mareyi_json_options jo = {.file = filename, .allocator = allocator};
+    mareyi_json *root = NULL;
     marey_result r = mareyi_json_parse(json, size, &jo, &root, error);
     if (r) return r;
     marey_curve_set set;
     memset(&set, 0, sizeof set);
     marey_arena_init(&set.arena, allocator, 0);
     ld.arena = &set.arena;
-    const cJSON *curves = cJSON_IsObject(root) ? cJSON_GetObjectItemCaseSensitive(root, "curves") : NULL;
-    if (!cJSON_IsArray(curves)) {
+    const mareyi_json *curves = mareyi_json_is_object(root) ? mareyi_json_get(root, "curves") : NULL;
+    if (!mareyi_json_is_array(curves)) {
         r = fail_at(&ld, MAREY_ERROR_INVALID_DATA, "curves", "expected an array of curves");
         goto done;
     }
-    int count = cJSON_GetArraySize(curves);
+    int count = mareyi_json_size(curves);
     if (count < 1) {
         r = fail_at(&ld, MAREY_ERROR_INVALID_DATA, "curves", "the file has no curve");
         goto done;
@@ -371,11 +371,11 @@ marey_result marey_curve_set_load_memory(const char *json, size_t size, const ch
     }
     set.count = (uint32_t)count;
     for (uint32_t i = 0; i < set.count; i++) {
-        r = load_curve(&ld, cJSON_GetArrayItem(curves, (int)i), i, &set.curves[i]);
+        r = load_curve(&ld, mareyi_json_at(curves, (int)i), i, &set.curves[i]);
         if (r) goto done;
     }
 done:
-    cJSON_Delete(root);
+    mareyi_json_free(root);
     if (r != MAREY_OK) {
         marey_arena_reset(&set.arena);
         return r;

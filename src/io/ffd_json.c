@@ -13,7 +13,7 @@ static marey_result jfail(const mareyi_json_ctx *c, marey_result r, const char *
     return mareyi_json_fail(c, r, path, fmt, detail ? detail : "");
 }
 
-static marey_result get_vec3(const mareyi_json_ctx *c, const cJSON *a, const char *path,
+static marey_result get_vec3(const mareyi_json_ctx *c, const mareyi_json *a, const char *path,
                              marey_vec3 *out)
 {
     float v[3];
@@ -23,16 +23,16 @@ static marey_result get_vec3(const mareyi_json_ctx *c, const cJSON *a, const cha
     return MAREY_OK;
 }
 
-static marey_result get_uint3(const mareyi_json_ctx *c, const cJSON *a, const char *path,
+static marey_result get_uint3(const mareyi_json_ctx *c, const mareyi_json *a, const char *path,
                               uint32_t lo, uint32_t hi, uint32_t out[3])
 {
-    if (!cJSON_IsArray(a) || cJSON_GetArraySize(a) != 3)
+    if (!mareyi_json_is_array(a) || mareyi_json_size(a) != 3)
         return jfail(c, MAREY_ERROR_INVALID_DATA, path, "expected an array of 3 integers%s", NULL);
     for (int i = 0; i < 3; i++) {
         char p[MAREY_ERROR_PATH_MAX];
         int64_t v = 0;
         mareyi_json_path_index(p, sizeof p, path, (size_t)i);
-        marey_result r = mareyi_json_int(c, cJSON_GetArrayItem(a, i), NULL, p, true, lo, hi, &v);
+        marey_result r = mareyi_json_int(c, mareyi_json_at(a, i), NULL, p, true, lo, hi, &v);
         if (r) return r;
         out[i] = (uint32_t)v;
     }
@@ -44,67 +44,68 @@ marey_result marey_lattice_load_memory(const char *text, size_t size, const char
 {
     mareyi_json_ctx c = {file_name, error};
     if (!text || !arena || !out) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "text, arena or out is NULL");
-    /* cJSON's nodes count against what the arena may still take (see services.h). */
-    mareyi_json_options jo = {.file = file_name};
+    /* The JSON tree comes from the arena's allocator and counts against what the arena
+     * may still take. */
+    mareyi_json_options jo = {.file = file_name, .allocator = &arena->allocator};
     if (arena->limit) jo.memory_limit = arena->used < arena->limit ? arena->limit - arena->used : 1;
-    cJSON *root = NULL;
+    mareyi_json *root = NULL;
     marey_result r = mareyi_json_parse(text, size, &jo, &root, error);
     if (r) return r;
     marey_lattice lat;
     memset(&lat, 0, sizeof lat);
-    const cJSON *f;
-    if (!cJSON_IsObject(root)) {
+    const mareyi_json *f;
+    if (!mareyi_json_is_object(root)) {
         r = jfail(&c, MAREY_ERROR_INVALID_DATA, "", "the top level must be an object%s", NULL);
         goto done;
     }
-    f = cJSON_GetObjectItemCaseSensitive(root, "format");
-    if (!cJSON_IsString(f) || strcmp(f->valuestring, "marey-lattice") != 0) {
+    f = mareyi_json_get(root, "format");
+    if (!mareyi_json_is_string(f) || strcmp(f->string, "marey-lattice") != 0) {
         r = jfail(&c, MAREY_ERROR_INVALID_DATA, "format", "expected \"marey-lattice\"%s", NULL);
         goto done;
     }
-    f = cJSON_GetObjectItemCaseSensitive(root, "version");
-    if (!cJSON_IsNumber(f) || f->valuedouble != 1.0) {
+    f = mareyi_json_get(root, "version");
+    if (!mareyi_json_is_number(f) || f->number != 1.0) {
         r = jfail(&c, MAREY_ERROR_UNSUPPORTED, "version", "only version 1 is supported%s", NULL);
         goto done;
     }
-    f = cJSON_GetObjectItemCaseSensitive(root, "basis");
+    f = mareyi_json_get(root, "basis");
     if (f) {
-        if (cJSON_IsString(f) && strcmp(f->valuestring, "bernstein") == 0) lat.basis = MAREY_LATTICE_BERNSTEIN;
-        else if (cJSON_IsString(f) && strcmp(f->valuestring, "bspline") == 0) lat.basis = MAREY_LATTICE_BSPLINE;
+        if (mareyi_json_is_string(f) && strcmp(f->string, "bernstein") == 0) lat.basis = MAREY_LATTICE_BERNSTEIN;
+        else if (mareyi_json_is_string(f) && strcmp(f->string, "bspline") == 0) lat.basis = MAREY_LATTICE_BSPLINE;
         else {
             r = jfail(&c, MAREY_ERROR_INVALID_DATA, "basis", "expected \"bernstein\" or \"bspline\"%s", NULL);
             goto done;
         }
     }
-    f = cJSON_GetObjectItemCaseSensitive(root, "outside");
+    f = mareyi_json_get(root, "outside");
     if (f) {
-        if (cJSON_IsString(f) && strcmp(f->valuestring, "keep") == 0) lat.outside = MAREY_LATTICE_OUTSIDE_KEEP;
-        else if (cJSON_IsString(f) && strcmp(f->valuestring, "extrapolate") == 0)
+        if (mareyi_json_is_string(f) && strcmp(f->string, "keep") == 0) lat.outside = MAREY_LATTICE_OUTSIDE_KEEP;
+        else if (mareyi_json_is_string(f) && strcmp(f->string, "extrapolate") == 0)
             lat.outside = MAREY_LATTICE_OUTSIDE_EXTRAPOLATE;
         else {
             r = jfail(&c, MAREY_ERROR_INVALID_DATA, "outside", "expected \"keep\" or \"extrapolate\"%s", NULL);
             goto done;
         }
     }
-    f = cJSON_GetObjectItemCaseSensitive(root, "degree");
+    f = mareyi_json_get(root, "degree");
     if (f && (r = get_uint3(&c, f, "degree", 1, MAREY_LATTICE_MAX_POINTS - 1, lat.degree)) != MAREY_OK) goto done;
-    f = cJSON_GetObjectItemCaseSensitive(root, "origin");
+    f = mareyi_json_get(root, "origin");
     if (!f) {
         r = jfail(&c, MAREY_ERROR_INVALID_DATA, "origin", "missing%s", NULL);
         goto done;
     }
     if ((r = get_vec3(&c, f, "origin", &lat.origin)) != MAREY_OK) goto done;
-    f = cJSON_GetObjectItemCaseSensitive(root, "axes");
-    if (!cJSON_IsArray(f) || cJSON_GetArraySize(f) != 3) {
+    f = mareyi_json_get(root, "axes");
+    if (!mareyi_json_is_array(f) || mareyi_json_size(f) != 3) {
         r = jfail(&c, MAREY_ERROR_INVALID_DATA, "axes", "expected an array of 3 vectors%s", NULL);
         goto done;
     }
     for (int a = 0; a < 3; a++) {
         char p[MAREY_ERROR_PATH_MAX];
         mareyi_json_path_index(p, sizeof p, "axes", (size_t)a);
-        if ((r = get_vec3(&c, cJSON_GetArrayItem(f, a), p, &lat.axes[a])) != MAREY_OK) goto done;
+        if ((r = get_vec3(&c, mareyi_json_at(f, a), p, &lat.axes[a])) != MAREY_OK) goto done;
     }
-    f = cJSON_GetObjectItemCaseSensitive(root, "divisions");
+    f = mareyi_json_get(root, "divisions");
     uint32_t div[3];
     if (!f) {
         r = jfail(&c, MAREY_ERROR_INVALID_DATA, "divisions", "missing%s", NULL);
@@ -113,8 +114,8 @@ marey_result marey_lattice_load_memory(const char *text, size_t size, const char
     if ((r = get_uint3(&c, f, "divisions", 1, MAREY_LATTICE_MAX_POINTS - 1, div)) != MAREY_OK) goto done;
     for (int a = 0; a < 3; a++) lat.points[a] = div[a] + 1;
     size_t n = marey_lattice_point_count(&lat);
-    f = cJSON_GetObjectItemCaseSensitive(root, "points");
-    if (!cJSON_IsArray(f) || (size_t)cJSON_GetArraySize(f) != n) {
+    f = mareyi_json_get(root, "points");
+    if (!mareyi_json_is_array(f) || (size_t)mareyi_json_size(f) != n) {
         char msg[96];
         snprintf(msg, sizeof msg, " (divisions give %zu)", n);
         r = jfail(&c, MAREY_ERROR_INVALID_DATA, "points", "expected an array of (l+1)(m+1)(n+1) points%s", msg);
@@ -127,8 +128,8 @@ marey_result marey_lattice_load_memory(const char *text, size_t size, const char
     }
     {
         size_t i = 0;
-        const cJSON *e;
-        cJSON_ArrayForEach(e, f)
+        const mareyi_json *e;
+        MAREYI_JSON_FOR_EACH(e, f)
         {
             char p[MAREY_ERROR_PATH_MAX];
             mareyi_json_path_index(p, sizeof p, "points", i);
@@ -150,7 +151,7 @@ marey_result marey_lattice_load_memory(const char *text, size_t size, const char
     }
     *out = lat;
 done:
-    cJSON_Delete(root);
+    mareyi_json_free(root);
     return r;
 }
 

@@ -1,4 +1,4 @@
-/* glTF 2.0 loading: JSON (through cJSON and the services' getters) to a marey_asset.
+/* glTF 2.0 loading: JSON (through src/io/json.h and the services' getters) to a marey_asset.
  *
  * The order of the passes follows the dependencies: buffers and bufferViews (checked
  * against each other once), images (their encoded bytes), samplers, textures, materials,
@@ -9,11 +9,11 @@
  * the array, allocates its slots and hands each object to its loader with its path.
  *
  * Memory: everything that stays lives in the asset's arena, whose limit comes from
- * marey_load_options. What is only needed while loading (the cJSON tree, external and
+ * marey_load_options. What is only needed while loading (the JSON tree, external and
  * data: buffers) is counted against the same limit before it is allocated, so a hostile
- * file can make us hold at most `memory_limit` bytes plus cJSON's estimate error. Every
- * allocation but cJSON's nodes (see src/io/services.h) goes through the options'
- * allocator, and any failure of it is MAREY_ERROR_OUT_OF_MEMORY with nothing left held.
+ * file can make us hold at most `memory_limit` bytes. Every allocation, the JSON tree's
+ * included, goes through the options' allocator, and any failure of it is
+ * MAREY_ERROR_OUT_OF_MEMORY with nothing left held.
  * The loader never prints: warnings go to asset->warnings and the options' callback.
  */
 #include "gltf_load_internal.h"
@@ -21,7 +21,7 @@
 #include "services.h"
 #include "strbuf.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -67,7 +67,7 @@ typedef struct accessor {
     uint32_t elem_size;   /* bytes per element, column padding included */
     uint32_t stride;      /* bytes between elements */
     const char *type;     /* "VEC3" ... */
-    const cJSON *sparse;
+    const mareyi_json *sparse;
 } accessor;
 
 typedef struct ctx {
@@ -79,8 +79,8 @@ typedef struct ctx {
     const marey_allocator *allocator;
     mareyi_json_ctx json; /* file and error for the services' JSON getters */
     size_t transient; /* bytes held outside the arena while loading */
-    const cJSON *root;
-    const cJSON *accessors;
+    const mareyi_json *root;
+    const mareyi_json *accessors;
     uint32_t accessor_count;
     float **accessor_cache; /* float reads shared by animation samplers */
     uint32_t buffer_count;
@@ -192,14 +192,14 @@ static marey_result warn(ctx *c, marey_warning_code code, const char *path, cons
  * the top-level arrays, counts and offsets that may be as large as a buffer, arrays that
  * the schema requires to be non-empty. */
 
-static const cJSON *get(const cJSON *obj, const char *key) { return mareyi_json_get(obj, key); }
+static const mareyi_json *get(const mareyi_json *obj, const char *key) { return mareyi_json_value(obj, key); }
 
 /* Unsigned integer property (index, count, offset) of obj (obj itself when key is NULL).
  * A value above `max` is MAREY_ERROR_LIMIT: the file is well-formed, marey cannot hold it. */
-static marey_result get_uint(ctx *c, const cJSON *obj, const char *key, const char *path,
+static marey_result get_uint(ctx *c, const mareyi_json *obj, const char *key, const char *path,
                              bool required, uint64_t max, uint64_t def, uint64_t *out)
 {
-    /* Integers up to 2^53 are exact in the double cJSON keeps. */
+    /* Integers up to 2^53 are exact in the double the JSON tree keeps. */
     const int64_t exact = (int64_t)1 << 53;
     int64_t v = -1;
     *out = def;
@@ -216,7 +216,7 @@ static marey_result get_uint(ctx *c, const cJSON *obj, const char *key, const ch
 }
 
 /* An index into a top-level array of `count` elements named `what`; -1 when absent. */
-static marey_result get_index(ctx *c, const cJSON *obj, const char *key, const char *path,
+static marey_result get_index(ctx *c, const mareyi_json *obj, const char *key, const char *path,
                               bool required, uint32_t count, const char *what, int32_t *out)
 {
     uint64_t v;
@@ -236,15 +236,15 @@ static marey_result get_index(ctx *c, const cJSON *obj, const char *key, const c
 }
 
 /* Element k of an array of indices (children, scene nodes, skin joints). */
-static marey_result get_index_at(ctx *c, const cJSON *arr, uint32_t k, const char *arr_path,
+static marey_result get_index_at(ctx *c, const mareyi_json *arr, uint32_t k, const char *arr_path,
                                  uint32_t count, const char *what, int32_t *out)
 {
     char p[PATH_MAX_LEN];
     mareyi_json_path_index(p, sizeof p, arr_path, k);
-    return get_index(c, cJSON_GetArrayItem(arr, (int)k), NULL, p, true, count, what, out);
+    return get_index(c, mareyi_json_at(arr, (int)k), NULL, p, true, count, what, out);
 }
 
-static marey_result get_float(ctx *c, const cJSON *obj, const char *key, const char *path,
+static marey_result get_float(ctx *c, const mareyi_json *obj, const char *key, const char *path,
                               float def, float *out)
 {
     *out = def;
@@ -252,14 +252,14 @@ static marey_result get_float(ctx *c, const cJSON *obj, const char *key, const c
 }
 
 /* A number property that must be present. */
-static marey_result get_required_float(ctx *c, const cJSON *obj, const char *key,
+static marey_result get_required_float(ctx *c, const mareyi_json *obj, const char *key,
                                        const char *path, float *out)
 {
     return mareyi_json_float(&c->json, obj, key, path, true, out);
 }
 
 /* A fixed-length array of numbers; absent leaves `out` unchanged. */
-static marey_result get_floats(ctx *c, const cJSON *obj, const char *key, const char *path,
+static marey_result get_floats(ctx *c, const mareyi_json *obj, const char *key, const char *path,
                                uint32_t n, float *out, bool *present)
 {
     if (present) *present = get(obj, key) != NULL;
@@ -268,8 +268,8 @@ static marey_result get_floats(ctx *c, const cJSON *obj, const char *key, const 
 
 /* An optional array property (a required one, which must not be empty, when `required`).
  * *count 0 when absent. */
-static marey_result get_array(ctx *c, const cJSON *obj, const char *key, const char *path,
-                              bool required, const cJSON **out, uint32_t *count)
+static marey_result get_array(ctx *c, const mareyi_json *obj, const char *key, const char *path,
+                              bool required, const mareyi_json **out, uint32_t *count)
 {
     *out = NULL;
     *count = 0;
@@ -282,14 +282,14 @@ static marey_result get_array(ctx *c, const cJSON *obj, const char *key, const c
     return MAREY_OK;
 }
 
-static marey_result get_string(ctx *c, const cJSON *obj, const char *key, const char *path,
+static marey_result get_string(ctx *c, const mareyi_json *obj, const char *key, const char *path,
                                bool required, const char **out)
 {
     *out = NULL;
     return mareyi_json_string(&c->json, obj, key, path, required, out);
 }
 
-static marey_result get_bool(ctx *c, const cJSON *obj, const char *key, const char *path,
+static marey_result get_bool(ctx *c, const mareyi_json *obj, const char *key, const char *path,
                              bool *out)
 {
     *out = false;
@@ -297,34 +297,34 @@ static marey_result get_bool(ctx *c, const cJSON *obj, const char *key, const ch
 }
 
 /* An object member; *out NULL when optional and absent. */
-static marey_result get_object(ctx *c, const cJSON *obj, const char *key, const char *path,
-                               bool required, const cJSON **out)
+static marey_result get_object(ctx *c, const mareyi_json *obj, const char *key, const char *path,
+                               bool required, const mareyi_json **out)
 {
     *out = NULL;
     return mareyi_json_object(&c->json, obj, key, path, required, out);
 }
 
-static marey_result expect_object(ctx *c, const cJSON *v, const char *path)
+static marey_result expect_object(ctx *c, const mareyi_json *v, const char *path)
 {
-    const cJSON *o;
+    const mareyi_json *o;
     return mareyi_json_object(&c->json, v, NULL, path, true, &o);
 }
 
 /* The loader of one element of a glTF array: `obj` is the element (an object), `path`
  * its JSON path ("meshes[2]"), `elem` its slot in the arena array the caller gets (NULL
  * when the array has no slots). */
-typedef marey_result (*object_fn)(ctx *c, const cJSON *obj, const char *path, uint32_t index,
+typedef marey_result (*object_fn)(ctx *c, const mareyi_json *obj, const char *path, uint32_t index,
                                   void *elem, void *user);
 
 /* What every glTF array of objects starts with, in one place: `key` of `parent` (at
  * `parent_path`) is an array (`required`: present and not empty); when `elem_size` is
  * not 0 an arena array of that many zeroed slots goes to *out and the count to *count;
  * then each element, which must be an object, goes to `fn` with its path. */
-static marey_result load_objects(ctx *c, const cJSON *parent, const char *parent_path,
+static marey_result load_objects(ctx *c, const mareyi_json *parent, const char *parent_path,
                                  const char *key, bool required, size_t elem_size, void **out,
                                  uint32_t *count, object_fn fn, void *user)
 {
-    const cJSON *arr;
+    const mareyi_json *arr;
     uint32_t n;
     TRY(get_array(c, parent, key, parent_path, required, &arr, &n));
     char p[PATH_MAX_LEN];
@@ -334,8 +334,8 @@ static marey_result load_objects(ctx *c, const cJSON *parent, const char *parent
     if (out) *out = slots;
     if (count) *count = n;
     uint32_t i = 0;
-    const cJSON *e;
-    cJSON_ArrayForEach(e, arr)
+    const mareyi_json *e;
+    MAREYI_JSON_FOR_EACH(e, arr)
     {
         char ep[PATH_MAX_LEN];
         pathf(ep, "%s[%u]", p, i);
@@ -350,7 +350,7 @@ static marey_result load_objects(ctx *c, const cJSON *parent, const char *parent
                  &(count), (fn), (user))
 
 /* The optional "name" of an object, copied into the arena. */
-static marey_result get_name(ctx *c, const cJSON *obj, const char *path, char **out)
+static marey_result get_name(ctx *c, const mareyi_json *obj, const char *path, char **out)
 {
     const char *name;
     TRY(get_string(c, obj, "name", path, false, &name));
@@ -359,9 +359,9 @@ static marey_result get_name(ctx *c, const cJSON *obj, const char *path, char **
 
 /* ---- JSON parsing ----------------------------------------------------------------------- */
 
-/* cJSON's tree is counted against what the memory limit leaves: the services bound its
- * size from the text before parsing (mareyi_json_parse). */
-static marey_result parse_json(ctx *c, const char *text, size_t size, cJSON **out)
+/* The JSON tree (and the parser's scratch) may take what the memory limit leaves: the
+ * parser counts every byte it allocates (mareyi_json_parse). */
+static marey_result parse_json(ctx *c, const char *text, size_t size, mareyi_json **out)
 {
     *out = NULL;
     size_t left = limit_left(c);
@@ -371,10 +371,11 @@ static marey_result parse_json(ctx *c, const char *text, size_t size, cJSON **ou
     jo.file = c->name;
     jo.max_size = size;
     jo.memory_limit = left;
-    cJSON *root;
+    jo.allocator = c->allocator;
+    mareyi_json *root;
     TRY(mareyi_json_parse(text, size, &jo, &root, c->error));
-    if (!cJSON_IsObject(root)) {
-        cJSON_Delete(root);
+    if (!mareyi_json_is_object(root)) {
+        mareyi_json_free(root);
         return fail(c, MAREY_ERROR_INVALID_DATA, "", "the glTF JSON must be an object");
     }
     *out = root;
@@ -495,7 +496,7 @@ static marey_result load_external(ctx *c, const char *uri, const char *path, buf
     return MAREY_OK;
 }
 
-static marey_result load_buffer(ctx *c, const cJSON *b, const char *p, uint32_t i, void *elem,
+static marey_result load_buffer(ctx *c, const mareyi_json *b, const char *p, uint32_t i, void *elem,
                                 void *user)
 {
     buffer_data *bd = (buffer_data *)elem;
@@ -530,7 +531,7 @@ static marey_result load_buffer(ctx *c, const cJSON *b, const char *p, uint32_t 
     return MAREY_OK;
 }
 
-static marey_result load_view(ctx *c, const cJSON *v, const char *p, uint32_t i, void *elem,
+static marey_result load_view(ctx *c, const mareyi_json *v, const char *p, uint32_t i, void *elem,
                               void *user)
 {
     view_data *view = (view_data *)elem;
@@ -652,7 +653,7 @@ static uint32_t component_offset(const accessor *a, uint32_t k)
 static marey_result accessor_open(ctx *c, int32_t index, const char *where, accessor *a)
 {
     memset(a, 0, sizeof *a);
-    const cJSON *def = cJSON_GetArrayItem(c->accessors, index);
+    const mareyi_json *def = mareyi_json_at(c->accessors, index);
     char p[PATH_MAX_LEN];
     pathf(p, "accessors[%d]", index);
     TRY(expect_object(c, def, p));
@@ -766,7 +767,7 @@ static marey_result accessor_read(ctx *c, const accessor *a, const char *where, 
                     "sparse count %llu must be in [1, %u] (the accessor's count)",
                     (unsigned long long)scount, a->count);
     }
-    const cJSON *ind, *val;
+    const mareyi_json *ind, *val;
     char ip[PATH_MAX_LEN], vp[PATH_MAX_LEN];
     pathf(ip, "%s.indices", p);
     pathf(vp, "%s.values", p);
@@ -946,7 +947,7 @@ static marey_result image_file(ctx *c, const char *uri, const char *up, marey_im
     return r;
 }
 
-static marey_result load_image(ctx *c, const cJSON *ij, const char *p, uint32_t i, void *elem,
+static marey_result load_image(ctx *c, const mareyi_json *ij, const char *p, uint32_t i, void *elem,
                                void *user)
 {
     marey_image *img = (marey_image *)elem;
@@ -993,7 +994,7 @@ static marey_result load_image(ctx *c, const cJSON *ij, const char *p, uint32_t 
 
 /* A GL enum property mapped to marey's enum: values[k] becomes first + k; absent is
  * `def`; a value not in the table is a warning and `def`. */
-static marey_result get_gl_enum(ctx *c, const cJSON *o, const char *key, const char *p,
+static marey_result get_gl_enum(ctx *c, const mareyi_json *o, const char *key, const char *p,
                                 const uint32_t *values, uint32_t n, int first, int def, int *out)
 {
     uint64_t v;
@@ -1011,7 +1012,7 @@ static marey_result get_gl_enum(ctx *c, const cJSON *o, const char *key, const c
                 (unsigned long long)v);
 }
 
-static marey_result load_sampler(ctx *c, const cJSON *sj, const char *p, uint32_t i, void *elem,
+static marey_result load_sampler(ctx *c, const mareyi_json *sj, const char *p, uint32_t i, void *elem,
                                  void *user)
 {
     static const uint32_t filters[6] = {9728, 9729, 9984, 9985, 9986, 9987};
@@ -1041,21 +1042,21 @@ static bool image_is_png_or_jpeg(const marey_image *img)
 static const char *const alternative_source_extensions[] = {"KHR_texture_basisu",
                                                             "EXT_texture_webp"};
 
-static marey_result load_texture(ctx *c, const cJSON *tj, const char *p, uint32_t i, void *elem,
+static marey_result load_texture(ctx *c, const mareyi_json *tj, const char *p, uint32_t i, void *elem,
                                  void *user)
 {
     marey_texture *t = (marey_texture *)elem;
     TRY(get_name(c, tj, p, &t->name));
     TRY(get_index(c, tj, "source", p, false, c->image_count, "images", &t->source));
     TRY(get_index(c, tj, "sampler", p, false, c->sampler_count, "samplers", &t->sampler));
-    const cJSON *ext;
+    const mareyi_json *ext;
     TRY(get_object(c, tj, "extensions", p, false, &ext));
     char ep[PATH_MAX_LEN];
     pathf(ep, "%s.extensions", p);
     int32_t alt = -1;
     const char *alt_name = NULL;
     for (size_t k = 0; ext && k < sizeof alternative_source_extensions / sizeof(char *); k++) {
-        const cJSON *e;
+        const mareyi_json *e;
         TRY(get_object(c, ext, alternative_source_extensions[k], ep, false, &e));
         if (!e) continue;
         char xp[PATH_MAX_LEN];
@@ -1097,12 +1098,12 @@ static void texture_ref_init(marey_texture_ref *ref)
 /* A textureInfo `key` of `parent` (at `pp`) into *ref: index, texCoord, `scale_key`
  * ("scale", "strength" or NULL) and KHR_texture_transform. A coordinate set other than 0
  * and 1 is a warning and the reference is dropped (marey reads TEXCOORD_0 and 1). */
-static marey_result load_texture_info(ctx *c, const cJSON *parent, const char *key,
+static marey_result load_texture_info(ctx *c, const mareyi_json *parent, const char *key,
                                       const char *pp, const char *scale_key,
                                       marey_texture_ref *ref)
 {
     texture_ref_init(ref);
-    const cJSON *t;
+    const mareyi_json *t;
     TRY(get_object(c, parent, key, pp, false, &t));
     if (!t) return MAREY_OK;
     char tp[PATH_MAX_LEN];
@@ -1114,7 +1115,7 @@ static marey_result load_texture_info(ctx *c, const cJSON *parent, const char *k
     if (scale_key) TRY(get_float(c, t, scale_key, tp, 1.0f, &ref->scale));
     char sp[PATH_MAX_LEN];
     pathf(sp, "%s.texCoord", tp);
-    const cJSON *ext, *tt = NULL;
+    const mareyi_json *ext, *tt = NULL;
     TRY(get_object(c, t, "extensions", tp, false, &ext));
     char ep[PATH_MAX_LEN];
     pathf(ep, "%s.extensions", tp);
@@ -1140,7 +1141,7 @@ static marey_result load_texture_info(ctx *c, const cJSON *parent, const char *k
     return MAREY_OK;
 }
 
-static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
+static marey_result load_material(ctx *c, const mareyi_json *m, const char *p, uint32_t i, void *elem,
                                   void *user)
 {
     marey_material *mat = (marey_material *)elem;
@@ -1151,7 +1152,7 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
     mat->emissive_strength = 1.0f;
     texture_ref_init(&mat->base_color_texture);
     texture_ref_init(&mat->metallic_roughness_texture);
-    const cJSON *pbr;
+    const mareyi_json *pbr;
     TRY(get_object(c, m, "pbrMetallicRoughness", p, false, &pbr));
     if (pbr) {
         char pp[PATH_MAX_LEN];
@@ -1184,7 +1185,7 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
     }
     TRY(get_float(c, m, "alphaCutoff", p, 0.5f, &mat->alpha_cutoff));
     TRY(get_bool(c, m, "doubleSided", p, &mat->double_sided));
-    const cJSON *ext, *e;
+    const mareyi_json *ext, *e;
     TRY(get_object(c, m, "extensions", p, false, &ext));
     if (!ext) return MAREY_OK;
     char ep[PATH_MAX_LEN];
@@ -1210,7 +1211,7 @@ static marey_result load_material(ctx *c, const cJSON *m, const char *p, uint32_
 
 /* Reads a vertex attribute of `vertex_count` elements with `want` components into a new
  * float array. `type2` is a second accepted type (COLOR_0: VEC3 or VEC4, expanded). */
-static marey_result read_attribute(ctx *c, const cJSON *attrs, const char *semantic,
+static marey_result read_attribute(ctx *c, const mareyi_json *attrs, const char *semantic,
                                    const char *prim_path, uint32_t *vertex_count,
                                    const char *type, const char *type2, uint32_t want,
                                    float **out)
@@ -1250,7 +1251,7 @@ static marey_result read_attribute(ctx *c, const cJSON *attrs, const char *seman
 
 /* COLOR_0 is FLOAT or normalised UNSIGNED_BYTE / UNSIGNED_SHORT (glTF 2.0 §3.7.2.1); any
  * other type has no colour meaning. */
-static marey_result check_color_type(ctx *c, const cJSON *attrs, const char *ap)
+static marey_result check_color_type(ctx *c, const mareyi_json *attrs, const char *ap)
 {
     if (!get(attrs, "COLOR_0")) return MAREY_OK;
     char p[PATH_MAX_LEN];
@@ -1269,12 +1270,12 @@ static marey_result check_color_type(ctx *c, const cJSON *attrs, const char *ap)
 }
 
 /* TEXCOORD_2..., COLOR_1...: sets marey does not read, one warning each. */
-static marey_result warn_unread_sets(ctx *c, const cJSON *attrs, const char *ap)
+static marey_result warn_unread_sets(ctx *c, const mareyi_json *attrs, const char *ap)
 {
-    const cJSON *e;
-    cJSON_ArrayForEach(e, attrs)
+    const mareyi_json *e;
+    MAREYI_JSON_FOR_EACH(e, attrs)
     {
-        const char *k = e->string;
+        const char *k = e->key;
         unsigned long set = 0;
         const char *digits = !strncmp(k, "TEXCOORD_", 9) ? k + 9 : !strncmp(k, "COLOR_", 6) ? k + 6 : NULL;
         if (!digits || !*digits || strspn(digits, "0123456789") != strlen(digits)) continue;
@@ -1288,7 +1289,7 @@ static marey_result warn_unread_sets(ctx *c, const cJSON *attrs, const char *ap)
     return MAREY_OK;
 }
 
-static marey_result load_skin_sets(ctx *c, const cJSON *attrs, const char *pp,
+static marey_result load_skin_sets(ctx *c, const mareyi_json *attrs, const char *pp,
                                    marey_primitive *prim)
 {
     uint32_t sets = 0;
@@ -1351,7 +1352,7 @@ static marey_result load_skin_sets(ctx *c, const cJSON *attrs, const char *pp,
 }
 
 /* A morph target of the primitive `user`: deltas for its vertices. */
-static marey_result load_target(ctx *c, const cJSON *tj, const char *tp, uint32_t t, void *elem,
+static marey_result load_target(ctx *c, const mareyi_json *tj, const char *tp, uint32_t t, void *elem,
                                 void *user)
 {
     const marey_primitive *prim = (const marey_primitive *)user;
@@ -1365,12 +1366,12 @@ static marey_result load_target(ctx *c, const cJSON *tj, const char *tp, uint32_
 
 /* A primitive of the mesh `user`; every primitive of a mesh has as many morph targets as
  * its first. */
-static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, uint32_t k,
+static marey_result load_primitive(ctx *c, const mareyi_json *pj, const char *pp, uint32_t k,
                                    void *elem, void *user)
 {
     const marey_mesh *mesh = (const marey_mesh *)user;
     marey_primitive *prim = (marey_primitive *)elem;
-    const cJSON *attrs;
+    const mareyi_json *attrs;
     char ap[PATH_MAX_LEN];
     pathf(ap, "%s.attributes", pp);
     TRY(get_object(c, pj, "attributes", pp, true, &attrs));
@@ -1433,7 +1434,7 @@ static marey_result load_primitive(ctx *c, const cJSON *pj, const char *pp, uint
     return MAREY_OK;
 }
 
-static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i, void *elem,
+static marey_result load_mesh(ctx *c, const mareyi_json *m, const char *p, uint32_t i, void *elem,
                               void *user)
 {
     marey_mesh *mesh = (marey_mesh *)elem;
@@ -1441,7 +1442,7 @@ static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i,
     TRY(LOAD_OBJECTS(c, m, p, "primitives", true, mesh->primitives, mesh->primitive_count,
                      load_primitive, mesh));
     uint32_t targets = mesh->primitives[0].target_count;
-    const cJSON *w;
+    const mareyi_json *w;
     TRY(get_array(c, m, "weights", p, false, &w, &mesh->weight_count));
     if (w) {
         char wp[PATH_MAX_LEN];
@@ -1453,19 +1454,19 @@ static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i,
         TRY(get_floats(c, m, "weights", p, mesh->weight_count, mesh->weights, NULL));
     }
     /* Target names: the de-facto convention mesh.extras.targetNames. */
-    const cJSON *names = get(get(m, "extras"), "targetNames");
-    if (!cJSON_IsArray(names)) return MAREY_OK;
+    const mareyi_json *names = get(get(m, "extras"), "targetNames");
+    if (!mareyi_json_is_array(names)) return MAREY_OK;
     char np[PATH_MAX_LEN];
     pathf(np, "%s.extras.targetNames", p);
-    if ((uint32_t)cJSON_GetArraySize(names) != targets)
+    if ((uint32_t)mareyi_json_size(names) != targets)
         return warn(c, MAREY_WARNING_IGNORED, np, "%d names for %u targets, ignored",
-                    cJSON_GetArraySize(names), targets);
+                    mareyi_json_size(names), targets);
     uint32_t t = 0;
-    const cJSON *nm;
-    cJSON_ArrayForEach(nm, names)
+    const mareyi_json *nm;
+    MAREYI_JSON_FOR_EACH(nm, names)
     {
         char *s;
-        TRY(dup_string(c, np, cJSON_IsString(nm) ? nm->valuestring : NULL, &s));
+        TRY(dup_string(c, np, mareyi_json_is_string(nm) ? nm->string : NULL, &s));
         for (uint32_t q = 0; q < mesh->primitive_count; q++)
             mesh->primitives[q].targets[t].name = s;
         t++;
@@ -1476,7 +1477,7 @@ static marey_result load_mesh(ctx *c, const cJSON *m, const char *p, uint32_t i,
 /* ---- cameras ------------------------------------------------------------------------------- */
 
 /* glTF 2.0 §5.12-5.14. The spec's MUSTs are errors; yfov ≥ π is a SHOULD, so a warning. */
-static marey_result load_camera(ctx *c, const cJSON *cj, const char *p, uint32_t i, void *elem,
+static marey_result load_camera(ctx *c, const mareyi_json *cj, const char *p, uint32_t i, void *elem,
                                 void *user)
 {
     marey_camera_info *cam = (marey_camera_info *)elem;
@@ -1495,7 +1496,7 @@ static marey_result load_camera(ctx *c, const cJSON *cj, const char *p, uint32_t
     }
     const char *key = cam->type == MAREY_CAMERA_PERSPECTIVE ? "perspective" : "orthographic";
     pathf(tp, "%s.%s", p, key);
-    const cJSON *t;
+    const mareyi_json *t;
     TRY(get_object(c, cj, key, p, true, &t));
     if (cam->type == MAREY_CAMERA_PERSPECTIVE) {
         TRY(get_required_float(c, t, "yfov", tp, &cam->yfov));
@@ -1552,7 +1553,7 @@ static marey_result load_camera(ctx *c, const cJSON *cj, const char *p, uint32_t
 
 /* ---- nodes, skeleton, scenes --------------------------------------------------------------- */
 
-static marey_result load_node(ctx *c, const cJSON *nj, const char *p, uint32_t i, void *elem,
+static marey_result load_node(ctx *c, const mareyi_json *nj, const char *p, uint32_t i, void *elem,
                               void *user)
 {
     marey_asset *as = c->asset;
@@ -1584,7 +1585,7 @@ static marey_result load_node(ctx *c, const cJSON *nj, const char *p, uint32_t i
         node->matrix = marey_transform_to_mat4(t);
     }
     c->rest[i] = t;
-    const cJSON *w;
+    const mareyi_json *w;
     TRY(get_array(c, nj, "weights", p, false, &w, &node->weight_count));
     if (w) {
         char wp[PATH_MAX_LEN];
@@ -1603,11 +1604,11 @@ static marey_result load_node(ctx *c, const cJSON *nj, const char *p, uint32_t i
 }
 
 /* Parents from the children lists: each node has at most one parent. */
-static marey_result load_children(ctx *c, const cJSON *nj, const char *p, uint32_t i, void *elem,
+static marey_result load_children(ctx *c, const mareyi_json *nj, const char *p, uint32_t i, void *elem,
                                   void *user)
 {
     marey_asset *as = c->asset;
-    const cJSON *children;
+    const mareyi_json *children;
     uint32_t n;
     char ap[PATH_MAX_LEN], cp[PATH_MAX_LEN];
     mareyi_json_path_key(ap, sizeof ap, p, "children");
@@ -1632,8 +1633,8 @@ static marey_result load_nodes(ctx *c)
 {
     marey_asset *as = c->asset;
     uint32_t skin_count = 0;
-    const cJSON *skins = get(c->root, "skins");
-    if (cJSON_IsArray(skins)) skin_count = (uint32_t)cJSON_GetArraySize(skins);
+    const mareyi_json *skins = get(c->root, "skins");
+    if (mareyi_json_is_array(skins)) skin_count = (uint32_t)mareyi_json_size(skins);
     TRY(LOAD_OBJECTS(c, c->root, "", "nodes", false, as->nodes, as->node_count, load_node,
                      &skin_count));
     if (!c->rest) TRY(ALLOC(c, "nodes", as->node_count, c->rest));
@@ -1648,12 +1649,12 @@ static marey_result load_nodes(ctx *c)
 }
 
 /* A scene: its nodes must exist (and should be roots); the default one marks them. */
-static marey_result load_scene(ctx *c, const cJSON *sj, const char *p, uint32_t s, void *elem,
+static marey_result load_scene(ctx *c, const mareyi_json *sj, const char *p, uint32_t s, void *elem,
                                void *user)
 {
     marey_asset *as = c->asset;
     int32_t scene = *(const int32_t *)user;
-    const cJSON *nodes;
+    const mareyi_json *nodes;
     uint32_t n;
     char ap[PATH_MAX_LEN], np[PATH_MAX_LEN];
     mareyi_json_path_key(ap, sizeof ap, p, "nodes");
@@ -1672,7 +1673,7 @@ static marey_result load_scene(ctx *c, const cJSON *sj, const char *p, uint32_t 
 static marey_result load_scenes(ctx *c)
 {
     marey_asset *as = c->asset;
-    const cJSON *arr;
+    const mareyi_json *arr;
     uint32_t count;
     TRY(get_array(c, c->root, "scenes", "", false, &arr, &count));
     int32_t scene;
@@ -1694,13 +1695,13 @@ static marey_result load_scenes(ctx *c)
     return MAREY_OK;
 }
 
-static marey_result load_skin(ctx *c, const cJSON *sj, const char *p, uint32_t i, void *elem,
+static marey_result load_skin(ctx *c, const mareyi_json *sj, const char *p, uint32_t i, void *elem,
                               void *user)
 {
     marey_asset *as = c->asset;
     marey_skin *skin = (marey_skin *)elem;
     TRY(get_name(c, sj, p, &skin->name));
-    const cJSON *joints;
+    const mareyi_json *joints;
     char jp[PATH_MAX_LEN];
     mareyi_json_path_key(jp, sizeof jp, p, "joints");
     TRY(get_array(c, sj, "joints", p, true, &joints, &skin->joint_count));
@@ -1769,19 +1770,19 @@ static marey_result load_skins(ctx *c)
 
 /* The animation whose channels are being read. */
 typedef struct anim_ctx {
-    const cJSON *json;
+    const mareyi_json *json;
     const char *path;
     uint32_t sampler_count;
     marey_clip *clip;
 } anim_ctx;
 
-static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const char *p,
+static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_json *ch, const char *p,
                                const char *ap, uint32_t sampler_count, marey_track *track,
                                bool *used);
 
 /* A channel becomes the clip's next track; one that marey skips (with a warning) leaves
  * no gap. */
-static marey_result load_channel(ctx *c, const cJSON *ch, const char *p, uint32_t k, void *elem,
+static marey_result load_channel(ctx *c, const mareyi_json *ch, const char *p, uint32_t k, void *elem,
                                  void *user)
 {
     anim_ctx *an = (anim_ctx *)user;
@@ -1797,7 +1798,7 @@ static marey_result load_channel(ctx *c, const cJSON *ch, const char *p, uint32_
     return MAREY_OK;
 }
 
-static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const char *p,
+static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_json *ch, const char *p,
                                const char *ap, uint32_t sampler_count, marey_track *track,
                                bool *used)
 {
@@ -1805,7 +1806,7 @@ static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const
     *used = false;
     int32_t si;
     TRY(get_index(c, ch, "sampler", p, true, sampler_count, "samplers", &si));
-    const cJSON *target;
+    const mareyi_json *target;
     char tp[PATH_MAX_LEN];
     pathf(tp, "%s.target", p);
     TRY(get_object(c, ch, "target", p, true, &target));
@@ -1844,7 +1845,7 @@ static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const
                         mesh);
     }
 
-    const cJSON *sj = cJSON_GetArrayItem(get(anim, "samplers"), si);
+    const mareyi_json *sj = mareyi_json_at(get(anim, "samplers"), si);
     char sp[PATH_MAX_LEN];
     pathf(sp, "%s.samplers[%d]", ap, si);
     TRY(expect_object(c, sj, sp));
@@ -1935,13 +1936,13 @@ static marey_result load_track(ctx *c, const cJSON *anim, const cJSON *ch, const
     return MAREY_OK;
 }
 
-static marey_result load_animation(ctx *c, const cJSON *aj, const char *p, uint32_t i, void *elem,
+static marey_result load_animation(ctx *c, const mareyi_json *aj, const char *p, uint32_t i, void *elem,
                                    void *user)
 {
     marey_clip *clip = (marey_clip *)elem;
     TRY(get_name(c, aj, p, &clip->name));
     anim_ctx an = {aj, p, 0, clip};
-    const cJSON *samplers;
+    const mareyi_json *samplers;
     TRY(get_array(c, aj, "samplers", p, true, &samplers, &an.sampler_count));
     uint32_t channel_count;
     return load_objects(c, aj, p, "channels", true, sizeof *clip->tracks, (void **)&clip->tracks,
@@ -1971,7 +1972,7 @@ static bool extension_has_fallback(const char *name)
 
 static marey_result check_asset_and_extensions(ctx *c)
 {
-    const cJSON *asset;
+    const mareyi_json *asset;
     TRY(get_object(c, c->root, "asset", "", true, &asset));
     const char *version, *min_version;
     TRY(get_string(c, asset, "version", "asset", true, &version));
@@ -1984,14 +1985,14 @@ static marey_result check_asset_and_extensions(ctx *c)
                     "the file needs glTF %s, marey reads 2.0", min_version);
     static const char *const lists[2] = {"extensionsRequired", "extensionsUsed"};
     for (int l = 0; l < 2; l++) {
-        const cJSON *arr;
+        const mareyi_json *arr;
         uint32_t n;
         TRY(get_array(c, c->root, lists[l], "", false, &arr, &n));
         for (uint32_t i = 0; i < n; i++) {
             char p[PATH_MAX_LEN];
             mareyi_json_path_index(p, sizeof p, lists[l], i);
             const char *name;
-            TRY(get_string(c, cJSON_GetArrayItem(arr, (int)i), NULL, p, true, &name));
+            TRY(get_string(c, mareyi_json_at(arr, (int)i), NULL, p, true, &name));
             if (extension_supported(name)) continue;
             if (l == 0)
                 return fail(c, MAREY_ERROR_UNSUPPORTED, p,
@@ -2012,7 +2013,7 @@ static marey_result check_asset_and_extensions(ctx *c)
 static marey_result load_all(ctx *c)
 {
     TRY(check_asset_and_extensions(c));
-    const cJSON *textures;
+    const mareyi_json *textures;
     TRY(get_array(c, c->root, "textures", "", false, &textures, &c->texture_count));
     uint32_t accessor_count;
     TRY(get_array(c, c->root, "accessors", "", false, &c->accessors, &accessor_count));
@@ -2096,13 +2097,13 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
         text += 3;
         text_size -= 3;
     }
-    cJSON *root = NULL;
+    mareyi_json *root = NULL;
     if (r == MAREY_OK) r = parse_json(&c, text ? text : "", text_size, &root);
     if (r == MAREY_OK) {
         c.root = root;
         r = load_all(&c);
     }
-    cJSON_Delete(root);
+    mareyi_json_free(root);
     for (uint32_t i = 0; c.buffers && i < c.buffer_count; i++)
         marey_buffer_free(&c.buffers[i].owned);
     if (r != MAREY_OK) {

@@ -111,41 +111,41 @@ bool mareyi_gw_check_finite(mareyi_gw *w, const float *data, size_t n, const cha
 
 /* ---- JSON helpers: any allocation failure is recorded and checked at the end --------- */
 
-static cJSON *add(mareyi_gw *w, cJSON *obj, const char *key, cJSON *item)
+static mareyi_json *add(mareyi_gw *w, mareyi_json *obj, const char *key, mareyi_json *item)
 {
     if (!item) {
         mareyi_gw_oom(w);
         return NULL;
     }
     if (!obj) {
-        cJSON_Delete(item);
+        mareyi_json_free(item);
         return NULL;
     }
-    bool ok = key ? cJSON_AddItemToObject(obj, key, item) : cJSON_AddItemToArray(obj, item);
+    bool ok = key ? mareyi_json_put(obj, key, item) : mareyi_json_append(obj, item);
     if (!ok) {
-        cJSON_Delete(item);
+        mareyi_json_free(item);
         mareyi_gw_oom(w);
         return NULL;
     }
     return item;
 }
 
-static void add_num(mareyi_gw *w, cJSON *obj, const char *key, double v)
+static void add_num(mareyi_gw *w, mareyi_json *obj, const char *key, double v)
 {
-    add(w, obj, key, cJSON_CreateNumber(v));
+    add(w, obj, key, mareyi_json_new_number(&w->allocator, v));
 }
 
-static void add_str(mareyi_gw *w, cJSON *obj, const char *key, const char *s)
+static void add_str(mareyi_gw *w, mareyi_json *obj, const char *key, const char *s)
 {
-    add(w, obj, key, cJSON_CreateString(s));
+    add(w, obj, key, mareyi_json_new_string(&w->allocator, s));
 }
 
-/* Floats go through double, which cJSON prints with up to 17 digits: the text reads back
+/* Floats go through double, which the printer writes with up to 17 digits: the text reads back
  * to the same double, hence to the same float. */
-static cJSON *float_array(mareyi_gw *w, cJSON *obj, const char *key, const float *v, size_t n)
+static mareyi_json *float_array(mareyi_gw *w, mareyi_json *obj, const char *key, const float *v, size_t n)
 {
-    cJSON *a = add(w, obj, key, cJSON_CreateArray());
-    for (size_t i = 0; a && i < n; i++) add(w, a, NULL, cJSON_CreateNumber((double)v[i]));
+    mareyi_json *a = add(w, obj, key, mareyi_json_new_array(&w->allocator));
+    for (size_t i = 0; a && i < n; i++) add(w, a, NULL, mareyi_json_new_number(&w->allocator, (double)v[i]));
     return a;
 }
 
@@ -163,7 +163,7 @@ static int add_view(mareyi_gw *w, const void *data, size_t size, int target)
     if (!mareyi_strbuf_append(&w->bin, data, size) ||
         !mareyi_strbuf_append(&w->bin, zeros, ((size + 3) & ~(size_t)3) - size))
         return mareyi_gw_oom(w), -1;
-    cJSON *v = add(w, w->views, NULL, cJSON_CreateObject());
+    mareyi_json *v = add(w, w->views, NULL, mareyi_json_new_object(&w->allocator));
     add_num(w, v, "buffer", 0);
     if (offset) add_num(w, v, "byteOffset", (double)offset);
     add_num(w, v, "byteLength", (double)size);
@@ -189,7 +189,7 @@ int mareyi_gw_accessor(mareyi_gw *w, const void *data, size_t size, int target, 
 {
     int view = add_view(w, data, size, target);
     if (view < 0) return -1;
-    cJSON *a = add(w, w->accessors, NULL, cJSON_CreateObject());
+    mareyi_json *a = add(w, w->accessors, NULL, mareyi_json_new_object(&w->allocator));
     add_num(w, a, "bufferView", view);
     add_num(w, a, "componentType", component);
     add_num(w, a, "count", count);
@@ -262,20 +262,20 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
     const marey_asset *a = w->asset;
     uint32_t n = a->node_count;
     if (!n) return true;
-    cJSON *nodes = add(w, w->root, "nodes", cJSON_CreateArray());
+    mareyi_json *nodes = add(w, w->root, "nodes", mareyi_json_new_array(&w->allocator));
     bool any_in_scene = false;
     for (uint32_t i = 0; i < n; i++) any_in_scene |= a->nodes[i].in_scene;
     char path[64];
     for (uint32_t i = 0; i < n && w->result == MAREY_OK; i++) {
         const marey_node *nd = &a->nodes[i];
         snprintf(path, sizeof path, "nodes[%u]", i);
-        cJSON *o = add(w, nodes, NULL, cJSON_CreateObject());
+        mareyi_json *o = add(w, nodes, NULL, mareyi_json_new_object(&w->allocator));
         if (nd->name) add_str(w, o, "name", nd->name);
-        cJSON *children = NULL;
+        mareyi_json *children = NULL;
         for (uint32_t c = 0; c < n; c++) {
             if (a->nodes[c].parent != (int32_t)i) continue;
-            if (!children) children = add(w, o, "children", cJSON_CreateArray());
-            add(w, children, NULL, cJSON_CreateNumber(c));
+            if (!children) children = add(w, o, "children", mareyi_json_new_array(&w->allocator));
+            add(w, children, NULL, mareyi_json_new_number(&w->allocator, c));
         }
         const float *m = nd->matrix.m;
         bool matrix_ok = nd->has_matrix && m[3] == 0 && m[7] == 0 && m[11] == 0 && m[15] == 1;
@@ -323,17 +323,17 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
      * (built in code with in_scene left false) gets every root. A Z-up asset (URDF) has
      * them under one more node, last, that turns them upright for glTF's +Y up:
      * Rx(−90°), as marey's view draws it (marey/asset.h). */
-    cJSON *scenes = add(w, w->root, "scenes", cJSON_CreateArray());
-    cJSON *scene = add(w, scenes, NULL, cJSON_CreateObject());
-    cJSON *roots = NULL;
+    mareyi_json *scenes = add(w, w->root, "scenes", mareyi_json_new_array(&w->allocator));
+    mareyi_json *scene = add(w, scenes, NULL, mareyi_json_new_object(&w->allocator));
+    mareyi_json *roots = NULL;
     if (a->up_axis == MAREY_UP_Z) {
-        cJSON *up = add(w, nodes, NULL, cJSON_CreateObject());
+        mareyi_json *up = add(w, nodes, NULL, mareyi_json_new_object(&w->allocator));
         add_str(w, up, "name", "Z-up to Y-up");
         static const float rx[4] = {-0.70710678f, 0, 0, 0.70710678f};
         float_array(w, up, "rotation", rx, 4);
-        roots = add(w, up, "children", cJSON_CreateArray());
-        cJSON *scene_nodes = add(w, scene, "nodes", cJSON_CreateArray());
-        add(w, scene_nodes, NULL, cJSON_CreateNumber(n));
+        roots = add(w, up, "children", mareyi_json_new_array(&w->allocator));
+        mareyi_json *scene_nodes = add(w, scene, "nodes", mareyi_json_new_array(&w->allocator));
+        add(w, scene_nodes, NULL, mareyi_json_new_number(&w->allocator, n));
     }
     uint32_t left_out = 0;
     for (uint32_t i = 0; i < n; i++) {
@@ -342,8 +342,8 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
             left_out++;
             continue;
         }
-        if (!roots) roots = add(w, scene, "nodes", cJSON_CreateArray());
-        add(w, roots, NULL, cJSON_CreateNumber(i));
+        if (!roots) roots = add(w, scene, "nodes", mareyi_json_new_array(&w->allocator));
+        add(w, roots, NULL, mareyi_json_new_number(&w->allocator, i));
     }
     add_num(w, w->root, "scene", 0);
     (void)left_out; /* such roots stay nodes outside the scene, as in the source */
@@ -355,7 +355,7 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
 /* Skinning data: `sets` JOINTS/WEIGHTS pairs of 4. Repairs what the validator rejects
  * (repeated joints, negative weights, sums off 1) and counts the repairs. */
 static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_joints,
-                           cJSON *attrs, const char *path)
+                           mareyi_json *attrs, const char *path)
 {
     uint32_t nv = p->vertex_count, ni = p->influence_count;
     uint32_t sets = (ni + 3) / 4, stride = sets * 4;
@@ -471,7 +471,7 @@ static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_
     return ok && w->result == MAREY_OK;
 }
 
-static bool write_indices(mareyi_gw *w, const marey_primitive *p, cJSON *o, const char *path)
+static bool write_indices(mareyi_gw *w, const marey_primitive *p, mareyi_json *o, const char *path)
 {
     uint32_t n = p->index_count, mx = 0;
     char ip[128];
@@ -529,7 +529,7 @@ static float *unit_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, 
     return d;
 }
 
-static bool write_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, cJSON *attrs,
+static bool write_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, mareyi_json *attrs,
                           const char *attr, const char *path)
 {
     char ap[160];
@@ -549,7 +549,7 @@ static bool write_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, c
     return true;
 }
 
-static bool write_plain(mareyi_gw *w, const float *src, uint32_t n, int dim, cJSON *attrs,
+static bool write_plain(mareyi_gw *w, const float *src, uint32_t n, int dim, mareyi_json *attrs,
                         const char *attr, const char *path, bool minmax, int target)
 {
     char ap[160];
@@ -562,7 +562,7 @@ static bool write_plain(mareyi_gw *w, const float *src, uint32_t n, int dim, cJS
 }
 
 static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max_joints,
-                            cJSON *prims)
+                            mareyi_json *prims)
 {
     const marey_asset *a = w->asset;
     const marey_primitive *p = &a->meshes[mi].primitives[pi];
@@ -571,8 +571,8 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
     if (!p->vertex_count || !p->positions)
         return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "a primitive needs positions");
     uint32_t nv = p->vertex_count;
-    cJSON *o = add(w, prims, NULL, cJSON_CreateObject());
-    cJSON *attrs = add(w, o, "attributes", cJSON_CreateObject());
+    mareyi_json *o = add(w, prims, NULL, mareyi_json_new_object(&w->allocator));
+    mareyi_json *attrs = add(w, o, "attributes", mareyi_json_new_object(&w->allocator));
     char ap[128];
     snprintf(ap, sizeof ap, "%s.attributes", path);
     if (!write_plain(w, p->positions, nv, 3, attrs, "POSITION", ap, true, MAREYI_GL_ARRAY_BUFFER))
@@ -606,12 +606,12 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
     if (p->target_count) {
         if (!p->targets)
             return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "targets is NULL");
-        cJSON *targets = add(w, o, "targets", cJSON_CreateArray());
+        mareyi_json *targets = add(w, o, "targets", mareyi_json_new_array(&w->allocator));
         for (uint32_t t = 0; t < p->target_count && w->result == MAREY_OK; t++) {
             const marey_morph_target *mt = &p->targets[t];
             char tp[128];
             snprintf(tp, sizeof tp, "%s.targets[%u]", path, t);
-            cJSON *to = add(w, targets, NULL, cJSON_CreateObject());
+            mareyi_json *to = add(w, targets, NULL, mareyi_json_new_object(&w->allocator));
             /* Deltas of an attribute the base mesh lacks mean nothing (and the validator
              * rejects them). */
             const float *tn = p->normals ? mt->normals : NULL;
@@ -646,7 +646,7 @@ static bool write_meshes(mareyi_gw *w)
 {
     const marey_asset *a = w->asset;
     if (!a->mesh_count) return true;
-    cJSON *meshes = add(w, w->root, "meshes", cJSON_CreateArray());
+    mareyi_json *meshes = add(w, w->root, "meshes", mareyi_json_new_array(&w->allocator));
     for (uint32_t mi = 0; mi < a->mesh_count && w->result == MAREY_OK; mi++) {
         const marey_mesh *m = &a->meshes[mi];
         char path[64];
@@ -665,9 +665,9 @@ static bool write_meshes(mareyi_gw *w)
                 return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
                                       "primitive %u has %u morph targets, primitive 0 has %u", pi,
                                       m->primitives[pi].target_count, tc);
-        cJSON *o = add(w, meshes, NULL, cJSON_CreateObject());
+        mareyi_json *o = add(w, meshes, NULL, mareyi_json_new_object(&w->allocator));
         if (m->name) add_str(w, o, "name", m->name);
-        cJSON *prims = add(w, o, "primitives", cJSON_CreateArray());
+        mareyi_json *prims = add(w, o, "primitives", mareyi_json_new_array(&w->allocator));
         for (uint32_t pi = 0; pi < m->primitive_count; pi++)
             if (!write_primitive(w, mi, pi, max_joints, prims)) return false;
         if (m->weight_count) {
@@ -682,11 +682,11 @@ static bool write_meshes(mareyi_gw *w)
         bool named = false;
         for (uint32_t t = 0; t < tc; t++) named |= m->primitives[0].targets[t].name != NULL;
         if (named) {
-            cJSON *extras = add(w, o, "extras", cJSON_CreateObject());
-            cJSON *names = add(w, extras, "targetNames", cJSON_CreateArray());
+            mareyi_json *extras = add(w, o, "extras", mareyi_json_new_object(&w->allocator));
+            mareyi_json *names = add(w, extras, "targetNames", mareyi_json_new_array(&w->allocator));
             for (uint32_t t = 0; t < tc; t++) {
                 const char *s = m->primitives[0].targets[t].name;
-                add(w, names, NULL, cJSON_CreateString(s ? s : ""));
+                add(w, names, NULL, mareyi_json_new_string(&w->allocator, s ? s : ""));
             }
         }
     }
@@ -699,7 +699,7 @@ static bool write_skins(mareyi_gw *w)
 {
     const marey_asset *a = w->asset;
     if (!a->skin_count) return true;
-    cJSON *skins = add(w, w->root, "skins", cJSON_CreateArray());
+    mareyi_json *skins = add(w, w->root, "skins", mareyi_json_new_array(&w->allocator));
     uint32_t nj = a->skeleton.joint_count;
     for (uint32_t si = 0; si < a->skin_count && w->result == MAREY_OK; si++) {
         const marey_skin *s = &a->skins[si];
@@ -707,7 +707,7 @@ static bool write_skins(mareyi_gw *w)
         snprintf(path, sizeof path, "skins[%u]", si);
         if (!s->joint_count || !s->joints)
             return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "a skin needs joints");
-        cJSON *o = add(w, skins, NULL, cJSON_CreateObject());
+        mareyi_json *o = add(w, skins, NULL, mareyi_json_new_object(&w->allocator));
         if (s->name) add_str(w, o, "name", s->name);
         if (s->inverse_bind) {
             char ip[96];
@@ -735,7 +735,7 @@ static bool write_skins(mareyi_gw *w)
             if (acc < 0) return false;
             add_num(w, o, "inverseBindMatrices", acc);
         }
-        cJSON *joints = add(w, o, "joints", cJSON_CreateArray());
+        mareyi_json *joints = add(w, o, "joints", mareyi_json_new_array(&w->allocator));
         for (uint32_t j = 0; j < s->joint_count; j++) {
             if (s->joints[j] >= nj)
                 return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
@@ -744,7 +744,7 @@ static bool write_skins(mareyi_gw *w)
                 if (s->joints[k] == s->joints[j])
                     return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
                                           "joints %u and %u are the same joint", k, j);
-            add(w, joints, NULL, cJSON_CreateNumber(a->joint_nodes[s->joints[j]]));
+            add(w, joints, NULL, mareyi_json_new_number(&w->allocator, a->joint_nodes[s->joints[j]]));
         }
         if (s->skeleton_root >= 0) {
             if ((uint32_t)s->skeleton_root >= nj)
@@ -784,7 +784,7 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
         (a->texture_count && !a->textures))
         return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, "textures",
                               "an image, sampler or texture array is NULL with a non-zero count");
-    cJSON *images = NULL;
+    mareyi_json *images = NULL;
     int32_t written = 0;
     for (uint32_t i = 0; i < a->image_count && w->result == MAREY_OK; i++) {
         const marey_image *img = &a->images[i];
@@ -803,10 +803,10 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
                            img->data && img->size && mime ? mime : "");
             continue;
         }
-        if (!images) images = add(w, w->root, "images", cJSON_CreateArray());
+        if (!images) images = add(w, w->root, "images", mareyi_json_new_array(&w->allocator));
         int view = add_view(w, img->data, img->size, 0);
         if (view < 0) return false;
-        cJSON *o = add(w, images, NULL, cJSON_CreateObject());
+        mareyi_json *o = add(w, images, NULL, mareyi_json_new_object(&w->allocator));
         if (img->name) add_str(w, o, "name", img->name);
         add_num(w, o, "bufferView", view);
         add_str(w, o, "mimeType", mime);
@@ -815,12 +815,12 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
     if (a->sampler_count) {
         static const int filters[6] = {9728, 9729, 9984, 9985, 9986, 9987};
         static const int wraps[3] = {10497, 33648, 33071};
-        cJSON *samplers = add(w, w->root, "samplers", cJSON_CreateArray());
+        mareyi_json *samplers = add(w, w->root, "samplers", mareyi_json_new_array(&w->allocator));
         for (uint32_t i = 0; i < a->sampler_count && w->result == MAREY_OK; i++) {
             const marey_sampler *sm = &a->samplers[i];
             char path[64];
             snprintf(path, sizeof path, "samplers[%u]", i);
-            cJSON *o = add(w, samplers, NULL, cJSON_CreateObject());
+            mareyi_json *o = add(w, samplers, NULL, mareyi_json_new_object(&w->allocator));
             if (sm->name) add_str(w, o, "name", sm->name);
             /* magFilter has only NEAREST and LINEAR; a mipmap filter there means the
              * viewer's choice. */
@@ -843,7 +843,7 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
         }
     }
     if (a->texture_count) {
-        cJSON *textures = add(w, w->root, "textures", cJSON_CreateArray());
+        mareyi_json *textures = add(w, w->root, "textures", mareyi_json_new_array(&w->allocator));
         for (uint32_t i = 0; i < a->texture_count && w->result == MAREY_OK; i++) {
             const marey_texture *t = &a->textures[i];
             char path[64];
@@ -853,7 +853,7 @@ static bool write_textures(mareyi_gw *w, int32_t *out_index)
                                       "source %d or sampler %d is out of range (%u images, %u "
                                       "samplers)",
                                       t->source, t->sampler, a->image_count, a->sampler_count);
-            cJSON *o = add(w, textures, NULL, cJSON_CreateObject());
+            mareyi_json *o = add(w, textures, NULL, mareyi_json_new_object(&w->allocator));
             if (t->name) add_str(w, o, "name", t->name);
             if (t->sampler >= 0) add_num(w, o, "sampler", t->sampler);
             if (t->source >= 0 && out_index[t->source] >= 0)
@@ -884,7 +884,7 @@ static unsigned missing_texcoords(const marey_asset *a, uint32_t mi)
  * `parent`; nothing when the reference has no texture. A reference to a coordinate set
  * that a primitive using the material lacks is left out with a warning (the spec wants
  * the set on every primitive that samples it). */
-static bool write_texture_ref(mareyi_gw *w, cJSON *parent, const char *key,
+static bool write_texture_ref(mareyi_gw *w, mareyi_json *parent, const char *key,
                               const marey_texture_ref *ref, const char *scale_key,
                               const char *mpath, unsigned missing, unsigned *exts)
 {
@@ -911,7 +911,7 @@ static bool write_texture_ref(mareyi_gw *w, cJSON *parent, const char *key,
     float f[6] = {ref->scale, ref->offset[0], ref->offset[1], ref->rotation, ref->uv_scale[0],
                   ref->uv_scale[1]};
     if (!mareyi_gw_check_finite(w, f, ref->has_transform ? 6 : 1, path)) return false;
-    cJSON *o = add(w, parent, key, cJSON_CreateObject());
+    mareyi_json *o = add(w, parent, key, mareyi_json_new_object(&w->allocator));
     add_num(w, o, "index", ref->texture);
     if (ref->texcoord) add_num(w, o, "texCoord", ref->texcoord);
     if (scale_key) {
@@ -921,8 +921,8 @@ static bool write_texture_ref(mareyi_gw *w, cJSON *parent, const char *key,
         if (v != 1) add_num(w, o, scale_key, (double)v);
     }
     if (ref->has_transform) {
-        cJSON *ext = add(w, o, "extensions", cJSON_CreateObject());
-        cJSON *tt = add(w, ext, "KHR_texture_transform", cJSON_CreateObject());
+        mareyi_json *ext = add(w, o, "extensions", mareyi_json_new_object(&w->allocator));
+        mareyi_json *tt = add(w, ext, "KHR_texture_transform", mareyi_json_new_object(&w->allocator));
         if (ref->offset[0] != 0 || ref->offset[1] != 0) float_array(w, tt, "offset", ref->offset, 2);
         if (ref->rotation != 0) add_num(w, tt, "rotation", (double)ref->rotation);
         if (ref->uv_scale[0] != 1 || ref->uv_scale[1] != 1)
@@ -938,7 +938,7 @@ static bool write_materials(mareyi_gw *w, unsigned *exts)
 {
     const marey_asset *a = w->asset;
     if (!a->material_count) return true;
-    cJSON *mats = add(w, w->root, "materials", cJSON_CreateArray());
+    mareyi_json *mats = add(w, w->root, "materials", mareyi_json_new_array(&w->allocator));
     for (uint32_t i = 0; i < a->material_count && w->result == MAREY_OK; i++) {
         const marey_material *m = &a->materials[i];
         char path[64];
@@ -949,9 +949,9 @@ static bool write_materials(mareyi_gw *w, unsigned *exts)
         if (!mareyi_gw_check_finite(w, f, 11, path)) return false;
         /* The factors are bounded to [0, 1] by the schema. */
         for (int k = 0; k < 9; k++) f[k] = clamp01(f[k]);
-        cJSON *o = add(w, mats, NULL, cJSON_CreateObject());
+        mareyi_json *o = add(w, mats, NULL, mareyi_json_new_object(&w->allocator));
         if (m->name) add_str(w, o, "name", m->name);
-        cJSON *pbr = add(w, o, "pbrMetallicRoughness", cJSON_CreateObject());
+        mareyi_json *pbr = add(w, o, "pbrMetallicRoughness", mareyi_json_new_object(&w->allocator));
         if (f[0] != 1 || f[1] != 1 || f[2] != 1 || f[3] != 1)
             float_array(w, pbr, "baseColorFactor", f, 4);
         if (f[4] != 1) add_num(w, pbr, "metallicFactor", (double)f[4]);
@@ -981,19 +981,19 @@ static bool write_materials(mareyi_gw *w, unsigned *exts)
         } else if (m->alpha_mode == MAREY_ALPHA_BLEND) {
             add_str(w, o, "alphaMode", "BLEND");
         }
-        if (m->double_sided) add(w, o, "doubleSided", cJSON_CreateTrue());
+        if (m->double_sided) add(w, o, "doubleSided", mareyi_json_new_bool(&w->allocator, true));
         bool strength = m->emissive_strength != 1 && m->emissive_strength > 0;
         if (m->emissive_strength < 0)
             mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, path,
                            "a negative emissive strength is left out (1)");
         if (!m->unlit && !strength) continue;
-        cJSON *ext = add(w, o, "extensions", cJSON_CreateObject());
+        mareyi_json *ext = add(w, o, "extensions", mareyi_json_new_object(&w->allocator));
         if (m->unlit) {
-            add(w, ext, "KHR_materials_unlit", cJSON_CreateObject());
+            add(w, ext, "KHR_materials_unlit", mareyi_json_new_object(&w->allocator));
             *exts |= EXT_UNLIT;
         }
         if (strength) {
-            cJSON *es = add(w, ext, "KHR_materials_emissive_strength", cJSON_CreateObject());
+            mareyi_json *es = add(w, ext, "KHR_materials_emissive_strength", mareyi_json_new_object(&w->allocator));
             add_num(w, es, "emissiveStrength", (double)m->emissive_strength);
             *exts |= EXT_EMISSIVE_STRENGTH;
         }
@@ -1014,9 +1014,9 @@ static bool write_looks(mareyi_gw *w)
     if (!ok || !exts) return ok;
     static const char *const names[3] = {"KHR_texture_transform", "KHR_materials_unlit",
                                          "KHR_materials_emissive_strength"};
-    cJSON *used = add(w, w->root, "extensionsUsed", cJSON_CreateArray());
+    mareyi_json *used = add(w, w->root, "extensionsUsed", mareyi_json_new_array(&w->allocator));
     for (int k = 0; k < 3; k++)
-        if (exts & (1u << k)) add(w, used, NULL, cJSON_CreateString(names[k]));
+        if (exts & (1u << k)) add(w, used, NULL, mareyi_json_new_string(&w->allocator, names[k]));
     return w->result == MAREY_OK;
 }
 
@@ -1028,14 +1028,14 @@ static bool write_cameras(mareyi_gw *w)
     if (!a->camera_count) return true;
     if (!a->cameras)
         return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, "cameras", "cameras is NULL");
-    cJSON *cams = add(w, w->root, "cameras", cJSON_CreateArray());
+    mareyi_json *cams = add(w, w->root, "cameras", mareyi_json_new_array(&w->allocator));
     for (uint32_t i = 0; i < a->camera_count && w->result == MAREY_OK; i++) {
         const marey_camera_info *c = &a->cameras[i];
         char path[64];
         snprintf(path, sizeof path, "cameras[%u]", i);
         float f[6] = {c->yfov, c->aspect_ratio, c->xmag, c->ymag, c->znear, c->zfar};
         if (!mareyi_gw_check_finite(w, f, 6, path)) return false;
-        cJSON *o = add(w, cams, NULL, cJSON_CreateObject());
+        mareyi_json *o = add(w, cams, NULL, mareyi_json_new_object(&w->allocator));
         if (c->name) add_str(w, o, "name", c->name);
         if (c->type == MAREY_CAMERA_PERSPECTIVE) {
             if (!(c->yfov > 0) || !(c->znear > 0) || c->aspect_ratio < 0 ||
@@ -1044,7 +1044,7 @@ static bool write_cameras(mareyi_gw *w)
                                       "perspective camera needs yfov > 0, znear > 0, "
                                       "aspect_ratio >= 0 and zfar 0 or > znear");
             add_str(w, o, "type", "perspective");
-            cJSON *p = add(w, o, "perspective", cJSON_CreateObject());
+            mareyi_json *p = add(w, o, "perspective", mareyi_json_new_object(&w->allocator));
             add_num(w, p, "yfov", (double)c->yfov);
             add_num(w, p, "znear", (double)c->znear);
             if (c->aspect_ratio > 0) add_num(w, p, "aspectRatio", (double)c->aspect_ratio);
@@ -1055,7 +1055,7 @@ static bool write_cameras(mareyi_gw *w)
                                       "orthographic camera needs xmag, ymag non-zero and "
                                       "zfar > znear >= 0");
             add_str(w, o, "type", "orthographic");
-            cJSON *p = add(w, o, "orthographic", cJSON_CreateObject());
+            mareyi_json *p = add(w, o, "orthographic", mareyi_json_new_object(&w->allocator));
             add_num(w, p, "xmag", (double)c->xmag);
             add_num(w, p, "ymag", (double)c->ymag);
             add_num(w, p, "znear", (double)c->znear);
@@ -1120,18 +1120,18 @@ static bool check_asset(mareyi_gw *w, bool *skin_ok)
     return true;
 }
 
-static cJSON *build_document(mareyi_gw *w, const marey_gltf_write_options *opt)
+static mareyi_json *build_document(mareyi_gw *w, const marey_gltf_write_options *opt)
 {
     const marey_asset *a = w->asset;
-    w->root = cJSON_CreateObject();
+    w->root = mareyi_json_new_object(&w->allocator);
     if (!w->root) return mareyi_gw_oom(w), NULL;
-    cJSON *info = add(w, w->root, "asset", cJSON_CreateObject());
+    mareyi_json *info = add(w, w->root, "asset", mareyi_json_new_object(&w->allocator));
     add_str(w, info, "version", "2.0");
     char gen[64];
     snprintf(gen, sizeof gen, "marey %s", marey_version_string());
     add_str(w, info, "generator", opt && opt->generator ? opt->generator : gen);
-    w->accessors = cJSON_CreateArray();
-    w->views = cJSON_CreateArray();
+    w->accessors = mareyi_json_new_array(&w->allocator);
+    w->views = mareyi_json_new_array(&w->allocator);
     if (!w->accessors || !w->views) return mareyi_gw_oom(w), NULL;
     bool *skin_ok = (bool *)mareyi_gw_alloc(w, a->node_count, sizeof *skin_ok);
     w->animated = (uint8_t *)mareyi_gw_alloc(w, a->node_count, 1);
@@ -1225,9 +1225,9 @@ static void gw_init(mareyi_gw *w, const marey_asset *asset, const marey_gltf_wri
 
 static void gw_release(mareyi_gw *w, const marey_gltf_write_options *opt)
 {
-    cJSON_Delete(w->root);
-    cJSON_Delete(w->views);
-    cJSON_Delete(w->accessors);
+    mareyi_json_free(w->root);
+    mareyi_json_free(w->views);
+    mareyi_json_free(w->accessors);
     w->root = w->views = w->accessors = NULL;
     mareyi_strbuf_free(&w->bin);
     mareyi_gw_free(w, w->animated, w->asset->node_count, 1);
@@ -1239,18 +1239,18 @@ static void gw_release(mareyi_gw *w, const marey_gltf_write_options *opt)
     if (opt && opt->report) *opt->report = w->report;
 }
 
-/* Builds the document and prints its JSON text (cJSON's allocation: release with
- * cJSON_free). NULL after a failure recorded in w. */
-static char *build_json(mareyi_gw *w, const marey_gltf_write_options *opt, bool glb,
-                        mareyi_strbuf *uri)
+/* Builds the document and prints its JSON text into `json` (compact for GLB, indented
+ * for .gltf). False after a failure recorded in w. */
+static bool build_json(mareyi_gw *w, const marey_gltf_write_options *opt, bool glb,
+                       mareyi_strbuf *uri, mareyi_strbuf *json)
 {
-    cJSON *root = build_document(w, opt);
-    if (!root) return NULL;
+    mareyi_json *root = build_document(w, opt);
+    if (!root) return false;
     /* Views and accessors were built on the side; they go in once complete. Empty arrays
      * are not allowed by the schema. */
     if (w->view_count) {
-        cJSON *buffers = add(w, root, "buffers", cJSON_CreateArray());
-        cJSON *b = add(w, buffers, NULL, cJSON_CreateObject());
+        mareyi_json *buffers = add(w, root, "buffers", mareyi_json_new_array(&w->allocator));
+        mareyi_json *b = add(w, buffers, NULL, mareyi_json_new_object(&w->allocator));
         add_num(w, b, "byteLength", (double)w->bin.size);
         if (!glb) {
             /* The data: URI is referenced, not copied, by the tree: it lives in `uri`
@@ -1260,19 +1260,18 @@ static char *build_json(mareyi_gw *w, const marey_gltf_write_options *opt, bool 
             if (uri->failed)
                 mareyi_gw_oom(w);
             else
-                add(w, b, "uri", cJSON_CreateStringReference(uri->data));
+                add(w, b, "uri", mareyi_json_new_string_ref(&w->allocator, uri->data));
         }
         add(w, root, "bufferViews", w->views);
         add(w, root, "accessors", w->accessors);
     } else {
-        cJSON_Delete(w->views);
-        cJSON_Delete(w->accessors);
+        mareyi_json_free(w->views);
+        mareyi_json_free(w->accessors);
     }
     w->views = w->accessors = NULL;
-    if (w->result != MAREY_OK) return NULL;
-    char *json = glb ? cJSON_PrintUnformatted(root) : cJSON_Print(root);
-    if (!json) mareyi_gw_oom(w);
-    return json;
+    if (w->result != MAREY_OK) return false;
+    if (!mareyi_json_print(root, !glb, json)) return mareyi_gw_oom(w);
+    return true;
 }
 
 /* The bytes of the file: the .gltf text with a final newline, or the GLB (glTF 2.0 §4.4:
@@ -1321,11 +1320,11 @@ static marey_result write_to(const marey_asset *asset, const marey_gltf_write_op
     mareyi_gw w;
     gw_init(&w, asset, opt, error);
     bool glb = container_is_glb(opt, path);
-    mareyi_strbuf uri, text;
+    mareyi_strbuf uri, text, json;
     mareyi_strbuf_init(&uri, &w.allocator);
     mareyi_strbuf_init(&text, &w.allocator);
-    char *json = build_json(&w, opt, glb, &uri);
-    if (json) {
+    mareyi_strbuf_init(&json, &w.allocator);
+    if (build_json(&w, opt, glb, &uri, &json)) {
         sink o = {0};
         mareyi_atomic_file af;
         memset(&af, 0, sizeof af);
@@ -1337,7 +1336,7 @@ static marey_result write_to(const marey_asset *asset, const marey_gltf_write_op
                 w.result = r; /* the services' error names the path and the reason */
             o.file = af.file;
         }
-        if (w.result == MAREY_OK) emit(&w, json, glb, &o);
+        if (w.result == MAREY_OK) emit(&w, json.data, glb, &o);
         if (w.result == MAREY_OK && o.failed) {
             if (out)
                 mareyi_gw_oom(&w);
@@ -1352,7 +1351,7 @@ static marey_result write_to(const marey_asset *asset, const marey_gltf_write_op
         }
         if (out && w.result == MAREY_OK && !mareyi_strbuf_take(&text, out)) mareyi_gw_oom(&w);
     }
-    cJSON_free(json);
+    mareyi_strbuf_free(&json);
     mareyi_strbuf_free(&uri);
     mareyi_strbuf_free(&text);
     gw_release(&w, opt);

@@ -280,8 +280,8 @@ static int input_accessor(mareyi_gw *w, const float *t, uint32_t n)
 
 /* Track ti of clip ci becomes sampler (and channel) `sampler_index` of output animation
  * `anim_index`: errors name the track, warnings the sampler written. */
-static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, int anim_index, cJSON *channels,
-                        cJSON *samplers, int sampler_index)
+static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, int anim_index, mareyi_json *channels,
+                        mareyi_json *samplers, int sampler_index)
 {
     const marey_asset *a = w->asset;
     const marey_track *tr = &a->clips[ci].tracks[ti];
@@ -397,23 +397,23 @@ static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, int anim_index, 
     if (out_acc < 0) return false;
     /* Each object goes into its parent as soon as it exists, so a failure part way
      * leaves nothing to free but the document. */
-    cJSON *smp = cJSON_CreateObject();
-    if (!smp || !cJSON_AddItemToArray(samplers, smp)) {
-        cJSON_Delete(smp);
+    mareyi_json *smp = mareyi_json_new_object(&w->allocator);
+    if (!smp || !mareyi_json_append(samplers, smp)) {
+        mareyi_json_free(smp);
         return mareyi_gw_oom(w);
     }
-    cJSON *ch = cJSON_CreateObject();
-    if (!ch || !cJSON_AddItemToArray(channels, ch)) {
-        cJSON_Delete(ch);
+    mareyi_json *ch = mareyi_json_new_object(&w->allocator);
+    if (!ch || !mareyi_json_append(channels, ch)) {
+        mareyi_json_free(ch);
         return mareyi_gw_oom(w);
     }
-    cJSON *target = cJSON_AddObjectToObject(ch, "target");
-    if (!cJSON_AddNumberToObject(smp, "input", in_acc) ||
-        !cJSON_AddStringToObject(smp, "interpolation", gl_interp) ||
-        !cJSON_AddNumberToObject(smp, "output", out_acc) ||
-        !cJSON_AddNumberToObject(ch, "sampler", sampler_index) || !target ||
-        !cJSON_AddNumberToObject(target, "node", node) ||
-        !cJSON_AddStringToObject(target, "path", path_names[tr->path]))
+    mareyi_json *target = mareyi_json_put_object(ch, "target");
+    if (!mareyi_json_put_number(smp, "input", in_acc) ||
+        !mareyi_json_put_string(smp, "interpolation", gl_interp) ||
+        !mareyi_json_put_number(smp, "output", out_acc) ||
+        !mareyi_json_put_number(ch, "sampler", sampler_index) || !target ||
+        !mareyi_json_put_number(target, "node", node) ||
+        !mareyi_json_put_string(target, "path", path_names[tr->path]))
         return mareyi_gw_oom(w);
     return true;
 }
@@ -422,22 +422,22 @@ bool mareyi_gw_animations(mareyi_gw *w)
 {
     const marey_asset *a = w->asset;
     if (!a->clip_count) return true;
-    cJSON *anims = cJSON_CreateArray();
+    mareyi_json *anims = mareyi_json_new_array(&w->allocator);
     if (!anims) return mareyi_gw_oom(w);
     uint8_t *seen = (uint8_t *)mareyi_gw_alloc(w, a->node_count, 1);
     if (!seen) {
-        cJSON_Delete(anims);
+        mareyi_json_free(anims);
         return false;
     }
     for (uint32_t ci = 0; ci < a->clip_count && w->result == MAREY_OK; ci++) {
         const marey_clip *clip = &a->clips[ci];
         memset(seen, 0, a->node_count ? a->node_count : 1);
-        int anim_index = cJSON_GetArraySize(anims);
-        cJSON *anim = cJSON_CreateObject();
-        cJSON *channels = anim ? cJSON_AddArrayToObject(anim, "channels") : NULL;
-        cJSON *samplers = anim ? cJSON_AddArrayToObject(anim, "samplers") : NULL;
+        int anim_index = mareyi_json_size(anims);
+        mareyi_json *anim = mareyi_json_new_object(&w->allocator);
+        mareyi_json *channels = anim ? mareyi_json_put_array(anim, "channels") : NULL;
+        mareyi_json *samplers = anim ? mareyi_json_put_array(anim, "samplers") : NULL;
         if (!channels || !samplers) {
-            cJSON_Delete(anim);
+            mareyi_json_free(anim);
             mareyi_gw_oom(w);
             break;
         }
@@ -460,19 +460,19 @@ bool mareyi_gw_animations(mareyi_gw *w)
             mareyi_gw_warn(w, MAREY_WARNING_IGNORED, "", "clip %u has no tracks; it is left out",
                            ci);
         if (w->result != MAREY_OK || used == 0 ||
-            (clip->name && !cJSON_AddStringToObject(anim, "name", clip->name)) ||
-            !cJSON_AddItemToArray(anims, anim)) {
-            cJSON_Delete(anim);
+            (clip->name && !mareyi_json_put_string(anim, "name", clip->name)) ||
+            !mareyi_json_append(anims, anim)) {
+            mareyi_json_free(anim);
             if (w->result == MAREY_OK && used) mareyi_gw_oom(w);
         }
     }
     mareyi_gw_free(w, seen, a->node_count, 1);
-    if (w->result != MAREY_OK || cJSON_GetArraySize(anims) == 0) {
-        cJSON_Delete(anims);
+    if (w->result != MAREY_OK || mareyi_json_size(anims) == 0) {
+        mareyi_json_free(anims);
         return w->result == MAREY_OK;
     }
-    if (!cJSON_AddItemToObject(w->root, "animations", anims)) {
-        cJSON_Delete(anims);
+    if (!mareyi_json_put(w->root, "animations", anims)) {
+        mareyi_json_free(anims);
         return mareyi_gw_oom(w);
     }
     return true;

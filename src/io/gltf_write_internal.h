@@ -7,7 +7,7 @@
 #include "marey/gltf.h"
 #include "strbuf.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 
 /* glTF component types and buffer view targets. */
 #define MAREYI_GL_UNSIGNED_BYTE 5121
@@ -27,11 +27,11 @@ typedef struct mareyi_gw {
     const marey_asset *asset;
     marey_error *error;
     marey_result result; /* the first failure; MAREY_OK while all is well */
-    cJSON *root, *accessors, *views;
+    mareyi_json *root, *accessors, *views;
     mareyi_strbuf bin; /* the one binary buffer, on the options' allocator */
     int accessor_count, view_count;
     float resample_rate;
-    marey_allocator allocator; /* every allocation but cJSON's nodes */
+    marey_allocator allocator; /* every allocation, the JSON tree's included */
     marey_warning_fn warning;
     void *warning_user;
     marey_gltf_write_report report; /* counts, copied to options->report at the end */

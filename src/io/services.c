@@ -372,102 +372,6 @@ marey_result mareyi_write_file_atomic(const char *path, const void *data, size_t
 
 /* ---- JSON --------------------------------------------------------------------------------- */
 
-/* One pass over the text outside strings: an upper bound of the values cJSON creates (at
- * most one per ',', '[', '{' or ':', plus the root) and the deepest nesting, with the
- * offset of the first bracket deeper than max_depth. Unbalanced text is left to cJSON to
- * report. */
-typedef struct json_scan {
-    size_t values;
-    size_t too_deep_at; /* SIZE_MAX: within the limit */
-} json_scan;
-
-static json_scan json_prescan(const char *s, size_t n, uint32_t max_depth)
-{
-    json_scan out = {1, SIZE_MAX};
-    bool in_string = false;
-    uint32_t depth = 0;
-    for (size_t i = 0; i < n; i++) {
-        char ch = s[i];
-        if (in_string) {
-            if (ch == '\\')
-                i++;
-            else if (ch == '"')
-                in_string = false;
-            continue;
-        }
-        switch (ch) {
-        case '"': in_string = true; break;
-        case '[':
-        case '{':
-            out.values++;
-            if (++depth > max_depth && out.too_deep_at == SIZE_MAX) out.too_deep_at = i;
-            break;
-        case ']':
-        case '}':
-            if (depth) depth--;
-            break;
-        case ',':
-        case ':': out.values++; break;
-        default: break;
-        }
-    }
-    return out;
-}
-
-static marey_result json_fail_at(marey_error *error, marey_result r, const char *file,
-                                 const char *text, size_t size, size_t at, const char *fmt, ...)
-    MAREYI_PRINTF(7, 8);
-static marey_result json_fail_at(marey_error *error, marey_result r, const char *file,
-                                 const char *text, size_t size, size_t at, const char *fmt, ...)
-{
-    if (!error) return r;
-    va_list ap;
-    va_start(ap, fmt);
-    mareyi_vfail(error, r, fmt, ap);
-    va_end(ap);
-    uint32_t line, col;
-    mareyi_line_column(text, size, at, &line, &col);
-    mareyi_error_where(error, file ? file : "", "", line, col);
-    error->byte_offset = at;
-    return r;
-}
-
-marey_result mareyi_json_parse(const char *text, size_t size, const mareyi_json_options *options,
-                               cJSON **out_root, marey_error *error)
-{
-    if (out_root) *out_root = NULL;
-    mareyi_json_options o = {0};
-    if (options) o = *options;
-    if (!text || !out_root)
-        return file_fail(error, MAREY_ERROR_INVALID_ARGUMENT, o.file, "no JSON text");
-    size_t max_size = o.max_size ? o.max_size : MAREYI_FILE_MAX_DEFAULT;
-    uint32_t max_depth = o.max_depth ? o.max_depth : MAREYI_JSON_MAX_DEPTH_DEFAULT;
-    if (size > max_size)
-        return file_fail(error, MAREY_ERROR_LIMIT, o.file,
-                         "the JSON text has %zu bytes, more than the limit of %zu", size, max_size);
-    json_scan sc = json_prescan(text, size, max_depth);
-    if (sc.too_deep_at != SIZE_MAX)
-        return json_fail_at(error, MAREY_ERROR_LIMIT, o.file, text, size, sc.too_deep_at,
-                            "nested deeper than %u arrays and objects", max_depth);
-    /* Each value is one cJSON node; keys and strings are copies (at most `size` bytes). */
-    if (o.memory_limit &&
-        (sc.values > (SIZE_MAX - size) / sizeof(cJSON) ||
-         sc.values * sizeof(cJSON) + size > o.memory_limit))
-        return file_fail(error, MAREY_ERROR_LIMIT, o.file,
-                         "the JSON (%zu bytes, up to %zu values) needs more than the memory "
-                         "limit of %zu bytes",
-                         size, sc.values, o.memory_limit);
-    const char *end = NULL;
-    cJSON *root = cJSON_ParseWithLengthOpts(text, size, &end, 0);
-    if (!root) {
-        size_t at = end && end >= text && end <= text + size ? (size_t)(end - text) : 0;
-        return json_fail_at(error, MAREY_ERROR_PARSE, o.file, text, size, at,
-                            "invalid JSON (not valid JSON from this point on)");
-    }
-    *out_root = root;
-    return MAREY_OK;
-}
-
 char *mareyi_json_path_key(char *buf, size_t size, const char *base, const char *key)
 {
     if (!buf || !size) return buf;
@@ -515,47 +419,47 @@ marey_result mareyi_json_fail(const mareyi_json_ctx *c, marey_result result, con
     return result;
 }
 
-const cJSON *mareyi_json_get(const cJSON *obj, const char *key)
+const mareyi_json *mareyi_json_value(const mareyi_json *obj, const char *key)
 {
-    const cJSON *v = key ? (cJSON_IsObject(obj) ? cJSON_GetObjectItemCaseSensitive(obj, key) : NULL)
+    const mareyi_json *v = key ? (mareyi_json_is_object(obj) ? mareyi_json_get(obj, key) : NULL)
                          : obj;
-    return v && !cJSON_IsNull(v) ? v : NULL;
+    return v && !mareyi_json_is_null(v) ? v : NULL;
 }
 
 /* The member and its path; MAREY_OK with *out NULL when optional and absent. */
-static marey_result member(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
-                           const char *path, bool required, char *mpath, const cJSON **out)
+static marey_result member(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
+                           const char *path, bool required, char *mpath, const mareyi_json **out)
 {
     mareyi_json_path_key(mpath, MAREY_ERROR_PATH_MAX, path, key);
-    *out = mareyi_json_get(obj, key);
+    *out = mareyi_json_value(obj, key);
     if (!*out && required) {
-        if (key && !cJSON_IsObject(obj))
+        if (key && !mareyi_json_is_object(obj))
             return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, path, "expected an object");
         return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, mpath, "missing required member");
     }
     return MAREY_OK;
 }
 
-marey_result mareyi_json_number(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_number(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                                 const char *path, bool required, double *out)
 {
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
-    if (!cJSON_IsNumber(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a number");
-    if (!isfinite(v->valuedouble))
+    if (!mareyi_json_is_number(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a number");
+    if (!isfinite(v->number))
         return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "the number is out of range");
-    *out = v->valuedouble;
+    *out = v->number;
     return MAREY_OK;
 }
 
-marey_result mareyi_json_float(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_float(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                                const char *path, bool required, float *out)
 {
     double d = 0;
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
     if ((r = mareyi_json_number(c, v, NULL, p, true, &d))) return r;
@@ -565,13 +469,13 @@ marey_result mareyi_json_float(const mareyi_json_ctx *c, const cJSON *obj, const
     return MAREY_OK;
 }
 
-marey_result mareyi_json_int(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_int(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                              const char *path, bool required, int64_t min, int64_t max,
                              int64_t *out)
 {
     double d = 0;
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
     if ((r = mareyi_json_number(c, v, NULL, p, true, &d))) return r;
@@ -584,71 +488,71 @@ marey_result mareyi_json_int(const mareyi_json_ctx *c, const cJSON *obj, const c
     return MAREY_OK;
 }
 
-marey_result mareyi_json_string(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_string(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                                 const char *path, bool required, const char **out)
 {
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
-    if (!cJSON_IsString(v) || !v->valuestring)
+    if (!mareyi_json_is_string(v) || !v->string)
         return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected a string");
-    *out = v->valuestring;
+    *out = v->string;
     return MAREY_OK;
 }
 
-marey_result mareyi_json_bool(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_bool(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                               const char *path, bool required, bool *out)
 {
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
-    if (!cJSON_IsBool(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected true or false");
-    *out = cJSON_IsTrue(v);
+    if (!mareyi_json_is_bool(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected true or false");
+    *out = mareyi_json_is_true(v);
     return MAREY_OK;
 }
 
-marey_result mareyi_json_array(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
-                               const char *path, bool required, const cJSON **out,
+marey_result mareyi_json_array(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
+                               const char *path, bool required, const mareyi_json **out,
                                uint32_t *out_count)
 {
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
-    if (!cJSON_IsArray(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array");
+    if (!mareyi_json_is_array(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array");
     *out = v;
-    if (out_count) *out_count = (uint32_t)cJSON_GetArraySize(v);
+    if (out_count) *out_count = (uint32_t)mareyi_json_size(v);
     return MAREY_OK;
 }
 
-marey_result mareyi_json_object(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
-                                const char *path, bool required, const cJSON **out)
+marey_result mareyi_json_object(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
+                                const char *path, bool required, const mareyi_json **out)
 {
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
-    if (!cJSON_IsObject(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an object");
+    if (!mareyi_json_is_object(v)) return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an object");
     *out = v;
     return MAREY_OK;
 }
 
-static marey_result json_vector(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+static marey_result json_vector(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                                 const char *path, bool required, float *fout, double *dout,
                                 uint32_t n)
 {
     char p[MAREY_ERROR_PATH_MAX];
-    const cJSON *v;
+    const mareyi_json *v;
     marey_result r = member(c, obj, key, path, required, p, &v);
     if (r || !v) return r;
-    if (!cJSON_IsArray(v) || (uint32_t)cJSON_GetArraySize(v) != n)
+    if (!mareyi_json_is_array(v) || (uint32_t)mareyi_json_size(v) != n)
         return mareyi_json_fail(c, MAREY_ERROR_INVALID_DATA, p, "expected an array of %u numbers", n);
     uint32_t i = 0;
-    const cJSON *e;
+    const mareyi_json *e;
     char ep[MAREY_ERROR_PATH_MAX];
-    cJSON_ArrayForEach(e, v)
+    MAREYI_JSON_FOR_EACH(e, v)
     {
         mareyi_json_path_index(ep, sizeof ep, p, i);
         r = fout ? mareyi_json_float(c, e, NULL, ep, true, &fout[i])
@@ -659,13 +563,13 @@ static marey_result json_vector(const mareyi_json_ctx *c, const cJSON *obj, cons
     return MAREY_OK;
 }
 
-marey_result mareyi_json_floats(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_floats(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                                 const char *path, bool required, float *out, uint32_t n)
 {
     return json_vector(c, obj, key, path, required, out, NULL, n);
 }
 
-marey_result mareyi_json_numbers(const mareyi_json_ctx *c, const cJSON *obj, const char *key,
+marey_result mareyi_json_numbers(const mareyi_json_ctx *c, const mareyi_json *obj, const char *key,
                                  const char *path, bool required, double *out, uint32_t n)
 {
     return json_vector(c, obj, key, path, required, NULL, out, n);

@@ -4,15 +4,14 @@
  * the same way and allocates through the same hooks. Not installed.
  *
  * Every function here allocates only through the marey_allocator it is given (NULL: the
- * C library's), never prints and keeps no global state, with one exception stated at
- * mareyi_json_parse: cJSON's own nodes. */
+ * C library's), never prints and keeps no global state. */
 #ifndef MAREYI_SERVICES_H
 #define MAREYI_SERVICES_H
 
 #include "internal.h"
+#include "json.h"
 #include "strbuf.h"
 
-#include <cjson/cJSON.h>
 #include <stdarg.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -83,33 +82,8 @@ MAREYI_API void mareyi_atomic_set_writer(mareyi_atomic_file *af, int pid);
 MAREYI_API void mareyi_atomic_abort(mareyi_atomic_file *af);
 
 /* ---- JSON ----------------------------------------------------------------------------------
- * Parsing with located errors. cJSON allocates its nodes through cJSON_InitHooks, which
- * is process-global: routing it to a per-call allocator would also redirect (and race
- * with) every other user of cJSON in the program, including the application's own. So
- * marey never calls cJSON_InitHooks; cJSON's nodes come from its default (malloc), and
- * memory stays bounded instead by `memory_limit`: before parsing, one pass over the text
- * counts an upper bound of the values cJSON will create and refuses text whose nodes
- * (bound * sizeof(cJSON)) plus copied strings (at most `size` bytes) would exceed it.
- * The same pass enforces the depth limit. Nothing here uses cJSON_GetErrorPtr (global
- * state): the failure position comes from cJSON_ParseWithLengthOpts's return_parse_end. */
-
-#define MAREYI_JSON_MAX_DEPTH_DEFAULT 64u
-
-typedef struct mareyi_json_options {
-    const char *file;     /* names the input in errors (NULL: none) */
-    size_t max_size;      /* bytes of text; 0: MAREYI_FILE_MAX_DEFAULT */
-    size_t memory_limit;  /* bytes cJSON's nodes and strings may take; 0: no limit */
-    uint32_t max_depth;   /* nesting of arrays and objects; 0: MAREYI_JSON_MAX_DEPTH_DEFAULT */
-} mareyi_json_options;
-
-/* Parses text[0..size) (it need not be NUL-terminated) into *out_root, released with
- * cJSON_Delete. Errors: MAREY_ERROR_PARSE with file, line, column and byte_offset of the
- * failure ("invalid JSON ..."); MAREY_ERROR_LIMIT for the size, depth and memory limits (the
- * depth error located at the bracket that went too deep); MAREY_ERROR_INVALID_ARGUMENT
- * for NULL text. options may be NULL. */
-MAREYI_API marey_result mareyi_json_parse(const char *text, size_t size,
-                                          const mareyi_json_options *options, cJSON **out_root,
-                                          marey_error *error);
+ * The parser and the tree are json.h's (mareyi_json_parse, mareyi_json_free); what
+ * follows are the paths and typed getters every JSON format shares. */
 
 /* JSON paths for errors: "meshes[2].primitives[0]". Both write into buf (always
  * NUL-terminated, truncated to size) and return buf; base may be NULL or "" (then the
@@ -137,40 +111,40 @@ MAREYI_API marey_result mareyi_json_vfail(const mareyi_json_ctx *c, marey_result
                                           const char *path, const char *fmt, va_list ap);
 
 /* The member (or obj itself when key is NULL); NULL when absent or JSON null. */
-MAREYI_API const cJSON *mareyi_json_get(const cJSON *obj, const char *key);
+MAREYI_API const mareyi_json *mareyi_json_value(const mareyi_json *obj, const char *key);
 
-/* A finite number (cJSON turns 1e999 into infinity: refused). */
-MAREYI_API marey_result mareyi_json_number(const mareyi_json_ctx *c, const cJSON *obj,
+/* A finite number (the parser refuses 1e999 already; built trees may hold anything). */
+MAREYI_API marey_result mareyi_json_number(const mareyi_json_ctx *c, const mareyi_json *obj,
                                            const char *key, const char *path, bool required,
                                            double *out);
 /* A finite number that fits a float (|v| <= FLT_MAX). */
-MAREYI_API marey_result mareyi_json_float(const mareyi_json_ctx *c, const cJSON *obj,
+MAREYI_API marey_result mareyi_json_float(const mareyi_json_ctx *c, const mareyi_json *obj,
                                           const char *key, const char *path, bool required,
                                           float *out);
 /* An integer (no fractional part) in [min, max]. */
-MAREYI_API marey_result mareyi_json_int(const mareyi_json_ctx *c, const cJSON *obj,
+MAREYI_API marey_result mareyi_json_int(const mareyi_json_ctx *c, const mareyi_json *obj,
                                         const char *key, const char *path, bool required,
                                         int64_t min, int64_t max, int64_t *out);
-/* A string; *out points into the cJSON tree. */
-MAREYI_API marey_result mareyi_json_string(const mareyi_json_ctx *c, const cJSON *obj,
+/* A string; *out points into the tree. */
+MAREYI_API marey_result mareyi_json_string(const mareyi_json_ctx *c, const mareyi_json *obj,
                                            const char *key, const char *path, bool required,
                                            const char **out);
-MAREYI_API marey_result mareyi_json_bool(const mareyi_json_ctx *c, const cJSON *obj,
+MAREYI_API marey_result mareyi_json_bool(const mareyi_json_ctx *c, const mareyi_json *obj,
                                          const char *key, const char *path, bool required,
                                          bool *out);
 /* An array (*out_count elements, may be 0) or an object. */
-MAREYI_API marey_result mareyi_json_array(const mareyi_json_ctx *c, const cJSON *obj,
+MAREYI_API marey_result mareyi_json_array(const mareyi_json_ctx *c, const mareyi_json *obj,
                                           const char *key, const char *path, bool required,
-                                          const cJSON **out, uint32_t *out_count);
-MAREYI_API marey_result mareyi_json_object(const mareyi_json_ctx *c, const cJSON *obj,
+                                          const mareyi_json **out, uint32_t *out_count);
+MAREYI_API marey_result mareyi_json_object(const mareyi_json_ctx *c, const mareyi_json *obj,
                                            const char *key, const char *path, bool required,
-                                           const cJSON **out);
+                                           const mareyi_json **out);
 /* An array of exactly n numbers (floats: each fits a float); an element's error names
  * it: "points[12][1]". */
-MAREYI_API marey_result mareyi_json_floats(const mareyi_json_ctx *c, const cJSON *obj,
+MAREYI_API marey_result mareyi_json_floats(const mareyi_json_ctx *c, const mareyi_json *obj,
                                            const char *key, const char *path, bool required,
                                            float *out, uint32_t n);
-MAREYI_API marey_result mareyi_json_numbers(const mareyi_json_ctx *c, const cJSON *obj,
+MAREYI_API marey_result mareyi_json_numbers(const mareyi_json_ctx *c, const mareyi_json *obj,
                                             const char *key, const char *path, bool required,
                                             double *out, uint32_t n);
 

@@ -28,19 +28,20 @@ marey_result marey_skeleton_json_load_memory(const char *text, size_t size, cons
     /* Skeleton files are small; 64 MiB bounds what a wrong path can make us parse. */
     mareyi_json_options jo = {.file = file, .max_size = (size_t)64 << 20};
     if (options && options->memory_limit) jo.memory_limit = options->memory_limit;
-    cJSON *root = NULL;
+    if (options) jo.allocator = &options->allocator;
+    mareyi_json *root = NULL;
     marey_result pr = mareyi_json_parse(text, size, &jo, &root, error);
     if (pr) return pr;
     mareyi_json_ctx jc = {file, error};
     marey_result r = MAREY_OK;
     marey_asset *a = NULL;
-    const cJSON *joints = cJSON_GetObjectItemCaseSensitive(root, "joints");
-    if (!cJSON_IsObject(root) || !cJSON_IsArray(joints)) {
+    const mareyi_json *joints = mareyi_json_get(root, "joints");
+    if (!mareyi_json_is_object(root) || !mareyi_json_is_array(joints)) {
         r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, "joints",
                     "expected an object with a \"joints\" array%s", NULL);
         goto done;
     }
-    int n = cJSON_GetArraySize(joints);
+    int n = mareyi_json_size(joints);
     if (n <= 0) {
         r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, "joints", "no joints%s", NULL);
         goto done;
@@ -65,51 +66,51 @@ marey_result marey_skeleton_json_load_memory(const char *text, size_t size, cons
     for (int i = 0; i < n; i++) {
         char path[MAREY_ERROR_PATH_MAX], sub[MAREY_ERROR_PATH_MAX];
         mareyi_json_path_index(path, sizeof path, "joints", (size_t)i);
-        const cJSON *j = cJSON_GetArrayItem(joints, i);
-        if (!cJSON_IsObject(j)) {
+        const mareyi_json *j = mareyi_json_at(joints, i);
+        if (!mareyi_json_is_object(j)) {
             r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, path, "expected an object%s", NULL);
             goto done;
         }
         marey_node *nd = &a->nodes[i];
         nd->mesh = nd->skin = -1;
         nd->in_scene = true;
-        const cJSON *nm = cJSON_GetObjectItemCaseSensitive(j, "name");
+        const mareyi_json *nm = mareyi_json_get(j, "name");
         mareyi_json_path_key(sub, sizeof sub, path, "name");
-        if (!cJSON_IsString(nm) || !nm->valuestring[0]) {
+        if (!mareyi_json_is_string(nm) || !nm->string[0]) {
             r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, sub, "expected a non-empty string%s", NULL);
             goto done;
         }
         for (int k = 0; k < i; k++)
-            if (strcmp(a->nodes[k].name, nm->valuestring) == 0) {
+            if (strcmp(a->nodes[k].name, nm->string) == 0) {
                 r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, sub, "a second joint named \"%s\"",
-                            nm->valuestring);
+                            nm->string);
                 goto done;
             }
-        nd->name = marey_arena_strdup(&a->arena, nm->valuestring);
+        nd->name = marey_arena_strdup(&a->arena, nm->string);
         if (!nd->name) {
             r = fail_at(error, MAREY_ERROR_OUT_OF_MEMORY, file, NULL, "out of memory%s", NULL);
             goto done;
         }
-        const cJSON *par = cJSON_GetObjectItemCaseSensitive(j, "parent");
+        const mareyi_json *par = mareyi_json_get(j, "parent");
         mareyi_json_path_key(sub, sizeof sub, path, "parent");
         nd->parent = -1;
-        if (cJSON_IsString(par)) {
+        if (mareyi_json_is_string(par)) {
             for (int k = 0; k < i; k++)
-                if (strcmp(a->nodes[k].name, par->valuestring) == 0) nd->parent = k;
+                if (strcmp(a->nodes[k].name, par->string) == 0) nd->parent = k;
             if (nd->parent < 0) {
                 r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, sub,
-                            "no joint named \"%s\" before this one", par->valuestring);
+                            "no joint named \"%s\" before this one", par->string);
                 goto done;
             }
-        } else if (cJSON_IsNumber(par)) {
-            double pv = par->valuedouble;
+        } else if (mareyi_json_is_number(par)) {
+            double pv = par->number;
             if (!(pv >= 0 && pv < i && pv == floor(pv))) {
                 r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, sub,
                             "a parent index must be an earlier joint's index%s", NULL);
                 goto done;
             }
             nd->parent = (int32_t)pv;
-        } else if (par && !cJSON_IsNull(par)) {
+        } else if (par && !mareyi_json_is_null(par)) {
             r = fail_at(error, MAREY_ERROR_INVALID_DATA, file, sub,
                         "expected null, a joint name or an index%s", NULL);
             goto done;
@@ -135,7 +136,7 @@ marey_result marey_skeleton_json_load_memory(const char *text, size_t size, cons
     r = marey_asset_build_skeleton(a, rest, error);
     if (r != MAREY_OK) mareyi_error_where(error, file, NULL, 0, 0);
 done:
-    cJSON_Delete(root);
+    mareyi_json_free(root);
     if (r != MAREY_OK) {
         marey_asset_free(a);
         return r;

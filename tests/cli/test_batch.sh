@@ -79,7 +79,7 @@ bad() {
     err_has "$2"
     [ ! -e badout ] || fail "a malformed recipe made its output folder"
 }
-bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [' "bad.json:1:51: invalid JSON"
+bad '{"inputs": "in/*.bvh", "out": "badout", "steps": [' "bad.json:2:1: invalid JSON"
 bad '[1, 2]' "expected a JSON object" schema
 bad '{"inputs": "in/*.bvh", "out": "badout"}' "steps: missing required member" schema
 bad '{"inputs": "in/*.bvh", "steps": [{"run": "convert", "to": "glb"}]}' "out: missing required member" schema

@@ -9,6 +9,7 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -42,13 +43,13 @@ static void test_json_syntax_error_location(void **state)
     (void)state;
     const char *t = "{\"a\": [1, 2],\n  \"b\": [3 4]}";
     mareyi_json_options o = {.file = "x.json"};
-    cJSON *root = (cJSON *)1;
+    mareyi_json *root = (mareyi_json *)1;
     marey_error e = {0};
     assert_int_equal(mareyi_json_parse(t, strlen(t), &o, &root, &e), MAREY_ERROR_PARSE);
     assert_null(root);
     assert_string_equal(e.file, "x.json");
     assert_int_equal(e.line, 2);
-    /* cJSON stops at the unexpected '4' (or the blank before it): column 11 or 12. */
+    /* The parser stops at the unexpected '4' (column 11, byte 24). */
     assert_true(e.column >= 10 && e.column <= 12);
     assert_true(e.byte_offset >= 23 && e.byte_offset <= 25);
     assert_non_null(strstr(e.message, "invalid JSON"));
@@ -58,21 +59,21 @@ static void test_json_syntax_error_location(void **state)
     /* Text need not be NUL-terminated: only `size` bytes are read. */
     char unterminated[4] = {'[', '1', ']', 'X'};
     assert_int_equal(mareyi_json_parse(unterminated, 3, NULL, &root, &e), MAREY_OK);
-    assert_int_equal(cJSON_GetArraySize(root), 1);
-    cJSON_Delete(root);
+    assert_int_equal(mareyi_json_size(root), 1);
+    mareyi_json_free(root);
     assert_int_equal(mareyi_json_parse(NULL, 0, NULL, &root, &e), MAREY_ERROR_INVALID_ARGUMENT);
 }
 
 static void test_json_limits(void **state)
 {
     (void)state;
-    cJSON *root = NULL;
+    mareyi_json *root = NULL;
     marey_error e = {0};
     /* Depth: 5 nested arrays pass a limit of 5, not 4; the error is at the 5th '['. */
     const char *deep = "[[[[[1]]]]]";
     mareyi_json_options o = {.file = "d.json", .max_depth = 5};
     assert_int_equal(mareyi_json_parse(deep, strlen(deep), &o, &root, &e), MAREY_OK);
-    cJSON_Delete(root);
+    mareyi_json_free(root);
     o.max_depth = 4;
     assert_int_equal(mareyi_json_parse(deep, strlen(deep), &o, &root, &e), MAREY_ERROR_LIMIT);
     assert_null(root);
@@ -81,16 +82,19 @@ static void test_json_limits(void **state)
     /* Brackets inside strings do not count. */
     const char *str = "[\"[[[[[[[\"]";
     assert_int_equal(mareyi_json_parse(str, strlen(str), &o, &root, &e), MAREY_OK);
-    cJSON_Delete(root);
+    mareyi_json_free(root);
     /* Size. */
     mareyi_json_options s = {.max_size = 4};
     assert_int_equal(mareyi_json_parse("[1, 2]", 6, &s, &root, &e), MAREY_ERROR_LIMIT);
     /* Memory: 3 values need 3 nodes. */
-    mareyi_json_options m = {.memory_limit = 2 * sizeof(cJSON)};
+    /* Memory: 3 values need 3 nodes, and more (the array's element list, the parser's
+     * scratch); what the limit allows is tested byte by byte in tests/io/test_json.c. */
+    mareyi_json_options m = {.memory_limit = 3 * sizeof(mareyi_json)};
     assert_int_equal(mareyi_json_parse("[1, 2]", 6, &m, &root, &e), MAREY_ERROR_LIMIT);
-    m.memory_limit = 3 * sizeof(cJSON) + 6;
+    assert_non_null(strstr(e.message, "memory limit"));
+    m.memory_limit = 4096;
     assert_int_equal(mareyi_json_parse("[1, 2]", 6, &m, &root, &e), MAREY_OK);
-    cJSON_Delete(root);
+    mareyi_json_free(root);
 }
 
 static void test_json_paths(void **state)
@@ -114,8 +118,8 @@ static void test_json_getters(void **state)
 {
     (void)state;
     const char *t = "{\"n\": 2.5, \"i\": 7, \"big\": 1e39, \"s\": \"x\", \"v\": [1, \"y\", 3],"
-                    " \"b\": true, \"nul\": null, \"inf\": 1e999}";
-    cJSON *root = NULL;
+                    " \"b\": true, \"nul\": null}";
+    mareyi_json *root = NULL;
     marey_error e = {0};
     assert_int_equal(mareyi_json_parse(t, strlen(t), NULL, &root, &e), MAREY_OK);
     mareyi_json_ctx c = {"g.json", &e};
@@ -135,6 +139,8 @@ static void test_json_getters(void **state)
     assert_non_null(strstr(e.message, "missing"));
     assert_int_equal(mareyi_json_number(&c, root, "s", base, true, &d), MAREY_ERROR_INVALID_DATA);
     assert_string_equal(e.path, "meshes[2].s");
+    /* The parser refuses 1e999; a built tree may still hold an infinity. */
+    assert_non_null(mareyi_json_put_number(root, "inf", INFINITY));
     assert_int_equal(mareyi_json_number(&c, root, "inf", base, true, &d), MAREY_ERROR_INVALID_DATA);
     float f = 0;
     assert_int_equal(mareyi_json_float(&c, root, "big", base, true, &f), MAREY_ERROR_INVALID_DATA);
@@ -152,7 +158,7 @@ static void test_json_getters(void **state)
     bool b = false;
     assert_int_equal(mareyi_json_bool(&c, root, "b", base, true, &b), MAREY_OK);
     assert_true(b);
-    const cJSON *arr = NULL;
+    const mareyi_json *arr = NULL;
     uint32_t count = 0;
     assert_int_equal(mareyi_json_array(&c, root, "v", base, true, &arr, &count), MAREY_OK);
     assert_int_equal(count, 3);
@@ -163,13 +169,13 @@ static void test_json_getters(void **state)
     assert_int_equal(mareyi_json_floats(&c, root, "v", base, true, v, 2), MAREY_ERROR_INVALID_DATA);
     assert_string_equal(e.path, "meshes[2].v");
     /* key NULL: the value itself. */
-    assert_int_equal(mareyi_json_number(&c, cJSON_GetArrayItem(arr, 0), NULL, "v[0]", true, &d),
+    assert_int_equal(mareyi_json_number(&c, mareyi_json_at(arr, 0), NULL, "v[0]", true, &d),
                      MAREY_OK);
     assert_true(d == 1);
     /* A NULL error record is accepted. */
     mareyi_json_ctx quiet = {NULL, NULL};
     assert_int_equal(mareyi_json_string(&quiet, root, "n", "", true, &s), MAREY_ERROR_INVALID_DATA);
-    cJSON_Delete(root);
+    mareyi_json_free(root);
 }
 
 /* ---- files ------------------------------------------------------------------------------------ */

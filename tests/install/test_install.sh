@@ -6,8 +6,8 @@
 # 1. `cmake --install` into a fresh prefix.
 # 2. A runtime that needs only sampling, FK, IK and skinning (app_core.c) builds with
 #    `cc app.c $(pkg-config --cflags --libs marey-core)` and nothing else, runs, and pulls
-#    in none of the other tiers' system libraries (EGL, GLES, CHOLMOD, cJSON, expat,
-#    libpng, giflib).
+#    in none of the other tiers' system libraries (EGL, GLES, CHOLMOD, expat, libpng,
+#    giflib).
 # 3. find_package(marey): the same program with marey::core and with marey::core_static,
 #    and a program using every tier (app_umbrella.c) with marey::marey and
 #    marey::marey_static, and through marey.pc; all of them run.
@@ -15,7 +15,7 @@
 #    fprintf, vprintf, puts, fputs, putchar or perror.
 # 5. Nothing installed carries a path of the build machine (the build and source folders,
 #    an absolute library path) and the built-in scene (marey_demo_*) is not exported.
-# 6. Configuring without CHOLMOD, and without any pkg-config dependency (cJSON, expat,
+# 6. Configuring without CHOLMOD, and without any pkg-config dependency (expat,
 #    EGL, GLES, libpng, giflib, cmocka), leaves out the tiers that need them, says so,
 #    and still builds marey-core, whose shared library then needs libc, libm and pthread
 #    only.
@@ -38,14 +38,14 @@ fail() {
 ok() { echo "install: ok: $*"; }
 
 # Libraries that only marey-io, marey-render and marey-heat may bring in.
-forbidden_libs='libEGL|libGLES|libcholmod|libcjson|libexpat|libpng|libgif'
+forbidden_libs='libEGL|libGLES|libcholmod|libexpat|libpng|libgif'
 check_ldd() { # check_ldd EXE WHAT: EXE must not load any forbidden library
     local found
     found=$(LD_LIBRARY_PATH="$libdir" ldd "$1" | grep -oE "($forbidden_libs)[^ ]*" | sort -u | tr '\n' ' ')
     if [ -n "$found" ]; then
         fail "$2 loads libraries of other tiers: $found"
     else
-        ok "$2 loads none of EGL, GLES, CHOLMOD, cJSON, expat, libpng, giflib"
+        ok "$2 loads none of EGL, GLES, CHOLMOD, expat, libpng, giflib"
     fi
 }
 
@@ -176,7 +176,7 @@ for f in $(find "$prefix" -type f \( -name '*.cmake' -o -name '*.pc' \) | sort);
     for p in "$build" "$src" "$prefix"; do
         grep -qF "$p" "$f" && leaks="$leaks\n  $rel names $p"
     done
-    # An absolute library path (/usr/lib/x86_64-linux-gnu/libcjson.so, /lib/...).
+    # An absolute library path (/usr/lib/x86_64-linux-gnu/libexpat.so, /lib/...).
     abs=$(grep -oE '(^|[ ";=])/(usr/)?(local/)?lib(32|64)?/[^ ";)]*' "$f" | sed 's/^[ ";=]//' | sort -u | tr '\n' ' ')
     [ -n "$abs" ] && leaks="$leaks\n  $rel names $abs"
 done

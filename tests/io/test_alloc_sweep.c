@@ -3,9 +3,8 @@
  * MAREY_ERROR_OUT_OF_MEMORY, releases everything and leaves no output file. Inputs are
  * the small files of the fuzz corpus, so the whole program runs in well under a second.
  *
- * What the sweep cannot reach: cJSON's nodes (cJSON_InitHooks is process-global, see
- * src/io/services.h), giflib's and libpng's simplified reader's own state (they take no
- * memory functions). ASan (MAREY_SANITIZE) covers those for leaks. */
+ * What the sweep cannot reach: giflib's and libpng's simplified reader's own state (they
+ * take no memory functions). ASan (MAREY_SANITIZE) covers those for leaks. */
 #include "test_common.h"
 
 #include "alloc_sweep.h"

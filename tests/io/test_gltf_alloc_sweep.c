@@ -9,8 +9,8 @@
  * an unknown extension, whose warning must be kept or fail as well; a textured quad with
  * images in a bufferView and in data: URIs; texture fallbacks and unreadable images, seven
  * warnings); a .gltf with an external .bin and one with an image file, for the paths of
- * reading a second file; the fixture with textures, written. cJSON's nodes come from cJSON's
- * own allocator (see src/io/services.h), so they are outside the sweep. */
+ * reading a second file; the fixture with textures, written. The JSON tree comes from the
+ * same allocator, so the sweep reaches every node the parser and the writer make. */
 #include "test_common.h"
 
 #include "alloc_sweep.h"

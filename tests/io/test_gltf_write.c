@@ -1,12 +1,12 @@
 /* The glTF writer, checked by reading its output back with an independent reader written
- * here (cJSON + the GLB layout + accessors, from the glTF 2.0 spec), so the tests do not
+ * here (src/io/json.h + the GLB layout + accessors, from the glTF 2.0 spec), so the tests do not
  * depend on marey's loader. Values that need no repair must come back bit for bit. */
 #include "test_common.h"
 
 #include "marey/gltf.h"
 #include "io/gltf_write_fixtures.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,7 +16,7 @@
 /* ---- a small reader ------------------------------------------------------------------- */
 
 typedef struct doc {
-    cJSON *json;
+    mareyi_json *json;
     uint8_t *bin;
     size_t bin_size;
 } doc;
@@ -37,7 +37,8 @@ static void doc_glb(doc *d, const uint8_t *data, size_t size)
     assert_int_equal(rd32(data + 16), 0x4E4F534A);
     assert_int_equal(jl % 4, 0);
     assert_true(20 + (size_t)jl <= size);
-    d->json = cJSON_ParseWithLength((const char *)data + 20, jl);
+    d->json = NULL;
+    assert_int_equal(mareyi_json_parse((const char *)data + 20, jl, NULL, &d->json, NULL), MAREY_OK);
     assert_non_null(d->json);
     size_t at = 20 + jl;
     if (at < size) {
@@ -48,10 +49,10 @@ static void doc_glb(doc *d, const uint8_t *data, size_t size)
         d->bin = malloc(bl);
         memcpy(d->bin, data + at + 8, bl);
         d->bin_size = bl;
-        cJSON *b0 = cJSON_GetArrayItem(cJSON_GetObjectItem(d->json, "buffers"), 0);
+        mareyi_json *b0 = mareyi_json_at(mareyi_json_get(d->json, "buffers"), 0);
         assert_non_null(b0);
-        assert_null(cJSON_GetObjectItem(b0, "uri"));
-        double blen = cJSON_GetNumberValue(cJSON_GetObjectItem(b0, "byteLength"));
+        assert_null(mareyi_json_get(b0, "uri"));
+        double blen = mareyi_json_number_value(mareyi_json_get(b0, "byteLength"));
         assert_true(blen <= bl && blen + 3 >= bl);
     }
 }
@@ -69,11 +70,12 @@ static int b64val(char c)
 static void doc_gltf(doc *d, const char *text, size_t size)
 {
     memset(d, 0, sizeof *d);
-    d->json = cJSON_ParseWithLength(text, size);
+    d->json = NULL;
+    assert_int_equal(mareyi_json_parse(text, size, NULL, &d->json, NULL), MAREY_OK);
     assert_non_null(d->json);
-    cJSON *b0 = cJSON_GetArrayItem(cJSON_GetObjectItem(d->json, "buffers"), 0);
+    mareyi_json *b0 = mareyi_json_at(mareyi_json_get(d->json, "buffers"), 0);
     if (!b0) return;
-    const char *uri = cJSON_GetStringValue(cJSON_GetObjectItem(b0, "uri"));
+    const char *uri = mareyi_json_string_value(mareyi_json_get(b0, "uri"));
     assert_non_null(uri);
     const char *prefix = "data:application/octet-stream;base64,";
     assert_int_equal(strncmp(uri, prefix, strlen(prefix)), 0);
@@ -92,19 +94,19 @@ static void doc_gltf(doc *d, const char *text, size_t size)
         if (s[i + 3] != '=') d->bin[o++] = (uint8_t)x;
     }
     d->bin_size = o;
-    assert_int_equal(cJSON_GetNumberValue(cJSON_GetObjectItem(b0, "byteLength")), o);
+    assert_int_equal(mareyi_json_number_value(mareyi_json_get(b0, "byteLength")), o);
 }
 
 static void doc_free(doc *d)
 {
-    cJSON_Delete(d->json);
+    mareyi_json_free(d->json);
     free(d->bin);
 }
 
-static cJSON *get(cJSON *o, const char *k) { return cJSON_GetObjectItem(o, k); }
-static cJSON *at(cJSON *o, int i) { return cJSON_GetArrayItem(o, i); }
-static double num(cJSON *o, const char *k) { return cJSON_GetNumberValue(get(o, k)); }
-static cJSON *item(doc *d, const char *k, int i) { return at(get(d->json, k), i); }
+static mareyi_json *get(mareyi_json *o, const char *k) { return mareyi_json_get(o, k); }
+static mareyi_json *at(mareyi_json *o, int i) { return mareyi_json_at(o, i); }
+static double num(mareyi_json *o, const char *k) { return mareyi_json_number_value(get(o, k)); }
+static mareyi_json *item(doc *d, const char *k, int i) { return at(get(d->json, k), i); }
 
 static int ncomp_of(const char *type)
 {
@@ -120,15 +122,15 @@ static int ncomp_of(const char *type)
 /* Accessor i as doubles (count * ncomp), checking alignment, bounds and min/max. */
 static double *acc_read(doc *d, int i, int *component, uint32_t *count, int *ncomp)
 {
-    cJSON *a = item(d, "accessors", i);
+    mareyi_json *a = item(d, "accessors", i);
     assert_non_null(a);
-    cJSON *v = item(d, "bufferViews", (int)num(a, "bufferView"));
+    mareyi_json *v = item(d, "bufferViews", (int)num(a, "bufferView"));
     assert_non_null(v);
     assert_null(get(v, "byteStride"));
     assert_null(get(a, "byteOffset"));
     *component = (int)num(a, "componentType");
     *count = (uint32_t)num(a, "count");
-    *ncomp = ncomp_of(cJSON_GetStringValue(get(a, "type")));
+    *ncomp = ncomp_of(mareyi_json_string_value(get(a, "type")));
     size_t off = get(v, "byteOffset") ? (size_t)num(v, "byteOffset") : 0;
     size_t len = (size_t)num(v, "byteLength");
     assert_int_equal(off % 4, 0);
@@ -155,7 +157,7 @@ static double *acc_read(doc *d, int i, int *component, uint32_t *count, int *nco
             out[k] = p[k];
         }
     }
-    cJSON *mn = get(a, "min"), *mx = get(a, "max");
+    mareyi_json *mn = get(a, "min"), *mx = get(a, "max");
     if (mn && mx) {
         for (int c = 0; c < *ncomp; c++) {
             double lo = INFINITY, hi = -INFINITY;
@@ -164,8 +166,8 @@ static double *acc_read(doc *d, int i, int *component, uint32_t *count, int *nco
                 lo = x < lo ? x : lo;
                 hi = x > hi ? x : hi;
             }
-            assert_true(cJSON_GetNumberValue(at(mn, c)) == lo);
-            assert_true(cJSON_GetNumberValue(at(mx, c)) == hi);
+            assert_true(mareyi_json_number_value(at(mn, c)) == lo);
+            assert_true(mareyi_json_number_value(at(mx, c)) == hi);
         }
     }
     return out;
@@ -211,14 +213,14 @@ static void test_glb_layout_and_header(void **state)
     marey_asset *a = fx_skinned_asset();
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-    cJSON *info = get(d.json, "asset");
-    assert_string_equal(cJSON_GetStringValue(get(info, "version")), "2.0");
-    assert_non_null(strstr(cJSON_GetStringValue(get(info, "generator")), "marey"));
+    mareyi_json *info = get(d.json, "asset");
+    assert_string_equal(mareyi_json_string_value(get(info, "version")), "2.0");
+    assert_non_null(strstr(mareyi_json_string_value(get(info, "generator")), "marey"));
     /* every buffer view 4-byte aligned, targets on vertex and index data only */
-    cJSON *v;
-    cJSON_ArrayForEach(v, get(d.json, "bufferViews")) {
-        cJSON *off = get(v, "byteOffset"); /* absent: 0 */
-        if (off) assert_int_equal((size_t)cJSON_GetNumberValue(off) % 4, 0);
+    mareyi_json *v;
+    MAREYI_JSON_FOR_EACH(v, get(d.json, "bufferViews")) {
+        mareyi_json *off = get(v, "byteOffset"); /* absent: 0 */
+        if (off) assert_int_equal((size_t)mareyi_json_number_value(off) % 4, 0);
     }
     doc_free(&d);
     marey_asset_free(a);
@@ -247,27 +249,27 @@ static void test_nodes_scene_trs(void **state)
     marey_asset *a = fx_skinned_asset();
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_EMBEDDED, &d);
-    cJSON *nodes = get(d.json, "nodes");
-    assert_int_equal(cJSON_GetArraySize(nodes), 5);
-    assert_string_equal(cJSON_GetStringValue(get(at(nodes, 1), "name")), "knee");
+    mareyi_json *nodes = get(d.json, "nodes");
+    assert_int_equal(mareyi_json_size(nodes), 5);
+    assert_string_equal(mareyi_json_string_value(get(at(nodes, 1), "name")), "knee");
     /* children */
-    cJSON *ch = get(at(nodes, 0), "children");
-    assert_int_equal(cJSON_GetArraySize(ch), 1);
-    assert_int_equal(cJSON_GetNumberValue(at(ch, 0)), 1);
+    mareyi_json *ch = get(at(nodes, 0), "children");
+    assert_int_equal(mareyi_json_size(ch), 1);
+    assert_int_equal(mareyi_json_number_value(at(ch, 0)), 1);
     /* TRS exactly */
-    cJSON *r = get(at(nodes, 1), "rotation");
-    assert_true((float)cJSON_GetNumberValue(at(r, 2)) == 0.38268343f);
-    assert_true((float)cJSON_GetNumberValue(at(r, 3)) == 0.92387953f);
+    mareyi_json *r = get(at(nodes, 1), "rotation");
+    assert_true((float)mareyi_json_number_value(at(r, 2)) == 0.38268343f);
+    assert_true((float)mareyi_json_number_value(at(r, 3)) == 0.92387953f);
     assert_null(get(at(nodes, 1), "scale")); /* defaults left out */
     assert_int_equal(num(at(nodes, 3), "mesh"), 1);
     assert_int_equal(num(at(nodes, 2), "skin"), 0);
     /* the scene: roots in the scene, not the hidden one */
     assert_int_equal(num(d.json, "scene"), 0);
-    cJSON *roots = get(item(&d, "scenes", 0), "nodes");
-    assert_int_equal(cJSON_GetArraySize(roots), 3);
-    assert_int_equal(cJSON_GetNumberValue(at(roots, 0)), 0);
-    assert_int_equal(cJSON_GetNumberValue(at(roots, 1)), 2);
-    assert_int_equal(cJSON_GetNumberValue(at(roots, 2)), 3);
+    mareyi_json *roots = get(item(&d, "scenes", 0), "nodes");
+    assert_int_equal(mareyi_json_size(roots), 3);
+    assert_int_equal(mareyi_json_number_value(at(roots, 0)), 0);
+    assert_int_equal(mareyi_json_number_value(at(roots, 1)), 2);
+    assert_int_equal(mareyi_json_number_value(at(roots, 2)), 3);
     doc_free(&d);
     marey_asset_free(a);
 }
@@ -279,7 +281,7 @@ static void test_no_scene_flags_means_all_roots(void **state)
     for (uint32_t i = 0; i < a->node_count; i++) a->nodes[i].in_scene = false;
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-    assert_int_equal(cJSON_GetArraySize(get(item(&d, "scenes", 0), "nodes")), 4);
+    assert_int_equal(mareyi_json_size(get(item(&d, "scenes", 0), "nodes")), 4);
     doc_free(&d);
     marey_asset_free(a);
 }
@@ -295,9 +297,9 @@ static void test_matrix_node_kept_unless_animated(void **state)
     a->nodes[1].matrix = marey_transform_to_mat4(a->skeleton.rest[a->nodes[1].joint]);
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-    cJSON *mx = get(item(&d, "nodes", 4), "matrix");
-    assert_int_equal(cJSON_GetArraySize(mx), 16);
-    assert_true(cJSON_GetNumberValue(at(mx, 13)) == 2.0);
+    mareyi_json *mx = get(item(&d, "nodes", 4), "matrix");
+    assert_int_equal(mareyi_json_size(mx), 16);
+    assert_true(mareyi_json_number_value(at(mx, 13)) == 2.0);
     assert_null(get(item(&d, "nodes", 4), "translation"));
     assert_null(get(item(&d, "nodes", 1), "matrix"));
     assert_non_null(get(item(&d, "nodes", 1), "rotation"));
@@ -312,9 +314,9 @@ static void test_mesh_attributes_exact(void **state)
     const marey_primitive *p = &a->meshes[0].primitives[0];
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_EMBEDDED, &d);
-    cJSON *prim = at(get(item(&d, "meshes", 0), "primitives"), 0);
-    cJSON *attrs = get(prim, "attributes");
-    cJSON *pa = item(&d, "accessors", (int)num(attrs, "POSITION"));
+    mareyi_json *prim = at(get(item(&d, "meshes", 0), "primitives"), 0);
+    mareyi_json *attrs = get(prim, "attributes");
+    mareyi_json *pa = item(&d, "accessors", (int)num(attrs, "POSITION"));
     assert_non_null(get(pa, "min")); /* required by the spec */
     assert_non_null(get(pa, "max"));
     assert_acc_floats(&d, (int)num(attrs, "POSITION"), p->positions, 12);
@@ -349,20 +351,20 @@ static void test_morph_targets(void **state)
     const marey_primitive *p = &a->meshes[1].primitives[0];
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-    cJSON *mesh = item(&d, "meshes", 1);
-    cJSON *targets = get(at(get(mesh, "primitives"), 0), "targets");
-    assert_int_equal(cJSON_GetArraySize(targets), 2);
+    mareyi_json *mesh = item(&d, "meshes", 1);
+    mareyi_json *targets = get(at(get(mesh, "primitives"), 0), "targets");
+    assert_int_equal(mareyi_json_size(targets), 2);
     int pos0 = (int)num(at(targets, 0), "POSITION");
     assert_non_null(get(item(&d, "accessors", pos0), "min"));
     assert_acc_floats(&d, pos0, p->targets[0].positions, 9);
     assert_acc_floats(&d, (int)num(at(targets, 0), "NORMAL"), p->targets[0].normals, 9);
     assert_acc_floats(&d, (int)num(at(targets, 1), "POSITION"), p->targets[1].positions, 9);
     assert_null(get(at(targets, 1), "NORMAL"));
-    cJSON *w = get(mesh, "weights");
-    assert_true(cJSON_GetNumberValue(at(w, 0)) == 0.25);
-    cJSON *names = get(get(mesh, "extras"), "targetNames");
-    assert_string_equal(cJSON_GetStringValue(at(names, 0)), "up");
-    assert_string_equal(cJSON_GetStringValue(at(names, 1)), "side");
+    mareyi_json *w = get(mesh, "weights");
+    assert_true(mareyi_json_number_value(at(w, 0)) == 0.25);
+    mareyi_json *names = get(get(mesh, "extras"), "targetNames");
+    assert_string_equal(mareyi_json_string_value(at(names, 0)), "up");
+    assert_string_equal(mareyi_json_string_value(at(names, 1)), "side");
     doc_free(&d);
     marey_asset_free(a);
 }
@@ -373,18 +375,18 @@ static void test_skin_and_material(void **state)
     marey_asset *a = fx_skinned_asset();
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-    cJSON *skin = item(&d, "skins", 0);
-    assert_int_equal(cJSON_GetNumberValue(at(get(skin, "joints"), 0)), 0);
-    assert_int_equal(cJSON_GetNumberValue(at(get(skin, "joints"), 1)), 1);
+    mareyi_json *skin = item(&d, "skins", 0);
+    assert_int_equal(mareyi_json_number_value(at(get(skin, "joints"), 0)), 0);
+    assert_int_equal(mareyi_json_number_value(at(get(skin, "joints"), 1)), 1);
     assert_int_equal(num(skin, "skeleton"), 0);
     assert_acc_floats(&d, (int)num(skin, "inverseBindMatrices"), a->skins[0].inverse_bind[0].m, 32);
     assert_null(get(item(&d, "bufferViews", (int)num(item(&d, "accessors", (int)num(skin, "inverseBindMatrices")), "bufferView")), "target"));
-    cJSON *mat = item(&d, "materials", 0);
-    cJSON *pbr = get(mat, "pbrMetallicRoughness");
-    assert_true((float)cJSON_GetNumberValue(at(get(pbr, "baseColorFactor"), 0)) == 0.8f);
+    mareyi_json *mat = item(&d, "materials", 0);
+    mareyi_json *pbr = get(mat, "pbrMetallicRoughness");
+    assert_true((float)mareyi_json_number_value(at(get(pbr, "baseColorFactor"), 0)) == 0.8f);
     assert_true(num(pbr, "metallicFactor") == 0);
     assert_true(num(pbr, "roughnessFactor") == 0.5);
-    assert_true(cJSON_IsTrue(get(mat, "doubleSided")));
+    assert_true(mareyi_json_is_true(get(mat, "doubleSided")));
     assert_null(get(mat, "alphaMode"));
     doc_free(&d);
     marey_asset_free(a);
@@ -438,12 +440,12 @@ static void gltf_sample(const double *in, uint32_t n, const double *out, uint32_
 /* Max |glTF sampler − marey curve| over a dense set of times for channel ch of anim 0. */
 static double channel_error(doc *d, int ch, const marey_curve *c, const char *want_interp)
 {
-    cJSON *anim = item(d, "animations", 0);
-    cJSON *chan = at(get(anim, "channels"), ch);
-    cJSON *smp = at(get(anim, "samplers"), (int)num(chan, "sampler"));
-    const char *interp = cJSON_GetStringValue(get(smp, "interpolation"));
+    mareyi_json *anim = item(d, "animations", 0);
+    mareyi_json *chan = at(get(anim, "channels"), ch);
+    mareyi_json *smp = at(get(anim, "samplers"), (int)num(chan, "sampler"));
+    const char *interp = mareyi_json_string_value(get(smp, "interpolation"));
     assert_string_equal(interp, want_interp);
-    cJSON *ia = item(d, "accessors", (int)num(smp, "input"));
+    mareyi_json *ia = item(d, "accessors", (int)num(smp, "input"));
     assert_non_null(get(ia, "min")); /* required for animation inputs */
     assert_non_null(get(ia, "max"));
     int ct, nc;
@@ -483,15 +485,15 @@ static void test_animation_interpolations(void **state)
     const marey_clip *clip = &a->clips[0];
     doc d;
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-    cJSON *anim = item(&d, "animations", 0);
-    assert_string_equal(cJSON_GetStringValue(get(anim, "name")), "all");
-    cJSON *chans = get(anim, "channels");
-    assert_int_equal(cJSON_GetArraySize(chans), 6);
+    mareyi_json *anim = item(&d, "animations", 0);
+    assert_string_equal(mareyi_json_string_value(get(anim, "name")), "all");
+    mareyi_json *chans = get(anim, "channels");
+    assert_int_equal(mareyi_json_size(chans), 6);
     const char *paths[6] = {"translation", "rotation", "scale", "translation", "rotation", "weights"};
     int nodes[6] = {1, 1, 0, 0, 0, 3};
     for (int i = 0; i < 6; i++) {
-        cJSON *t = get(at(chans, i), "target");
-        assert_string_equal(cJSON_GetStringValue(get(t, "path")), paths[i]);
+        mareyi_json *t = get(at(chans, i), "target");
+        assert_string_equal(mareyi_json_string_value(get(t, "path")), paths[i]);
         assert_int_equal(num(t, "node"), nodes[i]);
     }
     /* STEP, LINEAR and HERMITE are written as they are: the glTF sampler is the curve,
@@ -508,7 +510,7 @@ static void test_animation_interpolations(void **state)
     assert_true(eb <= 1e-4);
     assert_true(es <= 1e-4);
     /* HERMITE keeps its tangents bit for bit: output = in, value, out per key */
-    cJSON *smp = at(get(anim, "samplers"), (int)num(at(chans, 2), "sampler"));
+    mareyi_json *smp = at(get(anim, "samplers"), (int)num(at(chans, 2), "sampler"));
     int ct, nc;
     uint32_t n;
     double *o = acc_read(&d, (int)num(smp, "output"), &ct, &n, &nc);
@@ -522,7 +524,7 @@ static void test_animation_interpolations(void **state)
         }
     free(o);
     /* STEP, LINEAR and HERMITE tracks share one input accessor (same key times) */
-    cJSON *samplers = get(anim, "samplers");
+    mareyi_json *samplers = get(anim, "samplers");
     assert_int_equal(num(at(samplers, 0), "input"), num(at(samplers, 1), "input"));
     assert_int_equal(num(at(samplers, 0), "input"), num(at(samplers, 2), "input"));
     doc_free(&d);
@@ -624,7 +626,7 @@ static void test_repairs_are_reported(void **state)
     assert_true(logged_path(&log, "animations[0].samplers[3]"));
     doc d;
     doc_glb(&d, out.data, out.size);
-    cJSON *attrs = get(at(get(item(&d, "meshes", 0), "primitives"), 0), "attributes");
+    mareyi_json *attrs = get(at(get(item(&d, "meshes", 0), "primitives"), 0), "attributes");
     int ct, nc;
     uint32_t n;
     double *w = acc_read(&d, (int)num(attrs, "WEIGHTS_0"), &ct, &n, &nc);
@@ -677,7 +679,7 @@ static void test_index_component_types(void **state)
         p->indices[2] = 1;
         doc d;
         write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
-        cJSON *prim = at(get(item(&d, "meshes", 1), "primitives"), 0);
+        mareyi_json *prim = at(get(item(&d, "meshes", 1), "primitives"), 0);
         assert_int_equal(num(prim, "mode"), 0);
         int ct, nc;
         uint32_t n;
@@ -819,7 +821,7 @@ static void test_empty_asset(void **state)
     write_doc(a, MAREY_GLTF_CONTAINER_GLB, &d);
     assert_null(get(d.json, "buffers"));
     assert_null(get(d.json, "accessors"));
-    assert_string_equal(cJSON_GetStringValue(get(get(d.json, "asset"), "version")), "2.0");
+    assert_string_equal(mareyi_json_string_value(get(get(d.json, "asset"), "version")), "2.0");
     doc_free(&d);
     marey_asset_free(a);
 }
@@ -976,8 +978,8 @@ static void test_cameras_round_trip(void **state)
     a->nodes[a->node_count - 1].camera = 0;
     a->nodes[0].camera = 1;
     write_doc(a, MAREY_GLTF_CONTAINER_EMBEDDED, &d);
-    cJSON *c0 = item(&d, "cameras", 0);
-    assert_string_equal(cJSON_GetStringValue(get(c0, "type")), "perspective");
+    mareyi_json *c0 = item(&d, "cameras", 0);
+    assert_string_equal(mareyi_json_string_value(get(c0, "type")), "perspective");
     assert_null(get(get(c0, "perspective"), "zfar"));
     doc_free(&d);
 
@@ -1027,52 +1029,52 @@ static void check_textures(marey_gltf_container container)
     doc d;
     write_doc(a, container, &d);
     /* Image 2 has no bytes: left out, so texture 2 has no source. */
-    cJSON *images = get(d.json, "images");
-    assert_int_equal(cJSON_GetArraySize(images), 2);
+    mareyi_json *images = get(d.json, "images");
+    assert_int_equal(mareyi_json_size(images), 2);
     const uint8_t *want[2] = {fx_png_bytes, fx_jpeg_bytes};
     const size_t want_size[2] = {sizeof fx_png_bytes, sizeof fx_jpeg_bytes};
     const char *mime[2] = {"image/png", "image/jpeg"};
     for (int i = 0; i < 2; i++) {
-        cJSON *img = at(images, i);
+        mareyi_json *img = at(images, i);
         assert_null(get(img, "uri"));
-        assert_string_equal(cJSON_GetStringValue(get(img, "mimeType")), mime[i]);
-        cJSON *v = item(&d, "bufferViews", (int)num(img, "bufferView"));
+        assert_string_equal(mareyi_json_string_value(get(img, "mimeType")), mime[i]);
+        mareyi_json *v = item(&d, "bufferViews", (int)num(img, "bufferView"));
         size_t off = get(v, "byteOffset") ? (size_t)num(v, "byteOffset") : 0;
         assert_int_equal((size_t)num(v, "byteLength"), want_size[i]);
         assert_null(get(v, "target"));
         assert_true(off + want_size[i] <= d.bin_size);
         assert_memory_equal(d.bin + off, want[i], want_size[i]);
     }
-    assert_string_equal(cJSON_GetStringValue(get(at(images, 0), "name")), "checker");
-    cJSON *s0 = item(&d, "samplers", 0), *s1 = item(&d, "samplers", 1);
+    assert_string_equal(mareyi_json_string_value(get(at(images, 0), "name")), "checker");
+    mareyi_json *s0 = item(&d, "samplers", 0), *s1 = item(&d, "samplers", 1);
     assert_int_equal(num(s0, "magFilter"), 9728);
     assert_int_equal(num(s0, "minFilter"), 9985);
     assert_int_equal(num(s0, "wrapS"), 33071);
     assert_int_equal(num(s0, "wrapT"), 33648);
-    assert_int_equal(cJSON_GetArraySize(s1), 0); /* defaults left out */
+    assert_int_equal(mareyi_json_size(s1), 0); /* defaults left out */
     assert_int_equal(num(item(&d, "textures", 0), "source"), 0);
     assert_int_equal(num(item(&d, "textures", 0), "sampler"), 0);
     assert_null(get(item(&d, "textures", 1), "sampler"));
     assert_null(get(item(&d, "textures", 2), "source"));
-    cJSON *m = item(&d, "materials", 0);
-    cJSON *bct = get(get(m, "pbrMetallicRoughness"), "baseColorTexture");
+    mareyi_json *m = item(&d, "materials", 0);
+    mareyi_json *bct = get(get(m, "pbrMetallicRoughness"), "baseColorTexture");
     assert_int_equal(num(bct, "texCoord"), 1);
-    cJSON *tt = get(get(bct, "extensions"), "KHR_texture_transform");
+    mareyi_json *tt = get(get(bct, "extensions"), "KHR_texture_transform");
     assert_non_null(tt);
-    assert_true((float)cJSON_GetNumberValue(at(get(tt, "offset"), 1)) == -0.25f);
+    assert_true((float)mareyi_json_number_value(at(get(tt, "offset"), 1)) == -0.25f);
     assert_null(get(tt, "texCoord"));
     assert_true((float)num(get(m, "normalTexture"), "scale") == 0.5f);
     assert_true((float)num(get(m, "occlusionTexture"), "strength") == 0.25f);
     assert_non_null(get(get(m, "extensions"), "KHR_materials_unlit"));
     assert_true((float)num(get(get(m, "extensions"), "KHR_materials_emissive_strength"),
                            "emissiveStrength") == 3.0f);
-    cJSON *used = get(d.json, "extensionsUsed");
-    assert_int_equal(cJSON_GetArraySize(used), 3);
-    assert_string_equal(cJSON_GetStringValue(at(used, 0)), "KHR_texture_transform");
-    assert_string_equal(cJSON_GetStringValue(at(used, 1)), "KHR_materials_unlit");
-    assert_string_equal(cJSON_GetStringValue(at(used, 2)), "KHR_materials_emissive_strength");
+    mareyi_json *used = get(d.json, "extensionsUsed");
+    assert_int_equal(mareyi_json_size(used), 3);
+    assert_string_equal(mareyi_json_string_value(at(used, 0)), "KHR_texture_transform");
+    assert_string_equal(mareyi_json_string_value(at(used, 1)), "KHR_materials_unlit");
+    assert_string_equal(mareyi_json_string_value(at(used, 2)), "KHR_materials_emissive_strength");
     assert_null(get(d.json, "extensionsRequired"));
-    cJSON *attrs = get(at(get(item(&d, "meshes", 0), "primitives"), 0), "attributes");
+    mareyi_json *attrs = get(at(get(item(&d, "meshes", 0), "primitives"), 0), "attributes");
     assert_acc_floats(&d, (int)num(attrs, "TEXCOORD_1"), a->meshes[0].primitives[0].texcoords1, 8);
     assert_acc_floats(&d, (int)num(attrs, "COLOR_0"), a->meshes[0].primitives[0].colors, 16);
     doc_free(&d);
@@ -1161,14 +1163,14 @@ static void test_texture_warnings_and_errors(void **state)
     assert_int_equal(marey_gltf_write_memory(a, &o, &out, NULL), MAREY_OK);
     doc_glb(&d, out.data, out.size);
     marey_buffer_free(&out);
-    cJSON *m0 = item(&d, "materials", 0);
+    mareyi_json *m0 = item(&d, "materials", 0);
     assert_null(get(get(m0, "pbrMetallicRoughness"), "baseColorTexture"));
     assert_null(get(m0, "occlusionTexture"));
     assert_non_null(get(m0, "normalTexture"));
-    assert_int_equal(cJSON_GetArraySize(get(d.json, "images")), 1);
+    assert_int_equal(mareyi_json_size(get(d.json, "images")), 1);
     /* The transform went with its reference: unlit and emissive strength remain. */
-    assert_int_equal(cJSON_GetArraySize(get(d.json, "extensionsUsed")), 2);
-    assert_string_equal(cJSON_GetStringValue(at(get(d.json, "extensionsUsed"), 0)),
+    assert_int_equal(mareyi_json_size(get(d.json, "extensionsUsed")), 2);
+    assert_string_equal(mareyi_json_string_value(at(get(d.json, "extensionsUsed"), 0)),
                         "KHR_materials_unlit");
     doc_free(&d);
     /* images 0 and 2, textures 0 and 2 without source, two references */

@@ -30,7 +30,7 @@
 #include "marey/kinematics.h"
 #include "marey/skeleton.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 #include <dirent.h>
 #include <stdlib.h>
 #include <string.h>
@@ -71,7 +71,8 @@ static void check_file(const char *name)
     size_t jsize = 0;
     char *json = read_all(p, &jsize);
     assert_non_null(json);
-    cJSON *ref = cJSON_ParseWithLength(json, jsize);
+    mareyi_json *ref = NULL;
+    assert_int_equal(mareyi_json_parse(json, jsize, NULL, &ref, NULL), MAREY_OK);
     free(json);
     assert_non_null(ref);
 
@@ -85,37 +86,37 @@ static void check_file(const char *name)
         fail_msg("%s", marey_error_format(&err, buf, sizeof buf));
     assert_int_equal(a->clip_count, 1);
     const marey_clip *clip = &a->clips[0];
-    double ft = cJSON_GetObjectItem(ref, "frameTime")->valuedouble;
-    int frames = cJSON_GetObjectItem(ref, "numFrames")->valueint;
+    double ft = mareyi_json_get(ref, "frameTime")->number;
+    int frames = mareyi_json_get(ref, "numFrames")->number;
     assert_true(clip->track_count > 0);
     const marey_curve *c0 = &clip->tracks[0].curve;
     assert_int_equal(c0->key_count, (uint32_t)frames);
     for (int k = 0; k < frames; k++) assert_true(c0->times[k] == (float)((double)k * ft));
-    assert_true(clip->duration == (float)cJSON_GetObjectItem(ref, "duration")->valuedouble);
+    assert_true(clip->duration == (float)mareyi_json_get(ref, "duration")->number);
 
     /* Joints: every ref joint (End Sites keyed "<parent>/EndSite") is a node of ours. */
-    cJSON *joints = cJSON_GetObjectItem(ref, "joints");
-    int nj = cJSON_GetArraySize(joints);
+    mareyi_json *joints = mareyi_json_get(ref, "joints");
+    int nj = mareyi_json_size(joints);
     assert_int_equal(nj, (int)a->node_count);
     int32_t *node_of = (int32_t *)calloc((size_t)nj, sizeof *node_of);
     for (int i = 0; i < nj; i++) {
-        const char *key = cJSON_GetObjectItem(cJSON_GetArrayItem(joints, i), "key")->valuestring;
+        const char *key = mareyi_json_get(mareyi_json_at(joints, i), "key")->string;
         node_of[i] = marey_asset_find_node(a, key);
         if (node_of[i] < 0) fail_msg("%s: joint '%s' not loaded", name, key);
     }
 
     /* Size: bounding-box diagonal of all reference world positions. */
-    cJSON *rframes = cJSON_GetObjectItem(ref, "frames");
+    mareyi_json *rframes = mareyi_json_get(ref, "frames");
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    cJSON *fr;
-    cJSON_ArrayForEach(fr, rframes)
+    mareyi_json *fr;
+    MAREYI_JSON_FOR_EACH(fr, rframes)
     {
-        cJSON *js = cJSON_GetObjectItem(fr, "joints"), *j;
-        cJSON_ArrayForEach(j, js)
+        mareyi_json *js = mareyi_json_get(fr, "joints"), *j;
+        MAREYI_JSON_FOR_EACH(j, js)
         {
-            cJSON *pp = cJSON_GetObjectItem(j, "p");
+            mareyi_json *pp = mareyi_json_get(j, "p");
             for (int k = 0; k < 3; k++) {
-                double v = cJSON_GetArrayItem(pp, k)->valuedouble;
+                double v = mareyi_json_at(pp, k)->number;
                 lo[k] = fmin(lo[k], v);
                 hi[k] = fmax(hi[k], v);
             }
@@ -132,23 +133,23 @@ static void check_file(const char *name)
         (marey_curve_cursor *)calloc(clip->track_count, sizeof *cursors);
     double max_pos = 0, max_rot = 0;
     int samples = 0;
-    cJSON_ArrayForEach(fr, rframes)
+    MAREYI_JSON_FOR_EACH(fr, rframes)
     {
-        cJSON *fk = cJSON_GetObjectItem(fr, "frame");
-        double tref = cJSON_GetObjectItem(fr, "t")->valuedouble;
-        float t = cJSON_IsNumber(fk) ? (float)((double)fk->valueint * ft) : (float)tref;
+        mareyi_json *fk = mareyi_json_get(fr, "frame");
+        double tref = mareyi_json_get(fr, "t")->number;
+        float t = mareyi_json_is_number(fk) ? (float)((double)(int)fk->number * ft) : (float)tref;
         marey_skeleton_rest_pose(&a->skeleton, pose);
         assert_int_equal(marey_clip_sample(clip, t, MAREY_CLIP_CLAMP, cursors, pose, n, NULL),
                          MAREY_OK);
         marey_fk_local_to_model(&a->skeleton, pose, NULL, 0, n, model);
-        cJSON *js = cJSON_GetObjectItem(fr, "joints");
+        mareyi_json *js = mareyi_json_get(fr, "joints");
         for (int i = 0; i < nj; i++) {
-            const char *key = cJSON_GetObjectItem(cJSON_GetArrayItem(joints, i), "key")->valuestring;
-            cJSON *w = cJSON_GetObjectItem(cJSON_GetObjectItem(js, key), "world");
+            const char *key = mareyi_json_get(mareyi_json_at(joints, i), "key")->string;
+            mareyi_json *w = mareyi_json_get(mareyi_json_get(js, key), "world");
             assert_non_null(w);
             const float *m = model[a->nodes[node_of[i]].joint].m;
             for (int e = 0; e < 16; e++) {
-                double d = fabs((double)m[e] - cJSON_GetArrayItem(w, e)->valuedouble);
+                double d = fabs((double)m[e] - mareyi_json_at(w, e)->number);
                 if (e >= 12 && e < 15) {
                     if (d > max_pos) max_pos = d;
                 } else if (e % 4 != 3 && e < 12) {
@@ -168,7 +169,7 @@ static void check_file(const char *name)
     free(model);
     free(cursors);
     free(node_of);
-    cJSON_Delete(ref);
+    mareyi_json_free(ref);
     marey_asset_free(a);
 }
 

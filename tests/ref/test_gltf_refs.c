@@ -31,7 +31,7 @@
 #include "marey/kinematics.h"
 #include "marey/skeleton.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 #include <dirent.h>
 #include <stdlib.h>
 #include <string.h>
@@ -67,11 +67,12 @@ static char *read_text(const char *path)
     return s;
 }
 
-static cJSON *read_json(const char *path)
+static mareyi_json *read_json(const char *path)
 {
     char *s = read_text(path);
     if (!s) return NULL;
-    cJSON *j = cJSON_Parse(s);
+    mareyi_json *j = NULL;
+    if (mareyi_json_parse(s, strlen(s), NULL, &j, NULL) != MAREY_OK) j = NULL;
     free(s);
     return j;
 }
@@ -158,35 +159,35 @@ static void sampler_eval(sampler *s, const marey_clip *clip, double t, bool norm
 
 /* ---- comparison --------------------------------------------------------------------------- */
 
-static double ref_size(const cJSON *ref)
+static double ref_size(const mareyi_json *ref)
 {
     double lo[2][3], hi[2][3];
     bool any[2] = {false, false};
-    const cJSON *clip, *frame, *node, *prim;
-    cJSON_ArrayForEach(clip, cJSON_GetObjectItem(ref, "clips"))
+    const mareyi_json *clip, *frame, *node, *prim;
+    MAREYI_JSON_FOR_EACH(clip, mareyi_json_get(ref, "clips"))
     {
-        cJSON_ArrayForEach(frame, cJSON_GetObjectItem(clip, "frames"))
+        MAREYI_JSON_FOR_EACH(frame, mareyi_json_get(clip, "frames"))
         {
-            cJSON_ArrayForEach(node, cJSON_GetObjectItem(frame, "nodes"))
+            MAREYI_JSON_FOR_EACH(node, mareyi_json_get(frame, "nodes"))
             {
-                const cJSON *w = cJSON_GetObjectItem(node, "world");
+                const mareyi_json *w = mareyi_json_get(node, "world");
                 if (!w) continue;
                 for (int k = 0; k < 3; k++) {
-                    double v = cJSON_GetArrayItem(w, 12 + k)->valuedouble;
+                    double v = mareyi_json_at(w, 12 + k)->number;
                     if (!any[0] || v < lo[0][k]) lo[0][k] = v;
                     if (!any[0] || v > hi[0][k]) hi[0][k] = v;
                 }
                 any[0] = true;
             }
-            cJSON_ArrayForEach(prim, cJSON_GetObjectItem(frame, "primitives"))
+            MAREYI_JSON_FOR_EACH(prim, mareyi_json_get(frame, "primitives"))
             {
-                const cJSON *p = cJSON_GetObjectItem(prim, "positions");
-                int n = p ? cJSON_GetArraySize(p) : 0, i = 0;
-                const cJSON *e;
-                cJSON_ArrayForEach(e, p)
+                const mareyi_json *p = mareyi_json_get(prim, "positions");
+                int n = p ? mareyi_json_size(p) : 0, i = 0;
+                const mareyi_json *e;
+                MAREYI_JSON_FOR_EACH(e, p)
                 {
                     int k = i++ % 3;
-                    double v = e->valuedouble;
+                    double v = e->number;
                     if (!any[1] || v < lo[1][k]) lo[1][k] = v;
                     if (!any[1] || v > hi[1][k]) hi[1][k] = v;
                     if (k == 2) any[1] = true;
@@ -216,9 +217,9 @@ typedef struct result {
 } result;
 
 static void check_skinned(const marey_asset *a, const sampler *s, const marey_node *n,
-                          const marey_primitive *pr, const cJSON *ref, result *res);
+                          const marey_primitive *pr, const mareyi_json *ref, result *res);
 
-static void compare(const marey_asset *a, const cJSON *ref, double size, bool normalize, result *res)
+static void compare(const marey_asset *a, const mareyi_json *ref, double size, bool normalize, result *res)
 {
     memset(res, 0, sizeof *res);
     res->structure_ok = true;
@@ -226,13 +227,13 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
     sampler_init(&s, a);
     double *pos = NULL;
     size_t pos_cap = 0;
-    const cJSON *clip;
-    cJSON_ArrayForEach(clip, cJSON_GetObjectItem(ref, "clips"))
+    const mareyi_json *clip;
+    MAREYI_JSON_FOR_EACH(clip, mareyi_json_get(ref, "clips"))
     {
-        const cJSON *info = cJSON_GetObjectItem(clip, "clip");
+        const mareyi_json *info = mareyi_json_get(clip, "clip");
         const marey_clip *mc = NULL;
-        if (cJSON_IsObject(info)) {
-            int ci = cJSON_GetObjectItem(info, "index")->valueint;
+        if (mareyi_json_is_object(info)) {
+            int ci = mareyi_json_get(info, "index")->number;
             if (ci < 0 || (uint32_t)ci >= a->clip_count) {
                 res->structure_ok = false;
                 snprintf(res->why, sizeof res->why, "clip %d missing (the asset has %u)", ci,
@@ -240,39 +241,39 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
                 break;
             }
             mc = &a->clips[ci];
-            double dur = cJSON_GetObjectItem(info, "duration")->valuedouble;
+            double dur = mareyi_json_get(info, "duration")->number;
             if (fabs(dur - mc->duration) > 1e-6) {
                 res->structure_ok = false;
                 snprintf(res->why, sizeof res->why, "clip %d lasts %.9g s, the reference %.9g s",
                          ci, (double)mc->duration, dur);
             }
         }
-        const cJSON *frame;
-        cJSON_ArrayForEach(frame, cJSON_GetObjectItem(clip, "frames"))
+        const mareyi_json *frame;
+        MAREYI_JSON_FOR_EACH(frame, mareyi_json_get(clip, "frames"))
         {
-            double t = cJSON_GetObjectItem(frame, "t")->valuedouble;
+            double t = mareyi_json_get(frame, "t")->number;
             sampler_eval(&s, mc, t, normalize);
             res->frames++;
-            const cJSON *node;
+            const mareyi_json *node;
             uint32_t ni = 0;
-            cJSON_ArrayForEach(node, cJSON_GetObjectItem(frame, "nodes"))
+            MAREYI_JSON_FOR_EACH(node, mareyi_json_get(frame, "nodes"))
             {
                 if (ni >= a->node_count) break;
                 const marey_node *n = &a->nodes[ni];
-                if (cJSON_IsNull(node) == n->in_scene) {
+                if (mareyi_json_is_null(node) == n->in_scene) {
                     res->structure_ok = false;
                     snprintf(res->why, sizeof res->why, "node %u: in the default scene %s", ni,
                              n->in_scene ? "here, not in the reference" : "in the reference only");
                 }
-                if (!cJSON_IsNull(node)) {
-                    const cJSON *w = cJSON_GetObjectItem(node, "world");
+                if (!mareyi_json_is_null(node)) {
+                    const mareyi_json *w = mareyi_json_get(node, "world");
                     const float *m = s.model[n->joint].m;
                     double lin = 1;
                     for (int k = 0; k < 12; k++)
-                        lin = fmax(lin, fabs(cJSON_GetArrayItem(w, k)->valuedouble));
+                        lin = fmax(lin, fabs(mareyi_json_at(w, k)->number));
                     for (int k = 0; k < 16; k++) {
                         if (k % 4 == 3) continue; /* the last row is 0 0 0 1 on both sides */
-                        double d = fabs(cJSON_GetArrayItem(w, k)->valuedouble - m[k]);
+                        double d = fabs(mareyi_json_at(w, k)->number - m[k]);
                         d /= k < 12 ? lin : size;
                         if (d > res->world) res->world = d;
                     }
@@ -280,14 +281,14 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
                 }
                 ni++;
             }
-            const cJSON *prim;
-            cJSON_ArrayForEach(prim, cJSON_GetObjectItem(frame, "primitives"))
+            const mareyi_json *prim;
+            MAREYI_JSON_FOR_EACH(prim, mareyi_json_get(frame, "primitives"))
             {
-                const cJSON *p = cJSON_GetObjectItem(prim, "positions");
+                const mareyi_json *p = mareyi_json_get(prim, "positions");
                 if (!p) continue;
-                bool skinned = cJSON_IsTrue(cJSON_GetObjectItem(prim, "skinned"));
-                int node_index = cJSON_GetObjectItem(prim, "node")->valueint;
-                int pi = cJSON_GetObjectItem(prim, "primitive")->valueint;
+                bool skinned = mareyi_json_is_true(mareyi_json_get(prim, "skinned"));
+                int node_index = mareyi_json_get(prim, "node")->number;
+                int pi = mareyi_json_get(prim, "primitive")->number;
                 const marey_node *n = &a->nodes[node_index];
                 assert_true(n->mesh >= 0);
                 const marey_primitive *pr = &a->meshes[n->mesh].primitives[pi];
@@ -296,10 +297,10 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
                         check_skinned(a, &s, n, pr, p, res);
                     continue;
                 }
-                if ((size_t)cJSON_GetArraySize(p) != 3 * (size_t)pr->vertex_count) {
+                if ((size_t)mareyi_json_size(p) != 3 * (size_t)pr->vertex_count) {
                     res->structure_ok = false;
                     snprintf(res->why, sizeof res->why, "node %d primitive %d: %d coordinates, "
-                             "%u vertices here", node_index, pi, cJSON_GetArraySize(p),
+                             "%u vertices here", node_index, pi, mareyi_json_size(p),
                              pr->vertex_count);
                     continue;
                 }
@@ -311,7 +312,7 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
                 }
                 const float *w = s.offsets[n->joint] != MAREY_NO_MORPH ? s.weights + s.offsets[n->joint] : NULL;
                 const float *m = s.model[n->joint].m;
-                const cJSON *e = p->child;
+                mareyi_json *const *e = p->items;
                 for (uint32_t v = 0; v < pr->vertex_count; v++) {
                     double x[3];
                     for (int k = 0; k < 3; k++) x[k] = pr->positions[3 * v + k];
@@ -321,9 +322,9 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
                                 x[k] += (double)w[q] * pr->targets[q].positions[3 * v + k];
                     for (int k = 0; k < 3; k++) {
                         double y = m[k] * x[0] + m[4 + k] * x[1] + m[8 + k] * x[2] + m[12 + k];
-                        double d = fabs(y - e->valuedouble);
+                        double d = fabs(y - (*e)->number);
                         if (d > res->positions) res->positions = d;
-                        e = e->next;
+                        e++;
                     }
                 }
                 res->position_checks++;
@@ -339,16 +340,16 @@ static void compare(const marey_asset *a, const cJSON *ref, double size, bool no
  * divided by their sum (all-zero weights give joint 0 alone), world = Σ w_i J_i B_i⁻¹ v.
  * This checks the loader's skins, not a skinning module. */
 static void check_skinned(const marey_asset *a, const sampler *s, const marey_node *n,
-                          const marey_primitive *pr, const cJSON *ref, result *res)
+                          const marey_primitive *pr, const mareyi_json *ref, result *res)
 {
     const marey_skin *skin = &a->skins[n->skin];
-    if ((size_t)cJSON_GetArraySize(ref) != 3 * (size_t)pr->vertex_count) {
+    if ((size_t)mareyi_json_size(ref) != 3 * (size_t)pr->vertex_count) {
         res->structure_ok = false;
         snprintf(res->why, sizeof res->why, "a skinned primitive has %d coordinates, %u vertices "
-                 "here", cJSON_GetArraySize(ref), pr->vertex_count);
+                 "here", mareyi_json_size(ref), pr->vertex_count);
         return;
     }
-    const cJSON *e = ref->child;
+    mareyi_json *const *e = ref->items;
     for (uint32_t v = 0; v < pr->vertex_count; v++) {
         const uint16_t *j = pr->joints + (size_t)v * pr->influence_count;
         const float *w = pr->weights + (size_t)v * pr->influence_count;
@@ -363,9 +364,9 @@ static void check_skinned(const marey_asset *a, const sampler *s, const marey_no
                 y[r] += wk * (m.m[r] * x[0] + m.m[4 + r] * x[1] + m.m[8 + r] * x[2] + m.m[12 + r]);
         }
         for (int r = 0; r < 3; r++) {
-            double d = fabs(y[r] - e->valuedouble);
+            double d = fabs(y[r] - (*e)->number);
             if (d > res->skinned) res->skinned = d;
-            e = e->next;
+            e++;
         }
     }
     res->skinned_checks++;
@@ -435,12 +436,12 @@ static void test_models_against_three(void **state)
             char ref_path[4096];
             fmt_to(ref_path, sizeof ref_path, "%s/%s%s", refs_dir, names[i], variants[v]);
             if (!file_exists(ref_path)) continue;
-            cJSON *ref = read_json(ref_path);
+            mareyi_json *ref = read_json(ref_path);
             assert_non_null(ref);
             if (v == 0) size = ref_size(ref);
             result res;
             compare(asset, ref, size, v == 1, &res);
-            cJSON_Delete(ref);
+            mareyi_json_free(ref);
             bool ok = res.structure_ok && res.world <= WORLD_TOL &&
                       res.positions <= POSITION_TOL * size && res.skinned <= SKINNED_TOL * size;
             if (!res.structure_ok) fmt_to(why, sizeof why, "%s", res.why);

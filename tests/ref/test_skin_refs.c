@@ -15,7 +15,7 @@
 #include "marey/morph.h"
 #include "marey/skin.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 #include <dirent.h>
 #include <stdlib.h>
 #include <string.h>
@@ -51,17 +51,17 @@ static bool asset_deforms(const marey_asset *a)
 }
 
 /* Bounding-box diagonal of every reference position in the file. */
-static double ref_size(const cJSON *clips)
+static double ref_size(const mareyi_json *clips)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    const cJSON *clip, *frame, *prim, *x;
-    cJSON_ArrayForEach(clip, clips) cJSON_ArrayForEach(frame, cJSON_GetObjectItem(clip, "frames"))
-        cJSON_ArrayForEach(prim, cJSON_GetObjectItem(frame, "primitives"))
+    const mareyi_json *clip, *frame, *prim, *x;
+    MAREYI_JSON_FOR_EACH(clip, clips) MAREYI_JSON_FOR_EACH(frame, mareyi_json_get(clip, "frames"))
+        MAREYI_JSON_FOR_EACH(prim, mareyi_json_get(frame, "primitives"))
     {
         int i = 0;
-        cJSON_ArrayForEach(x, cJSON_GetObjectItem(prim, "positions"))
+        MAREYI_JSON_FOR_EACH(x, mareyi_json_get(prim, "positions"))
         {
-            double v = x->valuedouble;
+            double v = x->number;
             if (v < lo[i % 3]) lo[i % 3] = v;
             if (v > hi[i % 3]) hi[i % 3] = v;
             i++;
@@ -98,14 +98,15 @@ static bool check_model(const char *name, const char *path, const char *ref_path
         return true; /* not skinned nor morphed: not this test's business */
     }
     char *text = read_text(ref_path);
-    cJSON *ref = text ? cJSON_Parse(text) : NULL;
+    mareyi_json *ref = NULL;
+    if (text && mareyi_json_parse(text, strlen(text), NULL, &ref, NULL) != MAREY_OK) ref = NULL;
     free(text);
     if (!ref) {
         print_message("%s: cannot read %s\n", name, ref_path);
         marey_asset_free(a);
         return false;
     }
-    const cJSON *clips = cJSON_GetObjectItem(ref, "clips");
+    const mareyi_json *clips = mareyi_json_get(ref, "clips");
     res->size = ref_size(clips);
     const uint32_t J = a->skeleton.joint_count;
     marey_transform *pose = calloc(J ? J : 1, sizeof *pose);
@@ -124,21 +125,21 @@ static bool check_model(const char *name, const char *path, const char *ref_path
             }
     void *scratch = malloc(scratch_size ? scratch_size : 1);
     bool ok = true;
-    const cJSON *clip;
-    cJSON_ArrayForEach(clip, clips)
+    const mareyi_json *clip;
+    MAREYI_JSON_FOR_EACH(clip, clips)
     {
-        const cJSON *ci = cJSON_GetObjectItem(clip, "clip");
-        const cJSON *idx = ci ? cJSON_GetObjectItem(ci, "index") : NULL;
-        int clip_index = idx && cJSON_IsNumber(idx) ? idx->valueint : -1;
+        const mareyi_json *ci = mareyi_json_get(clip, "clip");
+        const mareyi_json *idx = ci ? mareyi_json_get(ci, "index") : NULL;
+        int clip_index = idx && mareyi_json_is_number(idx) ? idx->number : -1;
         if (clip_index >= (int)a->clip_count) {
             print_message("%s: ref clip %d but the asset has %u clips\n", name, clip_index, a->clip_count);
             ok = false;
             continue;
         }
-        const cJSON *frame;
-        cJSON_ArrayForEach(frame, cJSON_GetObjectItem(clip, "frames"))
+        const mareyi_json *frame;
+        MAREYI_JSON_FOR_EACH(frame, mareyi_json_get(clip, "frames"))
         {
-            double t = cJSON_GetObjectItem(frame, "t")->valuedouble;
+            double t = mareyi_json_get(frame, "t")->number;
             marey_skeleton_rest_pose(&a->skeleton, pose);
             marey_morph_weights_init(a, offsets, weights, &mw);
             if (clip_index >= 0) {
@@ -152,13 +153,13 @@ static bool check_model(const char *name, const char *path, const char *ref_path
                 for (uint32_t j = 0; j < J; j++) pose[j].rotation = marey_quat_normalize(pose[j].rotation);
             marey_fk_local_to_model(&a->skeleton, pose, NULL, 0, J, model);
             res->frames++;
-            const cJSON *prim;
-            cJSON_ArrayForEach(prim, cJSON_GetObjectItem(frame, "primitives"))
+            const mareyi_json *prim;
+            MAREYI_JSON_FOR_EACH(prim, mareyi_json_get(frame, "primitives"))
             {
-                uint32_t node = (uint32_t)cJSON_GetObjectItem(prim, "node")->valueint;
-                uint32_t pi = (uint32_t)cJSON_GetObjectItem(prim, "primitive")->valueint;
-                uint32_t count = (uint32_t)cJSON_GetObjectItem(prim, "count")->valueint;
-                const cJSON *pos = cJSON_GetObjectItem(prim, "positions");
+                uint32_t node = (uint32_t)mareyi_json_get(prim, "node")->number;
+                uint32_t pi = (uint32_t)mareyi_json_get(prim, "primitive")->number;
+                uint32_t count = (uint32_t)mareyi_json_get(prim, "count")->number;
+                const mareyi_json *pos = mareyi_json_get(prim, "positions");
                 float *out = malloc(12 * (size_t)(count ? count : 1));
                 marey_result r = marey_pose_primitive(a, model, &mw, node, pi, &po, out, NULL, scratch, scratch_size, &err);
                 if (r != MAREY_OK) {
@@ -168,12 +169,12 @@ static bool check_model(const char *name, const char *path, const char *ref_path
                     continue;
                 }
                 res->primitives++;
-                const cJSON *x;
+                const mareyi_json *x;
                 size_t i = 0;
-                cJSON_ArrayForEach(x, pos)
+                MAREYI_JSON_FOR_EACH(x, pos)
                 {
                     if (i >= 3 * (size_t)count) break;
-                    double e = fabs((double)out[i] - x->valuedouble);
+                    double e = fabs((double)out[i] - x->number);
                     if (e > res->max_err) res->max_err = e;
                     i++;
                 }
@@ -181,7 +182,7 @@ static bool check_model(const char *name, const char *path, const char *ref_path
             }
         }
     }
-    cJSON_Delete(ref);
+    mareyi_json_free(ref);
     free(scratch);
     free(pose);
     free(model);

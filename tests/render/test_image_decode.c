@@ -8,7 +8,7 @@
 #include "marey/gltf.h"
 #include "marey/image.h"
 
-#include <cjson/cJSON.h>
+#include "json.h"
 #include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -725,18 +725,19 @@ static bytes glb_image0(const char *path, char *mime, size_t mime_size)
     fclose(f);
     uint32_t json_len;
     memcpy(&json_len, glb + 12, 4);
-    cJSON *j = cJSON_ParseWithLength((const char *)glb + 20, json_len);
+    mareyi_json *j = NULL;
+    if (mareyi_json_parse((const char *)glb + 20, json_len, NULL, &j, NULL) != MAREY_OK) j = NULL;
     assert_non_null(j);
     const uint8_t *bin = glb + 20 + json_len + 8;
-    cJSON *im = cJSON_GetArrayItem(cJSON_GetObjectItem(j, "images"), 0);
-    snprintf(mime, mime_size, "%s", cJSON_GetStringValue(cJSON_GetObjectItem(im, "mimeType")));
-    int bvi = (int)cJSON_GetNumberValue(cJSON_GetObjectItem(im, "bufferView"));
-    cJSON *bv = cJSON_GetArrayItem(cJSON_GetObjectItem(j, "bufferViews"), bvi);
-    cJSON *off = cJSON_GetObjectItem(bv, "byteOffset");
-    size_t o = off ? (size_t)cJSON_GetNumberValue(off) : 0;
-    size_t len = (size_t)cJSON_GetNumberValue(cJSON_GetObjectItem(bv, "byteLength"));
+    mareyi_json *im = mareyi_json_at(mareyi_json_get(j, "images"), 0);
+    snprintf(mime, mime_size, "%s", mareyi_json_string_value(mareyi_json_get(im, "mimeType")));
+    int bvi = (int)mareyi_json_number_value(mareyi_json_get(im, "bufferView"));
+    mareyi_json *bv = mareyi_json_at(mareyi_json_get(j, "bufferViews"), bvi);
+    mareyi_json *off = mareyi_json_get(bv, "byteOffset");
+    size_t o = off ? (size_t)mareyi_json_number_value(off) : 0;
+    size_t len = (size_t)mareyi_json_number_value(mareyi_json_get(bv, "byteLength"));
     bytes_put(&out, bin + o, len);
-    cJSON_Delete(j);
+    mareyi_json_free(j);
     free(glb);
     return out;
 }
