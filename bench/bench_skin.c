@@ -13,7 +13,14 @@
  * measured time. For scale, outside this run: ozz-animation 0.16 (AVX2, one thread)
  * was measured at 4.45 ns per vertex for 4 influences with normals at 1M vertices on the
  * development machine (42% of its roofline, 68 B per vertex at 36.5 GB/s); the
- * lbs/4/1M/1-thread case reports its speed-up over that figure as "vs_ozz". */
+ * lbs/4/1M/1-thread case reports its speed-up over that figure as "vs_ozz".
+ *
+ * Cases: <variant>[_avx2]/<C>_influences/<n>_vertices/<t>_threads for the variants lbs,
+ * dqs and lbs_rigid_normals (LBS with the rigid-palette normal path: this palette is
+ * rigid), the default kernel and, on a CPU with more than AVX2, the AVX2 kernel forced;
+ * two threads through a marey_skin_pool, which picks its thread count from the work
+ * ("threads_used"). pool_crossover/... times two threads forced against one, alternating,
+ * at small sizes: where MAREY_SKIN_POOL_MIN_WORK comes from. */
 #include "bench.h"
 
 #include "marey/skin.h"
@@ -53,6 +60,18 @@ static float frand(void)
     return (float)((rng >> 40) & 0xFFFFFF) / 16777216.0f;
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median9(double *t, size_t n)
+{
+    qsort(t, n, sizeof *t, cmp_double);
+    return t[n / 2];
+}
+
 int marey_bench_skin(int argc, char **argv)
 {
     marey_bench_report rep;
@@ -87,8 +106,14 @@ int marey_bench_skin(int argc, char **argv)
     }
     memset(op, 0, 12 * N);
     memset(on, 0, 12 * N);
-    marey_skin_pool *pool2 = NULL;
+    marey_skin_pool *pool2 = NULL, *pool2_forced = NULL;
     marey_skin_pool_create(2, NULL, &pool2, NULL);
+    marey_skin_pool_create(2, NULL, &pool2_forced, NULL);
+    marey_skin_pool_set_min_work(pool2_forced, 1); /* both threads on every run */
+    /* Kernels: the default (the process's SIMD level) and, on a CPU with more, AVX2 forced
+     * (the kernel of most desktops: "_avx2" in the case name). */
+    const marey_simd_level def_level = marey_get_simd_level();
+    const bool with_avx2 = marey_simd_level_detected() >= MAREY_SIMD_AVX2 && def_level != MAREY_SIMD_AVX2;
     for (size_t ci = 0; ci < sizeof counts / sizeof counts[0]; ci++) {
         uint32_t C = counts[ci];
         /* Joints of one vertex are neighbours in the skeleton (as in real rigs); weights
@@ -109,73 +134,89 @@ int marey_bench_skin(int argc, char **argv)
             double traffic = bytes_per_vertex * n;
             double bw = marey_bench_copy_bandwidth((size_t)(traffic / 2));
             double roof_ns = bw > 0 ? traffic / bw / n * 1e9 : 0;
-            double lbs_ns_1t = 0;
-            for (int method = 0; method < 2; method++) {
-                for (int threads = 1; threads <= 2; threads++) {
-                    if (threads == 2 && !pool2) continue;
-                    ctx c = {{0}, (marey_skinning_method)method, threads == 2 ? pool2 : NULL, false};
-                    c.job.vertex_count = n;
-                    c.job.influence_count = C;
-                    c.job.joints = jnt;
-                    c.job.weights = float_weights ? (const void *)wf : (const void *)w8;
-                    c.job.weight_format = float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8;
-                    c.job.joint_count = NJ;
-                    c.job.matrices = mats;
-                    c.job.dualquats = dqs;
-                    c.job.in_positions = pos;
-                    c.job.in_normals = nrm;
-                    c.job.out_positions = op;
-                    c.job.out_normals = on;
-                    double t = marey_bench_median(run, &c, reps);
-                    double ns = t / n * 1e9;
-                    char name[96], extra[512];
-                    snprintf(name, sizeof name, "%s/%u_influences/%u_vertices/%d_threads",
-                             method ? "dqs" : "lbs", C, n, threads);
-                    int len = snprintf(extra, sizeof extra,
-                                       "\"method\": \"%s\", \"influences\": %u, \"vertices\": %u, \"threads\": %d, "
-                                       "\"normals\": true, \"bytes_per_vertex\": %.0f, \"bandwidth_gbs\": %.2f, "
-                                       "\"roofline_ns_per_vertex\": %.4f, \"roofline_fraction\": %.3f, \"kernel\": \"%s\"",
-                                       method ? "dqs" : "lbs", C, n, threads, bytes_per_vertex, bw / 1e9, roof_ns,
-                                       ns > 0 ? roof_ns / ns : 0.0, marey_simd_level_name(marey_get_simd_level()));
-                    if (method == 0 && threads == 1) lbs_ns_1t = ns;
-                    if (method == 1 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
-                        len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"dqs_over_lbs\": %.3f", ns / lbs_ns_1t);
-                    if (method == 0 && threads == 1 && C == 4 && n == 1000000 && len > 0 && (size_t)len < sizeof extra)
-                        snprintf(extra + len, sizeof extra - (size_t)len, ", \"ozz_ns_per_vertex\": 4.45, \"vs_ozz\": %.3f",
-                                 4.45 / ns);
-                    marey_bench_case(&rep, name, ns, "ns/vertex", roof_ns, "copy-roofline", extra);
+            for (int kernel = 0; kernel < (with_avx2 ? 2 : 1); kernel++) {
+                marey_set_simd_level(kernel ? MAREY_SIMD_AVX2 : def_level);
+                const char *kname = marey_simd_level_name(marey_get_simd_level());
+                double lbs_ns_1t = 0;
+                /* variant 0 LBS, 1 DQS, 2 LBS with the rigid-palette normal path */
+                for (int variant = 0; variant < 3; variant++) {
+                    const marey_skinning_method method = variant == 1 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS;
+                    const char *vname = variant == 0 ? "lbs" : variant == 1 ? "dqs" : "lbs_rigid_normals";
+                    for (int threads = 1; threads <= 2; threads++) {
+                        if (threads == 2 && !pool2) continue;
+                        ctx c = {{0}, method, threads == 2 ? pool2 : NULL, false};
+                        c.job.vertex_count = n;
+                        c.job.influence_count = C;
+                        c.job.joints = jnt;
+                        c.job.weights = float_weights ? (const void *)wf : (const void *)w8;
+                        c.job.weight_format = float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8;
+                        c.job.joint_count = NJ;
+                        c.job.matrices = mats;
+                        c.job.dualquats = dqs;
+                        c.job.in_positions = pos;
+                        c.job.in_normals = nrm;
+                        c.job.out_positions = op;
+                        c.job.out_normals = on;
+                        if (variant == 2) c.job.normals = MAREY_SKIN_NORMALS_RIGID;
+                        double t = marey_bench_median(run, &c, reps);
+                        double ns = t / n * 1e9;
+                        char name[96], extra[512];
+                        snprintf(name, sizeof name, "%s%s/%u_influences/%u_vertices/%d_threads", vname,
+                                 kernel ? "_avx2" : "", C, n, threads);
+                        int len = snprintf(extra, sizeof extra,
+                                           "\"method\": \"%s\", \"influences\": %u, \"vertices\": %u, \"threads\": %d, "
+                                           "\"threads_used\": %u, \"normals\": true, \"bytes_per_vertex\": %.0f, "
+                                           "\"bandwidth_gbs\": %.2f, \"roofline_ns_per_vertex\": %.4f, "
+                                           "\"roofline_fraction\": %.3f, \"kernel\": \"%s\"",
+                                           method ? "dqs" : "lbs", C, n, threads,
+                                           threads == 2 ? marey_skin_pool_threads_for(pool2, n, C) : 1,
+                                           bytes_per_vertex, bw / 1e9, roof_ns, ns > 0 ? roof_ns / ns : 0.0, kname);
+                        if (variant == 0 && threads == 1) lbs_ns_1t = ns;
+                        if (variant > 0 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
+                            len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"%s_over_lbs\": %.3f",
+                                            variant == 1 ? "dqs" : "rigid", ns / lbs_ns_1t);
+                        if (variant == 0 && threads == 1 && C == 4 && n == 1000000 && len > 0 && (size_t)len < sizeof extra)
+                            snprintf(extra + len, sizeof extra - (size_t)len,
+                                     ", \"ozz_ns_per_vertex\": 4.45, \"vs_ozz\": %.3f", 4.45 / ns);
+                        marey_bench_case(&rep, name, ns, "ns/vertex", roof_ns, "copy-roofline", extra);
+                    }
                 }
             }
+            marey_set_simd_level(def_level);
         }
-        /* The AVX2 kernel on the largest mesh, against the default kernel's time in this
-         * run (ratio > 1: the default is that much faster). */
-        if (C == 4 && marey_simd_level_detected() >= MAREY_SIMD_AVX2 &&
-            marey_get_simd_level() != MAREY_SIMD_AVX2) {
-            uint32_t n = max_n < 1000000 ? max_n : 1000000;
-            for (int method = 0; method < 2; method++) {
-                ctx c = {{0}, (marey_skinning_method)method, NULL, false};
-                c.job.vertex_count = n;
-                c.job.influence_count = C;
-                c.job.joints = jnt;
-                c.job.weights = float_weights ? (const void *)wf : (const void *)w8;
-                c.job.weight_format = float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8;
-                c.job.joint_count = NJ;
-                c.job.matrices = mats;
-                c.job.dualquats = dqs;
-                c.job.in_positions = pos;
-                c.job.in_normals = nrm;
-                c.job.out_positions = op;
-                c.job.out_normals = on;
-                double def = marey_bench_median(run, &c, reps) / n * 1e9;
-                marey_simd_level old = marey_get_simd_level();
-                marey_set_simd_level(MAREY_SIMD_AVX2);
-                double ns = marey_bench_median(run, &c, reps) / n * 1e9;
-                marey_set_simd_level(old);
+        /* The pool's crossover: two threads on every run against one, alternating rounds
+         * (ratio < 1: two threads win at that size). MAREY_SKIN_POOL_MIN_WORK is set
+         * from these figures. */
+        if (C == 4 && pool2_forced) {
+            const uint32_t small[] = {4000, 16000, 32000, 64000, 128000, 256000};
+            for (size_t si = 0; si < sizeof small / sizeof small[0]; si++) {
+                uint32_t n = small[si];
+                if (n > max_n) continue;
+                ctx c1 = {{0}, MAREY_SKINNING_LBS, NULL, false};
+                c1.job.vertex_count = n;
+                c1.job.influence_count = C;
+                c1.job.joints = jnt;
+                c1.job.weights = w8;
+                c1.job.weight_format = MAREY_WEIGHTS_UNORM8;
+                c1.job.joint_count = NJ;
+                c1.job.matrices = mats;
+                c1.job.in_positions = pos;
+                c1.job.in_normals = nrm;
+                c1.job.out_positions = op;
+                c1.job.out_normals = on;
+                ctx c2 = c1;
+                c2.pool = pool2_forced;
+                double t1[9], t2[9];
+                for (int r = 0; r < 9; r++) {
+                    t1[r] = marey_bench_median(run, &c1, 5);
+                    t2[r] = marey_bench_median(run, &c2, 5);
+                }
+                double m1 = median9(t1, 9) / n * 1e9, m2 = median9(t2, 9) / n * 1e9;
                 char name[96], extra[160];
-                snprintf(name, sizeof name, "%s_avx2/4_influences/%u_vertices/1_threads", method ? "dqs" : "lbs", n);
-                snprintf(extra, sizeof extra, "\"kernel\": \"avx2\", \"baseline_kernel\": \"%s\"",
-                         marey_simd_level_name(old));
-                marey_bench_case(&rep, name, ns, "ns/vertex", def, "default-kernel", extra);
+                snprintf(name, sizeof name, "pool_crossover/4_influences/%u_vertices/2_threads_forced", n);
+                snprintf(extra, sizeof extra, "\"work\": %u, \"one_thread_ns_per_vertex\": %.4f, \"kernel\": \"%s\"",
+                         n * C, m1, marey_simd_level_name(def_level));
+                marey_bench_case(&rep, name, m2, "ns/vertex", m1, "one-thread", extra);
             }
         }
         /* the scalar reference, for the SIMD speed-up */
@@ -203,6 +244,7 @@ int marey_bench_skin(int argc, char **argv)
         }
     }
     marey_skin_pool_destroy(pool2);
+    marey_skin_pool_destroy(pool2_forced);
     free(pos);
     free(nrm);
     free(op);

@@ -17,6 +17,15 @@
  *       tangents   t' = normalize(L t)   (tangents are directions in the surface: they
  *                  move with the surface, by L itself; w, the handedness, is copied).
  *
+ *   Rigid palettes (opt-in, marey_skin_job.normals): when every M_j's 3x3 is a rotation
+ *     times a uniform positive scale, cof(M_j) = s_j² R_j has M_j's own direction, so a
+ *     vertex whose influences share one rotation gets cof(L) n ∥ L n; the fast path
+ *     then transforms normals by L like tangents (no cofactor products, no sign fix) and
+ *     normalises them only if asked. Where influences with different rotations blend, L
+ *     is not a scaled rotation and L n leaves the cofactor normal: by asin(1/3) = 19.5°
+ *     at most for two joints 90° apart weighted ½ each (the classical LBS normal, what
+ *     ozz-animation's default path and most vertex shaders compute). Hence opt-in.
+ *
  *   DQS (Kavan, Collins, Žára, O'Sullivan 2008, "Geometric skinning with approximate
  *     dual quaternion blending"): each M_j's rigid part becomes a unit dual quaternion
  *     q_j; per vertex b = Σ_k s_k w_k q_{j_k}, with s_k = ±1 putting each q_{j_k} in the
@@ -75,6 +84,23 @@ typedef enum marey_weight_format {
     MAREY_WEIGHTS_UNORM8   /* uint8, weight = value / 255 */
 } marey_weight_format;
 
+/* How LBS transforms normals (marey_skin_job.normals; DQS ignores it: its normals are
+ * rotated, never sheared, unless a stretch palette is given). */
+typedef enum marey_skin_normals {
+    MAREY_SKIN_NORMALS_COFACTOR = 0,       /* sign(det L) cof(L) n, normalised: exact for any palette */
+    MAREY_SKIN_NORMALS_RIGID,              /* L n, normalised, when the palette is rigid; else COFACTOR */
+    MAREY_SKIN_NORMALS_RIGID_UNNORMALIZED  /* L n as it is (for a shader that normalises), when
+                                            * the palette is rigid; else COFACTOR (normalised) */
+} marey_skin_normals;
+
+/* The rigid-palette test's tolerance τ = 2⁻¹⁸ (32 float ulps of 1). With s² the mean
+ * squared column length of L_j, a joint passes when every |c_a · c_b − s² δ_ab| ≤ τ s²
+ * and det L_j > 0. Then LᵀL = s²(I + G), |G_ab| ≤ τ, and L⁻ᵀ n = L (I + G)⁻¹ n / s² is
+ * within ‖G‖₂ ≤ 3τ = 96 ulps (radians) of L n's direction: the SIMD-vs-reference bound
+ * of one-influence normals (tests/deform/test_skin.c), while rotations composed along
+ * a float32 joint chain (a few ulps per product) pass. */
+#define MAREY_SKIN_RIGID_TOLERANCE (1.0f / 262144.0f)
+
 typedef enum marey_skinning_method {
     MAREY_SKINNING_LBS = 0,
     MAREY_SKINNING_DQS
@@ -106,6 +132,8 @@ typedef struct marey_skin_job {
     float *out_positions;      size_t out_position_stride;
     float *out_normals;        size_t out_normal_stride;
     float *out_tangents;       size_t out_tangent_stride;
+    /* LBS normals: COFACTOR (0, the default) or the rigid-palette fast path */
+    marey_skin_normals normals;
 } marey_skin_job;
 
 /* Checks counts, NULLs (positions in and out are required), strides (at least the
@@ -114,6 +142,15 @@ typedef struct marey_skin_job {
  * validated job. */
 MAREY_API marey_result marey_skin_validate(const marey_skin_job *job, marey_skinning_method method,
                                            bool check_indices, marey_error *error);
+
+/* Whether every matrix's 3x3 is a rotation times a uniform positive scale within
+ * MAREY_SKIN_RIGID_TOLERANCE (a mirror, a non-uniform scale or a shear is not; neither
+ * is a NULL or empty palette). About 30 flops per joint. */
+MAREY_API bool marey_skin_palette_rigid(const marey_mat4 *matrices, uint32_t count);
+/* The normal path marey_skin_lbs takes for this job: job->normals when it asks for a
+ * fast path and marey_skin_palette_rigid holds for its palette (checked once per call),
+ * else MAREY_SKIN_NORMALS_COFACTOR. NULL gives COFACTOR. */
+MAREY_API marey_skin_normals marey_skin_lbs_normal_path(const marey_skin_job *job);
 
 /* Skins vertices [begin, end) (end clamped to vertex_count) by LBS with job->matrices. */
 MAREY_API void marey_skin_lbs(const marey_skin_job *job, uint32_t begin, uint32_t end);
@@ -140,12 +177,24 @@ MAREY_API bool marey_skin_dualquats_from_matrices(const marey_mat4 *matrices, ui
  * A pool of worker threads that split [begin, end) into equal contiguous chunks. Created
  * once (the only allocation); marey_skin_pool_run wakes the workers, does one chunk on the
  * calling thread and waits for the others. thread_count includes the calling thread; 1
- * means no workers. Not re-entrant: one run at a time per pool. */
+ * means no workers. Not re-entrant: one run at a time per pool.
+ *
+ * Waking a worker costs more than it saves on small meshes, so a run uses
+ * t = min(thread_count, max(1, work / min_work)) threads, work = (end − begin) ×
+ * influence_count: each thread gets at least min_work vertex-influences, and a run below
+ * 2 × min_work stays on the calling thread (no wake-up, no lock). The default is the
+ * crossover measured on the development machine (docs/skinning.md). */
+#define MAREY_SKIN_POOL_MIN_WORK 262144u
 typedef struct marey_skin_pool marey_skin_pool;
 MAREY_API marey_result marey_skin_pool_create(uint32_t thread_count, const marey_allocator *allocator,
                                               marey_skin_pool **out, marey_error *error);
 MAREY_API void marey_skin_pool_destroy(marey_skin_pool *pool);
 MAREY_API uint32_t marey_skin_pool_thread_count(const marey_skin_pool *pool);
+/* Sets min_work (0: MAREY_SKIN_POOL_MIN_WORK; 1: every thread on every run). Not during a run. */
+MAREY_API void marey_skin_pool_set_min_work(marey_skin_pool *pool, uint32_t min_work);
+/* The threads a run of that many vertices and influences uses; 0 for a NULL pool. */
+MAREY_API uint32_t marey_skin_pool_threads_for(const marey_skin_pool *pool, uint32_t vertices,
+                                               uint32_t influences);
 MAREY_API void marey_skin_pool_run(marey_skin_pool *pool, const marey_skin_job *job,
                                    marey_skinning_method method, uint32_t begin, uint32_t end);
 

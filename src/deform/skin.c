@@ -46,6 +46,8 @@ marey_result marey_skin_validate(const marey_skin_job *job, marey_skinning_metho
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "LBS needs job->matrices");
     if (method == MAREY_SKINNING_DQS && !job->dualquats)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "DQS needs job->dualquats");
+    if (job->normals > MAREY_SKIN_NORMALS_RIGID_UNNORMALIZED)
+        return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "unknown normal path %d", (int)job->normals);
     if (method != MAREY_SKINNING_LBS && method != MAREY_SKINNING_DQS)
         return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "unknown skinning method %d",
                            (int)method);
@@ -75,6 +77,51 @@ marey_result marey_skin_validate(const marey_skin_job *job, marey_skinning_metho
     return MAREY_OK;
 }
 
+/* ---- the rigid-palette test ------------------------------------------------------------ */
+
+bool marey_skin_palette_rigid(const marey_mat4 *matrices, uint32_t count)
+{
+    if (!matrices || count == 0) return false;
+    const float tau = MAREY_SKIN_RIGID_TOLERANCE;
+    for (uint32_t j = 0; j < count; j++) {
+        const float *a = matrices[j].m, *b = a + 4, *c = a + 8; /* the columns of L_j */
+        float aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+        float bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
+        float cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        float ab = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        float ac = a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
+        float bc = b[0] * c[0] + b[1] * c[1] + b[2] * c[2];
+        float s2 = (aa + bb + cc) * (1.0f / 3.0f);
+        /* NaN fails every comparison below, so it is never rigid */
+        if (!(s2 > 1e-30f && s2 < 1e30f)) return false;
+        float t = tau * s2;
+        if (!(fabsf(aa - s2) <= t && fabsf(bb - s2) <= t && fabsf(cc - s2) <= t && fabsf(ab) <= t &&
+              fabsf(ac) <= t && fabsf(bc) <= t))
+            return false;
+        float det = a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) +
+                    a[2] * (b[0] * c[1] - b[1] * c[0]);
+        if (!(det > 0.0f)) return false; /* a mirror */
+    }
+    return true;
+}
+
+marey_skin_normals marey_skin_lbs_normal_path(const marey_skin_job *job)
+{
+    if (!job || job->normals == MAREY_SKIN_NORMALS_COFACTOR ||
+        job->normals > MAREY_SKIN_NORMALS_RIGID_UNNORMALIZED)
+        return MAREY_SKIN_NORMALS_COFACTOR;
+    return marey_skin_palette_rigid(job->matrices, job->joint_count) ? job->normals
+                                                                     : MAREY_SKIN_NORMALS_COFACTOR;
+}
+
+/* The path of one call: the palette is tested only when normals are skinned. */
+static marey_skin_normals lbs_path(const marey_skin_job *job)
+{
+    if (job->normals == MAREY_SKIN_NORMALS_COFACTOR || !job->in_normals || !job->out_normals)
+        return MAREY_SKIN_NORMALS_COFACTOR;
+    return marey_skin_lbs_normal_path(job);
+}
+
 /* ---- dispatch ------------------------------------------------------------------------- */
 /* The process-wide SIMD level (src/core/cpu.c) picks the kernel on every call. A scalar-
  * only build (MAREY_NO_SIMD) has no SIMD kernels to name. */
@@ -84,12 +131,13 @@ void marey_skin_lbs(const marey_skin_job *job, uint32_t begin, uint32_t end)
     if (!job) return;
     if (end > job->vertex_count) end = job->vertex_count;
     if (begin >= end) return;
+    const marey_skin_normals path = lbs_path(job);
     switch (mareyi_simd_level()) {
 #ifndef MAREY_NO_SIMD
-    case MAREY_SIMD_AVX512: mareyi_skin_lbs_avx512(job, begin, end); break;
-    case MAREY_SIMD_AVX2: mareyi_skin_lbs_avx2(job, begin, end); break;
+    case MAREY_SIMD_AVX512: mareyi_skin_lbs_avx512(job, begin, end, path); break;
+    case MAREY_SIMD_AVX2: mareyi_skin_lbs_avx2(job, begin, end, path); break;
 #endif
-    default: mareyi_skin_lbs_scalar(job, begin, end); break;
+    default: mareyi_skin_lbs_scalar_path(job, begin, end, path); break;
     }
 }
 
@@ -118,7 +166,7 @@ void marey_skin_lbs_reference(const marey_skin_job *job, uint32_t begin, uint32_
 {
     if (!job) return;
     if (end > job->vertex_count) end = job->vertex_count;
-    if (begin < end) mareyi_skin_lbs_scalar(job, begin, end);
+    if (begin < end) mareyi_skin_lbs_scalar_path(job, begin, end, lbs_path(job));
 }
 
 void marey_skin_dqs_reference(const marey_skin_job *job, uint32_t begin, uint32_t end)
@@ -365,6 +413,8 @@ struct marey_skin_pool {
     pthread_mutex_t mutex;
     pthread_cond_t wake, done;
     uint64_t generation; /* bumped per run */
+    uint32_t min_work;   /* vertices × influences per thread before another one is woken */
+    uint32_t active;     /* threads of the current run (workers past it sit it out) */
     uint32_t pending;    /* workers still busy with this generation */
     bool quit;
     /* the current run */
@@ -382,7 +432,7 @@ static void pool_chunk(const marey_skin_pool *p, uint32_t index, uint32_t *b, ui
 {
     uint64_t n = p->end - p->begin;
     /* Chunk boundaries on multiples of 16 vertices so SIMD blocks (8 or 16) are not split. */
-    uint64_t per = (n + p->thread_count - 1) / p->thread_count;
+    uint64_t per = (n + p->active - 1) / p->active;
     per = (per + 15) & ~(uint64_t)15;
     uint64_t lo = p->begin + per * index, hi = lo + per;
     if (lo > p->end) lo = p->end;
@@ -401,6 +451,7 @@ static void *pool_main(void *arg_)
         while (!p->quit && p->generation == seen) pthread_cond_wait(&p->wake, &p->mutex);
         if (p->quit) break;
         seen = p->generation;
+        if (arg->index >= p->active) continue; /* a small run: not this worker's */
         uint32_t b, e;
         pool_chunk(p, arg->index, &b, &e);
         pthread_mutex_unlock(&p->mutex);
@@ -431,6 +482,7 @@ marey_result marey_skin_pool_create(uint32_t thread_count, const marey_allocator
     memset(p, 0, sizeof *p);
     if (allocator) p->allocator = *allocator;
     p->thread_count = thread_count;
+    p->min_work = MAREY_SKIN_POOL_MIN_WORK;
     p->threads = mem;
     p->threads_size = extra;
     pool_worker_arg *args = (pool_worker_arg *)(void *)((char *)mem + (thread_count - 1) * sizeof(pthread_t));
@@ -468,13 +520,29 @@ void marey_skin_pool_destroy(marey_skin_pool *p)
 
 uint32_t marey_skin_pool_thread_count(const marey_skin_pool *pool) { return pool ? pool->thread_count : 0; }
 
+void marey_skin_pool_set_min_work(marey_skin_pool *pool, uint32_t min_work)
+{
+    if (pool) pool->min_work = min_work ? min_work : MAREY_SKIN_POOL_MIN_WORK;
+}
+
+uint32_t marey_skin_pool_threads_for(const marey_skin_pool *pool, uint32_t vertices, uint32_t influences)
+{
+    if (!pool) return 0;
+    uint64_t work = (uint64_t)vertices * (influences ? influences : 1);
+    uint64_t t = work / pool->min_work;
+    if (t > pool->thread_count) t = pool->thread_count;
+    return t ? (uint32_t)t : 1;
+}
+
 void marey_skin_pool_run(marey_skin_pool *p, const marey_skin_job *job, marey_skinning_method method,
                          uint32_t begin, uint32_t end)
 {
     if (!p || !job) return;
     if (end > job->vertex_count) end = job->vertex_count;
     if (begin >= end) return;
-    if (p->thread_count == 1) {
+    /* min_work is not written by runs, only by its setter, which the caller orders */
+    const uint32_t active = marey_skin_pool_threads_for(p, end - begin, job->influence_count);
+    if (active == 1) {
         marey_skin_run(job, method, begin, end);
         return;
     }
@@ -483,7 +551,8 @@ void marey_skin_pool_run(marey_skin_pool *p, const marey_skin_job *job, marey_sk
     p->method = method;
     p->begin = begin;
     p->end = end;
-    p->pending = p->thread_count - 1;
+    p->active = active;
+    p->pending = active - 1;
     p->generation++;
     pthread_cond_broadcast(&p->wake);
     pthread_mutex_unlock(&p->mutex);

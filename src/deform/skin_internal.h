@@ -40,11 +40,16 @@ static inline uint32_t mareyi_skin_dominant(const float *w, uint32_t n)
 /* Kernels: the scalar reference (skin_ref.c) and, unless MAREY_NO_SIMD, the SIMD kernels
  * (skin_simd.h compiled as skin_avx2.c and skin_avx512.c). skin.c picks one by the SIMD
  * level (src/core/cpu.h); call a SIMD kernel only at or above its level. */
+/* The LBS kernels take the normal path already decided for the call
+ * (marey_skin_lbs_normal_path), so the palette is checked once, not per kernel or tail;
+ * mareyi_skin_lbs_scalar decides it itself. */
 void mareyi_skin_lbs_scalar(const marey_skin_job *job, uint32_t begin, uint32_t end);
+void mareyi_skin_lbs_scalar_path(const marey_skin_job *job, uint32_t begin, uint32_t end,
+                                 marey_skin_normals path);
 void mareyi_skin_dqs_scalar(const marey_skin_job *job, uint32_t begin, uint32_t end);
-void mareyi_skin_lbs_avx2(const marey_skin_job *job, uint32_t begin, uint32_t end);
+void mareyi_skin_lbs_avx2(const marey_skin_job *job, uint32_t begin, uint32_t end, marey_skin_normals path);
 void mareyi_skin_dqs_avx2(const marey_skin_job *job, uint32_t begin, uint32_t end);
-void mareyi_skin_lbs_avx512(const marey_skin_job *job, uint32_t begin, uint32_t end);
+void mareyi_skin_lbs_avx512(const marey_skin_job *job, uint32_t begin, uint32_t end, marey_skin_normals path);
 void mareyi_skin_dqs_avx512(const marey_skin_job *job, uint32_t begin, uint32_t end);
 
 #endif

@@ -38,6 +38,12 @@ static inline void normalize3(float *v)
 
 void mareyi_skin_lbs_scalar(const marey_skin_job *job, uint32_t begin, uint32_t end)
 {
+    mareyi_skin_lbs_scalar_path(job, begin, end, marey_skin_lbs_normal_path(job));
+}
+
+void mareyi_skin_lbs_scalar_path(const marey_skin_job *job, uint32_t begin, uint32_t end,
+                                 marey_skin_normals path)
+{
     const uint32_t C = job->influence_count;
     const size_t ips = mareyi_skin_stride(job->in_position_stride, 12);
     const size_t ins = mareyi_skin_stride(job->in_normal_stride, 12);
@@ -73,8 +79,16 @@ void mareyi_skin_lbs_scalar(const marey_skin_job *job, uint32_t begin, uint32_t 
         o[2] = a[2] * px + a[6] * py + a[10] * pz + a[14];
         if (do_n) {
             float r[3];
-            cofactor_normal(L, n, r);
-            normalize3(r);
+            if (path == MAREY_SKIN_NORMALS_COFACTOR) {
+                cofactor_normal(L, n, r);
+                normalize3(r);
+            } else {
+                /* a rigid palette: L n, summed as the tangents are (see skin.h) */
+                r[0] = L[0] * n[0] + L[3] * n[1] + L[6] * n[2];
+                r[1] = L[1] * n[0] + L[4] * n[1] + L[7] * n[2];
+                r[2] = L[2] * n[0] + L[5] * n[1] + L[8] * n[2];
+                if (path == MAREY_SKIN_NORMALS_RIGID) normalize3(r);
+            }
             memcpy(mareyi_skin_out(job->out_normals, ons, v), r, sizeof r);
         }
         if (do_t) {

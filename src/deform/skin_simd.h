@@ -520,7 +520,8 @@ INLINE void lbs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
 }
 
 /* Whole blocks of W vertices from begin; end − begin must be a multiple of W. */
-INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C)
+INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C,
+                       marey_skin_normals path)
 {
     const size_t ips = mareyi_skin_stride(job->in_position_stride, 12);
     const size_t ins = mareyi_skin_stride(job->in_normal_stride, 12);
@@ -545,7 +546,14 @@ INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
         vf oy = v_fmadd(m[0][1], px, v_fmadd(m[1][1], py, v_fmadd(m[2][1], pz, m[3][1])));
         vf oz = v_fmadd(m[0][2], px, v_fmadd(m[1][2], py, v_fmadd(m[2][2], pz, m[3][2])));
         store3(job->out_positions, ops, v, ox, oy, oz);
-        if (do_n) {
+        if (do_n && path != MAREY_SKIN_NORMALS_COFACTOR) {
+            /* A rigid palette: L n (skin.h), no cofactor products, no sign. */
+            vf rx = v_fmadd(m[0][0], nx, v_fmadd(m[1][0], ny, v_mul(m[2][0], nz)));
+            vf ry = v_fmadd(m[0][1], nx, v_fmadd(m[1][1], ny, v_mul(m[2][1], nz)));
+            vf rz = v_fmadd(m[0][2], nx, v_fmadd(m[1][2], ny, v_mul(m[2][2], nz)));
+            if (path == MAREY_SKIN_NORMALS_RIGID) normalize_v(&rx, &ry, &rz, v_zero());
+            store3(job->out_normals, ons, v, rx, ry, rz);
+        } else if (do_n) {
             /* cof(L) columns: k0 = c1 × c2, k1 = c2 × c0, k2 = c0 × c1 (c_i = L's columns). */
             vf c0x = m[0][0], c0y = m[0][1], c0z = m[0][2], c1x = m[1][0], c1y = m[1][1], c1z = m[1][2];
             vf c2x = m[2][0], c2y = m[2][1], c2z = m[2][2];
@@ -576,36 +584,38 @@ INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     }
 }
 
-INLINE void lbs_body(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C)
+INLINE void lbs_body(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C,
+                     marey_skin_normals path)
 {
     uint32_t full = begin + (end - begin) / W * W;
-    lbs_blocks(job, begin, full, C);
+    lbs_blocks(job, begin, full, C, path);
     if (full < end) {
 #if W == 16
         tail_block t;
         tail_setup(&t, job, full, end);
-        lbs_blocks(&t.job, 0, 16, C);
+        lbs_blocks(&t.job, 0, 16, C, path);
         tail_finish(&t, job, full, end);
 #else
-        mareyi_skin_lbs_scalar(job, full, end);
+        mareyi_skin_lbs_scalar_path(job, full, end, path);
 #endif
     }
 }
 
-static void lbs_1(const marey_skin_job *j, uint32_t b, uint32_t e) { lbs_body(j, b, e, 1); }
-static void lbs_2(const marey_skin_job *j, uint32_t b, uint32_t e) { lbs_body(j, b, e, 2); }
-static void lbs_4(const marey_skin_job *j, uint32_t b, uint32_t e) { lbs_body(j, b, e, 4); }
-static void lbs_8(const marey_skin_job *j, uint32_t b, uint32_t e) { lbs_body(j, b, e, 8); }
-static void lbs_n(const marey_skin_job *j, uint32_t b, uint32_t e) { lbs_body(j, b, e, j->influence_count); }
+typedef marey_skin_normals lbs_path;
+static void lbs_1(const marey_skin_job *j, uint32_t b, uint32_t e, lbs_path p) { lbs_body(j, b, e, 1, p); }
+static void lbs_2(const marey_skin_job *j, uint32_t b, uint32_t e, lbs_path p) { lbs_body(j, b, e, 2, p); }
+static void lbs_4(const marey_skin_job *j, uint32_t b, uint32_t e, lbs_path p) { lbs_body(j, b, e, 4, p); }
+static void lbs_8(const marey_skin_job *j, uint32_t b, uint32_t e, lbs_path p) { lbs_body(j, b, e, 8, p); }
+static void lbs_n(const marey_skin_job *j, uint32_t b, uint32_t e, lbs_path p) { lbs_body(j, b, e, j->influence_count, p); }
 
-void SKIN_KERNEL(mareyi_skin_lbs)(const marey_skin_job *job, uint32_t begin, uint32_t end)
+void SKIN_KERNEL(mareyi_skin_lbs)(const marey_skin_job *job, uint32_t begin, uint32_t end, marey_skin_normals path)
 {
     switch (job->influence_count) {
-    case 1: lbs_1(job, begin, end); break;
-    case 2: lbs_2(job, begin, end); break;
-    case 4: lbs_4(job, begin, end); break;
-    case 8: lbs_8(job, begin, end); break;
-    default: lbs_n(job, begin, end); break;
+    case 1: lbs_1(job, begin, end, path); break;
+    case 2: lbs_2(job, begin, end, path); break;
+    case 4: lbs_4(job, begin, end, path); break;
+    case 8: lbs_8(job, begin, end, path); break;
+    default: lbs_n(job, begin, end, path); break;
     }
 }
 

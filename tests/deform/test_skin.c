@@ -350,16 +350,40 @@ static void threads_match_single(void **state)
     marey_skin_pool *pool = NULL;
     assert_int_equal(marey_skin_pool_create(3, NULL, &pool, NULL), MAREY_OK);
     assert_int_equal(marey_skin_pool_thread_count(pool), 3);
-    for (int method = 0; method < 2; method++) {
-        marey_skin_job j = job_for(&m, mats, dqs, NJ, a, NULL, NULL);
-        marey_skin_run(&j, (marey_skinning_method)method, 0, N);
-        j.out_positions = b;
-        for (int rep = 0; rep < 3; rep++) {
+    /* The thread count from the work (vertices × influences), min_work per thread. */
+    const uint32_t mw = MAREY_SKIN_POOL_MIN_WORK;
+    assert_int_equal(marey_skin_pool_threads_for(pool, N, C), (N * C) / mw >= 3 ? 3 : (N * C) / mw ? (N * C) / mw : 1);
+    assert_int_equal(marey_skin_pool_threads_for(pool, 2 * mw - 1, 1), 1);
+    assert_int_equal(marey_skin_pool_threads_for(pool, 2 * mw, 1), 2);
+    assert_int_equal(marey_skin_pool_threads_for(pool, mw, 2), 2);
+    assert_int_equal(marey_skin_pool_threads_for(pool, 100 * mw, 8), 3);
+    assert_int_equal(marey_skin_pool_threads_for(pool, 0, 4), 1);
+    assert_int_equal(marey_skin_pool_threads_for(NULL, 10, 4), 0);
+    /* min_work 1: every thread on every run (then 0 gives the default back) */
+    for (int forced = 0; forced < 2; forced++) {
+        marey_skin_pool_set_min_work(pool, forced ? 1 : 0);
+        assert_int_equal(marey_skin_pool_threads_for(pool, N, C), forced ? 3 : (N * C) / mw >= 3 ? 3 : (N * C) / mw ? (N * C) / mw : 1);
+        for (int method = 0; method < 2; method++) {
+            marey_skin_job j = job_for(&m, mats, dqs, NJ, a, NULL, NULL);
+            marey_skin_run(&j, (marey_skinning_method)method, 0, N);
+            j.out_positions = b;
+            for (int rep = 0; rep < 3; rep++) {
+                memset(b, 0, 12 * (size_t)N);
+                marey_skin_pool_run(pool, &j, (marey_skinning_method)method, 0, N);
+                assert_memory_equal(a, b, 12 * (size_t)N);
+            }
+            /* a sub-range on fewer threads than the pool has (from 16: the AVX2
+             * kernel's partial blocks, left to the reference, stay where they were) */
+            marey_skin_pool_set_min_work(pool, forced ? (N / 2) * C : 0);
             memset(b, 0, 12 * (size_t)N);
-            marey_skin_pool_run(pool, &j, (marey_skinning_method)method, 0, N);
-            assert_memory_equal(a, b, 12 * (size_t)N);
+            marey_skin_pool_run(pool, &j, (marey_skinning_method)method, 16, N);
+            assert_memory_equal(a + 48, b + 48, 12 * (size_t)(N - 16));
+            assert_true(b[0] == 0.0f && b[47] == 0.0f);
+            marey_skin_pool_set_min_work(pool, forced ? 1 : 0);
         }
     }
+    marey_skin_pool_set_min_work(pool, 0);
+    assert_int_equal(marey_skin_pool_threads_for(pool, 2 * mw, 1), 2);
     marey_skin_pool_destroy(pool);
     free(a);
     free(b);
