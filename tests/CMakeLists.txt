@@ -92,6 +92,8 @@ if(MAREY_FUZZ)
     add_executable(${name} ${src})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    # fuzz_json_parse reaches the JSON reader's internal header (src/io/json.h).
+    target_include_directories(${name} PRIVATE ${MAREY_SRC_DIRS})
     target_link_libraries(${name} PRIVATE marey_umbrella_static)
   endforeach()
 endif()

@@ -23,6 +23,7 @@
 
 #include "json.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -42,7 +43,9 @@ enum {
 };
 
 typedef struct buffer_data {
-    const uint8_t *data;
+    const uint8_t *data; /* NULL: the buffer has no uri (nor the GLB BIN chunk): valid, but
+                            nothing may read it (glTF 2.0, buffers: "When the uri is
+                            undefined, the buffer's data is provided by other means") */
     uint64_t length;    /* the declared byteLength (data holds at least that much) */
     marey_buffer owned; /* read or decoded here (external file, data: URI), freed after
                            loading; zeroed for the GLB BIN chunk */
@@ -403,17 +406,32 @@ static int hex_value(char ch)
     return -1;
 }
 
+/* A data: URI ("data:[<media type>][;base64],<data>", RFC 2397) holding a buffer: base64
+ * or percent-encoded. The spec names application/octet-stream and application/gltf-buffer;
+ * another media type, or a data: URI inside a GLB, is a warning and the bytes are read. */
 static marey_result load_data_uri(ctx *c, const char *uri, const char *path, buffer_data *b)
 {
     const char *comma = strchr(uri, ',');
     if (!comma) return fail(c, MAREY_ERROR_INVALID_DATA, path, "data: URI without a comma");
-    size_t head = (size_t)(comma - uri);
-    if (head < 7 || strncmp(comma - 7, ";base64", 7) != 0)
-        return fail(c, MAREY_ERROR_UNSUPPORTED, path,
-                    "only base64 data: URIs are supported (\"data:...;base64,...\")");
+    const char *head = uri + 5;
+    size_t head_len = (size_t)(comma - head);
+    bool b64 = head_len >= 7 && !strncmp(comma - 7, ";base64", 7);
+    int mlen = (int)strcspn(head, ";,");
+    if (!((mlen == 24 && !strncmp(head, "application/octet-stream", 24)) ||
+          (mlen == 23 && !strncmp(head, "application/gltf-buffer", 23))))
+        TRY(warn(c, MAREY_WARNING_GENERAL, path,
+                 "the data: URI's media type is %s%.*s%s, not application/octet-stream or "
+                 "application/gltf-buffer; its bytes are read",
+                 mlen ? "\"" : "", mlen ? mlen : 10, mlen ? head : "text/plain",
+                 mlen ? "\"" : " (none given)"));
+    if (c->is_glb)
+        TRY(warn(c, MAREY_WARNING_GENERAL, path,
+                 "a data: URI in a GLB (whose data belongs in its BIN chunk); it is read"));
     const char *text = comma + 1;
     size_t len = strlen(text), size = 0, bad = 0;
-    if (!mareyi_base64_decoded_size(text, len, &size, &bad)) {
+    if (!b64) {
+        size = len; /* at most: every escape makes three characters one byte */
+    } else if (!mareyi_base64_decoded_size(text, len, &size, &bad)) {
         if (bad < len)
             return fail(c, MAREY_ERROR_INVALID_DATA, path,
                         "bad base64: character 0x%02x at offset %zu of the data",
@@ -424,17 +442,26 @@ static marey_result load_data_uri(ctx *c, const char *uri, const char *path, buf
     if (size >= limit_left(c))
         return fail(c, MAREY_ERROR_LIMIT, path, "the buffer (%zu bytes) exceeds the memory limit",
                     size);
-    b->length = size;
+    b->length = 0;
     b->data = (const uint8_t *)"";
     if (size == 0) return MAREY_OK; /* too short for any byteLength: load_buffer says so */
     uint8_t *data = (uint8_t *)marey_alloc(c->allocator, size);
     if (!data) return fail(c, MAREY_ERROR_OUT_OF_MEMORY, path, "out of memory (%zu bytes)", size);
-    mareyi_base64_decode(text, len, data);
     b->owned.data = data;
     b->owned.size = b->owned.capacity = size;
     if (c->allocator) b->owned.allocator = *c->allocator;
-    b->data = data;
     c->transient += size;
+    if (b64) {
+        mareyi_base64_decode(text, len, data);
+    } else if (!mareyi_percent_decode(text, len, data, &size, &bad)) {
+        return fail(c, MAREY_ERROR_INVALID_DATA, path,
+                    "bad percent-encoding at offset %zu of the data (\"%%\" must be followed by "
+                    "two hexadecimal digits)",
+                    bad);
+    }
+    b->owned.size = size;
+    b->length = size;
+    b->data = data;
     return MAREY_OK;
 }
 
@@ -469,14 +496,23 @@ static uri_path_status uri_file_path(ctx *c, const char *uri, mareyi_strbuf *ful
     return URI_PATH_OK;
 }
 
+/* marey reads files beside the .gltf only: no network (http:, https:), and no file: URI
+ * or absolute path, which could make a file pull any file of the machine into an asset. */
 static marey_result load_external(ctx *c, const char *uri, const char *path, buffer_data *b)
 {
+    if (has_scheme(uri))
+        return fail(c, MAREY_ERROR_UNSUPPORTED, path,
+                    "buffer \"%s\" is not read: marey reads local files only (relative paths "
+                    "beside the .gltf, and data: URIs)",
+                    uri);
+    if (uri[0] == '/' || uri[0] == '\\')
+        return fail(c, MAREY_ERROR_UNSUPPORTED, path,
+                    "buffer \"%s\" is not read: an absolute path (marey reads files beside the "
+                    ".gltf only)",
+                    uri);
     if (!c->base_dir)
         return fail(c, MAREY_ERROR_INVALID_ARGUMENT, path,
                     "external buffer \"%s\" but no base directory was given", uri);
-    if (has_scheme(uri) || uri[0] == '/')
-        return fail(c, MAREY_ERROR_UNSUPPORTED, path,
-                    "only relative file URIs are supported, not \"%s\"", uri);
     mareyi_strbuf full;
     uri_path_status st = uri_file_path(c, uri, &full);
     if (st == URI_PATH_NUL) return fail(c, MAREY_ERROR_INVALID_DATA, path, "the URI contains %%00");
@@ -508,11 +544,14 @@ static marey_result load_buffer(ctx *c, const mareyi_json *b, const char *p, uin
     TRY(get_string(c, b, "uri", p, false, &uri));
     char up[PATH_MAX_LEN];
     pathf(up, "%s.uri", p);
+    if (!uri && (!c->is_glb || i != 0)) {
+        /* Data from elsewhere (an extension) or none: only reading it is an error
+         * (buffer_missing). */
+        bd->data = NULL;
+        bd->length = length;
+        return MAREY_OK;
+    }
     if (!uri) {
-        if (!c->is_glb || i != 0)
-            return fail(c, MAREY_ERROR_INVALID_DATA, p,
-                        "the buffer has no uri (only the first buffer of a GLB may use the "
-                        "BIN chunk)");
         if (!c->glb_bin)
             return fail(c, MAREY_ERROR_INVALID_DATA, p,
                         "the buffer has no uri and the GLB has no BIN chunk");
@@ -529,6 +568,15 @@ static marey_result load_buffer(ctx *c, const mareyi_json *b, const char *p, uin
                     (unsigned long long)bd->length, (unsigned long long)length);
     bd->length = length;
     return MAREY_OK;
+}
+
+/* Fails when buffer `b`, read through bufferView `view` for `where`, has no data. */
+static marey_result buffer_missing(ctx *c, uint32_t b, int32_t view, const char *where)
+{
+    if (c->buffers[b].data) return MAREY_OK;
+    return fail(c, MAREY_ERROR_INVALID_DATA, where,
+                "bufferView %d is in buffer %u, which has no data (no uri%s)", view, b,
+                c->is_glb ? ", and only the first buffer of a GLB has the BIN chunk" : "");
 }
 
 static marey_result load_view(ctx *c, const mareyi_json *v, const char *p, uint32_t i, void *elem,
@@ -696,6 +744,11 @@ static marey_result accessor_open(ctx *c, int32_t index, const char *where, acce
     a->stride = a->elem_size;
     if (a->view >= 0) {
         const view_data *v = &c->views[a->view];
+        if (!c->buffers[v->buffer].data)
+            return fail(c, MAREY_ERROR_INVALID_DATA, where,
+                        "accessor %d reads buffer %u, which has no data (no uri%s)", index,
+                        v->buffer,
+                        c->is_glb ? ", and only the first buffer of a GLB has the BIN chunk" : "");
         if (v->stride) {
             if (v->stride < a->elem_size)
                 return fail(c, MAREY_ERROR_INVALID_DATA, where,
@@ -790,6 +843,8 @@ static marey_result accessor_read(ctx *c, const accessor *a, const char *where, 
     }
     uint32_t isize = component_size((uint32_t)ictype);
     const view_data *iv = &c->views[iview], *vv = &c->views[vview];
+    TRY(buffer_missing(c, iv->buffer, iview, ip));
+    TRY(buffer_missing(c, vv->buffer, vview, vp));
     if (ioff + scount * isize > iv->length)
         return fail(c, MAREY_ERROR_INVALID_DATA, ip,
                     "%llu sparse indices read past buffer %u (bufferView %d holds %llu bytes)",
@@ -894,8 +949,8 @@ static marey_result image_file(ctx *c, const char *uri, const char *up, marey_im
     TRY(dup_string(c, up, uri, &img->uri));
     if (has_scheme(uri))
         return warn(c, MAREY_WARNING_UNSUPPORTED, up,
-                    "image \"%s\" is not read: marey reads only relative file URIs and data: "
-                    "URIs; the image is dropped",
+                    "image \"%s\" is not read: marey reads local files only (relative paths "
+                    "beside the .gltf, and data: URIs); the image is dropped",
                     uri);
     if (uri[0] == '/' || uri[0] == '\\')
         return warn(c, MAREY_WARNING_UNSUPPORTED, up,
@@ -968,6 +1023,7 @@ static marey_result load_image(ctx *c, const mareyi_json *ij, const char *p, uin
         uint8_t *data;
         char vp[PATH_MAX_LEN];
         pathf(vp, "%s.bufferView", p);
+        TRY(buffer_missing(c, v->buffer, view, vp));
         TRY(alloc_array(c, vp, (size_t)v->length, 1, (void **)&data));
         memcpy(data, c->buffers[v->buffer].data + v->offset, (size_t)v->length);
         img->data = data;
@@ -976,6 +1032,9 @@ static marey_result load_image(ctx *c, const mareyi_json *ij, const char *p, uin
         TRY(warn(c, MAREY_WARNING_IGNORED, p,
                  "the image has neither a uri nor a bufferView; it is dropped"));
     } else if (!strncmp(uri, "data:", 5)) {
+        if (c->is_glb)
+            TRY(warn(c, MAREY_WARNING_GENERAL, up,
+                     "a data: URI in a GLB (whose data belongs in its BIN chunk); it is read"));
         TRY(image_data_uri(c, uri, up, img, &media, &media_len));
     } else {
         TRY(image_file(c, uri, up, img));
@@ -1375,8 +1434,11 @@ static marey_result load_primitive(ctx *c, const mareyi_json *pj, const char *pp
     char ap[PATH_MAX_LEN];
     pathf(ap, "%s.attributes", pp);
     TRY(get_object(c, pj, "attributes", pp, true, &attrs));
+    /* Valid glTF (positions may come from an extension): "client implementations SHOULD
+     * skip primitive's rendering" (glTF 2.0, meshes). positions stays NULL. */
     if (!get(attrs, "POSITION"))
-        return fail(c, MAREY_ERROR_INVALID_DATA, ap, "the primitive has no POSITION attribute");
+        TRY(warn(c, MAREY_WARNING_IGNORED, ap,
+                 "the primitive has no POSITION attribute: it is loaded, and not drawn"));
     uint32_t n = 0;
     TRY(read_attribute(c, attrs, "POSITION", ap, &n, "VEC3", NULL, 3, &prim->positions));
     TRY(read_attribute(c, attrs, "NORMAL", ap, &n, "VEC3", NULL, 3, &prim->normals));
@@ -1798,6 +1860,55 @@ static marey_result load_channel(ctx *c, const mareyi_json *ch, const char *p, u
     return MAREY_OK;
 }
 
+/* The float after (dir > 0) or before (dir < 0) t, at least FLT_MIN away (so that a key
+ * interval is a normal float whatever t is). */
+static float step_time(float t, int dir)
+{
+    float n = nextafterf(t, dir > 0 ? INFINITY : -INFINITY);
+    if (fabsf(n - t) < FLT_MIN) n = dir > 0 ? t + FLT_MIN : t - FLT_MIN;
+    return n;
+}
+
+/* Key times (glTF 2.0, animations: "strictly increasing values"). A decrease is an error.
+ * Equal times (a jump) are repaired, with one warning for the accessor: the last key of a
+ * run of equal times keeps the time, the ones before it move down by one float step each
+ * (so that at the time itself the curve has the value after the jump, as three.js
+ * gives), or, where that would cross the key before or go below 0, the later ones move up.
+ * Every key is kept, and each segment keeps its ends, which dropping a key would not.
+ * The times may be shared with other samplers of the same accessor, which then find them
+ * repaired. */
+static marey_result check_times(ctx *c, float *times, uint32_t count, const char *inp)
+{
+    for (uint32_t t = 0; t < count; t++) {
+        if (!isfinite(times[t]))
+            return fail(c, MAREY_ERROR_INVALID_DATA, inp, "key %u has a non-finite time", t);
+        if (t > 0 && times[t] < times[t - 1])
+            return fail(c, MAREY_ERROR_INVALID_DATA, inp,
+                        "key times must increase: key %u (%.9g) follows %.9g", t,
+                        (double)times[t], (double)times[t - 1]);
+    }
+    uint32_t moved = 0, first = 0;
+    float first_time = 0;
+    for (uint32_t a = 0, b; a < count; a = b + 1) {
+        for (b = a; b + 1 < count && times[b + 1] == times[a];) b++;
+        if (b == a) continue;
+        if (!moved) first = a + 1, first_time = times[a];
+        moved += b - a;
+        float x = times[a];
+        for (uint32_t k = b; k > a; k--) x = step_time(x, -1);
+        if (a > 0 ? x > times[a - 1] : x >= 0.0f)
+            for (uint32_t k = b; k-- > a;) times[k] = step_time(times[k + 1], -1);
+    }
+    /* Where the keys could not move down: up, one step after the key before. */
+    for (uint32_t t = 1; t < count; t++)
+        if (!(times[t] > times[t - 1])) times[t] = step_time(times[t - 1], 1);
+    if (!moved) return MAREY_OK;
+    return warn(c, MAREY_WARNING_REPAIRED, inp,
+                "key times must increase strictly: key %u has the time of key %u (%.9g); %u "
+                "such keys moved by one float step, apart from the last at each time",
+                first, first - 1, (double)first_time, moved);
+}
+
 static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_json *ch, const char *p,
                                const char *ap, uint32_t sampler_count, marey_track *track,
                                bool *used)
@@ -1832,6 +1943,11 @@ static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_jso
     if (node < 0) {
         return warn(c, MAREY_WARNING_IGNORED, tp, "no target node; channel ignored");
     }
+    if (tpath != MAREY_TRACK_WEIGHTS && as->nodes[node].skin >= 0 && as->nodes[node].mesh >= 0)
+        TRY(warn(c, MAREY_WARNING_GENERAL, tp,
+                 "node %d holds a skinned mesh, which its own transform does not move (glTF "
+                 "2.0, skins): the channel moves its children only",
+                 node));
     uint32_t dim = tpath == MAREY_TRACK_ROTATION ? 4 : 3;
     if (tpath == MAREY_TRACK_WEIGHTS) {
         int32_t mesh = as->nodes[node].mesh;
@@ -1881,14 +1997,7 @@ static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_jso
         return fail(c, MAREY_ERROR_INVALID_DATA, inp,
                     "accessor %d is %s %s; key times must be FLOAT SCALAR", in,
                     ctype_name(ia.ctype), ia.type);
-    for (uint32_t t = 0; t < ia.count; t++) {
-        if (!isfinite(times[t]))
-            return fail(c, MAREY_ERROR_INVALID_DATA, inp, "key %u has a non-finite time", t);
-        if (t > 0 && !(times[t] > times[t - 1]))
-            return fail(c, MAREY_ERROR_INVALID_DATA, inp,
-                        "key times must increase: key %u (%.9g) follows %.9g", t,
-                        (double)times[t], (double)times[t - 1]);
-    }
+    TRY(check_times(c, times, ia.count, inp));
     TRY(read_floats(c, out, outp, true, &oa, &values));
     const char *want = tpath == MAREY_TRACK_ROTATION ? "VEC4"
                        : tpath == MAREY_TRACK_WEIGHTS ? "SCALAR"
@@ -1983,6 +2092,10 @@ static marey_result check_asset_and_extensions(ctx *c)
     if (min_version && strcmp(min_version, "2.0") != 0)
         return fail(c, MAREY_ERROR_UNSUPPORTED, "asset.minVersion",
                     "the file needs glTF %s, marey reads 2.0", min_version);
+    /* A later 2.x without minVersion says a 2.0 reader may load it. */
+    if (strcmp(version, "2.0") != 0)
+        TRY(warn(c, MAREY_WARNING_GENERAL, "asset.version",
+                 "glTF %s: marey reads 2.0 (what later versions add is not read)", version));
     static const char *const lists[2] = {"extensionsRequired", "extensionsUsed"};
     for (int l = 0; l < 2; l++) {
         const mareyi_json *arr;

@@ -10,7 +10,8 @@
  *   - \uD83D\uDE00 (a UTF-16 surrogate pair) becomes the code point's UTF-8; a lone
  *     surrogate (a high one not followed by a low one, or a low one alone) is refused, as
  *     it names no character;
- *   - \u0000 is kept: string_size counts the bytes, and the NUL-terminated view stops there;
+ *   - \u0000 is kept in strings: string_size counts the bytes, and the NUL-terminated view
+ *     stops there; member names are NUL-terminated only, so a name is cut at a \u0000;
  *   - a UTF-8 byte order mark at the start is refused (RFC 8259 §8.1: JSON text must not
  *     begin with one; glTF's JSON chunk must not either);
  *   - numbers are the value strtod gives in the C locale whatever the process's locale,
