@@ -568,14 +568,19 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
     const marey_primitive *p = &a->meshes[mi].primitives[pi];
     char path[96];
     snprintf(path, sizeof path, "meshes[%u].primitives[%u]", mi, pi);
-    if (!p->vertex_count || !p->positions)
-        return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "a primitive needs positions");
+    /* glTF allows a primitive without POSITION (the loader keeps one as it is): it is
+     * written as it is, with its other attributes. It needs one of them. */
+    if (!p->vertex_count || !(p->positions || p->normals || p->tangents || p->texcoords ||
+                              p->texcoords1 || p->colors || p->influence_count))
+        return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path,
+                              "a primitive needs vertices with an attribute (POSITION or another)");
     uint32_t nv = p->vertex_count;
     mareyi_json *o = add(w, prims, NULL, mareyi_json_new_object(&w->allocator));
     mareyi_json *attrs = add(w, o, "attributes", mareyi_json_new_object(&w->allocator));
     char ap[128];
     snprintf(ap, sizeof ap, "%s.attributes", path);
-    if (!write_plain(w, p->positions, nv, 3, attrs, "POSITION", ap, true, MAREYI_GL_ARRAY_BUFFER))
+    if (p->positions &&
+        !write_plain(w, p->positions, nv, 3, attrs, "POSITION", ap, true, MAREYI_GL_ARRAY_BUFFER))
         return false;
     if (p->normals && !write_vectors(w, p->normals, nv, 3, attrs, "NORMAL", path)) return false;
     if (p->tangents && !write_vectors(w, p->tangents, nv, 4, attrs, "TANGENT", path))

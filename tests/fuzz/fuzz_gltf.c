@@ -26,8 +26,10 @@ static void touch(const marey_asset *a)
         const marey_mesh *mesh = &a->meshes[m];
         for (uint32_t k = 0; k < mesh->primitive_count; k++) {
             const marey_primitive *p = &mesh->primitives[k];
-            for (uint32_t v = 0; v < 3 * p->vertex_count; v++) acc += p->positions[v];
-            for (uint32_t i = 0; i < p->index_count; i++) acc += p->positions[3 * p->indices[i]];
+            /* positions is NULL for a primitive without POSITION (valid glTF). */
+            for (uint32_t v = 0; p->positions && v < 3 * p->vertex_count; v++) acc += p->positions[v];
+            for (uint32_t i = 0; p->positions && i < p->index_count; i++)
+                acc += p->positions[3 * p->indices[i]];
             for (uint32_t v = 0; v < p->vertex_count * p->influence_count; v++)
                 acc += p->weights[v] + p->joints[v];
             for (uint32_t v = 0; v < 2 * p->vertex_count; v++) {

@@ -90,7 +90,12 @@ static void test_load_corpus_files(void **state)
         const char *name;
         uint32_t warnings;
     } files[] = {{"skin.glb", 0},           {"animation.gltf", 0},       {"sparse_morph.gltf", 1},
-                 {"textured_quad.glb", 0},  {"texture_fallbacks.glb", 7}};
+                 {"textured_quad.glb", 2} /* data: URIs in a GLB */,
+                 {"texture_fallbacks.glb", 7},
+                 /* the lenient cases (tests/io/test_gltf_lenient.c): a percent-encoded
+                  * buffer, repaired key times, data: URIs in a GLB, no POSITION */
+                 {"lenient_data_percent.gltf", 0}, {"lenient_equal_times.gltf", 1},
+                 {"lenient_glb_data_uri.glb", 2},  {"lenient_no_position.gltf", 1}};
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char path[1024];
         snprintf(path, sizeof path, "%s/tests/fuzz/corpus/gltf/%s", MAREY_SOURCE_DIR,

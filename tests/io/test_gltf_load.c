@@ -699,16 +699,17 @@ static void test_bad_base64(void **state)
     expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"data:application/octet-stream;base64,AAAAA\","
                  "\"byteLength\":3}]}",
                  MAREY_ERROR_INVALID_DATA, "not a valid encoded length");
-    expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"data:application/octet-stream,abc\","
+    expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"data:application/octet-stream,a%zz\","
                  "\"byteLength\":3}]}",
-                 MAREY_ERROR_UNSUPPORTED, "only base64 data: URIs");
+                 MAREY_ERROR_INVALID_DATA, "buffers[0].uri: bad percent-encoding at offset 1");
     expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"data:application/octet-stream;base64,AAAA\","
                  "\"byteLength\":4}]}",
                  MAREY_ERROR_INVALID_DATA, "buffer 0 holds 3 bytes but its byteLength is 4");
     expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"data:application/octet-stream;base64,AAAA\"}]}",
                  MAREY_ERROR_INVALID_DATA, "buffers[0].byteLength: missing required member");
     expect_error("{" ASSET ",\"buffers\":[{\"uri\":\"http://example.com/a.bin\",\"byteLength\":4}]}",
-                 MAREY_ERROR_INVALID_ARGUMENT, "buffers[0].uri");
+                 MAREY_ERROR_UNSUPPORTED, "buffers[0].uri: buffer \"http://example.com/a.bin\" is not "
+                                          "read: marey reads local files only");
 }
 
 static void expect_tri_error(const char *accessors, const char *views, const char *extra,
@@ -932,8 +933,11 @@ static void test_bad_meshes(void **state)
                  "meshes[0].primitives: the array is empty");
     expect_error("{" ASSET ",\"meshes\":[{\"primitives\":[{}]}]}", MAREY_ERROR_INVALID_DATA,
                  "meshes[0].primitives[0].attributes: missing required member");
+    /* Without POSITION a primitive loads (tests/io/test_gltf_lenient.c); its attributes
+     * are still checked. */
     expect_error("{" ASSET ",\"meshes\":[{\"primitives\":[{\"attributes\":{\"NORMAL\":0}}]}]}",
-                 MAREY_ERROR_INVALID_DATA, "the primitive has no POSITION attribute");
+                 MAREY_ERROR_INVALID_DATA,
+                 "meshes[0].primitives[0].attributes.NORMAL: accessors index 0 is out of range");
     /* An index value past the vertices. */
     uint8_t bin[44];
     tri_bin(bin);
