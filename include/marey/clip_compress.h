@@ -188,6 +188,31 @@ MAREY_API marey_result marey_mcl_to_asset(const marey_mcl *mcl, const marey_load
 MAREY_API marey_result marey_mcl_to_asset_kept(const marey_mcl *mcl, const marey_load_options *options,
                                                marey_asset **out, marey_error *error);
 
+/* What marey_mcl_quantize_rotations chose and measured. */
+typedef struct marey_quantize_stats {
+    uint32_t byte_tracks, short_tracks, float_tracks; /* rotation tracks by key type */
+    /* Against the source, at every grid frame and midway between (every joint, its three
+     * virtual vertices): with the keys chosen, and with float keys (before). */
+    float max_error, p99_error, float_max_error;
+} marey_quantize_stats;
+
+/* Rounds the rotation keys of `kept` (marey_mcl_to_asset_kept of mcl, changed in place)
+ * to normalised integers, track by track, where the error stays within the bound: each
+ * component becomes c / 32767 (or c / 127), exactly the float a glTF reader decodes from
+ * a normalised SHORT (BYTE) output, so a writer can store them as such (core glTF 2.0
+ * allows both for rotations; marey_gltf_write_options.normalized_rotations). The error is
+ * the compressor's (the virtual vertices at mcl->distance) against `source` sampled on
+ * `skeleton` (what was compressed), at every grid frame and midway between: each track
+ * takes the smallest type whose error alone stays within max(E, the float keys' error);
+ * while all of them together exceed it, the track whose type adds the most goes up one
+ * (byte, short, float). Byte keys must also stay within 0.0075 of unit length (the
+ * validator allows 0.00769). Fails with MAREY_ERROR_INVALID_ARGUMENT for NULL arguments
+ * or a kept asset or skeleton that does not match the .mcl, MAREY_ERROR_OUT_OF_MEMORY;
+ * the keys are then as they were. stats may be NULL. */
+MAREY_API marey_result marey_mcl_quantize_rotations(const marey_mcl *mcl, const marey_skeleton *skeleton,
+                                                    const marey_clip *source, marey_asset *kept,
+                                                    marey_quantize_stats *stats, marey_error *error);
+
 #ifdef __cplusplus
 }
 #endif

@@ -131,6 +131,11 @@ typedef struct marey_gltf_write_options {
     MAREY_OPTIONS_BEGIN
     marey_gltf_container container;
     const char *generator; /* asset.generator; NULL: "marey <version>" */
+    /* Rotation outputs (LINEAR or STEP) whose every component is exactly c / 127 or
+     * c / 32767, the float a reader decodes from a normalised BYTE or SHORT (as
+     * marey_mcl_quantize_rotations leaves them), written as such: core glTF 2.0 allows
+     * both for rotations, and nothing changes on reading. Other outputs stay float. */
+    bool normalized_rotations;
     /* Keys per second when a curve must be resampled (BEZIER, SQUAD, mixed per-key
      * interpolation, a LINEAR quaternion segment inside a mix); 0: 30. At least one
      * piece per original segment. */

@@ -1220,6 +1220,7 @@ static void gw_init(mareyi_gw *w, const marey_asset *asset, const marey_gltf_wri
     w->asset = asset;
     w->error = error;
     w->resample_rate = opt && opt->resample_rate > 0 ? opt->resample_rate : 30.0f;
+    w->normalized_rotations = opt && opt->normalized_rotations;
     if (opt) {
         w->allocator = opt->allocator;
         w->warning = opt->warning;

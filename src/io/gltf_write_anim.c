@@ -11,6 +11,10 @@
  *     exact value and derivative; piecewise cubic Hermite interpolation of a smooth f
  *     with exact derivatives errs by at most h⁴/384 · max|f⁗| on pieces of length h
  *     (de Boor, A Practical Guide to Splines, ch. IV).
+ * With options.normalized_rotations, a LINEAR or STEP rotation track whose every key
+ * component is exactly c / 127 (c / 32767) as a reader decodes it is written as a
+ * normalised BYTE (SHORT) output, which core glTF 2.0 allows for rotations: lossless by
+ * construction (marey_mcl_quantize_rotations leaves keys so).
  */
 #include "gltf_write_internal.h"
 
@@ -248,6 +252,52 @@ static bool hermite_keys(mareyi_gw *w, const marey_curve *c, keys *k, uint32_t *
     return true;
 }
 
+/* Normalised-integer rotation outputs (options.normalized_rotations): 127 when every
+ * component is exactly the float a reader decodes from a normalised BYTE (glTF 2.0 3.11:
+ * max(c / 127, -1), computed in double as marey's loader does), 32767 for SHORT, else 0. */
+static int integer_scale(const float *v, size_t n)
+{
+    static const int scales[2] = {127, 32767};
+    for (int s = 0; s < 2; s++) {
+        size_t i = 0;
+        for (; i < n; i++) {
+            double c = nearbyint((double)v[i] * scales[s]);
+            if (fabs(c) > scales[s] || (float)(c / scales[s]) != v[i]) break;
+        }
+        if (i == n) return scales[s];
+    }
+    return 0;
+}
+
+/* The keys as a normalised BYTE or SHORT VEC4 accessor. */
+static int integer_accessor(mareyi_gw *w, const float *v, uint32_t count, int scale)
+{
+    size_t n = (size_t)count * 4, size = scale == 127 ? 1 : 2;
+    uint8_t *d = (uint8_t *)mareyi_gw_alloc(w, n, size);
+    if (!d) return -1;
+    for (size_t i = 0; i < n; i++) {
+        int c = (int)nearbyint((double)v[i] * scale);
+        if (size == 1) {
+            d[i] = (uint8_t)(int8_t)c;
+        } else {
+            int16_t c16 = (int16_t)c;
+            memcpy(d + 2 * i, &c16, 2); /* glTF is little-endian, as the writer's hosts */
+        }
+    }
+    int acc = mareyi_gw_accessor(w, d, n * size, 0, scale == 127 ? MAREYI_GL_BYTE : MAREYI_GL_SHORT, count, "VEC4",
+                                 NULL, NULL, 4);
+    mareyi_gw_free(w, d, n, size);
+    if (acc < 0) return -1;
+    mareyi_json *a = mareyi_json_at(w->accessors, (size_t)acc);
+    mareyi_json *t = mareyi_json_new_bool(&w->allocator, true);
+    if (!t || !mareyi_json_put(a, "normalized", t)) {
+        mareyi_json_free(t);
+        mareyi_gw_oom(w);
+        return -1;
+    }
+    return acc;
+}
+
 /* One input accessor per distinct list of times (BVH clips share one for every track). */
 static int input_accessor(mareyi_gw *w, const float *t, uint32_t n)
 {
@@ -363,14 +413,22 @@ static bool write_track(mareyi_gw *w, uint32_t ci, uint32_t ti, int anim_index, 
         mareyi_gw_warn(w, MAREY_WARNING_UNSUPPORTED, opath,
                        "%s: %s/%s extrapolation is not kept (glTF holds the end keys)", what,
                        marey_extrap_name(c->pre), marey_extrap_name(c->post));
+    /* Keys on a normalised-integer grid are kept as they are: their length is within
+     * the quantisation's step of 1 (what the validator allows), and normalising would
+     * take them off the grid. */
+    int scale = ok && w->normalized_rotations && tr->path == MAREY_TRACK_ROTATION && !cubic
+                    ? integer_scale(k.v, (size_t)k.n * 4)
+                    : 0;
     uint32_t fixed = 0;
-    for (uint32_t i = 0; ok && k.quat && i < k.n; i++) fixed += mareyi_gw_unit_quat(k.v + 4 * i);
+    for (uint32_t i = 0; ok && k.quat && !scale && i < k.n; i++) fixed += mareyi_gw_unit_quat(k.v + 4 * i);
     if (fixed)
         mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, opath,
                        "%s: %u key rotations normalised to unit length", what, fixed);
     int in_acc = ok ? input_accessor(w, k.t, k.n) : -1;
     int out_acc = -1;
-    if (in_acc >= 0) {
+    if (in_acc >= 0 && scale) {
+        out_acc = integer_accessor(w, k.v, k.n, scale);
+    } else if (in_acc >= 0) {
         size_t d = k.dim, per = cubic ? 3 * d : d;
         size_t total = (size_t)k.n * per;
         float *o = (float *)mareyi_gw_alloc(w, total, sizeof *o);

@@ -10,6 +10,8 @@
 #include "json.h"
 
 /* glTF component types and buffer view targets. */
+#define MAREYI_GL_BYTE 5120
+#define MAREYI_GL_SHORT 5122
 #define MAREYI_GL_UNSIGNED_BYTE 5121
 #define MAREYI_GL_UNSIGNED_SHORT 5123
 #define MAREYI_GL_UNSIGNED_INT 5125
@@ -31,6 +33,7 @@ typedef struct mareyi_gw {
     mareyi_strbuf bin; /* the one binary buffer, on the options' allocator */
     int accessor_count, view_count;
     float resample_rate;
+    bool normalized_rotations; /* options.normalized_rotations (gltf_write_anim.c) */
     marey_allocator allocator; /* every allocation, the JSON tree's included */
     marey_warning_fn warning;
     void *warning_user;

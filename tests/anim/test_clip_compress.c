@@ -573,6 +573,102 @@ static void test_kernels_agree(void **state)
     marey_buffer_free(&b);
 }
 
+/* ---- normalised-integer rotation keys (marey_mcl_quantize_rotations) ------------------ */
+/* True when every component of the curve is exactly c / scale as a glTF reader decodes it. */
+static bool on_grid(const marey_curve *c, double scale)
+{
+    for (size_t i = 0; i < (size_t)c->key_count * c->dim; i++) {
+        double q = nearbyint((double)c->values[i] * scale);
+        if ((float)(q / scale) != c->values[i]) return false;
+    }
+    return true;
+}
+
+/* The kept asset's clip against the source, measured here at the grid frames and midway
+ * between (30 Hz keys: 121 times over 2 s): the largest virtual-vertex displacement. */
+static double kept_error(const fixture *f, const marey_asset *a, float d)
+{
+    double worst = 0;
+    for (int s = 0; s <= 120; s++) {
+        float t = (float)s / 60.0f;
+        marey_transform src[J], got[J];
+        marey_skeleton_rest_pose(&f->sk, src);
+        marey_clip_sample(&f->clip, t, MAREY_CLIP_CLAMP, NULL, src, J, NULL);
+        memcpy(got, a->skeleton.rest, sizeof got);
+        marey_clip_sample(&a->clips[0], t, MAREY_CLIP_CLAMP, NULL, got, J, NULL);
+        for (int j = 0; j < J; j++) got[j].rotation = marey_quat_normalize(got[j].rotation);
+        worst = fmax(worst, pose_error(&f->sk, src, got, d));
+    }
+    return worst;
+}
+
+static void test_quantize_rotations(void **state)
+{
+    (void)state;
+    fixture f;
+    make_chain(&f, 1.5f);
+    /* A 16-bit key is off by up to ~6e-5 rad, an 8-bit one by ~0.016 rad; times the
+     * chain's reach of 2 units: 1e-3 takes 16 bits but not 8, 1e-6 neither. The
+     * compressor spends nearly all of its bound, so for 8 bits the clip is compressed
+     * within 1e-4 and its header then given a bound of 0.05 (the CRC made again). */
+    const float bounds[3] = {1e-3f, 0.05f, 1e-6f};
+    for (int i = 0; i < 3; i++) {
+        marey_buffer b = {0};
+        marey_compress_stats st;
+        compress(&f, i == 1 ? 1e-4f : bounds[i], &b, &st);
+        if (i == 1) {
+            uint8_t *h = (uint8_t *)b.data;
+            memcpy(h + 52, &bounds[1], 4); /* f32 error bound, little-endian like the host */
+            refresh_crc(h, b.size);
+        }
+        marey_mcl *m = NULL;
+        assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
+        marey_asset *a = NULL;
+        assert_int_equal(marey_mcl_to_asset_kept(m, NULL, &a, NULL), MAREY_OK);
+        const double before = kept_error(&f, a, st.distance);
+        marey_quantize_stats qs;
+        assert_int_equal(marey_mcl_quantize_rotations(m, &f.sk, &f.clip, a, &qs, NULL), MAREY_OK);
+        const double after = kept_error(&f, a, st.distance);
+        uint32_t rot = 0, bytes = 0, shorts = 0;
+        for (uint32_t t = 0; t < a->clips[0].track_count; t++) {
+            const marey_curve *c = &a->clips[0].tracks[t].curve;
+            if (a->clips[0].tracks[t].path != MAREY_TRACK_ROTATION) continue;
+            rot++;
+            if (on_grid(c, 127.0)) bytes++;
+            else if (on_grid(c, 32767.0)) shorts++;
+            /* every key within the validator's unit-length bound */
+            for (uint32_t k = 0; k < c->key_count; k++) {
+                const float *q = c->values + 4 * k;
+                assert_true(fabs(sqrt((double)q[0] * q[0] + (double)q[1] * q[1] + (double)q[2] * q[2] +
+                                      (double)q[3] * q[3]) - 1.0) <= 0.0075);
+            }
+        }
+        assert_int_equal(qs.byte_tracks, bytes);
+        assert_int_equal(qs.short_tracks, shorts);
+        assert_int_equal(qs.byte_tracks + qs.short_tracks + qs.float_tracks, rot);
+        /* Measured here as marey_mcl_quantize_rotations measures (grid frames and
+         * midpoints): within max(E, the float keys' error), float32 poses adding ~1e-7. */
+        assert_true(after <= fmax(bounds[i], before) + 1e-6);
+        assert_true(qs.max_error <= fmax(bounds[i], qs.float_max_error) * 1.0001f);
+        print_message("E %g: %u byte, %u short, %u float tracks, error %.3g -> %.3g\n", (double)bounds[i],
+                      qs.byte_tracks, qs.short_tracks, qs.float_tracks, before, after);
+        if (i == 0) assert_true(qs.short_tracks >= 1 && qs.byte_tracks == 0);
+        if (i == 1) assert_true(qs.byte_tracks >= 1);
+        if (i == 2) assert_int_equal(qs.short_tracks + qs.byte_tracks, 0);
+        /* A skeleton that is not the .mcl's is refused, the keys left alone. */
+        marey_skeleton other = f.sk;
+        other.joint_count = 2;
+        marey_error e = {0};
+        assert_int_equal(marey_mcl_quantize_rotations(m, &other, &f.clip, a, NULL, &e), MAREY_ERROR_INVALID_ARGUMENT);
+        assert_non_null(strstr(e.message, "joints"));
+        assert_int_equal(marey_mcl_quantize_rotations(NULL, &f.sk, &f.clip, a, NULL, NULL),
+                         MAREY_ERROR_INVALID_ARGUMENT);
+        marey_asset_free(a);
+        marey_mcl_free(m);
+        marey_buffer_free(&b);
+    }
+}
+
 /* ---- allocation failures -------------------------------------------------------------- */
 typedef struct counting {
     int fail_at, calls, live;
@@ -743,6 +839,7 @@ int main(void)
         cmocka_unit_test(test_as_asset_kept),
         cmocka_unit_test(test_half_turns_relative),
         cmocka_unit_test(test_kernels_agree),
+        cmocka_unit_test(test_quantize_rotations),
     };
     return marey_test_run(tests, NULL, NULL);
 }

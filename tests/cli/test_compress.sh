@@ -221,10 +221,40 @@ PY
 expect 0 "Fox Walk to glb" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip Walk -o "$T/walk.glb" --json
 FE=$(python3 -c 'import json,sys; c=json.load(open(sys.argv[1]))["clips"][0]; assert c["gltfKeys"] < c["frames"], c; print(c["error"], c["distance"])' "$T/out") ||
     fail "Fox Walk's glTF keys are not fewer than its frames"
+# Its rotations as normalised int16 where the bound allows, the rest float.
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1]))["clips"][0]["gltfRotations"]; assert r["int16"] >= 1, r' "$T/out" ||
+    fail "Fox Walk as glTF: no int16 rotations"
 WT=$(python3 -c 'print(",".join("%.9g" % (i / 96.0) for i in range(69)))')
 expect 0 "sample Fox Walk" -- "$MAREY" sample "$SHARED/models/Fox/Fox.glb" --clip Walk --no-positions --times "$WT" -o "$T/fw_src.json"
 expect 0 "sample walk.glb" -- "$MAREY" sample "$T/walk.glb" --no-positions --times "$WT" -o "$T/fw_out.json"
 python3 "$T/measure.py" "$T/fw_src.json" "$T/fw_out.json" $FE 1e-5 || fail "Fox Walk as glTF: the error measured"
+# Smaller than with --float-keys (the same keys, all float32).
+expect 0 "Fox Walk to glb, float keys" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip Walk --float-keys -o "$T/walk_f.glb" --json
+python3 -c '
+import json, os, sys
+c = json.load(open(sys.argv[1]))["clips"][0]
+assert "gltfRotations" not in c, c
+assert os.path.getsize(sys.argv[2]) < os.path.getsize(sys.argv[3]), (os.path.getsize(sys.argv[2]), os.path.getsize(sys.argv[3]))
+print("Fox Walk glb: %d bytes, float keys %d" % (os.path.getsize(sys.argv[2]), os.path.getsize(sys.argv[3])))
+' "$T/out" "$T/walk.glb" "$T/walk_f.glb" || fail "Fox Walk: the int16 glb is not smaller than the float one"
+# The same for the 120 Hz walk, measured at every third grid frame and midpoint (240 Hz
+# times), and for pirouette with a bound loose enough for int8 rotations (0.5 units).
+CT=$(python3 -c 'print(",".join("%.9g" % (i / 240.0) for i in range(0, 1046, 3)))')
+expect 0 "sample cmu_12_01_walk" -- "$MAREY" sample "$SHARED/mocap/cmu_12_01_walk.bvh" --no-positions --times "$CT" -o "$T/cw_src.json"
+expect 0 "cmu_12_01_walk to glb" -- "$MAREY" compress -q "$SHARED/mocap/cmu_12_01_walk.bvh" -o "$T/cw.glb" --json
+CE=$(python3 -c 'import json,sys; c=json.load(open(sys.argv[1]))["clips"][0]; assert c["gltfRotations"]["int16"] >= 1, c; print(c["error"], c["distance"])' "$T/out") ||
+    fail "cmu_12_01_walk as glTF: no int16 rotations"
+expect 0 "cmu_12_01_walk to glb, float keys" -- "$MAREY" compress -q "$SHARED/mocap/cmu_12_01_walk.bvh" --float-keys -o "$T/cw_f.glb"
+[ "$(wc -c < "$T/cw.glb")" -lt "$(wc -c < "$T/cw_f.glb")" ] || fail "cmu_12_01_walk: the int16 glb is not smaller"
+expect 0 "sample cw.glb" -- "$MAREY" sample "$T/cw.glb" --no-positions --times "$CT" -o "$T/cw_out.json"
+python3 "$T/measure.py" "$T/cw_src.json" "$T/cw_out.json" $CE || fail "cmu_12_01_walk as int16 glTF: the error measured"
+PT=$(python3 -c 'print(",".join("%.9g" % (i / 240.0) for i in range(0, 1182, 3)))')
+expect 0 "sample pirouette" -- "$MAREY" sample "$SHARED/mocap/pirouette.bvh" --no-positions --times "$PT" -o "$T/pi_src.json"
+expect 0 "pirouette to glb at 0.5" -- "$MAREY" compress -q "$SHARED/mocap/pirouette.bvh" --error 0.5 -o "$T/pi.glb" --json
+PD=$(python3 -c 'import json,sys; c=json.load(open(sys.argv[1]))["clips"][0]; assert c["gltfRotations"]["int8"] >= 1, c; print(c["distance"])' "$T/out") ||
+    fail "pirouette at 0.5: no int8 rotations"
+expect 0 "sample pi.glb" -- "$MAREY" sample "$T/pi.glb" --no-positions --times "$PT" -o "$T/pi_out.json"
+python3 "$T/measure.py" "$T/pi_src.json" "$T/pi_out.json" 0.5 $PD || fail "pirouette as int8 glTF: the error measured"
 for f in "$T/fox.1.mcl" "$T/cmu_12_01_walk.mcl"; do
     expect 0 "convert $(basename "$f")" -- "$MAREY" convert -q "$f" "$T/conv.glb"
     expect 0 "sample $(basename "$f")" -- "$MAREY" sample "$f" --no-positions -o "$T/a.json"

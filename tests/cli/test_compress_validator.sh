@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What marey convert writes from a .mcl (marey compress) passes the Khronos glTF-Validator
 # with no errors: every clip of Fox and every shared mocap file, compressed, then
-# decompressed to .glb and .gltf; and marey compress -o X.glb / X.gltf directly.
+# decompressed to .glb and .gltf; and marey compress -o X.glb / X.gltf directly, whose
+# rotations are normalised int16 or int8 where the bound allows.
 # Needs node and MAREY_GLTF_VALIDATOR = a validate.mjs with the gltf-validator package
 # installed beside it (docs/convert.md says how); skips (exit 77) otherwise.
 # usage: bash test_compress_validator.sh /path/to/marey /path/to/shared
@@ -34,6 +35,11 @@ for ext in glb gltf; do
     else echo "FAIL: compress Fox to .$ext"; fails=$((fails + 1)); fi
     f=$SHARED/mocap/cmu_12_01_walk.bvh
     if "$MAREY" compress -q "$f" -o "$T/walk_direct.$ext" > /dev/null; then outs+=("$T/walk_direct.$ext"); else
+        echo "FAIL: compress $(basename "$f") to .$ext"; fails=$((fails + 1)); fi
+    # A loose bound: int8 rotations beside int16 and float ones.
+    f=$SHARED/mocap/pirouette.bvh
+    if "$MAREY" compress -q "$f" --error 0.5 -o "$T/pirouette_int8.$ext" > /dev/null; then
+        outs+=("$T/pirouette_int8.$ext"); else
         echo "FAIL: compress $(basename "$f") to .$ext"; fails=$((fails + 1)); fi
 done
 for m in "$T"/*.mcl; do
