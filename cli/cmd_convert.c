@@ -242,7 +242,10 @@ int marey_cli_convert(int argc, char **argv)
     if (fout == MAREY_FORMAT_BVH) {
         r = marey_bvh_write_file(asset, out, &bo, &err);
     } else if (fout == MAREY_FORMAT_OBJ) {
-        r = marey_obj_write_file(asset, out, NULL, &err);
+        marey_obj_write_options oo = {0};
+        oo.warning = quiet ? NULL : marey_cli_warning; /* what OBJ cannot hold */
+        oo.warning_user = (void *)out;
+        r = marey_obj_write_file(asset, out, &oo, &err);
     } else {
         go.warning = quiet ? NULL : marey_cli_warning;
         go.warning_user = (void *)out;
