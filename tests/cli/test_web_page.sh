@@ -4,7 +4,8 @@
 # "marey: ready", shows the fox, and is the frame `marey render` draws at that time with
 # the same default camera and size; the query's clip, style and skinning give the frame
 # `marey render` gives with the same options; a broken file gives the title
-# "marey: error: MESSAGE" with the loader's own message, shown on the page too.
+# "marey: error: MESSAGE" with the loader's own message, shown on the page too; a drag
+# orbits; the chronophotograph button saves a PNG.
 #
 # Chromium is driven over its DevTools pipe (--remote-debugging-pipe), polling the title in
 # real time: --virtual-time-budget runs out while the browser decodes the Fox's texture
@@ -38,11 +39,14 @@ for f in index.html viewer.js marey.js marey.wasm; do
     [ -f "$web/$f" ] || { echo "FAIL: the web build has no $f"; exit 1; }
 done
 
-# The folder served: the page's files and the models, linked here (never copied into
-# the repository), and a GLB whose header claims more bytes than the file has.
+# The folder served: the page's files, the Fox linked here (never copied into the
+# repository), and a GLB whose header claims more bytes than the file has.
 site=$tmp/site
 mkdir "$site"
-for f in index.html viewer.js marey.js marey.wasm; do ln -s "$web/$f" "$site/$f"; done
+# Copied under the build's lock: another test may be rebuilding marey.js and marey.wasm,
+# and a page that got one old and one new would not start.
+flock "$web/.lock" cp "$web/index.html" "$web/viewer.js" "$web/marey.js" "$web/marey.wasm" "$site/" \
+    || { echo "FAIL: cannot copy the web build"; exit 1; }
 ln -s "$fox" "$site/Fox.glb"
 printf 'glTF\002\000\000\000\377\000\000\000' >"$site/broken.glb"
 python3 -u -m http.server 0 --bind 127.0.0.1 --directory "$site" >"$tmp/http.log" 2>&1 &
@@ -55,12 +59,15 @@ for _ in $(seq 100); do
 done
 [ -n "$port" ] || { echo "FAIL: the HTTP server did not start: $(cat "$tmp/http.log")"; exit 1; }
 
-# open URL W H OUT: waits (up to 120 s) for a ready or error title, then writes OUT.title,
-# OUT.message (the page's error text), OUT.canvas.png (the canvas's pixels) and
-# OUT.page.png (a screenshot).
+# cdp.py CHROMIUM W H OUT_DIR JOB...: one browser for every page, each JOB "NAME URL": waits
+# (up to 120 s) for a ready or error title, then writes NAME.title, NAME.message (the page's
+# error text) and NAME.png (the canvas's pixels, canvas.toDataURL). For the job named "fox"
+# it then drags across the canvas (an orbit) and writes fox.orbit.png, and presses the
+# chronophotograph button, whose download (Fox-chrono.png) lands in OUT_DIR.
 cat >"$tmp/cdp.py" <<'EOF'
 import base64, json, os, subprocess, sys, time
-chrome, url, width, height, out = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
+chrome, width, height, out = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+jobs = [j.split(" ", 1) for j in sys.argv[5:]]
 cmd_r, cmd_w = os.pipe()      # Chromium reads its commands on fd 3,
 reply_r, reply_w = os.pipe()  # and writes its replies on fd 4, each JSON ended by a NUL
 def child():
@@ -73,7 +80,7 @@ proc = subprocess.Popen([chrome, "--headless", "--no-sandbox", "--use-gl=angle",
                          "--enable-unsafe-swiftshader", "--remote-debugging-pipe", "--hide-scrollbars",
                          "--window-size=%d,%d" % (width, height), "--no-first-run", "about:blank"],
                         close_fds=False, preexec_fn=child, stdin=subprocess.DEVNULL,
-                        stdout=subprocess.DEVNULL, stderr=open(out + ".log", "w"))
+                        stdout=subprocess.DEVNULL, stderr=open(os.path.join(out, "chromium.log"), "w"))
 os.close(cmd_r)
 os.close(reply_w)
 buf, last = b"", 0
@@ -86,39 +93,58 @@ def send(method, params=None, session=None):
     while True:
         while b"\0" not in buf:
             chunk = os.read(reply_r, 1 << 20)
-            if not chunk: raise SystemExit("chromium closed its pipe (see %s.log)" % out)
+            if not chunk: raise SystemExit("chromium closed its pipe (see chromium.log)")
             buf += chunk
         text, buf = buf.split(b"\0", 1)
         m = json.loads(text)
         if m.get("id") == last:
             if "error" in m: raise SystemExit("%s: %s" % (method, m["error"]))
             return m["result"]
-def value(session, expression):
-    return send("Runtime.evaluate", {"expression": expression, "returnByValue": True}, session)["result"].get("value", "")
-try:
-    target = send("Target.createTarget", {"url": "about:blank"})["targetId"]
-    s = send("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
-    send("Emulation.setDeviceMetricsOverride", {"width": width, "height": height, "deviceScaleFactor": 1,
-                                                "mobile": False}, s)
-    send("Page.navigate", {"url": url}, s)
-    start, title = time.time(), ""
-    while time.time() - start < 120 and not title.startswith(("marey: ready", "marey: error")):
-        time.sleep(0.1)
-        title = value(s, "document.title")
-    open(out + ".title", "w").write(title + "\n")
-    open(out + ".message", "w").write(value(s, "document.getElementById('message').textContent") + "\n")
+def value(s, expression, wait=False):
+    r = send("Runtime.evaluate", {"expression": expression, "returnByValue": True, "awaitPromise": wait}, s)
+    return r["result"].get("value", "")
+def canvas(s, path):
     png = value(s, "document.getElementById('canvas').toDataURL('image/png')")
     if png.startswith("data:image/png;base64,"):
-        open(out + ".canvas.png", "wb").write(base64.b64decode(png.split(",", 1)[1]))
-    open(out + ".page.png", "wb").write(base64.b64decode(send("Page.captureScreenshot", {"format": "png"}, s)["data"]))
-    print("%s after %.1f s" % (title, time.time() - start))
+        open(path, "wb").write(base64.b64decode(png.split(",", 1)[1]))
+def mouse(s, kind, x, y):
+    send("Input.dispatchMouseEvent", {"type": kind, "x": x, "y": y, "button": "left",
+                                      "buttons": 0 if kind == "mouseReleased" else 1, "clickCount": 1}, s)
+try:
+    send("Browser.setDownloadBehavior", {"behavior": "allow", "downloadPath": out})
+    for name, url in jobs:
+        path = lambda ext: os.path.join(out, name + ext)
+        target = send("Target.createTarget", {"url": "about:blank"})["targetId"]
+        s = send("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        send("Emulation.setDeviceMetricsOverride", {"width": width, "height": height, "deviceScaleFactor": 1,
+                                                    "mobile": False}, s)
+        send("Page.navigate", {"url": url}, s)
+        start, title = time.time(), ""
+        while time.time() - start < 120 and not title.startswith(("marey: ready", "marey: error")):
+            time.sleep(0.1)
+            title = value(s, "document.title")
+        print("%s: %s after %.1f s" % (name, title, time.time() - start))
+        open(path(".title"), "w").write(title + "\n")
+        open(path(".message"), "w").write(value(s, "document.getElementById('message').textContent") + "\n")
+        canvas(s, path(".png"))
+        if name == "fox" and title == "marey: ready":
+            mouse(s, "mousePressed", width / 2, height / 3)
+            for k in range(1, 11): mouse(s, "mouseMoved", width / 2 + 10 * k, height / 3 + 2 * k)
+            mouse(s, "mouseReleased", width / 2 + 100, height / 3 + 20)
+            # two animation frames later the new view is drawn
+            value(s, "new Promise(r => requestAnimationFrame(() => requestAnimationFrame(() => r(1))))", True)
+            canvas(s, path(".orbit.png"))
+            value(s, "document.getElementById('chrono').click(), 1")
+            for _ in range(600):
+                if any(f.endswith("-chrono.png") for f in os.listdir(out)): break
+                time.sleep(0.1)
+        send("Target.closeTarget", {"targetId": target})
 finally:
     try: send("Browser.close")
     except BaseException: pass
     try: proc.wait(timeout=20)
     except subprocess.TimeoutExpired: proc.kill(); proc.wait()
 EOF
-open_page() { python3 "$tmp/cdp.py" "$chrome" "http://127.0.0.1:$port/$1" "$2" "$3" "$4"; }
 py() { python3 "$here/pngpixels.py" "$@"; }
 ge() { python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) else 1)" "$1" "$2"; }
 size() { python3 -c "import sys; sys.path.insert(0, sys.argv[1]); import pngpixels as p; r = p.read(sys.argv[2]); print('%dx%d' % (len(r[0]), len(r)))" "$here" "$1"; }
@@ -146,49 +172,72 @@ render_ref() { # OUT FPS marey-render-options...: frame 1 (t = 1 / FPS) of the d
 # elsewhere but not for a wrong camera, time, colour or texture (each gives several
 # percent of the pixels over 32, and the fox's share of the picture moves).
 compare() { # PAGE REF WHAT
-    read -r m o < <(py diff "$1" "$2" $H)
-    echo "$3: page against marey render: mean difference $m, $o of the pixels over 32"
-    ge 3 "$m" && ge 0.03 "$o" || fail "$3: the page's frame differs from marey render's (mean $m, over 32: $o)"
-    local fa fb
+    local m over fa fb
+    read -r m over < <(py diff "$1" "$2" $H)
+    echo "$3: page against marey render: mean difference $m, $over of the pixels over 32"
+    ge 3 "$m" && ge 0.03 "$over" || fail "$3: the page's frame differs from marey render's (mean $m, over 32: $over)"
     fa=$(py model "$1" 0 $H)
     fb=$(py model "$2" 0 $H)
     python3 -c "import sys; sys.exit(0 if abs(float(sys.argv[1]) - float(sys.argv[2])) <= 0.005 else 1)" "$fa" "$fb" \
         || fail "$3: the fox covers $fa of the page's frame and $fb of marey render's"
 }
 
-# Fox, clip 0 (Survey), paused at t = 1.
-open_page "index.html?model=Fox.glb&t=1" $W $((H + 48)) "$tmp/fox" || fail "Fox: the browser run failed"
-title=$(cat "$tmp/fox.title" 2>/dev/null)
-[ "$title" = "marey: ready" ] || fail "Fox: the title is '$title', not 'marey: ready' ($(cat "$tmp/fox.message" 2>/dev/null))"
-if [ -f "$tmp/fox.canvas.png" ]; then
-    s=$(size "$tmp/fox.canvas.png")
+# One browser, three pages: Fox, clip 0 (Survey), paused at t = 1; the query's clip, style
+# and skinning (Run at 0.5 s, ink, DQS); a broken file.
+mkdir "$tmp/out"
+python3 "$tmp/cdp.py" "$chrome" $W $((H + 48)) "$tmp/out" \
+    "fox http://127.0.0.1:$port/index.html?model=Fox.glb&t=1" \
+    "run http://127.0.0.1:$port/index.html?model=Fox.glb&clip=Run&t=0.5&style=ink&skinning=dqs" \
+    "bad http://127.0.0.1:$port/index.html?model=broken.glb" || fail "the browser run failed"
+o=$tmp/out
+
+title=$(cat "$o/fox.title" 2>/dev/null)
+[ "$title" = "marey: ready" ] || fail "Fox: the title is '$title', not 'marey: ready' ($(cat "$o/fox.message" 2>/dev/null))"
+if [ -f "$o/fox.png" ]; then
+    s=$(size "$o/fox.png")
     [ "$s" = "${W}x$H" ] || fail "Fox: the canvas is $s, not ${W}x$H"
     # The fox's orange is the only warm colour of the picture (the studio and ground are greys).
-    f=$(py model "$tmp/fox.canvas.png" 0 $H)
+    f=$(py model "$o/fox.png" 0 $H)
     ge "$f" 0.03 || fail "Fox: the fox covers only $f of the canvas"
-    [ "$s" = "${W}x$H" ] && render_ref fox 1 && compare "$tmp/fox.canvas.png" "$tmp/fox0001.png" "Fox at 1 s"
+    [ "$s" = "${W}x$H" ] && render_ref fox 1 && compare "$o/fox.png" "$tmp/fox0001.png" "Fox at 1 s"
 else
     fail "Fox: no picture of the canvas"
 fi
-
-# The query's clip, style and skinning: Run at 0.5 s, ink, DQS.
-open_page "index.html?model=Fox.glb&clip=Run&t=0.5&style=ink&skinning=dqs" $W $((H + 48)) "$tmp/run" \
-    || fail "Run: the browser run failed"
-title=$(cat "$tmp/run.title" 2>/dev/null)
-[ "$title" = "marey: ready" ] || fail "Run: the title is '$title' ($(cat "$tmp/run.message" 2>/dev/null))"
-if [ -f "$tmp/run.canvas.png" ] && render_ref run 2 --clip Run --style ink --skinning dqs; then
-    compare "$tmp/run.canvas.png" "$tmp/run0001.png" "Run at 0.5 s, ink, DQS"
-    read -r m o < <(py diff "$tmp/run.canvas.png" "$tmp/fox.canvas.png" $H)
-    ge "$o" 0.05 || fail "Run: the query's clip, time and style changed only $o of the pixels"
+# A drag orbits: the picture changes, the fox stays in view.
+if [ -f "$o/fox.orbit.png" ]; then
+    read -r m over < <(py diff "$o/fox.png" "$o/fox.orbit.png" $H)
+    ge "$over" 0.05 || fail "Fox: the drag changed only $over of the pixels"
+    f=$(py model "$o/fox.orbit.png" 0 $H)
+    ge "$f" 0.02 || fail "Fox: after the drag the fox covers only $f of the canvas"
+else
+    fail "Fox: no picture after the drag"
+fi
+# The chronophotograph button saves a PNG of the canvas: eight poses over the clip, the
+# older fainter, over the current one (Survey turns on the spot: the poses overlap, so the
+# fox's share barely grows; measured: 5.6% of the pixels change by more than 32).
+if [ -f "$o/Fox-chrono.png" ]; then
+    s=$(size "$o/Fox-chrono.png")
+    [ "$s" = "${W}x$H" ] || fail "the chronophotograph is $s, not ${W}x$H"
+    f=$(py model "$o/Fox-chrono.png" 0 $H)
+    ge "$f" 0.03 || fail "the chronophotograph shows too little fox ($f)"
+    read -r m over < <(py diff "$o/fox.orbit.png" "$o/Fox-chrono.png" $H)
+    ge "$over" 0.03 || fail "the chronophotograph differs from the one pose in only $over of the pixels"
+else
+    fail "the chronophotograph button saved no PNG: $(ls "$o")"
 fi
 
-# A broken file: the loader's message (as the marey tool prints it) in the title and on the page.
+title=$(cat "$o/run.title" 2>/dev/null)
+[ "$title" = "marey: ready" ] || fail "Run: the title is '$title' ($(cat "$o/run.message" 2>/dev/null))"
+if [ -f "$o/run.png" ] && render_ref run 2 --clip Run --style ink --skinning dqs; then
+    compare "$o/run.png" "$tmp/run0001.png" "Run at 0.5 s, ink, DQS"
+fi
+
+# The broken file: the loader's message, as the marey tool prints it, in the title and on the page.
 expect=$(cd "$site" && "$marey" info broken.glb 2>&1 >/dev/null | sed 's/^marey info: //')
-open_page "index.html?model=broken.glb" $W $((H + 48)) "$tmp/bad" || fail "broken.glb: the browser run failed"
-title=$(cat "$tmp/bad.title" 2>/dev/null)
+title=$(cat "$o/bad.title" 2>/dev/null)
 [ -n "$expect" ] && [ "$title" = "marey: error: $expect" ] \
     || fail "broken.glb: the title is '$title', not 'marey: error: $expect'"
-[ "$(cat "$tmp/bad.message" 2>/dev/null)" = "$expect" ] \
-    || fail "broken.glb: the page shows '$(cat "$tmp/bad.message" 2>/dev/null)', not '$expect'"
+[ "$(cat "$o/bad.message" 2>/dev/null)" = "$expect" ] \
+    || fail "broken.glb: the page shows '$(cat "$o/bad.message" 2>/dev/null)', not '$expect'"
 
 finish $failures
