@@ -25,6 +25,7 @@ static const struct {
     {"fk", "[--reps N]"},
     {"ik", "[--n N] [--seed S] [--shared DIR]"},
     {"image", "[--reps N] [--shared DIR]"},
+    {"json", "[--reps N] [--shared DIR]"},
     {"implicit", "[--reps N]"},
     {"math", "[--n N] [--reps N]"},
     {"render", "[--frames N] [--reps N] [--shared DIR]"},
