@@ -9,8 +9,8 @@
  *   compress_*   MB/s of raw input through marey_clip_compress, one thread, against a
  *                memcpy of the raw bytes in the same run;
  *   sequential_* / random_*   marey_mcl_sample ns/joint (600 samples at 60 Hz, and 600
- *                random times) with the kernel of the detected SIMD level (AVX2 where
- *                the CPU has it), against the uncompressed prepared runtime
+ *                random times) with the kernel of the detected SIMD level (the AVX2
+ *                source, built for AVX-512 too, where the CPU has it), against the uncompressed prepared runtime
  *                (marey_clip_prepare + marey_clip_runtime_sample, at its own detected
  *                level) on the same clip in the same run;
  *   sequential_scalar_* / random_scalar_*   the same with the scalar kernel. The three
@@ -229,8 +229,7 @@ static void bench_clip(marey_bench_report *r, const char *label, const marey_ske
         double tm[3];
         interleaved_medians(v, 3, reps, tm);
         const char *ozz = k == 0 ? "\"ozz_ns_per_joint\": 16" : "\"ozz_ns_per_joint\": \"34-90\"";
-        snprintf(extra, sizeof extra, "\"kernel\": \"%s\", %s",
-                 top >= MAREY_SIMD_AVX2 ? "avx2" : "scalar", ozz);
+        snprintf(extra, sizeof extra, "\"kernel\": \"%s\", %s", marey_simd_level_name(top), ozz);
         snprintf(name, sizeof name, "%s_%s", modes[k], label);
         marey_bench_case(r, name, tm[0] * per, "ns/joint", tm[2] * per, "prepared runtime (uncompressed)", extra);
         snprintf(name, sizeof name, "%s_scalar_%s", modes[k], label);

@@ -9,7 +9,7 @@
  * is computed in double from the local transforms, so the measure itself adds nothing.
  *
  * Steps: sample the clip on the grid; classify channels (default, constant, animated);
- * per-clip ranges; then per segment of 32 frames: per-segment ranges, the largest
+ * per-clip ranges; then per segment of 16 frames: per-segment ranges, the largest
  * thinning stride whose error with full-precision samples is under half the bound, and
  * bit rates (below); then write, decode with the runtime, measure, and give segments
  * found over the bound more bits.
