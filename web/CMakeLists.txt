@@ -31,15 +31,6 @@ set(MAREY_WEB_SOURCES
 set(MAREY_WEB_EXPORTS _malloc _free)
 # ---- end of the source list ------------------------------------------------------------------
 
-# marey-io builds for wasm once it reads JSON with its own code (src/io/json.h); while its
-# files still include cJSON, which has no wasm build, the module is core only (no loading).
-file(READ ${PROJECT_SOURCE_DIR}/src/io/services.h MAREY_WEB_SERVICES_H)
-if(MAREY_WEB_SERVICES_H MATCHES "cJSON")
-  message(WARNING "marey web: src/io still needs cJSON: the module is built without marey-io (no loading)")
-  list(REMOVE_ITEM MAREY_WEB_LIB_FOLDERS io)
-  list(REMOVE_ITEM MAREY_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/marey_load_web.c)
-endif()
-
 # The viewer page (web/index.html, web/viewer.js, web/viewer_web.c, which loads files) and
 # the renderer it draws with, in WebGL 2 through Emscripten's HTML5 API
 # (src/render/gl_context_web.c in place of EGL; no image decoder: the page decodes images).

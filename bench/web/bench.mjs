@@ -13,6 +13,9 @@
 //    module): the skin bench's case (64 rigid joints, 4 influences, float32 weights,
 //    positions and normals, --vertices vertices), median of --reps runs, against the
 //    native `marey-bench skin --float-weights` figure of the same case from this run.
+// 3. With --also DIR, a second web build (one configured with -DCMAKE_C_FLAGS=-msimd128, say)
+//    runs the same marey-bench cases in the same run: its figure and its ratio to the first
+//    build's are added to each row of part 1.
 import { execFileSync } from 'child_process';
 import fs from 'fs';
 import path from 'path';
@@ -27,6 +30,7 @@ const nativeBench = arg('--native', 'build/marey-bench');
 const reps = Number(arg('--reps', '11'));
 const vertices = Number(arg('--vertices', '100000'));
 const asJson = process.argv.includes('--json');
+const also = arg('--also', null);
 
 for (const f of [nativeBench, path.join(web, 'marey-bench.js'), path.join(web, 'marey.js')])
   if (!fs.existsSync(f)) {
@@ -40,7 +44,7 @@ function report(cmd, args) {
 }
 const run = {
   native: (b, extra = []) => report(nativeBench, [b, '--json', '--reps', String(reps), ...extra]),
-  wasm: (b, extra = []) => report(process.execPath, [path.join(web, 'marey-bench.js'), b, '--json', '--reps', String(reps), ...extra]),
+  wasm: (b, extra = [], dir = web) => report(process.execPath, [path.join(dir, 'marey-bench.js'), b, '--json', '--reps', String(reps), ...extra]),
 };
 
 const rows = [];
@@ -48,12 +52,14 @@ const skinArgs = ['--max-vertices', String(vertices)];
 for (const [bench, extra] of [['sample', []], ['skin', skinArgs]]) {
   const n = run.native(bench, extra);
   const w = run.wasm(bench, extra);
+  const a = also ? run.wasm(bench, extra, also) : null;
   const byName = new Map(n.cases.map((c) => [c.case, c]));
   for (const c of w.cases) {
     const nc = byName.get(c.case);
     if (!nc || /_threads$/.test(c.case) && !/\/1_threads$/.test(c.case)) continue;
+    const ac = a ? a.cases.find((x) => x.case === c.case) : null;
     rows.push({ bench, case: c.case, unit: c.unit, wasm: c.value, native: nc.value, ratio: c.value / nc.value,
-                native_kernel: nc.kernel || null });
+                native_kernel: nc.kernel || null, also: ac ? ac.value : undefined });
   }
   // The native scalar reference beside wasm's default (scalar) kernel: the compilers alone.
   if (bench === 'skin')
@@ -127,7 +133,9 @@ if (asJson) {
   console.log(JSON.stringify({ reps, vertices, rows }, null, 1));
 } else {
   console.log(`wasm (Node ${process.version}, scalar kernels) against native (${nativeBench}) in this run; medians of ${reps}`);
-  console.log(`${'case'.padEnd(66)} ${'native'.padStart(9)} ${'wasm'.padStart(9)}  ratio  unit       native kernel`);
+  if (also) console.log(`"also": ${also}, its ratio to ${web} (< 1: faster)`);
+  console.log(`${'case'.padEnd(66)} ${'native'.padStart(9)} ${'wasm'.padStart(9)}  ratio  unit       native kernel${also ? '   also  ratio' : ''}`);
   for (const r of rows)
-    console.log(`${(r.bench + ' ' + r.case).padEnd(66)} ${r.native.toFixed(3).padStart(9)} ${r.wasm.toFixed(3).padStart(9)} ${r.ratio.toFixed(2).padStart(6)}  ${r.unit.padEnd(10)} ${r.native_kernel || ''}`);
+    console.log(`${(r.bench + ' ' + r.case).padEnd(66)} ${r.native.toFixed(3).padStart(9)} ${r.wasm.toFixed(3).padStart(9)} ${r.ratio.toFixed(2).padStart(6)}  ${r.unit.padEnd(10)} ${(r.native_kernel || '').padEnd(12)}` +
+      (r.also !== undefined ? ` ${r.also.toFixed(3).padStart(9)} ${(r.also / r.wasm).toFixed(2).padStart(5)}` : ''));
 }
