@@ -175,17 +175,27 @@
     };
     const base = url.replace(/[^/]*$/, '');
     const main = url.slice(base.length);
+    if (!main) throw new Error('model=' + url + ': not a file');
     const files = [{ name: main, bytes: await get(url) }];
     if (/\.gltf$/i.test(main)) {
       let json = null;
       try { json = JSON.parse(new TextDecoder().decode(files[0].bytes)); } catch (e) { json = null; }
-      // a malformed file is left for the loader to report
-      const uris = new Set();
+      // a malformed file is left for the loader to report; so is a missing buffer, which it
+      // names; a missing image is drawn without, with the loader's warning, as natively
+      const local = (u) => !/^(\/|[a-z]+:)|(^|\/)\.\.(\/|$)/i.test(u);
+      const seen = new Set();
       for (const k of ['buffers', 'images'])
-        for (const x of (json && json[k]) || [])
-          if (x && typeof x.uri === 'string' && !/^data:/.test(x.uri)) uris.add(decodeURIComponent(x.uri));
-      for (const u of uris)
-        if (!/^(\/|[a-z]+:)|(^|\/)\.\.(\/|$)/i.test(u)) files.push({ name: u, bytes: await get(base + u) });
+        for (const x of (json && json[k]) || []) {
+          if (!x || typeof x.uri !== 'string' || /^data:/.test(x.uri)) continue;
+          const u = decodeURIComponent(x.uri);
+          if (!local(u) || seen.has(u)) continue;
+          seen.add(u);
+          try {
+            files.push({ name: u, bytes: await get(base + u) });
+          } catch (e) {
+            console.warn('marey: ' + e.message);
+          }
+        }
     }
     return [files, main];
   }
