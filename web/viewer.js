@@ -93,6 +93,8 @@
     }
     if (asset) M._marey_web_free(asset);
     asset = next;
+    for (let i = 0, n = M._marey_web_warning_count(asset); i < n; i++)
+      console.warn('marey: ' + mainName + ': ' + M.UTF8ToString(M._marey_web_warning(asset, i)));
     name = mainName.replace(/^.*\//, '').replace(/\.[^.]*$/, '');
     fillClips();
     state.clip = pickClip(query.get('clip'));
