@@ -178,6 +178,66 @@ for (const [file, files] of models) compareModel(file, files);
   fox.free();
 }
 
+// asset.local(): the local transforms of the pose last sampled, against the t, r, s that
+// `marey sample` prints (the same sampling code; slerp and lerp may round differently
+// without fused multiply-adds: a few ulps of each value, 16 eps of max(|v|, 1) allowed).
+{
+  const file = path.join(shared, 'models/CesiumMan/CesiumMan.glb');
+  const man = api.load(fs.readFileSync(file), 'CesiumMan.glb');
+  man.sample(0, 0.7);
+  const local = man.local();
+  const ref = native([file, '--clip', '0', '--times', '0.7', '--no-positions']).clips[0].frames[0].nodes;
+  let bad = 0;
+  ref.forEach((n, i) => {
+    if (!n) return;
+    const want = [...n.t, ...n.r, ...n.s];
+    want.forEach((v, k) => {
+      checks++;
+      if (!(Math.abs(local[10 * i + k] - v) <= 16 * EPS * Math.max(Math.abs(v), 1))) bad++;
+    });
+  });
+  if (bad) fail(`CesiumMan local(): ${bad} values differ from marey sample's t, r, s`);
+  else console.log('ok local(): CesiumMan at 0.7 s');
+  man.free();
+}
+
+// marey.skinner: two joints, the identity and a quarter turn about z, by LBS and DQS
+// against the closed forms. A vertex bound to the turn alone turns exactly (cos and sin of
+// 90 degrees in float: 1 ulp); one half and half between the two ends, by LBS, at the
+// midpoint of its two images (shorter: the candy-wrapper loss), by DQS at 45 degrees with
+// its length kept (Kavan et al. 2008). A joint index outside the palette is refused.
+{
+  const c = Math.SQRT1_2;
+  const skinner = api.skinner({
+    positions: new Float32Array([1, 0, 0, 1, 0, 0]),
+    normals: new Float32Array([1, 0, 0, 1, 0, 0]),
+    joints: new Uint16Array([1, 0, 0, 1]),
+    weights: new Float32Array([1, 0, 0.5, 0.5]),
+    influences: 2,
+    jointCount: 2,
+  });
+  const mats = new Float32Array(32);
+  mats.set([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1], 0);
+  mats.set([0, 1, 0, 0, -1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1], 16);
+  const close = (got, want, tol) => want.every((v, k) => Math.abs(got[k] - v) <= tol);
+  const lbs = skinner.run('lbs', mats);
+  // 4 eps: one product and one sum of two products per coordinate in float.
+  if (!close(lbs.positions, [0, 1, 0, 0.5, 0.5, 0], 4 * EPS)) fail(`skinner LBS: ${Array.from(lbs.positions)}`);
+  if (!close(lbs.normals, [0, 1, 0, c, c, 0], 4 * EPS)) fail(`skinner LBS normals: ${Array.from(lbs.normals)}`);
+  const dqs = skinner.run('dqs');
+  // 16 eps: the dual quaternions are made from the matrices (a polar decomposition and a
+  // square root) before the blend.
+  if (!close(dqs.positions, [0, 1, 0, c, c, 0], 16 * EPS)) fail(`skinner DQS: ${Array.from(dqs.positions)}`);
+  if (!close(dqs.normals, [0, 1, 0, c, c, 0], 16 * EPS)) fail(`skinner DQS normals: ${Array.from(dqs.normals)}`);
+  skinner.free();
+  try {
+    api.skinner({ positions: new Float32Array(3), joints: new Uint16Array([2]), weights: new Float32Array([1]), influences: 1, jointCount: 2 }).free();
+    fail('a skinner with joint index 2 of a 2-joint palette was accepted');
+  } catch (e) {
+    console.log(`ok skinner: LBS and DQS closed forms; a bad joint index: ${e.message}`);
+  }
+}
+
 // Broken files: the Error carries the loader's message, the one `marey sample` prints.
 {
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'marey-web-'));
