@@ -20,6 +20,9 @@
 #include "marey/gltf.h"
 #include "services.h"
 #include "strbuf.h"
+#ifdef MAREY_HAVE_DRACO
+#include "gltf_draco.h"
+#endif
 
 #include "json.h"
 
@@ -98,6 +101,12 @@ typedef struct ctx {
     bool is_glb;
     bool force_glb; /* the file is named .glb: parse it as GLB whatever its first bytes */
     marey_transform *rest; /* node order */
+#ifdef MAREY_HAVE_DRACO
+    mareyi_draco_mesh *draco;            /* the decoded stream of the primitive being read */
+    const mareyi_json *draco_attributes; /* its extension's "attributes" (semantic: id) */
+    const mareyi_json *draco_of;         /* the primitive "attributes" they stand for */
+    char draco_path[PATH_MAX_LEN];       /* the JSON path of draco_attributes */
+#endif
 } ctx;
 
 /* Formats a JSON path into a PATH_MAX_LEN buffer (truncated when longer). */
@@ -1090,14 +1099,21 @@ static marey_result load_sampler(ctx *c, const mareyi_json *sj, const char *p, u
     return MAREY_OK;
 }
 
-static bool image_is_png_or_jpeg(const marey_image *img)
+/* The images marey-render decodes (marey_image_decode): PNG, JPEG, and WebP when it was
+ * built with libwebp. */
+static bool image_is_decodable(const marey_image *img)
 {
-    return img->mime_type &&
-           (!strcmp(img->mime_type, "image/png") || !strcmp(img->mime_type, "image/jpeg"));
+    if (!img->mime_type) return false;
+    if (!strcmp(img->mime_type, "image/png") || !strcmp(img->mime_type, "image/jpeg")) return true;
+#ifdef MAREY_HAVE_WEBP
+    if (!strcmp(img->mime_type, "image/webp")) return true;
+#endif
+    return false;
 }
 
-/* The texture extensions that name another image (in a format marey does not decode) in
- * place of the core source. */
+/* The texture extensions that name another image in place of the core source: KTX2, which
+ * marey does not decode (there is no KTX2 decoder in Debian), and WebP, which it decodes
+ * when built with libwebp. */
 static const char *const alternative_source_extensions[] = {"KHR_texture_basisu",
                                                             "EXT_texture_webp"};
 
@@ -1122,9 +1138,10 @@ static marey_result load_texture(ctx *c, const mareyi_json *tj, const char *p, u
         pathf(xp, "%s.%s", ep, alternative_source_extensions[k]);
         int32_t s;
         TRY(get_index(c, e, "source", xp, false, c->image_count, "images", &s));
-        /* Such an image is KTX2 or WebP by the extension's definition; one that is in fact
-         * PNG or JPEG can be used. Otherwise the core source stands in for it. */
-        if (s >= 0 && image_is_png_or_jpeg(&c->asset->images[s])) {
+        /* Such an image is KTX2 or WebP by the extension's definition; one that marey
+         * decodes (a WebP, or one that is in fact PNG or JPEG) is used, preferred to the
+         * core source as the extensions ask. Otherwise the core source stands in for it. */
+        if (s >= 0 && image_is_decodable(&c->asset->images[s])) {
             t->source = s;
             return MAREY_OK;
         }
@@ -1266,6 +1283,171 @@ static marey_result load_material(ctx *c, const mareyi_json *m, const char *p, u
     return MAREY_OK;
 }
 
+/* ---- KHR_draco_mesh_compression ----------------------------------------------------------
+ * A primitive with the extension has its Draco stream (the extension's bufferView) decoded
+ * by libdraco, through the C shim of gltf_draco.h, before its attributes are read. Each
+ * attribute the extension's "attributes" names then takes its values from the decoded
+ * mesh by its Draco unique id, while its glTF accessor still says count, type,
+ * componentType and normalized (the accessor's bufferView, when it has one, is the
+ * uncompressed fallback, which the extension says to ignore). Vertex order is the
+ * decoder's, and so are the triangles. Morph targets are not in a Draco stream: their
+ * accessors hold plain data, in the decoded vertex order (the extension's implementation
+ * note: the uncompressed data is written "decompressed from the Draco buffer"), so they are
+ * read as usual and must have the decoded vertex count. Without libdraco (MAREY_DRACO off)
+ * none of this is built and the extension is refused by name when required. */
+#ifdef MAREY_HAVE_DRACO
+static void draco_end(ctx *c)
+{
+    mareyi_draco_free(c->draco);
+    c->draco = NULL;
+    c->draco_attributes = NULL;
+    c->draco_of = NULL;
+}
+
+static marey_result draco_fail(ctx *c, mareyi_draco_status st, const char *path,
+                               const char *msg)
+{
+    marey_result r = st == MAREYI_DRACO_OUT_OF_MEMORY ? MAREY_ERROR_OUT_OF_MEMORY
+                     : st == MAREYI_DRACO_LIMIT       ? MAREY_ERROR_LIMIT
+                     : st == MAREYI_DRACO_UNSUPPORTED ? MAREY_ERROR_UNSUPPORTED
+                                                      : MAREY_ERROR_INVALID_DATA;
+    return fail(c, r, path, "Draco: %s: %s", mareyi_draco_status_string(st), msg);
+}
+
+/* Decodes the Draco stream of the primitive `pj` (attributes `attrs`), when it has one. */
+static marey_result draco_begin(ctx *c, const mareyi_json *pj, const mareyi_json *attrs,
+                                const char *pp)
+{
+    draco_end(c);
+    const mareyi_json *ext, *d;
+    TRY(get_object(c, pj, "extensions", pp, false, &ext));
+    char ep[PATH_MAX_LEN];
+    pathf(ep, "%s.extensions", pp);
+    TRY(get_object(c, ext, "KHR_draco_mesh_compression", ep, false, &d));
+    if (!d) return MAREY_OK;
+    char dp[PATH_MAX_LEN], bp[PATH_MAX_LEN];
+    pathf(dp, "%s.KHR_draco_mesh_compression", ep);
+    pathf(bp, "%s.bufferView", dp);
+    uint64_t mode;
+    TRY(get_uint(c, pj, "mode", pp, false, UINT32_MAX, MAREY_PRIMITIVE_TRIANGLES, &mode));
+    if (mode != MAREY_PRIMITIVE_TRIANGLES && mode != MAREY_PRIMITIVE_TRIANGLE_STRIP) {
+        char mp[PATH_MAX_LEN];
+        pathf(mp, "%s.mode", pp);
+        return fail(c, MAREY_ERROR_INVALID_DATA, mp,
+                    "a Draco-compressed primitive has mode %llu; the extension allows TRIANGLES "
+                    "(4) and TRIANGLE_STRIP (5) only",
+                    (unsigned long long)mode);
+    }
+    int32_t vi;
+    TRY(get_index(c, d, "bufferView", dp, true, c->view_count, "bufferViews", &vi));
+    const mareyi_json *da;
+    TRY(get_object(c, d, "attributes", dp, true, &da));
+    const view_data *v = &c->views[vi];
+    char msg[MAREYI_DRACO_MESSAGE_MAX];
+    mareyi_draco_status st =
+        mareyi_draco_decode(c->buffers[v->buffer].data + v->offset, (size_t)v->length,
+                            limit_left(c), &c->draco, msg);
+    if (st != MAREYI_DRACO_OK) return draco_fail(c, st, bp, msg);
+    c->draco_attributes = da;
+    c->draco_of = attrs;
+    pathf(c->draco_path, "%s.attributes", dp);
+    return MAREY_OK;
+}
+
+/* Accessor `a` of `semantic` read from the decoded Draco mesh (attribute `id`). */
+static marey_result draco_read(ctx *c, uint32_t id, const accessor *a, const char *where,
+                               out_kind kind, void *dst)
+{
+    uint32_t n = mareyi_draco_point_count(c->draco);
+    if (a->count != n)
+        return fail(c, MAREY_ERROR_INVALID_DATA, where,
+                    "accessor %u has %u elements but the Draco stream decodes %u points",
+                    a->index, a->count, n);
+    float *f = (float *)dst;
+    if (kind != OUT_F32) TRY(alloc_array(c, where, (size_t)n * a->comps, sizeof *f, (void **)&f));
+    char msg[MAREYI_DRACO_MESSAGE_MAX];
+    mareyi_draco_accessor how = {a->ctype, a->normalized};
+    mareyi_draco_status st = mareyi_draco_read(c->draco, id, a->comps, how, f, msg);
+    if (st != MAREYI_DRACO_OK) return draco_fail(c, st, where, msg);
+    if (kind == OUT_F32) return MAREY_OK;
+    /* Integers (JOINTS_n): the stream's values must be whole and fit the output type. */
+    double max = kind == OUT_U16 ? 65535.0 : 4294967295.0;
+    for (size_t k = 0; k < (size_t)n * a->comps; k++) {
+        if (!(f[k] >= 0 && f[k] <= max) || f[k] != floorf(f[k]))
+            return fail(c, MAREY_ERROR_INVALID_DATA, where,
+                        "Draco attribute %u: value %g (point %zu) is not an unsigned integer "
+                        "of accessor %u's type",
+                        id, (double)f[k], k / a->comps, a->index);
+        store(dst, kind, k, f[k]);
+    }
+    return MAREY_OK;
+}
+
+/* The values of accessor `a`, attribute `semantic` of `attrs`: from the Draco stream when
+ * the primitive's extension names it, else from the accessor's bufferView. */
+static marey_result attribute_read(ctx *c, const mareyi_json *attrs, const char *semantic,
+                                   const accessor *a, const char *where, out_kind kind,
+                                   void *dst)
+{
+    if (!c->draco || attrs != c->draco_of || !get(c->draco_attributes, semantic))
+        return accessor_read(c, a, where, kind, dst);
+    uint64_t id;
+    TRY(get_uint(c, c->draco_attributes, semantic, c->draco_path, true, UINT32_MAX, 0, &id));
+    return draco_read(c, (uint32_t)id, a, where, kind, dst);
+}
+
+/* The triangles of a Draco primitive: the decoder's, checked against the indices
+ * accessor `ii` (-1: none) and the vertex count. */
+static marey_result draco_indices(ctx *c, const char *pp, int32_t ii, marey_primitive *prim)
+{
+    if (!c->draco) return MAREY_OK;
+    char ip[PATH_MAX_LEN];
+    pathf(ip, "%s.indices", pp);
+    uint64_t count = (uint64_t)mareyi_draco_face_count(c->draco) * 3;
+    if (ii >= 0 && count != prim->index_count)
+        return fail(c, MAREY_ERROR_INVALID_DATA, ip,
+                    "accessor %d has %u elements but the Draco stream decodes %llu triangle "
+                    "corners",
+                    ii, prim->index_count, (unsigned long long)count);
+    if (count > UINT32_MAX)
+        return fail(c, MAREY_ERROR_LIMIT, ip, "%llu Draco triangle corners",
+                    (unsigned long long)count);
+    if (ii < 0) TRY(ALLOC(c, ip, (size_t)count, prim->indices));
+    prim->index_count = (uint32_t)count;
+    mareyi_draco_indices(c->draco, prim->indices);
+    /* The decoder checks its indices against its point count, which the accessors'
+     * count matched: checked again, as a read past the arrays would be fatal. */
+    for (uint32_t e = 0; e < prim->index_count; e++)
+        if (prim->indices[e] >= prim->vertex_count)
+            return fail(c, MAREY_ERROR_INVALID_DATA, ip,
+                        "Draco index %u (corner %u) is out of range (%u vertices)",
+                        prim->indices[e], e, prim->vertex_count);
+    /* A strip's stream decodes to a list of triangles. */
+    prim->mode = MAREY_PRIMITIVE_TRIANGLES;
+    return MAREY_OK;
+}
+#else
+static void draco_end(ctx *c) { (void)c; }
+static marey_result draco_begin(ctx *c, const mareyi_json *pj, const mareyi_json *attrs,
+                                const char *pp)
+{
+    (void)c, (void)pj, (void)attrs, (void)pp;
+    return MAREY_OK;
+}
+static marey_result attribute_read(ctx *c, const mareyi_json *attrs, const char *semantic,
+                                   const accessor *a, const char *where, out_kind kind,
+                                   void *dst)
+{
+    (void)attrs, (void)semantic;
+    return accessor_read(c, a, where, kind, dst);
+}
+static marey_result draco_indices(ctx *c, const char *pp, int32_t ii, marey_primitive *prim)
+{
+    (void)c, (void)pp, (void)ii, (void)prim;
+    return MAREY_OK;
+}
+#endif
+
 /* ---- meshes ------------------------------------------------------------------------------- */
 
 /* Reads a vertex attribute of `vertex_count` elements with `want` components into a new
@@ -1293,7 +1475,7 @@ static marey_result read_attribute(ctx *c, const mareyi_json *attrs, const char 
     *vertex_count = a.count;
     float *tmp;
     TRY(alloc_array(c, p, (size_t)a.count * a.comps, sizeof(float), (void **)&tmp));
-    TRY(accessor_read(c, &a, p, OUT_F32, tmp));
+    TRY(attribute_read(c, attrs, semantic, &a, p, OUT_F32, tmp));
     if (a.comps == want) {
         *out = tmp;
         return MAREY_OK;
@@ -1399,8 +1581,8 @@ static marey_result load_skin_sets(ctx *c, const mareyi_json *attrs, const char 
         float *wt;
         TRY(alloc_array(c, jp, (size_t)n * 4, sizeof *jt, (void **)&jt));
         TRY(alloc_array(c, wp, (size_t)n * 4, sizeof *wt, (void **)&wt));
-        TRY(accessor_read(c, &ja, jp, OUT_U16, jt));
-        TRY(accessor_read(c, &wa, wp, OUT_F32, wt));
+        TRY(attribute_read(c, attrs, jn, &ja, jp, OUT_U16, jt));
+        TRY(attribute_read(c, attrs, wn, &wa, wp, OUT_F32, wt));
         for (uint32_t v = 0; v < n; v++)
             for (uint32_t k = 0; k < 4; k++) {
                 prim->joints[(size_t)v * inf + 4 * s + k] = jt[(size_t)v * 4 + k];
@@ -1434,6 +1616,7 @@ static marey_result load_primitive(ctx *c, const mareyi_json *pj, const char *pp
     char ap[PATH_MAX_LEN];
     pathf(ap, "%s.attributes", pp);
     TRY(get_object(c, pj, "attributes", pp, true, &attrs));
+    TRY(draco_begin(c, pj, attrs, pp));
     /* Valid glTF (positions may come from an extension): "client implementations SHOULD
      * skip primitive's rendering" (glTF 2.0, meshes). positions stays NULL. */
     if (!get(attrs, "POSITION"))
@@ -1487,12 +1670,14 @@ static marey_result load_primitive(ctx *c, const mareyi_json *pj, const char *pp
                             prim->indices[e], e, ii, n);
     }
 
+    TRY(draco_indices(c, pp, ii, prim));
     TRY(LOAD_OBJECTS(c, pj, pp, "targets", false, prim->targets, prim->target_count, load_target,
                      prim));
     if (k > 0 && prim->target_count != mesh->primitives[0].target_count)
         return fail(c, MAREY_ERROR_INVALID_DATA, pp,
                     "%u morph targets, but primitive 0 has %u (they must match)",
                     prim->target_count, mesh->primitives[0].target_count);
+    draco_end(c);
     return MAREY_OK;
 }
 
@@ -2063,7 +2248,14 @@ static marey_result load_animation(ctx *c, const mareyi_json *aj, const char *p,
 /* The extensions marey honours: their data is read and used (docs/gltf.md lists them). */
 static const char *const honoured_extensions[] = {
     "KHR_mesh_quantization", "KHR_materials_unlit", "KHR_materials_emissive_strength",
-    "KHR_texture_transform"};
+    "KHR_texture_transform",
+#ifdef MAREY_HAVE_DRACO
+    "KHR_draco_mesh_compression",
+#endif
+#ifdef MAREY_HAVE_WEBP
+    "EXT_texture_webp",
+#endif
+};
 
 static bool extension_supported(const char *name)
 {
@@ -2107,13 +2299,20 @@ static marey_result check_asset_and_extensions(ctx *c)
             const char *name;
             TRY(get_string(c, mareyi_json_at(arr, (int)i), NULL, p, true, &name));
             if (extension_supported(name)) continue;
+            /* A texture extension's image has the core source as its fallback, even where
+             * the file requires the extension: the asset loads, and a texture without an
+             * image marey decodes is dropped with a warning of its own (load_texture). The
+             * extension's warning comes from extensionsUsed, which lists every required
+             * one. */
+            if (l == 0 && extension_has_fallback(name)) continue;
             if (l == 0)
                 return fail(c, MAREY_ERROR_UNSUPPORTED, p,
                             "the file requires extension %s, which marey does not support", name);
             if (extension_has_fallback(name))
                 TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p,
                          "extension %s is not supported: its images are not decoded, textures "
-                         "use their core source (PNG or JPEG) where they have one",
+                         "use their core source (PNG or JPEG) where they have one and are "
+                         "dropped otherwise",
                          name));
             else
                 TRY(warn(c, MAREY_WARNING_UNSUPPORTED, p,
@@ -2217,6 +2416,7 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
         r = load_all(&c);
     }
     mareyi_json_free(root);
+    draco_end(&c);
     for (uint32_t i = 0; c.buffers && i < c.buffer_count; i++)
         marey_buffer_free(&c.buffers[i].owned);
     if (r != MAREY_OK) {

@@ -1,11 +1,14 @@
 /* The Draco shim (src/io/gltf_draco.h): streams made by libdraco's own encoder
  * (test_gltf_draco.cpp) decoded through the shim and compared with what was encoded, and
  * every kind of bad stream (corrupt, truncated, lying counts, a point cloud, a missing or
- * mismatched attribute) a named status, never a crash. */
+ * mismatched attribute) a named status, never a crash; then the glTF loader on GLBs made
+ * here around such streams (skin attributes from the stream, a morph target as plain
+ * data, and its errors). */
 #include "test_common.h"
 
 #ifdef MAREYT_HAVE_DRACO_ENCODER
 #include "gltf_draco.h"
+#include "marey/gltf.h"
 #include "test_gltf_draco.h"
 
 #include <stdlib.h>
@@ -347,6 +350,173 @@ static void test_refusals(void **state)
     assert_int_equal(mareyi_draco_decode(NULL, 0, 0, &m, msg), MAREYI_DRACO_TRUNCATED);
 }
 
+
+/* ---- the glTF loader on Draco primitives ------------------------------------------------ */
+
+/* A GLB in memory: `json` and a BIN chunk of the Draco stream, then one morph target's
+ * positions (NV × VEC3 floats, in the encoded vertex order). */
+static float target_deltas[NV * 3];
+
+static uint8_t *glb(const char *json, const uint8_t *stream, size_t stream_size, size_t *size)
+{
+    size_t jn = (strlen(json) + 3) & ~(size_t)3;
+    size_t s4 = (stream_size + 3) & ~(size_t)3;
+    size_t bn = s4 + sizeof target_deltas;
+    *size = 12 + 8 + jn + 8 + bn;
+    uint8_t *g = (uint8_t *)calloc(1, *size);
+    assert_non_null(g);
+    uint32_t h[5] = {0x46546C67u, 2, (uint32_t)*size, (uint32_t)jn, 0x4E4F534Au};
+    memcpy(g, h, sizeof h);
+    memset(g + 20, ' ', jn);
+    memcpy(g + 20, json, strlen(json));
+    uint32_t b[2] = {(uint32_t)bn, 0x004E4942u};
+    memcpy(g + 20 + jn, b, 8);
+    memcpy(g + 28 + jn, stream, stream_size);
+    memcpy(g + 28 + jn + s4, target_deltas, sizeof target_deltas);
+    return g;
+}
+
+/* The glTF of a Draco primitive (POSITION, JOINTS_0, WEIGHTS_0 in the stream, one morph
+ * target as plain data). `counts` is the attribute accessors' count, `mode` the
+ * primitive's, `stream_length` the Draco bufferView's byteLength. */
+static char *gltf_json(const mareyt_draco_output *enc, size_t stream_length, uint32_t counts,
+                       int mode, int position_id)
+{
+    char *j = (char *)malloc(4096);
+    assert_non_null(j);
+    size_t s4 = (enc->size + 3) & ~(size_t)3;
+    snprintf(j, 4096,
+             "{\"asset\":{\"version\":\"2.0\"},"
+             "\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],"
+             "\"extensionsRequired\":[\"KHR_draco_mesh_compression\"],"
+             "\"buffers\":[{\"byteLength\":%zu}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":%zu},"
+             "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}],"
+             "\"accessors\":[{\"componentType\":5125,\"count\":%d,\"type\":\"SCALAR\"},"
+             "{\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\"},"
+             "{\"componentType\":5123,\"count\":%u,\"type\":\"VEC4\"},"
+             "{\"componentType\":5126,\"count\":%u,\"type\":\"VEC4\"},"
+             "{\"bufferView\":1,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\"}],"
+             "\"meshes\":[{\"primitives\":[{\"mode\":%d,\"indices\":0,"
+             "\"attributes\":{\"POSITION\":1,\"JOINTS_0\":2,\"WEIGHTS_0\":3},"
+             "\"targets\":[{\"POSITION\":4}],"
+             "\"extensions\":{\"KHR_draco_mesh_compression\":{\"bufferView\":0,"
+             "\"attributes\":{\"POSITION\":%d,\"JOINTS_0\":%d,\"WEIGHTS_0\":%d}}}}]}],"
+             "\"nodes\":[{\"mesh\":0}]}",
+             s4 + sizeof target_deltas, stream_length, s4, sizeof target_deltas, NI, counts,
+             counts, counts, counts, mode, position_id, enc->joints_id, enc->weights_id);
+    return j;
+}
+
+static marey_result load(const mareyt_draco_output *enc, size_t stream_length, uint32_t counts,
+                         int mode, int position_id, const marey_load_options *o,
+                         marey_asset **a, marey_error *e)
+{
+    char *j = gltf_json(enc, stream_length, counts, mode, position_id);
+    size_t size;
+    uint8_t *g = glb(j, enc->data, enc->size, &size);
+    marey_result r = marey_gltf_load_memory(g, size, NULL, "draco.glb", o, a, e);
+    free(g);
+    free(j);
+    return r;
+}
+
+/* Sequential, lossless: the loaded primitive is the encoded mesh exactly, its joints and
+ * weights from the stream's generic attributes, its morph target from plain data. */
+static void test_load_sequential(void **state)
+{
+    (void)state;
+    for (int k = 0; k < NV * 3; k++) target_deltas[k] = 0.01f * (float)(k % 7);
+    mareyt_draco_input in = grid_input(false, 0);
+    in.weights_u8 = NULL;
+    mareyt_draco_output enc = encode(&in);
+    marey_asset *a = NULL;
+    marey_error e = {0};
+    assert_int_equal(load(&enc, enc.size, NV, 4, enc.position_id, NULL, &a, &e), MAREY_OK);
+    const marey_primitive *p = &a->meshes[0].primitives[0];
+    assert_int_equal(p->vertex_count, NV);
+    assert_int_equal(p->index_count, NI);
+    assert_int_equal(p->mode, MAREY_PRIMITIVE_TRIANGLES);
+    assert_memory_equal(p->positions, positions, sizeof positions);
+    assert_memory_equal(p->indices, indices, sizeof indices);
+    assert_int_equal(p->influence_count, 4);
+    for (int k = 0; k < NV * 4; k++) {
+        assert_int_equal(p->joints[k], joints[k]);
+        assert_float_equal(p->weights[k], weights[k], 0);
+    }
+    assert_int_equal(p->target_count, 1);
+    assert_memory_equal(p->targets[0].positions, target_deltas, sizeof target_deltas);
+    marey_asset_free(a);
+    free(enc.data);
+}
+
+/* Edgebreaker reorders the vertices: every loaded vertex keeps its own joints and weights
+ * (matched to the grid vertex its position is nearest, as in test_edgebreaker_quantised),
+ * and the triangles index the loaded vertices. */
+static void test_load_edgebreaker(void **state)
+{
+    (void)state;
+    mareyt_draco_input in = grid_input(true, 14);
+    in.weights_u8 = NULL;
+    mareyt_draco_output enc = encode(&in);
+    marey_asset *a = NULL;
+    marey_error e = {0};
+    assert_int_equal(load(&enc, enc.size, NV, 5, enc.position_id, NULL, &a, &e), MAREY_OK);
+    const marey_primitive *p = &a->meshes[0].primitives[0];
+    assert_int_equal(p->mode, MAREY_PRIMITIVE_TRIANGLES); /* a strip decodes to a list */
+    for (uint32_t v = 0; v < p->vertex_count; v++) {
+        uint32_t best = 0;
+        float bd = INFINITY;
+        for (uint32_t o = 0; o < NV; o++) {
+            float d = fabsf(p->positions[3 * v] - positions[3 * o]) +
+                      fabsf(p->positions[3 * v + 1] - positions[3 * o + 1]) +
+                      fabsf(p->positions[3 * v + 2] - positions[3 * o + 2]);
+            if (d < bd) bd = d, best = o;
+        }
+        for (int k = 0; k < 4; k++) assert_int_equal(p->joints[4 * v + k], joints[4 * best + k]);
+    }
+    for (uint32_t i = 0; i < p->index_count; i++) assert_true(p->indices[i] < p->vertex_count);
+    marey_asset_free(a);
+    free(enc.data);
+}
+
+/* What the loader refuses, each naming its JSON path: accessors whose count differs from
+ * the decoded points, an attribute id the stream lacks, a mode the extension does not
+ * allow, a cut stream, and a stream claiming more points than the memory limit allows. */
+static void test_load_errors(void **state)
+{
+    (void)state;
+    mareyt_draco_input in = grid_input(false, 14);
+    in.weights_u8 = NULL;
+    mareyt_draco_output enc = encode(&in);
+    marey_asset *a = NULL;
+    marey_error e = {0};
+    assert_int_equal(load(&enc, enc.size, NV + 1, 4, enc.position_id, NULL, &a, &e),
+                     MAREY_ERROR_INVALID_DATA);
+    assert_string_equal(e.path, "meshes[0].primitives[0].attributes.POSITION");
+    assert_non_null(strstr(e.message, "decodes 81 points"));
+    assert_int_equal(load(&enc, enc.size, NV, 4, 9, NULL, &a, &e), MAREY_ERROR_INVALID_DATA);
+    assert_non_null(strstr(e.message, "no attribute with id 9"));
+    assert_int_equal(load(&enc, enc.size, NV, 0, enc.position_id, NULL, &a, &e),
+                     MAREY_ERROR_INVALID_DATA);
+    assert_string_equal(e.path, "meshes[0].primitives[0].mode");
+    assert_int_equal(load(&enc, enc.size / 2, NV, 4, enc.position_id, NULL, &a, &e),
+                     MAREY_ERROR_INVALID_DATA);
+    assert_string_equal(e.path, "meshes[0].primitives[0].extensions.KHR_draco_mesh_compression.bufferView");
+    assert_non_null(strstr(e.message, "Draco: corrupt stream"));
+    size_t size;
+    uint8_t *s = with_points(&enc, 0x0fffffffu, &size);
+    mareyt_draco_output lie = enc;
+    lie.data = s;
+    lie.size = size;
+    marey_load_options o = {.memory_limit = (size_t)64 << 20};
+    assert_int_equal(load(&lie, lie.size, NV, 4, enc.position_id, &o, &a, &e), MAREY_ERROR_LIMIT);
+    assert_non_null(strstr(e.message, "268435455 points"));
+    assert_null(a);
+    free(s);
+    free(enc.data);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -357,6 +527,9 @@ int main(void)
         cmocka_unit_test(test_truncated),
         cmocka_unit_test(test_corrupt),
         cmocka_unit_test(test_refusals),
+        cmocka_unit_test(test_load_sequential),
+        cmocka_unit_test(test_load_edgebreaker),
+        cmocka_unit_test(test_load_errors),
     };
     return marey_test_run(tests, make_grid, NULL);
 }

@@ -1,9 +1,11 @@
 /* WebP texture decoding (marey_image_decode through libwebp): lossless and lossy files
  * made here with libwebp's encoder from known pixels; the signature; every truncation,
  * bit flips, a header claiming a size over the caps (refused before any pixel memory),
- * the caller's caps and allocation failures. */
+ * the caller's caps and allocation failures; the glTF loader's choice of the WebP image
+ * for EXT_texture_webp, and of the fallback for KHR_texture_basisu. */
 #include "test_common.h"
 
+#include "marey/gltf.h"
 #include "marey/image.h"
 
 #include <stdlib.h>
@@ -240,12 +242,76 @@ static void test_caps(void **state)
     WebPFree(f.data);
 }
 
+
+/* The glTF loader's choice of image for textures with EXT_texture_webp and
+ * KHR_texture_basisu, both required: the WebP image is used (and decodes), a KTX2 one falls
+ * back to the core source, a texture with only a KTX2 image is dropped with a warning, and
+ * the asset loads. The PNG and KTX2 bytes are only named (the loader never decodes). */
+static void test_gltf_textures(void **state)
+{
+    (void)state;
+    file w = lossless();
+    static const uint8_t png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    static const uint8_t ktx2[12] = {0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n'};
+    size_t wn = (w.size + 3) & ~(size_t)3, bn = 8 + 12 + wn;
+    char json[2048];
+    snprintf(json, sizeof json,
+             "{\"asset\":{\"version\":\"2.0\"},"
+             "\"extensionsUsed\":[\"EXT_texture_webp\",\"KHR_texture_basisu\"],"
+             "\"extensionsRequired\":[\"EXT_texture_webp\",\"KHR_texture_basisu\"],"
+             "\"buffers\":[{\"byteLength\":%zu}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":8},"
+             "{\"buffer\":0,\"byteOffset\":8,\"byteLength\":12},"
+             "{\"buffer\":0,\"byteOffset\":20,\"byteLength\":%zu}],"
+             "\"images\":[{\"bufferView\":0,\"mimeType\":\"image/png\"},"
+             "{\"bufferView\":1,\"mimeType\":\"image/ktx2\"},"
+             "{\"bufferView\":2,\"mimeType\":\"image/webp\"}],"
+             "\"textures\":[{\"source\":0,\"extensions\":{\"EXT_texture_webp\":{\"source\":2}}},"
+             "{\"source\":0,\"extensions\":{\"KHR_texture_basisu\":{\"source\":1}}},"
+             "{\"extensions\":{\"KHR_texture_basisu\":{\"source\":1}}}]}",
+             bn, w.size);
+    size_t jn = (strlen(json) + 3) & ~(size_t)3, size = 12 + 8 + jn + 8 + bn;
+    uint8_t *g = (uint8_t *)calloc(1, size);
+    assert_non_null(g);
+    uint32_t h[5] = {0x46546C67u, 2, (uint32_t)size, (uint32_t)jn, 0x4E4F534Au};
+    memcpy(g, h, sizeof h);
+    memset(g + 20, ' ', jn);
+    memcpy(g + 20, json, strlen(json));
+    uint32_t b[2] = {(uint32_t)bn, 0x004E4942u};
+    memcpy(g + 20 + jn, b, 8);
+    memcpy(g + 28 + jn, png, 8);
+    memcpy(g + 28 + jn + 8, ktx2, 12);
+    memcpy(g + 28 + jn + 20, w.data, w.size);
+    marey_asset *a = NULL;
+    marey_error e = {0};
+    assert_int_equal(marey_gltf_load_memory(g, size, NULL, "tex.glb", NULL, &a, &e), MAREY_OK);
+    assert_int_equal(a->texture_count, 3);
+    assert_int_equal(a->textures[0].source, 2);
+    assert_int_equal(a->textures[1].source, 0);
+    assert_int_equal(a->textures[2].source, -1);
+    bool dropped = false, basisu = false;
+    for (uint32_t k = 0; k < a->warning_count; k++) {
+        if (!strcmp(a->warnings[k].path, "textures[2]")) dropped = true;
+        if (strstr(a->warnings[k].message, "KHR_texture_basisu")) basisu = true;
+        assert_null(strstr(a->warnings[k].message, "extension EXT_texture_webp"));
+    }
+    assert_true(dropped);
+    assert_true(basisu);
+    marey_decoded_image img;
+    assert_int_equal(marey_asset_image_decode(a, 2, NULL, &img, &e), MAREY_OK);
+    assert_int_equal(img.width, W);
+    marey_decoded_image_free(&img);
+    marey_asset_free(a);
+    free(g);
+    WebPFree(w.data);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lossless), cmocka_unit_test(test_lossy),
         cmocka_unit_test(test_truncated), cmocka_unit_test(test_corrupt),
-        cmocka_unit_test(test_caps),
+        cmocka_unit_test(test_caps), cmocka_unit_test(test_gltf_textures),
     };
     return marey_test_run(tests, NULL, NULL);
 }
