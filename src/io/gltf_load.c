@@ -17,6 +17,7 @@
  * The loader never prints: warnings go to asset->warnings and the options' callback.
  */
 #include "gltf_load_internal.h"
+#include "gltf_meshopt.h"
 #include "marey/gltf.h"
 #include "services.h"
 #include "strbuf.h"
@@ -58,6 +59,9 @@ typedef struct view_data {
     uint32_t buffer;
     uint64_t offset, length;
     uint32_t stride; /* 0 when byteStride is absent */
+    const uint8_t *bytes; /* its length bytes; NULL when its buffer holds no data (a
+                             fallback buffer the view is not decoded into) */
+    marey_buffer decoded; /* EXT_meshopt_compression: the decoded bytes, freed after loading */
 } view_data;
 
 /* An accessor after its definition has been checked. */
@@ -99,6 +103,7 @@ typedef struct ctx {
     const uint8_t *glb_bin;
     size_t glb_bin_size;
     bool is_glb;
+    bool meshopt_required; /* EXT_meshopt_compression is in extensionsRequired */
     bool force_glb; /* the file is named .glb: parse it as GLB whatever its first bytes */
     marey_transform *rest; /* node order */
 #ifdef MAREY_HAVE_DRACO
@@ -579,13 +584,65 @@ static marey_result load_buffer(ctx *c, const mareyi_json *b, const char *p, uin
     return MAREY_OK;
 }
 
-/* Fails when buffer `b`, read through bufferView `view` for `where`, has no data. */
+/* Fails when buffer `b`, read through bufferView `view` for `where`, has no data (and
+ * the view was not decoded from EXT_meshopt_compression). */
 static marey_result buffer_missing(ctx *c, uint32_t b, int32_t view, const char *where)
 {
-    if (c->buffers[b].data) return MAREY_OK;
+    if (c->views[view].bytes) return MAREY_OK;
     return fail(c, MAREY_ERROR_INVALID_DATA, where,
                 "bufferView %d is in buffer %u, which has no data (no uri%s)", view, b,
                 c->is_glb ? ", and only the first buffer of a GLB has the BIN chunk" : "");
+}
+
+/* EXT_meshopt_compression on bufferView `v` (path p): its bytes decoded from the
+ * extension's buffer into view->decoded. When the extension is used but not required and
+ * the stream cannot be decoded, the view's own (fallback) bytes are used, with a warning,
+ * where its buffer holds them. */
+static marey_result load_view_meshopt(ctx *c, const mareyi_json *v, const char *p, view_data *view)
+{
+    const mareyi_json *ext = get(get(v, "extensions"), "EXT_meshopt_compression");
+    if (!ext || !mareyi_meshopt_available()) return MAREY_OK;
+    char ep[PATH_MAX_LEN];
+    pathf(ep, "%s.extensions.EXT_meshopt_compression", p);
+    mareyi_meshopt_view mv;
+    uint32_t src;
+    TRY(mareyi_meshopt_read(&c->json, ext, ep, c->buffer_count, view->length, view->stride, &src,
+                            &mv));
+    char msg[MAREY_ERROR_MESSAGE_MAX], fp[PATH_MAX_LEN];
+    const char *field;
+    const buffer_data *sb = &c->buffers[src];
+    marey_result r = sb->data ? mareyi_meshopt_check(&mv, sb->length, msg, sizeof msg, &field)
+                              : MAREY_ERROR_INVALID_DATA;
+    if (!sb->data) {
+        snprintf(msg, sizeof msg, "buffer %u is a fallback buffer and holds no data", src);
+        field = "buffer";
+    }
+    if (r != MAREY_OK) {
+        pathf(fp, "%s.%s", ep, field);
+        return fail(c, r, fp, "%s", msg);
+    }
+    if (view->length >= limit_left(c))
+        return fail(c, MAREY_ERROR_LIMIT, ep, "the decoded bufferView (%llu bytes) exceeds the "
+                    "memory limit", (unsigned long long)view->length);
+    uint8_t *dst = (uint8_t *)marey_alloc(c->allocator, (size_t)view->length);
+    if (!dst)
+        return fail(c, MAREY_ERROR_OUT_OF_MEMORY, ep, "out of memory (%llu bytes)",
+                    (unsigned long long)view->length);
+    view->decoded.data = dst;
+    view->decoded.size = view->decoded.capacity = (size_t)view->length;
+    if (c->allocator) view->decoded.allocator = *c->allocator;
+    c->transient += (size_t)view->length;
+    r = mareyi_meshopt_decode(&mv, sb->data + mv.byte_offset, dst, msg, sizeof msg);
+    if (r == MAREY_OK) {
+        view->bytes = dst;
+        return MAREY_OK;
+    }
+    c->transient -= view->decoded.capacity;
+    marey_buffer_free(&view->decoded);
+    if (view->bytes && !c->meshopt_required)
+        return warn(c, MAREY_WARNING_REPAIRED, ep, "%s; the bufferView's uncompressed fallback "
+                    "data is used instead", msg);
+    return fail(c, r, ep, "%s", msg);
 }
 
 static marey_result load_view(ctx *c, const mareyi_json *v, const char *p, uint32_t i, void *elem,
@@ -615,7 +672,8 @@ static marey_result load_view(ctx *c, const mareyi_json *v, const char *p, uint3
     view->offset = off;
     view->length = len;
     view->stride = (uint32_t)stride;
-    return MAREY_OK;
+    view->bytes = c->buffers[buf].data ? c->buffers[buf].data + off : NULL;
+    return load_view_meshopt(c, v, p, view);
 }
 
 /* ---- accessors ------------------------------------------------------------------------- */
@@ -753,7 +811,7 @@ static marey_result accessor_open(ctx *c, int32_t index, const char *where, acce
     a->stride = a->elem_size;
     if (a->view >= 0) {
         const view_data *v = &c->views[a->view];
-        if (!c->buffers[v->buffer].data)
+        if (!v->bytes)
             return fail(c, MAREY_ERROR_INVALID_DATA, where,
                         "accessor %d reads buffer %u, which has no data (no uri%s)", index,
                         v->buffer,
@@ -804,7 +862,7 @@ static marey_result accessor_read(ctx *c, const accessor *a, const char *where, 
     size_t total = (size_t)a->count * a->comps;
     if (a->view >= 0) {
         const view_data *v = &c->views[a->view];
-        const uint8_t *base = c->buffers[v->buffer].data + v->offset + a->offset;
+        const uint8_t *base = v->bytes + a->offset;
         uint32_t offs[16];
         for (uint32_t k = 0; k < a->comps; k++) offs[k] = component_offset(a, k);
         for (uint32_t e = 0; e < a->count; e++) {
@@ -862,8 +920,8 @@ static marey_result accessor_read(ctx *c, const accessor *a, const char *where, 
         return fail(c, MAREY_ERROR_INVALID_DATA, vp,
                     "%llu sparse values read past buffer %u (bufferView %d holds %llu bytes)",
                     (unsigned long long)scount, vv->buffer, vview, (unsigned long long)vv->length);
-    const uint8_t *ibase = c->buffers[iv->buffer].data + iv->offset + ioff;
-    const uint8_t *vbase = c->buffers[vv->buffer].data + vv->offset + voff;
+    const uint8_t *ibase = iv->bytes + ioff;
+    const uint8_t *vbase = vv->bytes + voff;
     for (uint64_t s = 0; s < scount; s++) {
         uint32_t idx = (uint32_t)read_component(ibase + s * isize, (uint32_t)ictype, false);
         if (idx >= a->count)
@@ -1034,7 +1092,7 @@ static marey_result load_image(ctx *c, const mareyi_json *ij, const char *p, uin
         pathf(vp, "%s.bufferView", p);
         TRY(buffer_missing(c, v->buffer, view, vp));
         TRY(alloc_array(c, vp, (size_t)v->length, 1, (void **)&data));
-        memcpy(data, c->buffers[v->buffer].data + v->offset, (size_t)v->length);
+        memcpy(data, v->bytes, (size_t)v->length);
         img->data = data;
         img->size = (size_t)v->length;
     } else if (!uri) {
@@ -2094,6 +2152,31 @@ static marey_result check_times(ctx *c, float *times, uint32_t count, const char
                 first, first - 1, (double)first_time, moved);
 }
 
+/* Rotation keys stored as normalised integers (KHR_mesh_quantization) dequantise to
+ * quaternions a little off unit length (16-bit: up to about 4e-5, gltfpack's 12-bit keys
+ * more); glTF's rotations are unit quaternions (node.rotation is "the node's unit
+ * quaternion", and the spec's slerp assumes unit keys), so each key is normalised, in a
+ * copy (the float
+ * array may be shared with other samplers). three.js reaches nearly the same: its slerpFlat
+ * normalises the lerp it takes between keys closer than acos(0.9995), which resampled keys
+ * are. CUBICSPLINE: the values are normalised, the tangents kept. */
+static marey_result unit_rotation_keys(ctx *c, const char *path, uint32_t count, uint32_t per_key,
+                                       float **values)
+{
+    float *q;
+    TRY(alloc_array(c, path, (size_t)count * 4, sizeof(float), (void **)&q));
+    memcpy(q, *values, (size_t)count * 4 * sizeof(float));
+    for (uint32_t k = per_key == 3 ? 1 : 0; k < count; k += per_key) {
+        float *v = q + (size_t)k * 4;
+        double l = sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2] +
+                        (double)v[3] * v[3]);
+        if (l > 0)
+            for (int i = 0; i < 4; i++) v[i] = (float)(v[i] / l);
+    }
+    *values = q;
+    return MAREY_OK;
+}
+
 static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_json *ch, const char *p,
                                const char *ap, uint32_t sampler_count, marey_track *track,
                                bool *used)
@@ -2184,6 +2267,8 @@ static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_jso
                     ctype_name(ia.ctype), ia.type);
     TRY(check_times(c, times, ia.count, inp));
     TRY(read_floats(c, out, outp, true, &oa, &values));
+    if (tpath == MAREY_TRACK_ROTATION && oa.normalized && !strcmp(oa.type, "VEC4"))
+        TRY(unit_rotation_keys(c, outp, oa.count, per_key, &values));
     const char *want = tpath == MAREY_TRACK_ROTATION ? "VEC4"
                        : tpath == MAREY_TRACK_WEIGHTS ? "SCALAR"
                                                       : "VEC3";
@@ -2259,6 +2344,7 @@ static const char *const honoured_extensions[] = {
 
 static bool extension_supported(const char *name)
 {
+    if (!strcmp(name, "EXT_meshopt_compression")) return mareyi_meshopt_available();
     for (size_t k = 0; k < sizeof honoured_extensions / sizeof honoured_extensions[0]; k++)
         if (!strcmp(name, honoured_extensions[k])) return true;
     return false;
@@ -2298,6 +2384,7 @@ static marey_result check_asset_and_extensions(ctx *c)
             mareyi_json_path_index(p, sizeof p, lists[l], i);
             const char *name;
             TRY(get_string(c, mareyi_json_at(arr, (int)i), NULL, p, true, &name));
+            if (l == 0 && !strcmp(name, "EXT_meshopt_compression")) c->meshopt_required = true;
             if (extension_supported(name)) continue;
             /* A texture extension's image has the core source as its fallback, even where
              * the file requires the extension: the asset loads, and a texture without an
@@ -2419,6 +2506,7 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
     draco_end(&c);
     for (uint32_t i = 0; c.buffers && i < c.buffer_count; i++)
         marey_buffer_free(&c.buffers[i].owned);
+    for (uint32_t i = 0; c.views && i < c.view_count; i++) marey_buffer_free(&c.views[i].decoded);
     if (r != MAREY_OK) {
         marey_asset_free(asset);
         return r;

@@ -3,9 +3,23 @@
  *
  * Everything goes into one buffer. Each accessor gets its own buffer view, tightly
  * packed and 4-byte aligned, so byteStride is never needed (glTF 2.0 §3.6.2.4 only
- * requires it when several accessors share a vertex view).
+ * requires it when several accessors share a vertex view) but for quantised attributes
+ * padded to 4 bytes.
+ *
+ * With options->meshopt every view of a whole number of elements of a size the codec
+ * takes is compressed (EXT_meshopt_compression, required): vertex data and animation keys
+ * by the ATTRIBUTES codec, indices by TRIANGLES or INDICES. The views then lie in a second,
+ * fallback buffer without data, and the first buffer holds the streams (and what is not
+ * compressed: images). The codecs are lossless, so nothing is lost but bytes.
+ * With options->quantize, KHR_mesh_quantization (required) as gltfpack writes it by
+ * default: positions as 14-bit UNSIGNED_SHORT over one box for the whole asset, its
+ * dequantisation folded into every skin's inverse bind matrices (so only assets whose
+ * meshes are all skinned get quantised positions), normals and tangents as normalised
+ * BYTE, texture coordinates in [0, 1] as normalised UNSIGNED_SHORT, weights as normalised
+ * UNSIGNED_BYTE. Animation is left as it is.
  */
 #include "gltf_write_internal.h"
+#include "gltf_meshopt.h"
 #include "services.h"
 
 #include <math.h>
@@ -151,9 +165,74 @@ static mareyi_json *float_array(mareyi_gw *w, mareyi_json *obj, const char *key,
 
 /* ---- the binary buffer ------------------------------------------------------------- */
 
-static int add_view(mareyi_gw *w, const void *data, size_t size, int target)
+/* The view of `count` elements of `elem` bytes (0: not an element array, never
+ * compressed) compressed with EXT_meshopt_compression, or -2 when the codec does not take
+ * that layout. byte_stride: written as the view's byteStride when not 0. */
+static int add_meshopt_view(mareyi_gw *w, const void *data, size_t size, int target,
+                            size_t elem, size_t count, size_t byte_stride)
+{
+    mareyi_meshopt_mode mode = target == MAREYI_GL_ELEMENT_ARRAY_BUFFER
+                                   ? (w->index_triangles && count % 3 == 0 ? MAREYI_MESHOPT_TRIANGLES
+                                                                           : MAREYI_MESHOPT_INDICES)
+                                   : MAREYI_MESHOPT_ATTRIBUTES;
+    bool ok = mode == MAREYI_MESHOPT_ATTRIBUTES ? elem && elem % 4 == 0 && elem <= 256
+                                                : elem == 2 || elem == 4;
+    if (!ok || !count || size != elem * count) return -2;
+    size_t cap = mode == MAREYI_MESHOPT_ATTRIBUTES ? mareyi_meshopt_attributes_bound(count, elem)
+                                                   : mareyi_meshopt_indices_bound(count, count);
+    uint8_t *enc = (uint8_t *)mareyi_gw_alloc(w, cap ? cap : 1, 1);
+    uint32_t *idx = NULL;
+    if (!enc) return -1;
+    size_t n = 0;
+    if (mode == MAREYI_MESHOPT_ATTRIBUTES) {
+        n = mareyi_meshopt_encode_attributes(enc, cap, data, count, elem);
+    } else if ((idx = (uint32_t *)mareyi_gw_alloc(w, count, sizeof *idx)) != NULL) {
+        for (size_t i = 0; i < count; i++) {
+            uint16_t s16;
+            if (elem == 2) memcpy(&s16, (const uint8_t *)data + 2 * i, 2), idx[i] = s16;
+            else memcpy(&idx[i], (const uint8_t *)data + 4 * i, 4);
+        }
+        n = mareyi_meshopt_encode_indices(enc, cap, idx, count, mode == MAREYI_MESHOPT_TRIANGLES);
+        mareyi_gw_free(w, idx, count, sizeof *idx);
+    }
+    static const uint8_t zeros[4] = {0, 0, 0, 0};
+    size_t offset = w->bin.size;
+    if (w->result == MAREY_OK && !n)
+        mareyi_gw_fail(w, MAREY_ERROR_UNSUPPORTED, NULL,
+                       "EXT_meshopt_compression: the encoder refused a view of %zu elements of "
+                       "%zu bytes%s",
+                       count, elem, mareyi_meshopt_available() ? "" : " (built without meshoptimizer)");
+    if (w->result == MAREY_OK && (!mareyi_strbuf_append(&w->bin, enc, n) ||
+                                  !mareyi_strbuf_append(&w->bin, zeros, ((n + 3) & ~(size_t)3) - n)))
+        mareyi_gw_oom(w);
+    mareyi_gw_free(w, enc, cap ? cap : 1, 1);
+    if (w->result != MAREY_OK) return -1;
+    mareyi_json *v = add(w, w->views, NULL, mareyi_json_new_object(&w->allocator));
+    add_num(w, v, "buffer", 1);
+    if (w->fallback_size) add_num(w, v, "byteOffset", (double)w->fallback_size);
+    add_num(w, v, "byteLength", (double)size);
+    if (byte_stride) add_num(w, v, "byteStride", (double)byte_stride);
+    if (target) add_num(w, v, "target", target);
+    mareyi_json *e = add(w, add(w, v, "extensions", mareyi_json_new_object(&w->allocator)),
+                         "EXT_meshopt_compression", mareyi_json_new_object(&w->allocator));
+    add_num(w, e, "buffer", 0);
+    if (offset) add_num(w, e, "byteOffset", (double)offset);
+    add_num(w, e, "byteLength", (double)n);
+    add_num(w, e, "byteStride", (double)elem);
+    add_str(w, e, "mode", mareyi_meshopt_mode_name(mode));
+    add_num(w, e, "count", (double)count);
+    w->fallback_size += (size + 3) & ~(size_t)3;
+    return w->result == MAREY_OK ? w->view_count++ : -1;
+}
+
+static int add_view_ex(mareyi_gw *w, const void *data, size_t size, int target, size_t elem,
+                       size_t count, size_t byte_stride)
 {
     if (w->result != MAREY_OK) return -1;
+    if (w->meshopt && elem) {
+        int v = add_meshopt_view(w, data, size, target, elem, count, byte_stride);
+        if (v != -2) return v;
+    }
     if (size > UINT32_MAX)
         return mareyi_gw_fail(w, MAREY_ERROR_LIMIT, NULL, "a buffer view of %zu bytes is too large",
                               size),
@@ -167,8 +246,14 @@ static int add_view(mareyi_gw *w, const void *data, size_t size, int target)
     add_num(w, v, "buffer", 0);
     if (offset) add_num(w, v, "byteOffset", (double)offset);
     add_num(w, v, "byteLength", (double)size);
+    if (byte_stride) add_num(w, v, "byteStride", (double)byte_stride);
     if (target) add_num(w, v, "target", target);
     return w->result == MAREY_OK ? w->view_count++ : -1;
+}
+
+static int add_view(mareyi_gw *w, const void *data, size_t size, int target)
+{
+    return add_view_ex(w, data, size, target, 0, 0, 0);
 }
 
 static const char *type_name(int ncomp)
@@ -183,13 +268,25 @@ static const char *type_name(int ncomp)
     }
 }
 
+static int accessor_json(mareyi_gw *w, int view, int component, uint32_t count, const char *type,
+                         const float *min, const float *max, int ncomp, bool normalized);
+
 int mareyi_gw_accessor(mareyi_gw *w, const void *data, size_t size, int target, int component,
                        uint32_t count, const char *type, const float *min, const float *max,
                        int ncomp)
 {
-    int view = add_view(w, data, size, target);
+    int view = add_view_ex(w, data, size, target, count && size % count == 0 ? size / count : 0,
+                           count, 0);
     if (view < 0) return -1;
+    return accessor_json(w, view, component, count, type, min, max, ncomp, false);
+}
+
+/* The accessor over view `view`. */
+static int accessor_json(mareyi_gw *w, int view, int component, uint32_t count, const char *type,
+                         const float *min, const float *max, int ncomp, bool normalized)
+{
     mareyi_json *a = add(w, w->accessors, NULL, mareyi_json_new_object(&w->allocator));
+    if (normalized) add(w, a, "normalized", mareyi_json_new_bool(&w->allocator, true));
     add_num(w, a, "bufferView", view);
     add_num(w, a, "componentType", component);
     add_num(w, a, "count", count);
@@ -352,6 +449,8 @@ static bool write_nodes(mareyi_gw *w, const bool *skin_ok)
 
 /* ---- meshes --------------------------------------------------------------------------- */
 
+static int quantized_weights(mareyi_gw *w, const float *wset, uint32_t nv);
+
 /* Skinning data: `sets` JOINTS/WEIGHTS pairs of 4. Repairs what the validator rejects
  * (repeated joints, negative weights, sums off 1) and counts the repairs. */
 static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_joints,
@@ -453,7 +552,8 @@ static bool write_skinning(mareyi_gw *w, const marey_primitive *p, uint32_t max_
                                             MAREYI_GL_UNSIGNED_BYTE, nv, "VEC4", NULL, NULL, 4)
                        : mareyi_gw_accessor(w, jset, (size_t)nv * 8, MAREYI_GL_ARRAY_BUFFER,
                                             MAREYI_GL_UNSIGNED_SHORT, nv, "VEC4", NULL, NULL, 4);
-        int wa = mareyi_gw_float_accessor(w, wset, nv, 4, MAREYI_GL_ARRAY_BUFFER, false);
+        int wa = w->quantize ? quantized_weights(w, wset, nv)
+                             : mareyi_gw_float_accessor(w, wset, nv, 4, MAREYI_GL_ARRAY_BUFFER, false);
         if (ja < 0 || wa < 0) {
             ok = false;
             break;
@@ -486,7 +586,8 @@ static bool write_indices(mareyi_gw *w, const marey_primitive *p, mareyi_json *o
     /* The largest value of each type is the primitive restart value, which glTF forbids
      * in index data: UNSIGNED_BYTE holds indices up to 254, UNSIGNED_SHORT up to 65534. */
     int acc;
-    if (mx < 255) {
+    w->index_triangles = p->mode == MAREY_PRIMITIVE_TRIANGLES;
+    if (mx < 255 && !w->meshopt) { /* the index codecs take 2 or 4 bytes */
         uint8_t *b = (uint8_t *)mareyi_gw_alloc(w, n, 1);
         if (!b) return false;
         for (uint32_t i = 0; i < n; i++) b[i] = (uint8_t)p->indices[i];
@@ -504,9 +605,157 @@ static bool write_indices(mareyi_gw *w, const marey_primitive *p, mareyi_json *o
         acc = mareyi_gw_accessor(w, p->indices, (size_t)n * 4, MAREYI_GL_ELEMENT_ARRAY_BUFFER,
                                  MAREYI_GL_UNSIGNED_INT, n, "SCALAR", NULL, NULL, 1);
     }
+    w->index_triangles = false;
     if (acc < 0) return false;
     add_num(w, o, "indices", acc);
     return w->result == MAREY_OK;
+}
+
+/* ---- KHR_mesh_quantization ------------------------------------------------------------- */
+
+#define GL_BYTE 5120
+#define POSITION_BITS 14
+
+/* A vertex attribute of `count` elements of `elem` bytes (padded to 4 when the natural
+ * size `natural` is not a multiple of 4: the view then gets byteStride = elem). */
+static int quant_accessor(mareyi_gw *w, const void *data, uint32_t count, size_t elem,
+                          size_t natural, int component, const char *type, bool normalized,
+                          const float *min, const float *max, int ncomp)
+{
+    int view = add_view_ex(w, data, (size_t)count * elem, MAREYI_GL_ARRAY_BUFFER, elem, count,
+                           elem != natural ? elem : 0);
+    if (view < 0) return -1;
+    w->quantized = true;
+    return accessor_json(w, view, component, count, type, min, max, ncomp, normalized);
+}
+
+/* Positions go on one grid for the whole asset, so one dequantisation D = T(offset) S(scale)
+ * serves every mesh; it goes into the inverse bind matrices (IBM D), which is exact, and
+ * so only when every node with a mesh has a skin (an unskinned mesh would need D in its
+ * node, which its children would inherit). The grid has 2^14 - 1 steps along the box's
+ * longest side, uniform, as gltfpack's default. */
+static void plan_positions(mareyi_gw *w)
+{
+    const marey_asset *a = w->asset;
+    bool any = false;
+    for (uint32_t i = 0; i < a->node_count; i++)
+        if (a->nodes[i].mesh >= 0) {
+            if (a->nodes[i].skin < 0) return;
+            any = true;
+        }
+    if (!any) return;
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t m = 0; m < a->mesh_count; m++)
+        for (uint32_t k = 0; k < a->meshes[m].primitive_count; k++) {
+            const marey_primitive *p = &a->meshes[m].primitives[k];
+            for (size_t v = 0; p->positions && v < (size_t)p->vertex_count * 3; v++) {
+                if (!isfinite(p->positions[v])) return; /* the writer's check names it */
+                lo[v % 3] = fminf(lo[v % 3], p->positions[v]);
+                hi[v % 3] = fmaxf(hi[v % 3], p->positions[v]);
+            }
+        }
+    if (!(lo[0] <= hi[0])) return;
+    float extent = fmaxf(hi[0] - lo[0], fmaxf(hi[1] - lo[1], hi[2] - lo[2]));
+    w->qpos_scale = extent > 0 ? extent / (float)((1 << POSITION_BITS) - 1) : 1.0f;
+    memcpy(w->qpos_offset, lo, sizeof lo);
+    w->quantize_positions = true;
+}
+
+static bool write_quantized_positions(mareyi_gw *w, const float *src, uint32_t n,
+                                      mareyi_json *attrs, const char *path)
+{
+    char ap[160];
+    snprintf(ap, sizeof ap, "%s.POSITION", path);
+    if (!mareyi_gw_check_finite(w, src, (size_t)n * 3, ap)) return false;
+    uint16_t *q = (uint16_t *)mareyi_gw_alloc(w, (size_t)n * 4, sizeof *q);
+    if (!q) return false;
+    float mn[3] = {65535, 65535, 65535}, mx[3] = {0, 0, 0};
+    const float top = (float)((1 << POSITION_BITS) - 1);
+    for (uint32_t v = 0; v < n; v++)
+        for (int c = 0; c < 3; c++) {
+            float f = (src[(size_t)v * 3 + c] - w->qpos_offset[c]) / w->qpos_scale;
+            f = f < 0 ? 0 : f > top ? top : f;
+            uint16_t u = (uint16_t)lrintf(f);
+            q[(size_t)v * 4 + c] = u;
+            mn[c] = fminf(mn[c], u);
+            mx[c] = fmaxf(mx[c], u);
+        }
+    int acc = quant_accessor(w, q, n, 8, 6, MAREYI_GL_UNSIGNED_SHORT, "VEC3", false, mn, mx, 3);
+    mareyi_gw_free(w, q, (size_t)n * 4, sizeof *q);
+    if (acc < 0) return false;
+    add_num(w, attrs, "POSITION", acc);
+    return true;
+}
+
+/* Unit vectors (dim 3: normals, 4: tangents with w = ±1) as normalised BYTE, 4 bytes per
+ * element (a normal's fourth byte is padding): c = round(127 f), f = c / 127. */
+static bool write_quantized_vectors(mareyi_gw *w, const float *unit, uint32_t n, int dim,
+                                    mareyi_json *attrs, const char *attr)
+{
+    int8_t *q = (int8_t *)mareyi_gw_alloc(w, (size_t)n * 4, 1);
+    if (!q) return false;
+    for (size_t i = 0; i < n; i++)
+        for (int c = 0; c < dim; c++) {
+            float f = unit[i * (size_t)dim + (size_t)c];
+            f = f < -1 ? -1 : f > 1 ? 1 : f;
+            q[i * 4 + (size_t)c] = (int8_t)lrintf(f * 127.0f);
+        }
+    int acc = quant_accessor(w, q, n, 4, (size_t)dim, GL_BYTE, dim == 4 ? "VEC4" : "VEC3", true,
+                             NULL, NULL, dim);
+    mareyi_gw_free(w, q, (size_t)n * 4, 1);
+    if (acc < 0) return false;
+    add_num(w, attrs, attr, acc);
+    return true;
+}
+
+/* Texture coordinates as normalised UNSIGNED_SHORT (c = round(65535 f)) when all lie in
+ * [0, 1]; false with nothing written otherwise (the caller writes floats). */
+static bool write_quantized_texcoords(mareyi_gw *w, const float *src, uint32_t n,
+                                      mareyi_json *attrs, const char *attr, bool *done)
+{
+    *done = false;
+    for (size_t i = 0; i < (size_t)n * 2; i++)
+        if (!(src[i] >= 0 && src[i] <= 1)) return true;
+    uint16_t *q = (uint16_t *)mareyi_gw_alloc(w, (size_t)n * 2, sizeof *q);
+    if (!q) return false;
+    for (size_t i = 0; i < (size_t)n * 2; i++) q[i] = (uint16_t)lrintf(src[i] * 65535.0f);
+    int acc = quant_accessor(w, q, n, 4, 4, MAREYI_GL_UNSIGNED_SHORT, "VEC2", true, NULL, NULL, 2);
+    mareyi_gw_free(w, q, (size_t)n * 2, sizeof *q);
+    if (acc < 0) return false;
+    add_num(w, attrs, attr, acc);
+    *done = true;
+    return true;
+}
+
+/* Weights (sets of 4 summing to 1) as normalised UNSIGNED_BYTE: each rounded down to
+ * k/255, then the units left given to the largest remainders, so that every vertex's
+ * bytes sum to exactly 255 (what the validator checks). */
+static int quantized_weights(mareyi_gw *w, const float *wset, uint32_t nv)
+{
+    uint8_t *q = (uint8_t *)mareyi_gw_alloc(w, (size_t)nv * 4, 1);
+    if (!q) return -1;
+    for (size_t v = 0; v < nv; v++) {
+        const float *f = wset + v * 4;
+        double sum = (double)f[0] + f[1] + f[2] + f[3], rem[4];
+        int total = 0;
+        for (int k = 0; k < 4; k++) {
+            double x = sum > 0 ? f[k] / sum * 255.0 : (k == 0 ? 255.0 : 0.0);
+            int b = (int)floor(x);
+            q[v * 4 + (size_t)k] = (uint8_t)b;
+            rem[k] = x - b;
+            total += b;
+        }
+        for (; total < 255; total++) {
+            int best = 0;
+            for (int k = 1; k < 4; k++)
+                if (rem[k] > rem[best]) best = k;
+            q[v * 4 + (size_t)best]++;
+            rem[best] = -1;
+        }
+    }
+    int acc = quant_accessor(w, q, nv, 4, 4, MAREYI_GL_UNSIGNED_BYTE, "VEC4", true, NULL, NULL, 4);
+    mareyi_gw_free(w, q, (size_t)nv * 4, 1);
+    return acc;
 }
 
 /* Copies n vectors of `dim` (3 or 4) and makes their xyz unit length (and w = ±1 for
@@ -542,6 +791,11 @@ static bool write_vectors(mareyi_gw *w, const float *src, uint32_t n, int dim, m
         mareyi_gw_warn(w, MAREY_WARNING_REPAIRED, ap,
                        "%u of %u vectors normalised to unit length%s", fixed, n,
                        dim == 4 ? " (or w set to ±1)" : "");
+    if (w->quantize) {
+        bool ok = write_quantized_vectors(w, d, n, dim, attrs, attr);
+        mareyi_gw_free(w, d, (size_t)n * (size_t)dim, sizeof *d);
+        return ok;
+    }
     int acc = mareyi_gw_float_accessor(w, d, n, dim, MAREYI_GL_ARRAY_BUFFER, false);
     mareyi_gw_free(w, d, (size_t)n * (size_t)dim, sizeof *d);
     if (acc < 0) return false;
@@ -580,17 +834,23 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
     char ap[128];
     snprintf(ap, sizeof ap, "%s.attributes", path);
     if (p->positions &&
-        !write_plain(w, p->positions, nv, 3, attrs, "POSITION", ap, true, MAREYI_GL_ARRAY_BUFFER))
+        (w->quantize_positions ? !write_quantized_positions(w, p->positions, nv, attrs, ap)
+                               : !write_plain(w, p->positions, nv, 3, attrs, "POSITION", ap, true,
+                                              MAREYI_GL_ARRAY_BUFFER)))
         return false;
     if (p->normals && !write_vectors(w, p->normals, nv, 3, attrs, "NORMAL", path)) return false;
     if (p->tangents && !write_vectors(w, p->tangents, nv, 4, attrs, "TANGENT", path))
         return false;
-    if (p->texcoords &&
-        !write_plain(w, p->texcoords, nv, 2, attrs, "TEXCOORD_0", ap, false, MAREYI_GL_ARRAY_BUFFER))
-        return false;
-    if (p->texcoords1 &&
-        !write_plain(w, p->texcoords1, nv, 2, attrs, "TEXCOORD_1", ap, false, MAREYI_GL_ARRAY_BUFFER))
-        return false;
+    for (int set = 0; set < 2; set++) {
+        const float *uv = set ? p->texcoords1 : p->texcoords;
+        const char *name = set ? "TEXCOORD_1" : "TEXCOORD_0";
+        bool done = false;
+        if (!uv) continue;
+        if (w->quantize && !write_quantized_texcoords(w, uv, nv, attrs, name, &done)) return false;
+        if (!done &&
+            !write_plain(w, uv, nv, 2, attrs, name, ap, false, MAREYI_GL_ARRAY_BUFFER))
+            return false;
+    }
     if (p->colors &&
         !write_plain(w, p->colors, nv, 4, attrs, "COLOR_0", ap, false, MAREYI_GL_ARRAY_BUFFER))
         return false;
@@ -633,9 +893,19 @@ static bool write_primitive(mareyi_gw *w, uint32_t mi, uint32_t pi, uint32_t max
                 if (!zeros) return false;
                 pos = zeros;
             }
+            /* Quantised positions: the deltas in the same units (divided by the grid's
+             * step), still float. */
+            float *scaled = NULL;
+            if (pos && w->quantize_positions) {
+                scaled = (float *)mareyi_gw_alloc(w, (size_t)nv * 3, sizeof *scaled);
+                if (!scaled) return false;
+                for (size_t i = 0; i < (size_t)nv * 3; i++) scaled[i] = pos[i] / w->qpos_scale;
+                pos = scaled;
+            }
             /* POSITION deltas need min/max like POSITION itself (glTF 2.0 §3.7.2.2). */
             bool ok = !pos || write_plain(w, pos, nv, 3, to, "POSITION", tp, true,
                                               MAREYI_GL_ARRAY_BUFFER);
+            mareyi_gw_free(w, scaled, (size_t)nv * 3, sizeof *scaled);
             mareyi_gw_free(w, zeros, (size_t)nv * 3, sizeof *zeros);
             if (!ok) return false;
             if (tn && !write_plain(w, tn, nv, 3, to, "NORMAL", tp, false, MAREYI_GL_ARRAY_BUFFER))
@@ -714,12 +984,26 @@ static bool write_skins(mareyi_gw *w)
             return mareyi_gw_fail(w, MAREY_ERROR_INVALID_DATA, path, "a skin needs joints");
         mareyi_json *o = add(w, skins, NULL, mareyi_json_new_object(&w->allocator));
         if (s->name) add_str(w, o, "name", s->name);
-        if (s->inverse_bind) {
+        if (s->inverse_bind || w->quantize_positions) {
             char ip[96];
             snprintf(ip, sizeof ip, "%s.inverseBindMatrices", path);
             marey_mat4 *ibm = (marey_mat4 *)mareyi_gw_alloc(w, s->joint_count, sizeof *ibm);
             if (!ibm) return false;
-            memcpy(ibm, s->inverse_bind, s->joint_count * sizeof *ibm);
+            for (uint32_t j = 0; j < s->joint_count; j++)
+                ibm[j] = s->inverse_bind ? s->inverse_bind[j] : marey_mat4_identity();
+            if (w->quantize_positions)
+                /* IBM D, D = T(offset) S(scale): the columns of IBM's linear part scaled,
+                 * its translation moved by IBM's image of the offset. */
+                for (uint32_t j = 0; j < s->joint_count; j++) {
+                    float *m = ibm[j].m;
+                    const float *off = w->qpos_offset;
+                    for (int r = 0; r < 4; r++) {
+                        m[12 + r] += m[r] * off[0] + m[4 + r] * off[1] + m[8 + r] * off[2];
+                        m[r] *= w->qpos_scale;
+                        m[4 + r] *= w->qpos_scale;
+                        m[8 + r] *= w->qpos_scale;
+                    }
+                }
             uint32_t fixed = 0;
             for (uint32_t j = 0; j < s->joint_count; j++) {
                 float *m = ibm[j].m;
@@ -1144,6 +1428,7 @@ static mareyi_json *build_document(mareyi_gw *w, const marey_gltf_write_options 
         mareyi_gw_free(w, skin_ok, a->node_count, sizeof *skin_ok);
         return NULL;
     }
+    if (w->quantize) plan_positions(w);
     if (check_asset(w, skin_ok) && mareyi_gw_mark_animated(w) && write_nodes(w, skin_ok) &&
         write_meshes(w) && write_skins(w) && write_looks(w) && write_cameras(w))
         mareyi_gw_animations(w);
@@ -1225,6 +1510,8 @@ static void gw_init(mareyi_gw *w, const marey_asset *asset, const marey_gltf_wri
         w->allocator = opt->allocator;
         w->warning = opt->warning;
         w->warning_user = opt->warning_user;
+        w->meshopt = opt->meshopt;
+        w->quantize = opt->quantize;
     }
     mareyi_strbuf_init(&w->bin, &w->allocator);
 }
@@ -1268,6 +1555,15 @@ static bool build_json(mareyi_gw *w, const marey_gltf_write_options *opt, bool g
             else
                 add(w, b, "uri", mareyi_json_new_string_ref(&w->allocator, uri->data));
         }
+        if (w->fallback_size) {
+            /* EXT_meshopt_compression's fallback buffer: where the views would lie
+             * uncompressed; it holds no data, so the extension is required. */
+            mareyi_json *f = add(w, buffers, NULL, mareyi_json_new_object(&w->allocator));
+            add_num(w, f, "byteLength", (double)w->fallback_size);
+            mareyi_json *fe = add(w, add(w, f, "extensions", mareyi_json_new_object(&w->allocator)),
+                                  "EXT_meshopt_compression", mareyi_json_new_object(&w->allocator));
+            add(w, fe, "fallback", mareyi_json_new_bool(&w->allocator, true));
+        }
         add(w, root, "bufferViews", w->views);
         add(w, root, "accessors", w->accessors);
     } else {
@@ -1275,6 +1571,19 @@ static bool build_json(mareyi_gw *w, const marey_gltf_write_options *opt, bool g
         mareyi_json_free(w->accessors);
     }
     w->views = w->accessors = NULL;
+    const char *required[2];
+    int nreq = 0;
+    if (w->quantized) required[nreq++] = "KHR_mesh_quantization";
+    if (w->fallback_size) required[nreq++] = "EXT_meshopt_compression";
+    if (nreq) {
+        mareyi_json *used = mareyi_json_get(root, "extensionsUsed");
+        if (!used) used = add(w, root, "extensionsUsed", mareyi_json_new_array(&w->allocator));
+        mareyi_json *req = add(w, root, "extensionsRequired", mareyi_json_new_array(&w->allocator));
+        for (int k = 0; k < nreq; k++) {
+            add(w, used, NULL, mareyi_json_new_string(&w->allocator, required[k]));
+            add(w, req, NULL, mareyi_json_new_string(&w->allocator, required[k]));
+        }
+    }
     if (w->result != MAREY_OK) return false;
     if (!mareyi_json_print(root, !glb, json)) return mareyi_gw_oom(w);
     return true;
