@@ -188,13 +188,22 @@ int marey_cli_convert(int argc, char **argv)
          "glTF output: keys per second for curves glTF cannot express\n"
          "(Bezier, squad, mixed interpolation); default 30",
          "R", NULL, MAREY_CLI_MIN_EXCLUSIVE, NULL, NULL, 0},
+        {"--meshopt", 0, MAREY_CLI_FLAG, &go.meshopt, 0, 0,
+         "glTF output: compress the buffer views (EXT_meshopt_compression,\n"
+         "lossless; the file then requires the extension)",
+         NULL, NULL, 0, NULL, NULL, 0},
+        {"--quantize", 0, MAREY_CLI_FLAG, &go.quantize, 0, 0,
+         "glTF output: quantised vertex attributes (KHR_mesh_quantization:\n"
+         "14-bit positions of skinned meshes, 8-bit normals and weights,\n"
+         "16-bit texture coordinates); animation is left as it is",
+         NULL, NULL, 0, NULL, NULL, 0},
         MAREY_CLI_OPT_PACKAGE_PATH("convert"),
         MAREY_CLI_OPT_QUIET(&quiet),
         MAREY_CLI_OPT_END,
     };
     const char *pos[2] = {NULL, NULL};
     marey_cli_spec spec = {
-        "convert", "IN.(gltf|glb|bvh|obj|urdf|mcl) OUT.(gltf|glb|bvh|obj) [options]",
+        "convert", "IN.(gltf|glb|bvh|obj|urdf|mcl) OUT.(gltf|glb|bvh|obj) [--meshopt] [--quantize] [options]",
         "Loads IN and writes OUT, each format chosen by its extension. .glb is binary\n"
         "glTF, .gltf is JSON with the buffer embedded. A .mcl (marey compress) becomes its\n"
         "skeleton and its clip, a key at every grid frame. The output is written atomically:\n"
@@ -219,6 +228,8 @@ int marey_cli_convert(int argc, char **argv)
     if (fout == MAREY_FORMAT_UNKNOWN || fout == MAREY_FORMAT_URDF || fout == MAREY_FORMAT_STL)
         return marey_cli_usage_error("convert", "'%s': unknown output format (.gltf, .glb, .bvh, .obj)",
                                      out);
+    if ((go.meshopt || go.quantize) && fout != MAREY_FORMAT_GLTF && fout != MAREY_FORMAT_GLB)
+        return marey_cli_usage_error("convert", "--meshopt and --quantize need a .gltf or .glb output");
     marey_load_options lo = marey_cli_load_options(in, quiet);
     marey_error err;
     memset(&err, 0, sizeof err);

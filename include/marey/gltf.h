@@ -155,6 +155,17 @@ typedef struct marey_gltf_write_options {
     /* When not NULL, zeroed and then filled in by the call (on failure too: the
      * warnings met before it). */
     marey_gltf_write_report *report;
+    /* EXT_meshopt_compression (required by the file): every buffer view the codec takes
+     * (vertex attributes, indices, animation keys, inverse bind matrices) compressed by
+     * meshoptimizer, losslessly. MAREY_ERROR_UNSUPPORTED when marey was built without
+     * meshoptimizer. */
+    bool meshopt;
+    /* KHR_mesh_quantization (required by the file), as gltfpack writes by default:
+     * positions on a 14-bit grid over the asset's box (only when every mesh is skinned:
+     * the dequantisation goes into the inverse bind matrices), normals and tangents as
+     * normalised bytes, texture coordinates in [0, 1] as normalised 16-bit, weights as
+     * normalised bytes summing to 255. Animation keys stay float. */
+    bool quantize;
     MAREY_OPTIONS_END
 } marey_gltf_write_options;
 

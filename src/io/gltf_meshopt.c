@@ -132,6 +132,55 @@ marey_result mareyi_meshopt_check(const mareyi_meshopt_view *v, uint64_t source_
     return MAREY_OK;
 }
 
+marey_result mareyi_meshopt_read(const mareyi_json_ctx *jc, const mareyi_json *ext,
+                                 const char *path, uint32_t buffer_count, uint64_t view_length,
+                                 uint64_t view_stride, uint32_t *out_buffer,
+                                 mareyi_meshopt_view *out)
+{
+    memset(out, 0, sizeof *out);
+    marey_result r = mareyi_json_object(jc, ext, NULL, path, true, &ext);
+    if (r != MAREY_OK) return r;
+    /* Offsets and lengths up to 2^53 (a double's integers), as the loader's. */
+    const int64_t big = (int64_t)1 << 53;
+    int64_t buffer, offset = 0, length, stride, count;
+    const char *mode, *filter = NULL;
+    if ((r = mareyi_json_int(jc, ext, "buffer", path, true, 0, big, &buffer)) != MAREY_OK ||
+        (r = mareyi_json_int(jc, ext, "byteOffset", path, false, 0, big, &offset)) != MAREY_OK ||
+        (r = mareyi_json_int(jc, ext, "byteLength", path, true, 0, big, &length)) != MAREY_OK ||
+        (r = mareyi_json_int(jc, ext, "byteStride", path, true, 0, big, &stride)) != MAREY_OK ||
+        (r = mareyi_json_int(jc, ext, "count", path, true, 0, big, &count)) != MAREY_OK ||
+        (r = mareyi_json_string(jc, ext, "mode", path, true, &mode)) != MAREY_OK ||
+        (r = mareyi_json_string(jc, ext, "filter", path, false, &filter)) != MAREY_OK)
+        return r;
+    char fp[MAREY_ERROR_PATH_MAX];
+    if ((uint64_t)buffer >= buffer_count) {
+        snprintf(fp, sizeof fp, "%s.buffer", path);
+        return mareyi_json_fail(jc, MAREY_ERROR_INVALID_DATA, fp,
+                                "buffer %lld is out of range (%u buffers)", (long long)buffer,
+                                buffer_count);
+    }
+    if (!mareyi_meshopt_mode_parse(mode, &out->mode)) {
+        snprintf(fp, sizeof fp, "%s.mode", path);
+        return mareyi_json_fail(jc, MAREY_ERROR_INVALID_DATA, fp,
+                                "unknown mode \"%s\" (ATTRIBUTES, TRIANGLES or INDICES)", mode);
+    }
+    if (filter && !mareyi_meshopt_filter_parse(filter, &out->filter)) {
+        snprintf(fp, sizeof fp, "%s.filter", path);
+        return mareyi_json_fail(jc, MAREY_ERROR_INVALID_DATA, fp,
+                                "unknown filter \"%s\" (NONE, OCTAHEDRAL, QUATERNION or "
+                                "EXPONENTIAL)",
+                                filter);
+    }
+    *out_buffer = (uint32_t)buffer;
+    out->byte_offset = (uint64_t)offset;
+    out->byte_length = (uint64_t)length;
+    out->byte_stride = (uint64_t)stride;
+    out->count = (uint64_t)count;
+    out->view_length = view_length;
+    out->view_stride = view_stride;
+    return MAREY_OK;
+}
+
 #ifdef MAREY_HAVE_MESHOPT
 /* meshoptimizer 0.18's return codes: -1 the header byte is not one it decodes (another
  * stream kind or a newer version), -2 the stream ends before `count` elements, -3 bytes

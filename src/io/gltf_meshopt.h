@@ -1,8 +1,8 @@
 /* EXT_meshopt_compression (the Khronos vendor extension, "bufferView extension" and
  * Appendices A and B): the decoding of one compressed bufferView and the encoding the glTF
- * writer uses, through meshoptimizer (Debian's libmeshoptimizer-dev, 0.18). Nothing here
- * reads JSON: the loader gives the extension's fields, this checks them against the
- * extension's rules and decodes. Not installed.
+ * writer uses, through meshoptimizer (Debian's libmeshoptimizer-dev, 0.18). The loader
+ * hands over the extension object (mareyi_meshopt_read) or its fields; this checks them
+ * against the extension's rules and decodes. Not installed.
  *
  * Built without meshoptimizer (MAREY_HAVE_MESHOPT undefined: the WebAssembly build),
  * mareyi_meshopt_available() is false, the checks still run, and decoding or encoding
@@ -11,6 +11,7 @@
 #define MAREYI_GLTF_MESHOPT_H
 
 #include "marey/core.h"
+#include "services.h"
 
 #include <stdbool.h>
 #include <stddef.h>
@@ -58,6 +59,16 @@ bool mareyi_meshopt_available(void);
  * "byteStride", "filter", "byteLength", ...), for the JSON path. */
 marey_result mareyi_meshopt_check(const mareyi_meshopt_view *v, uint64_t source_length,
                                   char *message, size_t message_size, const char **field);
+
+/* Reads the extension object `ext` of a bufferView (`path` is its own JSON path,
+ * "bufferViews[3].extensions.EXT_meshopt_compression"), whose parent has `view_length`
+ * bytes and byteStride `view_stride` (0: none): the buffer index (< buffer_count) into
+ * *out_buffer and the fields into *out. Errors name the property (JSON getters' messages,
+ * an unknown mode or filter); the rules are mareyi_meshopt_check's. */
+marey_result mareyi_meshopt_read(const mareyi_json_ctx *jc, const mareyi_json *ext,
+                                 const char *path, uint32_t buffer_count, uint64_t view_length,
+                                 uint64_t view_stride, uint32_t *out_buffer,
+                                 mareyi_meshopt_view *out);
 
 /* Decodes the view_length bytes of a checked view from its compressed bytes `src`
  * (byte_length of them) into `dst`, then applies its filter in place. A stream the

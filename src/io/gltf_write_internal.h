@@ -42,6 +42,13 @@ typedef struct mareyi_gw {
     uint8_t *animated;
     mareyi_gw_input *inputs;
     uint32_t input_count, input_cap;
+    /* EXT_meshopt_compression and KHR_mesh_quantization (gltf_write.c). */
+    bool meshopt, quantize;
+    bool quantized;        /* some attribute was written quantised */
+    bool index_triangles;  /* the indices being written are a triangle list's */
+    size_t fallback_size;  /* bytes of the fallback buffer the compressed views lie in */
+    bool quantize_positions; /* one box for every primitive, folded into the skins */
+    float qpos_offset[3], qpos_scale;
 } mareyi_gw;
 
 /* Records the first failure (with its JSON path) and returns false. */
