@@ -269,6 +269,38 @@ typedef struct marey_asset {
     marey_up_axis up_axis; /* MAREY_UP_Y unless the format says otherwise (URDF: Z) */
 } marey_asset;
 
+/* Caller-set bounds on what a file may make a loader build, each checked as soon as the
+ * file states the count (before anything is allocated for it). Zero-initialise: zero
+ * means the default, chosen so that no real asset reaches it on a 64-bit desktop (the
+ * memory limit usually stops a hostile file first). A file past a limit fails with
+ * MAREY_ERROR_LIMIT, the message naming the limit ("limits.max_nodes") and the error
+ * the file and where (JSON path, line). Each loader reads the fields of its format. */
+typedef struct marey_load_limits {
+    /* glTF: array lengths (0: 2^24 nodes, meshes and accessors; 2^20 animations and
+     * channels per animation), key frames per animation sampler (0: 2^28), a buffer's
+     * byteLength (0: 2^36 bytes) and the JSON's nesting of arrays and objects (0: 64;
+     * above 4096, 4096: the reader recurses once per level). */
+    uint32_t max_nodes;
+    uint32_t max_meshes;
+    uint32_t max_accessors;
+    uint32_t max_animations;
+    uint32_t max_channels;
+    uint32_t max_keys;
+    uint64_t max_buffer_bytes;
+    uint32_t max_json_depth;
+    /* BVH: Frames times the channels of the hierarchy (0: 2^32 values). */
+    uint64_t max_bvh_values;
+    /* OBJ: v lines and f lines (0: 2^28 each). */
+    uint32_t max_obj_vertices;
+    uint32_t max_obj_faces;
+    /* URDF: <link> and <joint> elements (0: 2^16 each) and the file's bytes (0: 256 MiB). */
+    uint32_t max_urdf_links;
+    uint32_t max_urdf_joints;
+    uint64_t max_urdf_file_bytes;
+    /* STL: triangles (0: 2^28). */
+    uint32_t max_stl_triangles;
+} marey_load_limits;
+
 /* Options for every loader. Zero-initialise: zero means the default. */
 typedef struct marey_load_options {
     MAREY_OPTIONS_BEGIN
@@ -285,8 +317,12 @@ typedef struct marey_load_options {
      * here (the marey tool does). NULL/0: none (the URDF's own folders are still tried). */
     const char *const *package_paths;
     uint32_t package_path_count;
+    marey_load_limits limits; /* zero: the defaults (see marey_load_limits) */
     MAREY_OPTIONS_END
 } marey_load_options;
+
+/* options->limits with every zero replaced by its default (options may be NULL). */
+MAREY_API marey_load_limits marey_load_limits_resolve(const marey_load_options *options);
 
 /* A new empty asset whose arena uses the options' allocator and memory limit (NULL:
  * defaults). Used by the loaders and by code that builds assets (procedural scenes,

@@ -27,6 +27,32 @@ marey_asset *marey_asset_create(const marey_load_options *options)
     return asset;
 }
 
+marey_load_limits marey_load_limits_resolve(const marey_load_options *options)
+{
+    marey_load_limits l;
+    memset(&l, 0, sizeof l);
+    if (options) l = options->limits;
+#define MAREYI_LIMIT_DEFAULT(field, value) \
+    if (!l.field) l.field = (value)
+    MAREYI_LIMIT_DEFAULT(max_nodes, 1u << 24);
+    MAREYI_LIMIT_DEFAULT(max_meshes, 1u << 24);
+    MAREYI_LIMIT_DEFAULT(max_accessors, 1u << 24);
+    MAREYI_LIMIT_DEFAULT(max_animations, 1u << 20);
+    MAREYI_LIMIT_DEFAULT(max_channels, 1u << 20);
+    MAREYI_LIMIT_DEFAULT(max_keys, 1u << 28);
+    MAREYI_LIMIT_DEFAULT(max_buffer_bytes, (uint64_t)1 << 36);
+    MAREYI_LIMIT_DEFAULT(max_json_depth, 64u);
+    MAREYI_LIMIT_DEFAULT(max_bvh_values, (uint64_t)1 << 32);
+    MAREYI_LIMIT_DEFAULT(max_obj_vertices, 1u << 28);
+    MAREYI_LIMIT_DEFAULT(max_obj_faces, 1u << 28);
+    MAREYI_LIMIT_DEFAULT(max_urdf_links, 1u << 16);
+    MAREYI_LIMIT_DEFAULT(max_urdf_joints, 1u << 16);
+    MAREYI_LIMIT_DEFAULT(max_urdf_file_bytes, (uint64_t)256 << 20);
+    MAREYI_LIMIT_DEFAULT(max_stl_triangles, 1u << 28);
+#undef MAREYI_LIMIT_DEFAULT
+    return l;
+}
+
 void marey_asset_free(marey_asset *asset)
 {
     if (!asset) return;

@@ -43,6 +43,7 @@ typedef struct bvh_parser {
     bvh_joint *joints;
     uint32_t cap;
     uint32_t channel_total;
+    uint64_t max_values; /* limits.max_bvh_values */
 } bvh_parser;
 
 /* ---- errors ------------------------------------------------------------------------- */
@@ -682,6 +683,11 @@ static marey_result parse_motion(bvh_parser *ps)
     }
     tracks = ntrans + nrot;
 
+    if (ps->channel_total && frames > ps->max_values / ps->channel_total)
+        return fail_at(ps, MAREY_ERROR_LIMIT, frames_tok.line, frames_tok.col,
+                       "Frames: %llu with %u channels, more than limits.max_bvh_values (%llu) values",
+                       (unsigned long long)frames, ps->channel_total,
+                       (unsigned long long)ps->max_values);
     /* Bound the memory before allocating anything per frame: key times (4 bytes), 12
      * bytes per translation key, 16 per rotation key, plus the per-track headers. */
     size_t limit = a->arena.limit ? a->arena.limit : DEFAULT_MEMORY_LIMIT;
@@ -865,6 +871,7 @@ marey_result marey_bvh_load_memory(const void *data, size_t size, const char *na
     ps.line = 1;
     ps.name = name;
     ps.err = error;
+    ps.max_values = marey_load_limits_resolve(options).max_bvh_values;
     /* A UTF-8 byte order mark is allowed before HIERARCHY. */
     if (size >= 3 && memcmp(ps.p, "\xEF\xBB\xBF", 3) == 0) ps.p += 3, ps.line_start = ps.p;
 

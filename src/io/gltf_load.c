@@ -89,6 +89,7 @@ typedef struct ctx {
     const marey_allocator *allocator;
     mareyi_json_ctx json; /* file and error for the services' JSON getters */
     size_t transient; /* bytes held outside the arena while loading */
+    marey_load_limits limits; /* the options' limits, defaults filled in */
     const mareyi_json *root;
     const mareyi_json *accessors;
     uint32_t accessor_count;
@@ -337,6 +338,25 @@ typedef marey_result (*object_fn)(ctx *c, const mareyi_json *obj, const char *pa
  * `parent_path`) is an array (`required`: present and not empty); when `elem_size` is
  * not 0 an arena array of that many zeroed slots goes to *out and the count to *count;
  * then each element, which must be an object, goes to `fn` with its path. */
+/* The caller's limits (marey_load_limits) on the arrays that have one. */
+static marey_result check_count(ctx *c, const mareyi_json *parent, const char *key,
+                                const char *path, uint32_t n)
+{
+    const marey_load_limits *l = &c->limits;
+    uint32_t max = UINT32_MAX;
+    const char *name = NULL;
+    if (parent == c->root) {
+        if (!strcmp(key, "nodes")) max = l->max_nodes, name = "max_nodes";
+        else if (!strcmp(key, "meshes")) max = l->max_meshes, name = "max_meshes";
+        else if (!strcmp(key, "accessors")) max = l->max_accessors, name = "max_accessors";
+        else if (!strcmp(key, "animations")) max = l->max_animations, name = "max_animations";
+    } else if (!strcmp(key, "channels")) {
+        max = l->max_channels, name = "max_channels";
+    }
+    if (!name || n <= max) return MAREY_OK;
+    return fail(c, MAREY_ERROR_LIMIT, path, "%u %s, more than limits.%s (%u)", n, key, name, max);
+}
+
 static marey_result load_objects(ctx *c, const mareyi_json *parent, const char *parent_path,
                                  const char *key, bool required, size_t elem_size, void **out,
                                  uint32_t *count, object_fn fn, void *user)
@@ -346,6 +366,7 @@ static marey_result load_objects(ctx *c, const mareyi_json *parent, const char *
     TRY(get_array(c, parent, key, parent_path, required, &arr, &n));
     char p[PATH_MAX_LEN];
     pathf(p, "%s%s%s", parent_path, parent_path[0] ? "." : "", key);
+    TRY(check_count(c, parent, key, p, n));
     uint8_t *slots = NULL;
     if (elem_size) TRY(alloc_array(c, p, n, elem_size, (void **)&slots));
     if (out) *out = slots;
@@ -388,6 +409,8 @@ static marey_result parse_json(ctx *c, const char *text, size_t size, mareyi_jso
     jo.file = c->name;
     jo.max_size = size;
     jo.memory_limit = left;
+    jo.max_depth = c->limits.max_json_depth;
+    jo.depth_name = "limits.max_json_depth";
     jo.allocator = c->allocator;
     mareyi_json *root;
     TRY(mareyi_json_parse(text, size, &jo, &root, c->error));
@@ -554,6 +577,9 @@ static marey_result load_buffer(ctx *c, const mareyi_json *b, const char *p, uin
     TRY(get_uint(c, b, "byteLength", p, true, UINT64_MAX >> 11, 0, &length));
     if (length == 0)
         return fail(c, MAREY_ERROR_INVALID_DATA, p, "byteLength must be at least 1");
+    if (length > c->limits.max_buffer_bytes)
+        return fail(c, MAREY_ERROR_LIMIT, p, "byteLength %llu, more than limits.max_buffer_bytes (%llu)",
+                    (unsigned long long)length, (unsigned long long)c->limits.max_buffer_bytes);
     const char *uri;
     TRY(get_string(c, b, "uri", p, false, &uri));
     char up[PATH_MAX_LEN];
@@ -2258,6 +2284,10 @@ static marey_result load_track(ctx *c, const mareyi_json *anim, const mareyi_jso
     char inp[PATH_MAX_LEN], outp[PATH_MAX_LEN];
     pathf(inp, "%s.input", sp);
     pathf(outp, "%s.output", sp);
+    double keys = mareyi_json_number_value(get(mareyi_json_at(c->accessors, (size_t)in), "count"));
+    if (keys > c->limits.max_keys)
+        return fail(c, MAREY_ERROR_LIMIT, inp, "%.0f key frames, more than limits.max_keys (%u)",
+                    keys, c->limits.max_keys);
     accessor ia, oa;
     float *times, *values;
     TRY(read_floats(c, in, inp, true, &ia, &times));
@@ -2416,6 +2446,7 @@ static marey_result load_all(ctx *c)
     TRY(get_array(c, c->root, "textures", "", false, &textures, &c->texture_count));
     uint32_t accessor_count;
     TRY(get_array(c, c->root, "accessors", "", false, &c->accessors, &accessor_count));
+    TRY(check_count(c, c->root, "accessors", "accessors", accessor_count));
     c->accessor_count = accessor_count;
     TRY(ALLOC(c, "accessors", accessor_count, c->accessor_cache));
     marey_asset *as = c->asset;
@@ -2471,6 +2502,7 @@ static marey_result load_memory(const void *data, size_t size, const char *base_
     c.base_dir = base_dir;
     c.allocator = &asset->arena.allocator;
     c.force_glb = force_glb;
+    c.limits = marey_load_limits_resolve(options);
 
     const char *text = (const char *)data;
     size_t text_size = size;

@@ -30,6 +30,7 @@ typedef struct parser {
     const marey_allocator *allocator;
     size_t held, limit; /* bytes held now; the memory limit (0: none) */
     uint32_t max_depth;
+    const char *depth_name;
     const char *file;
     marey_error *error;
     bool failed;
@@ -501,7 +502,8 @@ static mareyi_json *read_value(parser *p, uint32_t depth, size_t key_off, size_t
     case '[':
     case '{': {
         if (depth + 1 > p->max_depth) {
-            fail(p, MAREY_ERROR_LIMIT, p->i, "nested deeper than %u arrays and objects", p->max_depth);
+            fail(p, MAREY_ERROR_LIMIT, p->i, "nested deeper than %u arrays and objects%s%s%s", p->max_depth,
+                 p->depth_name ? " (" : "", p->depth_name ? p->depth_name : "", p->depth_name ? ")" : "");
             return NULL;
         }
         bool obj = c == '{';
@@ -586,6 +588,7 @@ marey_result mareyi_json_parse(const char *text, size_t size, const mareyi_json_
     p.limit = o.memory_limit;
     p.max_depth = o.max_depth ? o.max_depth : MAREYI_JSON_MAX_DEPTH_DEFAULT;
     if (p.max_depth > MAREYI_JSON_MAX_DEPTH_CAP) p.max_depth = MAREYI_JSON_MAX_DEPTH_CAP;
+    p.depth_name = o.depth_name;
     p.file = o.file;
     p.error = error;
     mareyi_json *root = NULL;

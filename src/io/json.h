@@ -87,6 +87,7 @@ typedef struct mareyi_json_options {
     size_t memory_limit;          /* bytes the tree and the parser's scratch may hold; 0: no limit */
     uint32_t max_depth;           /* nesting of arrays and objects; 0: MAREYI_JSON_MAX_DEPTH_DEFAULT */
     const marey_allocator *allocator; /* NULL: the C library's; must outlive the tree */
+    const char *depth_name;       /* the caller's name of max_depth, said in its error (NULL: none) */
 } mareyi_json_options;
 
 /* Parses text[0..size) into *out_root (NULL on failure), released with mareyi_json_free.

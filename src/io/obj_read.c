@@ -122,6 +122,7 @@ typedef struct obj_parser {
     uint32_t line;
     /* counts from the first pass (totals) and of the second so far */
     size_t nv, nvt, nvn, nf, ncorner;
+    uint32_t max_v, max_f; /* limits.max_obj_vertices, max_obj_faces */
     size_t iv, ivt, ivn, jf, jc;
     float *v, *vt, *vn;
     uint32_t *cv, *ct, *cn; /* per corner, NONE when absent */
@@ -218,11 +219,16 @@ static marey_result count_pass(obj_parser *p)
         size_t n = tokenize(p->lines.buf, tok, 1);
         if (!n) continue;
         const char *k = tok[0];
-        if (!strcmp(k, "v")) p->nv++;
-        else if (!strcmp(k, "vt")) p->nvt++;
+        if (!strcmp(k, "v")) {
+            if (++p->nv > p->max_v)
+                return failf(p, MAREY_ERROR_LIMIT, "more than limits.max_obj_vertices (%u) vertices",
+                             p->max_v);
+        } else if (!strcmp(k, "vt")) p->nvt++;
         else if (!strcmp(k, "vn")) p->nvn++;
         else if (!strcmp(k, "f")) {
-            p->nf++;
+            if (++p->nf > p->max_f)
+                return failf(p, MAREY_ERROR_LIMIT, "more than limits.max_obj_faces (%u) faces",
+                             p->max_f);
             p->ncorner += n - 1;
         }
     }
@@ -1267,6 +1273,9 @@ static marey_result load_text(const void *data, size_t size, const char *name,
     p.asset = A;
     p.base_dir = base_dir;
     p.cur_name = -1;
+    marey_load_limits lim = marey_load_limits_resolve(options);
+    p.max_v = lim.max_obj_vertices;
+    p.max_f = lim.max_obj_faces;
     const marey_allocator *al = options ? &options->allocator : NULL;
     marey_arena_init(&p.scratch, al, limit);
     p.lines.data = (const char *)data;

@@ -16,6 +16,7 @@ typedef struct stl_reader {
     const char *p, *end; /* ASCII: the text still to read */
     uint32_t line;
     char *solid_name;    /* the first solid's name, in the asset's arena (ASCII) */
+    uint32_t max_triangles; /* limits.max_stl_triangles */
 } stl_reader;
 
 static marey_result fail_line(stl_reader *s, marey_result r, const char *fmt, ...) MAREYI_PRINTF(3, 4);
@@ -119,6 +120,9 @@ static marey_result ascii_pass(stl_reader *s, const char *text, size_t size, mar
                                  (int)(n > 40 ? 40 : n), w);
             }
             if (t == UINT32_MAX / 3) return fail_line(s, MAREY_ERROR_LIMIT, "more than 2^32 / 3 triangles");
+            if (t == s->max_triangles)
+                return fail_line(s, MAREY_ERROR_LIMIT, "more than limits.max_stl_triangles (%u) triangles",
+                                 s->max_triangles);
             float v[12];
             if ((r = expect(s, "normal")) != MAREY_OK) return r;
             for (int k = 0; k < 3; k++)
@@ -212,6 +216,7 @@ marey_result marey_stl_load_memory(const void *data, size_t size, const char *na
     memset(&s, 0, sizeof s);
     s.name = name;
     s.error = error;
+    s.max_triangles = marey_load_limits_resolve(options).max_stl_triangles;
     const uint8_t *bytes = (const uint8_t *)data;
     bool binary = false;
     uint32_t count = 0;
@@ -235,6 +240,13 @@ marey_result marey_stl_load_memory(const void *data, size_t size, const char *na
                                "%zu, and it does not start with 'solid' (ASCII STL)",
                                count, (unsigned long long)(84 + 50 * (uint64_t)count), size);
         }
+    }
+    if (binary && count > s.max_triangles) {
+        mareyi_error_where(error, name, NULL, 0, 0);
+        if (error) error->byte_offset = 80;
+        return mareyi_fail(error, MAREY_ERROR_LIMIT,
+                           "the header counts %u triangles, more than limits.max_stl_triangles (%u)",
+                           count, s.max_triangles);
     }
     marey_asset *A = marey_asset_create(options);
     if (!A) {

@@ -45,6 +45,7 @@ typedef struct parser_state {
     uint32_t visual_count;
     marey_warning_fn warning;
     void *warning_user;
+    uint32_t max_links, max_joints; /* limits.max_urdf_links, max_urdf_joints */
 } parser_state;
 
 /* ---- expat's memory through marey's allocator ----------------------------------------
@@ -300,6 +301,9 @@ static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
         if (!strcmp(name, "link")) {
             const char *n = attr(atts, "name");
             if (!n) return fail_at(s, line, MAREY_ERROR_INVALID_DATA, "<link> without a name");
+            if (r->link_count >= s->max_links)
+                return fail_at(s, line, MAREY_ERROR_LIMIT, "more than limits.max_urdf_links (%u) links",
+                               s->max_links);
             if (!grow(s, (void **)&r->links, r->link_count, &s->link_cap, sizeof *r->links))
                 return fail_at(s, line, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
             marey_urdf_link *l = &r->links[r->link_count++];
@@ -328,6 +332,9 @@ static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
         } else if (!strcmp(name, "joint")) {
             const char *n = attr(atts, "name"), *t = attr(atts, "type");
             if (!n) return fail_at(s, line, MAREY_ERROR_INVALID_DATA, "<joint> without a name");
+            if (r->joint_count >= s->max_joints)
+                return fail_at(s, line, MAREY_ERROR_LIMIT, "more than limits.max_urdf_joints (%u) joints",
+                               s->max_joints);
             if (!t)
                 return fail_at(s, line, MAREY_ERROR_INVALID_DATA, "joint '%s' has no type", n);
             static const char *const types[] = {"fixed", "revolute", "continuous", "prismatic",
@@ -572,6 +579,13 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
     *out = NULL;
     if (!data && size) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "data is NULL");
     const char *file = name ? name : "<memory>";
+    marey_load_limits lim = marey_load_limits_resolve(options);
+    if (size > lim.max_urdf_file_bytes) {
+        mareyi_error_where(error, file, NULL, 0, 0);
+        return mareyi_fail(error, MAREY_ERROR_LIMIT,
+                           "the file has %zu bytes, more than limits.max_urdf_file_bytes (%llu)", size,
+                           (unsigned long long)lim.max_urdf_file_bytes);
+    }
     marey_arena arena;
     marey_arena_init(&arena, options ? &options->allocator : NULL,
                      options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT);
@@ -586,6 +600,8 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
     s.robot = robot;
     s.file = file;
     s.error = error;
+    s.max_links = lim.max_urdf_links;
+    s.max_joints = lim.max_urdf_joints;
     if (options) s.warning = options->warning, s.warning_user = options->warning_user;
     if (name && !(robot->file = marey_arena_strdup(&robot->arena, name))) {
         marey_urdf_free(robot);
@@ -646,8 +662,17 @@ marey_result marey_urdf_load_file(const char *path, const marey_load_options *op
     if (out) *out = NULL;
     if (!path) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "path is NULL");
     size_t limit = options && options->memory_limit ? options->memory_limit : DEFAULT_MEMORY_LIMIT;
+    /* A file past limits.max_urdf_file_bytes is refused before it is read. */
+    uint64_t max_file = marey_load_limits_resolve(options).max_urdf_file_bytes;
+    bool by_limit = max_file < limit;
     marey_buffer text;
-    marey_result r = mareyi_file_read(path, options ? &options->allocator : NULL, limit, &text, error);
+    marey_result r = mareyi_file_read(path, options ? &options->allocator : NULL,
+                                      by_limit ? (size_t)max_file : limit, &text, error);
+    if (r == MAREY_ERROR_LIMIT && by_limit) {
+        mareyi_fail(error, r, "the file has more than limits.max_urdf_file_bytes (%llu) bytes",
+                    (unsigned long long)max_file);
+        mareyi_error_where(error, path, NULL, 0, 0);
+    }
     if (r) return r;
     r = marey_urdf_load_memory(text.data, text.size, path, options, out, error);
     marey_buffer_free(&text);
