@@ -175,6 +175,8 @@ int marey_cli_compress(int argc, char **argv)
     bool gltf = marey_cli_has_ext(out, ".glb") || marey_cli_has_ext(out, ".gltf");
     if (!marey_cli_has_ext(out, ".mcl") && !gltf)
         return marey_cli_usage_error("compress", "'%s': the output must be a .mcl, .glb or .gltf file", out);
+    if (float_keys && !gltf)
+        return marey_cli_usage_error("compress", "--float-keys is for a .glb or .gltf output, not '%s'", out);
     marey_asset *asset = NULL;
     marey_error err = {0};
     marey_result r = marey_cli_load_asset(in, quiet, &asset, &err);

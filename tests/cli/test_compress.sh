@@ -228,6 +228,8 @@ WT=$(python3 -c 'print(",".join("%.9g" % (i / 96.0) for i in range(69)))')
 expect 0 "sample Fox Walk" -- "$MAREY" sample "$SHARED/models/Fox/Fox.glb" --clip Walk --no-positions --times "$WT" -o "$T/fw_src.json"
 expect 0 "sample walk.glb" -- "$MAREY" sample "$T/walk.glb" --no-positions --times "$WT" -o "$T/fw_out.json"
 python3 "$T/measure.py" "$T/fw_src.json" "$T/fw_out.json" $FE 1e-5 || fail "Fox Walk as glTF: the error measured"
+expect 2 "--float-keys with a .mcl output" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --float-keys -o "$T/x.mcl"
+err_has "float-keys"
 # Smaller than with --float-keys (the same keys, all float32).
 expect 0 "Fox Walk to glb, float keys" -- "$MAREY" compress -q "$SHARED/models/Fox/Fox.glb" --clip Walk --float-keys -o "$T/walk_f.glb" --json
 python3 -c '
