@@ -80,6 +80,83 @@ for model in Fox CesiumMan; do
     echo "$model: $s0 bytes; --meshopt --quantize $s1 bytes"
 done
 
+# Broken streams and extension objects in marey's own output, each a named error (the
+# JSON path of the property at fault), and the fallback: with the extension only used and
+# the uncompressed data in the view's own buffer, a corrupt stream is a warning and the
+# file loads from that data. SimpleSkin has no image, so its uncompressed GLB's buffer
+# has exactly the layout of the compressed file's fallback buffer.
+SS=$SHARED/models/SimpleSkin/SimpleSkin.gltf
+if [ -f "$SS" ]; then
+    "$MAREY" convert -q "$SS" "$T/ss.glb" --meshopt && "$MAREY" convert -q "$SS" "$T/ss_plain.glb" || fail "convert SimpleSkin"
+    python3 - "$T" << 'EOF2'
+import base64, json, struct, sys
+t = sys.argv[1]
+def read(path):
+    d = open(path, "rb").read()
+    n = struct.unpack("<I", d[12:16])[0]
+    return json.loads(d[20:20 + n]), d[28 + n:]
+def write(path, j, b):
+    js = json.dumps(j).encode()
+    js += b" " * (-len(js) % 4)
+    b += b"\0" * (-len(b) % 4)
+    out = b"glTF" + struct.pack("<II", 2, 28 + len(js) + len(b)) + struct.pack("<I", len(js)) + b"JSON" + js
+    out += struct.pack("<I", len(b)) + b"BIN\0" + b
+    open(path, "wb").write(out)
+j0, b0 = read(t + "/ss.glb")
+views = [k for k, v in enumerate(j0["bufferViews"]) if "extensions" in v]
+k = views[0]
+def case(name, edit, binary=b0):
+    j = json.loads(json.dumps(j0))
+    e = j["bufferViews"][k]["extensions"]["EXT_meshopt_compression"]
+    edit(j, j["bufferViews"][k], e)
+    write(f"{t}/bad_{name}.glb", j, binary)
+case("stride", lambda j, v, e: v.update(byteStride=e["byteStride"] + 4))
+case("count", lambda j, v, e: e.update(count=e["count"] + 1))
+case("truncated", lambda j, v, e: e.update(byteLength=e["byteLength"] - 8))
+case("range", lambda j, v, e: e.update(byteOffset=len(b0)))
+case("mode", lambda j, v, e: e.update(mode="LINES"))
+off = j0["bufferViews"][k]["extensions"]["EXT_meshopt_compression"].get("byteOffset", 0)
+corrupt = b0[:off] + b"\x00" + b0[off + 1:]
+case("header", lambda j, v, e: None, corrupt)
+# The fallback: the plain file's accessors laid out as the compressed file's views say
+# (the same accessors in the same order; indices widened to the 16 bits the codec takes)
+# as buffer 1's data, the extension only used.
+jp, bp = read(t + "/ss_plain.glb")
+fb = bytearray(j0["buffers"][1]["byteLength"])
+for a, ap in zip(j0["accessors"], jp["accessors"]):
+    v, vp = j0["bufferViews"][a["bufferView"]], jp["bufferViews"][ap["bufferView"]]
+    src = bp[vp.get("byteOffset", 0):vp.get("byteOffset", 0) + vp["byteLength"]]
+    if a["componentType"] != ap["componentType"]:  # UNSIGNED_BYTE indices as UNSIGNED_SHORT
+        src = b"".join(struct.pack("<H", x) for x in src)
+    if v.get("buffer") == 1:
+        fb[v.get("byteOffset", 0):v.get("byteOffset", 0) + len(src)] = src
+bp = bytes(fb)
+def fallback(j, v, e):
+    j["extensionsRequired"] = [x for x in j["extensionsRequired"] if x != "EXT_meshopt_compression"]
+    if not j["extensionsRequired"]:
+        del j["extensionsRequired"]
+    f = j["buffers"][1]
+    f["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bp).decode()
+    del f["extensions"]
+case("fallback", fallback, corrupt)
+EOF2
+    for c in stride:byteStride count:count truncated:"cannot be decoded" range:byteLength mode:mode header:"header byte"; do
+        name=${c%%:*} want=${c#*:}
+        if "$MAREY" info "$T/bad_$name.glb" > /dev/null 2> "$T/err"; then
+            fail "bad_$name.glb loaded"
+        elif ! grep -q "EXT_meshopt_compression" "$T/err" || ! grep -q "$want" "$T/err"; then
+            fail "bad_$name.glb: the error does not name the extension and '$want': $(cat "$T/err")"
+        fi
+    done
+    "$MAREY" sample -q "$SS" --clip all --times 0,0.5,1,2 -o "$T/ss.json" &&
+        "$MAREY" sample "$T/bad_fallback.glb" --clip all --times 0,0.5,1,2 -o "$T/ss_fb.json" 2> "$T/err" &&
+        grep -q "fallback data is used" "$T/err" &&
+        compare "$T/ss.json" "$T/ss_fb.json" 1e-6 1e-6 "SimpleSkin from its fallback buffer" ||
+        fail "SimpleSkin's corrupt stream with the extension only used: not loaded from the fallback ($(cat "$T/err"))"
+else
+    skip_part "SimpleSkin is absent (the broken-stream and fallback cases)"
+fi
+
 # gltfpack and glTF-Transform from npm, into the temporary folder.
 N=$T/npm
 mkdir -p "$N"
