@@ -303,6 +303,7 @@ marey_result marey_mcl_load_memory(const void *data, size_t size, const marey_al
     struct mareyi_mcl_block *blocks = (struct mareyi_mcl_block *)(blk + at);
     const uint32_t B = (uint32_t)((T + MAREYI_MCL_LANES - 1) / MAREYI_MCL_LANES);
     at += (size_t)B * sizeof *blocks;
+    at = (at + 7) & ~(size_t)7;
     char **nm = (char **)(blk + at);
     at += (size_t)J * sizeof(char *);
     int32_t *parents = (int32_t *)(blk + at);
