@@ -683,11 +683,6 @@ static marey_result parse_motion(bvh_parser *ps)
     }
     tracks = ntrans + nrot;
 
-    if (ps->channel_total && frames > ps->max_values / ps->channel_total)
-        return fail_at(ps, MAREY_ERROR_LIMIT, frames_tok.line, frames_tok.col,
-                       "Frames: %llu with %u channels, more than limits.max_bvh_values (%llu) values",
-                       (unsigned long long)frames, ps->channel_total,
-                       (unsigned long long)ps->max_values);
     /* Bound the memory before allocating anything per frame: key times (4 bytes), 12
      * bytes per translation key, 16 per rotation key, plus the per-track headers. */
     size_t limit = a->arena.limit ? a->arena.limit : DEFAULT_MEMORY_LIMIT;
@@ -699,6 +694,12 @@ static marey_result parse_motion(bvh_parser *ps)
                        "Frames: %llu with %u channels needs %.0f bytes, over the memory limit "
                        "(%zu bytes left of %zu)",
                        (unsigned long long)frames, ps->channel_total, need, avail, limit);
+    /* The caller's limit (after the memory check, which a hostile count meets first). */
+    if (ps->channel_total && frames > ps->max_values / ps->channel_total)
+        return fail_at(ps, MAREY_ERROR_LIMIT, frames_tok.line, frames_tok.col,
+                       "Frames: %llu with %u channels, more than limits.max_bvh_values (%llu) values",
+                       (unsigned long long)frames, ps->channel_total,
+                       (unsigned long long)ps->max_values);
     /* A frame line holds at least one byte and one separator per value, so a Frames
      * count the rest of the file cannot hold is caught before allocating for it. */
     size_t rest = (size_t)(ps->end - ps->p);
