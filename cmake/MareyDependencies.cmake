@@ -121,6 +121,14 @@ if(MAREY_DRACO)
   string(APPEND MAREY_IO_PC_LIBS " -ldraco -lstdc++")
   string(STRIP "${MAREY_IO_PC_LIBS}" MAREY_IO_PC_LIBS)
   set(MAREY_IO_EXTRA_SOURCES ${PROJECT_SOURCE_DIR}/src/io/gltf_draco.cpp)
+  # Under UBSan (MAREY_SANITIZE, MAREY_FUZZ) the shim is built without the vptr check:
+  # it needs the C++ part of UBSan's runtime, which clang's C driver does not link into a
+  # C program that links the static tier (fuzz targets, users), and the dynamic types it
+  # would check are libdraco's own, which is not instrumented anyway.
+  if(MAREY_SANITIZE OR MAREY_FUZZ)
+    set_source_files_properties(${PROJECT_SOURCE_DIR}/src/io/gltf_draco.cpp PROPERTIES
+      COMPILE_OPTIONS -fno-sanitize=vptr)
+  endif()
 elseif(NOT MAREY_DRACO_TARGET)
   list(APPEND MAREY_MISSING "draco (KHR_draco_mesh_compression)")
 endif()
