@@ -648,9 +648,17 @@ static void test_bad_asset(void **state)
     expect_error("{\"nodes\":[]}", MAREY_ERROR_INVALID_DATA, "asset: missing required member");
     expect_error("{\"asset\":{\"version\":\"1.0\"}}", MAREY_ERROR_UNSUPPORTED, "asset.version");
     expect_error("{\"asset\":{}}", MAREY_ERROR_INVALID_DATA, "asset.version: missing required");
+#ifdef MAREY_HAVE_DRACO
+    /* Built with libdraco the extension is read (tests/io/test_gltf_draco.c): another
+     * stands for those marey does not read. */
+    expect_error("{" ASSET ",\"extensionsRequired\":[\"EXT_lights_image_based\"]}",
+                 MAREY_ERROR_UNSUPPORTED, "extensionsRequired[0]: the file requires extension "
+                                          "EXT_lights_image_based");
+#else
     expect_error("{" ASSET ",\"extensionsRequired\":[\"KHR_draco_mesh_compression\"]}",
                  MAREY_ERROR_UNSUPPORTED, "extensionsRequired[0]: the file requires extension "
                                           "KHR_draco_mesh_compression");
+#endif
 }
 
 static void test_bad_glb(void **state)
@@ -1342,7 +1350,11 @@ static void test_textures(void **state)
     assert_false(has_warning(a, "extensionsUsed[0]", ""));
     assert_false(has_warning(a, "extensionsUsed[2]", ""));
     assert_true(has_warning(a, "extensionsUsed[3]", "core source"));
+#ifdef MAREY_HAVE_WEBP
+    assert_false(has_warning(a, "extensionsUsed[4]", "")); /* decoded through libwebp */
+#else
     assert_true(has_warning(a, "extensionsUsed[4]", "EXT_texture_webp"));
+#endif
     assert_true(has_warning(a, "extensionsUsed[5]", "KHR_materials_sheen"));
     marey_asset_free(a);
     free(json);
@@ -1427,9 +1439,6 @@ static void test_bad_textures(void **state)
         {"\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,"
          "\"extensions\":{\"KHR_texture_transform\":{\"offset\":[1]}}}}}],\"textures\":[{}]",
          "baseColorTexture.extensions.KHR_texture_transform.offset", MAREY_ERROR_INVALID_DATA},
-        {"\"extensionsRequired\":[\"KHR_texture_basisu\"],\"extensionsUsed\":[\"KHR_texture_basisu\"]",
-         "extensionsRequired[0]: the file requires extension KHR_texture_basisu",
-         MAREY_ERROR_UNSUPPORTED},
         {"\"extensionsRequired\":[\"EXT_meshopt_compression\"]",
          "requires extension EXT_meshopt_compression", MAREY_ERROR_UNSUPPORTED},
     };
@@ -1437,6 +1446,19 @@ static void test_bad_textures(void **state)
         char *json = tri_json(NULL, NULL, cases[k].extra);
         expect_error(json, cases[k].code, cases[k].needle);
         free(json);
+    }
+    /* KHR_texture_basisu may be required: the core source is its images' fallback, so the
+     * asset loads, with the extension's warning. */
+    {
+        char *bj = tri_json(NULL, NULL,
+                            "\"extensionsRequired\":[\"KHR_texture_basisu\"],"
+                            "\"extensionsUsed\":[\"KHR_texture_basisu\"]");
+        marey_asset *ba;
+        marey_error be;
+        assert_int_equal(load_text(bj, &ba, &be), MAREY_OK);
+        assert_true(has_warning(ba, "extensionsUsed[0]", "dropped otherwise"));
+        marey_asset_free(ba);
+        free(bj);
     }
     /* The honoured extensions may be required. */
     char *json = tri_json(NULL, NULL,
