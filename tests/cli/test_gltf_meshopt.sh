@@ -14,7 +14,7 @@
 #   per axis, sqrt(3)/2/16383 = 5.3e-5 of the size: 1e-4. Posed, the weights' 8 bits
 #   move a vertex too, by up to 4 x 1/510 of the distance between the places its joints
 #   would take it (zero in the bind pose, a few hundredths of the size in a bent limb):
-#   1e-3 (measured 3.0e-4 on the Fox, 4.4e-4 on CesiumMan). gltfpack resamples the
+#   1e-3 (measured 3.0e-4 on the Fox, 4.7e-4 on CesiumMan). gltfpack resamples the
 #   animation at 30 Hz with 12-bit rotations: 2e-2 for its matrices and 5e-3 for its
 #   surfaces (measured 1.2e-2 and 1.8e-3 on the Fox), glTF-Transform's meshopt quantises
 #   animation too: 1e-3 (measured 9e-5).
