@@ -36,12 +36,24 @@ def pkg_libs(names, fallback):
 
 
 libs, libdirs = pkg_libs(["expat"], ["expat"])
+# What marey-io links besides, when built with them (meshoptimizer, libdraco and the C++
+# runtime of its Draco shim), as the build wrote them into its marey-io.pc.
+io_pc = os.path.join(build, "pkgconfig", "marey-io.pc")
+if os.path.exists(io_pc):
+    for line in open(io_pc):
+        if line.startswith("Libs.private:"):
+            libs += [f[2:] for f in line.split()[1:] if f.startswith("-l") and f[2:] not in libs]
 # marey.render when marey-render was built (and MAREY_PY_RENDER is not 0): its archive in
 # front, EGL, GLES, libpng, libjpeg and giflib behind (marey-render.pc's dependencies).
 macros = []
 render = os.path.join(build, "libmarey-render.a")
 if os.path.exists(render) and os.environ.get("MAREY_PY_RENDER", "1") != "0":
-    rlibs, rdirs = pkg_libs(["egl", "glesv2", "libpng", "libjpeg"], None)
+    rnames = ["egl", "glesv2", "libpng", "libjpeg"]
+    # libwebp too when marey-render was built with it (its marey-render.pc says so).
+    render_pc = os.path.join(build, "pkgconfig", "marey-render.pc")
+    if os.path.exists(render_pc) and "libwebp" in open(render_pc).read().split():
+        rnames.append("libwebp")
+    rlibs, rdirs = pkg_libs(rnames, None)
     if rlibs is not None:
         archives.insert(0, render)
         libs, libdirs = rlibs + ["gif"] + libs, rdirs + libdirs
