@@ -111,6 +111,7 @@ static bool p_grow(parser *p, void **buf, size_t *cap, size_t need, size_t elem)
 
 static bool push_chars(parser *p, const void *src, size_t len)
 {
+    if (!len) return true;
     if (len > SIZE_MAX - p->chars_n - 1) {
         fail(p, MAREY_ERROR_LIMIT, p->i, "the JSON is too large");
         return false;
@@ -137,13 +138,13 @@ static mareyi_json *make(parser *p, uint8_t type, size_t key_off, size_t key_len
     v->block_size = size;
     char *tail = (char *)(v + 1);
     if (key_off != SIZE_MAX) {
-        memcpy(tail, p->chars + key_off, key_len);
+        if (key_len) memcpy(tail, p->chars + key_off, key_len);
         tail[key_len] = '\0';
         v->key = tail;
         tail += key_len + 1;
     }
     if (type == MAREYI_JSON_STRING) {
-        memcpy(tail, p->chars + str_off, str_len);
+        if (str_len) memcpy(tail, p->chars + str_off, str_len);
         tail[str_len] = '\0';
         v->string = tail;
         v->string_size = str_len;
