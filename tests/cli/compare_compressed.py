@@ -62,7 +62,8 @@ def main():
             for p in points(fr):
                 lo = [min(a, b) for a, b in zip(lo, p)]
                 hi = [max(a, b) for a, b in zip(hi, p)]
-    size = sum((h - l) ** 2 for l, h in zip(lo, hi)) ** 0.5 if lo[0] <= hi[0] else 1.0
+    has_points = lo[0] <= hi[0]
+    size = sum((h - l) ** 2 for l, h in zip(lo, hi)) ** 0.5 if has_points else 1.0
     same_count = len(orig["nodes"]) == len(comp["nodes"])
     names_o = {n["index"]: n.get("name") or (f"#{n['index']}" if same_count else None)
                for n in orig["nodes"]}
@@ -99,9 +100,13 @@ def main():
     print(f"{label}: {frames} frames, {matched} node matrices matched by name, size {size:.4g}: "
           f"matrix linear {worst_m:.3g}, translation {worst_t:.3g} x size (tolerance {mtol:g}); "
           f"Hausdorff {worst_h:.3g} x size (tolerance {htol:g})")
-    bad = worst_m > mtol or worst_t > mtol or worst_h > htol or matched == 0
+    # Unnamed nodes in files with different node counts (gltfpack drops and merges nodes)
+    # cannot be matched: only the surfaces are compared then, if there are any.
+    bad = worst_m > mtol or worst_t > mtol or worst_h > htol or (matched == 0 and not has_points)
+    if matched == 0:
+        print(f"{label}: no node matched by name or index; the surfaces alone are compared")
     if bad:
-        print(f"FAIL: {label}: beyond tolerance" + (" (no node matched)" if matched == 0 else ""))
+        print(f"FAIL: {label}: beyond tolerance")
     return 1 if bad else 0
 
 
