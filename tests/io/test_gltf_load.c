@@ -1439,8 +1439,9 @@ static void test_bad_textures(void **state)
         {"\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,"
          "\"extensions\":{\"KHR_texture_transform\":{\"offset\":[1]}}}}}],\"textures\":[{}]",
          "baseColorTexture.extensions.KHR_texture_transform.offset", MAREY_ERROR_INVALID_DATA},
-        {"\"extensionsRequired\":[\"EXT_meshopt_compression\"]",
-         "requires extension EXT_meshopt_compression", MAREY_ERROR_UNSUPPORTED},
+        /* EXT_meshopt_compression is read now; instancing is not. */
+        {"\"extensionsRequired\":[\"EXT_mesh_gpu_instancing\"]",
+         "requires extension EXT_mesh_gpu_instancing", MAREY_ERROR_UNSUPPORTED},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         char *json = tri_json(NULL, NULL, cases[k].extra);
