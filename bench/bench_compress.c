@@ -36,39 +36,6 @@
 
 enum { SAMPLES = 600 };
 
-static bool exists(const char *p)
-{
-    struct stat st;
-    return stat(p, &st) == 0;
-}
-
-static bool find_mocap(int argc, char **argv, char *out, size_t size)
-{
-    const char *flag = NULL;
-    for (int i = 0; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--shared")) flag = argv[i + 1];
-    const char *env = getenv("MAREY_SHARED");
-    const char *given = flag ? flag : (env && env[0] ? env : NULL);
-    if (given) {
-        snprintf(out, size, "%s/mocap", given);
-        return exists(out);
-    }
-    char exe[PATH_MAX / 2];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n <= 0) return false;
-    exe[n] = 0;
-    for (int up = 0; up < 6; up++) {
-        char *slash = strrchr(exe, '/');
-        if (!slash) break;
-        *slash = 0;
-        if (strlen(exe) + 20 > size) return false;
-        memcpy(out, exe, strlen(exe));
-        strcpy(out + strlen(exe), "/../shared/mocap");
-        if (exists(out)) return true;
-    }
-    return false;
-}
-
 typedef struct run_ctx {
     const marey_skeleton *sk;
     const marey_clip *clip;
@@ -252,7 +219,7 @@ int marey_bench_compress(int argc, char **argv)
     srand(1);
     size_t raw = 0, comp = 0;
     char dir[PATH_MAX / 2];
-    if (find_mocap(argc, argv, dir, sizeof dir)) {
+    if (marey_bench_shared_dir(argc, argv, "mocap", dir, sizeof dir)) {
         static const char *files[] = {"cmu_12_01_walk", "pirouette", "pybvh_test1", "pybvh_test2", "rotation_first_root"};
         for (size_t i = 0; i < sizeof files / sizeof *files; i++) {
             char path[PATH_MAX];
