@@ -83,6 +83,12 @@ static void test_load_memory(void **state)
     }
 }
 
+#ifdef MAREY_HAVE_WEBP
+#define TEXTURE_FALLBACKS_WARNINGS 6
+#else
+#define TEXTURE_FALLBACKS_WARNINGS 7
+#endif
+
 static void test_load_corpus_files(void **state)
 {
     (void)state;
@@ -91,7 +97,9 @@ static void test_load_corpus_files(void **state)
         uint32_t warnings;
     } files[] = {{"skin.glb", 0},           {"animation.gltf", 0},       {"sparse_morph.gltf", 1},
                  {"textured_quad.glb", 2} /* data: URIs in a GLB */,
-                 {"texture_fallbacks.glb", 7},
+                 /* one warning fewer with libwebp: EXT_texture_webp is then read, not an
+                  * unsupported extension */
+                 {"texture_fallbacks.glb", TEXTURE_FALLBACKS_WARNINGS},
                  /* the lenient cases (tests/io/test_gltf_lenient.c): a percent-encoded
                   * buffer, repaired key times, data: URIs in a GLB, no POSITION */
                  {"lenient_data_percent.gltf", 0}, {"lenient_equal_times.gltf", 1},
