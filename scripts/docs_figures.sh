@@ -9,7 +9,9 @@
 # OUT_DIR: where the figures go (docs/ to update them); MAREY: the marey binary (default
 # build/marey); SHARED: the sample data (default ../shared). Run from anywhere.
 # Left out: docs/viewer.png, a screenshot of the window of `marey view` (docs/viewer.md
-# says how it is taken), which depends on the window's timing.
+# says how it is taken), which depends on the window's timing, and docs/web.png, the viewer
+# page in headless Chromium (docs/web.md says how), which needs the WebAssembly build and a
+# browser; tests/cli/test_web_page.sh compares that page's frames with `marey render`.
 set -eu
 out=${1:?usage: scripts/docs_figures.sh OUT_DIR [MAREY] [SHARED]}
 root=$(cd "$(dirname "$0")/.." && pwd)

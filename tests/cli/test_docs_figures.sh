@@ -6,8 +6,8 @@
 # and a figure matches when at most 1.5 % of its pixels differ and the mean difference is
 # below 3 levels, which absorbs what another Mesa version or GPU changes at edges and in
 # the lighting while a real change (another time, pose or style) fails. Every figure in
-# docs/ must come from the script, but docs/viewer.png (a window's screenshot: the script
-# says why). After a change that moves a figure: scripts/docs_figures.sh docs build/marey
+# docs/ must come from the script, but docs/viewer.png and docs/web.png (a window's and a
+# browser's screenshots: the script says why). After a change that moves a figure: scripts/docs_figures.sh docs build/marey
 # Usage: test_docs_figures.sh /path/to/marey [shared-dir]
 set -u
 MAREY=${1:?usage: test_docs_figures.sh /path/to/marey [shared-dir]}
@@ -35,7 +35,8 @@ fi
 
 for f in "$ROOT"/docs/*.svg "$ROOT"/docs/*.png; do
     name=$(basename "$f")
-    [ "$name" = viewer.png ] && continue
+    # window and browser screenshots (the script says why they are left out)
+    case "$name" in viewer.png | web.png) continue ;; esac
     case "$name" in *.png) [ "$pngs" = yes ] || continue ;; esac
     made="$dir/figs/$name"
     if [ ! -f "$made" ]; then
