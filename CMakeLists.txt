@@ -127,7 +127,7 @@ function(marey_add_tier name)
 endfunction()
 
 # Link names of the pkg-config dependencies, for the installed static targets.
-set(MAREY_IO_PC_LINK_NAMES ${EXPAT_LIBRARIES})
+set(MAREY_IO_PC_LINK_NAMES "")
 set(MAREY_RENDER_PC_LINK_NAMES ${EGL_LIBRARIES} ${GLES_LIBRARIES} ${PNG_LIBRARIES} ${GIF_LIBRARIES}
   ${JPEG_LIBRARIES})
 if(MAREY_HAVE_WEBP)

@@ -6,8 +6,8 @@
 #
 #   tier          needs (Debian package)
 #   marey-core    libc, libm, pthread
-#   marey-io      expat (libexpat1-dev)                                + marey-core
-#                 (JSON is marey's own: src/io/json.c)
+#   marey-io      marey-core
+#                 (JSON and XML are marey's own: src/io/json.c, src/io/xml.c)
 #                 meshoptimizer (libmeshoptimizer-dev), optional
 #                 libdraco (libdraco-dev, C++), optional (MAREY_DRACO)
 #   marey-render  EGL, GLES 3 (libegl-dev, libgles-dev), libpng (libpng-dev),
@@ -34,7 +34,6 @@ macro(marey_find_module prefix module)
   endif()
 endmacro()
 
-marey_find_module(EXPAT expat)
 marey_find_module(PNG libpng)
 marey_find_module(GIF libgif)
 marey_find_module(JPEG libjpeg)
@@ -64,8 +63,8 @@ set(MAREY_CORE_BUILD_DEPS Threads::Threads m)
 set(MAREY_CORE_PC_REQUIRES "")
 set(MAREY_CORE_PC_LIBS "-lpthread -lm")
 
-set(MAREY_IO_BUILD_DEPS PkgConfig::EXPAT)
-set(MAREY_IO_PC_REQUIRES "expat")
+set(MAREY_IO_BUILD_DEPS "")
+set(MAREY_IO_PC_REQUIRES "")
 set(MAREY_IO_PC_LIBS "")
 # meshoptimizer (libmeshoptimizer-dev, a C++ library with a C API and a CMake package but
 # no pkg-config file) decodes and encodes EXT_meshopt_compression. Optional, because the
@@ -132,7 +131,7 @@ if(MAREY_DRACO)
 elseif(NOT MAREY_DRACO_TARGET)
   list(APPEND MAREY_MISSING "draco (KHR_draco_mesh_compression)")
 endif()
-set(MAREY_IO_FOUND ${MAREY_HAVE_EXPAT})
+set(MAREY_IO_FOUND ON)
 
 set(MAREY_RENDER_BUILD_DEPS PkgConfig::EGL PkgConfig::GLES PkgConfig::PNG PkgConfig::GIF
   PkgConfig::JPEG)

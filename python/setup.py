@@ -35,8 +35,8 @@ def pkg_libs(names, fallback):
     return fallback, []
 
 
-libs, libdirs = pkg_libs(["expat"], ["expat"])
-# What marey-io links besides, when built with them (meshoptimizer, libdraco and the C++
+libs, libdirs = [], []
+# What marey-io links, when built with them (meshoptimizer, libdraco and the C++
 # runtime of its Draco shim), as the build wrote them into its marey-io.pc.
 io_pc = os.path.join(build, "pkgconfig", "marey-io.pc")
 if os.path.exists(io_pc):

@@ -3,12 +3,12 @@
 # missing. As root it installs them; otherwise it prints the apt-get line and fails.
 set -euo pipefail
 
-# build tools, libraries (XML, PNG, GIF, JPEG, sparse Cholesky, EGL/OpenGL ES through Mesa),
+# build tools, libraries (PNG, GIF, JPEG, sparse Cholesky, EGL/OpenGL ES through Mesa),
 # the test framework, clang for the fuzzers, and the tools the tests and demo use
 # (rsvg-convert turns plots into PNG), and what the Python package builds and tests with.
 PACKAGES=(
   build-essential cmake pkg-config clang libclang-rt-dev
-  libexpat1-dev libpng-dev libgif-dev libjpeg62-turbo-dev libsuitesparse-dev
+  libpng-dev libgif-dev libjpeg62-turbo-dev libsuitesparse-dev
   libmeshoptimizer-dev libdraco-dev libwebp-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   libcmocka-dev python3 librsvg2-bin

@@ -15,7 +15,7 @@
  *
  * The contract every call keeps (docs/api.md states it in full):
  *   - tiers, each its own library: marey-core (libc, libm, pthread) under marey-io
- *     (expat) under marey-render (EGL, GLES 3, libpng, giflib), and marey-heat (CHOLMOD);
+ *     (its own JSON and XML readers) under marey-render (EGL, GLES 3, libpng, giflib), and marey-heat (CHOLMOD);
  *     a core header never includes a header of another tier;
  *   - names: marey_ is the API, mareyi_ is internal (never part of the API);
  *   - failure: a marey_result, and an optional marey_error * (file, JSON path, line,

@@ -1,9 +1,9 @@
-/* URDF loading with expat: links, joints and visuals into a marey_urdf, then IK
+/* URDF loading with marey's XML reader (xml.h): links, joints and visuals into a marey_urdf, then IK
  * problems, an asset (with the visual meshes, urdf_visual.c) and poses from it. */
 #include "marey/urdf.h"
 #include "services.h"
+#include "xml.h"
 
-#include <expat.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h> /* strtod */
@@ -26,7 +26,7 @@ typedef struct parse_visual {
 } parse_visual;
 
 typedef struct parser_state {
-    XML_Parser xml;
+    uint32_t line; /* of the tag being read */
     marey_urdf *robot;
     const char *file;
     marey_error *error;
@@ -48,57 +48,7 @@ typedef struct parser_state {
     uint32_t max_links, max_joints; /* limits.max_urdf_links, max_urdf_joints */
 } parser_state;
 
-/* ---- expat's memory through marey's allocator ----------------------------------------
- * expat takes a malloc/realloc/free triple (XML_ParserCreate_MM) with no user pointer,
- * and its free gets no size. So every block carries a header with its size and the
- * allocator it came from, and the allocator for new blocks is passed in a thread-local
- * variable, set for exactly the span of one load on this thread: expat allocates only
- * inside XML_ParserCreate_MM, XML_Parse and XML_ParserFree, all called below. A nested
- * load (none today) would save and restore it. The 16-byte header keeps malloc's
- * alignment. */
-typedef struct xml_block {
-    size_t size;
-    const marey_allocator *allocator;
-} xml_block;
-#define XML_HEADER ((sizeof(xml_block) + 15u) & ~(size_t)15u)
-
-static _Thread_local const marey_allocator *xml_allocator;
-
-static void *xml_malloc(size_t size)
-{
-    if (size > SIZE_MAX - XML_HEADER) return NULL;
-    unsigned char *p = (unsigned char *)marey_alloc(xml_allocator, XML_HEADER + size);
-    if (!p) return NULL;
-    xml_block h = {size, xml_allocator};
-    memcpy(p, &h, sizeof h);
-    return p + XML_HEADER;
-}
-
-static void xml_free(void *ptr)
-{
-    if (!ptr) return;
-    unsigned char *p = (unsigned char *)ptr - XML_HEADER;
-    xml_block h;
-    memcpy(&h, p, sizeof h);
-    marey_free(h.allocator, p, XML_HEADER + h.size);
-}
-
-static void *xml_realloc(void *ptr, size_t size)
-{
-    if (!ptr) return xml_malloc(size);
-    if (size > SIZE_MAX - XML_HEADER) return NULL;
-    unsigned char *p = (unsigned char *)ptr - XML_HEADER;
-    xml_block h;
-    memcpy(&h, p, sizeof h);
-    unsigned char *q = (unsigned char *)marey_realloc(h.allocator, p, XML_HEADER + h.size,
-                                                      XML_HEADER + size);
-    if (!q) return NULL;
-    h.size = size;
-    memcpy(q, &h, sizeof h);
-    return q + XML_HEADER;
-}
-
-static uint32_t cur_line(parser_state *s) { return (uint32_t)XML_GetCurrentLineNumber(s->xml); }
+static uint32_t cur_line(parser_state *s) { return s->line; }
 
 static void fail_at(parser_state *s, uint32_t line, marey_result r, const char *fmt, ...)
     MAREYI_PRINTF(4, 5);
@@ -111,10 +61,9 @@ static void fail_at(parser_state *s, uint32_t line, marey_result r, const char *
     mareyi_vfail(s->error, r, fmt, ap);
     va_end(ap);
     mareyi_error_where(s->error, s->file, NULL, line, 0);
-    if (s->xml) XML_StopParser(s->xml, XML_FALSE);
 }
 
-static const char *attr(const XML_Char **atts, const char *name)
+static const char *attr(const char **atts, const char *name)
 {
     for (int i = 0; atts[i]; i += 2)
         if (!strcmp(atts[i], name)) return atts[i + 1];
@@ -168,7 +117,7 @@ static void warn_at(parser_state *s, uint32_t line, marey_warning_code code, con
 }
 
 /* <color rgba> and <texture filename> of the material being read. */
-static void on_material_child(parser_state *s, const char *name, const XML_Char **atts, uint32_t line)
+static void on_material_child(parser_state *s, const char *name, const char **atts, uint32_t line)
 {
     marey_urdf_material *m = s->material;
     if (!strcmp(name, "color")) {
@@ -202,7 +151,7 @@ static void bad_visual(parser_state *s, uint32_t line, const char *what, const c
 }
 
 /* Inside <visual> (depth 4) and its <geometry> (depth 5). */
-static void on_visual_child(parser_state *s, const char *name, const XML_Char **atts, uint32_t line)
+static void on_visual_child(parser_state *s, const char *name, const char **atts, uint32_t line)
 {
     marey_urdf *r = s->robot;
     parse_visual *pv = &s->pv[s->visual_count - 1];
@@ -267,9 +216,8 @@ static void on_visual_child(parser_state *s, const char *name, const XML_Char **
     pv->has_geometry = true;
 }
 
-static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
+static void start_element(parser_state *s, const char *name, const char **atts)
 {
-    parser_state *s = (parser_state *)ud;
     marey_urdf *r = s->robot;
     s->depth++;
     if (s->result != MAREY_OK) return;
@@ -422,9 +370,8 @@ static void on_start(void *ud, const XML_Char *name, const XML_Char **atts)
     }
 }
 
-static void on_end(void *ud, const XML_Char *name)
+static void end_element(parser_state *s, const char *name)
 {
-    parser_state *s = (parser_state *)ud;
     if (s->depth == 2 && !strcmp(name, "joint")) s->in_joint = false;
     if (s->depth == 2 && !strcmp(name, "link")) s->in_link = false;
     if (s->material && s->depth == s->material_depth) s->material = NULL;
@@ -440,6 +387,24 @@ static void on_end(void *ud, const XML_Char *name)
         }
     }
     s->depth--;
+}
+
+static marey_result on_start(void *user, const char *name, const char **atts, uint32_t line, uint32_t column)
+{
+    (void)column;
+    parser_state *s = (parser_state *)user;
+    s->line = line;
+    start_element(s, name, atts);
+    return s->result;
+}
+
+static marey_result on_end(void *user, const char *name, uint32_t line, uint32_t column)
+{
+    (void)column;
+    parser_state *s = (parser_state *)user;
+    s->line = line;
+    end_element(s, name);
+    return s->result;
 }
 
 /* Visuals onto their links (each link's in file order), their materials merged over the
@@ -607,45 +572,26 @@ marey_result marey_urdf_load_memory(const void *data, size_t size, const char *n
         marey_urdf_free(robot);
         return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
     }
-    /* The allocator lives in the robot's arena struct until the parser is freed. */
-    static const XML_Memory_Handling_Suite suite = {xml_malloc, xml_realloc, xml_free};
-    const marey_allocator *saved = xml_allocator;
-    xml_allocator = &robot->arena.allocator;
-    s.xml = XML_ParserCreate_MM(NULL, &suite, NULL);
-    if (!s.xml) {
-        xml_allocator = saved;
-        marey_urdf_free(robot);
-        mareyi_error_where(error, file, NULL, 0, 0);
-        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory creating the XML parser");
-    }
-    XML_SetUserData(s.xml, &s);
-    XML_SetElementHandler(s.xml, on_start, on_end);
-    /* expat takes an int length: feed large inputs in pieces. */
-    const char *p = (const char *)data;
-    size_t left = size;
-    bool ok = true;
-    do {
-        int chunk = left > (1u << 30) ? (1 << 30) : (int)left;
-        if (XML_Parse(s.xml, p, chunk, (size_t)chunk == left) == XML_STATUS_ERROR) {
-            ok = false;
-            break;
-        }
-        p += chunk, left -= (size_t)chunk;
-    } while (left > 0);
-    if (!ok && s.result == MAREY_OK) {
-        enum XML_Error code = XML_GetErrorCode(s.xml);
-        s.result = code == XML_ERROR_NO_MEMORY ? MAREY_ERROR_OUT_OF_MEMORY : MAREY_ERROR_PARSE;
-        mareyi_fail(error, s.result, "%s: %s",
-                    code == XML_ERROR_NO_MEMORY ? "out of memory parsing XML" : "malformed XML",
-                    XML_ErrorString(code));
-        mareyi_error_where(error, file, NULL, (uint32_t)XML_GetCurrentLineNumber(s.xml),
-                           (uint32_t)XML_GetCurrentColumnNumber(s.xml) + 1);
+    /* The XML reader's scratch (the open elements' names and the current tag) comes from
+     * the caller's allocator, under the same memory limit as the robot. */
+    mareyi_xml_options xo = {0};
+    xo.file = file;
+    xo.memory_limit = robot->arena.limit;
+    xo.allocator = &robot->arena.allocator;
+    xo.start = on_start;
+    xo.end = on_end;
+    xo.user = &s;
+    marey_result xr = mareyi_xml_parse((const char *)data, size, &xo, error);
+    if (xr != MAREY_OK && s.result == MAREY_OK) {
+        /* The reader's own error: its message and position are in `error`. */
+        s.result = xr;
+        char msg[MAREY_ERROR_MESSAGE_MAX];
+        snprintf(msg, sizeof msg, "%s", error ? error->message : "");
+        if (xr == MAREY_ERROR_PARSE) mareyi_fail(error, xr, "malformed XML: %s", msg);
+        else if (xr == MAREY_ERROR_OUT_OF_MEMORY) mareyi_fail(error, xr, "out of memory parsing XML");
     }
     if (s.result == MAREY_OK && !robot->name)
         fail_at(&s, 1, MAREY_ERROR_INVALID_DATA, "no <robot> element");
-    XML_ParserFree(s.xml);
-    xml_allocator = saved;
-    s.xml = NULL;
     if (s.result == MAREY_OK) resolve(&s);
     if (s.result != MAREY_OK) {
         marey_urdf_free(robot);

@@ -6,7 +6,7 @@
 # 1. `cmake --install` into a fresh prefix.
 # 2. A runtime that needs only sampling, FK, IK and skinning (app_core.c) builds with
 #    `cc app.c $(pkg-config --cflags --libs marey-core)` and nothing else, runs, and pulls
-#    in none of the other tiers' system libraries (EGL, GLES, CHOLMOD, expat, libpng,
+#    in none of the other tiers' system libraries (EGL, GLES, CHOLMOD, libpng,
 #    giflib).
 # 3. find_package(marey): the same program with marey::core and with marey::core_static,
 #    and a program using every tier (app_umbrella.c) with marey::marey and
@@ -15,9 +15,10 @@
 #    fprintf, vprintf, puts, fputs, putchar or perror.
 # 5. Nothing installed carries a path of the build machine (the build and source folders,
 #    an absolute library path) and the built-in scene (marey_demo_*) is not exported.
-# 6. Configuring without CHOLMOD, and without any pkg-config dependency (expat,
-#    EGL, GLES, libpng, giflib, cmocka), leaves out the tiers that need them, says so,
-#    and still builds marey-core, whose shared library then needs libc, libm and pthread
+# 6. Configuring without CHOLMOD, and without any pkg-config dependency (EGL,
+#    GLES, libpng, giflib, cmocka), leaves out the tiers that need them, says so,
+#    and still builds marey-core and marey-io (which needs none: its JSON and XML readers
+#    are its own), whose shared library then needs libc, libm and pthread
 #    only.
 #
 # Every check runs and reports; the script exits 1 when any failed. The configure checks
@@ -38,14 +39,14 @@ fail() {
 ok() { echo "install: ok: $*"; }
 
 # Libraries that only marey-io, marey-render and marey-heat may bring in.
-forbidden_libs='libEGL|libGLES|libcholmod|libexpat|libpng|libgif'
+forbidden_libs='libEGL|libGLES|libcholmod|libpng|libgif'
 check_ldd() { # check_ldd EXE WHAT: EXE must not load any forbidden library
     local found
     found=$(LD_LIBRARY_PATH="$libdir" ldd "$1" | grep -oE "($forbidden_libs)[^ ]*" | sort -u | tr '\n' ' ')
     if [ -n "$found" ]; then
         fail "$2 loads libraries of other tiers: $found"
     else
-        ok "$2 loads none of EGL, GLES, CHOLMOD, expat, libpng, giflib"
+        ok "$2 loads none of EGL, GLES, CHOLMOD, libpng, giflib"
     fi
 }
 
@@ -176,7 +177,7 @@ for f in $(find "$prefix" -type f \( -name '*.cmake' -o -name '*.pc' \) | sort);
     for p in "$build" "$src" "$prefix"; do
         grep -qF "$p" "$f" && leaks="$leaks\n  $rel names $p"
     done
-    # An absolute library path (/usr/lib/x86_64-linux-gnu/libexpat.so, /lib/...).
+    # An absolute library path (/usr/lib/x86_64-linux-gnu/libpng16.so, /lib/...).
     abs=$(grep -oE '(^|[ ";=])/(usr/)?(local/)?lib(32|64)?/[^ ";)]*' "$f" | sed 's/^[ ";=]//' | sort -u | tr '\n' ' ')
     [ -n "$abs" ] && leaks="$leaks\n  $rel names $abs"
 done
@@ -244,10 +245,10 @@ fi
 # b) nothing but libc, libm and pthread (no pkg-config module found, no CHOLMOD).
 if PKG_CONFIG_LIBDIR="$check_dir/empty_pkgconfig" PKG_CONFIG_PATH="" \
     cmake -S "$src" -B "$check_dir/core_only" "${common[@]}" >"$tmp/core_only.log" 2>&1; then
-    if grep -q 'left out for want of their dependencies: marey-io;marey-render;marey-heat' "$tmp/core_only.log" &&
+    if grep -q 'left out for want of their dependencies: marey-render;marey-heat' "$tmp/core_only.log" &&
         grep -q 'tests need cmocka' "$tmp/core_only.log" &&
-        grep -q 'building tiers core;' "$tmp/core_only.log"; then
-        ok "without any optional dependency: io, render, heat and the tests are left out and said so"
+        grep -q 'building tiers core;io;' "$tmp/core_only.log"; then
+        ok "without any optional dependency: render, heat and the tests are left out and said so; core and io are built"
     else
         grep 'marey' "$tmp/core_only.log" >&2
         fail "without the optional dependencies the configure step does not say what it leaves out"

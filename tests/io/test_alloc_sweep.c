@@ -167,7 +167,7 @@ static void test_loaders(void **state)
     assert_true(marey_test_alloc_sweep("OBJ", obj_load, &in, NULL) >= 2);
     free_input(&in);
     read_corpus(&in, "urdf/arm.urdf");
-    /* expat's memory comes from the allocator too: many more than the arena's blocks. */
+    /* The XML reader's scratch comes from the allocator too: more than the arena's blocks. */
     assert_true(marey_test_alloc_sweep("URDF", urdf_load, &in, NULL) >= 5);
     free_input(&in);
     read_corpus(&in, "json/curve.json");
