@@ -5,7 +5,7 @@
 # web/*.c. Left out (see docs/web.md): threads (no -pthread: marey_skin_pool_create and the
 # weights solvers' threads fall back or fail as on a one-core machine), EGL, CHOLMOD
 # (marey-heat), libpng/libjpeg/giflib (images stay encoded bytes; the page decodes them),
-# expat (URDF), ffmpeg (MP4), and the x86 SIMD kernels.
+# ffmpeg (MP4), and the x86 SIMD kernels. URDF is in: its XML reader is marey's own.
 
 set(MAREY_WEB_WARNINGS -Wall -Wextra -Wshadow -Wno-unused-parameter)
 if(MAREY_WERROR)
@@ -21,11 +21,11 @@ endif()
 set(MAREY_WEB_LIB_FOLDERS core math anim kin deform io)
 set(MAREY_WEB_LIB_EXCLUDE
   "_(avx2|avx512)\\.c$"          # x86 kernels: the scalar references run instead
-  "/src/io/urdf[^/]*\\.c$"       # URDF reads XML with expat, which has no wasm build here
 )
 set(MAREY_WEB_SOURCES
   ${PROJECT_SOURCE_DIR}/web/marey_web.c
   ${PROJECT_SOURCE_DIR}/web/marey_load_web.c
+  ${PROJECT_SOURCE_DIR}/web/marey_robot_web.c
 )
 # Functions the page calls through the module besides the EMSCRIPTEN_KEEPALIVE ones.
 set(MAREY_WEB_EXPORTS _malloc _free)

@@ -45,21 +45,16 @@ class Marey {
     return p;
   }
 
-  // Loads glTF (.gltf, .glb), BVH, OBJ or STL from bytes (Uint8Array or ArrayBuffer);
-  // `name` gives the format by its extension (else the first bytes tell) and names the
-  // file in messages. options.files: the files a .gltf refers to by relative URI, as
-  // { 'Fox.bin': Uint8Array, 'textures/skin.png': Uint8Array, ... }.
-  load(bytes, name = '<memory>', options = {}) {
+  // Writes options.files into a fresh folder of the module's file system; returns it, or
+  // '' when there are none.
+  _writeFiles(files, what) {
     const m = this._m;
-    if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
-    if (!(bytes instanceof Uint8Array)) throw new TypeError('marey.load: bytes must be a Uint8Array or ArrayBuffer');
     let dir = '';
-    const files = options.files || {};
     if (Object.keys(files).length) {
-      if (!m.FS) throw new Error('marey.load: this module has no file system for options.files');
+      if (!m.FS) throw new Error(`${what}: this module has no file system for options.files`);
       dir = `/marey_load_${++this._loads}`;
       for (const [rel, data] of Object.entries(files)) {
-        if (rel.split('/').includes('..') || rel.startsWith('/')) throw new Error(`marey.load: '${rel}': relative names only`);
+        if (rel.split('/').includes('..') || rel.startsWith('/')) throw new Error(`${what}: '${rel}': relative names only`);
         const parts = rel.split('/');
         let d = dir;
         m.FS.mkdirTree ? m.FS.mkdirTree(dir) : null;
@@ -70,6 +65,21 @@ class Marey {
         m.FS.writeFile(`${dir}/${rel}`, data instanceof ArrayBuffer ? new Uint8Array(data) : data);
       }
     }
+    return dir;
+  }
+
+  // Loads glTF (.gltf, .glb), BVH, OBJ, STL or URDF from bytes (Uint8Array or ArrayBuffer);
+  // `name` gives the format by its extension (else the first bytes tell) and names the
+  // file in messages. options.files: the files a .gltf refers to by relative URI, or a
+  // .urdf's visual meshes by relative or package://NAME/ path (under NAME/), as
+  // { 'Fox.bin': Uint8Array, 'textures/skin.png': Uint8Array, ... }. A URDF gives its
+  // skeleton (one node per link, then the visuals found); marey.loadRobot gives its joints
+  // and IK chains.
+  load(bytes, name = '<memory>', options = {}) {
+    const m = this._m;
+    if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
+    if (!(bytes instanceof Uint8Array)) throw new TypeError('marey.load: bytes must be a Uint8Array or ArrayBuffer');
+    const dir = this._writeFiles(options.files || {}, 'marey.load');
     const pData = this._copyIn(bytes);
     const pName = this._string(name);
     const pDir = this._string(dir);
@@ -85,6 +95,34 @@ class Marey {
       throw new Error(msg);
     }
     return new Asset(this, h, name);
+  }
+
+  // Loads a URDF robot from bytes: { name, links: [names], rootLink, joints: [{ name,
+  // type, parent, child (link indices), lower, upper (null without a <limit>) }],
+  // chain(base, tip), asset(), free() }. options.files as for load (the visual meshes).
+  loadRobot(bytes, name = '<memory>', options = {}) {
+    const m = this._m;
+    if (bytes instanceof ArrayBuffer) bytes = new Uint8Array(bytes);
+    if (!(bytes instanceof Uint8Array)) throw new TypeError('marey.loadRobot: bytes must be a Uint8Array or ArrayBuffer');
+    const dir = this._writeFiles(options.files || {}, 'marey.loadRobot');
+    const pData = this._copyIn(bytes);
+    const pName = this._string(name);
+    const pDir = this._string(dir);
+    const h = m._marey_web_robot_load(pData, bytes.length, pName, pDir);
+    m._free(pData);
+    m._free(pName);
+    m._free(pDir);
+    if (!h) {
+      if (dir) removeTree(m.FS, dir);
+      throw new Error(`${name}: out of memory`);
+    }
+    if (!m._marey_web_robot_ok(h)) {
+      const msg = m.UTF8ToString(m._marey_web_robot_message(h));
+      m._marey_web_robot_free(h);
+      if (dir) removeTree(m.FS, dir);
+      throw new Error(msg);
+    }
+    return new Robot(this, h, name, dir);
   }
 
   // A mesh to skin with your own palette: { positions: Float32Array (3 a vertex),
@@ -103,6 +141,162 @@ function removeTree(FS, path) {
     else FS.unlink(p);
   }
   FS.rmdir(path);
+}
+
+class Robot {
+  constructor(marey, handle, name, dir) {
+    const m = marey._m;
+    this._marey = marey;
+    this._m = m;
+    this._h = handle;
+    this._dir = dir; // the page's files stay until free(): asset() reads the meshes
+    this.name = name;
+    this.robotName = m.UTF8ToString(m._marey_web_robot_name(handle));
+    this.links = [];
+    for (let i = 0; i < m._marey_web_robot_link_count(handle); i++)
+      this.links.push(m.UTF8ToString(m._marey_web_robot_link_name(handle, i)));
+    this.rootLink = m._marey_web_robot_root_link(handle);
+    this.joints = [];
+    for (let i = 0; i < m._marey_web_robot_joint_count(handle); i++) {
+      const limit = !!m._marey_web_robot_joint_has_limit(handle, i);
+      this.joints.push({
+        name: m.UTF8ToString(m._marey_web_robot_joint_name(handle, i)),
+        type: m.UTF8ToString(m._marey_web_robot_joint_type(handle, i)),
+        parent: m._marey_web_robot_joint_parent(handle, i),
+        child: m._marey_web_robot_joint_child(handle, i),
+        lower: limit ? m._marey_web_robot_joint_lower(handle, i) : null,
+        upper: limit ? m._marey_web_robot_joint_upper(handle, i) : null,
+      });
+    }
+    this._chains = new Set();
+  }
+
+  _live() {
+    if (!this._h) throw new Error(`${this.name}: the robot was freed`);
+  }
+
+  // The robot as an Asset (marey.load of the URDF gives the same): a node per link, then
+  // the visuals whose meshes were among options.files.
+  asset() {
+    this._live();
+    const m = this._m;
+    const h = m._marey_web_robot_asset(this._h);
+    if (!h) throw new Error(`${this.name}: out of memory`);
+    if (!m._marey_web_asset_get(h)) {
+      const msg = m.UTF8ToString(m._marey_web_message(h));
+      m._marey_web_free(h);
+      throw new Error(msg);
+    }
+    return new Asset(this._marey, h, this.name);
+  }
+
+  // The IK chain from link `base` (null: the root link) to link `tip`, as `marey ik --urdf
+  // ROBOT --base BASE --tip TIP` makes it.
+  chain(base, tip) {
+    this._live();
+    const c = new RobotChain(this, base || '', tip);
+    this._chains.add(c);
+    return c;
+  }
+
+  free() {
+    if (!this._h) return;
+    for (const c of [...this._chains]) c.free();
+    this._m._marey_web_robot_free(this._h);
+    this._h = 0;
+    if (this._dir) removeTree(this._m.FS, this._dir);
+  }
+}
+
+class RobotChain {
+  constructor(robot, base, tip) {
+    const m = robot._m;
+    this._robot = robot;
+    this._m = m;
+    const pBase = robot._marey._string(base);
+    const pTip = robot._marey._string(tip);
+    this._c = m._marey_web_robot_chain_create(robot._h, pBase, pTip);
+    m._free(pBase);
+    m._free(pTip);
+    if (!this._c) throw new Error('out of memory');
+    const msg = m.UTF8ToString(m._marey_web_robot_chain_message(this._c));
+    if (msg) {
+      m._marey_web_robot_chain_free(this._c);
+      this._c = 0;
+      throw new Error(`${robot.name}: ${msg}`);
+    }
+    this.parameters = m._marey_web_robot_chain_parameter_count(this._c);
+    // The URDF joint of each parameter (its index in robot.joints).
+    this.joints = [];
+    for (let i = 0; i < this.parameters; i++) this.joints.push(m._marey_web_robot_chain_parameter_joint(this._c, i));
+  }
+
+  _values() {
+    return new Float64Array(this._m.HEAPU8.buffer, this._m._marey_web_robot_chain_values(this._c), this.parameters);
+  }
+
+  _tip() {
+    const m = this._m;
+    const p = m._malloc(7 * 8);
+    m._marey_web_robot_chain_forward(this._c, p);
+    const f = Array.from(new Float64Array(m.HEAPU8.buffer, p, 7));
+    m._free(p);
+    return { position: f.slice(0, 3), rotation: f.slice(3, 7) };
+  }
+
+  // The tip's frame for joint values q (one per parameter): { position: [x, y, z] in the
+  // base link's frame, rotation: [x, y, z, w] }.
+  forward(q) {
+    if (!this._c) throw new Error('the chain was freed');
+    if (!q || q.length !== this.parameters) throw new Error(`chain.forward: give ${this.parameters} joint values`);
+    this._values().set(q);
+    return this._tip();
+  }
+
+  // Solves for the tip at target [x, y, z] (the base link's frame) or [x, y, z, qx, qy,
+  // qz, qw] (with a unit quaternion), from zero joint values clamped into the limits, or
+  // from options.seed (one value per parameter), as `marey ik` does. Returns { result:
+  // 'ok' | 'not converged' | 'unreachable', positionError, orientationError, iterations,
+  // restarts, withinLimits, values: [..], joints: [{ name, value }], tip }.
+  solve(target, options = {}) {
+    if (!this._c) throw new Error('the chain was freed');
+    const m = this._m;
+    if (!target || (target.length !== 3 && target.length !== 7) || !Array.from(target).every(Number.isFinite))
+      throw new Error('chain.solve: the target is [x, y, z] or [x, y, z, qx, qy, qz, qw] with finite numbers');
+    const pose = target.length === 7;
+    let q = [0, 0, 0, 1];
+    if (pose) {
+      const n = Math.hypot(target[3], target[4], target[5], target[6]);
+      if (!(n > 1e-12)) throw new Error('chain.solve: the target quaternion is zero');
+      q = [target[3] / n, target[4] / n, target[5] / n, target[6] / n];
+    }
+    if (options.seed) {
+      if (options.seed.length !== this.parameters) throw new Error(`chain.solve: options.seed needs ${this.parameters} values`);
+      this._values().set(options.seed);
+    }
+    const r = m._marey_web_robot_chain_solve(this._c, target[0], target[1], target[2], q[0], q[1], q[2], q[3], pose, !options.seed);
+    const names = { 0: 'ok', [m._marey_web_result_not_converged()]: 'not converged', [m._marey_web_result_unreachable()]: 'unreachable' };
+    if (!(r in names)) throw new Error(`${this._robot.name}: ${m.UTF8ToString(m._marey_web_robot_chain_message(this._c))}`);
+    const values = Array.from(this._values());
+    return {
+      result: names[r],
+      positionError: m._marey_web_robot_chain_position_error(this._c),
+      orientationError: m._marey_web_robot_chain_orientation_error(this._c),
+      iterations: m._marey_web_robot_chain_iterations(this._c),
+      restarts: m._marey_web_robot_chain_restarts(this._c),
+      withinLimits: !!m._marey_web_robot_chain_within_limits(this._c),
+      values,
+      joints: values.map((value, i) => ({ name: this._robot.joints[this.joints[i]].name, value })),
+      tip: this._tip(),
+    };
+  }
+
+  free() {
+    if (!this._c) return;
+    this._m._marey_web_robot_chain_free(this._c);
+    this._c = 0;
+    this._robot._chains.delete(this);
+  }
 }
 
 class Asset {

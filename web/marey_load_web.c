@@ -1,13 +1,14 @@
 /* web/marey_load_web.c — loading an asset from bytes in the WebAssembly module (marey-io):
- * glTF and GLB (images kept as encoded bytes: the page decodes them), BVH, OBJ and STL,
- * picked by the name's extension, else by the first bytes. URDF needs expat, which the web
- * build leaves out: a .urdf is refused with a message that says so. */
+ * glTF and GLB (images kept as encoded bytes: the page decodes them), BVH, OBJ, STL and
+ * URDF (the robot's skeleton, with the visual meshes found among the files the page gave),
+ * picked by the name's extension, else by the first bytes. */
 #include "marey_web.h"
 
 #include "marey/bvh.h"
 #include "marey/gltf.h"
 #include "marey/obj.h"
 #include "marey/stl.h"
+#include "marey/urdf.h"
 
 #include <emscripten/emscripten.h>
 #include <stdio.h>
@@ -68,15 +69,28 @@ EMSCRIPTEN_KEEPALIVE marey_web_asset *marey_web_load(const uint8_t *data, size_t
     case MAREY_FORMAT_STL:
         r = marey_stl_load_memory(data, size, name, &options, &asset, NULL, &err);
         break;
-    case MAREY_FORMAT_URDF:
-        snprintf(h->message, sizeof h->message,
-                 "%s: URDF is not part of the web build (its XML reader, expat, is left out); "
-                 "convert the robot to glTF with `marey convert`", name);
-        return h;
+    case MAREY_FORMAT_URDF: {
+        /* Messages name the file as given; its meshes are looked for as if it lay in
+         * base_dir, so relative and package:// paths resolve among the page's files. */
+        marey_urdf *robot = NULL;
+        r = marey_urdf_load_memory(data, size, name, &options, &robot, &err);
+        if (r == MAREY_OK && base_dir) {
+            char path[1024];
+            snprintf(path, sizeof path, "%s/%s", base_dir, name);
+            if (!(robot->file = marey_arena_strdup(&robot->arena, path))) {
+                marey_urdf_free(robot);
+                snprintf(h->message, sizeof h->message, "%s: out of memory", name);
+                return h;
+            }
+        }
+        if (r == MAREY_OK) r = marey_urdf_to_asset(robot, &options, &asset, &err);
+        marey_urdf_free(robot);
+        break;
+    }
     default:
         snprintf(h->message, sizeof h->message,
-                 "%s: not a glTF, GLB, BVH, OBJ or STL file (name it .gltf, .glb, .bvh, .obj or .stl)",
-                 name);
+                 "%s: not a glTF, GLB, BVH, OBJ, STL or URDF file (name it .gltf, .glb, .bvh, .obj, .stl "
+                 "or .urdf)", name);
         return h;
     }
     if (r != MAREY_OK) {

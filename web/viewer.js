@@ -12,7 +12,8 @@
   const BENCH_SECONDS = 4;
   const STYLES = ['shaded', 'ink', 'wire', 'unlit'];
   const SKINNINGS = ['lbs', 'dqs', 'gpu'];
-  const MAIN_FORMATS = ['.glb', '.gltf', '.bvh', '.obj', '.stl'];
+  // The main file of a choice is the first kind here: a .urdf before the meshes it names.
+  const MAIN_FORMATS = ['.urdf', '.glb', '.gltf', '.bvh', '.obj', '.stl'];
 
   const $ = (id) => document.getElementById(id);
   const canvas = $('canvas');
@@ -211,7 +212,7 @@
     };
     const main = files.slice().sort((a, b) => rank(a) - rank(b))[0];
     if (!main || rank(main) === MAIN_FORMATS.length)
-      throw new Error('none of ' + files.map((f) => f.name).join(', ') + ' is a glTF, GLB, BVH, OBJ or STL file');
+      throw new Error('none of ' + files.map((f) => f.name).join(', ') + ' is a glTF, GLB, BVH, OBJ, STL or URDF file');
     await load(files, main.name);
     state.t = 0;
     state.playing = true;

@@ -3,6 +3,8 @@
 // without clips) at several times, node world matrices compared entry by entry; the
 // world-space vertices of every primitive too, by LBS and DQS (asset.skin against
 // `marey sample --skinning lbs|dqs`); IK (chain.solve reaches a reachable target);
+// the Panda's URDF (its links' rest pose as `marey sample` gives it; its joints as the
+// file names them; IK and forward kinematics as `marey ik --urdf --json` gives them);
 // and broken files, whose Error must carry the loader's message, the same as the native
 // tool prints.
 //
@@ -238,6 +240,60 @@ for (const [file, files] of models) compareModel(file, files);
   }
 }
 
+// URDF: the Panda (../shared/robots/panda_arm.urdf, whose meshes are not beside it, so
+// both sides leave the visuals empty): the rest pose of its links as `marey sample`
+// gives it, its joints as the file names them (read here with a regular expression), and
+// marey.loadRobot's chains against `marey ik --urdf FILE --tip panda_link8 --json`.
+{
+  const file = path.join(shared, 'robots/panda_arm.urdf');
+  if (!fs.existsSync(file)) fail(`${file} is absent`);
+  else {
+    compareModel(file, {});
+    const text = fs.readFileSync(file, 'utf8');
+    const robot = api.loadRobot(fs.readFileSync(file), 'panda_arm.urdf');
+    // The robot's joints have a type; a <transmission>'s <joint name> refers to one.
+    const want = [...text.matchAll(/<joint\s+name="([^"]+)"\s+type=/g)].map((m) => m[1]);
+    const got = robot.joints.map((j) => j.name);
+    if (JSON.stringify(got) !== JSON.stringify(want)) fail(`panda_arm.urdf joints: ${got} (the file: ${want})`);
+    const links = [...text.matchAll(/<link\s+name="([^"]+)"/g)].map((m) => m[1]);
+    if (JSON.stringify(robot.links) !== JSON.stringify(links)) fail(`panda_arm.urdf links: ${robot.links} (the file: ${links})`);
+    const chain = robot.chain(null, 'panda_link8');
+    // A position target and a pose target (tip pointing down).
+    for (const target of [[0.4, 0.2, 0.5], [0.3, -0.3, 0.6, 1, 0, 0, 0]]) {
+      const ref = JSON.parse(execFileSync(marey, ['ik', '--urdf', file, '--tip', 'panda_link8', '--target',
+        target.join(','), '--json'], { encoding: 'utf8' }));
+      const r = chain.solve(target);
+      const label = `panda_arm.urdf IK to ${target}`;
+      const result = { ok: 'converged', 'not converged': 'not converged', unreachable: 'unreachable' }[r.result];
+      if (result !== ref.result) fail(`${label}: ${r.result}, native ${ref.result}`);
+      if (JSON.stringify(r.joints.map((j) => j.name)) !== JSON.stringify(ref.joints.map((j) => j.name)))
+        fail(`${label}: joints ${r.joints.map((j) => j.name)}, native ${ref.joints.map((j) => j.name)}`);
+      // The same double-precision solver on both sides (the native build may fuse
+      // multiply-adds, wasm does not): the solutions agree to well within the solver's
+      // 1e-6 tolerance; 1e-6 radians is allowed.
+      let dq = 0;
+      r.joints.forEach((j, i) => (dq = Math.max(dq, Math.abs(j.value - ref.joints[i].value))));
+      if (!(dq <= 1e-6)) fail(`${label}: joint values differ from native by ${dq}`);
+      // Forward kinematics of the native solution: the tip it prints (9 significant digits).
+      const f = chain.forward(ref.joints.map((j) => j.value));
+      let dt = 0;
+      for (let k = 0; k < 3; k++) dt = Math.max(dt, Math.abs(f.position[k] - ref.tip.position[k]));
+      for (let k = 0; k < 4; k++) dt = Math.max(dt, Math.abs(f.rotation[k] - ref.tip.rotation[k]));
+      if (!(dt <= 1e-8)) fail(`${label}: forward kinematics of the native joints differs by ${dt} from the native tip`);
+      checks += r.joints.length + 7;
+      console.log(`ok ${label}: ${r.result} in ${r.iterations} iterations (native ${ref.iterations}), joints within ${dq.toExponential(1)}, tip within ${dt.toExponential(1)}`);
+    }
+    let msg = '';
+    try {
+      robot.chain(null, 'no_such_link');
+    } catch (e) {
+      msg = e.message;
+    }
+    if (!/no_such_link/.test(msg)) fail(`a chain to an unknown link: '${msg}'`);
+    robot.free();
+  }
+}
+
 // Broken files: the Error carries the loader's message, the one `marey sample` prints.
 {
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'marey-web-'));
@@ -247,7 +303,7 @@ for (const [file, files] of models) compareModel(file, files);
     ['truncated.glb', fox.subarray(0, 1000)],
     ['broken.gltf', Buffer.from('{"asset": {"version": "2.0"}, "nodes": [{"children": [7]}]}')],
     ['broken.bvh', Buffer.from(walk.replace(/OFFSET/, 'OFSET'))],
-    ['robot.urdf', Buffer.from('<robot name="r"><link name="a"/></robot>')],
+    ['robot.urdf', Buffer.from('<robot name="r"><link name="a"/></robt>')],
     ['notes.txt', Buffer.from('not a model')],
   ];
   for (const [n, bytes] of cases) {
@@ -262,9 +318,7 @@ for (const [file, files] of models) compareModel(file, files);
       continue;
     }
     if (!msg.startsWith(n)) fail(`${n}: the message does not name the file: ${msg}`);
-    if (n.endsWith('.urdf')) {
-      if (!/URDF is not part of the web build/.test(msg)) fail(`${n}: ${msg}`);
-    } else if (!n.endsWith('.txt')) {
+    if (!n.endsWith('.txt')) {
       fs.writeFileSync(path.join(tmp, n), bytes);
       const r = spawnSync(marey, ['sample', n], { cwd: tmp, encoding: 'utf8' });
       if (r.status !== 1 || !r.stderr.includes(msg))
