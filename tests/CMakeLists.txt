@@ -92,7 +92,8 @@ if(MAREY_FUZZ)
     add_executable(${name} ${src})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    # fuzz_json_parse reaches the JSON reader's internal header (src/io/json.h).
+    # fuzz_json_parse and fuzz_xml reach the JSON and XML readers' internal headers
+    # (src/io/json.h, src/io/xml.h).
     target_include_directories(${name} PRIVATE ${MAREY_SRC_DIRS})
     target_link_libraries(${name} PRIVATE marey_umbrella_static)
   endforeach()
