@@ -184,8 +184,10 @@ static uint32_t facet_normals(const float *xyz, const float *fn, uint32_t count,
     uint32_t degenerate = 0;
     for (uint32_t t = 0; t < count; t++) {
         const float *a = xyz + 9 * (size_t)t, *b = a + 3, *c = a + 6;
-        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-        double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        /* Differences in double: two finite floats of opposite sign near FLT_MAX differ
+         * by more than FLT_MAX, which a float subtraction would round to infinity. */
+        double u[3] = {(double)b[0] - a[0], (double)b[1] - a[1], (double)b[2] - a[2]};
+        double v[3] = {(double)c[0] - a[0], (double)c[1] - a[1], (double)c[2] - a[2]};
         double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
         double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         /* Zero area in double precision from float corners: the cross product is exactly

@@ -134,6 +134,28 @@ static void test_degenerate_normal(void **state)
     free(b);
 }
 
+/* Corners of opposite sign near FLT_MAX: their differences exceed FLT_MAX, so they must be
+ * taken in double, or the normal comes out NaN. The triangle lies in the plane x = 0, so its
+ * normal is exactly ±x; 1e-6 is a few float ulps of a unit component. */
+static void test_normal_near_flt_max(void **state)
+{
+    (void)state;
+    const float big[9] = {0, 2.5e38f, 0, 0, -1.7e38f, -1.7e38f, 0, 0, 1};
+    size_t size;
+    uint8_t *b = binary_stl(1, big, NULL, NULL, &size);
+    marey_asset *a = NULL;
+    marey_stl_info info;
+    assert_int_equal(marey_stl_load_memory(b, size, "x.stl", NULL, &a, &info, NULL), MAREY_OK);
+    assert_int_equal(info.degenerate_count, 0);
+    const float *n = a->meshes[0].primitives[0].normals;
+    for (int c = 0; c < 3; c++) {
+        assert_true(fabsf(fabsf(n[3 * c]) - 1) < 1e-6f);
+        assert_true(fabsf(n[3 * c + 1]) < 1e-6f && fabsf(n[3 * c + 2]) < 1e-6f);
+    }
+    marey_asset_free(a);
+    free(b);
+}
+
 static void test_empty(void **state)
 {
     (void)state;
@@ -277,6 +299,7 @@ int main(void)
         cmocka_unit_test(test_binary_header_says_solid),
         cmocka_unit_test(test_ascii),
         cmocka_unit_test(test_degenerate_normal),
+        cmocka_unit_test(test_normal_near_flt_max),
         cmocka_unit_test(test_empty),
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_memory_limit),
