@@ -17,6 +17,8 @@
 #
 # To keep a minimised corpus after a long run (new inputs that add coverage, without the
 # shared files): MAREY_FUZZ_MERGE=1 scripts/fuzz.sh TARGET SECONDS.
+# To go on past a finding instead of stopping at the first (libFuzzer's fork mode: each
+# crash, leak or timeout is written and the run continues): MAREY_FUZZ_KEEP_GOING=1.
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -65,14 +67,19 @@ for t in $targets; do
     seed_shared "$t" "$work/corpus"
     dict=()
     [ -f "tests/fuzz/dict/$t.dict" ] && dict=(-dict="tests/fuzz/dict/$t.dict")
+    mode=(-jobs="$jobs" -workers="$jobs")
+    [ "${MAREY_FUZZ_KEEP_GOING:-0}" = 1 ] &&
+        mode=(-fork="$jobs" -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
     echo "== fuzz_$t: $seconds s, $jobs job(s), $(ls "$work/corpus" | wc -l) seeds"
     rc=0
     "$build/tests/fuzz_$t" "$work/corpus" "${dict[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 \
-        -timeout=10 -print_final_stats=1 -jobs="$jobs" -workers="$jobs" \
+        -timeout=10 -print_final_stats=1 "${mode[@]}" \
         -artifact_prefix="$build/findings/$t/" >"$build/findings/$t/log.txt" 2>&1 || rc=$?
     [ "$jobs" -gt 1 ] && cat fuzz-*.log >>"$build/findings/$t/log.txt" 2>/dev/null && rm -f fuzz-*.log
     grep -E "^#[0-9]+.*(DONE|pulse)|stat::number_of_executed_units|stat::average_exec_per_sec|cov:" \
         "$build/findings/$t/log.txt" | tail -n 3
+    found=$(find "$build/findings/$t" -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' -o -name 'oom-*' | wc -l)
+    if [ "$found" -gt 0 ]; then echo "fuzz_$t: $found finding(s)" >&2; [ "$rc" -ne 0 ] || rc=1; fi
     if [ "$rc" -ne 0 ]; then
         echo "fuzz_$t: exit $rc; findings in $build/findings/$t/" >&2
         status=1
