@@ -66,3 +66,28 @@ const char *marey_test_tmpdir(void)
     }
     return dir;
 }
+
+uint8_t *marey_test_glb(const char *json, const marey_test_bytes *pieces, size_t piece_count,
+                        size_t *size)
+{
+    size_t jn = strlen(json), jp = (jn + 3) & ~(size_t)3, bp = 0;
+    for (size_t i = 0; i < piece_count; i++) bp += (pieces[i].size + 3) & ~(size_t)3;
+    size_t total = 12 + 8 + jp + (piece_count ? 8 + bp : 0);
+    uint8_t *g = calloc(1, total);
+    assert_non_null(g);
+    uint32_t h[5] = {0x46546C67u /* "glTF" */, 2, (uint32_t)total, (uint32_t)jp, 0x4E4F534Au /* "JSON" */};
+    memcpy(g, h, sizeof h);
+    memcpy(g + 20, json, jn);
+    memset(g + 20 + jn, ' ', jp - jn);
+    if (piece_count) {
+        uint32_t b[2] = {(uint32_t)bp, 0x004E4942u /* "BIN" */};
+        memcpy(g + 20 + jp, b, 8);
+        uint8_t *p = g + 28 + jp;
+        for (size_t i = 0; i < piece_count; i++) {
+            if (pieces[i].size) memcpy(p, pieces[i].data, pieces[i].size);
+            p += (pieces[i].size + 3) & ~(size_t)3;
+        }
+    }
+    *size = total;
+    return g;
+}

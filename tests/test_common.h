@@ -84,6 +84,19 @@ const char *marey_test_shared_path(const char *relative);
 /* A temporary directory for the test's outputs (created on first use). */
 const char *marey_test_tmpdir(void);
 
+/* A piece of bytes (of a GLB's BIN chunk). */
+typedef struct marey_test_bytes {
+    const void *data;
+    size_t size;
+} marey_test_bytes;
+
+/* A GLB (glTF 2.0's binary container) built in memory: the 12-byte header, the JSON chunk
+ * (`json`, padded with spaces to a multiple of 4), then, when `piece_count` > 0, a BIN
+ * chunk of the pieces one after another, each starting on a multiple of 4 (zero bytes
+ * between them and at the end). The buffer is the caller's to free; *size is its length. */
+uint8_t *marey_test_glb(const char *json, const marey_test_bytes *pieces, size_t piece_count,
+                        size_t *size);
+
 /* assert |a - b| <= tol with the values printed on failure. */
 #define assert_near(a, b, tol)                                                                   \
     do {                                                                                         \

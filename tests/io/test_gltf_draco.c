@@ -359,21 +359,8 @@ static float target_deltas[NV * 3];
 
 static uint8_t *glb(const char *json, const uint8_t *stream, size_t stream_size, size_t *size)
 {
-    size_t jn = (strlen(json) + 3) & ~(size_t)3;
-    size_t s4 = (stream_size + 3) & ~(size_t)3;
-    size_t bn = s4 + sizeof target_deltas;
-    *size = 12 + 8 + jn + 8 + bn;
-    uint8_t *g = (uint8_t *)calloc(1, *size);
-    assert_non_null(g);
-    uint32_t h[5] = {0x46546C67u, 2, (uint32_t)*size, (uint32_t)jn, 0x4E4F534Au};
-    memcpy(g, h, sizeof h);
-    memset(g + 20, ' ', jn);
-    memcpy(g + 20, json, strlen(json));
-    uint32_t b[2] = {(uint32_t)bn, 0x004E4942u};
-    memcpy(g + 20 + jn, b, 8);
-    memcpy(g + 28 + jn, stream, stream_size);
-    memcpy(g + 28 + jn + s4, target_deltas, sizeof target_deltas);
-    return g;
+    marey_test_bytes bin[2] = {{stream, stream_size}, {target_deltas, sizeof target_deltas}};
+    return marey_test_glb(json, bin, 2, size);
 }
 
 /* The glTF of a Draco primitive (POSITION, JOINTS_0, WEIGHTS_0 in the stream, one morph

@@ -76,28 +76,6 @@ static char *make_json_uri(const char *uri_head, const void *bin, size_t n, cons
 }
 #define OCTET "data:application/octet-stream;base64,"
 
-/* A GLB with a JSON chunk and, when `bin` is not NULL, a BIN chunk. */
-static size_t make_glb(uint8_t *out, size_t cap, const char *json, const uint8_t *bin,
-                       size_t bin_size)
-{
-    size_t jn = strlen(json), jp = (jn + 3) & ~(size_t)3, bp = (bin_size + 3) & ~(size_t)3;
-    size_t total = 12 + 8 + jp + (bin ? 8 + bp : 0);
-    assert_true(total <= cap);
-    memset(out, 0, total);
-    uint32_t h[3] = {0x46546C67u, 2, (uint32_t)total};
-    memcpy(out, h, 12);
-    uint32_t ch[2] = {(uint32_t)jp, 0x4E4F534Au};
-    memcpy(out + 12, ch, 8);
-    memcpy(out + 20, json, jn);
-    memset(out + 20 + jn, ' ', jp - jn);
-    if (bin) {
-        uint32_t cb[2] = {(uint32_t)bp, 0x004E4942u};
-        memcpy(out + 20 + jp, cb, 8);
-        memcpy(out + 28 + jp, bin, bin_size);
-    }
-    return total;
-}
-
 /* Writes bytes to <tmpdir>/<name>; returns the path (static storage). */
 static const char *save(const char *name, const void *data, size_t size)
 {
@@ -241,12 +219,13 @@ static void test_buffer_without_uri(void **state)
     /* GLB: buffer 0 is the BIN chunk, buffer 1 has no uri and nothing reads it. */
     const char *gj = "{" ASSET ",\"buffers\":[{\"byteLength\":44},{\"byteLength\":8}],"
                      "\"bufferViews\":[" TRI_VIEWS "],\"accessors\":[" TRI_ACCESSORS "]," TRI_MESH "}";
-    uint8_t glb[2048];
-    size_t n = make_glb(glb, sizeof glb, gj, bin, sizeof bin);
+    size_t n;
+    uint8_t *glb = marey_test_glb(gj, &(marey_test_bytes){bin, sizeof bin}, 1, &n);
     marey_error err;
     assert_int_equal(load_named("lenient_glb_buffer1_nouri.glb", glb, n, &a, &err), MAREY_OK);
     check_triangle(a);
     marey_asset_free(a);
+    free(glb);
 
     /* Reading it is an error that names the buffer, and who read it. */
     json = make_json_uri(OCTET, bin, sizeof bin,
@@ -279,9 +258,10 @@ static void test_buffer_without_uri(void **state)
                  "images[0].bufferView: bufferView 2 is in buffer 1, which has no data");
     free(json);
     /* A GLB whose buffer 0 has no uri and no BIN chunk to give it stays refused. */
-    n = make_glb(glb, sizeof glb, gj, NULL, 0);
+    glb = marey_test_glb(gj, NULL, 0, &n);
     expect_error_named("lenient_glb_no_bin.glb", glb, n, MAREY_ERROR_INVALID_DATA,
                        "buffers[0]: the buffer has no uri and the GLB has no BIN chunk");
+    free(glb);
 }
 
 /* ---- versions ------------------------------------------------------------------------------
@@ -648,8 +628,8 @@ static void test_data_uris(void **state)
              "\"images\":[{\"uri\":\"data:image/png;base64,%s\"}]," TRI_MESH "}",
              img);
     free(img);
-    uint8_t glb[4096];
-    size_t n = make_glb(glb, sizeof glb, gj, bin, sizeof bin);
+    size_t n;
+    uint8_t *glb = marey_test_glb(gj, &(marey_test_bytes){bin, sizeof bin}, 1, &n);
     marey_error err;
     assert_int_equal(load_named("lenient_glb_data_uri.glb", glb, n, &a, &err), MAREY_OK);
     check_triangle(a);
@@ -658,6 +638,7 @@ static void test_data_uris(void **state)
     assert_string_equal(a->images[0].mime_type, "image/png");
     assert_int_equal(a->images[0].size, sizeof png);
     marey_asset_free(a);
+    free(glb);
 
     /* An image whose data: URI says application/octet-stream: its type from its bytes. */
     img = base64(png, sizeof png);
@@ -858,15 +839,17 @@ static void test_hostile_kept(void **state)
     marey_asset_free(a);
     free(json);
     /* GLB: a chunk length that lies, a truncated header. */
-    uint8_t bin[44], glb[2048];
+    uint8_t bin[44];
     tri_bin(bin);
     const char *gj = "{" ASSET ",\"buffers\":[{\"byteLength\":44}],"
                      "\"bufferViews\":[" TRI_VIEWS "],\"accessors\":[" TRI_ACCESSORS "]," TRI_MESH "}";
-    size_t n = make_glb(glb, sizeof glb, gj, bin, sizeof bin);
+    size_t n;
+    uint8_t *glb = marey_test_glb(gj, &(marey_test_bytes){bin, sizeof bin}, 1, &n);
     uint32_t big = 0x7FFFFFF0u;
     memcpy(glb + 12, &big, 4);
     expect_error_named("lenient_lying_chunk.glb", glb, n, MAREY_ERROR_PARSE, "runs past the end");
     expect_error_named("lenient_truncated.glb", glb, 10, MAREY_ERROR_PARSE, "truncated GLB");
+    free(glb);
 }
 
 int main(void)

@@ -495,28 +495,6 @@ static void test_influences_and_materials(void **state)
     free(json);
 }
 
-/* A GLB with JSON and BIN chunks, built here. */
-static size_t make_glb(uint8_t *out, size_t cap, const char *json, const uint8_t *bin,
-                       size_t bin_size)
-{
-    size_t jn = strlen(json), jp = (jn + 3) & ~(size_t)3, bp = (bin_size + 3) & ~(size_t)3;
-    size_t total = 12 + 8 + jp + (bin ? 8 + bp : 0);
-    assert_true(total <= cap);
-    memset(out, 0, total);
-    uint32_t h[3] = {0x46546C67u, 2, (uint32_t)total};
-    memcpy(out, h, 12);
-    uint32_t ch[2] = {(uint32_t)jp, 0x4E4F534Au};
-    memcpy(out + 12, ch, 8);
-    memcpy(out + 20, json, jn);
-    memset(out + 20 + jn, ' ', jp - jn);
-    if (bin) {
-        uint32_t cb[2] = {(uint32_t)bp, 0x004E4942u};
-        memcpy(out + 20 + jp, cb, 8);
-        memcpy(out + 28 + jp, bin, bin_size);
-    }
-    return total;
-}
-
 static const char glb_json[] =
     "{" ASSET ",\"buffers\":[{\"byteLength\":44}],"
     "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":6}],"
@@ -528,9 +506,10 @@ static const char glb_json[] =
 static void test_glb(void **state)
 {
     (void)state;
-    uint8_t bin[44], glb[2048];
+    uint8_t bin[44];
     tri_bin(bin);
-    size_t n = make_glb(glb, sizeof glb, glb_json, bin, sizeof bin);
+    size_t n;
+    uint8_t *glb = marey_test_glb(glb_json, &(marey_test_bytes){bin, sizeof bin}, 1, &n);
     marey_asset *a;
     marey_error err;
     marey_load_options opts = {0};
@@ -539,6 +518,7 @@ static void test_glb(void **state)
     assert_int_equal(a->format, MAREY_FORMAT_GLB);
     assert_near(a->meshes[0].primitives[0].positions[3], 1, 0);
     marey_asset_free(a);
+    free(glb);
 }
 
 /* An external .bin beside the .gltf, found through marey_gltf_load_file. */
@@ -664,9 +644,11 @@ static void test_bad_asset(void **state)
 static void test_bad_glb(void **state)
 {
     (void)state;
-    uint8_t bin[44], glb[2048];
+    uint8_t bin[44];
     tri_bin(bin);
-    size_t n = make_glb(glb, sizeof glb, glb_json, bin, sizeof bin);
+    size_t n;
+    uint8_t *glb = marey_test_glb(glb_json, &(marey_test_bytes){bin, sizeof bin}, 1, &n);
+    assert_true(n <= 2048);
     /* Truncated: the header promises more than there is. */
     expect_error_bytes(glb, n - 10, MAREY_ERROR_PARSE, "truncated GLB");
     expect_error_bytes(glb, 8, MAREY_ERROR_PARSE, "truncated GLB");
@@ -685,8 +667,9 @@ static void test_bad_glb(void **state)
     memcpy(g2 + 16, "BIN", 4);
     expect_error_bytes(g2, n, MAREY_ERROR_PARSE, "not JSON");
     /* Buffer 0 without uri and no BIN chunk. */
-    size_t m = make_glb(g2, sizeof g2, glb_json, NULL, 0);
-    expect_error_bytes(g2, m, MAREY_ERROR_INVALID_DATA, "buffers[0]: the buffer has no uri and "
+    size_t m;
+    uint8_t *g3 = marey_test_glb(glb_json, NULL, 0, &m);
+    expect_error_bytes(g3, m, MAREY_ERROR_INVALID_DATA, "buffers[0]: the buffer has no uri and "
                                                         "the GLB has no BIN chunk");
     /* Header length below 12. */
     memcpy(g2, glb, n);
@@ -694,8 +677,11 @@ static void test_bad_glb(void **state)
     memcpy(g2 + 8, &small, 4);
     expect_error_bytes(g2, n, MAREY_ERROR_PARSE, "shorter than the header");
     /* A BIN chunk shorter than the buffer's byteLength. */
-    m = make_glb(g2, sizeof g2, glb_json, bin, 20);
-    expect_error_bytes(g2, m, MAREY_ERROR_INVALID_DATA, "buffer 0 holds 20 bytes but its byteLength is 44");
+    free(g3);
+    g3 = marey_test_glb(glb_json, &(marey_test_bytes){bin, 20}, 1, &m);
+    expect_error_bytes(g3, m, MAREY_ERROR_INVALID_DATA, "buffer 0 holds 20 bytes but its byteLength is 44");
+    free(g3);
+    free(glb);
 }
 
 static void test_bad_base64(void **state)
@@ -1481,7 +1467,7 @@ static void test_bad_textures(void **state)
 static void test_image_sources(void **state)
 {
     (void)state;
-    uint8_t bin[44 + 12], glb[4096];
+    uint8_t bin[44 + 12];
     tri_bin(bin);
     memcpy(bin + 44, fake_png, sizeof fake_png);
     const char *json =
@@ -1494,7 +1480,8 @@ static void test_image_sources(void **state)
         "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
         "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1,\"material\":0}]}],"
         "\"nodes\":[{\"mesh\":0}]}";
-    size_t n = make_glb(glb, sizeof glb, json, bin, sizeof bin);
+    size_t n;
+    uint8_t *glb = marey_test_glb(json, &(marey_test_bytes){bin, sizeof bin}, 1, &n);
     marey_asset *a;
     marey_error err;
     marey_load_options opts = {0};
@@ -1506,6 +1493,7 @@ static void test_image_sources(void **state)
     assert_string_equal(a->images[0].mime_type, "image/png");
     assert_int_equal(a->materials[0].base_color_texture.texture, 0);
     marey_asset_free(a);
+    free(glb);
 
     char img_path[1200], gltf_path[1200];
     snprintf(img_path, sizeof img_path, "%s/tex ture.png", marey_test_tmpdir());

@@ -270,18 +270,9 @@ static void test_gltf_textures(void **state)
              "{\"source\":0,\"extensions\":{\"KHR_texture_basisu\":{\"source\":1}}},"
              "{\"extensions\":{\"KHR_texture_basisu\":{\"source\":1}}}]}",
              bn, w.size);
-    size_t jn = (strlen(json) + 3) & ~(size_t)3, size = 12 + 8 + jn + 8 + bn;
-    uint8_t *g = (uint8_t *)calloc(1, size);
-    assert_non_null(g);
-    uint32_t h[5] = {0x46546C67u, 2, (uint32_t)size, (uint32_t)jn, 0x4E4F534Au};
-    memcpy(g, h, sizeof h);
-    memset(g + 20, ' ', jn);
-    memcpy(g + 20, json, strlen(json));
-    uint32_t b[2] = {(uint32_t)bn, 0x004E4942u};
-    memcpy(g + 20 + jn, b, 8);
-    memcpy(g + 28 + jn, png, 8);
-    memcpy(g + 28 + jn + 8, ktx2, 12);
-    memcpy(g + 28 + jn + 20, w.data, w.size);
+    marey_test_bytes bin[3] = {{png, sizeof png}, {ktx2, sizeof ktx2}, {w.data, w.size}};
+    size_t size;
+    uint8_t *g = marey_test_glb(json, bin, 3, &size);
     marey_asset *a = NULL;
     marey_error e = {0};
     assert_int_equal(marey_gltf_load_memory(g, size, NULL, "tex.glb", NULL, &a, &e), MAREY_OK);

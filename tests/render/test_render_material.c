@@ -111,14 +111,6 @@ typedef struct quad_spec {
     bool normal_map;         /* the image is the normal texture, not the base colour's */
 } quad_spec;
 
-static void put(uint8_t **p, const void *data, size_t n)
-{
-    memcpy(*p, data, n);
-    *p += n;
-}
-
-static void put_u32(uint8_t **p, uint32_t v) { put(p, &v, 4); }
-
 /* The quad [-1, 1]² at z = 0 facing +z, uv (0, 0) at the top-left, as a GLB at path. */
 static void write_quad(const char *path, const quad_spec *q)
 {
@@ -166,23 +158,12 @@ static void write_quad(const char *path, const quad_spec *q)
         material_tex, normal_tex, q->alpha ? q->alpha : "OPAQUE", q->double_sided ? "true" : "false", images, ext,
         q->image_size ? q->image_size : 4, bin_padded);
     assert_true(n > 0 && (size_t)n < sizeof json);
-    size_t json_padded = ((size_t)n + 3) & ~(size_t)3;
-    size_t total = 12 + 8 + json_padded + 8 + bin_padded;
-    uint8_t *glb = calloc(1, total), *p = glb;
-    put_u32(&p, 0x46546C67);
-    put_u32(&p, 2);
-    put_u32(&p, (uint32_t)total);
-    put_u32(&p, (uint32_t)json_padded);
-    put_u32(&p, 0x4E4F534A);
-    put(&p, json, (size_t)n);
-    for (size_t i = (size_t)n; i < json_padded; i++) *p++ = ' ';
-    put_u32(&p, (uint32_t)bin_padded);
-    put_u32(&p, 0x004E4942);
-    put(&p, pos, 48);
-    put(&p, uv, 32);
-    put(&p, idx, 16);
-    put(&p, green, 64);
-    if (q->image) put(&p, q->image, q->image_size);
+    static const uint8_t no_image[4] = {0};
+    marey_test_bytes bin[5] = {{pos, 48}, {uv, 32}, {idx, 16}, {green, 64},
+                               {q->image_size ? (const void *)q->image : no_image, q->image_size ? q->image_size : 4}};
+    size_t total;
+    uint8_t *glb = marey_test_glb(json, bin, 5, &total);
+    assert_int_equal(total, 12 + 8 + (((size_t)n + 3) & ~(size_t)3) + 8 + bin_padded);
     FILE *f = fopen(path, "wb");
     assert_non_null(f);
     assert_int_equal(fwrite(glb, 1, total, f), total);
