@@ -5,6 +5,9 @@
  * non-uniform scales and palettes just outside the tolerance take the cofactor path. */
 #include "test_common.h"
 
+#define SKIN_MESH_SEED 4242ULL
+#include "skin_mesh.h"
+
 #include "marey/skin.h"
 #include "cpu.h"
 
@@ -14,14 +17,6 @@
 #include <string.h>
 
 #define TAU MAREY_SKIN_RIGID_TOLERANCE
-
-static uint64_t rng_state = 4242;
-static float frand(void) /* [0, 1) */
-{
-    rng_state = rng_state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return (float)((rng_state >> 40) & 0xFFFFFF) / 16777216.0f;
-}
-static float srand1(void) { return 2.0f * frand() - 1.0f; }
 
 static marey_quat random_rotation(void)
 {
@@ -79,41 +74,6 @@ static void palette_test(void **state)
     m[17] = id;
     m[17].m[5] = NAN;
     assert_false(marey_skin_palette_rigid(m, 40));
-}
-
-typedef struct mesh {
-    uint32_t n, C;
-    float *pos, *nrm, *tan, *weights;
-    uint16_t *joints;
-} mesh;
-
-static mesh make_mesh(uint32_t n, uint32_t C, uint32_t joints)
-{
-    mesh m = {n, C, malloc(12 * (size_t)n), malloc(12 * (size_t)n), malloc(16 * (size_t)n),
-              malloc(4 * (size_t)n * C), malloc(2 * (size_t)n * C)};
-    for (uint32_t v = 0; v < n; v++) {
-        for (int c = 0; c < 3; c++) m.pos[3 * v + c] = 2 * srand1();
-        marey_vec3 nn = marey_vec3_normalize(marey_vec3_make(srand1(), srand1(), srand1() + 0.1f));
-        memcpy(m.nrm + 3 * v, &nn, 12);
-        marey_vec3 tt = marey_vec3_normalize(marey_vec3_cross(nn, marey_vec3_make(0.3f, 1, 0.2f)));
-        memcpy(m.tan + 4 * v, &tt, 12);
-        m.tan[4 * v + 3] = 1.0f;
-        for (uint32_t k = 0; k < C; k++) {
-            m.joints[v * C + k] = (uint16_t)((uint32_t)(frand() * (float)joints) % joints);
-            m.weights[v * C + k] = frand() + 0.01f;
-        }
-    }
-    marey_skin_weights_normalize(m.weights, n, C, NULL);
-    return m;
-}
-
-static void free_mesh(mesh *m)
-{
-    free(m->pos);
-    free(m->nrm);
-    free(m->tan);
-    free(m->weights);
-    free(m->joints);
 }
 
 typedef struct outputs {
