@@ -8,6 +8,7 @@
  * (the test then writes the files into the source tree instead of comparing), and look
  * at them before committing. */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "demo.h"
 #include "marey/image.h"
@@ -20,10 +21,6 @@
 #define H 180
 
 static marey_demo *scene;
-static marey_renderer *renderer;
-/* Why there is no renderer: the golden images skip on MAREY_ERROR_NO_DEVICE only. */
-static marey_result renderer_result;
-static marey_error renderer_error;
 
 static int setup(void **state)
 {
@@ -33,16 +30,12 @@ static int setup(void **state)
         print_message("the built-in scene failed to build: %s\n", e.message);
         return -1;
     }
-    marey_render_options o = {W, H, 4};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
+    return renderer_open(W, H, 4);
 }
 
 static int teardown(void **state)
 {
-    (void)state;
-    marey_renderer_destroy(renderer);
+    renderer_teardown(state);
     marey_demo_destroy(scene);
     return 0;
 }
@@ -268,7 +261,7 @@ static void render_golden(const golden *g, float dt, uint8_t *img)
 static void test_golden_images(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     const char *update = getenv("MAREY_UPDATE_GOLDEN");
     bool write = update && update[0] && strcmp(update, "0");
     uint8_t *img = malloc(W * H * 4);
@@ -314,7 +307,7 @@ static void test_golden_images(void **state)
 static void test_golden_tolerance_catches_changes(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint8_t *a = malloc(W * H * 4), *b = malloc(W * H * 4);
     assert_non_null(a);
     assert_non_null(b);

@@ -1,6 +1,7 @@
 /* The headless renderer: a context opens without a window, a lit sphere lands where the
  * camera says, the styles differ the way they should, and frames are deterministic. */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "marey/image.h"
 #include "marey/render.h"
@@ -11,31 +12,11 @@
 #define W 160
 #define H 120
 
-static marey_renderer *renderer;
-/* Why there is no renderer: the tests that need one skip on MAREY_ERROR_NO_DEVICE only. */
-static marey_result renderer_result;
-static marey_error renderer_error;
-
 static int setup(void **state)
 {
     (void)state;
-    marey_render_options o = {W, H, 4};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
+    return renderer_open(W, H, 4);
 }
-
-static int teardown(void **state)
-{
-    (void)state;
-    marey_renderer_destroy(renderer);
-    return 0;
-}
-
-#define REQUIRE_RENDERER()                                                                       \
-    do {                                                                                         \
-        MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);                           \
-    } while (0)
 
 /* A unit sphere centred at (0, 1, 0), counter-clockwise outside. */
 static float sphere_pos[33 * 17 * 3];
@@ -214,5 +195,5 @@ int main(void)
         cmocka_unit_test(test_unlit_is_the_colour),
         cmocka_unit_test(test_errors),
     };
-    return marey_test_run(tests, setup, teardown);
+    return marey_test_run(tests, setup, renderer_teardown);
 }

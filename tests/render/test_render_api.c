@@ -5,6 +5,7 @@
  * The tests that draw need an EGL/OpenGL ES 3 device and skip without one (only on
  * MAREY_ERROR_NO_DEVICE). */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "marey/asset.h"
 #include "marey/image.h"
@@ -19,24 +20,10 @@
 #define W 96
 #define H 64
 
-static marey_renderer *renderer;
-static marey_result renderer_result;
-static marey_error renderer_error;
-
 static int setup(void **state)
 {
     (void)state;
-    marey_render_options o = {W, H, 1};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    marey_renderer_destroy(renderer);
-    return 0;
+    return renderer_open(W, H, 1);
 }
 
 static void test_style_names(void **state)
@@ -68,7 +55,7 @@ static void test_ffmpeg_available(void **state)
 static void test_size_and_description(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint32_t w = 0, h = 0;
     marey_renderer_size(renderer, &w, &h);
     assert_int_equal(w, W);
@@ -107,7 +94,7 @@ static bool is_dark(const uint8_t *p) { return p[0] < 30 && p[1] < 30 && p[2] < 
 static void test_lines_and_points(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint8_t *img = malloc(W * H * 4);
     assert_non_null(img);
     const float red[4] = {1, 0, 0, 1};
@@ -220,7 +207,7 @@ static void test_view_joint_positions(void **state)
 static void test_view_draw_skeleton(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     marey_asset *a = make_arm();
     marey_view v;
     marey_error e = {0};
@@ -282,5 +269,5 @@ int main(void)
         cmocka_unit_test(test_view_draw_skeleton),
         cmocka_unit_test(test_broken_shader_is_gpu_error),
     };
-    return marey_test_run(tests, setup, teardown);
+    return marey_test_run(tests, setup, renderer_teardown);
 }

@@ -6,6 +6,7 @@
  * They need an EGL/OpenGL ES 3 device and skip without one (only on
  * MAREY_ERROR_NO_DEVICE). */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "marey/render.h"
 
@@ -17,24 +18,10 @@
 #define W 96
 #define H 64
 
-static marey_renderer *renderer;
-static marey_result renderer_result;
-static marey_error renderer_error;
-
 static int setup(void **state)
 {
     (void)state;
-    marey_render_options o = {W, H, 1};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    marey_renderer_destroy(renderer);
-    return 0;
+    return renderer_open(W, H, 1);
 }
 
 static const float red[4] = {1, 0, 0, 1}, green[4] = {0, 1, 0, 1};
@@ -62,7 +49,7 @@ static bool is_dark(const uint8_t *p) { return p[0] < 30 && p[1] < 30 && p[2] < 
 static void test_overlay_pixels(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint8_t *img = malloc(W * H * 4);
     assert_non_null(img);
     marey_error e = {0};
@@ -99,7 +86,7 @@ static void test_overlay_pixels(void **state)
 static void test_overlay_after_end(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint8_t *img = malloc(W * H * 4);
     assert_non_null(img);
     marey_error e = {0};
@@ -124,7 +111,7 @@ static void test_overlay_after_end(void **state)
 static void test_resize_and_current_refusals(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     marey_error e = {0};
     assert_int_equal(marey_renderer_resize(renderer, 50, 50, &e), MAREY_ERROR_INVALID_ARGUMENT);
     uint32_t w = 0, h = 0;
@@ -216,5 +203,5 @@ int main(void)
         cmocka_unit_test(test_resize_and_current_refusals),
         cmocka_unit_test(test_current_context_framebuffer_zero),
     };
-    return marey_test_run(tests, setup, teardown);
+    return marey_test_run(tests, setup, renderer_teardown);
 }

@@ -9,6 +9,7 @@
  * (the test then writes them into the source tree instead of comparing), and look at them
  * before committing. */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "marey/image.h"
 #include "marey/io.h"
@@ -33,24 +34,10 @@
 #define MAX_FRACTION 0.015
 #define MAX_MEAN 3.0
 
-static marey_renderer *renderer;
-static marey_result renderer_result;
-static marey_error renderer_error;
-
 static int setup(void **state)
 {
     (void)state;
-    marey_render_options o = {W, H, 4};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    marey_renderer_destroy(renderer);
-    return 0;
+    return renderer_open(W, H, 4);
 }
 
 /* The model at time t of its first clip, framed as marey render frames it (the bounds
@@ -133,7 +120,7 @@ static bool green(const uint8_t *p) { return p[1] > 50 && p[1] > p[0] + 20 && p[
 static void test_fox_is_orange(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint8_t *img = malloc(W * H * 4);
     render_model("models/Fox/Fox.glb", 0.5f, img);
     /* the fox covers about 5% of the frame, its orange fur about half of that */
@@ -147,7 +134,7 @@ static void test_fox_is_orange(void **state)
 static void test_cesiumman_wears_his_texture(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     uint8_t *img = malloc(W * H * 4);
     render_model("models/CesiumMan/CesiumMan.glb", 0.5f, img);
     int b = count(img, blue), g = count(img, green);
@@ -164,5 +151,5 @@ int main(void)
         cmocka_unit_test(test_fox_is_orange),
         cmocka_unit_test(test_cesiumman_wears_his_texture),
     };
-    return marey_test_run(tests, setup, teardown);
+    return marey_test_run(tests, setup, renderer_teardown);
 }

@@ -3,6 +3,7 @@
  * chunk) are loaded, decoded and drawn by marey_view in the unlit style, whose pixels are
  * the exact sRGB colours of the material: base colour factor × texture × COLOR_0. */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "marey/io.h"
 #include "marey/render.h"
@@ -18,27 +19,11 @@
 #define W 64
 #define H 64
 
-static marey_renderer *renderer;
-static marey_result renderer_result;
-static marey_error renderer_error;
-
 static int setup(void **state)
 {
     (void)state;
-    marey_render_options o = {W, H, 4};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
+    return renderer_open(W, H, 4);
 }
-
-static int teardown(void **state)
-{
-    (void)state;
-    marey_renderer_destroy(renderer);
-    return 0;
-}
-
-#define REQUIRE_RENDERER() MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message)
 
 /* ---- writing the files ---------------------------------------------------------------- */
 
@@ -493,5 +478,5 @@ int main(void)
         cmocka_unit_test(test_blend),
         cmocka_unit_test(test_normal_map),
     };
-    return marey_test_run(tests, setup, teardown);
+    return marey_test_run(tests, setup, renderer_teardown);
 }

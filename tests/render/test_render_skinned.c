@@ -2,6 +2,7 @@
  * bent two-bone cylinder rendered with CPU LBS and with the GPU path, and with CPU DQS
  * against marey_render_skinned's DQS. */
 #include "test_common.h"
+#include "renderer_fixture.h"
 
 #include "marey/asset.h"
 #include "marey/image.h"
@@ -19,25 +20,10 @@
 #define RINGS 24
 #define SIDES 16
 
-static marey_renderer *renderer;
-/* Why there is no renderer: the tests that need one skip on MAREY_ERROR_NO_DEVICE only. */
-static marey_result renderer_result;
-static marey_error renderer_error;
-
 static int setup(void **state)
 {
     (void)state;
-    marey_render_options o = {W, H, 4};
-    renderer_result = marey_renderer_create(&o, &renderer, &renderer_error);
-    if (renderer_result != MAREY_OK) renderer = NULL;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    marey_renderer_destroy(renderer);
-    return 0;
+    return renderer_open(W, H, 4);
 }
 
 /* A cylinder along +Y from 0 to 2, radius 0.3, bones at y = 0 and y = 1, weights blending
@@ -150,7 +136,7 @@ static void assert_same_picture(const uint8_t *a, const uint8_t *b)
 static void gpu_lbs_matches_cpu_lbs(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     marey_asset *a = make_bent_cylinder();
     uint8_t *cpu = malloc(W * H * 4), *gpu = malloc(W * H * 4), *rest = malloc(W * H * 4);
     render_view(a, MAREY_VIEW_SKIN_LBS, cpu);
@@ -170,7 +156,7 @@ static void gpu_lbs_matches_cpu_lbs(void **state)
 static void gpu_dqs_matches_cpu_dqs(void **state)
 {
     (void)state;
-    MAREY_REQUIRE_DEVICE(renderer_result, renderer_error.message);
+    REQUIRE_RENDERER();
     marey_asset *a = make_bent_cylinder();
     uint8_t *cpu = malloc(W * H * 4), *gpu = malloc(W * H * 4);
     render_view(a, MAREY_VIEW_SKIN_DQS, cpu);
@@ -228,5 +214,5 @@ int main(void)
         cmocka_unit_test(gpu_lbs_matches_cpu_lbs),
         cmocka_unit_test(gpu_dqs_matches_cpu_dqs),
     };
-    return marey_test_run(tests, setup, teardown);
+    return marey_test_run(tests, setup, renderer_teardown);
 }
