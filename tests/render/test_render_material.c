@@ -232,18 +232,28 @@ static void assert_checker(const uint8_t *rgba, const int on[3], const int off[3
         }
 }
 
+/* The quad in the base colour factor (r, g, b, a) times the 4 × 4 checker (`cut` as for
+ * checker()) as a PNG sampled NEAREST; *png is the PNG's bytes, the caller's to free. */
+static quad_spec checker_quad(bool cut, float r, float g, float b, float a, uint8_t **png)
+{
+    uint8_t tex[64];
+    checker(tex, cut);
+    quad_spec q = {0};
+    *png = NULL;
+    q.image_size = encode_png(tex, 4, 4, png);
+    q.image = *png;
+    q.mime = "image/png";
+    q.factor[0] = r, q.factor[1] = g, q.factor[2] = b, q.factor[3] = a;
+    q.nearest = true;
+    return q;
+}
+
 static void test_checker_times_blue(void **state)
 {
     (void)state;
     REQUIRE_RENDERER();
-    uint8_t tex[64], *png = NULL;
-    checker(tex, false);
-    quad_spec q = {0};
-    q.image_size = encode_png(tex, 4, 4, &png);
-    q.image = png;
-    q.mime = "image/png";
-    q.factor[2] = 1, q.factor[3] = 1;
-    q.nearest = true;
+    uint8_t *png;
+    quad_spec q = checker_quad(false, 0, 0, 1, 1, &png);
     uint8_t *img = malloc(W * H * 4);
     uint32_t warnings = 99;
     draw_quad(&q, img, &warnings, false);
@@ -266,12 +276,9 @@ static void test_vertex_colour_green(void **state)
     const int green[3] = {0, 255, 0};
     assert_int_equal(count_off(img, 0, 0, W, H, green, 0), 0);
     /* and times a texture: the white cells green, the black ones black */
-    uint8_t tex[64], *png = NULL;
-    checker(tex, false);
-    q.image_size = encode_png(tex, 4, 4, &png);
-    q.image = png;
-    q.mime = "image/png";
-    q.nearest = true;
+    uint8_t *png;
+    q = checker_quad(false, 1, 1, 1, 1, &png);
+    q.vertex_green = true;
     draw_quad(&q, img, NULL, false);
     const int black[3] = {0, 0, 0};
     assert_checker(img, green, black, 0);
@@ -283,14 +290,8 @@ static void test_mask_cuts_out(void **state)
 {
     (void)state;
     REQUIRE_RENDERER();
-    uint8_t tex[64], *png = NULL;
-    checker(tex, true);
-    quad_spec q = {0};
-    q.image_size = encode_png(tex, 4, 4, &png);
-    q.image = png;
-    q.mime = "image/png";
-    q.factor[0] = q.factor[1] = q.factor[2] = q.factor[3] = 1;
-    q.nearest = true;
+    uint8_t *png;
+    quad_spec q = checker_quad(true, 1, 1, 1, 1, &png);
     q.alpha = "MASK"; /* alphaCutoff 0.5 by default */
     uint8_t *img = malloc(W * H * 4);
     draw_quad(&q, img, NULL, false);
@@ -309,14 +310,8 @@ static void test_texture_transform_offset(void **state)
 {
     (void)state;
     REQUIRE_RENDERER();
-    uint8_t tex[64], *png = NULL;
-    checker(tex, false);
-    quad_spec q = {0};
-    q.image_size = encode_png(tex, 4, 4, &png);
-    q.image = png;
-    q.mime = "image/png";
-    q.factor[0] = q.factor[1] = q.factor[2] = q.factor[3] = 1;
-    q.nearest = true;
+    uint8_t *png;
+    quad_spec q = checker_quad(false, 1, 1, 1, 1, &png);
     /* uv' = uv + (0.25, 0): one cell along u, and the sampler repeats */
     q.transform = "{\"offset\":[0.25,0]}";
     uint8_t *img = malloc(W * H * 4);
@@ -370,14 +365,9 @@ static void test_broken_image_is_a_warning(void **state)
 {
     (void)state;
     REQUIRE_RENDERER();
-    uint8_t tex[64], *png = NULL;
-    checker(tex, false);
-    quad_spec q = {0};
-    q.image_size = encode_png(tex, 4, 4, &png) / 2; /* truncated */
-    q.image = png;
-    q.mime = "image/png";
-    q.factor[1] = 1, q.factor[3] = 1;
-    q.nearest = true;
+    uint8_t *png;
+    quad_spec q = checker_quad(false, 0, 1, 0, 1, &png);
+    q.image_size /= 2; /* truncated */
     uint8_t *img = malloc(W * H * 4);
     uint32_t warnings = 0;
     draw_quad(&q, img, &warnings, false);
