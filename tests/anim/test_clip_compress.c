@@ -77,6 +77,31 @@ static double pose_error(const marey_skeleton *sk, const marey_transform *a, con
     return worst;
 }
 
+/* The pose error (pose_error, virtual vertices at distance d) of m's samples against the
+ * fixture's clip over its 2 s, every 1 ms: the largest at its keys and midway between them
+ * (30 keys/s, the times the compressor checks) into *at_keys, the largest elsewhere into
+ * *elsewhere. */
+static void sweep_error(const fixture *f, const marey_mcl *m, float d, double *at_keys, double *elsewhere)
+{
+    marey_mcl_cursor cur = {0};
+    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
+    *at_keys = *elsewhere = 0;
+    for (int s = 0; s <= 2000; s++) {
+        float t = (float)s * 0.001f;
+        marey_transform a[J], c[J];
+        marey_skeleton_rest_pose(&f->sk, a);
+        marey_clip_sample(&f->clip, t, MAREY_CLIP_CLAMP, NULL, a, J, NULL);
+        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_CLAMP, &cur, c, J), MAREY_OK);
+        double e = pose_error(&f->sk, a, c, d);
+        double frames = t * 30.0;
+        if (fabs(frames * 2 - floor(frames * 2 + 0.5)) < 1e-3)
+            *at_keys = fmax(*at_keys, e);
+        else
+            *elsewhere = fmax(*elsewhere, e);
+    }
+    marey_mcl_cursor_free(&cur);
+}
+
 static void compress(const fixture *f, float error, marey_buffer *out, marey_compress_stats *st)
 {
     marey_compress_options o = {0};
@@ -125,29 +150,14 @@ static void test_sine_within_bound(void **state)
     assert_true(st.compressed_size < st.raw_size);
     marey_mcl *m = NULL;
     assert_int_equal(marey_mcl_load_memory(b.data, b.size, NULL, &m, NULL), MAREY_OK);
-    marey_mcl_cursor cur = {0};
-    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
     /* At every key and midway between keys the bound holds (the compressor checks both);
      * anywhere else within 2 E: between grid times the error of linear pieces is not
      * checked, but both curves are within E at each end and midway. */
-    double at_keys = 0, elsewhere = 0;
-    for (int s = 0; s <= 2000; s++) {
-        float t = (float)s * 0.001f;
-        marey_transform a[J], c[J];
-        marey_skeleton_rest_pose(&f.sk, a);
-        marey_clip_sample(&f.clip, t, MAREY_CLIP_CLAMP, NULL, a, J, NULL);
-        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_CLAMP, &cur, c, J), MAREY_OK);
-        double e = pose_error(&f.sk, a, c, st.distance);
-        double frames = t * 30.0;
-        if (fabs(frames * 2 - floor(frames * 2 + 0.5)) < 1e-3)
-            at_keys = fmax(at_keys, e);
-        else
-            elsewhere = fmax(elsewhere, e);
-    }
+    double at_keys, elsewhere;
+    sweep_error(&f, m, st.distance, &at_keys, &elsewhere);
     /* 1 + 1e-3: float rounding of the independent FK (1e-7 relative on unit lengths). */
     assert_true(at_keys <= E * 1.001);
     assert_true(elsewhere <= 2 * E);
-    marey_mcl_cursor_free(&cur);
     marey_mcl_free(m);
     marey_buffer_free(&b);
 }
@@ -424,27 +434,12 @@ static void test_half_turns_relative(void **state)
     const float *g = m->tracks[0].basis;
     assert_near(fabsf(g[2]), sinf(1.4f), 0.02);
     assert_near(fabsf(g[3]), cosf(1.4f), 0.1);
-    marey_mcl_cursor cur = {0};
-    assert_int_equal(marey_mcl_cursor_init(&cur, m, NULL), MAREY_OK);
     /* The bound as for the sine: at keys and midpoints, 2 E elsewhere. Stored absolute, the
      * rebuilt w of these samples (|w| < 0.17) was off by up to dw = d(|v|²) / 2w. */
-    double at_keys = 0, elsewhere = 0;
-    for (int s = 0; s <= 2000; s++) {
-        float t = (float)s * 0.001f;
-        marey_transform a[J], c[J];
-        marey_skeleton_rest_pose(&f.sk, a);
-        marey_clip_sample(&f.clip, t, MAREY_CLIP_CLAMP, NULL, a, J, NULL);
-        assert_int_equal(marey_mcl_sample(m, t, MAREY_CLIP_CLAMP, &cur, c, J), MAREY_OK);
-        double e = pose_error(&f.sk, a, c, st.distance);
-        double frames = t * 30.0;
-        if (fabs(frames * 2 - floor(frames * 2 + 0.5)) < 1e-3)
-            at_keys = fmax(at_keys, e);
-        else
-            elsewhere = fmax(elsewhere, e);
-    }
+    double at_keys, elsewhere;
+    sweep_error(&f, m, st.distance, &at_keys, &elsewhere);
     assert_true(at_keys <= E * 1.001);
     assert_true(elsewhere <= 2 * E);
-    marey_mcl_cursor_free(&cur);
     marey_mcl_free(m);
     /* A small turn stays absolute. */
     marey_buffer b2 = {0};
