@@ -504,20 +504,36 @@ static void test_quat_curves_unit_and_through_keys(void **state)
     }
 }
 
+/* A QUAT curve through the n keys (q, times) with the given interpolation, constant
+ * extrapolation and no tangents. */
+static marey_curve quat_curve(const float *q, const float *times, uint32_t n, marey_interp interp)
+{
+    marey_curve c;
+    memset(&c, 0, sizeof c);
+    c.type = MAREY_CURVE_QUAT;
+    c.dim = 4;
+    c.key_count = n;
+    c.times = times;
+    c.values = q;
+    c.interp = interp;
+    return c;
+}
+
+/* q* q' of a curve's value v and derivative d: half the angular velocity (in the body
+ * frame, ω = 2 q* q'), whatever the sign of q. */
+static marey_quat half_omega(const float v[4], const float d[4])
+{
+    return marey_quat_mul(marey_quat_conjugate(marey_quat_make(v[0], v[1], v[2], v[3])),
+                          marey_quat_make(d[0], d[1], d[2], d[3]));
+}
+
 static void test_quat_make_continuous(void **state)
 {
     (void)state;
     enum { N = 6 };
     float q[N * 4], times[N];
     make_quat_keys(q, times, N);
-    marey_curve c;
-    memset(&c, 0, sizeof c);
-    c.type = MAREY_CURVE_QUAT;
-    c.dim = 4;
-    c.key_count = N;
-    c.times = times;
-    c.values = q;
-    c.interp = MAREY_INTERP_SQUAD;
+    marey_curve c = quat_curve(q, times, N, MAREY_INTERP_SQUAD);
     bool flipped = false;
     float prev[4];
     for (int i = 0; i <= 400; i++) {
@@ -544,14 +560,7 @@ static void test_quat_squad_is_c1_for_even_keys(void **state)
     float q[N * 4], times[N];
     make_quat_keys(q, times, N);
     for (int k = 0; k < N; k++) times[k] = 0.5f * (float)k;
-    marey_curve c;
-    memset(&c, 0, sizeof c);
-    c.type = MAREY_CURVE_QUAT;
-    c.dim = 4;
-    c.key_count = N;
-    c.times = times;
-    c.values = q;
-    c.interp = MAREY_INTERP_SQUAD;
+    marey_curve c = quat_curve(q, times, N, MAREY_INTERP_SQUAD);
     for (int k = 1; k < N - 1; k++) {
         /* Angular velocity just left and right of the key, from the analytic derivative
          * (ω = 2 q* q', which removes the sign of q). */
@@ -559,10 +568,7 @@ static void test_quat_squad_is_c1_for_even_keys(void **state)
         float vl[4], dl[4], vr[4], dr[4];
         marey_curve_eval(&c, times[k] - e, NULL, vl, dl);
         marey_curve_eval(&c, times[k] + e, NULL, vr, dr);
-        marey_quat ql = marey_quat_make(vl[0], vl[1], vl[2], vl[3]);
-        marey_quat qr = marey_quat_make(vr[0], vr[1], vr[2], vr[3]);
-        marey_quat wl = marey_quat_mul(marey_quat_conjugate(ql), marey_quat_make(dl[0], dl[1], dl[2], dl[3]));
-        marey_quat wr = marey_quat_mul(marey_quat_conjugate(qr), marey_quat_make(dr[0], dr[1], dr[2], dr[3]));
+        marey_quat wl = half_omega(vl, dl), wr = half_omega(vr, dr);
         /* Over 2e-4 s the velocity changes by |ω'|·2e-4 ≲ 1e-2 for these keys. */
         assert_near(wl.x, wr.x, 2e-2);
         assert_near(wl.y, wr.y, 2e-2);
@@ -573,10 +579,7 @@ static void test_quat_squad_is_c1_for_even_keys(void **state)
     float vl[4], dl[4], vr[4], dr[4];
     marey_curve_eval(&c, times[2] - 1e-4f, NULL, vl, dl);
     marey_curve_eval(&c, times[2] + 1e-4f, NULL, vr, dr);
-    marey_quat wl = marey_quat_mul(marey_quat_conjugate(marey_quat_make(vl[0], vl[1], vl[2], vl[3])),
-                                   marey_quat_make(dl[0], dl[1], dl[2], dl[3]));
-    marey_quat wr = marey_quat_mul(marey_quat_conjugate(marey_quat_make(vr[0], vr[1], vr[2], vr[3])),
-                                   marey_quat_make(dr[0], dr[1], dr[2], dr[3]));
+    marey_quat wl = half_omega(vl, dl), wr = half_omega(vr, dr);
     double jump = fabs(wl.x - wr.x) + fabs(wl.y - wr.y) + fabs(wl.z - wr.z);
     assert_true(jump > 0.1);
 }
@@ -587,26 +590,14 @@ static void test_quat_extrapolation(void **state)
     enum { N = 4 };
     float q[N * 4], times[N];
     make_quat_keys(q, times, N);
-    marey_curve c;
-    memset(&c, 0, sizeof c);
-    c.type = MAREY_CURVE_QUAT;
-    c.dim = 4;
-    c.key_count = N;
-    c.times = times;
-    c.values = q;
-    c.interp = MAREY_INTERP_LINEAR;
+    marey_curve c = quat_curve(q, times, N, MAREY_INTERP_LINEAR);
     /* LINEAR: constant angular velocity after the end, equal to the last segment's. */
     c.post = MAREY_EXTRAP_LINEAR;
     float v1[4], d1[4], v2[4], d2[4], vin[4], din[4];
     marey_curve_eval(&c, times[N - 1] - 0.01f, NULL, vin, din);
     marey_curve_eval(&c, times[N - 1] + 0.3f, NULL, v1, d1);
     marey_curve_eval(&c, times[N - 1] + 1.7f, NULL, v2, d2);
-    marey_quat w_in = marey_quat_mul(marey_quat_conjugate(marey_quat_make(vin[0], vin[1], vin[2], vin[3])),
-                                     marey_quat_make(din[0], din[1], din[2], din[3]));
-    marey_quat w1 = marey_quat_mul(marey_quat_conjugate(marey_quat_make(v1[0], v1[1], v1[2], v1[3])),
-                                   marey_quat_make(d1[0], d1[1], d1[2], d1[3]));
-    marey_quat w2 = marey_quat_mul(marey_quat_conjugate(marey_quat_make(v2[0], v2[1], v2[2], v2[3])),
-                                   marey_quat_make(d2[0], d2[1], d2[2], d2[3]));
+    marey_quat w_in = half_omega(vin, din), w1 = half_omega(v1, d1), w2 = half_omega(v2, d2);
     assert_near(w1.x, w_in.x, 1e-4);
     assert_near(w1.y, w_in.y, 1e-4);
     assert_near(w1.z, w_in.z, 1e-4);
