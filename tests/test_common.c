@@ -67,6 +67,26 @@ const char *marey_test_tmpdir(void)
     return dir;
 }
 
+char *marey_test_read_file(const char *path, size_t *size)
+{
+    if (size) *size = 0;
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    char *s = NULL;
+    long n = -1;
+    if (fseek(f, 0, SEEK_END) == 0) n = ftell(f);
+    if (n >= 0 && fseek(f, 0, SEEK_SET) == 0) s = malloc((size_t)n + 1);
+    if (s && fread(s, 1, (size_t)n, f) != (size_t)n) {
+        free(s);
+        s = NULL;
+    }
+    fclose(f);
+    if (!s) return NULL;
+    s[n] = '\0';
+    if (size) *size = (size_t)n;
+    return s;
+}
+
 uint8_t *marey_test_glb(const char *json, const marey_test_bytes *pieces, size_t piece_count,
                         size_t *size)
 {

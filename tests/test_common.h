@@ -84,6 +84,11 @@ const char *marey_test_shared_path(const char *relative);
 /* A temporary directory for the test's outputs (created on first use). */
 const char *marey_test_tmpdir(void);
 
+/* The whole of the file at `path` in a buffer the caller frees, with a NUL after its bytes
+ * (so that a text file reads as a string); *size, when size is not NULL, is its length
+ * without the NUL. NULL when the file cannot be opened or read. */
+char *marey_test_read_file(const char *path, size_t *size);
+
 /* A piece of bytes (of a GLB's BIN chunk). */
 typedef struct marey_test_bytes {
     const void *data;

@@ -749,19 +749,6 @@ static void test_invalid_inputs_fail_with_path(void **state)
     assert_int_equal(marey_gltf_write_memory(NULL, NULL, NULL, NULL), MAREY_ERROR_INVALID_ARGUMENT);
 }
 
-static char *slurp(const char *path, size_t *size)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    *size = fread(b, 1, (size_t)n, f);
-    fclose(f);
-    return b;
-}
-
 static void test_write_file_atomic(void **state)
 {
     (void)state;
@@ -774,7 +761,7 @@ static void test_write_file_atomic(void **state)
     assert_int_equal(marey_gltf_write_file(a, path, &o, NULL), MAREY_OK);
     assert_int_equal(marey_gltf_write_file(a, gpath, &o, NULL), MAREY_OK);
     size_t n, gn;
-    char *b = slurp(path, &n), *g = slurp(gpath, &gn);
+    char *b = marey_test_read_file(path, &n), *g = marey_test_read_file(gpath, &gn);
     assert_non_null(b);
     assert_memory_equal(b, "glTF", 4); /* .glb: binary */
     assert_int_equal(g[0], '{');       /* .gltf: JSON */
@@ -800,7 +787,7 @@ static void test_write_file_atomic(void **state)
     assert_int_equal(marey_gltf_write_file(a, path, &o, &err), MAREY_ERROR_INVALID_DATA);
     assert_non_null(strstr(err.file, "atomic.glb"));
     size_t n2;
-    char *b2 = slurp(path, &n2);
+    char *b2 = marey_test_read_file(path, &n2);
     assert_int_equal(n, n2);
     assert_memory_equal(b, b2, n);
     free(b);

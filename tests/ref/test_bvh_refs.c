@@ -35,22 +35,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static char *read_all(const char *path, size_t *size)
-{
-    FILE *f = fopen(path, "rb");
-    *size = 0;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = (char *)malloc((size_t)n + 1);
-    size_t got = fread(buf, 1, (size_t)n, f);
-    fclose(f);
-    buf[got] = '\0';
-    *size = got;
-    return buf;
-}
-
 static void check_file(const char *name)
 {
     char rel[256];
@@ -69,7 +53,7 @@ static void check_file(const char *name)
         return;
     }
     size_t jsize = 0;
-    char *json = read_all(p, &jsize);
+    char *json = marey_test_read_file(p, &jsize);
     assert_non_null(json);
     mareyi_json *ref = NULL;
     assert_int_equal(mareyi_json_parse(json, jsize, NULL, &ref, NULL), MAREY_OK);

@@ -50,26 +50,9 @@ static void fmt_to(char *out, size_t size, const char *fmt, ...)
     va_end(ap);
 }
 
-static char *read_text(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *s = malloc((size_t)n + 1);
-    if (s && fread(s, 1, (size_t)n, f) != (size_t)n) {
-        free(s);
-        s = NULL;
-    }
-    if (s) s[n] = '\0';
-    fclose(f);
-    return s;
-}
-
 static mareyi_json *read_json(const char *path)
 {
-    char *s = read_text(path);
+    char *s = marey_test_read_file(path, NULL);
     if (!s) return NULL;
     mareyi_json *j = NULL;
     if (mareyi_json_parse(s, strlen(s), NULL, &j, NULL) != MAREY_OK) j = NULL;

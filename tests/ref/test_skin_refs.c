@@ -21,23 +21,6 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static char *read_text(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *s = malloc((size_t)n + 1);
-    if (s && fread(s, 1, (size_t)n, f) != (size_t)n) {
-        free(s);
-        s = NULL;
-    }
-    if (s) s[n] = 0;
-    fclose(f);
-    return s;
-}
-
 static bool asset_deforms(const marey_asset *a)
 {
     for (uint32_t i = 0; i < a->node_count; i++) {
@@ -97,7 +80,7 @@ static bool check_model(const char *name, const char *path, const char *ref_path
         marey_asset_free(a);
         return true; /* not skinned nor morphed: not this test's business */
     }
-    char *text = read_text(ref_path);
+    char *text = marey_test_read_file(ref_path, NULL);
     mareyi_json *ref = NULL;
     if (text && mareyi_json_parse(text, strlen(text), NULL, &ref, NULL) != MAREY_OK) ref = NULL;
     free(text);

@@ -715,14 +715,8 @@ static void test_allocation_failures(void **state)
 static bytes glb_image0(const char *path, char *mime, size_t mime_size)
 {
     bytes out = {0};
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    uint8_t *glb = malloc((size_t)n);
-    assert_int_equal(fread(glb, 1, (size_t)n, f), (size_t)n);
-    fclose(f);
+    uint8_t *glb = (uint8_t *)marey_test_read_file(path, NULL);
+    assert_non_null(glb);
     uint32_t json_len;
     memcpy(&json_len, glb + 12, 4);
     mareyi_json *j = NULL;
