@@ -298,23 +298,34 @@ static void test_heat_unreferenced_and_degenerate(void **state)
     fixture_mesh_free(&m);
 }
 
+/* m split at every edge, as some exporters write flat-shaded meshes: each triangle with
+ * three vertices of its own (copies of m's), in m's order. */
+static fixture_mesh unwelded(const fixture_mesh *m)
+{
+    fixture_mesh u = {3 * m->triangle_count, m->triangle_count, NULL, NULL};
+    u.positions = malloc((size_t)u.vertex_count * 3 * sizeof *u.positions);
+    u.indices = malloc((size_t)u.vertex_count * sizeof *u.indices);
+    assert_non_null(u.positions);
+    assert_non_null(u.indices);
+    for (uint32_t c = 0; c < u.vertex_count; c++) {
+        memcpy(u.positions + 3 * c, m->positions + 3 * m->indices[c], 3 * sizeof *u.positions);
+        u.indices[c] = c;
+    }
+    return u;
+}
+
 static void test_heat_welds_seams(void **state)
 {
     /* A cylinder whose every triangle has its own three vertices (a mesh split at every
      * edge, as some exporters write flat-shaded meshes): welded back into one surface, it
      * gives the same weights as the indexed cylinder. */
     fixture_mesh m = fixture_cylinder(-2, 2, 0.5f, 21, 12);
-    uint32_t nv = 3 * m.triangle_count;
-    float *pos = malloc((size_t)nv * 3 * sizeof *pos);
-    uint32_t *idx = malloc((size_t)nv * sizeof *idx);
-    for (uint32_t c = 0; c < nv; c++) {
-        memcpy(pos + 3 * c, m.positions + 3 * m.indices[c], 3 * sizeof *pos);
-        idx[c] = c;
-    }
+    fixture_mesh u = unwelded(&m);
+    uint32_t nv = u.vertex_count;
     marey_bone bones[2] = {{{-1.8f, 0, 0}, {0, 0, 0}, 0}, {{0, 0, 0}, {1.8f, 0, 0}, 1}};
     marey_weights_options opt;
     heat_options(state, &opt);
-    marey_weights_mesh split = {nv, pos, m.triangle_count, idx};
+    marey_weights_mesh split = {nv, u.positions, u.triangle_count, u.indices};
     marey_weights_mesh whole = {m.vertex_count, m.positions, m.triangle_count, m.indices};
     uint16_t *js = malloc(nv * 4 * sizeof *js), *jw = malloc(m.vertex_count * 4 * sizeof *jw);
     float *ws = malloc(nv * 4 * sizeof *ws), *ww = malloc(m.vertex_count * 4 * sizeof *ww);
@@ -337,8 +348,7 @@ static void test_heat_welds_seams(void **state)
     free(jw);
     free(ws);
     free(ww);
-    free(pos);
-    free(idx);
+    fixture_mesh_free(&u);
     fixture_mesh_free(&m);
 }
 
@@ -567,19 +577,14 @@ static void test_heat_alloc_failures(void **state)
      * on a mesh split at every edge (the welding path), and with 300 bones and 2 threads
      * (the nearest-bone scratch and one CG per thread). */
     fixture_mesh m = fixture_cylinder(-1, 1, 0.5f, 6, 6);
-    uint32_t nv = 3 * m.triangle_count;
-    float *pos = malloc((size_t)nv * 3 * sizeof *pos);
-    uint32_t *idx = malloc((size_t)nv * sizeof *idx);
-    for (uint32_t c = 0; c < nv; c++) {
-        memcpy(pos + 3 * c, m.positions + 3 * m.indices[c], 3 * sizeof *pos);
-        idx[c] = c;
-    }
+    fixture_mesh u = unwelded(&m);
+    uint32_t nv = u.vertex_count;
     marey_bone bones[300];
     for (uint32_t b = 0; b < 300; b++) {
         bones[b].head = bones[b].tail = marey_vec3_make(-0.9f + 1.8f * (float)b / 299, 0, 0);
         bones[b].joint = b % 7;
     }
-    sweep_case c = {{nv, pos, m.triangle_count, idx}, bones, 2, MAREY_WEIGHTS_METHOD_HEAT, 1};
+    sweep_case c = {{nv, u.positions, u.triangle_count, u.indices}, bones, 2, MAREY_WEIGHTS_METHOD_HEAT, 1};
     size_t n = marey_test_alloc_sweep("heat, welded", sweep_weights, &c, NULL);
     c.mesh = (marey_weights_mesh){m.vertex_count, m.positions, m.triangle_count, m.indices};
     c.bone_count = 300;
@@ -588,8 +593,7 @@ static void test_heat_alloc_failures(void **state)
     c.method = MAREY_WEIGHTS_METHOD_GEODESIC;
     n += marey_test_alloc_sweep("geodesic, 300 bones, 2 threads", sweep_weights, &c, NULL);
     print_message("%zu allocations failed one at a time\n", n);
-    free(pos);
-    free(idx);
+    fixture_mesh_free(&u);
     fixture_mesh_free(&m);
 }
 
