@@ -90,6 +90,17 @@ static bool node_worlds(const marey_asset *a, marey_mat4 *world)
     return true;
 }
 
+/* A Z-up asset (URDF) is written Y-up, as OBJ readers assume and as the glTF writer and
+ * marey's view turn it: Rx(−90°) before every world matrix, (x, y, z) → (x, z, −y),
+ * exactly (a swap and a negation, no rounding). */
+static void upright(marey_mat4 *m)
+{
+    for (int c = 0; c < 4; c++) {
+        float y = m->m[4 * c + 1], z = m->m[4 * c + 2];
+        m->m[4 * c + 1] = z, m->m[4 * c + 2] = -y;
+    }
+}
+
 static obj_instance make_instance(uint32_t mesh, int32_t node, const marey_mat4 *world)
 {
     obj_instance in;
@@ -112,7 +123,7 @@ static void put_position(obj_buf *b, const obj_instance *in, const float *x, int
     float v[3] = {x[0], x[1], x[2]};
     if (in->transformed) {
         marey_vec3 q = marey_mat4_transform_point(in->world, marey_vec3_make(x[0], x[1], x[2]));
-        v[0] = q.x, v[1] = q.y, v[2] = q.z;
+        v[0] = q.x + 0.0f, v[1] = q.y + 0.0f, v[2] = q.z + 0.0f; /* + 0: no "-0" from a turn */
     }
     putf(b, "v %.*g %.*g %.*g\n", prec, v[0], prec, v[1], prec, v[2]);
 }
@@ -124,7 +135,7 @@ static void put_normal(obj_buf *b, const obj_instance *in, const float *x, int p
         marey_vec3 q = marey_mat3_mul_vec3(in->normal, marey_vec3_make(x[0], x[1], x[2]));
         float len = marey_vec3_length(q);
         if (len > 0) q = marey_vec3_scale(q, 1.0f / len);
-        v[0] = q.x, v[1] = q.y, v[2] = q.z;
+        v[0] = q.x + 0.0f, v[1] = q.y + 0.0f, v[2] = q.z + 0.0f;
     }
     putf(b, "vn %.*g %.*g %.*g\n", prec, v[0], prec, v[1], prec, v[2]);
 }
@@ -204,8 +215,9 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
 
     /* Where each mesh goes: one instance per node that holds it (in node order, with the
      * node's world matrix; a skinned mesh as stored, since its joints place it and glTF
-     * ignores its node's transform), then the meshes no node holds, as stored. With a
-     * position_index the one mesh is written once. */
+     * ignores its node's transform), then the meshes no node holds, as stored. A Z-up
+     * asset is turned Y-up on top of that. With a position_index the one mesh is written
+     * once. */
     const marey_allocator *al = &opt.allocator;
     size_t nworld = asset->node_count ? asset->node_count : 1;
     size_t ninst_cap = (size_t)asset->node_count + asset->mesh_count + 1;
@@ -220,23 +232,31 @@ marey_result marey_obj_write_memory(const marey_asset *asset, const marey_obj_wr
     }
     memset(held, 0, (size_t)asset->mesh_count + 1);
     node_worlds(asset, world);
+    bool z_up = asset->up_axis == MAREY_UP_Z;
+    marey_mat4 up = marey_mat4_identity();
+    if (z_up) {
+        upright(&up);
+        for (uint32_t n = 0; n < asset->node_count; n++) upright(&world[n]);
+    }
+    const marey_mat4 *as_stored = z_up ? &up : NULL; /* a mesh no node places */
     size_t ninst = 0;
     for (uint32_t n = 0; n < asset->node_count; n++) {
         const marey_node *nd = &asset->nodes[n];
         if (nd->mesh < 0 || (uint32_t)nd->mesh >= asset->mesh_count || !nd->in_scene) continue;
         if (pidx && ninst) break;
         bool skinned = nd->skin >= 0 && (uint32_t)nd->skin < asset->skin_count;
-        inst[ninst++] = make_instance((uint32_t)nd->mesh, (int32_t)n, skinned ? NULL : &world[n]);
+        inst[ninst++] = make_instance((uint32_t)nd->mesh, (int32_t)n, skinned ? as_stored : &world[n]);
         held[nd->mesh] = true;
     }
     for (uint32_t m = 0; m < asset->mesh_count; m++)
-        if (!held[m] && !(pidx && ninst)) inst[ninst++] = make_instance(m, -1, NULL);
+        if (!held[m] && !(pidx && ninst)) inst[ninst++] = make_instance(m, -1, as_stored);
 
     obj_buf b;
     mareyi_strbuf_init(&b, al);
     putf(&b, "# written by marey %s\n", marey_version_string());
     putf(&b, "%s", "# node transforms applied: positions and normals are in world space "
                    "(skinned meshes in their bind pose)\n");
+    if (z_up) putf(&b, "%s", "# turned from Z up to Y up: (x, y, z) -> (x, z, -y)\n");
     uint64_t base_v = 1, base_t = 1, base_n = 1;
     uint32_t *first = NULL;   /* position_index: the first vertex (over all primitives) of */
     uint32_t *first_prim = NULL; /* each v line, and its primitive */

@@ -369,6 +369,52 @@ static void test_writer_applies_node_transforms(void **state)
     marey_asset_free(a);
 }
 
+/* A Z-up asset (URDF's convention) is written Y-up, the same turn the glTF writer and the
+ * view make: Rx(−90°), (x, y, z) → (x, z, −y), after the node transforms, and on a mesh
+ * written as stored too. The turn is a swap and a negation: exact. */
+static void test_writer_turns_z_up(void **state)
+{
+    (void)state;
+    marey_asset *a = transformed_asset();
+    a->up_axis = MAREY_UP_Z;
+    a->skin_count = 1; /* the child's instance as stored: the turn alone */
+    a->skins = marey_arena_alloc(&a->arena, sizeof *a->skins);
+    a->nodes[1].skin = 0;
+    marey_buffer out;
+    marey_error err;
+    assert_int_equal(marey_obj_write_memory(a, NULL, &out, &err), MAREY_OK);
+    const char *text = (const char *)out.data;
+    assert_non_null(strstr(text, "# turned from Z up to Y up"));
+    /* as stored: (0,0,0) (1,0,0) (0,1,1) -> (0,0,0) (1,0,0) (0,1,-1), printed without -0 */
+    assert_non_null(strstr(text, "o tri\nv 0 0 0\nv 1 0 0\nv 0 1 -1\n"));
+    marey_asset *b = NULL;
+    assert_int_equal(marey_obj_load_memory(text, out.size, "w.obj", NULL, &b, NULL, &err), MAREY_OK);
+    const float *x = b->meshes[0].primitives[0].positions, *n = b->meshes[0].primitives[0].normals;
+    /* the normal (0, −s, s) turns to (0, s, s) */
+    assert_near(n[0], 0, 0);
+    assert_near(n[1], 0.70710678, 1e-7);
+    assert_near(n[2], 0.70710678, 1e-7);
+    /* the mirrored root, S(−1,1,1) then the turn: (1,0,0) -> (−1,0,0); (0,1,1) -> (0,1,−1),
+     * corners reversed (the mirror), so the second triangle's vertices are 3..5 in some
+     * order: look for each expected corner. */
+    const float want[3][3] = {{0, 0, 0}, {-1, 0, 0}, {0, 1, -1}};
+    for (int w = 0; w < 3; w++) {
+        bool found = false;
+        for (int v = 3; v < 6; v++)
+            found |= x[3 * v] == want[w][0] && x[3 * v + 1] == want[w][1] && x[3 * v + 2] == want[w][2];
+        assert_true(found);
+    }
+    marey_asset_free(b);
+    marey_buffer_free(&out);
+    /* Y up (the default) is written untouched */
+    a->up_axis = MAREY_UP_Y;
+    assert_int_equal(marey_obj_write_memory(a, NULL, &out, &err), MAREY_OK);
+    assert_null(strstr((const char *)out.data, "turned from Z up"));
+    assert_non_null(strstr((const char *)out.data, "o tri\nv 0 0 0\nv 1 0 0\nv 0 1 1\n"));
+    marey_buffer_free(&out);
+    marey_asset_free(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -377,6 +423,7 @@ int main(void)
         cmocka_unit_test(test_missing_and_broken),
         cmocka_unit_test(test_many_usemtl_names),
         cmocka_unit_test(test_writer_applies_node_transforms),
+        cmocka_unit_test(test_writer_turns_z_up),
     };
     return marey_test_run(tests, setup, NULL);
 }
