@@ -43,6 +43,21 @@ finish() {
     exit 0
 }
 
+# Checks for a script that keeps its scratch files in $T and has defined fail MESSAGE (which
+# counts a failed check):
+#   expect CODE DESCRIPTION -- COMMAND...   runs COMMAND with its stdout in $T/out and its
+#                                           stderr in $T/err; fails unless it exits CODE;
+#   err_has PATTERN / out_has PATTERN       fails unless $T/err / $T/out match (grep).
+expect() {
+    local want=$1 what=$2
+    shift 3
+    "$@" > "$T/out" 2> "$T/err"
+    local rc=$?
+    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 400 "$T/err"))"
+}
+err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 400 "$T/err")"; }
+out_has() { grep -q -- "$1" "$T/out" || fail "stdout lacks '$1': $(head -c 600 "$T/out")"; }
+
 # True when FILE (a command's stderr) says that no graphics device could be opened: the
 # two messages of marey's EGL set-up (src/render/gl_context.c). Any other failure of a
 # rendering command is a failure of the test, never a skip.

@@ -18,13 +18,8 @@ CHECK="$(cd "$(dirname "$0")" && pwd)/batch_check.py"
 command -v python3 > /dev/null 2>&1 || skip "python3 is not installed (the report checks)"
 [ -d "$SHARED/mocap" ] || skip "no shared mocap folder at '$SHARED/mocap'"
 
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" > "$T/out" 2> "$T/err"
-    local rc=$?
-    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 400 "$T/err"))"
-}
+# err_has with fixed strings (lib.sh's takes patterns): the messages checked here hold dots,
+# parentheses and brackets that must match as written.
 err_has() { grep -qF -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 400 "$T/err")"; }
 
 # The rendering step needs a graphics device: without one the test cannot run.

@@ -14,17 +14,6 @@ fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 . "$(dirname "$0")/lib.sh"
 command -v python3 > /dev/null 2>&1 || skip "python3 is not installed (the JSON checks)"
 
-# expect CODE DESCRIPTION -- COMMAND...: runs it, checks the exit code, keeps stderr in $T/err
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" > "$T/out" 2> "$T/err"
-    local rc=$?
-    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 300 "$T/err"))"
-}
-err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 300 "$T/err")"; }
-out_has() { grep -q -- "$1" "$T/out" || fail "stdout lacks '$1': $(head -c 300 "$T/out")"; }
-
 # A small BVH written here: 3 joints and an end site (a fourth joint), 40 frames of a
 # swinging arm.
 python3 - "$T/arm.bvh" <<'PY'

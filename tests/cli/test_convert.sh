@@ -11,16 +11,6 @@ fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 . "$(dirname "$0")/lib.sh"
 
-# expect CODE DESCRIPTION -- COMMAND...: runs it, checks the exit code, keeps stderr in $T/err
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" > "$T/out" 2> "$T/err"
-    local rc=$?
-    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 300 "$T/err"))"
-}
-err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 300 "$T/err")"; }
-
 # ---- usage and errors (no reference data needed) ----
 expect 0 "help" -- "$MAREY" convert --help
 grep -q "usage: marey convert" "$T/out" || fail "help text"

@@ -12,14 +12,6 @@ fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 . "$(dirname "$0")/lib.sh"
 
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" > "$T/out" 2> "$T/err"
-    local rc=$?
-    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 300 "$T/err"))"
-}
-err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 300 "$T/err")"; }
 vcount() { grep -c '^v ' "$1"; }
 # vertex FILE N: the N-th (1-based) v line's coordinates
 vertex() { awk -v n="$2" '$1 == "v" { if (++k == n) { print $2, $3, $4; exit } }' "$1"; }

@@ -14,16 +14,6 @@ trap 'rm -rf "$T"' EXIT
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 
-expect() {
-    local want=$1 what=$2
-    shift 3
-    "$@" > "$T/out" 2> "$T/err"
-    local rc=$?
-    [ "$rc" -eq "$want" ] || fail "$what: exit $rc, wanted $want ($(head -c 400 "$T/err"))"
-}
-err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 400 "$T/err")"; }
-out_has() { grep -q -- "$1" "$T/out" || fail "stdout lacks '$1': $(head -c 600 "$T/out")"; }
-
 . "$(dirname "$0")/lib.sh"
 cylinder_obj "$T/arm.obj"
 
