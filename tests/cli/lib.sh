@@ -58,6 +58,17 @@ expect() {
 err_has() { grep -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 400 "$T/err")"; }
 out_has() { grep -q -- "$1" "$T/out" || fail "stdout lacks '$1': $(head -c 600 "$T/out")"; }
 
+# The Khronos glTF-Validator, for the tests that run it on what marey writes: sets V to
+# MAREY_GLTF_VALIDATOR (a validate.mjs with the gltf-validator package installed beside
+# it, docs/convert.md says how, run by node), or skips the script when there is none.
+require_validator() {
+    V=${MAREY_GLTF_VALIDATOR:-}
+    if [ -z "$V" ] || [ ! -f "$V" ]; then
+        skip "MAREY_GLTF_VALIDATOR is not set to a validate.mjs with gltf-validator installed"
+    fi
+    command -v node > /dev/null 2>&1 || skip "node is not installed"
+}
+
 # True when FILE (a command's stderr) says that no graphics device could be opened: the
 # two messages of marey's EGL set-up (src/render/gl_context.c). Any other failure of a
 # rendering command is a failure of the test, never a skip.

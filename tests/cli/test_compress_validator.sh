@@ -9,12 +9,8 @@
 set -u
 MAREY=$1
 SHARED=${2:-}
-V=${MAREY_GLTF_VALIDATOR:-}
 . "$(dirname "$0")/lib.sh"
-if [ -z "$V" ] || [ ! -f "$V" ]; then
-    skip "MAREY_GLTF_VALIDATOR is not set to a validate.mjs with gltf-validator installed"
-fi
-command -v node > /dev/null 2>&1 || skip "node is not installed"
+require_validator
 if [ -z "$SHARED" ] || [ ! -d "$SHARED/models" ] || [ ! -d "$SHARED/mocap" ]; then
     skip "../shared is absent (the models and mocap files to compress)"
 fi

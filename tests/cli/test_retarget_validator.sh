@@ -9,14 +9,10 @@
 set -u
 MAREY=$1
 SHARED=${2:-}
-V=${MAREY_GLTF_VALIDATOR:-}
 . "$(dirname "$0")/lib.sh"
 HUMANOID="$(dirname "$0")/humanoid.py"
 DOCS="$(cd "$(dirname "$0")/../../docs" && pwd)"
-if [ -z "$V" ] || [ ! -f "$V" ]; then
-    skip "MAREY_GLTF_VALIDATOR is not set to a validate.mjs with gltf-validator installed"
-fi
-command -v node > /dev/null 2>&1 || skip "node is not installed"
+require_validator
 command -v python3 > /dev/null 2>&1 || skip "python3 is not installed (it writes the test's skeletons)"
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
