@@ -94,3 +94,32 @@ cylinder_obj() {
         }
     }' >"$1"
 }
+
+# A BVH arm for the rigging tests (beside cylinder_obj's cylinder): a shoulder at y = 0.1
+# and an elbow 0.9 above it, its end 0.9 further; three frames 0.5 s apart in which the
+# elbow bends about Z by 0°, 45° and 90°. Usage: arm_bvh FILE
+arm_bvh() {
+    cat > "$1" <<'BVH'
+HIERARCHY
+ROOT shoulder
+{
+  OFFSET 0 0.1 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT elbow
+  {
+    OFFSET 0 0.9 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 0.9 0
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.5
+0 0.1 0 0 0 0 0 0 0
+0 0.1 0 0 0 0 45 0 0
+0 0.1 0 0 0 0 90 0 0
+BVH
+}

@@ -60,29 +60,7 @@ expect 0 "info again" -- "$MAREY" info "$T/again.glb"
 out_has "254 vertices"
 
 # ---- BVH skeleton with motion: the clip comes along ----
-cat > "$T/arm.bvh" <<'BVH'
-HIERARCHY
-ROOT shoulder
-{
-  OFFSET 0 0.1 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT elbow
-  {
-    OFFSET 0 0.9 0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    End Site
-    {
-      OFFSET 0 0.9 0
-    }
-  }
-}
-MOTION
-Frames: 3
-Frame Time: 0.5
-0 0.1 0 0 0 0 0 0 0
-0 0.1 0 0 0 0 45 0 0
-0 0.1 0 0 0 0 90 0 0
-BVH
+arm_bvh "$T/arm.bvh"
 expect 0 "rig bvh" -- "$MAREY" rig "$T/arm.obj" --skeleton "$T/arm.bvh" -o "$T/bvh.glb"
 expect 0 "info bvh rig" -- "$MAREY" info "$T/bvh.glb"
 out_has "clips: 1"

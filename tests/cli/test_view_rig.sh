@@ -23,29 +23,7 @@ fi
 
 # The cylinder of test_rig.sh, along y from 0 to 2, radius 0.25.
 cylinder_obj "$tmp/arm.obj"
-cat >"$tmp/arm.bvh" <<'BVH'
-HIERARCHY
-ROOT shoulder
-{
-  OFFSET 0 0.1 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT elbow
-  {
-    OFFSET 0 0.9 0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    End Site
-    {
-      OFFSET 0 0.9 0
-    }
-  }
-}
-MOTION
-Frames: 3
-Frame Time: 0.5
-0 0.1 0 0 0 0 0 0 0
-0 0.1 0 0 0 0 45 0 0
-0 0.1 0 0 0 0 90 0 0
-BVH
+arm_bvh "$tmp/arm.bvh"
 
 # Errors before any window: a missing skeleton, a skeleton for nothing to rig.
 env -u DISPLAY "$marey" view "$tmp/arm.obj" --skeleton "$tmp/none.bvh" 2>"$tmp/err"
