@@ -403,11 +403,17 @@ static PyObject *asset_primitive_array(AssetObject *self, PyObject *args)
     return arr;
 }
 
-/* clip: None (rest pose), an int index or a name; -1 = rest pose. A file without clips
- * samples its rest pose for clip 0, as `marey sample` does. */
+/* clip: None (rest pose), an int index or a name; -1 = rest pose; NULL (not given) = clip 0.
+ * A file without clips samples its rest pose for clip 0, as `marey sample` does. */
 static bool resolve_clip(const marey_asset *a, PyObject *clip, const marey_clip **out)
 {
     *out = NULL;
+    if (!clip) {
+        PyObject *zero = PyLong_FromLong(0);
+        bool ok = zero && resolve_clip(a, zero, out);
+        Py_XDECREF(zero);
+        return ok;
+    }
     if (clip == Py_None) return true;
     if (PyUnicode_Check(clip)) {
         const char *name = PyUnicode_AsUTF8(clip);
@@ -449,9 +455,15 @@ static void asset_evaluate(AssetObject *self, const marey_clip *clip, double t, 
     }
 }
 
-/* t: a scalar (ndim 0) or a 1-D array of seconds, as float64. */
+/* t: a scalar (ndim 0) or a 1-D array of seconds, as float64; NULL (not given) = 0 s. */
 static PyArrayObject *as_times(PyObject *t)
 {
+    if (!t) {
+        PyObject *zero = PyFloat_FromDouble(0);
+        PyArrayObject *a = zero ? as_times(zero) : NULL;
+        Py_XDECREF(zero);
+        return a;
+    }
     PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(t, NPY_FLOAT64, 0, 1, NPY_ARRAY_CARRAY_RO | NPY_ARRAY_FORCECAST);
     if (!a) {
         PyErr_Clear();
@@ -469,15 +481,8 @@ static PyObject *asset_sample_nodes(AssetObject *self, PyObject *args, PyObject 
         return NULL;
     const marey_asset *a = self->asset;
     const marey_clip *clip;
-    PyObject *zero = NULL;
-    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
-    bool ok = clip_obj && resolve_clip(a, clip_obj, &clip);
-    Py_XDECREF(zero);
-    if (!ok) return NULL;
-    PyObject *tdef = NULL;
-    if (!t_obj) t_obj = tdef = PyFloat_FromDouble(0);
-    PyArrayObject *times = t_obj ? as_times(t_obj) : NULL;
-    Py_XDECREF(tdef);
+    if (!resolve_clip(a, clip_obj, &clip)) return NULL;
+    PyArrayObject *times = as_times(t_obj);
     if (!times) return NULL;
     int scalar = PyArray_NDIM(times) == 0;
     npy_intp nt = scalar ? 1 : PyArray_DIM(times, 0);
@@ -523,11 +528,7 @@ static PyObject *asset_sample_positions(AssetObject *self, PyObject *args, PyObj
     if (!parse_skinning(skinning, &po.method)) return NULL;
     po.max_influences = influences;
     const marey_clip *clip;
-    PyObject *zero = NULL;
-    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
-    bool ok = clip_obj && resolve_clip(a, clip_obj, &clip);
-    Py_XDECREF(zero);
-    if (!ok) return NULL;
+    if (!resolve_clip(a, clip_obj, &clip)) return NULL;
     size_t need = 1;
     for (uint32_t i = 0; i < a->node_count; i++) {
         if (a->nodes[i].mesh < 0) continue;
@@ -542,10 +543,7 @@ static PyObject *asset_sample_positions(AssetObject *self, PyObject *args, PyObj
         self->scratch = s;
         self->scratch_size = need;
     }
-    PyObject *tdef = NULL;
-    if (!t_obj) t_obj = tdef = PyFloat_FromDouble(0);
-    PyArrayObject *times = t_obj ? as_times(t_obj) : NULL;
-    Py_XDECREF(tdef);
+    PyArrayObject *times = as_times(t_obj);
     if (!times) return NULL;
     int scalar = PyArray_NDIM(times) == 0;
     npy_intp nt = scalar ? 1 : PyArray_DIM(times, 0);
@@ -606,11 +604,7 @@ static PyObject *asset_sample_pose(AssetObject *self, PyObject *args, PyObject *
     if (!PyArg_ParseTupleAndKeywords(args, kw, "|OOp", names, &clip_obj, &t_obj, &loop)) return NULL;
     const marey_asset *a = self->asset;
     const marey_clip *clip;
-    PyObject *zero = NULL;
-    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
-    bool ok = clip_obj && resolve_clip(a, clip_obj, &clip);
-    Py_XDECREF(zero);
-    if (!ok) return NULL;
+    if (!resolve_clip(a, clip_obj, &clip)) return NULL;
     uint32_t J = a->skeleton.joint_count;
     int32_t ci = clip ? (int32_t)(clip - a->clips) : -1;
     if (ci >= 0 && !self->cursors[ci]) {
@@ -621,10 +615,7 @@ static PyObject *asset_sample_pose(AssetObject *self, PyObject *args, PyObject *
         self->cursors[ci] = marey_arena_alloc(&self->arena, sizeof(marey_curve_cursor) * (n ? n : 1));
         if (!self->cursors[ci]) return PyErr_NoMemory();
     }
-    PyObject *tdef = NULL;
-    if (!t_obj) t_obj = tdef = PyFloat_FromDouble(0);
-    PyArrayObject *times = t_obj ? as_times(t_obj) : NULL;
-    Py_XDECREF(tdef);
+    PyArrayObject *times = as_times(t_obj);
     if (!times) return NULL;
     int scalar = PyArray_NDIM(times) == 0;
     npy_intp nt = scalar ? 1 : PyArray_DIM(times, 0);
@@ -1369,6 +1360,29 @@ static PyObject *quat_slerp(PyObject *self, PyObject *args)
 
 /* ---- skinning ---------------------------------------------------------------------------- */
 
+/* The output positions, a new reference: a new C-ordered (V, 3) float32 array for None, else
+ * out_o, which must be a writeable (V, 3) float32 array (with whole-float row strides when
+ * float_strides is set). NULL with the exception set. */
+static PyArrayObject *out_positions(PyObject *out_o, npy_intp V, bool float_strides)
+{
+    if (out_o == Py_None) {
+        npy_intp dims[2] = {V, 3};
+        return (PyArrayObject *)PyArray_SimpleNew(2, dims, NPY_FLOAT32);
+    }
+    if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
+        PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
+        return NULL;
+    }
+    PyArrayObject *out = (PyArrayObject *)out_o;
+    if (!check_rows(out, NPY_FLOAT32, 3, "out")) return NULL;
+    if (PyArray_DIM(out, 0) != V || (float_strides && PyArray_STRIDE(out, 0) % 4)) {
+        PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
+        return NULL;
+    }
+    Py_INCREF(out);
+    return out;
+}
+
 static PyObject *skin(PyObject *self, PyObject *args, PyObject *kw)
 {
     (void)self;
@@ -1416,23 +1430,8 @@ static PyObject *skin(PyObject *self, PyObject *args, PyObject *kw)
     mat = as_array(mat_o, NPY_FLOAT32, "matrices", 3, 3, 2, mt);
     if (!mat) goto done;
     npy_intp J = PyArray_DIM(mat, 0);
-    if (out_o == Py_None) {
-        npy_intp dims[2] = {V, 3};
-        out = (PyArrayObject *)PyArray_SimpleNew(2, dims, NPY_FLOAT32);
-        if (!out) goto done;
-    } else {
-        if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
-            PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
-            goto done;
-        }
-        out = (PyArrayObject *)out_o;
-        Py_INCREF(out);
-        if (!check_rows(out, NPY_FLOAT32, 3, "out")) goto done;
-        if (PyArray_DIM(out, 0) != V) {
-            PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
-            goto done;
-        }
-    }
+    out = out_positions(out_o, V, false);
+    if (!out) goto done;
     /* The palette in marey's column-major layout (the transpose of each numpy matrix). */
     palette = malloc(sizeof(marey_mat4) * (size_t)(J ? J : 1));
     if (!palette) {
@@ -1701,6 +1700,46 @@ static bool vec3_arg(PyObject *o, const char *name, marey_vec3 *v)
     return true;
 }
 
+/* Runs one deformer over positions (V, 3) float32 into out (None: a new array); returns the
+   output array, or NULL with the exception set. */
+static PyObject *deform_positions(const marey_deformer *d, PyObject *po, PyObject *out_o)
+{
+    PyArrayObject *pos = (PyArrayObject *)PyArray_FROMANY(po, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED | NPY_ARRAY_FORCECAST);
+    if (!pos) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
+        return NULL;
+    }
+    PyArrayObject *out = NULL;
+    PyObject *result = NULL;
+    if (!check_rows(pos, NPY_FLOAT32, 3, "positions") || PyArray_STRIDE(pos, 0) % 4) goto done;
+    out = out_positions(out_o, PyArray_DIM(pos, 0), true);
+    if (!out) goto done;
+    marey_deform_vertices v;
+    memset(&v, 0, sizeof v);
+    v.count = (size_t)PyArray_DIM(pos, 0);
+    v.positions_in = PyArray_DATA(pos);
+    v.positions_in_stride = (size_t)PyArray_STRIDE(pos, 0);
+    v.positions_out = PyArray_DATA(out);
+    v.positions_out_stride = (size_t)PyArray_STRIDE(out, 0);
+    marey_error err = {0};
+    marey_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = marey_deform_apply(d, 1, &v, 0, v.count, &err);
+    Py_END_ALLOW_THREADS
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    result = (PyObject *)out;
+    Py_INCREF(result);
+done:
+    Py_XDECREF(pos);
+    Py_XDECREF(out);
+    return result;
+}
+
+
 static const char *deformer_name(int i) { return marey_deformer_type_name((marey_deformer_type)i); }
 
 static PyObject *deform(PyObject *self, PyObject *args, PyObject *kw)
@@ -1730,53 +1769,7 @@ static PyObject *deform(PyObject *self, PyObject *args, PyObject *kw)
     if (!vec3_arg(center, "center", &d.center) || !vec3_arg(axis, "axis", &d.axis) ||
         !vec3_arg(ref, "ref", &d.ref))
         return NULL;
-    PyArrayObject *pos = (PyArrayObject *)PyArray_FROMANY(po, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED | NPY_ARRAY_FORCECAST);
-    if (!pos) {
-        PyErr_Clear();
-        PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
-        return NULL;
-    }
-    PyArrayObject *out = NULL;
-    PyObject *result = NULL;
-    if (!check_rows(pos, NPY_FLOAT32, 3, "positions") || PyArray_STRIDE(pos, 0) % 4) goto done;
-    if (out_o == Py_None) {
-        out = (PyArrayObject *)PyArray_NewLikeArray(pos, NPY_CORDER, NULL, 0);
-        if (!out) goto done;
-    } else {
-        if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
-            PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
-            goto done;
-        }
-        out = (PyArrayObject *)out_o;
-        Py_INCREF(out);
-        if (!check_rows(out, NPY_FLOAT32, 3, "out")) goto done;
-        if (PyArray_DIM(out, 0) != PyArray_DIM(pos, 0) || PyArray_STRIDE(out, 0) % 4) {
-            PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
-            goto done;
-        }
-    }
-    marey_deform_vertices v;
-    memset(&v, 0, sizeof v);
-    v.count = (size_t)PyArray_DIM(pos, 0);
-    v.positions_in = PyArray_DATA(pos);
-    v.positions_in_stride = (size_t)PyArray_STRIDE(pos, 0);
-    v.positions_out = PyArray_DATA(out);
-    v.positions_out_stride = (size_t)PyArray_STRIDE(out, 0);
-    marey_error err = {0};
-    marey_result r;
-    Py_BEGIN_ALLOW_THREADS
-    r = marey_deform_apply(&d, 1, &v, 0, v.count, &err);
-    Py_END_ALLOW_THREADS
-    if (r != MAREY_OK) {
-        raise_marey(r, &err);
-        goto done;
-    }
-    result = (PyObject *)out;
-    Py_INCREF(result);
-done:
-    Py_XDECREF(pos);
-    Py_XDECREF(out);
-    return result;
+    return deform_positions(&d, po, out_o);
 }
 
 /* ---- automatic weights ------------------------------------------------------------------- */
@@ -1960,11 +1953,7 @@ static PyObject *render(PyObject *self, PyObject *args, PyObject *kw)
         return NULL;
     AssetObject *ao = (AssetObject *)asset_obj;
     const marey_clip *clip;
-    PyObject *zero = NULL;
-    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
-    bool ok = clip_obj && resolve_clip(ao->asset, clip_obj, &clip);
-    Py_XDECREF(zero);
-    if (!ok) return NULL;
+    if (!resolve_clip(ao->asset, clip_obj, &clip)) return NULL;
     return render_poses(ao, clip, &t, 1, (marey_vec3){0, 0, 0}, width, height, style_s, azimuth,
                         elevation, skeleton);
 }
@@ -1989,11 +1978,7 @@ static PyObject *render_chrono(PyObject *self, PyObject *args, PyObject *kw)
     }
     AssetObject *ao = (AssetObject *)asset_obj;
     const marey_clip *clip;
-    PyObject *zero = NULL;
-    if (!clip_obj) clip_obj = zero = PyLong_FromLong(0);
-    bool ok = clip_obj && resolve_clip(ao->asset, clip_obj, &clip);
-    Py_XDECREF(zero);
-    if (!ok) return NULL;
+    if (!resolve_clip(ao->asset, clip_obj, &clip)) return NULL;
     double t1 = clip ? clip->duration : 0;
     if (t1_o != Py_None) {
         t1 = PyFloat_AsDouble(t1_o);
@@ -2098,7 +2083,6 @@ static PyObject *ffd(PyObject *self, PyObject *args)
     PyArrayObject *ctrl = as_array(co, NPY_FLOAT32, "control", 4, 4, 1, t3);
     if (!ctrl) return NULL;
     uint32_t pts[3] = {(uint32_t)PyArray_DIM(ctrl, 2), (uint32_t)PyArray_DIM(ctrl, 1), (uint32_t)PyArray_DIM(ctrl, 0)};
-    PyArrayObject *pos = NULL, *out = NULL;
     PyObject *result = NULL;
     marey_vec3 *rest = NULL;
     for (int a = 0; a < 3; a++)
@@ -2115,54 +2099,12 @@ static PyObject *ffd(PyObject *self, PyObject *args)
     marey_lattice L;
     if (!lattice_box(lo, hi, pts, basis, degree, outside, &L, rest, np_)) goto done;
     L.control = PyArray_DATA(ctrl);
-    pos = (PyArrayObject *)PyArray_FROMANY(po, NPY_FLOAT32, 2, 2, NPY_ARRAY_ALIGNED | NPY_ARRAY_FORCECAST);
-    if (!pos) {
-        PyErr_Clear();
-        PyErr_SetString(PyExc_ValueError, "positions: expected a (V, 3) float32 array");
-        goto done;
-    }
-    if (!check_rows(pos, NPY_FLOAT32, 3, "positions") || PyArray_STRIDE(pos, 0) % 4) goto done;
-    if (out_o == Py_None) {
-        out = (PyArrayObject *)PyArray_NewLikeArray(pos, NPY_CORDER, NULL, 0);
-        if (!out) goto done;
-    } else {
-        if (!PyArray_Check(out_o) || !PyArray_ISWRITEABLE((PyArrayObject *)out_o)) {
-            PyErr_SetString(PyExc_ValueError, "out: expected a writeable (V, 3) float32 array");
-            goto done;
-        }
-        out = (PyArrayObject *)out_o;
-        Py_INCREF(out);
-        if (!check_rows(out, NPY_FLOAT32, 3, "out")) goto done;
-        if (PyArray_DIM(out, 0) != PyArray_DIM(pos, 0) || PyArray_STRIDE(out, 0) % 4) {
-            PyErr_SetString(PyExc_ValueError, "out: expected as many rows as positions");
-            goto done;
-        }
-    }
     marey_deformer d = marey_deformer_default(MAREY_DEFORMER_FFD);
     d.lattice = &L;
-    marey_deform_vertices v;
-    memset(&v, 0, sizeof v);
-    v.count = (size_t)PyArray_DIM(pos, 0);
-    v.positions_in = PyArray_DATA(pos);
-    v.positions_in_stride = (size_t)PyArray_STRIDE(pos, 0);
-    v.positions_out = PyArray_DATA(out);
-    v.positions_out_stride = (size_t)PyArray_STRIDE(out, 0);
-    marey_error err = {0};
-    marey_result r;
-    Py_BEGIN_ALLOW_THREADS
-    r = marey_deform_apply(&d, 1, &v, 0, v.count, &err);
-    Py_END_ALLOW_THREADS
-    if (r != MAREY_OK) {
-        raise_marey(r, &err);
-        goto done;
-    }
-    result = (PyObject *)out;
-    Py_INCREF(result);
+    result = deform_positions(&d, po, out_o);
 done:
     free(rest);
     Py_XDECREF(ctrl);
-    Py_XDECREF(pos);
-    Py_XDECREF(out);
     return result;
 }
 
