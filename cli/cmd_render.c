@@ -161,19 +161,6 @@ static void written(const render_opts *o, const char *path, uint32_t frames, con
     }
 }
 
-/* Bounds of the whole animation, from 24 poses spread over the time range. */
-static void animated_bounds(marey_view *v, float t0, float t1, marey_vec3 *min, marey_vec3 *max)
-{
-    *min = marey_vec3_make(INFINITY, INFINITY, INFINITY);
-    *max = marey_vec3_make(-INFINITY, -INFINITY, -INFINITY);
-    int n = t1 > t0 ? 24 : 1;
-    for (int i = 0; i < n; i++) {
-        marey_view_pose(v, n > 1 ? t0 + (t1 - t0) * (float)i / (float)(n - 1) : t0, NULL);
-        marey_view_extend_bounds(v, min, max);
-    }
-    if (!(min->x <= max->x)) *min = *max = marey_vec3_make(0, 0, 0);
-}
-
 /* The file's camera as it is in the view's current pose. glTF cameras look down the
  * local −Z axis with +Y up (glTF 2.0 §3.10.1): the view matrix is the inverse of the
  * node's world matrix, which the renderer rebuilds from eye, target = eye + forward and
@@ -377,7 +364,7 @@ static void chrono_layout_make(const render_opts *o, marey_view *v, const camera
     int n = o->chrono;
     memset(L, 0, sizeof *L);
     L->cs = *cs;
-    animated_bounds(v, t0, t1, &L->min, &L->max);
+    marey_view_animated_bounds(v, t0, t1, &L->min, &L->max);
     marey_vec3 min = L->min, max = L->max;
     marey_vec3 size = marey_vec3_sub(max, min);
     float extent = marey_vec3_length(size);
@@ -546,7 +533,7 @@ static int render_animation(const render_opts *o, marey_view *v, marey_renderer 
 {
     marey_error e = {0};
     marey_vec3 min, max;
-    animated_bounds(v, t0, t1, &min, &max);
+    marey_view_animated_bounds(v, t0, t1, &min, &max);
     marey_camera cam = make_camera(cs, min, max, (float)o->width / (float)o->height);
     char fallback[4096];
     marey_video_format fmt;
@@ -809,7 +796,7 @@ int marey_cli_render(int argc, char **argv)
     float t0 = o.start, t1 = o.duration >= 0 ? o.start + o.duration : v.duration;
     if (t1 < t0) t1 = t0;
     marey_vec3 min, max;
-    animated_bounds(&v, t0, t1, &min, &max);
+    marey_view_animated_bounds(&v, t0, t1, &min, &max);
     float ground = min.y;
     /* The bounds are known: from here the GPU does the skinning (the CPU only poses the
      * joints, for trails and the skeleton). Chronophotographs keep CPU vertices for their

@@ -37,9 +37,9 @@ typedef struct marey_webview {
      * the view again, which takes its own copies). */
     marey_decoded_image *images;
     uint32_t image_count;
-    /* camera: an orbit about target, as the desktop viewer's */
-    marey_vec3 box_min, box_max, target;
-    float ground, distance, azimuth, elevation, fovy, near_k, far_k;
+    marey_vec3 box_min, box_max;
+    float ground;
+    marey_view_orbit orbit; /* the camera, as the desktop viewer's */
     char message[MAREY_WEB_MESSAGE_MAX];
 } marey_webview;
 
@@ -84,17 +84,8 @@ static marey_result give_image(marey_webview *v, uint32_t i)
 /* The clip's bounds from 24 poses over it, as `marey render` frames it. */
 static void clip_bounds(marey_webview *v)
 {
-    marey_vec3 mn = marey_vec3_make(INFINITY, INFINITY, INFINITY), mx = marey_vec3_neg(mn);
-    float d = v->view.duration;
-    int n = d > 0 ? 24 : 1;
-    for (int i = 0; i < n; i++) {
-        marey_view_pose(&v->view, n > 1 ? d * (float)i / (float)(n - 1) : 0, NULL);
-        marey_view_extend_bounds(&v->view, &mn, &mx);
-    }
-    if (!(mn.x <= mx.x)) mn = mx = marey_vec3_make(0, 0, 0);
-    v->box_min = mn;
-    v->box_max = mx;
-    v->ground = mn.y;
+    marey_view_animated_bounds(&v->view, 0, v->view.duration, &v->box_min, &v->box_max);
+    v->ground = v->box_min.y;
 }
 
 static marey_result open_view(marey_webview *v)
@@ -187,16 +178,7 @@ WEB int marey_webview_resize(marey_webview *v, uint32_t width, uint32_t height)
 WEB void marey_webview_frame(marey_webview *v)
 {
     float aspect = (float)v->width / (float)(v->height ? v->height : 1);
-    marey_camera c = marey_camera_frame_box(v->box_min, v->box_max, aspect, marey_radians(35),
-                                            marey_radians(15), 0.08f);
-    v->target = c.target;
-    v->distance = marey_vec3_distance(c.eye, c.target);
-    v->azimuth = marey_radians(35);
-    v->elevation = marey_radians(15);
-    v->fovy = c.fovy;
-    /* its depth range too, which follows the zoom */
-    v->near_k = v->distance > 0 ? c.znear / v->distance : 0;
-    v->far_k = v->distance > 0 ? c.zfar / v->distance : 0;
+    v->orbit = marey_view_orbit_frame(v->box_min, v->box_max, aspect);
 }
 
 /* Shows the page's asset (marey_web_asset, loaded by web/marey_web.c), clip `clip` (its
@@ -257,33 +239,13 @@ WEB float marey_webview_duration(const marey_webview *v) { return v->view_open ?
 /* A drag of (dx, dy) pixels orbits, as in the desktop viewer. */
 WEB void marey_webview_orbit(marey_webview *v, float dx, float dy)
 {
-    v->azimuth -= dx * 0.01f;
-    v->elevation += dy * 0.01f;
-    const float lim = marey_radians(89);
-    v->elevation = v->elevation > lim ? lim : v->elevation < -lim ? -lim : v->elevation;
+    marey_view_orbit_turn(&v->orbit, dx, dy);
 }
 
 /* `steps` wheel notches towards the target (negative: away). */
 WEB void marey_webview_zoom(marey_webview *v, float steps)
 {
-    v->distance *= powf(0.9f, steps);
-    if (v->distance < 1e-4f) v->distance = 1e-4f;
-}
-
-static marey_camera current_camera(const marey_webview *v)
-{
-    marey_camera c;
-    memset(&c, 0, sizeof c);
-    /* marey_camera_frame_box's convention: the eye at azimuth about +Y from +Z */
-    marey_vec3 back = marey_vec3_make(sinf(v->azimuth) * cosf(v->elevation), sinf(v->elevation),
-                                      cosf(v->azimuth) * cosf(v->elevation));
-    c.eye = marey_vec3_add(v->target, marey_vec3_scale(back, v->distance));
-    c.target = v->target;
-    c.up = marey_vec3_make(0, 1, 0);
-    c.fovy = v->fovy;
-    c.znear = v->near_k * v->distance;
-    c.zfar = v->far_k * v->distance;
-    return c;
+    marey_view_orbit_zoom(&v->orbit, steps);
 }
 
 /* Draws the frame at time t (clamped to the clip) in `style` (0 shaded, 1 ink, 2 wire, 3
@@ -294,7 +256,7 @@ WEB int marey_webview_draw(marey_webview *v, float t, int style, int skeleton, i
     if (!v->view_open) return fail(v, NULL, MAREY_ERROR_INVALID_ARGUMENT);
     emscripten_webgl_make_context_current(v->context);
     marey_view *view = &v->view;
-    marey_camera cam = current_camera(v);
+    marey_camera cam = marey_view_orbit_camera(&v->orbit);
     marey_frame_settings fs;
     memset(&fs, 0, sizeof fs);
     fs.style = style >= 0 && style < MAREY_STYLE_COUNT ? (marey_render_style)style : MAREY_STYLE_SHADED;

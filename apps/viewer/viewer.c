@@ -56,12 +56,9 @@ typedef struct app {
     float pinned[16]; /* per weight (the first 16): the pinned value, or < 0 for the clip's */
     int speed; /* index into speeds */
     float t, duration;
-    /* camera: an orbit about target */
     marey_vec3 box_min, box_max; /* the clip's animated bounds */
     float ground;
-    marey_vec3 target;
-    float distance, azimuth, elevation, fovy;
-    float near_k, far_k; /* the framing's znear and zfar over its distance */
+    marey_view_orbit orbit; /* the camera */
     /* mouse */
     double mx, my;
     int dragging; /* 0 none, 1 orbit, 2 pan, 3 scrub, 4 the IK target */
@@ -122,52 +119,21 @@ static void log_line(const app *a, const char *msg)
 /* Bounds of the whole clip from 24 poses, as `marey render` frames it. */
 static void clip_bounds(app *a)
 {
-    marey_vec3 mn = marey_vec3_make(INFINITY, INFINITY, INFINITY), mx = marey_vec3_neg(mn);
     bool skip = a->view.skip_cpu_skinning;
     a->view.skip_cpu_skinning = false; /* bounds need the skinned vertices */
-    int n = a->duration > 0 ? 24 : 1;
-    for (int i = 0; i < n; i++) {
-        marey_view_pose(&a->view, n > 1 ? a->duration * (float)i / (float)(n - 1) : 0, NULL);
-        marey_view_extend_bounds(&a->view, &mn, &mx);
-    }
-    if (!(mn.x <= mx.x)) mn = mx = marey_vec3_make(0, 0, 0);
+    marey_view_animated_bounds(&a->view, 0, a->duration, &a->box_min, &a->box_max);
     a->view.skip_cpu_skinning = skip;
-    a->box_min = mn;
-    a->box_max = mx;
-    a->ground = mn.y;
+    a->ground = a->box_min.y;
 }
 
 /* F: the framing of `marey render` (azimuth 35°, elevation 15°, margin 8%). */
 static void frame_camera(app *a)
 {
     float aspect = (float)a->fb_w / (float)(a->fb_h ? a->fb_h : 1);
-    marey_camera c = marey_camera_frame_box(a->box_min, a->box_max, aspect, marey_radians(35),
-                                            marey_radians(15), 0.08f);
-    a->target = c.target;
-    a->distance = marey_vec3_distance(c.eye, c.target);
-    a->azimuth = marey_radians(35);
-    a->elevation = marey_radians(15);
-    a->fovy = c.fovy;
-    /* Its depth range too: the far plane is where the ground plane ends (the horizon). */
-    a->near_k = a->distance > 0 ? c.znear / a->distance : 0;
-    a->far_k = a->distance > 0 ? c.zfar / a->distance : 0;
+    a->orbit = marey_view_orbit_frame(a->box_min, a->box_max, aspect);
 }
 
-static marey_camera current_camera(const app *a)
-{
-    marey_camera c;
-    memset(&c, 0, sizeof c);
-    /* marey_camera_frame_box's convention: the eye at azimuth about +Y from +Z. */
-    marey_vec3 back = marey_vec3_make(sinf(a->azimuth) * cosf(a->elevation), sinf(a->elevation),
-                                      cosf(a->azimuth) * cosf(a->elevation));
-    c.eye = marey_vec3_add(a->target, marey_vec3_scale(back, a->distance));
-    c.target = a->target;
-    c.up = marey_vec3_make(0, 1, 0);
-    c.fovy = a->fovy;
-    c.znear = a->near_k * a->distance; /* the framing's depth range, following the zoom */
-    c.zfar = a->far_k * a->distance;
-    return c;
-}
+static marey_camera current_camera(const app *a) { return marey_view_orbit_camera(&a->orbit); }
 
 /* Where world point p lands in the window (pixels, y down), as marey_render_begin
  * projects it; false behind the eye. */
@@ -470,16 +436,13 @@ static void handle_move(app *a, double x, double y)
                                                    marey_vec3_make(1, 0, 0));
         marey_vec3 up = marey_vec3_cross(right, fwd);
         float depth = marey_vec3_dot(marey_vec3_sub(a->ik.target, c.eye), fwd);
-        float per_px = 2.0f * depth * tanf(0.5f * a->fovy) / (float)a->fb_h;
+        float per_px = 2.0f * depth * tanf(0.5f * a->orbit.fovy) / (float)a->fb_h;
         marey_vec3 t = marey_vec3_add(a->ik.target, marey_vec3_add(marey_vec3_scale(right, (float)dx * per_px),
                                                                     marey_vec3_scale(up, -(float)dy * per_px)));
         mareyv_ik_solve(&a->ik, &a->view, t);
     } else if (a->dragging == 1) {
         /* Orbit: a window's width turns the view about 1.5 turns. */
-        a->azimuth -= (float)dx * 0.01f;
-        a->elevation += (float)dy * 0.01f;
-        float lim = marey_radians(89);
-        a->elevation = a->elevation > lim ? lim : a->elevation < -lim ? -lim : a->elevation;
+        marey_view_orbit_turn(&a->orbit, (float)dx, (float)dy);
     } else if (a->dragging == 2) {
         /* Pan: the target moves with the cursor at the target's depth. */
         marey_camera c = current_camera(a);
@@ -487,16 +450,16 @@ static void handle_move(app *a, double x, double y)
         marey_vec3 right = marey_vec3_normalize_or(marey_vec3_cross(fwd, marey_vec3_make(0, 1, 0)),
                                                    marey_vec3_make(1, 0, 0));
         marey_vec3 up = marey_vec3_cross(right, fwd);
-        float per_px = 2.0f * a->distance * tanf(0.5f * a->fovy) / (float)a->fb_h;
-        a->target = marey_vec3_add(a->target, marey_vec3_add(marey_vec3_scale(right, -(float)dx * per_px),
-                                                             marey_vec3_scale(up, (float)dy * per_px)));
+        float per_px = 2.0f * a->orbit.distance * tanf(0.5f * a->orbit.fovy) / (float)a->fb_h;
+        marey_vec3 move = marey_vec3_add(marey_vec3_scale(right, -(float)dx * per_px),
+                                         marey_vec3_scale(up, (float)dy * per_px));
+        a->orbit.target = marey_vec3_add(a->orbit.target, move);
     }
 }
 
 static void handle_scroll(app *a, double dy)
 {
-    a->distance *= powf(0.9f, (float)dy);
-    if (a->distance < 1e-4f) a->distance = 1e-4f;
+    marey_view_orbit_zoom(&a->orbit, (float)dy);
 }
 
 static app *app_of(GLFWwindow *w) { return glfwGetWindowUserPointer(w); }

@@ -84,6 +84,30 @@ MAREY_API marey_result marey_view_pose_current(marey_view *v, marey_error *error
 MAREY_API marey_vec3 marey_view_joint_position(const marey_view *v, uint32_t joint);
 /* Bounds of the posed meshes (or the joints when there are none), widened into box. */
 MAREY_API void marey_view_extend_bounds(const marey_view *v, marey_vec3 *min, marey_vec3 *max);
+/* Bounds of the posed meshes over [t0, t1], from 24 poses spread over it (one at t0 when
+ * t1 <= t0): the box `marey render` frames. Both corners are (0, 0, 0) when nothing is
+ * posed. It leaves the view posed at t1. */
+MAREY_API void marey_view_animated_bounds(marey_view *v, float t0, float t1, marey_vec3 *min,
+                                          marey_vec3 *max);
+
+/* An orbit camera about target, as the viewers steer it: the eye `distance` away at
+ * `azimuth` about +Y from +Z and `elevation` above the horizon (marey_camera_frame_box's
+ * convention). The depth range is near_k and far_k times distance, so it follows the zoom. */
+typedef struct marey_view_orbit {
+    marey_vec3 target;
+    float distance, azimuth, elevation, fovy;
+    float near_k, far_k;
+} marey_view_orbit;
+
+/* `marey render`'s framing of the box (azimuth 35°, elevation 15°, margin 8%) for an aspect
+ * ratio (width / height), as an orbit; the far plane is where the ground plane ends. */
+MAREY_API marey_view_orbit marey_view_orbit_frame(marey_vec3 min, marey_vec3 max, float aspect);
+/* The orbit's camera. */
+MAREY_API marey_camera marey_view_orbit_camera(const marey_view_orbit *o);
+/* A drag of (dx, dy) pixels: 0.01 radian a pixel, the elevation kept within ±89°. */
+MAREY_API void marey_view_orbit_turn(marey_view_orbit *o, float dx, float dy);
+/* `steps` wheel notches towards the target (negative: away), 10% each, no nearer than 1e-4. */
+MAREY_API void marey_view_orbit_zoom(marey_view_orbit *o, float steps);
 /* Draws the posed meshes; color_override NULL keeps the materials (textured, vertex
  * coloured; alphaMode BLEND primitives after the others, back to front by the distance of
  * their centroids along the view), an override colour draws them plain. With

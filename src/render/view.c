@@ -472,6 +472,62 @@ void marey_view_extend_bounds(const marey_view *v, marey_vec3 *min, marey_vec3 *
     }
 }
 
+void marey_view_animated_bounds(marey_view *v, float t0, float t1, marey_vec3 *min, marey_vec3 *max)
+{
+    *min = marey_vec3_make(INFINITY, INFINITY, INFINITY);
+    *max = marey_vec3_make(-INFINITY, -INFINITY, -INFINITY);
+    int n = t1 > t0 ? 24 : 1;
+    for (int i = 0; i < n; i++) {
+        marey_view_pose(v, n > 1 ? t0 + (t1 - t0) * (float)i / (float)(n - 1) : t0, NULL);
+        marey_view_extend_bounds(v, min, max);
+    }
+    if (!(min->x <= max->x)) *min = *max = marey_vec3_make(0, 0, 0);
+}
+
+marey_view_orbit marey_view_orbit_frame(marey_vec3 min, marey_vec3 max, float aspect)
+{
+    marey_camera c = marey_camera_frame_box(min, max, aspect, marey_radians(35), marey_radians(15), 0.08f);
+    marey_view_orbit o;
+    memset(&o, 0, sizeof o);
+    o.target = c.target;
+    o.distance = marey_vec3_distance(c.eye, c.target);
+    o.azimuth = marey_radians(35);
+    o.elevation = marey_radians(15);
+    o.fovy = c.fovy;
+    o.near_k = o.distance > 0 ? c.znear / o.distance : 0;
+    o.far_k = o.distance > 0 ? c.zfar / o.distance : 0;
+    return o;
+}
+
+marey_camera marey_view_orbit_camera(const marey_view_orbit *o)
+{
+    marey_camera c;
+    memset(&c, 0, sizeof c);
+    marey_vec3 back = marey_vec3_make(sinf(o->azimuth) * cosf(o->elevation), sinf(o->elevation),
+                                      cosf(o->azimuth) * cosf(o->elevation));
+    c.eye = marey_vec3_add(o->target, marey_vec3_scale(back, o->distance));
+    c.target = o->target;
+    c.up = marey_vec3_make(0, 1, 0);
+    c.fovy = o->fovy;
+    c.znear = o->near_k * o->distance;
+    c.zfar = o->far_k * o->distance;
+    return c;
+}
+
+void marey_view_orbit_turn(marey_view_orbit *o, float dx, float dy)
+{
+    o->azimuth -= dx * 0.01f;
+    o->elevation += dy * 0.01f;
+    const float lim = marey_radians(89);
+    o->elevation = o->elevation > lim ? lim : o->elevation < -lim ? -lim : o->elevation;
+}
+
+void marey_view_orbit_zoom(marey_view_orbit *o, float steps)
+{
+    o->distance *= powf(0.9f, steps);
+    if (o->distance < 1e-4f) o->distance = 1e-4f;
+}
+
 /* The rest mesh of a skinned primitive on the renderer's GPU, with its weights
  * renormalised as marey_pose_primitive does (w / Σ w, all-zero → the first influence). */
 static marey_result make_gpu_mesh(marey_view *v, marey_view_drawable *d, marey_renderer *r,
