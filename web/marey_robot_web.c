@@ -119,15 +119,9 @@ WEB marey_web_asset *marey_web_robot_asset(const marey_web_robot *h)
 /* ---- IK chains between links ------------------------------------------------------------ */
 
 typedef struct marey_web_robot_chain {
-    marey_ik_problem problem;
-    bool problem_ready;
-    marey_ik_options options;
-    void *workspace;
-    size_t workspace_size;
-    double *q; /* problem.joint_count values: the last solve's, or forward's input */
-    marey_ik_report report;
+    mareyi_web_ik ik;
+    double *q; /* ik.problem.joint_count values: the last solve's, or forward's input */
     const marey_web_robot *robot;
-    char message[MAREY_WEB_MESSAGE_MAX];
 } marey_web_robot_chain;
 
 /* The chain from link `base` (NULL or "": the root link) to link `tip`; NULL only when out
@@ -140,38 +134,32 @@ WEB marey_web_robot_chain *marey_web_robot_chain_create(const marey_web_robot *h
     c->robot = h;
     if (!base || !*base) base = h->robot->links[h->robot->root_link].name;
     marey_error err = {0};
-    marey_result r = marey_urdf_ik_problem(h->robot, base, tip, NULL, &c->problem, &err);
-    if (r != MAREY_OK) {
-        mareyi_web_fail(c->message, &err, r);
-        return c;
-    }
-    c->problem_ready = true;
-    c->workspace_size = marey_ik_workspace_size(&c->problem, &c->options);
-    c->workspace = malloc(c->workspace_size ? c->workspace_size : 1);
-    c->q = calloc(c->problem.joint_count ? c->problem.joint_count : 1, sizeof *c->q);
-    if (!c->workspace || !c->q) mareyi_web_fail(c->message, NULL, MAREY_ERROR_OUT_OF_MEMORY);
+    marey_result r = marey_urdf_ik_problem(h->robot, base, tip, NULL, &c->ik.problem, &err);
+    if (!mareyi_web_ik_init(&c->ik, r, &err)) return c;
+    uint32_t n = c->ik.problem.joint_count;
+    c->q = calloc(n ? n : 1, sizeof *c->q);
+    if (!c->q) mareyi_web_fail(c->ik.message, NULL, MAREY_ERROR_OUT_OF_MEMORY);
     return c;
 }
 
 WEB const char *marey_web_robot_chain_message(const marey_web_robot_chain *c)
 {
-    return c ? c->message : "out of memory";
+    return c ? c->ik.message : "out of memory";
 }
 
 WEB void marey_web_robot_chain_free(marey_web_robot_chain *c)
 {
     if (!c) return;
-    if (c->problem_ready) marey_ik_problem_reset(&c->problem);
-    free(c->workspace);
+    mareyi_web_ik_reset(&c->ik);
     free(c->q);
     free(c);
 }
 
-WEB uint32_t marey_web_robot_chain_parameter_count(const marey_web_robot_chain *c) { return c->problem.joint_count; }
+WEB uint32_t marey_web_robot_chain_parameter_count(const marey_web_robot_chain *c) { return c->ik.problem.joint_count; }
 /* The URDF joint (index into the robot's joints) of parameter i. */
 WEB int32_t marey_web_robot_chain_parameter_joint(const marey_web_robot_chain *c, uint32_t i)
 {
-    return i < c->problem.joint_count ? (int32_t)c->problem.source[i] : -1;
+    return i < c->ik.problem.joint_count ? (int32_t)c->ik.problem.source[i] : -1;
 }
 /* The chain's joint values (parameter_count doubles), read and written by the calls below. */
 WEB double *marey_web_robot_chain_values(marey_web_robot_chain *c) { return c->q; }
@@ -181,7 +169,7 @@ WEB double *marey_web_robot_chain_values(marey_web_robot_chain *c) { return c->q
 WEB void marey_web_robot_chain_forward(const marey_web_robot_chain *c, double *out)
 {
     marey_ik_frame ef;
-    marey_ik_forward(&c->problem, c->q, NULL, &ef);
+    marey_ik_forward(&c->ik.problem, c->q, NULL, &ef);
     memcpy(out, ef.t, 3 * sizeof *out);
     marey_ik_frame_rotation_quat(&ef, out + 3);
 }
@@ -199,18 +187,18 @@ WEB int marey_web_robot_chain_solve(marey_web_robot_chain *c, double x, double y
     t.type = pose ? MAREY_IK_TARGET_POSE : MAREY_IK_TARGET_POSITION;
     t.position[0] = x, t.position[1] = y, t.position[2] = z;
     t.rotation[0] = qx, t.rotation[1] = qy, t.rotation[2] = qz, t.rotation[3] = pose ? qw : 1;
-    if (from_zero) memset(c->q, 0, c->problem.joint_count * sizeof *c->q);
+    if (from_zero) memset(c->q, 0, c->ik.problem.joint_count * sizeof *c->q);
     marey_error err = {0};
-    memset(&c->report, 0, sizeof c->report);
-    marey_result r = marey_ik_solve(&c->problem, &t, &c->options, c->q, c->workspace, c->workspace_size,
-                                    &c->report, &err);
-    if (r != MAREY_OK && r != MAREY_ERROR_NOT_CONVERGED && r != MAREY_ERROR_UNREACHABLE)
-        return mareyi_web_fail(c->message, &err, r);
+    mareyi_web_ik *ik = &c->ik;
+    memset(&ik->report, 0, sizeof ik->report);
+    marey_result r = marey_ik_solve(&ik->problem, &t, &ik->options, c->q, ik->workspace, ik->workspace_size,
+                                    &ik->report, &err);
+    (void)mareyi_web_ik_solved(ik, &r, &err);
     return r;
 }
 
-WEB double marey_web_robot_chain_position_error(const marey_web_robot_chain *c) { return c->report.position_error; }
-WEB double marey_web_robot_chain_orientation_error(const marey_web_robot_chain *c) { return c->report.orientation_error; }
-WEB uint32_t marey_web_robot_chain_iterations(const marey_web_robot_chain *c) { return c->report.iterations; }
-WEB uint32_t marey_web_robot_chain_restarts(const marey_web_robot_chain *c) { return c->report.restarts; }
-WEB bool marey_web_robot_chain_within_limits(const marey_web_robot_chain *c) { return c->report.within_limits; }
+WEB double marey_web_robot_chain_position_error(const marey_web_robot_chain *c) { return c->ik.report.position_error; }
+WEB double marey_web_robot_chain_orientation_error(const marey_web_robot_chain *c) { return c->ik.report.orientation_error; }
+WEB uint32_t marey_web_robot_chain_iterations(const marey_web_robot_chain *c) { return c->ik.report.iterations; }
+WEB uint32_t marey_web_robot_chain_restarts(const marey_web_robot_chain *c) { return c->ik.report.restarts; }
+WEB bool marey_web_robot_chain_within_limits(const marey_web_robot_chain *c) { return c->ik.report.within_limits; }

@@ -196,15 +196,40 @@ WEB int marey_web_skin_primitive(marey_web_asset *h, uint32_t node, uint32_t k, 
  * position target of `end` on top of the pose last sampled (marey_ik_solve_pose). */
 typedef struct marey_web_chain {
     marey_web_asset *owner;
-    marey_ik_problem problem;
-    bool problem_ready;
-    marey_ik_options options;
+    mareyi_web_ik ik;
     marey_ik_target target;
-    void *workspace;
-    size_t workspace_size;
-    marey_ik_report report;
-    char message[MAREY_WEB_MESSAGE_MAX];
 } marey_web_chain;
+
+bool mareyi_web_ik_init(mareyi_web_ik *ik, marey_result r, const marey_error *error)
+{
+    if (r != MAREY_OK) {
+        mareyi_web_fail(ik->message, error, r);
+        return false;
+    }
+    ik->problem_ready = true;
+    ik->workspace_size = marey_ik_workspace_size(&ik->problem, &ik->options);
+    ik->workspace = malloc(ik->workspace_size ? ik->workspace_size : 1);
+    if (!ik->workspace) {
+        mareyi_web_fail(ik->message, NULL, MAREY_ERROR_OUT_OF_MEMORY);
+        return false;
+    }
+    return true;
+}
+
+void mareyi_web_ik_reset(mareyi_web_ik *ik)
+{
+    if (ik->problem_ready) marey_ik_problem_reset(&ik->problem);
+    ik->problem_ready = false;
+    free(ik->workspace);
+    ik->workspace = NULL;
+}
+
+bool mareyi_web_ik_solved(mareyi_web_ik *ik, marey_result *r, const marey_error *error)
+{
+    if (*r == MAREY_OK || *r == MAREY_ERROR_NOT_CONVERGED || *r == MAREY_ERROR_UNREACHABLE) return true;
+    *r = mareyi_web_fail(ik->message, error, *r);
+    return false;
+}
 
 /* Returns the chain, with an empty message, or one whose message says why it cannot be
  * made (NULL only when out of memory). */
@@ -215,36 +240,27 @@ WEB marey_web_chain *marey_web_chain_create(marey_web_asset *h, uint32_t root, u
     c->owner = h;
     const marey_asset *a = h->asset;
     if (root >= a->node_count || end >= a->node_count) {
-        snprintf(c->message, sizeof c->message, "no node %u (the asset has %u)",
+        snprintf(c->ik.message, sizeof c->ik.message, "no node %u (the asset has %u)",
                  root >= a->node_count ? root : end, a->node_count);
         return c;
     }
     uint32_t end_joint = a->nodes[end].joint;
     marey_error err = {0};
     marey_result r = marey_ik_problem_from_skeleton(&a->skeleton, a->nodes[root].joint, &end_joint, 1,
-                                                    NULL, NULL, &c->problem, &err);
-    if (r != MAREY_OK) {
-        mareyi_web_fail(c->message, &err, r);
-        return c;
-    }
-    c->problem_ready = true;
-    c->workspace_size = marey_ik_workspace_size(&c->problem, &c->options);
-    c->workspace = malloc(c->workspace_size ? c->workspace_size : 1);
-    if (!c->workspace) mareyi_web_fail(c->message, NULL, MAREY_ERROR_OUT_OF_MEMORY);
-    c->target.type = MAREY_IK_TARGET_POSITION;
+                                                    NULL, NULL, &c->ik.problem, &err);
+    if (mareyi_web_ik_init(&c->ik, r, &err)) c->target.type = MAREY_IK_TARGET_POSITION;
     return c;
 }
 
 WEB const char *marey_web_chain_message(const marey_web_chain *c)
 {
-    return c ? c->message : "out of memory";
+    return c ? c->ik.message : "out of memory";
 }
 
 WEB void marey_web_chain_free(marey_web_chain *c)
 {
     if (!c) return;
-    if (c->problem_ready) marey_ik_problem_reset(&c->problem);
-    free(c->workspace);
+    mareyi_web_ik_reset(&c->ik);
     free(c);
 }
 
@@ -260,12 +276,12 @@ WEB int marey_web_chain_solve(marey_web_chain *c, double x, double y, double z, 
     c->target.position[1] = y;
     c->target.position[2] = z;
     marey_error err = {0};
-    memset(&c->report, 0, sizeof c->report);
-    marey_result r = marey_ik_solve_pose(&c->problem, &h->asset->skeleton, h->player.pose, NULL,
-                                         &c->target, &c->options, c->workspace, c->workspace_size,
-                                         &c->report, &err);
-    if (r != MAREY_OK && r != MAREY_ERROR_NOT_CONVERGED && r != MAREY_ERROR_UNREACHABLE)
-        return mareyi_web_fail(c->message, &err, r);
+    mareyi_web_ik *ik = &c->ik;
+    memset(&ik->report, 0, sizeof ik->report);
+    marey_result r = marey_ik_solve_pose(&ik->problem, &h->asset->skeleton, h->player.pose, NULL,
+                                         &c->target, &ik->options, ik->workspace, ik->workspace_size,
+                                         &ik->report, &err);
+    if (!mareyi_web_ik_solved(ik, &r, &err)) return r;
     marey_player_update_model(&h->player);
     if (out_world) write_world(h, out_world);
     return r;
@@ -275,9 +291,9 @@ WEB int marey_web_result_not_converged(void) { return MAREY_ERROR_NOT_CONVERGED;
 WEB int marey_web_result_unreachable(void) { return MAREY_ERROR_UNREACHABLE; }
 
 /* The last solve's largest position error (asset units) and iteration count. */
-WEB double marey_web_chain_error(const marey_web_chain *c) { return c->report.position_error; }
-WEB uint32_t marey_web_chain_iterations(const marey_web_chain *c) { return c->report.iterations; }
-WEB uint32_t marey_web_chain_parameter_count(const marey_web_chain *c) { return c->problem.joint_count; }
+WEB double marey_web_chain_error(const marey_web_chain *c) { return c->ik.report.position_error; }
+WEB uint32_t marey_web_chain_iterations(const marey_web_chain *c) { return c->ik.report.iterations; }
+WEB uint32_t marey_web_chain_parameter_count(const marey_web_chain *c) { return c->ik.problem.joint_count; }
 
 /* ---- skinning a caller's own mesh ----------------------------------------------------------- */
 

@@ -41,4 +41,27 @@ marey_result mareyi_web_adopt(marey_web_asset *handle, marey_asset *asset);
 /* Keeps `error` (formatted) as the handle's message; returns error->result. */
 marey_result mareyi_web_fail(char *message, const marey_error *error, marey_result result);
 
+/* The IK half of a chain handle (a skeleton's, web/marey_web.c; a robot's,
+ * web/marey_robot_web.c): the problem, its options, the workspace allocated once, the last
+ * solve's report and the handle's message. */
+typedef struct mareyi_web_ik {
+    marey_ik_problem problem;
+    bool problem_ready;
+    marey_ik_options options;
+    void *workspace;
+    size_t workspace_size;
+    marey_ik_report report;
+    char message[MAREY_WEB_MESSAGE_MAX];
+} mareyi_web_ik;
+
+/* Takes what making ik->problem returned (r, with error): when it was made, allocates the
+ * workspace. False with the message set when it was not, or memory ran out. */
+bool mareyi_web_ik_init(mareyi_web_ik *ik, marey_result r, const marey_error *error);
+/* Releases the problem and the workspace. */
+void mareyi_web_ik_reset(mareyi_web_ik *ik);
+/* Whether a solve's result *r leaves a pose to use: MAREY_OK, MAREY_ERROR_NOT_CONVERGED or
+ * MAREY_ERROR_UNREACHABLE (the closest pose is kept). Any other error is kept as the
+ * message, and *r becomes what mareyi_web_fail returns. */
+bool mareyi_web_ik_solved(mareyi_web_ik *ik, marey_result *r, const marey_error *error);
+
 #endif /* MAREY_WEB_H */
