@@ -53,6 +53,15 @@ bool marey_bench_has_flag(int argc, char **argv, const char *flag);
  * clone finds the clone's sibling). False when that folder does not exist or out is too
  * small: the caller skips its cases with a message. */
 bool marey_bench_shared_dir(int argc, char **argv, const char *sub, char *out, size_t size);
+/* marey_bench_shared_dir for report r's cases; without the folder it says so on stderr
+ * ("marey-bench NAME: SKIP: no shared/SUB folder ..."), ends the report and returns false:
+ * the bench then returns 0. */
+bool marey_bench_shared_dir_or_skip(marey_bench_report *r, int argc, char **argv, const char *sub,
+                                    char *out, size_t size);
+
+/* The whole file at path in a malloc'd buffer (the caller frees it), its size in *size;
+ * NULL when it cannot be read or is empty. */
+void *marey_bench_read_file(const char *path, size_t *size);
 
 /* A sink the compiler cannot see through, so measured work is not optimised away. */
 extern volatile float marey_bench_sink;

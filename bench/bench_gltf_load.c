@@ -34,20 +34,6 @@ static void run_load(void *p)
     marey_asset_free(a);
 }
 
-static bool read_file(const char *path, load_ctx *c)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return false;
-    bool ok = fseek(f, 0, SEEK_END) == 0;
-    long n = ok ? ftell(f) : -1;
-    ok = n > 0 && fseek(f, 0, SEEK_SET) == 0;
-    c->data = ok ? malloc((size_t)n) : NULL;
-    ok = c->data && fread(c->data, 1, (size_t)n, f) == (size_t)n;
-    fclose(f);
-    c->size = ok ? (size_t)n : 0;
-    return ok;
-}
-
 int marey_bench_gltf_load(int argc, char **argv)
 {
     marey_bench_report r;
@@ -70,7 +56,8 @@ int marey_bench_gltf_load(int argc, char **argv)
     double base_ms = 0;
     for (int k = 0; k < nf; k++) {
         load_ctx c = {files[k], NULL, 0, false};
-        if (!read_file(files[k], &c)) {
+        c.data = marey_bench_read_file(files[k], &c.size);
+        if (!c.data) {
             fprintf(stderr, "marey-bench gltf_load: cannot read %s\n", files[k]);
             return 1;
         }
@@ -93,7 +80,8 @@ int marey_bench_gltf_load(int argc, char **argv)
         if (k == 0)
             for (int w = 0; w < nf; w++) {
                 load_ctx wc = {files[w], NULL, 0, false};
-                if (read_file(files[w], &wc)) run_load(&wc);
+                wc.data = marey_bench_read_file(files[w], &wc.size);
+                if (wc.data) run_load(&wc);
                 free(wc.data);
             }
         double ms = marey_bench_median(run_load, &c, reps) * 1e3;

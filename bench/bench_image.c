@@ -47,12 +47,7 @@ int marey_bench_image(int argc, char **argv)
     marey_bench_begin(&r, "image", argc, argv);
     int reps = (int)marey_bench_arg_long(argc, argv, "--reps", 15);
     char dir[PATH_MAX / 2];
-    if (!marey_bench_shared_dir(argc, argv, "models", dir, sizeof dir)) {
-        fprintf(stderr, "marey-bench image: SKIP: no shared/models folder (use --shared DIR or "
-                        "MAREY_SHARED)\n");
-        marey_bench_end(&r);
-        return 0;
-    }
+    if (!marey_bench_shared_dir_or_skip(&r, argc, argv, "models", dir, sizeof dir)) return 0;
     static const struct {
         const char *file, *name;
     } models[2] = {{"CesiumMan/CesiumMan.glb", "decode_cesiumman_jpeg_1024"},

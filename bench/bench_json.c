@@ -45,25 +45,11 @@ static void run_copy(void *p)
     }
 }
 
-/* The file's JSON: the whole .gltf, or a GLB's first chunk. NULL when unreadable. */
+/* The file's JSON: the whole .gltf, or a GLB's first chunk. NULL when unreadable or empty. */
 static char *read_json(const char *path, size_t *size)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    char *buf = NULL;
-    size_t n = 0, cap = 0;
-    for (;;) {
-        if (n == cap) {
-            char *m = realloc(buf, cap ? cap * 2 : 65536);
-            if (!m) break;
-            buf = m;
-            cap = cap ? cap * 2 : 65536;
-        }
-        size_t got = fread(buf + n, 1, cap - n, f);
-        n += got;
-        if (got == 0) break;
-    }
-    fclose(f);
+    size_t n;
+    char *buf = marey_bench_read_file(path, &n);
     if (!buf) return NULL;
     if (n >= 20 && memcmp(buf, "glTF", 4) == 0) {
         uint32_t len;
@@ -85,12 +71,7 @@ int marey_bench_json(int argc, char **argv)
     marey_bench_begin(&r, "json", argc, argv);
     int reps = (int)marey_bench_arg_long(argc, argv, "--reps", 15);
     char dir[PATH_MAX / 2];
-    if (!marey_bench_shared_dir(argc, argv, "models", dir, sizeof dir)) {
-        fprintf(stderr, "marey-bench json: SKIP: no shared/models folder (use --shared DIR or "
-                        "MAREY_SHARED)\n");
-        marey_bench_end(&r);
-        return 0;
-    }
+    if (!marey_bench_shared_dir_or_skip(&r, argc, argv, "models", dir, sizeof dir)) return 0;
     static const struct {
         const char *file, *name;
     } inputs[2] = {{"InterpolationTest/InterpolationTest.gltf", "parse_interpolationtest_gltf"},

@@ -151,3 +151,31 @@ bool marey_bench_shared_dir(int argc, char **argv, const char *sub, char *out, s
     }
     return false;
 }
+
+bool marey_bench_shared_dir_or_skip(marey_bench_report *r, int argc, char **argv, const char *sub,
+                                    char *out, size_t size)
+{
+    if (marey_bench_shared_dir(argc, argv, sub, out, size)) return true;
+    fprintf(stderr, "marey-bench %s: SKIP: no shared/%s folder (use --shared DIR or MAREY_SHARED)\n",
+            r->name, sub);
+    marey_bench_end(r);
+    return false;
+}
+
+void *marey_bench_read_file(const char *path, size_t *size)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    bool ok = fseek(f, 0, SEEK_END) == 0;
+    long n = ok ? ftell(f) : -1;
+    ok = n > 0 && fseek(f, 0, SEEK_SET) == 0;
+    void *data = ok ? malloc((size_t)n) : NULL;
+    ok = data && fread(data, 1, (size_t)n, f) == (size_t)n;
+    fclose(f);
+    if (!ok) {
+        free(data);
+        return NULL;
+    }
+    *size = (size_t)n;
+    return data;
+}
