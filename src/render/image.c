@@ -2,6 +2,7 @@
  * writers. Every output goes to a temporary file that is renamed into place when
  * complete. */
 #include "marey/image.h"
+#include "png_internal.h"
 #include "services.h"
 
 #include <errno.h>
@@ -32,43 +33,42 @@ static marey_result io_fail(marey_error *error, const char *path, const char *wh
 
 /* ---- PNG -------------------------------------------------------------------------------- */
 
-/* libpng's memory and messages. libpng gives its malloc a size but its free none, so
- * every block carries its size in a 16-byte header (which keeps malloc's alignment). Its
- * default error and warning handlers print to stderr: ours keep the error's text for
- * the marey_error and pass warnings to the options' callback. */
-typedef struct png_ctx {
-    marey_allocator allocator;
-    mareyi_warn_sink *warn;
-    bool oom; /* an allocation failed: the error is MAREY_ERROR_OUT_OF_MEMORY */
-    char message[128];
-} png_ctx;
+/* libpng's memory (png_internal.h). */
+#define PNG_BLOCK_HEADER ((size_t)16)
 
-#define PNG_HEADER ((size_t)16)
-
-static png_voidp png_mem_alloc(png_structp png, png_alloc_size_t size)
+png_voidp mareyi_png_alloc(png_structp png, png_alloc_size_t size)
 {
-    png_ctx *c = (png_ctx *)png_get_mem_ptr(png);
-    unsigned char *p = size <= SIZE_MAX - PNG_HEADER
-                           ? (unsigned char *)marey_alloc(&c->allocator, PNG_HEADER + size)
+    mareyi_png_memory *m = (mareyi_png_memory *)png_get_mem_ptr(png);
+    unsigned char *p = size <= SIZE_MAX - PNG_BLOCK_HEADER
+                           ? (unsigned char *)marey_alloc(&m->allocator, PNG_BLOCK_HEADER + size)
                            : NULL;
     if (!p) {
-        c->oom = true;
+        m->oom = true;
         return NULL;
     }
     size_t n = size;
     memcpy(p, &n, sizeof n);
-    return p + PNG_HEADER;
+    return p + PNG_BLOCK_HEADER;
 }
 
-static void png_mem_free(png_structp png, png_voidp ptr)
+void mareyi_png_free(png_structp png, png_voidp ptr)
 {
     if (!ptr) return;
-    png_ctx *c = (png_ctx *)png_get_mem_ptr(png);
-    unsigned char *p = (unsigned char *)ptr - PNG_HEADER;
+    mareyi_png_memory *m = (mareyi_png_memory *)png_get_mem_ptr(png);
+    unsigned char *p = (unsigned char *)ptr - PNG_BLOCK_HEADER;
     size_t n;
     memcpy(&n, p, sizeof n);
-    marey_free(&c->allocator, p, PNG_HEADER + n);
+    marey_free(&m->allocator, p, PNG_BLOCK_HEADER + n);
 }
+
+/* The writer's memory and messages. libpng's default error and warning handlers print to
+ * stderr: ours keep the error's text for the marey_error and pass warnings to the
+ * options' callback. */
+typedef struct png_ctx {
+    mareyi_png_memory mem; /* mem.oom: the error is MAREY_ERROR_OUT_OF_MEMORY */
+    mareyi_warn_sink *warn;
+    char message[128];
+} png_ctx;
 
 static void png_on_error(png_structp png, png_const_charp msg)
 {
@@ -87,7 +87,7 @@ static marey_result write_png_stream(FILE *f, const uint8_t *rgba, uint32_t w, u
                                      png_ctx *c)
 {
     png_structp png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, c, png_on_error,
-                                                png_on_warning, c, png_mem_alloc, png_mem_free);
+                                                png_on_warning, &c->mem, mareyi_png_alloc, mareyi_png_free);
     if (!png) return MAREY_ERROR_OUT_OF_MEMORY;
     png_infop info = png_create_info_struct(png);
     if (!info) {
@@ -96,7 +96,7 @@ static marey_result write_png_stream(FILE *f, const uint8_t *rgba, uint32_t w, u
     }
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        return c->oom ? MAREY_ERROR_OUT_OF_MEMORY : MAREY_ERROR_IO;
+        return c->mem.oom ? MAREY_ERROR_OUT_OF_MEMORY : MAREY_ERROR_IO;
     }
     png_init_io(png, f);
     png_set_IHDR(png, info, w, h, 8, PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE,
@@ -122,7 +122,7 @@ marey_result marey_image_write_png_with(const char *path, const uint8_t *rgba, u
     mareyi_warn_sink warn = {o.warning, o.warning_user, 0};
     png_ctx c;
     memset(&c, 0, sizeof c);
-    c.allocator = o.allocator;
+    c.mem.allocator = o.allocator;
     c.warn = &warn;
     mareyi_atomic_file af;
     marey_result r = mareyi_atomic_open(&af, path, &o.allocator, error);

@@ -8,6 +8,7 @@
  * after setjmp, are indeterminate after the longjmp). The error path frees exactly what
  * the context says was allocated. */
 #include "marey/image.h"
+#include "png_internal.h"
 #include "services.h"
 
 #include <inttypes.h>
@@ -79,12 +80,11 @@ static uint32_t be32(const uint8_t *p)
 /* ---- PNG -------------------------------------------------------------------------------- */
 
 typedef struct png_dec {
-    marey_allocator allocator;
+    mareyi_png_memory mem; /* the allocator, and mem.oom: an allocation failed */
     mareyi_warn_sink *warn;
     const uint8_t *data;
     size_t size, pos;
     bool truncated; /* the read function ran out of bytes */
-    bool oom;       /* an allocation failed */
     char message[160];
     png_structp png;
     png_infop info;
@@ -94,35 +94,6 @@ typedef struct png_dec {
     size_t rows_size;
     uint32_t width, height, channels;
 } png_dec;
-
-/* libpng gives its malloc a size but its free none: each block carries its size in a
- * 16-byte header (which keeps malloc's alignment). */
-#define PNG_BLOCK_HEADER ((size_t)16)
-
-static png_voidp png_dec_alloc(png_structp png, png_alloc_size_t size)
-{
-    png_dec *d = (png_dec *)png_get_mem_ptr(png);
-    unsigned char *p = size <= SIZE_MAX - PNG_BLOCK_HEADER
-                           ? (unsigned char *)marey_alloc(&d->allocator, PNG_BLOCK_HEADER + size)
-                           : NULL;
-    if (!p) {
-        d->oom = true;
-        return NULL;
-    }
-    size_t n = size;
-    memcpy(p, &n, sizeof n);
-    return p + PNG_BLOCK_HEADER;
-}
-
-static void png_dec_free(png_structp png, png_voidp ptr)
-{
-    if (!ptr) return;
-    png_dec *d = (png_dec *)png_get_mem_ptr(png);
-    unsigned char *p = (unsigned char *)ptr - PNG_BLOCK_HEADER;
-    size_t n;
-    memcpy(&n, p, sizeof n);
-    marey_free(&d->allocator, p, PNG_BLOCK_HEADER + n);
-}
 
 static void png_dec_error(png_structp png, png_const_charp msg)
 {
@@ -180,11 +151,11 @@ static int png_dec_run(png_dec *d, const decode_limits *lim)
     d->width = w;
     d->height = h;
     d->pixels_size = (size_t)w * h * 4;
-    d->pixels = (uint8_t *)marey_alloc(&d->allocator, d->pixels_size);
+    d->pixels = (uint8_t *)marey_alloc(&d->mem.allocator, d->pixels_size);
     d->rows_size = (size_t)h * sizeof *d->rows;
-    d->rows = d->pixels ? (png_bytep *)marey_alloc(&d->allocator, d->rows_size) : NULL;
+    d->rows = d->pixels ? (png_bytep *)marey_alloc(&d->mem.allocator, d->rows_size) : NULL;
     if (!d->rows) {
-        d->oom = true;
+        d->mem.oom = true;
         png_error(d->png, "out of memory");
     }
     for (png_uint_32 y = 0; y < h; y++) d->rows[y] = d->pixels + (size_t)y * w * 4;
@@ -210,22 +181,22 @@ static marey_result decode_png(const uint8_t *data, size_t size, const decode_li
 
     png_dec d;
     memset(&d, 0, sizeof d);
-    d.allocator = *allocator;
+    d.mem.allocator = *allocator;
     d.warn = warn;
     d.data = data;
     d.size = size;
     d.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &d, png_dec_error, png_dec_warning,
-                                     &d, png_dec_alloc, png_dec_free);
+                                     &d.mem, mareyi_png_alloc, mareyi_png_free);
     if (d.png) d.info = png_create_info_struct(d.png);
-    if (!d.info) d.oom = true;
+    if (!d.info) d.mem.oom = true;
     int failed = d.info ? png_dec_run(&d, lim) : 1;
     if (d.png) png_destroy_read_struct(&d.png, d.info ? &d.info : NULL, NULL);
-    marey_free(&d.allocator, d.rows, d.rows_size);
+    marey_free(&d.mem.allocator, d.rows, d.rows_size);
     /* An allocation that failed fails the decode even where libpng carried on without it
      * (png_malloc_warn for an ancillary chunk): the caller asked for that memory. */
-    if (failed || d.oom) {
-        marey_free(&d.allocator, d.pixels, d.pixels_size);
-        if (d.oom)
+    if (failed || d.mem.oom) {
+        marey_free(&d.mem.allocator, d.pixels, d.pixels_size);
+        if (d.mem.oom)
             return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "out of memory decoding a PNG");
         if (d.truncated)
             return mareyi_fail(error, MAREY_ERROR_PARSE,
