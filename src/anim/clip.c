@@ -167,11 +167,20 @@ static inline bool track_fits_fast(const marey_track *tr, uint32_t joint_count,
     return ok || track_fits(tr, joint_count, morph, &why);
 }
 
-bool mareyi_clip_sample_track(const marey_track *tr, float lt, marey_curve_cursor *cur,
-                              marey_transform *pose, uint32_t joint_count,
-                              const marey_morph_weights *morph)
+/* The segment last found, for the next track: tracks often share one times array (glTF
+ * samplers share input accessors), so the segment found for one serves the next. */
+typedef struct segment_memo {
+    const float *times;
+    uint32_t n, k;
+} segment_memo;
+
+/* Samples a track that fits (track_fits_fast) at clip time lt, held inside its own keys
+ * (glTF clamps each sampler), into the pose or the morph weights. memo: NULL, or the
+ * segment memo of the tracks sampled before (rotation, translation and scale tracks). */
+static inline void sample_fitting_track(const marey_track *tr, float lt, marey_curve_cursor *cur,
+                                        marey_transform *pose, const marey_morph_weights *morph,
+                                        segment_memo *memo)
 {
-    if (!track_fits_fast(tr, joint_count, morph)) return false;
     const marey_curve *c = &tr->curve;
     const float *ts = c->times;
     uint32_t n = c->key_count;
@@ -187,11 +196,20 @@ bool mareyi_clip_sample_track(const marey_track *tr, float lt, marey_curve_curso
         } else {
             marey_curve_eval(c, tt, cur, dst, NULL);
         }
-        return true;
+        return;
     }
     marey_quat v;
     if (track_simple(c)) {
-        uint32_t k = find_segment(ts, n, tt, cur ? cur->key : 0);
+        uint32_t k;
+        if (memo && ts == memo->times && n == memo->n)
+            k = memo->k;
+        else
+            k = find_segment(ts, n, tt, cur ? cur->key : 0);
+        if (memo) {
+            memo->times = ts;
+            memo->n = n;
+            memo->k = k;
+        }
         if (cur) cur->key = k;
         v = sample_simple(c, k, tt);
     } else {
@@ -209,6 +227,14 @@ bool mareyi_clip_sample_track(const marey_track *tr, float lt, marey_curve_curso
         x->translation = marey_vec3_make(v.x, v.y, v.z);
     else
         x->scale = marey_vec3_make(v.x, v.y, v.z);
+}
+
+bool mareyi_clip_sample_track(const marey_track *tr, float lt, marey_curve_cursor *cur,
+                              marey_transform *pose, uint32_t joint_count,
+                              const marey_morph_weights *morph)
+{
+    if (!track_fits_fast(tr, joint_count, morph)) return false;
+    sample_fitting_track(tr, lt, cur, pose, morph, NULL);
     return true;
 }
 
@@ -220,68 +246,14 @@ marey_result marey_clip_sample(const marey_clip *clip, float t, marey_clip_wrap 
         return MAREY_ERROR_INVALID_ARGUMENT;
     float lt = marey_clip_local_time(clip, t, wrap);
     bool skipped = false;
-    /* Tracks often share one times array (glTF samplers share input accessors): the
-     * segment found for one serves the next. */
-    const float *prev_times = NULL;
-    uint32_t prev_n = 0, prev_k = 0;
+    segment_memo memo = {NULL, 0, 0};
     for (uint32_t i = 0; i < clip->track_count; i++) {
         const marey_track *tr = &clip->tracks[i];
-        const marey_curve *c = &tr->curve;
-        const char *why;
-        /* The common shapes are checked inline; anything else takes the full check. */
-        bool ok = tr->joint < joint_count && c->times && c->values && c->key_count &&
-                  ((tr->path == MAREY_TRACK_ROTATION && c->type == MAREY_CURVE_QUAT && c->dim == 4) ||
-                   ((tr->path == MAREY_TRACK_TRANSLATION || tr->path == MAREY_TRACK_SCALE) &&
-                    c->type == MAREY_CURVE_SCALAR && c->dim == 3));
-        if (!ok && !track_fits(tr, joint_count, morph, &why)) {
+        if (!track_fits_fast(tr, joint_count, morph)) {
             skipped = true;
             continue;
         }
-        marey_curve_cursor *cur = cursors ? &cursors[i] : NULL;
-        const float *ts = c->times;
-        uint32_t n = c->key_count;
-        /* Hold inside the track's own keys (glTF clamps each sampler). */
-        float tt = lt < ts[0] ? ts[0] : (lt > ts[n - 1] ? ts[n - 1] : lt);
-        marey_transform *x = &pose[tr->joint];
-        if (tr->path == MAREY_TRACK_WEIGHTS) {
-            float *dst = morph->weights + morph->offsets[tr->joint];
-            if (track_simple(c)) {
-                uint32_t k = find_segment(ts, n, tt, cur ? cur->key : 0);
-                if (cur) cur->key = k;
-                sample_simple_n(c, k, tt, dst);
-            } else if (n == 1) {
-                memcpy(dst, c->values, c->dim * sizeof(float));
-            } else {
-                marey_curve_eval(c, tt, cur, dst, NULL);
-            }
-            continue;
-        }
-        marey_quat v;
-        if (track_simple(c)) {
-            uint32_t k;
-            if (ts == prev_times && n == prev_n)
-                k = prev_k;
-            else
-                k = find_segment(ts, n, tt, cur ? cur->key : 0);
-            prev_times = ts;
-            prev_n = n;
-            prev_k = k;
-            if (cur) cur->key = k;
-            v = sample_simple(c, k, tt);
-        } else {
-            float tmp[4] = {0, 0, 0, 0};
-            if (n == 1)
-                memcpy(tmp, c->values, c->dim * sizeof(float));
-            else
-                marey_curve_eval(c, tt, cur, tmp, NULL);
-            v = marey_quat_make(tmp[0], tmp[1], tmp[2], tmp[3]);
-        }
-        if (tr->path == MAREY_TRACK_ROTATION)
-            x->rotation = v;
-        else if (tr->path == MAREY_TRACK_TRANSLATION)
-            x->translation = marey_vec3_make(v.x, v.y, v.z);
-        else
-            x->scale = marey_vec3_make(v.x, v.y, v.z);
+        sample_fitting_track(tr, lt, cursors ? &cursors[i] : NULL, pose, morph, &memo);
     }
     return skipped ? MAREY_ERROR_INVALID_DATA : MAREY_OK;
 }
