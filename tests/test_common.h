@@ -89,6 +89,10 @@ const char *marey_test_tmpdir(void);
  * without the NUL. NULL when the file cannot be opened or read. */
 char *marey_test_read_file(const char *path, size_t *size);
 
+/* The base64 (RFC 4648 §4, padded) of n bytes, NUL-terminated, in a buffer the caller
+ * frees: the payload of a ";base64" data: URI. */
+char *marey_test_base64(const void *data, size_t n);
+
 /* A piece of bytes (of a GLB's BIN chunk). */
 typedef struct marey_test_bytes {
     const void *data;

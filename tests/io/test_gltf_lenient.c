@@ -20,26 +20,6 @@
 
 /* ---- helpers ------------------------------------------------------------------------------ */
 
-static char *base64(const void *data, size_t n)
-{
-    static const char tab[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    const uint8_t *p = (const uint8_t *)data;
-    char *out = malloc(4 * ((n + 2) / 3) + 1);
-    assert_non_null(out);
-    size_t o = 0;
-    for (size_t i = 0; i < n; i += 3) {
-        uint32_t v = (uint32_t)p[i] << 16;
-        if (i + 1 < n) v |= (uint32_t)p[i + 1] << 8;
-        if (i + 2 < n) v |= p[i + 2];
-        out[o++] = tab[(v >> 18) & 63];
-        out[o++] = tab[(v >> 12) & 63];
-        out[o++] = i + 1 < n ? tab[(v >> 6) & 63] : '=';
-        out[o++] = i + 2 < n ? tab[v & 63] : '=';
-    }
-    out[o] = '\0';
-    return out;
-}
-
 /* Every byte as %XX (RFC 3986 percent-encoding), the payload of a data: URI without
  * ";base64". */
 static char *percent(const void *data, size_t n)
@@ -62,7 +42,7 @@ static char *make_json_uri(const char *uri_head, const void *bin, size_t n, cons
     va_start(ap, fmt);
     vsnprintf(tmp, sizeof tmp, fmt, ap);
     va_end(ap);
-    char *b64 = bin ? base64(bin, n) : NULL;
+    char *b64 = bin ? marey_test_base64(bin, n) : NULL;
     size_t cap = strlen(tmp) + (b64 ? strlen(b64) : 0) + strlen(uri_head) + 8;
     char *out = malloc(cap);
     assert_non_null(out);
@@ -618,7 +598,7 @@ static void test_data_uris(void **state)
                  MAREY_ERROR_INVALID_DATA, "buffers[0].uri: bad percent-encoding at offset 2");
 
     /* A GLB whose JSON holds data: URIs (buffer 1 and an image): loads, one warning each. */
-    char *img = base64(png, sizeof png);
+    char *img = marey_test_base64(png, sizeof png);
     char gj[4096];
     snprintf(gj, sizeof gj,
              "{" ASSET ",\"buffers\":[{\"byteLength\":44},"
@@ -641,7 +621,7 @@ static void test_data_uris(void **state)
     free(glb);
 
     /* An image whose data: URI says application/octet-stream: its type from its bytes. */
-    img = base64(png, sizeof png);
+    img = marey_test_base64(png, sizeof png);
     snprintf(gj, sizeof gj, "{" ASSET ",\"images\":[{\"uri\":\"" OCTET "%s\"}]}", img);
     free(img);
     a = load_ok("lenient_data_image_octet.gltf", gj);

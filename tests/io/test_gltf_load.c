@@ -10,26 +10,6 @@
 
 /* ---- helpers ------------------------------------------------------------------------------ */
 
-static char *base64(const void *data, size_t n)
-{
-    static const char tab[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    const uint8_t *p = (const uint8_t *)data;
-    char *out = malloc(4 * ((n + 2) / 3) + 1);
-    assert_non_null(out);
-    size_t o = 0;
-    for (size_t i = 0; i < n; i += 3) {
-        uint32_t v = (uint32_t)p[i] << 16;
-        if (i + 1 < n) v |= (uint32_t)p[i + 1] << 8;
-        if (i + 2 < n) v |= p[i + 2];
-        out[o++] = tab[(v >> 18) & 63];
-        out[o++] = tab[(v >> 12) & 63];
-        out[o++] = i + 1 < n ? tab[(v >> 6) & 63] : '=';
-        out[o++] = i + 2 < n ? tab[v & 63] : '=';
-    }
-    out[o] = '\0';
-    return out;
-}
-
 /* Formats JSON text; "@BUF@" in it is replaced by the data: URI of `bin`. */
 static char *make_json(const void *bin, size_t n, const char *fmt, ...)
 {
@@ -38,7 +18,7 @@ static char *make_json(const void *bin, size_t n, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(tmp, sizeof tmp, fmt, ap);
     va_end(ap);
-    char *b64 = base64(bin, n);
+    char *b64 = marey_test_base64(bin, n);
     size_t cap = strlen(tmp) + strlen(b64) + 64;
     char *out = malloc(cap);
     assert_non_null(out);
@@ -1195,7 +1175,8 @@ static void test_textures(void **state)
     (void)state;
     uint8_t bin[TEX_BIN_SIZE];
     tex_bin(bin);
-    char *png64 = base64(fake_png, sizeof fake_png), *ktx64 = base64(fake_ktx2, sizeof fake_ktx2);
+    char *png64 = marey_test_base64(fake_png, sizeof fake_png);
+    char *ktx64 = marey_test_base64(fake_ktx2, sizeof fake_ktx2);
     char *json = make_json(
         bin, sizeof bin,
         "{" ASSET ",\"buffers\":[{\"uri\":\"@BUF@\",\"byteLength\":%d}]," TEX_VIEWS TEX_ACCESSORS
