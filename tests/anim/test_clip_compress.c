@@ -281,6 +281,21 @@ static marey_result load(const uint8_t *p, size_t size, marey_error *e)
     return r;
 }
 
+/* Every single byte after the header's checksum field inverted in turn (in p, a copy's room
+ * of b.size bytes), the checksum refreshed: a named error or a clip that loads (load()
+ * samples it), never a crash. */
+static void flip_every_byte(const marey_buffer *b, uint8_t *p)
+{
+    marey_error e;
+    for (size_t i = 16; i < b->size; i++) {
+        memcpy(p, b->data, b->size);
+        p[i] ^= 0xFF;
+        refresh_crc(p, b->size);
+        marey_result r = load(p, b->size, &e);
+        assert_true(r == MAREY_OK || r == MAREY_ERROR_INVALID_DATA || r == MAREY_ERROR_PARSE);
+    }
+}
+
 static void test_malformed(void **state)
 {
     (void)state;
@@ -343,14 +358,7 @@ static void test_malformed(void **state)
         refresh_crc(p, b.size);
         assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
     }
-    /* every single byte changed, checksum refreshed: a named error or a clip that samples */
-    for (size_t i = 16; i < b.size; i++) {
-        memcpy(p, b.data, b.size);
-        p[i] ^= 0xFF;
-        refresh_crc(p, b.size);
-        marey_result r = load(p, b.size, &e);
-        assert_true(r == MAREY_OK || r == MAREY_ERROR_INVALID_DATA || r == MAREY_ERROR_PARSE);
-    }
+    flip_every_byte(&b, p);
     free(p);
     marey_buffer_free(&b);
 }
@@ -461,13 +469,7 @@ static void test_half_turns_relative(void **state)
     refresh_crc(p, b.size);
     assert_int_equal(load(p, b.size, &e), MAREY_ERROR_INVALID_DATA);
     assert_non_null(strstr(e.message, "basis"));
-    for (size_t i = 16; i < b.size; i++) {
-        memcpy(p, b.data, b.size);
-        p[i] ^= 0xFF;
-        refresh_crc(p, b.size);
-        marey_result r = load(p, b.size, &e);
-        assert_true(r == MAREY_OK || r == MAREY_ERROR_INVALID_DATA || r == MAREY_ERROR_PARSE);
-    }
+    flip_every_byte(&b, p);
     free(p);
     marey_buffer_free(&b);
 }
