@@ -9,6 +9,7 @@
  * at them before committing. */
 #include "test_common.h"
 #include "renderer_fixture.h"
+#include "golden_image.h"
 
 #include "demo.h"
 #include "marey/image.h"
@@ -262,41 +263,15 @@ static void test_golden_images(void **state)
 {
     (void)state;
     REQUIRE_RENDERER();
-    const char *update = getenv("MAREY_UPDATE_GOLDEN");
-    bool write = update && update[0] && strcmp(update, "0");
     uint8_t *img = malloc(W * H * 4);
     assert_non_null(img);
     int failures = 0;
     for (size_t i = 0; i < sizeof goldens / sizeof goldens[0]; i++) {
         const golden *g = &goldens[i];
-        char path[4096];
-        snprintf(path, sizeof path, "%s/tests/golden/demo_%s.png", MAREY_SOURCE_DIR, g->name);
+        char stem[64];
+        snprintf(stem, sizeof stem, "demo_%s", g->name);
         render_golden(g, 0, img);
-        marey_error e = {0};
-        if (write) {
-            assert_int_equal(marey_image_write_png(path, img, W, H, &e), MAREY_OK);
-            print_message("wrote %s\n", path);
-            continue;
-        }
-        marey_buffer ref_buf;
-        uint32_t w = 0, h = 0;
-        if (marey_image_read_png(path, NULL, &ref_buf, &w, &h, &e) != MAREY_OK)
-            fail_msg("%s: %s (MAREY_UPDATE_GOLDEN=1 writes it)", path, e.message);
-        assert_int_equal(w, W);
-        assert_int_equal(h, H);
-        const uint8_t *ref = (const uint8_t *)ref_buf.data;
-        marey_image_diff d = marey_image_compare(img, ref, W, H, PIXEL_THRESHOLD);
-        bool ok = d.fraction_over <= MAX_FRACTION && d.mean_abs <= MAX_MEAN;
-        print_message("%-20s mean %.3f  psnr %.1f dB  max %u  over %.4f%%  %s\n", g->name, d.mean_abs,
-                      d.psnr_db, d.max_abs, 100 * d.fraction_over, ok ? "ok" : "DIFFERS");
-        if (!ok) {
-            char out[4200];
-            snprintf(out, sizeof out, "%s/demo_%s_actual.png", marey_test_tmpdir(), g->name);
-            marey_image_write_png(out, img, W, H, NULL);
-            print_message("  the frame rendered now is %s\n", out);
-            failures++;
-        }
-        marey_buffer_free(&ref_buf);
+        if (!golden_image_matches(stem, img, W, H, PIXEL_THRESHOLD, MAX_FRACTION, MAX_MEAN)) failures++;
     }
     free(img);
     assert_int_equal(failures, 0);

@@ -10,6 +10,7 @@
  * before committing. */
 #include "test_common.h"
 #include "renderer_fixture.h"
+#include "golden_image.h"
 
 #include "marey/image.h"
 #include "marey/io.h"
@@ -74,32 +75,10 @@ static void render_model(const char *rel, float t, uint8_t *img)
 
 static void compare_golden(const char *name, const uint8_t *img)
 {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/tests/golden/render_%s.png", MAREY_SOURCE_DIR, name);
-    const char *update = getenv("MAREY_UPDATE_GOLDEN");
-    marey_error e = {0};
-    if (update && update[0] && strcmp(update, "0")) {
-        assert_int_equal(marey_image_write_png(path, img, W, H, &e), MAREY_OK);
-        print_message("wrote %s\n", path);
-        return;
-    }
-    marey_buffer ref_buf;
-    uint32_t w = 0, h = 0;
-    if (marey_image_read_png(path, NULL, &ref_buf, &w, &h, &e) != MAREY_OK)
-        fail_msg("%s: %s (MAREY_UPDATE_GOLDEN=1 writes it)", path, e.message);
-    assert_int_equal(w, W);
-    assert_int_equal(h, H);
-    marey_image_diff d = marey_image_compare(img, (const uint8_t *)ref_buf.data, W, H, PIXEL_THRESHOLD);
-    marey_buffer_free(&ref_buf);
-    bool ok = d.fraction_over <= MAX_FRACTION && d.mean_abs <= MAX_MEAN;
-    print_message("%-12s mean %.3f  psnr %.1f dB  max %u  over %.4f%%  %s\n", name, d.mean_abs, d.psnr_db,
-                  d.max_abs, 100 * d.fraction_over, ok ? "ok" : "DIFFERS");
-    if (!ok) {
-        char out[4200];
-        snprintf(out, sizeof out, "%s/render_%s_actual.png", marey_test_tmpdir(), name);
-        marey_image_write_png(out, img, W, H, NULL);
-        fail_msg("%s differs from %s; the frame rendered now is %s", name, path, out);
-    }
+    char stem[64];
+    snprintf(stem, sizeof stem, "render_%s", name);
+    if (!golden_image_matches(stem, img, W, H, PIXEL_THRESHOLD, MAX_FRACTION, MAX_MEAN))
+        fail_msg("%s differs from tests/golden/%s.png", name, stem);
 }
 
 /* Pixels whose colour passes `pred`. */
