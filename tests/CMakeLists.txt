@@ -84,7 +84,26 @@ if(TARGET marey AND TARGET marey_io_static AND NOT MAREY_FUZZ)
   set_tests_properties(python.pytest PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
-# Fuzz targets: tests/fuzz/fuzz_NAME.c defines LLVMFuzzerTestOneInput.
+# Fuzz targets: tests/fuzz/fuzz_NAME.c defines LLVMFuzzerTestOneInput. Outside a fuzzing
+# build each is linked with a plain main (tests/fuzz/replay_main.c) as replay_NAME, and the
+# test fuzz.NAME replays its committed corpus and the ../shared/findings inputs made for
+# it: the inputs that once broke marey stay regression tests under every build, the
+# sanitizers' included.
+if(NOT MAREY_FUZZ)
+  file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.c)
+  foreach(src ${fuzzers})
+    get_filename_component(name ${src} NAME_WE)
+    string(REGEX REPLACE "^fuzz_" "" short ${name})
+    add_executable(replay_${short} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay_main.c)
+    target_compile_options(replay_${short} PRIVATE ${MAREY_WARNINGS})
+    target_include_directories(replay_${short} PRIVATE ${MAREY_SRC_DIRS})
+    target_link_libraries(replay_${short} PRIVATE marey_umbrella_static)
+    add_test(NAME fuzz.${short} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay.sh
+      $<TARGET_FILE:replay_${short}> ${short} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${short}
+      ${MAREY_SHARED_DIR})
+    set_tests_properties(fuzz.${short} PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
 if(MAREY_FUZZ)
   file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.c)
   foreach(src ${fuzzers})
