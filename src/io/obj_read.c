@@ -1226,17 +1226,6 @@ static marey_result build(obj_parser *p, marey_obj_info *info)
 
 /* ---- entry points ------------------------------------------------------------------------- */
 
-static char *base_name(marey_arena *ar, const char *name)
-{
-    const char *b = strrchr(name, '/');
-    b = b ? b + 1 : name;
-    const char *dot = strrchr(b, '.');
-    size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
-    char *s = (char *)marey_arena_alloc(ar, n + 1);
-    if (s) memcpy(s, b, n);
-    return s;
-}
-
 /* base_dir: where mtllib files are looked for (with its trailing slash, "" for the
  * current directory), NULL when the text came from memory. */
 static marey_result load_text(const void *data, size_t size, const char *name,
@@ -1309,7 +1298,7 @@ static marey_result load_text(const void *data, size_t size, const char *name,
             r = failf(&p, MAREY_ERROR_OUT_OF_MEMORY, "out of memory");
         } else {
             A->node_count = 1;
-            A->nodes[0].name = p.object_name ? p.object_name : base_name(&A->arena, name);
+            A->nodes[0].name = p.object_name ? p.object_name : mareyi_path_stem(&A->arena, name);
             A->nodes[0].parent = -1;
             A->nodes[0].mesh = -1;
             A->nodes[0].skin = -1;

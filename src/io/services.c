@@ -36,6 +36,17 @@ void mareyi_line_column(const char *text, size_t size, size_t offset, uint32_t *
 
 /* ---- files ---------------------------------------------------------------------------------- */
 
+char *mareyi_path_stem(marey_arena *arena, const char *path)
+{
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    const char *dot = strrchr(b, '.');
+    size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
+    char *s = (char *)marey_arena_alloc(arena, n + 1);
+    if (s) memcpy(s, b, n);
+    return s;
+}
+
 static marey_result file_fail(marey_error *error, marey_result r, const char *path,
                               const char *fmt, ...) MAREYI_PRINTF(4, 5);
 static marey_result file_fail(marey_error *error, marey_result r, const char *path,

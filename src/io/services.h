@@ -28,6 +28,11 @@ MAREYI_API void mareyi_line_column(const char *text, size_t size, size_t offset,
 
 /* ---- files ------------------------------------------------------------------------------ */
 
+/* The file name in `path` without its folders and its last extension ("meshes/Fox.stl":
+ * "Fox"; a name that starts with its only dot keeps it), copied into the arena: the name
+ * the OBJ and STL readers give a mesh that names none. NULL when out of memory. */
+MAREYI_API char *mareyi_path_stem(marey_arena *arena, const char *path);
+
 /* The size limit a reader uses when given 0: 1 GiB, the loaders' default memory limit. */
 #define MAREYI_FILE_MAX_DEFAULT ((size_t)1 << 30)
 

@@ -166,17 +166,6 @@ static float le_f32(const uint8_t *b)
     return f;
 }
 
-static char *base_name(marey_arena *ar, const char *name)
-{
-    const char *b = strrchr(name, '/');
-    b = b ? b + 1 : name;
-    const char *dot = strrchr(b, '.');
-    size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
-    char *s = (char *)marey_arena_alloc(ar, n + 1);
-    if (s) memcpy(s, b, n);
-    return s;
-}
-
 /* The primitive's normals from the corners (see marey/stl.h); returns the degenerate
  * triangles' count. */
 static uint32_t facet_normals(const float *xyz, const float *fn, uint32_t count, float *normals)
@@ -312,7 +301,7 @@ marey_result marey_stl_load_memory(const void *data, size_t size, const char *na
     if (r == MAREY_OK) {
         A->node_count = 1;
         marey_node *node = &A->nodes[0];
-        node->name = s.solid_name ? s.solid_name : base_name(&A->arena, name);
+        node->name = s.solid_name ? s.solid_name : mareyi_path_stem(&A->arena, name);
         if (!node->name) {
             mareyi_error_where(error, name, NULL, 0, 0);
             r = mareyi_fail(error, mareyi_arena_failure(&A->arena), "out of memory");
