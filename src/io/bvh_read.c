@@ -109,19 +109,22 @@ static bool is_blank(char c)
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
 }
 
+/* Skips to the next token and starts t there (empty): its place, for an error that names
+ * it. False at the end of the input (or of the line when same_line). */
+static bool token_start(bvh_parser *ps, bvh_token *t, bool same_line)
+{
+    bool any = skip_blank(ps, same_line);
+    t->s = ps->p;
+    t->n = 0;
+    t->line = ps->line;
+    t->col = (uint32_t)(ps->p - ps->line_start) + 1;
+    return any;
+}
+
 /* The next token; false at the end of the input (or of the line when same_line). */
 static bool next_token(bvh_parser *ps, bvh_token *t, bool same_line)
 {
-    if (!skip_blank(ps, same_line)) {
-        t->s = ps->p;
-        t->n = 0;
-        t->line = ps->line;
-        t->col = (uint32_t)(ps->p - ps->line_start) + 1;
-        return false;
-    }
-    t->s = ps->p;
-    t->line = ps->line;
-    t->col = (uint32_t)(ps->p - ps->line_start) + 1;
+    if (!token_start(ps, t, same_line)) return false;
     while (ps->p < ps->end && !is_blank(*ps->p)) ps->p++;
     t->n = (size_t)(ps->p - t->s);
     return true;
@@ -130,16 +133,7 @@ static bool next_token(bvh_parser *ps, bvh_token *t, bool same_line)
 /* The rest of the line, trimmed (a joint name may contain spaces). */
 static bool rest_of_line(bvh_parser *ps, bvh_token *t)
 {
-    if (!skip_blank(ps, true)) {
-        t->s = ps->p;
-        t->n = 0;
-        t->line = ps->line;
-        t->col = (uint32_t)(ps->p - ps->line_start) + 1;
-        return false;
-    }
-    t->s = ps->p;
-    t->line = ps->line;
-    t->col = (uint32_t)(ps->p - ps->line_start) + 1;
+    if (!token_start(ps, t, true)) return false;
     while (ps->p < ps->end && *ps->p != '\n' && *ps->p != '\r') ps->p++;
     const char *e = ps->p;
     while (e > t->s && is_blank(e[-1])) e--;
@@ -875,6 +869,20 @@ marey_result marey_bvh_load_memory(const void *data, size_t size, const char *na
     ps.max_values = marey_load_limits_resolve(options).max_bvh_values;
     /* A UTF-8 byte order mark is allowed before HIERARCHY. */
     if (size >= 3 && memcmp(ps.p, "\xEF\xBB\xBF", 3) == 0) ps.p += 3, ps.line_start = ps.p;
+    /* BVH is text: a NUL byte is refused where it is (as the OBJ reader does), so that no
+     * joint name holds one, which C strings would cut (the name written back would then
+     * differ from the one read). */
+    const char *nul = size ? (const char *)memchr(data, 0, size) : NULL;
+    if (nul) {
+        uint32_t line = 1;
+        const char *start = (const char *)data;
+        for (const char *c = start; c < nul; c++)
+            if (*c == '\n' || (*c == '\r' && (c + 1 == nul || c[1] != '\n'))) line++, start = c + 1;
+        mareyi_fail(error, MAREY_ERROR_PARSE, "NUL byte in the text (not a BVH file?)");
+        mareyi_error_where(error, name, NULL, line, (uint32_t)(nul - start) + 1);
+        if (error) error->byte_offset = (uint64_t)(nul - (const char *)data);
+        return MAREY_ERROR_PARSE;
+    }
 
     bvh_token t;
     char q[48];
