@@ -132,6 +132,23 @@ static void channel_set(marey_transform *x, int c, const float *v)
     else x->rotation = marey_quat_make(v[0], v[1], v[2], v[3]);
 }
 
+/* The value of channel c of joint j that is not animated: its constant (a rotation's w
+ * rebuilt from x, y, z), or the default (identity) for a MAREYI_MCL_DEFAULT channel. */
+static void fixed_channel(const cctx *cx, uint32_t j, int c, float v[4])
+{
+    v[0] = v[1] = v[2] = 0;
+    v[3] = 1;
+    if (cx->kind[3 * j + (uint32_t)c] == MAREYI_MCL_CONSTANT) {
+        memcpy(v, cx->constv + (3 * j + (uint32_t)c) * 3, 3 * sizeof(float));
+        if (c == MAREYI_MCL_ROTATION) {
+            float w2 = 1 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            v[3] = w2 > 0 ? sqrtf(w2) : 0;
+        }
+    } else if (c == MAREYI_MCL_SCALE) {
+        v[0] = v[1] = v[2] = 1;
+    }
+}
+
 /* r = conj(g) q in double, on r's w >= 0 hemisphere (v: q's x y z w, becomes r's). */
 static void relative_value(const float *g, float *v)
 {
@@ -333,18 +350,9 @@ static marey_result process_segment(cctx *cx, uint32_t s, double target, bool fu
     for (uint32_t lf = 0; lf <= len; lf++)
         for (uint32_t j = 0; j < J; j++)
             for (int c = 0; c < 3; c++) {
-                uint8_t kd = cx->kind[3 * j + (uint32_t)c];
-                if (kd == MAREYI_MCL_ANIMATED) continue;
-                float v[4] = {0, 0, 0, 1};
-                if (kd == MAREYI_MCL_CONSTANT) {
-                    memcpy(v, cx->constv + (3 * j + (uint32_t)c) * 3, 3 * sizeof(float));
-                    if (c == MAREYI_MCL_ROTATION) {
-                        float w2 = 1 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-                        v[3] = w2 > 0 ? sqrtf(w2) : 0;
-                    }
-                } else if (c != MAREYI_MCL_ROTATION) {
-                    v[0] = v[1] = v[2] = c == MAREYI_MCL_SCALE ? 1.0f : 0.0f;
-                }
+                if (cx->kind[3 * j + (uint32_t)c] == MAREYI_MCL_ANIMATED) continue;
+                float v[4];
+                fixed_channel(cx, j, c, v);
                 channel_set(&cx->lc[(size_t)lf * J + j], c, v);
             }
     /* Segment ranges, in 255ths of the clip range, rounded outwards. */
@@ -491,18 +499,9 @@ static double constants_error(cctx *cx, marey_transform *pose, double *o1, doubl
         memcpy(pose, src, J * sizeof *pose);
         for (uint32_t j = 0; j < J; j++)
             for (int c = 0; c < 3; c++) {
-                uint8_t kd = cx->kind[3 * j + (uint32_t)c];
-                if (kd == MAREYI_MCL_ANIMATED) continue;
-                float v[4] = {0, 0, 0, 1};
-                if (kd == MAREYI_MCL_CONSTANT) {
-                    memcpy(v, cx->constv + (3 * j + (uint32_t)c) * 3, 3 * sizeof(float));
-                    if (c == MAREYI_MCL_ROTATION) {
-                        float w2 = 1 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-                        v[3] = w2 > 0 ? sqrtf(w2) : 0;
-                    }
-                } else if (c == MAREYI_MCL_SCALE) {
-                    v[0] = v[1] = v[2] = 1;
-                }
+                if (cx->kind[3 * j + (uint32_t)c] == MAREYI_MCL_ANIMATED) continue;
+                float v[4];
+                fixed_channel(cx, j, c, v);
                 channel_set(&pose[j], c, v);
             }
         fk_all(cx->par, J, src, o1);
