@@ -155,6 +155,18 @@ static float limit_offset(const marey_joint_limits *l, int dof, float d)
     return d;
 }
 
+/* The rotation of local relative to rest as Euler angles in the limits' order: a[i] is
+ * the angle about axis axes[i] (0 X, 1 Y, 2 Z). */
+static void rest_relative_euler(const marey_joint_limits *l, marey_transform rest, marey_transform local,
+                                float a[3], int axes[3])
+{
+    marey_quat rel = marey_quat_mul(marey_quat_conjugate(rest.rotation), local.rotation);
+    marey_vec3 e;
+    marey_euler_from_quat(rel, l->order, &e);
+    marey_euler_order_axes(l->order, axes);
+    a[0] = e.x, a[1] = e.y, a[2] = e.z;
+}
+
 marey_transform marey_joint_limits_apply(const marey_joint_limits *l, marey_transform rest,
                                          marey_transform local)
 {
@@ -168,12 +180,9 @@ marey_transform marey_joint_limits_apply(const marey_joint_limits *l, marey_tran
         out.translation = marey_vec3_add(rest.translation, d);
     }
     if ((l->locked | l->bounded) & ROT_DOFS) {
-        marey_quat rel = marey_quat_mul(marey_quat_conjugate(rest.rotation), local.rotation);
-        marey_vec3 e;
-        marey_euler_from_quat(rel, l->order, &e);
         int axes[3];
-        marey_euler_order_axes(l->order, axes);
-        float a[3] = {e.x, e.y, e.z};
+        float a[3];
+        rest_relative_euler(l, rest, local, a, axes);
         bool changed = false;
         for (int i = 0; i < 3; i++) a[i] = limit_angle(l, MAREY_DOF_RX + axes[i], a[i], &changed);
         /* Unchanged angles: keep the exact input rather than its Euler round trip. */
@@ -202,12 +211,9 @@ bool marey_joint_limits_check(const marey_joint_limits *l, marey_transform rest,
         }
     }
     if ((l->locked | l->bounded) & ROT_DOFS) {
-        marey_quat rel = marey_quat_mul(marey_quat_conjugate(rest.rotation), local.rotation);
-        marey_vec3 e;
-        marey_euler_from_quat(rel, l->order, &e);
         int axes[3];
-        marey_euler_order_axes(l->order, axes);
-        float a[3] = {e.x, e.y, e.z};
+        float a[3];
+        rest_relative_euler(l, rest, local, a, axes);
         for (int i = 0; i < 3; i++) {
             int dof = MAREY_DOF_RX + axes[i];
             if (l->locked & (1u << dof)) {
