@@ -13,17 +13,6 @@
 
 const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh, .obj, .urdf, .mcl): nodes, skins, meshes, clips";
 
-static const char *path_name(marey_track_path p)
-{
-    switch (p) {
-    case MAREY_TRACK_TRANSLATION: return "translation";
-    case MAREY_TRACK_ROTATION: return "rotation";
-    case MAREY_TRACK_SCALE: return "scale";
-    case MAREY_TRACK_WEIGHTS: return "weights";
-    default: return "?";
-    }
-}
-
 static const char *interp_label(marey_interp i)
 {
     switch (i) {
@@ -172,10 +161,11 @@ static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a,
         marey_cli_buf_printf(b, "],\"tracks\":[");
         for (uint32_t t = 0; t < c->track_count; t++) {
             const marey_track *tr = &c->tracks[t];
+            const char *path = marey_track_path_name(tr->path);
             marey_cli_buf_printf(b, "%s{\"node\":%u,\"path\":\"%s\",\"interpolation\":\"%s\",\"keys\":%u}",
                                  t ? "," : "",
                                  a->joint_nodes ? a->joint_nodes[tr->joint] : tr->joint,
-                                 path_name(tr->path), interp_label(tr->curve.interp),
+                                 path ? path : "?", interp_label(tr->curve.interp),
                                  tr->curve.key_count);
         }
         marey_cli_buf_printf(b, "]}");

@@ -120,6 +120,10 @@ typedef enum marey_track_path {
     MAREY_TRACK_PATH_COUNT
 } marey_track_path;
 
+/* "translation", "rotation", "scale", "weights" (glTF's channel target paths); NULL when
+ * out of range. */
+MAREY_API const char *marey_track_path_name(marey_track_path path);
+
 typedef struct marey_track {
     uint32_t joint; /* the joint it drives (for WEIGHTS: the joint carrying the mesh) */
     marey_track_path path;

@@ -43,15 +43,19 @@ float marey_clip_local_time(const marey_clip *clip, float t, marey_clip_wrap wra
     return t < 0.0f ? 0.0f : (t > d ? d : t);
 }
 
+static const char *const track_path_names[MAREY_TRACK_PATH_COUNT] = {"translation", "rotation", "scale",
+                                                                      "weights"};
+
+const char *marey_track_path_name(marey_track_path path)
+{
+    return (unsigned)path < MAREY_TRACK_PATH_COUNT ? track_path_names[path] : NULL;
+}
+
+/* For messages, where the path may be out of range: "?" then. */
 static const char *path_name(marey_track_path p)
 {
-    switch (p) {
-    case MAREY_TRACK_TRANSLATION: return "translation";
-    case MAREY_TRACK_ROTATION: return "rotation";
-    case MAREY_TRACK_SCALE: return "scale";
-    case MAREY_TRACK_WEIGHTS: return "weights";
-    default: return "?";
-    }
+    const char *n = marey_track_path_name(p);
+    return n ? n : "?";
 }
 
 /* Whether a track can be sampled into a pose of joint_count joints with these morph

@@ -134,6 +134,11 @@ static void test_curve_names(void **state)
         assert_string_equal(marey_extrap_name((marey_extrap)i), extrap[i]);
     assert_null(marey_extrap_name(MAREY_EXTRAP_COUNT));
     assert_null(marey_extrap_name((marey_extrap)-1));
+    const char *path[MAREY_TRACK_PATH_COUNT] = {"translation", "rotation", "scale", "weights"};
+    for (int i = 0; i < MAREY_TRACK_PATH_COUNT; i++)
+        assert_string_equal(marey_track_path_name((marey_track_path)i), path[i]);
+    assert_null(marey_track_path_name(MAREY_TRACK_PATH_COUNT));
+    assert_null(marey_track_path_name((marey_track_path)-1));
 }
 
 int main(void)
