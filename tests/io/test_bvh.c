@@ -778,12 +778,17 @@ static void test_round_trip_mocap(void **state)
 static void test_write_names_that_read_back(void **state)
 {
     (void)state;
-    static const char text[] = "HIERARCHY\nROOT\f\f\f\f\f=\f\f{\0\n{\nOFFSET 1 0 0\n"
+    static const char text[] = "HIERARCHY\nROOT\f\f\f\f\f=\f\f{x\n{\nOFFSET 1 0 0\n"
                                "CHANNELS 3 Zrotation Xrotation Zrotation\n}\nMOTION\nFrames: 1\n"
                                "Frame Time: .5\n1 2 3\r\n1";
     marey_asset *a = NULL, *b = NULL;
     marey_error err = {0};
     assert_int_equal(marey_bvh_load_memory(text, sizeof text - 1, "f.bvh", NULL, &a, &err), MAREY_OK);
+    assert_string_equal(a->nodes[0].name, "=\f\f{x");
+    /* A name that ends in '{' (from another format, or cut short) would read back as the
+     * joint's brace. */
+    a->nodes[0].name = (char *)"=\f\f{";
+    if (a->skeleton.names) a->skeleton.names[0] = (char *)"=\f\f{";
     uint32_t warnings = 0;
     marey_bvh_write_options wo = {.warning_count = &warnings};
     marey_buffer out = {0};
@@ -805,10 +810,29 @@ static void test_write_names_that_read_back(void **state)
     marey_asset_free(a);
 }
 
+/* BVH is text: a NUL byte anywhere is refused with its line and column, so that no joint
+ * name holds one (C strings would cut it, and the name written back would differ). */
+static void test_nul_byte(void **state)
+{
+    (void)state;
+    static const char text[] = "HIERARCHY\r\nROOT a\r\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\nROOT b\0c\n"
+                               "{\nOFFSET 0 0 0\nCHANNELS 0\n}\nMOTION\nFrames: 0\nFrame Time: 1\n";
+    marey_asset *a = NULL;
+    marey_error err = {0};
+    assert_int_equal(marey_bvh_load_memory(text, sizeof text - 1, "z.bvh", NULL, &a, &err), MAREY_ERROR_PARSE);
+    assert_null(a);
+    assert_int_equal(err.line, 7);
+    assert_int_equal(err.column, 7);
+    assert_int_equal(err.byte_offset, strchr(text, 'b') - text + 1);
+    assert_non_null(strstr(err.message, "NUL byte"));
+    assert_string_equal(err.file, "z.bvh");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_write_names_that_read_back),
+        cmocka_unit_test(test_nul_byte),
         cmocka_unit_test(test_structure),
         cmocka_unit_test(test_channel_orders),
         cmocka_unit_test(test_variants),
