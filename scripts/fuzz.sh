@@ -16,7 +16,9 @@
 # features) are printed, and kept in build-fuzz/findings/TARGET/log.txt.
 #
 # To keep a minimised corpus after a long run (new inputs that add coverage, without the
-# shared files): MAREY_FUZZ_MERGE=1 scripts/fuzz.sh TARGET SECONDS.
+# shared files): MAREY_FUZZ_MERGE=1 scripts/fuzz.sh TARGET SECONDS. Only inputs of at most
+# MAREY_FUZZ_KEEP_BYTES (default 16384) are kept: the mutations of the large shared models
+# are theirs, not the project's, and stay out of the repository.
 # To go on past a finding instead of stopping at the first (libFuzzer's fork mode: each
 # crash, leak or timeout is written and the run continues): MAREY_FUZZ_KEEP_GOING=1.
 set -eu
@@ -88,6 +90,7 @@ for t in $targets; do
         # Only inputs the fuzzer made: the shared seeds are dropped before the merge.
         minimised=$(mktemp -d)
         (cd "$work/corpus" && for f in *; do [ -e "$shared" ] && find "$shared" -name "$f" -print -quit | grep -q . && rm -f "$f"; done) || true
+        find "$work/corpus" -type f -size +"${MAREY_FUZZ_KEEP_BYTES:-16384}"c -delete
         "$build/tests/fuzz_$t" -merge=1 "$minimised" "tests/fuzz/corpus/$t" "$work/corpus" >/dev/null 2>&1 || true
         mkdir -p "tests/fuzz/corpus/$t"
         cp -n "$minimised"/* "tests/fuzz/corpus/$t"/ 2>/dev/null || true
