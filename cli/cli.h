@@ -139,6 +139,12 @@ void marey_cli_joint_hint(char *buf, size_t size, const marey_skeleton *skeleton
  * error's status (2) after "no clip 'Runn'; clips: Survey, Walk, Run (did you mean
  * 'Run'?)". */
 int marey_cli_check_clip(const char *command, const marey_asset *asset, const char *spec);
+/* The clip a --clip value picks: its index (all digits) or else its name; -1 for none. */
+int32_t marey_cli_find_clip(const marey_asset *asset, const char *spec);
+/* The usage error "FILE: no clip 'SPEC'; clips: ..." (with marey_cli_clip_hint's
+ * suggestion); returns its status (2). */
+int marey_cli_no_clip_error(const char *command, const char *file, const marey_asset *asset,
+                            const char *spec);
 
 /* Runs a program (argv[0] looked up in PATH) with stdin/stdout/stderr on /dev/null and
  * waits for it (a fatal signal meanwhile stops it too). Returns its exit status, or 127 when it could not be started. */

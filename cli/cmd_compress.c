@@ -191,22 +191,9 @@ int marey_cli_compress(int argc, char **argv)
     if (all) {
         last = asset->clip_count - 1;
     } else {
-        char *end;
-        long v = strtol(clip_arg, &end, 10);
-        int64_t found = -1;
-        if (*clip_arg && !*end) {
-            if (v >= 0 && v < (long)asset->clip_count) found = v;
-        } else {
-            for (uint32_t c = 0; c < asset->clip_count; c++)
-                if (asset->clips[c].name && !strcmp(asset->clips[c].name, clip_arg)) {
-                    found = c;
-                    break;
-                }
-        }
+        int32_t found = marey_cli_find_clip(asset, clip_arg);
         if (found < 0) {
-            char hint[1024];
-            marey_cli_clip_hint(hint, sizeof hint, asset, clip_arg);
-            int rc = marey_cli_usage_error("compress", "%s: no clip '%s'; %s", in, clip_arg, hint);
+            int rc = marey_cli_no_clip_error("compress", in, asset, clip_arg);
             marey_asset_free(asset);
             return rc;
         }

@@ -127,9 +127,7 @@ static int plot_asset(const char *input, const char *output, const char *clip_sp
             if (a->clips[i].name && !strcmp(a->clips[i].name, clip_spec)) clip = &a->clips[i];
     }
     if (!clip) {
-        char hint[1024];
-        marey_cli_clip_hint(hint, sizeof hint, a, clip_spec);
-        int urc = marey_cli_usage_error("plot", "%s: no clip '%s'; %s", input, clip_spec, hint);
+        int urc = marey_cli_no_clip_error("plot", input, a, clip_spec);
         marey_asset_free(a);
         return urc;
     }

@@ -418,6 +418,24 @@ void marey_cli_joint_hint(char *buf, size_t size, const marey_skeleton *skeleton
     marey_cli_names_hint(buf, size, "joints", wanted, joint_name_at, skeleton, skeleton->joint_count);
 }
 
+int32_t marey_cli_find_clip(const marey_asset *asset, const char *spec)
+{
+    char *end;
+    long v = strtol(spec, &end, 10);
+    if (*spec && !*end) return v >= 0 && v < (long)asset->clip_count ? (int32_t)v : -1;
+    for (uint32_t c = 0; c < asset->clip_count; c++)
+        if (asset->clips[c].name && !strcmp(asset->clips[c].name, spec)) return (int32_t)c;
+    return -1;
+}
+
+int marey_cli_no_clip_error(const char *command, const char *file, const marey_asset *asset,
+                            const char *spec)
+{
+    char hint[1024];
+    marey_cli_clip_hint(hint, sizeof hint, asset, spec);
+    return marey_cli_usage_error(command, "%s: no clip '%s'; %s", file, spec, hint);
+}
+
 int marey_cli_check_clip(const char *command, const marey_asset *asset, const char *spec)
 {
     if (!spec || !strcmp(spec, "none") || !asset->clip_count) return 0;
