@@ -13,6 +13,22 @@
 
 const char marey_cli_info_summary[] = "describe an asset (.gltf, .glb, .bvh, .obj, .urdf, .mcl): nodes, skins, meshes, clips";
 
+/* An index in JSON: null when negative (none). */
+static void index_or_null(marey_cli_buf *b, int32_t i)
+{
+    if (i >= 0)
+        marey_cli_buf_printf(b, "%d", i);
+    else
+        marey_cli_buf_printf(b, "null");
+}
+
+/* ,"key":index (null when negative). */
+static void json_index(marey_cli_buf *b, const char *key, int32_t i)
+{
+    marey_cli_buf_printf(b, ",\"%s\":", key);
+    index_or_null(b, i);
+}
+
 static const char *interp_label(marey_interp i)
 {
     switch (i) {
@@ -113,12 +129,9 @@ static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a,
         const marey_node *n = &a->nodes[i];
         marey_cli_buf_printf(b, "%s{\"index\":%u,\"name\":", i ? "," : "", i);
         marey_cli_buf_json_string(b, n->name);
-        marey_cli_buf_printf(b, ",\"parent\":");
-        if (n->parent >= 0) marey_cli_buf_printf(b, "%d", n->parent); else marey_cli_buf_printf(b, "null");
-        marey_cli_buf_printf(b, ",\"mesh\":");
-        if (n->mesh >= 0) marey_cli_buf_printf(b, "%d", n->mesh); else marey_cli_buf_printf(b, "null");
-        marey_cli_buf_printf(b, ",\"skin\":");
-        if (n->skin >= 0) marey_cli_buf_printf(b, "%d", n->skin); else marey_cli_buf_printf(b, "null");
+        json_index(b, "parent", n->parent);
+        json_index(b, "mesh", n->mesh);
+        json_index(b, "skin", n->skin);
         marey_cli_buf_printf(b, ",\"inScene\":%s}", n->in_scene ? "true" : "false");
     }
     marey_cli_buf_printf(b, "],\"skins\":[");
@@ -140,7 +153,8 @@ static void print_json(marey_cli_buf *b, const char *file, const marey_asset *a,
                                  "\"morphTargets\":%u,\"material\":",
                                  k ? "," : "", (int)p->mode, p->vertex_count, p->index_count,
                                  p->influence_count, p->target_count);
-            if (p->material >= 0) marey_cli_buf_printf(b, "%d}", p->material); else marey_cli_buf_printf(b, "null}");
+            index_or_null(b, p->material);
+            marey_cli_buf_printf(b, "}");
         }
         marey_cli_buf_printf(b, "]}");
     }
