@@ -364,6 +364,19 @@ static void clamp_step_into(const mareyi_ik_ctx *c, const double *q, double *out
     marey_ik_clamp(c->problem, out);
 }
 
+/* Tries the step c->dq from q (clamped into the limits): when it lowers the error E, q,
+ * E and its position and orientation errors become the step's, and true. */
+static bool take_step_if_lower(mareyi_ik_ctx *c, double *q, double *E, double *mp, double *mo)
+{
+    clamp_step_into(c, q, c->q_try);
+    double tp, to;
+    double Et = mareyi_ik_evaluate(c, c->q_try, &tp, &to);
+    if (!(Et < *E)) return false;
+    memcpy(q, c->q_try, sizeof(double) * c->n);
+    *E = Et, *mp = tp, *mo = to;
+    return true;
+}
+
 /* One descent from q (in/out). */
 static attempt_out attempt(mareyi_ik_ctx *c, const marey_ik_options *o, step_params *sp,
                            double *q, uint32_t max_iter, bool give_up_early)
@@ -400,12 +413,7 @@ static attempt_out attempt(mareyi_ik_ctx *c, const marey_ik_options *o, step_par
             while (lbar < 1e8 * L2) {
                 sp->lambda = 0.1 * E + lbar;
                 limited_step(c, sp, q);
-                clamp_step_into(c, q, c->q_try);
-                double tp, to;
-                double Et = mareyi_ik_evaluate(c, c->q_try, &tp, &to);
-                if (Et < E) {
-                    memcpy(q, c->q_try, sizeof(double) * n);
-                    E = Et, mp = tp, mo = to;
+                if (take_step_if_lower(c, q, &E, &mp, &mo)) {
                     lbar = fmax(lbar * 0.1, damping * 1e-3);
                     accepted = true;
                     break;
@@ -432,16 +440,9 @@ static attempt_out attempt(mareyi_ik_ctx *c, const marey_ik_options *o, step_par
             limited_step(c, sp, q);
             bool accepted = false;
             for (int h = 0; h < 20 && !accepted; h++) {
-                clamp_step_into(c, q, c->q_try);
-                double tp, to;
-                double Et = mareyi_ik_evaluate(c, c->q_try, &tp, &to);
-                if (Et < E) {
-                    memcpy(q, c->q_try, sizeof(double) * n);
-                    E = Et, mp = tp, mo = to;
-                    accepted = true;
-                } else {
+                accepted = take_step_if_lower(c, q, &E, &mp, &mo);
+                if (!accepted)
                     for (uint32_t k = 0; k < n; k++) c->dq[k] *= 0.5;
-                }
             }
             if (!accepted) {
                 mareyi_ik_evaluate(c, q, &mp, &mo);
