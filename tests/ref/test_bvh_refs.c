@@ -35,22 +35,24 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void check_file(const char *name)
+/* Checks one mocap file against its reference; false (nothing checked) when either file
+ * is absent, which the caller reports as a skip once every other file is checked. */
+static bool check_file(const char *name)
 {
     char rel[256];
     snprintf(rel, sizeof rel, "mocap/%s.bvh", name);
     const char *p = marey_test_shared_path(rel);
     if (!p) {
-        print_message("SKIP: ../shared/%s is absent\n", rel);
-        return;
+        print_message("../shared/%s is absent\n", rel);
+        return false;
     }
     char bvh_path[4096];
     snprintf(bvh_path, sizeof bvh_path, "%s", p);
     snprintf(rel, sizeof rel, "refs-bvh/%s.f64.json", name);
     p = marey_test_shared_path(rel);
     if (!p) {
-        print_message("SKIP: ../shared/%s is absent\n", rel);
-        return;
+        print_message("../shared/%s is absent\n", rel);
+        return false;
     }
     size_t jsize = 0;
     char *json = marey_test_read_file(p, &jsize);
@@ -155,6 +157,7 @@ static void check_file(const char *name)
     free(node_of);
     mareyi_json_free(ref);
     marey_asset_free(a);
+    return true;
 }
 
 static int cmp_str(const void *x, const void *y)
@@ -185,10 +188,12 @@ static void test_mocap_refs(void **state)
     closedir(d);
     qsort(names, (size_t)count, sizeof names[0], cmp_str);
     assert_true(count > 0);
+    int unchecked = 0;
     for (int i = 0; i < count; i++) {
-        check_file(names[i]);
+        unchecked += !check_file(names[i]);
         free(names[i]);
     }
+    if (unchecked) MAREY_SKIP("%d of %d mocap files have no reference in ../shared/refs-bvh", unchecked, count);
 }
 
 int main(void)
