@@ -742,12 +742,14 @@ static void test_round_trip_mocap(void **state)
     MAREY_REQUIRE_SHARED("mocap", dir);
     const char *files[] = {"pirouette.bvh", "cmu_12_01_walk.bvh", "pybvh_test1.bvh",
                            "pybvh_test2.bvh", "rotation_first_root.bvh"};
+    int absent = 0;
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char rel[256];
         snprintf(rel, sizeof rel, "mocap/%s", files[i]);
         const char *path = marey_test_shared_path(rel);
         if (!path) {
-            print_message("SKIP: %s is absent\n", rel);
+            print_message("../shared/%s is absent\n", rel);
+            absent++;
             continue;
         }
         marey_load_options opt;
@@ -768,13 +770,15 @@ static void test_round_trip_mocap(void **state)
         marey_asset_free(a);
         marey_asset_free(b);
     }
+    if (absent) MAREY_SKIP("%d of the mocap files are absent from ../shared/mocap", absent);
 }
 
-/* A joint name the reader takes differently from what it is: the fuzzer's input had a
+/* A joint name the reader would take differently from what it is: a fuzzer's input had a
  * name ending in form feeds, '{' and a NUL ("ROOT \f\f=\f\f{\0" then "{" on the next line),
- * which loads as the name "=\f\f{". Written as is, the last '{' read back as the joint's
- * opening brace and the next line's '{' was unbalanced. The writer now writes names that
- * read back to the same joints, and warns that it changed them. */
+ * which loaded as the name "=\f\f{". Written as is, the last '{' read back as the joint's
+ * opening brace and the next line's '{' was unbalanced. The reader now refuses a NUL
+ * (test_nul_byte), but such a name can still come from another format: the writer writes
+ * names that read back to the same joints, and warns that it changed them. */
 static void test_write_names_that_read_back(void **state)
 {
     (void)state;
