@@ -145,12 +145,8 @@ marey_result marey_clip_validate(const marey_clip *clip, uint32_t joint_count,
 /* WEIGHTS tracks (any dim) on the inline path, straight into the morph buffer. */
 static void sample_simple_n(const marey_curve *c, uint32_t k, float tt, float *dst)
 {
-    const float *ts = c->times;
     uint32_t dim = c->dim;
-    float t0 = ts[k];
-    float u = (tt - t0) / (ts[k + 1] - t0);
-    if (u < 0.0f) u = 0.0f;
-    if (u > 1.0f) u = 1.0f;
+    float u = segment_u(c->times, k, tt);
     const float *p = c->values + (size_t)k * dim, *q = p + dim;
     if (c->interp == MAREY_INTERP_STEP)
         memcpy(dst, u >= 1.0f ? q : p, dim * sizeof(float));

@@ -102,18 +102,40 @@ static inline bool track_simple(const marey_curve *c)
            (c->interp == MAREY_INTERP_LINEAR || c->interp == MAREY_INTERP_STEP);
 }
 
+/* Where tt lies in segment k of the times ts: 0 at ts[k], 1 at ts[k + 1], clamped. */
+static inline float segment_u(const float *ts, uint32_t k, float tt)
+{
+    float t0 = ts[k];
+    float u = (tt - t0) / (ts[k + 1] - t0);
+    if (u < 0.0f) u = 0.0f;
+    if (u > 1.0f) u = 1.0f;
+    return u;
+}
+
+/* The rotation u of the way from key p to key q (LINEAR). At the ends, the curve's rule:
+ * the first key, or the second moved into the first's hemisphere. */
+static inline marey_quat segment_quat(const float *p, const float *q, float u)
+{
+    if (u >= 1.0f || u <= 0.0f) {
+        if (u <= 0.0f) return marey_quat_make(p[0], p[1], p[2], p[3]);
+        float sgn = p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3] < 0.0f ? -1.0f : 1.0f;
+        return marey_quat_make(sgn * q[0], sgn * q[1], sgn * q[2], sgn * q[3]);
+    }
+    marey_quat r;
+    if (!fast_slerp(p, q, u, &r))
+        r = marey_quat_slerp(marey_quat_make(p[0], p[1], p[2], p[3]),
+                             marey_quat_make(q[0], q[1], q[2], q[3]), u);
+    return r;
+}
+
 /* The inline path for one track whose curve holds tt (already inside its key range), for
  * dim 3 (x, y, z; w unused) or a quaternion. `k` is the segment. The value comes back in
  * registers: going through a float array and reading it back as a vec3 or quaternion
  * would stall on store forwarding (four 4-byte stores, one 16-byte load). */
 static inline marey_quat sample_simple(const marey_curve *c, uint32_t k, float tt)
 {
-    const float *ts = c->times;
     uint32_t dim = c->dim;
-    float t0 = ts[k];
-    float u = (tt - t0) / (ts[k + 1] - t0);
-    if (u < 0.0f) u = 0.0f;
-    if (u > 1.0f) u = 1.0f;
+    float u = segment_u(c->times, k, tt);
     const float *p = c->values + (size_t)k * dim, *q = p + dim;
     bool quat = c->type == MAREY_CURVE_QUAT;
     if (c->interp == MAREY_INTERP_STEP) {
@@ -125,18 +147,7 @@ static inline marey_quat sample_simple(const marey_curve *c, uint32_t k, float t
         return marey_quat_make((1.0f - u) * p[0] + u * q[0], (1.0f - u) * p[1] + u * q[1],
                                (1.0f - u) * p[2] + u * q[2], 0.0f);
     }
-    if (u >= 1.0f || u <= 0.0f) {
-        /* The curve's rule at the ends: the first key, or the second moved into the
-         * first's hemisphere. */
-        if (u <= 0.0f) return marey_quat_make(p[0], p[1], p[2], p[3]);
-        float sgn = p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3] < 0.0f ? -1.0f : 1.0f;
-        return marey_quat_make(sgn * q[0], sgn * q[1], sgn * q[2], sgn * q[3]);
-    }
-    marey_quat r;
-    if (!fast_slerp(p, q, u, &r))
-        r = marey_quat_slerp(marey_quat_make(p[0], p[1], p[2], p[3]),
-                             marey_quat_make(q[0], q[1], q[2], q[3]), u);
-    return r;
+    return segment_quat(p, q, u);
 }
 
 /* Samples one track of `clip` at local time lt into pose / morph, as marey_clip_sample does
@@ -198,11 +209,7 @@ static inline marey_quat mareyi_clip_lane_value(const marey_clip_runtime *rt,
                                                 const struct mareyi_clip_block *b, int lane,
                                                 uint32_t k, float tt)
 {
-    const float *ts = rt->times + b->toff[lane];
-    float t0 = ts[k];
-    float u = (tt - t0) / (ts[k + 1] - t0);
-    if (u < 0.0f) u = 0.0f;
-    if (u > 1.0f) u = 1.0f;
+    float u = segment_u(rt->times + b->toff[lane], k, tt);
     const float *p = rt->keys + 4 * ((size_t)b->voff[lane] + (size_t)k * MAREYI_CLIP_LANES);
     const float *q = p + 4 * MAREYI_CLIP_LANES;
     switch ((mareyi_clip_kind)b->kind) {
@@ -217,16 +224,7 @@ static inline marey_quat mareyi_clip_lane_value(const marey_clip_runtime *rt,
     default:
         break;
     }
-    if (u >= 1.0f || u <= 0.0f) {
-        if (u <= 0.0f) return marey_quat_make(p[0], p[1], p[2], p[3]);
-        float sgn = p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3] < 0.0f ? -1.0f : 1.0f;
-        return marey_quat_make(sgn * q[0], sgn * q[1], sgn * q[2], sgn * q[3]);
-    }
-    marey_quat r;
-    if (!fast_slerp(p, q, u, &r))
-        r = marey_quat_slerp(marey_quat_make(p[0], p[1], p[2], p[3]),
-                             marey_quat_make(q[0], q[1], q[2], q[3]), u);
-    return r;
+    return segment_quat(p, q, u);
 }
 
 /* Writes a lane's value into its channel (3 floats, or 4 for rotations). */
