@@ -528,12 +528,13 @@ static int render_chrono(const render_opts *o, marey_view *v, marey_renderer *r,
     return 0;
 }
 
+/* min, max: the animated bounds over [t0, t1], taken while the CPU still skins (with
+ * --skinning gpu the view's vertices stop following the pose afterwards). */
 static int render_animation(const render_opts *o, marey_view *v, marey_renderer *r,
-                            const camera_spec *cs, float t0, float t1, float ground)
+                            const camera_spec *cs, float t0, float t1, float ground,
+                            marey_vec3 min, marey_vec3 max)
 {
     marey_error e = {0};
-    marey_vec3 min, max;
-    marey_view_animated_bounds(v, t0, t1, &min, &max);
     marey_camera cam = make_camera(cs, min, max, (float)o->width / (float)o->height);
     char fallback[4096];
     marey_video_format fmt;
@@ -816,7 +817,7 @@ int marey_cli_render(int argc, char **argv)
     } else if (o.chrono) {
         rc = render_chrono(&o, &v, r, &cs, t0, t1, ground);
     } else {
-        rc = render_animation(&o, &v, r, &cs, t0, t1, ground);
+        rc = render_animation(&o, &v, r, &cs, t0, t1, ground, min, max);
     }
     marey_view_reset(&v); /* before the renderer: GPU-skinned meshes live on it */
     marey_renderer_destroy(r);

@@ -143,8 +143,16 @@ void main()
         o_color = vec4(srgb_encode(base.rgb), alpha);
         return;
     }
-    vec3 n = normalize(v_normal);
-    if (!gl_FrontFacing) n = -n; // two-sided lighting: thin sheets, open and double-sided meshes
+    vec3 n;
+    if (dot(v_normal, v_normal) > 1e-12) {
+        n = normalize(v_normal);
+        if (!gl_FrontFacing) n = -n; // two-sided lighting: thin sheets, open and double-sided meshes
+    } else {
+        // No normal: a mesh without NORMAL skinned on the GPU (the CPU paths compute one).
+        // The glTF spec asks for flat normals then: the face's, from the screen-space
+        // derivatives of the position, which face the viewer as the flipped normal does.
+        n = normalize(cross(dFdx(WORLD_POSITION), dFdy(WORLD_POSITION)));
+    }
     if ((u_textures & 4) != 0) {
         vec2 t_uv = uv(2);
         vec3 tn = texture(u_tex_normal, t_uv).xyz * 2.0 - 1.0;

@@ -171,8 +171,10 @@ static marey_result upload(marey_skin_gpu *g, const marey_skin_gpu_mesh *mesh, m
         glEnableVertexAttribArray(1);
         glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 12, (const void *)0);
     } else {
+        /* No normals: a zero normal, which skins to zero, and the fragment stage then
+         * lights the face by its own (flat) normal, as glTF asks (shaders/mesh_frag.glsl). */
         glDisableVertexAttribArray(1);
-        glVertexAttrib3f(1, 0.0f, 0.0f, 1.0f);
+        glVertexAttrib3f(1, 0.0f, 0.0f, 0.0f);
     }
     glBindBuffer(GL_ARRAY_BUFFER, g->buffers[2]);
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(V * 16), jj, GL_STATIC_DRAW);

@@ -124,6 +124,30 @@ EOF
 else
   skip_part "$cesium is absent; the GPU skinning case was not run"
 fi
+fox="$shared/models/Fox/Fox.glb"
+if [ -f "$fox" ]; then
+  # Fox has no NORMAL: both paths light its faces flat (as glTF asks), and a range of frames
+  # is framed by the bounds of the CPU-skinned poses in both (GPU skinning stops the CPU's
+  # vertices from following the pose only after they are taken). Frames 0 to 2 of 0.5 s.
+  for s in lbs gpu; do
+    "$marey" render "$fox" --clip Run --skinning $s --size 240x135 --fps 4 --start 0 --duration 0.5 \
+      --quiet -o "$tmp/fox_$s.%02d.png" || fail "Fox --skinning $s"
+  done
+  for f in 00 01 02; do
+    python3 - "$tmp/fox_lbs.$f.png" "$tmp/fox_gpu.$f.png" <<EOF || fail "Fox frame $f: GPU skinning differs from LBS"
+import sys
+sys.path.insert(0, "$(dirname "$px")")
+import pngpixels
+a, b = pngpixels.read(sys.argv[1]), pngpixels.read(sys.argv[2])
+over = sum(1 for ra, rb in zip(a, b) for pa, pb in zip(ra, rb) if max(abs(x - y) for x, y in zip(pa[:3], pb[:3])) > 40)
+total = len(a) * len(a[0])
+print("Fox frame $f: pixels over 40 levels apart: %d of %d" % (over, total))
+sys.exit(0 if over <= total * 0.01 else 1)
+EOF
+  done
+else
+  skip_part "$fox is absent; the GPU skinning case without normals was not run"
+fi
 [ $failures -eq 0 ] || fail "$failures pixel check(s)"
 echo "render materials: ok"
 finish 0
