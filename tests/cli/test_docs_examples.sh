@@ -22,6 +22,9 @@ dir=$(mktemp -d "${TMPDIR:-/tmp}/marey-docs-XXXXXX")
 trap 'rm -rf "$dir"' EXIT
 mkdir -p "$dir/bin"
 ln -s "$MAREY" "$dir/bin/marey"
+# `xvfb-run -a` in an example runs through tests/cli/xvfb_run.sh, which has no race on the
+# display number with the viewer tests that ctest -j runs beside this one.
+ln -s "$ROOT/tests/cli/xvfb_run.sh" "$dir/bin/xvfb-run"
 ln -s "$SHARED" "$dir/shared"
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
@@ -74,8 +77,8 @@ for doc in "$ROOT/README.md" "$ROOT"/docs/*.md; do
         asan=${ASAN_OPTIONS:-}
         case "$cmd" in
         xvfb-run*)
-            if ! command -v xvfb-run >/dev/null; then
-                skip_part "$rel:$line: xvfb-run is not installed: $cmd"
+            if ! command -v Xvfb >/dev/null; then
+                skip_part "$rel:$line: Xvfb (Debian xvfb) is not installed: $cmd"
                 continue
             fi
             # the GL driver of a window leaks at exit (as in test_view.sh)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# marey view under a virtual X server (xvfb-run -a): a screenshot of Fox shows the model,
+# marey view under a virtual X server of its own (tests/cli/xvfb_run.sh): a screenshot of Fox shows the model,
 # a script that pauses and scrubs gives the frame `marey render` draws at that time with
 # the same camera, a drag orbits the camera with the model still in view, the help
 # overlay, the clip list, the node tree and a joint's curves, IK on a picked joint, morph
@@ -41,12 +41,12 @@ rc=$?
 grep -q "no display" "$tmp/err" && grep -q "marey render" "$tmp/err" && grep -q "xvfb-run" "$tmp/err" \
   || fail "no display: the message: $(cat "$tmp/err")"
 
-command -v xvfb-run >/dev/null || skip "xvfb-run (Debian xvfb) is not installed: the viewer cannot be run"
+command -v Xvfb >/dev/null || skip "Xvfb (Debian xvfb) is not installed: the viewer cannot be run"
 # Under AddressSanitizer, the GL driver that GLFW loads for the window (Mesa's, dlopened
 # and unloaded at exit, so its frames read "<unknown module>") leaks a few bytes at exit:
 # leak checking is off for the windowed runs only; marey's own allocations are checked
 # by the headless render tests, and ASan's other checks stay on.
-xrun() { ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 xvfb-run -a -s "-screen 0 1280x1024x24" "$@"; }
+xrun() { ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 bash "$(dirname "$0")/xvfb_run.sh" -s "-screen 0 1280x1024x24" "$@"; }
 
 # The built-in scene opens, draws and exits on time, with its screenshot.
 xrun "$marey" view --size 320x180 --exit-after 1 --screenshot "$tmp/scene.png" 2>"$tmp/err"

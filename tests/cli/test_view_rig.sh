@@ -35,12 +35,12 @@ grep -q "none.bvh" "$tmp/err" || fail "the message names the skeleton: $(cat "$t
 "$marey" view "$tmp/arm.obj" --skeleton "$tmp/arm.bvh" --weights harmonic 2>/dev/null
 [ $? -eq 2 ] || fail "--weights harmonic must exit 2"
 
-command -v xvfb-run >/dev/null || skip "xvfb-run (Debian xvfb) is not installed: the viewer cannot be run"
+command -v Xvfb >/dev/null || skip "Xvfb (Debian xvfb) is not installed: the viewer cannot be run"
 # Under AddressSanitizer, the GL driver that GLFW loads for the window (Mesa's, dlopened
 # and unloaded at exit, so its frames read "<unknown module>") leaks a few bytes at exit:
 # leak checking is off for the windowed runs only; marey's own allocations are checked
 # by the headless render tests, and ASan's other checks stay on.
-xrun() { ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 xvfb-run -a -s "-screen 0 1280x1024x24" "$@"; }
+xrun() { ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 bash "$(dirname "$0")/xvfb_run.sh" -s "-screen 0 1280x1024x24" "$@"; }
 
 "$marey" rig "$tmp/arm.obj" --skeleton "$tmp/arm.bvh" --weights heat -q -o "$tmp/rigged.glb" \
   || fail "marey rig"
