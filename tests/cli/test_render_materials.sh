@@ -103,24 +103,31 @@ bg=$(pixel "$tmp/wide.png" 4 4)
 read -r r g b <<<"$(pixel "$tmp/ink.png" 12 12)"
 [ "$r" -gt 150 ] && [ "$g" -lt 40 ] && [ "$b" -lt 40 ] || fail "ink: the red quarter is ($r $g $b)"
 
-cesium="$shared/models/CesiumMan/CesiumMan.glb"
-if [ -f "$cesium" ]; then
-  # GPU skinning with the textured material: the picture of CPU skinning (LBS both), up to
-  # the rasterisation of the few pixels where float rounding moves an edge.
-  for s in lbs gpu; do
-    "$marey" render "$cesium" --skinning $s --size 160x120 --clip 0 --start 0.5 --duration 0 --quiet \
-      -o "$tmp/cesium_$s.png" || fail "CesiumMan --skinning $s"
-  done
-  python3 - "$tmp/cesium_lbs.png" "$tmp/cesium_gpu.png" <<EOF || fail "CesiumMan: GPU skinning differs from LBS"
+# gpu_like_lbs LABEL LBS.png GPU.png: the GPU-skinned picture is the CPU-skinned one up to
+# the rasterisation of the few pixels where float rounding moves an edge: at most 1% of the
+# pixels more than 40 levels apart in a channel.
+gpu_like_lbs() {
+  python3 - "$2" "$3" "$1" <<EOF
 import sys
 sys.path.insert(0, "$(dirname "$px")")
 import pngpixels
 a, b = pngpixels.read(sys.argv[1]), pngpixels.read(sys.argv[2])
 over = sum(1 for ra, rb in zip(a, b) for pa, pb in zip(ra, rb) if max(abs(x - y) for x, y in zip(pa[:3], pb[:3])) > 40)
 total = len(a) * len(a[0])
-print("pixels over 40 levels apart: %d of %d" % (over, total))
+print("%s: pixels over 40 levels apart: %d of %d" % (sys.argv[3], over, total))
 sys.exit(0 if over <= total * 0.01 else 1)
 EOF
+}
+
+cesium="$shared/models/CesiumMan/CesiumMan.glb"
+if [ -f "$cesium" ]; then
+  # GPU skinning with the textured material: the picture of CPU skinning (LBS both).
+  for s in lbs gpu; do
+    "$marey" render "$cesium" --skinning $s --size 160x120 --clip 0 --start 0.5 --duration 0 --quiet \
+      -o "$tmp/cesium_$s.png" || fail "CesiumMan --skinning $s"
+  done
+  gpu_like_lbs "CesiumMan" "$tmp/cesium_lbs.png" "$tmp/cesium_gpu.png" \
+    || fail "CesiumMan: GPU skinning differs from LBS"
 else
   skip_part "$cesium is absent; the GPU skinning case was not run"
 fi
@@ -134,16 +141,8 @@ if [ -f "$fox" ]; then
       --quiet -o "$tmp/fox_$s.%02d.png" || fail "Fox --skinning $s"
   done
   for f in 00 01 02; do
-    python3 - "$tmp/fox_lbs.$f.png" "$tmp/fox_gpu.$f.png" <<EOF || fail "Fox frame $f: GPU skinning differs from LBS"
-import sys
-sys.path.insert(0, "$(dirname "$px")")
-import pngpixels
-a, b = pngpixels.read(sys.argv[1]), pngpixels.read(sys.argv[2])
-over = sum(1 for ra, rb in zip(a, b) for pa, pb in zip(ra, rb) if max(abs(x - y) for x, y in zip(pa[:3], pb[:3])) > 40)
-total = len(a) * len(a[0])
-print("Fox frame $f: pixels over 40 levels apart: %d of %d" % (over, total))
-sys.exit(0 if over <= total * 0.01 else 1)
-EOF
+    gpu_like_lbs "Fox frame $f" "$tmp/fox_lbs.$f.png" "$tmp/fox_gpu.$f.png" \
+      || fail "Fox frame $f: GPU skinning differs from LBS"
   done
 else
   skip_part "$fox is absent; the GPU skinning case without normals was not run"
