@@ -25,38 +25,19 @@ static int replay_file(const char *path)
         fprintf(stderr, "replay: %s: cannot open\n", path);
         return 1;
     }
-    size_t cap = 1 << 16, n = 0;
-    uint8_t *data = (uint8_t *)malloc(cap);
-    for (;;) {
-        if (!data) break;
-        n += fread(data + n, 1, cap - n, f);
-        if (n < cap) break;
-        uint8_t *bigger = (uint8_t *)realloc(data, cap * 2);
-        if (!bigger) {
-            free(data);
-            data = NULL;
-            break;
-        }
-        data = bigger, cap *= 2;
-    }
-    int bad = ferror(f) || !data;
+    /* A buffer of exactly the input's size, as libFuzzer hands the target, so that
+     * AddressSanitizer sees a read past the end as libFuzzer would. */
+    long size = fseek(f, 0, SEEK_END) == 0 ? ftell(f) : -1;
+    uint8_t *data = size >= 0 && fseek(f, 0, SEEK_SET) == 0 ? (uint8_t *)malloc(size ? (size_t)size : 1) : NULL;
+    int bad = !data || fread(data, 1, (size_t)size, f) != (size_t)size;
     fclose(f);
     if (bad) {
         fprintf(stderr, "replay: %s: cannot read\n", path);
         free(data);
         return 1;
     }
-    /* libFuzzer hands the target a buffer of exactly the input's size: copy into one, so
-     * that AddressSanitizer sees a read past the end as libFuzzer would. */
-    uint8_t *exact = (uint8_t *)malloc(n ? n : 1);
-    if (!exact) {
-        free(data);
-        return 1;
-    }
-    memcpy(exact, data, n);
+    LLVMFuzzerTestOneInput(data, (size_t)size);
     free(data);
-    LLVMFuzzerTestOneInput(exact, n);
-    free(exact);
     return 0;
 }
 
