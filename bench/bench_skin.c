@@ -96,7 +96,12 @@ int marey_bench_skin(int argc, char **argv)
     uint16_t *jnt = malloc(2 * N * 8);
     uint8_t *w8 = malloc(N * 8);
     float *wf = malloc(4 * N * 8);
-    if (!pos || !nrm || !op || !on || !jnt || !w8 || !wf) {
+    /* the same influences in joint-tuple order (marey_skin_order_by_joints) */
+    uint16_t *sjnt = malloc(2 * N * 8);
+    uint8_t *sw8 = malloc(N * 8);
+    float *swf = malloc(4 * N * 8);
+    uint32_t *order = malloc(4 * N);
+    if (!pos || !nrm || !op || !on || !jnt || !w8 || !wf || !sjnt || !sw8 || !swf || !order) {
         fprintf(stderr, "marey-bench skin: out of memory\n");
         return 1;
     }
@@ -127,6 +132,13 @@ int marey_bench_skin(int argc, char **argv)
         }
         marey_skin_weights_normalize(wf, (uint32_t)N, C, NULL);
         marey_skin_weights_quantize(wf, (uint32_t)N, C, 8, w8, NULL);
+        if (marey_skin_order_by_joints(jnt, (uint32_t)N, C, NULL, order, NULL) != MAREY_OK) {
+            fprintf(stderr, "marey-bench skin: could not order the vertices\n");
+            return 1;
+        }
+        marey_skin_order_apply(order, (uint32_t)N, jnt, 2 * C, 2 * C, sjnt, 0);
+        marey_skin_order_apply(order, (uint32_t)N, w8, C, C, sw8, 0);
+        marey_skin_order_apply(order, (uint32_t)N, wf, 4 * C, 4 * C, swf, 0);
         double bytes_per_vertex = 48.0 + (float_weights ? 6.0 : 3.0) * C;
         for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++) {
             uint32_t n = sizes[si];
@@ -138,17 +150,23 @@ int marey_bench_skin(int argc, char **argv)
                 marey_set_simd_level(kernel ? MAREY_SIMD_AVX2 : def_level);
                 const char *kname = marey_simd_level_name(marey_get_simd_level());
                 double lbs_ns_1t = 0;
-                /* variant 0 LBS, 1 DQS, 2 LBS with the rigid-palette normal path */
-                for (int variant = 0; variant < 3; variant++) {
-                    const marey_skinning_method method = variant == 1 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS;
-                    const char *vname = variant == 0 ? "lbs" : variant == 1 ? "dqs" : "lbs_rigid_normals";
+                double sorted_lbs_ns_1t = 0;
+                /* variant 0 LBS, 1 DQS, 2 LBS with the rigid-palette normal path; 3 LBS and 4
+                 * DQS on the mesh ordered by joint tuple */
+                static const char *const vnames[] = {"lbs", "dqs", "lbs_rigid_normals", "lbs_sorted", "dqs_sorted"};
+                for (int variant = 0; variant < 5; variant++) {
+                    const marey_skinning_method method =
+                        variant == 1 || variant == 4 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS;
+                    const char *vname = vnames[variant];
+                    const bool sorted = variant >= 3;
                     for (int threads = 1; threads <= 2; threads++) {
                         if (threads == 2 && !pool2) continue;
                         ctx c = {{0}, method, threads == 2 ? pool2 : NULL, false};
                         c.job.vertex_count = n;
                         c.job.influence_count = C;
-                        c.job.joints = jnt;
-                        c.job.weights = float_weights ? (const void *)wf : (const void *)w8;
+                        c.job.joints = sorted ? sjnt : jnt;
+                        c.job.weights = float_weights ? (const void *)(sorted ? swf : wf)
+                                                      : (const void *)(sorted ? sw8 : w8);
                         c.job.weight_format = float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8;
                         c.job.joint_count = NJ;
                         c.job.matrices = mats;
@@ -172,9 +190,23 @@ int marey_bench_skin(int argc, char **argv)
                                            threads == 2 ? marey_skin_pool_threads_for(pool2, n, C) : 1,
                                            bytes_per_vertex, bw / 1e9, roof_ns, ns > 0 ? roof_ns / ns : 0.0, kname);
                         if (variant == 0 && threads == 1) lbs_ns_1t = ns;
-                        if (variant > 0 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
+                        if (variant == 3 && threads == 1) sorted_lbs_ns_1t = ns;
+                        if ((variant == 1 || variant == 2) && threads == 1 && lbs_ns_1t > 0 && len > 0 &&
+                            (size_t)len < sizeof extra)
                             len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"%s_over_lbs\": %.3f",
                                             variant == 1 ? "dqs" : "rigid", ns / lbs_ns_1t);
+                        if (variant == 3 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
+                            len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"sorted_over_unsorted\": %.3f",
+                                            ns / lbs_ns_1t);
+                        if (variant == 4 && threads == 1 && sorted_lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
+                            len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"dqs_over_lbs\": %.3f",
+                                            ns / sorted_lbs_ns_1t);
+                        if (sorted && len > 0 && (size_t)len < sizeof extra) {
+                            uint32_t bw_ = marey_skin_block_vertices();
+                            len += snprintf(extra + len, sizeof extra - (size_t)len,
+                                            ", \"shared_joint_blocks\": %.4f",
+                                            (double)marey_skin_shared_joint_blocks(sjnt, n, C, bw_) / (n / bw_));
+                        }
                         if (variant == 0 && threads == 1 && C == 4 && n == 1000000 && len > 0 && (size_t)len < sizeof extra)
                             snprintf(extra + len, sizeof extra - (size_t)len,
                                      ", \"ozz_ns_per_vertex\": 4.45, \"vs_ozz\": %.3f", 4.45 / ns);
@@ -252,6 +284,10 @@ int marey_bench_skin(int argc, char **argv)
     free(jnt);
     free(w8);
     free(wf);
+    free(sjnt);
+    free(sw8);
+    free(swf);
+    free(order);
     marey_bench_end(&rep);
     return 0;
 }

@@ -173,6 +173,53 @@ MAREY_API void marey_skin_dqs_reference(const marey_skin_job *job, uint32_t begi
 MAREY_API bool marey_skin_dualquats_from_matrices(const marey_mat4 *matrices, uint32_t count,
                                                   marey_dualquat *dualquats, marey_mat3 *stretch);
 
+/* ---- vertex order ------------------------------------------------------------------------
+ * The SIMD kernels skin a block of 16 vertices (AVX-512) or 8 (AVX2) at a time. When the
+ * block's vertices have the same joints, slot by slot, its blend needs no palette load per
+ * vertex and influence and no transpose: the block's weights times palette entries
+ * broadcast (the same products in the same order, so the same bits as the general path).
+ * That holds for 1, 2, 4 and 8 influences. A mesh whose vertices are ordered by joint
+ * tuple takes that path for most blocks: make the order once per mesh, when it is loaded
+ * or built, and skin in that order (docs/skinning.md gives the speed-up and what real
+ * meshes reach).
+ *
+ *   1. marey_skin_influences_sort_by_joint: each vertex's influences by increasing joint,
+ *      so that vertices with the same joint set have the same tuple;
+ *   2. marey_skin_order_by_joints: the vertex order, grouped by tuple;
+ *   3. marey_skin_order_apply to every vertex stream (positions, normals, UVs, joints,
+ *      weights...), and the index buffer remapped through marey_skin_order_invert
+ *      (new index = inverse[old index]). The mesh draws the same; only its vertex order
+ *      changed. */
+
+/* Sorts each vertex's (joint, weight) pairs by increasing joint (stable). Float weights,
+ * in place. The skinned result is the same up to float rounding (the sums' order), except
+ * that DQS's dominant influence among exactly equal weights is then the lowest joint. */
+MAREY_API marey_result marey_skin_influences_sort_by_joint(uint16_t *joints, float *weights,
+                                                           uint32_t vertex_count,
+                                                           uint32_t influence_count);
+/* order[i] = the index, in the given mesh, of the vertex that goes to position i: vertices
+ * sorted by their joint tuple (lexicographically, slot by slot), stably, so that vertices
+ * with the same tuple keep their relative order. Scratch: vertex_count × 4 bytes from the
+ * allocator (NULL: malloc), freed before returning. */
+MAREY_API marey_result marey_skin_order_by_joints(const uint16_t *joints, uint32_t vertex_count,
+                                                  uint32_t influence_count,
+                                                  const marey_allocator *allocator,
+                                                  uint32_t *order, marey_error *error);
+/* inverse[order[i]] = i. INVALID_ARGUMENT if order is not a permutation of 0..n−1. */
+MAREY_API marey_result marey_skin_order_invert(const uint32_t *order, uint32_t vertex_count,
+                                               uint32_t *inverse);
+/* dst element i = src element order[i], element_size bytes each, strides in bytes (0 =
+ * element_size). src and dst must not overlap. */
+MAREY_API marey_result marey_skin_order_apply(const uint32_t *order, uint32_t vertex_count,
+                                              const void *src, size_t src_stride,
+                                              size_t element_size, void *dst, size_t dst_stride);
+/* How many of the whole blocks of `block` vertices (from vertex 0) have the same joints
+ * slot by slot: the blocks the kernels blend by broadcast. */
+MAREY_API uint32_t marey_skin_shared_joint_blocks(const uint16_t *joints, uint32_t vertex_count,
+                                                  uint32_t influence_count, uint32_t block);
+/* The block width of the LBS kernel at the process's SIMD level: 16, 8, or 1 (scalar). */
+MAREY_API uint32_t marey_skin_block_vertices(void);
+
 /* ---- threads ---------------------------------------------------------------------------
  * A pool of worker threads that split [begin, end) into equal contiguous chunks. Created
  * once (the only allocation); marey_skin_pool_run wakes the workers, does one chunk on the

@@ -463,6 +463,121 @@ static void *pool_main(void *arg_)
     return NULL;
 }
 
+/* ---- vertex order --------------------------------------------------------------------- */
+
+marey_result marey_skin_influences_sort_by_joint(uint16_t *joints, float *weights, uint32_t vertex_count,
+                                                 uint32_t influence_count)
+{
+    marey_result r = check_weights(joints, weights, influence_count);
+    if (r != MAREY_OK) return r;
+    for (uint32_t v = 0; v < vertex_count; v++) {
+        uint16_t *j = joints + (size_t)v * influence_count;
+        float *w = weights + (size_t)v * influence_count;
+        /* insertion sort by increasing joint, stable (C ≤ 32) */
+        for (uint32_t i = 1; i < influence_count; i++) {
+            uint16_t jj = j[i];
+            float ww = w[i];
+            uint32_t p = i;
+            while (p > 0 && j[p - 1] > jj) {
+                j[p] = j[p - 1];
+                w[p] = w[p - 1];
+                p--;
+            }
+            j[p] = jj;
+            w[p] = ww;
+        }
+    }
+    return MAREY_OK;
+}
+
+/* The joints of vertex a before those of vertex b, slot by slot. */
+static int tuple_cmp(const uint16_t *joints, uint32_t C, uint32_t a, uint32_t b)
+{
+    const uint16_t *x = joints + (size_t)a * C, *y = joints + (size_t)b * C;
+    for (uint32_t k = 0; k < C; k++)
+        if (x[k] != y[k]) return x[k] < y[k] ? -1 : 1;
+    return 0;
+}
+
+marey_result marey_skin_order_by_joints(const uint16_t *joints, uint32_t vertex_count, uint32_t influence_count,
+                                        const marey_allocator *allocator, uint32_t *order, marey_error *error)
+{
+    if (!joints || !order) return mareyi_fail(error, MAREY_ERROR_INVALID_ARGUMENT, "joints or order is NULL");
+    if (!influence_count || influence_count > MAREY_SKIN_MAX_INFLUENCES)
+        return mareyi_fail(error, influence_count ? MAREY_ERROR_LIMIT : MAREY_ERROR_INVALID_ARGUMENT,
+                           "%u influences per vertex (1 to %u)", influence_count, MAREY_SKIN_MAX_INFLUENCES);
+    const size_t bytes = (size_t)vertex_count * sizeof(uint32_t);
+    uint32_t *tmp = vertex_count > 1 ? marey_alloc(allocator, bytes) : NULL;
+    if (vertex_count > 1 && !tmp)
+        return mareyi_fail(error, MAREY_ERROR_OUT_OF_MEMORY, "no memory to order %u vertices", vertex_count);
+    for (uint32_t i = 0; i < vertex_count; i++) order[i] = i;
+    /* Bottom-up merge sort of the indices: stable, O(n log n) compares, one scratch array. */
+    uint32_t *src = order, *dst = tmp;
+    for (size_t width = 1; width < vertex_count; width *= 2) {
+        for (size_t lo = 0; lo < vertex_count; lo += 2 * width) {
+            size_t mid = lo + width < vertex_count ? lo + width : vertex_count;
+            size_t hi = lo + 2 * width < vertex_count ? lo + 2 * width : vertex_count;
+            size_t a = lo, b = mid, o = lo;
+            while (a < mid && b < hi)
+                dst[o++] = tuple_cmp(joints, influence_count, src[b], src[a]) < 0 ? src[b++] : src[a++];
+            while (a < mid) dst[o++] = src[a++];
+            while (b < hi) dst[o++] = src[b++];
+        }
+        uint32_t *t = src;
+        src = dst;
+        dst = t;
+    }
+    if (src != order) memcpy(order, src, bytes);
+    marey_free(allocator, tmp, bytes);
+    return MAREY_OK;
+}
+
+marey_result marey_skin_order_invert(const uint32_t *order, uint32_t vertex_count, uint32_t *inverse)
+{
+    if (!order || !inverse || order == inverse) return MAREY_ERROR_INVALID_ARGUMENT;
+    for (uint32_t i = 0; i < vertex_count; i++) inverse[i] = UINT32_MAX;
+    for (uint32_t i = 0; i < vertex_count; i++) {
+        if (order[i] >= vertex_count || inverse[order[i]] != UINT32_MAX) return MAREY_ERROR_INVALID_ARGUMENT;
+        inverse[order[i]] = i;
+    }
+    return MAREY_OK;
+}
+
+marey_result marey_skin_order_apply(const uint32_t *order, uint32_t vertex_count, const void *src,
+                                    size_t src_stride, size_t element_size, void *dst, size_t dst_stride)
+{
+    if (!order || !src || !dst || src == dst || !element_size) return MAREY_ERROR_INVALID_ARGUMENT;
+    if (!src_stride) src_stride = element_size;
+    if (!dst_stride) dst_stride = element_size;
+    if (src_stride < element_size || dst_stride < element_size) return MAREY_ERROR_INVALID_ARGUMENT;
+    for (uint32_t i = 0; i < vertex_count; i++)
+        if (order[i] >= vertex_count) return MAREY_ERROR_INVALID_ARGUMENT;
+    for (uint32_t i = 0; i < vertex_count; i++)
+        memcpy((char *)dst + (size_t)i * dst_stride, (const char *)src + (size_t)order[i] * src_stride, element_size);
+    return MAREY_OK;
+}
+
+uint32_t marey_skin_shared_joint_blocks(const uint16_t *joints, uint32_t vertex_count, uint32_t influence_count,
+                                        uint32_t block)
+{
+    if (!joints || !influence_count || !block) return 0;
+    uint32_t n = 0;
+    for (size_t v = 0; v + block <= vertex_count; v += block) {
+        const uint16_t *j = joints + v * influence_count;
+        if (!memcmp(j, j + influence_count, (size_t)(block - 1) * influence_count * sizeof *j)) n++;
+    }
+    return n;
+}
+
+uint32_t marey_skin_block_vertices(void)
+{
+    switch (mareyi_simd_level()) {
+    case MAREY_SIMD_AVX512: return 16;
+    case MAREY_SIMD_AVX2: return 8;
+    default: return 1;
+    }
+}
+
 marey_result marey_skin_pool_create(uint32_t thread_count, const marey_allocator *allocator,
                                     marey_skin_pool **out, marey_error *error)
 {

@@ -65,6 +65,9 @@
 #define W MAREYI_SKIN_W
 #define INLINE static inline __attribute__((always_inline))
 #define SKIN_PRAGMA(x) _Pragma(#x)
+/* Loops over registers unrolled in full, at -O2 too: both widths measured faster so (the
+ * 8-wide blend by broadcast twice as fast: not unrolled, its accumulators live on the stack). */
+#define UNROLL(n) SKIN_PRAGMA(GCC unroll n)
 
 /* ---- the vector type ------------------------------------------------------------------------ */
 
@@ -73,8 +76,6 @@ typedef __m512 vf;
 typedef __mmask16 vmask;
 #define VALIGN 64
 #define SKIN_KERNEL(name) name##_avx512
-/* The 16-wide code was tuned with these unrolled; the 8-wide code without. */
-#define UNROLL(n) SKIN_PRAGMA(GCC unroll n)
 #define v_set1 _mm512_set1_ps
 #define v_zero _mm512_setzero_ps
 #define v_load _mm512_load_ps
@@ -87,6 +88,7 @@ typedef __mmask16 vmask;
 #define v_and _mm512_and_ps
 #define v_xor _mm512_xor_ps
 #define v_rsqrt _mm512_rsqrt14_ps /* 14 bits */
+#define v_rcp _mm512_rcp14_ps     /* 14 bits */
 INLINE vmask v_gt(vf a, vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
 INLINE vmask v_lt(vf a, vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_LT_OQ); }
 INLINE vmask m_and(vmask a, vmask b) { return a & b; }
@@ -106,7 +108,6 @@ typedef __m256 vf;
 typedef __m256 vmask;
 #define VALIGN 32
 #define SKIN_KERNEL(name) name##_avx2
-#define UNROLL(n)
 #define v_set1 _mm256_set1_ps
 #define v_zero _mm256_setzero_ps
 #define v_load _mm256_load_ps
@@ -119,6 +120,7 @@ typedef __m256 vmask;
 #define v_and _mm256_and_ps
 #define v_xor _mm256_xor_ps
 #define v_rsqrt _mm256_rsqrt_ps /* 12 bits */
+#define v_rcp _mm256_rcp_ps     /* 12 bits */
 INLINE vmask v_gt(vf a, vf b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
 INLINE vmask v_lt(vf a, vf b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
 INLINE vmask m_and(vmask a, vmask b) { return _mm256_and_ps(a, b); }
@@ -313,16 +315,16 @@ INLINE void normalize_v(vf *x, vf *y, vf *z, vf sign)
     *z = v_mul(*z, r);
 }
 
-/* 2 r × (r × v + w v): the rotation's offset of v (v + this = q v q*). */
-INLINE void rot_offset(vf rx, vf ry, vf rz, vf w, vf vx, vf vy, vf vz, vf *ox, vf *oy, vf *oz)
+/* r × (r × v + w v): half the rotation's offset of v for a unit quaternion (r, w)
+ * (v + 2 · this = q v q*); for q = λ(r, w) it is λ² times that. */
+INLINE void rot_offset_half(vf rx, vf ry, vf rz, vf w, vf vx, vf vy, vf vz, vf *ox, vf *oy, vf *oz)
 {
     vf ux = v_fmadd(w, vx, v_fmsub(ry, vz, v_mul(rz, vy)));
     vf uy = v_fmadd(w, vy, v_fmsub(rz, vx, v_mul(rx, vz)));
     vf uz = v_fmadd(w, vz, v_fmsub(rx, vy, v_mul(ry, vx)));
-    vf two = v_set1(2.0f);
-    *ox = v_mul(two, v_fmsub(ry, uz, v_mul(rz, uy)));
-    *oy = v_mul(two, v_fmsub(rz, ux, v_mul(rx, uz)));
-    *oz = v_mul(two, v_fmsub(rx, uy, v_mul(ry, ux)));
+    *ox = v_fmsub(ry, uz, v_mul(rz, uy));
+    *oy = v_fmsub(rz, ux, v_mul(rx, uz));
+    *oz = v_fmsub(rx, uy, v_mul(ry, ux));
 }
 
 /* ---- width-specific transposes -------------------------------------------------------------- */
@@ -354,6 +356,31 @@ INLINE void transpose_blocks(__m512 s0, __m512 s1, __m512 s2, __m512 s3, __m512 
     o[1] = _mm512_shuffle_f32x4(u0, u1, _MM_SHUFFLE(3, 1, 3, 1));
     o[2] = _mm512_shuffle_f32x4(u2, u3, _MM_SHUFFLE(2, 0, 2, 0));
     o[3] = _mm512_shuffle_f32x4(u2, u3, _MM_SHUFFLE(3, 1, 3, 1));
+}
+
+/* Lane i = a[i · C + k] of 16 vertices' values stored AoS (C = 2, 4 or 8 per vertex, 16 C
+ * floats, 64-byte aligned or not): each pair of registers holds 32 / C vertices, brought to
+ * their lanes by one two-source permute (index C · (i mod 32/C) + k), the C/2 pairs merged
+ * by blends. No gather: on this hardware a 16-lane gather costs about as much as a dozen
+ * permutes. */
+INLINE __m512 soa_column(const float *a, const uint32_t C, uint32_t k, __m512i pair_idx)
+{
+    const uint32_t per = 32 / C;
+    const __m512i ix = _mm512_add_epi32(pair_idx, _mm512_set1_epi32((int)k));
+    __m512 r = _mm512_permutex2var_ps(_mm512_loadu_ps(a), ix, _mm512_loadu_ps(a + 16));
+#pragma GCC unroll 4
+    for (uint32_t p = 1; p < C / 2; p++)
+        r = _mm512_mask_blend_ps((__mmask16)(((1u << per) - 1) << (p * per)), r,
+                                 _mm512_permutex2var_ps(_mm512_loadu_ps(a + 32 * p), ix, _mm512_loadu_ps(a + 32 * p + 16)));
+    return r;
+}
+
+/* The index vector soa_column takes for C = 2, 4 or 8: lane i = C · (i mod 32/C). */
+INLINE __m512i soa_pair_index(uint32_t C)
+{
+    return _mm512_mullo_epi32(_mm512_and_si512(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                                               _mm512_set1_epi32((int)(32 / C) - 1)),
+                              _mm512_set1_epi32((int)C));
 }
 
 /* 16 column-major 4x4 matrices (one per register, vertex i in r[i]) to SoA: m[L][row] is
@@ -466,7 +493,93 @@ INLINE __m256 pair128(const float *lo, const float *hi)
 {
     return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(lo)), _mm_loadu_ps(hi), 1);
 }
+
+/* Lane i = a[i · C + k], k = 0..C−1, of 8 vertices' values stored AoS (C = 2, 4 or 8):
+ * shuffles of the C registers that hold them (2, 4 and 3 per k). */
+INLINE void soa_columns8(const float *a, const uint32_t C, __m256 o[8])
+{
+    if (C == 2) {
+        __m256 r0 = _mm256_loadu_ps(a), r1 = _mm256_loadu_ps(a + 8);
+        /* lanes 0 1 4 5 | 2 3 6 7 of the vertices, then the 64-bit pairs put in order */
+        o[0] = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(r0, r1, 0x88)), 0xD8));
+        o[1] = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(r0, r1, 0xDD)), 0xD8));
+    } else if (C == 4) {
+        /* register r holds vertices 2r and 2r + 1: regroup as (v_i | v_{i+4}) */
+        __m256 r0 = _mm256_loadu_ps(a), r1 = _mm256_loadu_ps(a + 8);
+        __m256 r2 = _mm256_loadu_ps(a + 16), r3 = _mm256_loadu_ps(a + 24);
+        transpose4x8(_mm256_permute2f128_ps(r0, r2, 0x20), _mm256_permute2f128_ps(r0, r2, 0x31),
+                     _mm256_permute2f128_ps(r1, r3, 0x20), _mm256_permute2f128_ps(r1, r3, 0x31), o);
+    } else {
+        __m256 r[8];
+        for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_ps(a + 8 * i);
+        __m256 t[8], u[8];
+        for (int i = 0; i < 8; i += 2) {
+            t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]);
+            t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
+        }
+        for (int g = 0; g < 8; g += 4) {
+            u[g + 0] = _mm256_shuffle_ps(t[g + 0], t[g + 2], 0x44);
+            u[g + 1] = _mm256_shuffle_ps(t[g + 0], t[g + 2], 0xEE);
+            u[g + 2] = _mm256_shuffle_ps(t[g + 1], t[g + 3], 0x44);
+            u[g + 3] = _mm256_shuffle_ps(t[g + 1], t[g + 3], 0xEE);
+        }
+        for (int k = 0; k < 4; k++) {
+            o[k] = _mm256_permute2f128_ps(u[k], u[4 + k], 0x20);
+            o[4 + k] = _mm256_permute2f128_ps(u[k], u[4 + k], 0x31);
+        }
+    }
+}
 #endif
+
+/* ---- blocks that share their joints --------------------------------------------------------
+ * When the W vertices of a block have the same joints slot by slot (a mesh ordered by joint
+ * set: marey_skin_order_by_joints), the blend needs no per-vertex palette loads and no
+ * transpose: each entry of the blended matrix (or dual quaternion) is Σ_k W_k · e_k, with
+ * W_k the block's weights of slot k in SoA and e_k that entry of joint k broadcast from the
+ * palette. The sums are the same products in the same order as the per-vertex blend, so
+ * both give the same bits and a block may take either path. Influence counts 1, 2, 4 and
+ * 8 (the kernels' fast paths) take it. */
+
+/* Whether the W vertices from jj have the same C joints: the block's 2CW bytes from byte
+ * 2C on equal those from byte 0 (overlapping 32- or 16-byte compares; nothing is read past
+ * the block). */
+INLINE bool block_uniform(const uint16_t *jj, const uint32_t C)
+{
+    const char *a = (const char *)(const void *)jj, *b = a + 2 * C;
+    const uint32_t n = 2 * C * (W - 1);
+    if (n >= 32) {
+        for (uint32_t o = 0;; o += 32) {
+            if (o + 32 > n) o = n - 32;
+            __m256i x = _mm256_loadu_si256((const __m256i *)(const void *)(a + o));
+            __m256i y = _mm256_loadu_si256((const __m256i *)(const void *)(b + o));
+            if (_mm256_movemask_epi8(_mm256_cmpeq_epi8(x, y)) != -1) return false;
+            if (o + 32 >= n) return true;
+        }
+    }
+    /* 14 ≤ n < 32 (W = 8, C ≤ 2; W = 16, C = 1) */
+    __m128i x0 = _mm_loadu_si128((const __m128i *)(const void *)a);
+    __m128i y0 = _mm_loadu_si128((const __m128i *)(const void *)b);
+    __m128i x1 = _mm_loadu_si128((const __m128i *)(const void *)(a + n - 16));
+    __m128i y1 = _mm_loadu_si128((const __m128i *)(const void *)(b + n - 16));
+    return _mm_movemask_epi8(_mm_and_si128(_mm_cmpeq_epi8(x0, y0), _mm_cmpeq_epi8(x1, y1))) == 0xFFFF;
+}
+
+/* The block's weights by slot, SoA: wk[k] lane i = w[i · C + k] (C = 1, 2, 4 or 8). */
+INLINE void block_weights_soa(const float *w, const uint32_t C, vf wk[8])
+{
+#if W == 16
+    if (C == 1) {
+        wk[0] = _mm512_loadu_ps(w);
+        return;
+    }
+    const __m512i pair_idx = soa_pair_index(C);
+#pragma GCC unroll 8
+    for (uint32_t k = 0; k < C; k++) wk[k] = soa_column(w, C, k, pair_idx);
+#else
+    if (C == 1) wk[0] = _mm256_loadu_ps(w);
+    else soa_columns8(w, C, wk);
+#endif
+}
 
 /* ---- LBS ------------------------------------------------------------------------------------ */
 
@@ -519,6 +632,29 @@ INLINE void lbs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
 #endif
 }
 
+/* lbs_blend for a block whose vertices share their C joints (C = 1, 2, 4, 8). */
+INLINE void lbs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, const uint32_t C, const float *w,
+                              vf m[4][3])
+{
+    vf wk[8];
+    UNROLL(8)
+    for (int k = 0; k < 8; k++) wk[k] = v_zero(); /* defined for -O3's sake; C of them are set */
+    block_weights_soa(w, C, wk);
+    const float *e = job->matrices[jj[0]].m;
+    UNROLL(4)
+    for (int c = 0; c < 4; c++)
+        UNROLL(3)
+        for (int r = 0; r < 3; r++) m[c][r] = v_mul(wk[0], v_set1(e[4 * c + r]));
+    UNROLL(8)
+    for (uint32_t k = 1; k < C; k++) {
+        e = job->matrices[jj[k]].m;
+        UNROLL(4)
+        for (int c = 0; c < 4; c++)
+            UNROLL(3)
+            for (int r = 0; r < 3; r++) m[c][r] = v_fmadd(wk[k], v_set1(e[4 * c + r]), m[c][r]);
+    }
+}
+
 /* Whole blocks of W vertices from begin; end − begin must be a multiple of W. */
 INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C,
                        marey_skin_normals path)
@@ -533,10 +669,13 @@ INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     const bool do_t = job->in_tangents && job->out_tangents;
     _Alignas(VALIGN) float wtmp[W * MAREY_SKIN_MAX_INFLUENCES];
     _Alignas(VALIGN) uint32_t otmp[W * MAREY_SKIN_MAX_INFLUENCES];
+    const bool uniform_ok = C == 1 || C == 2 || C == 4 || C == 8;
     for (uint32_t v = begin; v + W <= end; v += W) {
         const float *w = block_weights(job, v, C, wtmp);
         vf m[4][3]; /* m[column][row]; column 3 is the translation */
-        lbs_blend(job, v, C, w, otmp, m);
+        const uint16_t *jj = job->joints + (size_t)v * C;
+        if (uniform_ok && block_uniform(jj, C)) lbs_blend_uniform(job, jj, C, w, m);
+        else lbs_blend(job, v, C, w, otmp, m);
         vf px, py, pz, nx = v_zero(), ny = nx, nz = nx, tx = nx, ty = nx, tz = nx;
         _Alignas(VALIGN) float tw[W];
         load3(job->in_positions, ips, v, &px, &py, &pz);
@@ -673,23 +812,6 @@ static void sign_table_build(const marey_skin_job *job, sign_table *t)
     }
 }
 
-/* Lane i = a[i · C + k] of 16 vertices' values stored AoS (C = 2, 4 or 8 per vertex, 16 C
- * floats, 64-byte aligned or not): each pair of registers holds 32 / C vertices, brought to
- * their lanes by one two-source permute (index C · (i mod 32/C) + k), the C/2 pairs merged
- * by blends. No gather: on this hardware a 16-lane gather costs about as much as a dozen
- * permutes. */
-INLINE __m512 soa_column(const float *a, const uint32_t C, uint32_t k, __m512i pair_idx)
-{
-    const uint32_t per = 32 / C;
-    const __m512i ix = _mm512_add_epi32(pair_idx, _mm512_set1_epi32((int)k));
-    __m512 r = _mm512_permutex2var_ps(_mm512_loadu_ps(a), ix, _mm512_loadu_ps(a + 16));
-#pragma GCC unroll 4
-    for (uint32_t p = 1; p < C / 2; p++)
-        r = _mm512_mask_blend_ps((__mmask16)(((1u << per) - 1) << (p * per)), r,
-                                 _mm512_permutex2var_ps(_mm512_loadu_ps(a + 32 * p), ix, _mm512_loadu_ps(a + 32 * p + 16)));
-    return r;
-}
-
 /* Lane i = t[word_i] for a table of 32 or 128 words (word_i < words): two-source permutes
  * over 32 words each, merged by bits 5 and 6 of the index. 4 permutes and 3 blends against
  * one gather, which costs several times more here (about 10 ns per 16 lanes on the
@@ -742,12 +864,111 @@ INLINE void transpose_dq(const __m512 Z[8], __m512 o[8])
  * and two permute index vectors (set once per call). */
 typedef struct dqs_ctx {
     _Alignas(VALIGN) float sws[W * MAREY_SKIN_MAX_INFLUENCES]; /* signed weights, SoA: [k · W + i] */
+    /* blocks that share their joints: the last tuple seen and its flips, flips[k] bit d =
+     * whether slot k's weight flips when slot d is dominant */
+    bool tuple_valid;
+    uint16_t tuple[8];
+    uint32_t flips[8];
 #if W == 16
     _Alignas(64) uint32_t otmp[16 * MAREY_SKIN_MAX_INFLUENCES];
     const sign_table *signs;
     __m512i lane_c, pair_idx;
 #endif
 } dqs_ctx;
+
+/* flips[k] bit d: whether influence k's weight changes sign when influence d dominates,
+ * for a block whose vertices share the joints jj (C = 2, 4, 8), decided exactly as the
+ * per-vertex path decides it: from the sign table at W = 16, by the same FMA dot product
+ * at W = 8. Kept for the next block with the same joints (ordered meshes repeat them). */
+INLINE const uint32_t *uniform_flips(const marey_skin_job *job, const uint16_t *jj, const uint32_t C, dqs_ctx *cx)
+{
+    if (cx->tuple_valid && !memcmp(cx->tuple, jj, C * sizeof *jj)) return cx->flips;
+    memcpy(cx->tuple, jj, C * sizeof *jj);
+    cx->tuple_valid = true;
+    for (uint32_t k = 0; k < C; k++) {
+        uint32_t m = 0;
+        for (uint32_t d = 0; d < C; d++) {
+#if W == 16
+            const sign_table *t = cx->signs;
+            m |= ((t->bits[((uint32_t)jj[d] << t->log_w) + (jj[k] >> 5)] >> (jj[k] & 31)) & 1u) << d;
+#else
+            const float *a = &job->dualquats[jj[k]].real.x, *b = &job->dualquats[jj[d]].real.x;
+            __m128 dot = _mm_fmadd_ss(_mm_set_ss(a[0]), _mm_set_ss(b[0]),
+                         _mm_fmadd_ss(_mm_set_ss(a[1]), _mm_set_ss(b[1]),
+                         _mm_fmadd_ss(_mm_set_ss(a[2]), _mm_set_ss(b[2]),
+                                      _mm_mul_ss(_mm_set_ss(a[3]), _mm_set_ss(b[3])))));
+            m |= (uint32_t)_mm_comilt_ss(dot, _mm_setzero_ps()) << d; /* d < 0, as the per-vertex path */
+#endif
+        }
+        cx->flips[k] = m;
+    }
+#if W == 16
+    (void)job;
+#endif
+    return cx->flips;
+}
+
+/* dqs_blend for a block whose vertices share their C joints (C = 1, 2, 4, 8): the signed
+ * weights in SoA, each entry of the blend a sum of weights times an entry broadcast. */
+INLINE void dqs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, const uint32_t C, const float *w,
+                              dqs_ctx *cx, vf br[4], vf bd[4])
+{
+    vf wk[8];
+    UNROLL(8)
+    for (int k = 0; k < 8; k++) wk[k] = v_zero(); /* defined for -O3's sake; C of them are set */
+    block_weights_soa(w, C, wk);
+    if (C > 1) {
+        const uint32_t *fl = uniform_flips(job, jj, C, cx);
+        /* the dominant slot per lane: strict compares, the first of equal weights wins */
+        vf best = wk[0];
+#if W == 16
+        __m512i slot = _mm512_setzero_si512();
+        UNROLL(8)
+        for (uint32_t k = 1; k < C; k++) {
+            __mmask16 gt = _mm512_cmp_ps_mask(wk[k], best, _CMP_GT_OQ);
+            best = _mm512_mask_mov_ps(best, gt, wk[k]);
+            slot = _mm512_mask_mov_epi32(slot, gt, _mm512_set1_epi32((int)k));
+        }
+        UNROLL(8)
+        for (uint32_t k = 0; k < C; k++) {
+            __mmask16 flip = _mm512_test_epi32_mask(_mm512_srlv_epi32(_mm512_set1_epi32((int)fl[k]), slot),
+                                                    _mm512_set1_epi32(1));
+            wk[k] = _mm512_mask_xor_ps(wk[k], flip, wk[k], _mm512_set1_ps(-0.0f));
+        }
+#else
+        __m256i slot = _mm256_setzero_si256();
+        UNROLL(8)
+        for (uint32_t k = 1; k < C; k++) {
+            __m256 gt = _mm256_cmp_ps(wk[k], best, _CMP_GT_OQ);
+            best = _mm256_blendv_ps(best, wk[k], gt);
+            slot = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(slot),
+                                                        _mm256_castsi256_ps(_mm256_set1_epi32((int)k)), gt));
+        }
+        const __m256i one = _mm256_set1_epi32(1);
+        UNROLL(8)
+        for (uint32_t k = 0; k < C; k++) {
+            __m256i bit = _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32((int)fl[k]), slot), one);
+            __m256 flip = _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(bit, one)), _mm256_set1_ps(-0.0f));
+            wk[k] = _mm256_xor_ps(wk[k], flip);
+        }
+#endif
+    }
+    const float *q = &job->dualquats[jj[0]].real.x;
+    UNROLL(4)
+    for (int e = 0; e < 4; e++) {
+        br[e] = v_mul(wk[0], v_set1(q[e]));
+        bd[e] = v_mul(wk[0], v_set1(q[4 + e]));
+    }
+    UNROLL(8)
+    for (uint32_t k = 1; k < C; k++) {
+        q = &job->dualquats[jj[k]].real.x;
+        UNROLL(4)
+        for (int e = 0; e < 4; e++) {
+            br[e] = v_fmadd(wk[k], v_set1(q[e]), br[e]);
+            bd[e] = v_fmadd(wk[k], v_set1(q[4 + e]), bd[e]);
+        }
+    }
+}
 
 /* The blended dual quaternions b = Σ s_k w_k q_k of vertices [v, v + W) in SoA, summed as
  * the reference sums them (a product, then FMAs in influence order): br the real part
@@ -904,15 +1125,15 @@ INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     const bool do_n = job->in_normals && job->out_normals;
     const bool do_t = job->in_tangents && job->out_tangents;
     _Alignas(VALIGN) float wtmp[W * MAREY_SKIN_MAX_INFLUENCES];
+    const bool uniform_ok = C == 1 || C == 2 || C == 4 || C == 8;
     dqs_ctx cx;
+    cx.tuple_valid = false;
 #if W == 16
     cx.signs = signs;
     cx.lane_c = _mm512_mullo_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
                                    _mm512_set1_epi32((int)C));
     /* C · (i mod 32/C): for soa_column (C = 2, 4, 8) */
-    cx.pair_idx = _mm512_mullo_epi32(_mm512_and_si512(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
-                                                      _mm512_set1_epi32((int)(32 / C) - 1)),
-                                     _mm512_set1_epi32((int)C));
+    cx.pair_idx = soa_pair_index(C);
 #else
     (void)signs;
 #endif
@@ -921,45 +1142,49 @@ INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
         /* Zeroed so that -O3 sees them defined on every path (every lane is written). */
         vf br[4], bd[4];
         for (int e = 0; e < 4; e++) br[e] = bd[e] = v_zero();
-        dqs_blend(job, v, C, w, &cx, br, bd);
-        /* c = b / ‖b₀‖ (Kavan et al. 2008, Alg. 1); a zero real part gives the identity. */
+        const uint16_t *jj = job->joints + (size_t)v * C;
+        if (uniform_ok && block_uniform(jj, C)) dqs_blend_uniform(job, jj, C, w, &cx, br, bd);
+        else dqs_blend(job, v, C, w, &cx, br, bd);
+        /* c = b / ‖b₀‖ (Kavan et al. 2008, Alg. 1), applied without normalising b: the
+         * rotation's offset and the translation are both quadratic in b, so with
+         * s = 2 / ‖b₀‖² (an approximate reciprocal and one Newton step, ~2 ulps)
+         *   p' = p + s (b₀ × (b₀ × p + w₀ p) + w₀ b_ε − w_ε b₀ + b₀ × b_ε)
+         *   n' ∝ n + s b₀ × (b₀ × n + w₀ n)
+         * which spares the seven products by 1/‖b₀‖ and lets the offsets start before
+         * the reciprocal is known. A zero real part (‖b₀‖² ≤ 1e-30) gives s = 0: the
+         * identity, as in the reference. */
         vf n0 = v_fmadd(br[0], br[0], v_fmadd(br[1], br[1], v_fmadd(br[2], br[2], v_mul(br[3], br[3]))));
-        vf inv = v_rsqrt(n0);
-        vf hn = v_mul(n0, v_set1(0.5f));
-        inv = v_mul(inv, v_fnmadd(v_mul(hn, inv), inv, v_set1(1.5f)));
-        vmask ok = v_gt(n0, v_set1(1e-30f));
-        inv = v_select(ok, inv, v_zero());
-        vf rx = v_mul(br[0], inv), ry = v_mul(br[1], inv), rz = v_mul(br[2], inv);
-        vf w0 = v_select(ok, v_mul(br[3], inv), v_set1(1.0f));
-        vf ex = v_mul(bd[0], inv), ey = v_mul(bd[1], inv), ez = v_mul(bd[2], inv);
-        vf we = v_mul(bd[3], inv);
-        /* translation 2 (w₀ r_ε − w_ε r₀ + r₀ × r_ε) */
-        vf two = v_set1(2.0f);
-        vf trx = v_mul(two, v_fmadd(w0, ex, v_fnmadd(we, rx, v_fmsub(ry, ez, v_mul(rz, ey)))));
-        vf try_ = v_mul(two, v_fmadd(w0, ey, v_fnmadd(we, ry, v_fmsub(rz, ex, v_mul(rx, ez)))));
-        vf trz = v_mul(two, v_fmadd(w0, ez, v_fnmadd(we, rz, v_fmsub(rx, ey, v_mul(ry, ex)))));
+        vf rc = v_rcp(n0);
+        vf sc = v_mul(v_add(rc, rc), v_fnmadd(n0, rc, v_set1(2.0f)));
+        sc = v_select(v_gt(n0, v_set1(1e-30f)), sc, v_zero());
+        const vf rx = br[0], ry = br[1], rz = br[2], w0 = br[3];
+        const vf ex = bd[0], ey = bd[1], ez = bd[2], we = bd[3];
+        /* translation w₀ b_ε − w_ε b₀ + b₀ × b_ε (times s below) */
+        vf trx = v_fmadd(w0, ex, v_fnmadd(we, rx, v_fmsub(ry, ez, v_mul(rz, ey))));
+        vf try_ = v_fmadd(w0, ey, v_fnmadd(we, ry, v_fmsub(rz, ex, v_mul(rx, ez))));
+        vf trz = v_fmadd(w0, ez, v_fnmadd(we, rz, v_fmsub(rx, ey, v_mul(ry, ex))));
         vf px, py, pz, qx, qy, qz;
         load3(job->in_positions, ips, v, &px, &py, &pz);
-        rot_offset(rx, ry, rz, w0, px, py, pz, &qx, &qy, &qz);
+        rot_offset_half(rx, ry, rz, w0, px, py, pz, &qx, &qy, &qz);
         vf nx = v_zero(), ny = nx, nz = nx, tx = nx, ty = nx, tz = nx;
         _Alignas(VALIGN) float tw[W];
         if (do_n) load3(job->in_normals, ins, v, &nx, &ny, &nz);
         if (do_t) load_tangents(job->in_tangents, its, v, &tx, &ty, &tz, tw);
-        store3(job->out_positions, ops, v, v_add(v_add(px, qx), trx), v_add(v_add(py, qy), try_),
-               v_add(v_add(pz, qz), trz));
+        store3(job->out_positions, ops, v, v_fmadd(sc, v_add(qx, trx), px), v_fmadd(sc, v_add(qy, try_), py),
+               v_fmadd(sc, v_add(qz, trz), pz));
         if (do_n) {
-            rot_offset(rx, ry, rz, w0, nx, ny, nz, &qx, &qy, &qz);
-            nx = v_add(nx, qx);
-            ny = v_add(ny, qy);
-            nz = v_add(nz, qz);
+            rot_offset_half(rx, ry, rz, w0, nx, ny, nz, &qx, &qy, &qz);
+            nx = v_fmadd(sc, qx, nx);
+            ny = v_fmadd(sc, qy, ny);
+            nz = v_fmadd(sc, qz, nz);
             normalize_v(&nx, &ny, &nz, v_zero());
             store3(job->out_normals, ons, v, nx, ny, nz);
         }
         if (do_t) {
-            rot_offset(rx, ry, rz, w0, tx, ty, tz, &qx, &qy, &qz);
-            tx = v_add(tx, qx);
-            ty = v_add(ty, qy);
-            tz = v_add(tz, qz);
+            rot_offset_half(rx, ry, rz, w0, tx, ty, tz, &qx, &qy, &qz);
+            tx = v_fmadd(sc, qx, tx);
+            ty = v_fmadd(sc, qy, ty);
+            tz = v_fmadd(sc, qz, tz);
             normalize_v(&tx, &ty, &tz, v_zero());
             store_tangents(job->out_tangents, ots, v, tx, ty, tz, tw);
         }
