@@ -1067,13 +1067,36 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
         }
         return;
     }
-    _Alignas(32) int32_t dom[8];
+    /* The weights by influence in SoA and the dominant influence per lane: for C = 2, 4, 8
+     * by shuffles and strict compares (the first of equal weights wins, as in
+     * mareyi_skin_dominant); a scalar search through memory for other counts. The scalar
+     * search's data-dependent branches and the lane-by-lane stores read back as vectors
+     * cost more than the whole blend on random weights. */
     _Alignas(32) float wsoa[MAREY_SKIN_MAX_INFLUENCES][8];
-    for (uint32_t i = 0; i < 8; i++) {
-        dom[i] = (int32_t)mareyi_skin_dominant(w + i * C, C);
-        for (uint32_t k = 0; k < C; k++) wsoa[k][i] = w[i * C + k];
+    __m256i domv;
+    if (C == 2 || C == 4 || C == 8) {
+        __m256 wk[8];
+        soa_columns8(w, C, wk);
+        __m256 best = wk[0];
+        domv = _mm256_setzero_si256();
+        UNROLL(8)
+        for (uint32_t k = 0; k < C; k++) {
+            if (k > 0) {
+                __m256 gt = _mm256_cmp_ps(wk[k], best, _CMP_GT_OQ);
+                best = _mm256_blendv_ps(best, wk[k], gt);
+                domv = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(domv),
+                                                            _mm256_castsi256_ps(_mm256_set1_epi32((int)k)), gt));
+            }
+            _mm256_store_ps(wsoa[k], wk[k]);
+        }
+    } else {
+        _Alignas(32) int32_t dom[8];
+        for (uint32_t i = 0; i < 8; i++) {
+            dom[i] = (int32_t)mareyi_skin_dominant(w + i * C, C);
+            for (uint32_t k = 0; k < C; k++) wsoa[k][i] = w[i * C + k];
+        }
+        domv = _mm256_load_si256((const __m256i *)dom);
     }
-    __m256i domv = _mm256_load_si256((const __m256i *)dom);
     /* SoA real parts of every influence, and the dominant's per lane. */
     __m256 R[MAREY_SKIN_MAX_INFLUENCES][4], D[4];
     for (int e = 0; e < 4; e++) D[e] = _mm256_setzero_ps();
