@@ -231,7 +231,7 @@ MAREY_API uint32_t marey_skin_block_vertices(void);
  * influence_count: each thread gets at least min_work vertex-influences, and a run below
  * 2 × min_work stays on the calling thread (no wake-up, no lock). The default is the
  * crossover measured on the development machine (docs/skinning.md). */
-#define MAREY_SKIN_POOL_MIN_WORK 262144u
+#define MAREY_SKIN_POOL_MIN_WORK 65536u
 typedef struct marey_skin_pool marey_skin_pool;
 MAREY_API marey_result marey_skin_pool_create(uint32_t thread_count, const marey_allocator *allocator,
                                               marey_skin_pool **out, marey_error *error);
