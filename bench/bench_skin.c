@@ -23,6 +23,7 @@
  * at small sizes: where MAREY_SKIN_POOL_MIN_WORK comes from. */
 #include "bench.h"
 
+#include "marey/io.h"
 #include "marey/skin.h"
 
 #include <stdint.h>
@@ -70,6 +71,121 @@ static double median9(double *t, size_t n)
 {
     qsort(t, n, sizeof *t, cmp_double);
     return t[n / 2];
+}
+
+/* Real meshes: the first skinned primitive of a shared sample model, its influences
+ * normalised, tiled to at least 100k vertices (copies one after another, so each keeps
+ * the file's vertex order), skinned by LBS with a rigid palette in the file's order and
+ * in joint-tuple order (influences sorted by joint, vertices by tuple); normals +z where
+ * the file has none. shared_before /
+ * shared_after: the fraction of blocks of the kernel's width whose vertices share their
+ * joints. */
+static void model_cases(marey_bench_report *rep, const char *models, const char *name, int reps)
+{
+    char path[1200];
+    if (snprintf(path, sizeof path, "%.1000s/%.60s/%.60s.glb", models, name, name) >= (int)sizeof path) return;
+    marey_load_options lo;
+    memset(&lo, 0, sizeof lo);
+    lo.quiet = true;
+    marey_asset *asset = NULL;
+    marey_error e = {0};
+    if (marey_asset_load_file(path, &lo, &asset, &e) != MAREY_OK) {
+        fprintf(stderr, "marey-bench skin: %s: %s\n", path, e.message);
+        return;
+    }
+    const marey_primitive *pr = NULL;
+    for (uint32_t m = 0; m < asset->mesh_count && !pr; m++)
+        for (uint32_t p = 0; p < asset->meshes[m].primitive_count && !pr; p++)
+            if (asset->meshes[m].primitives[p].influence_count && asset->meshes[m].primitives[p].positions)
+                pr = &asset->meshes[m].primitives[p];
+    if (!pr) {
+        fprintf(stderr, "marey-bench skin: %s has no skinned primitive\n", path);
+        marey_asset_free(asset);
+        return;
+    }
+    const uint32_t C = pr->influence_count, nv = pr->vertex_count;
+    const uint32_t copies = (100000 + nv - 1) / nv, n = copies * nv;
+    uint32_t nj = 1;
+    for (size_t i = 0; i < (size_t)nv * C; i++)
+        if (pr->joints[i] + 1u > nj) nj = pr->joints[i] + 1u;
+    marey_mat4 *mats = malloc(sizeof *mats * nj);
+    float *pos = malloc(12 * (size_t)n), *nrm = malloc(12 * (size_t)n), *op = malloc(12 * (size_t)n);
+    float *on = malloc(12 * (size_t)n), *w = malloc(4 * (size_t)n * C), *w2 = malloc(4 * (size_t)n * C);
+    uint16_t *j = malloc(2 * (size_t)n * C), *j2 = malloc(2 * (size_t)n * C);
+    uint32_t *order = malloc(4 * (size_t)n);
+    if (!mats || !pos || !nrm || !op || !on || !w || !w2 || !j || !j2 || !order) {
+        fprintf(stderr, "marey-bench skin: out of memory\n");
+        goto done;
+    }
+    for (uint32_t k = 0; k < nj; k++) {
+        marey_quat q = marey_quat_normalize(marey_quat_make(frand() - 0.5f, frand() - 0.5f, frand() - 0.5f, 1.0f));
+        marey_transform t = {marey_vec3_make(frand(), frand(), frand()), q, marey_vec3_make(1, 1, 1)};
+        mats[k] = marey_transform_to_mat4(t);
+    }
+    for (uint32_t c = 0; c < copies; c++) {
+        memcpy(pos + 3 * (size_t)c * nv, pr->positions, 12 * (size_t)nv);
+        if (pr->normals) memcpy(nrm + 3 * (size_t)c * nv, pr->normals, 12 * (size_t)nv);
+        else /* a file without normals (Fox): +z, for the timing's sake */
+            for (size_t i = 0; i < nv; i++) memcpy(nrm + 3 * ((size_t)c * nv + i), (const float[3]){0, 0, 1}, 12);
+        memcpy(j + (size_t)c * nv * C, pr->joints, 2 * (size_t)nv * C);
+        memcpy(w + (size_t)c * nv * C, pr->weights, 4 * (size_t)nv * C);
+    }
+    marey_skin_weights_normalize(w, n, C, NULL);
+    memcpy(j2, j, 2 * (size_t)n * C);
+    memcpy(w2, w, 4 * (size_t)n * C);
+    marey_skin_influences_sort_by_joint(j2, w2, n, C);
+    if (marey_skin_order_by_joints(j2, n, C, NULL, order, &e) != MAREY_OK) {
+        fprintf(stderr, "marey-bench skin: %s\n", e.message);
+        goto done;
+    }
+    /* reorder the influences in place through copies of the sorted ones */
+    {
+        float *ws = malloc(4 * (size_t)n * C);
+        uint16_t *js = malloc(2 * (size_t)n * C);
+        if (!ws || !js) {
+            free(ws);
+            free(js);
+            goto done;
+        }
+        marey_skin_order_apply(order, n, w2, 0, 4 * (size_t)C, ws, 0);
+        marey_skin_order_apply(order, n, j2, 0, 2 * (size_t)C, js, 0);
+        memcpy(w2, ws, 4 * (size_t)n * C);
+        memcpy(j2, js, 2 * (size_t)n * C);
+        free(ws);
+        free(js);
+    }
+    const uint32_t bw = marey_skin_block_vertices();
+    const double before = (double)marey_skin_shared_joint_blocks(j, n, C, bw) / (n / bw);
+    const double after = (double)marey_skin_shared_joint_blocks(j2, n, C, bw) / (n / bw);
+    double ns[2];
+    for (int ordered = 0; ordered < 2; ordered++) {
+        ctx c = {{0}, MAREY_SKINNING_LBS, NULL, false};
+        c.job.vertex_count = n;
+        c.job.influence_count = C;
+        c.job.joints = ordered ? j2 : j;
+        c.job.weights = ordered ? w2 : w;
+        c.job.weight_format = MAREY_WEIGHTS_FLOAT32;
+        c.job.joint_count = nj;
+        c.job.matrices = mats;
+        c.job.in_positions = pos;
+        c.job.in_normals = nrm;
+        c.job.out_positions = op;
+        c.job.out_normals = on;
+        ns[ordered] = marey_bench_median(run, &c, reps) / n * 1e9;
+    }
+    for (int ordered = 0; ordered < 2; ordered++) {
+        char cname[96], extra[256];
+        snprintf(cname, sizeof cname, "model_lbs%s/%s/%u_influences/%u_vertices/1_threads", ordered ? "_ordered" : "",
+                 name, C, n);
+        snprintf(extra, sizeof extra,
+                 "\"vertices_in_file\": %u, \"copies\": %u, \"joints\": %u, \"block\": %u, \"shared_before\": %.4f, "
+                 "\"shared_after\": %.4f, \"kernel\": \"%s\"",
+                 nv, copies, nj, bw, before, after, marey_simd_level_name(marey_get_simd_level()));
+        marey_bench_case(rep, cname, ns[ordered], "ns/vertex", ns[0], "file-order", extra);
+    }
+done:
+    free(mats), free(pos), free(nrm), free(op), free(on), free(w), free(w2), free(j), free(j2), free(order);
+    marey_asset_free(asset);
 }
 
 int marey_bench_skin(int argc, char **argv)
@@ -220,15 +336,18 @@ int marey_bench_skin(int argc, char **argv)
          * (ratio < 1: two threads win at that size). MAREY_SKIN_POOL_MIN_WORK is set
          * from these figures. */
         if (C == 4 && pool2_forced) {
-            const uint32_t small[] = {4000, 16000, 32000, 64000, 128000, 256000};
+            const uint32_t small[] = {4000, 8000, 16000, 32000, 64000, 128000, 256000};
+            /* the mesh as generated, and ordered by joints (the fastest kernel path: where
+             * the fixed cost of a second thread weighs most) */
+            for (int sorted = 0; sorted < 2; sorted++)
             for (size_t si = 0; si < sizeof small / sizeof small[0]; si++) {
                 uint32_t n = small[si];
                 if (n > max_n) continue;
                 ctx c1 = {{0}, MAREY_SKINNING_LBS, NULL, false};
                 c1.job.vertex_count = n;
                 c1.job.influence_count = C;
-                c1.job.joints = jnt;
-                c1.job.weights = w8;
+                c1.job.joints = sorted ? sjnt : jnt;
+                c1.job.weights = sorted ? sw8 : w8;
                 c1.job.weight_format = MAREY_WEIGHTS_UNORM8;
                 c1.job.joint_count = NJ;
                 c1.job.matrices = mats;
@@ -245,7 +364,8 @@ int marey_bench_skin(int argc, char **argv)
                 }
                 double m1 = median9(t1, 9) / n * 1e9, m2 = median9(t2, 9) / n * 1e9;
                 char name[96], extra[160];
-                snprintf(name, sizeof name, "pool_crossover/4_influences/%u_vertices/2_threads_forced", n);
+                snprintf(name, sizeof name, "pool_crossover%s/4_influences/%u_vertices/2_threads_forced",
+                         sorted ? "_sorted" : "", n);
                 snprintf(extra, sizeof extra, "\"work\": %u, \"one_thread_ns_per_vertex\": %.4f, \"kernel\": \"%s\"",
                          n * C, m1, marey_simd_level_name(def_level));
                 marey_bench_case(&rep, name, m2, "ns/vertex", m1, "one-thread", extra);
@@ -274,6 +394,13 @@ int marey_bench_skin(int argc, char **argv)
                 marey_bench_case(&rep, name, ns, "ns/vertex", 0, NULL, "\"kernel\": \"scalar\"");
             }
         }
+    }
+    char models[1024];
+    if (marey_bench_shared_dir(argc, argv, "models", models, sizeof models)) {
+        static const char *const names[] = {"CesiumMan", "Fox", "RiggedFigure"};
+        for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) model_cases(&rep, models, names[i], reps);
+    } else {
+        fprintf(stderr, "marey-bench skin: SKIP the model_lbs cases: no shared/models folder (give --shared DIR)\n");
     }
     marey_skin_pool_destroy(pool2);
     marey_skin_pool_destroy(pool2_forced);
