@@ -866,7 +866,7 @@ typedef struct dqs_ctx {
     _Alignas(VALIGN) float sws[W * MAREY_SKIN_MAX_INFLUENCES]; /* signed weights, SoA: [k · W + i] */
     /* blocks that share their joints: the last tuple seen and its flips, flips[k] bit d =
      * whether slot k's weight flips when slot d is dominant */
-    bool tuple_valid;
+    bool tuple_valid, tuple_flips; /* tuple_flips: some flips[k] is not 0 */
     uint16_t tuple[8];
     uint32_t flips[8];
 #if W == 16
@@ -879,12 +879,16 @@ typedef struct dqs_ctx {
 /* flips[k] bit d: whether influence k's weight changes sign when influence d dominates,
  * for a block whose vertices share the joints jj (C = 2, 4, 8), decided exactly as the
  * per-vertex path decides it: from the sign table at W = 16, by the same FMA dot product
- * at W = 8. Kept for the next block with the same joints (ordered meshes repeat them). */
+ * at W = 8. Kept for the next block with the same joints (ordered meshes repeat them).
+ * NULL when no weight flips whichever influence dominates (the joints' quaternions in one
+ * hemisphere, as marey_skin_dualquats_from_matrices puts neighbours): then the dominant
+ * influence need not be found at all. */
 INLINE const uint32_t *uniform_flips(const marey_skin_job *job, const uint16_t *jj, const uint32_t C, dqs_ctx *cx)
 {
-    if (cx->tuple_valid && !memcmp(cx->tuple, jj, C * sizeof *jj)) return cx->flips;
+    if (cx->tuple_valid && !memcmp(cx->tuple, jj, C * sizeof *jj)) return cx->tuple_flips ? cx->flips : NULL;
     memcpy(cx->tuple, jj, C * sizeof *jj);
     cx->tuple_valid = true;
+    cx->tuple_flips = false;
     for (uint32_t k = 0; k < C; k++) {
         uint32_t m = 0;
         for (uint32_t d = 0; d < C; d++) {
@@ -901,11 +905,12 @@ INLINE const uint32_t *uniform_flips(const marey_skin_job *job, const uint16_t *
 #endif
         }
         cx->flips[k] = m;
+        cx->tuple_flips |= m != 0;
     }
 #if W == 16
     (void)job;
 #endif
-    return cx->flips;
+    return cx->tuple_flips ? cx->flips : NULL;
 }
 
 /* dqs_blend for a block whose vertices share their C joints (C = 1, 2, 4, 8): the signed
@@ -917,8 +922,8 @@ INLINE void dqs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, con
     UNROLL(8)
     for (int k = 0; k < 8; k++) wk[k] = v_zero(); /* defined for -O3's sake; C of them are set */
     block_weights_soa(w, C, wk);
-    if (C > 1) {
-        const uint32_t *fl = uniform_flips(job, jj, C, cx);
+    const uint32_t *fl = C > 1 ? uniform_flips(job, jj, C, cx) : NULL;
+    if (fl) {
         /* the dominant slot per lane: strict compares, the first of equal weights wins */
         vf best = wk[0];
 #if W == 16

@@ -17,7 +17,8 @@
 #define NJ 24
 
 static marey_mat4 mats[NJ], rigid[NJ];
-static marey_dualquat dqs[NJ];
+static marey_dualquat dqs[NJ], dqs_near[NJ];
+static const marey_dualquat *dq_palette = dqs; /* the DQS palette job_of gives */
 
 /* Non-uniform scales, every fifth joint a mirror (LBS); rigid joints for DQS, every other
  * dual quaternion negated (the same motion), so that blends cross hemispheres and the
@@ -33,6 +34,20 @@ static void make_palettes(void)
         rigid[j] = marey_transform_to_mat4((marey_transform){t, q, marey_vec3_make(1, 1, 1)});
     }
     marey_skin_dualquats_from_matrices(rigid, NJ, dqs, NULL);
+    /* rotations within 0.2 rad of the identity: every pair in one hemisphere, so no weight
+     * ever flips (the kernels then skip the dominant influence's search) */
+    marey_mat4 near[NJ];
+    for (int j = 0; j < NJ; j++) {
+        marey_quat q = marey_quat_normalize(marey_quat_make(0.1f * srand1(), 0.1f * srand1(), 0.1f * srand1(), 1.0f));
+        near[j] = marey_transform_to_mat4(
+            (marey_transform){marey_vec3_make(3 * srand1(), 3 * srand1(), 3 * srand1()), q, marey_vec3_make(1, 1, 1)});
+    }
+    marey_skin_dualquats_from_matrices(near, NJ, dqs_near, NULL);
+    for (int j = 0; j < NJ; j++)
+        for (int k = 0; k < NJ; k++) {
+            const marey_quat a = dqs_near[j].real, b = dqs_near[k].real;
+            assert_true(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w > 0.5f);
+        }
     for (int j = 1; j < NJ; j += 2) {
         float *f = &dqs[j].real.x;
         for (int e = 0; e < 8; e++) f[e] = -f[e];
@@ -76,7 +91,7 @@ static marey_skin_job job_of(const mesh *m, int fmt, float *op, float *on, float
     j.weights = fmt == 0 ? (const void *)m->weights : fmt == 1 ? (const void *)m->w16 : (const void *)m->w8;
     j.joint_count = NJ;
     j.matrices = mats;
-    j.dualquats = dqs;
+    j.dualquats = dq_palette;
     j.in_positions = m->pos;
     j.in_normals = m->nrm;
     j.in_tangents = m->tan;
@@ -120,7 +135,9 @@ static void shared_blocks_match_reference(void **state)
             /* runs of 40 hold at least one whole block of 8 or 16 each */
             assert_true(marey_skin_shared_joint_blocks(m.joints, N, C, W) >= N / 40);
             for (int fmt = 0; fmt < 3; fmt++)
-                for (int method = 0; method < 2; method++) {
+                for (int variant = 0; variant < 3; variant++) { /* LBS, DQS, DQS without flips */
+                    const int method = variant ? 1 : 0;
+                    dq_palette = variant == 2 ? dqs_near : dqs;
                     float *rp = calloc(N, 12), *rn = calloc(N, 12), *rt = calloc(N, 16);
                     float *sp = calloc(N, 12), *sn = calloc(N, 12), *st = calloc(N, 16);
                     marey_skin_job j = job_of(&m, fmt, rp, rn, rt);
@@ -134,10 +151,11 @@ static void shared_blocks_match_reference(void **state)
                     double et = max_diff(rt, st, 4 * (size_t)N);
                     if (!(ep <= tol_pos(C) && en <= tol_nrm(C) && et <= tol_nrm(C)))
                         fail_msg("%s %s C=%u format %d: position %.3g (tol %.3g), normal %.3g, tangent %.3g (tol %.3g)",
-                                 marey_simd_level_name((marey_simd_level)l), method ? "dqs" : "lbs", C, fmt, ep,
+                                 marey_simd_level_name((marey_simd_level)l), variant == 2 ? "dqs (one hemisphere)" : method ? "dqs" : "lbs", C, fmt, ep,
                                  tol_pos(C), en, et, tol_nrm(C));
                     free(rp), free(rn), free(rt), free(sp), free(sn), free(st);
                 }
+            dq_palette = dqs;
             free_mesh(&m);
         }
     }
@@ -173,7 +191,8 @@ static void shared_blocks_bitwise(void **state)
             assert_int_equal(marey_skin_shared_joint_blocks(a.joints, N, C, W), N / W);
             assert_int_equal(marey_skin_shared_joint_blocks(b.joints, N, C, W), 0);
             for (int fmt = 0; fmt < 3; fmt++)
-                for (int variant = 0; variant < 3; variant++) { /* LBS, LBS rigid normals, DQS */
+                for (int variant = 0; variant < 4; variant++) { /* LBS, LBS rigid normals, DQS, DQS without flips */
+                    dq_palette = variant == 3 ? dqs_near : dqs;
                     float *out[2][3];
                     for (int s = 0; s < 2; s++) {
                         out[s][0] = calloc(N, 12), out[s][1] = calloc(N, 12), out[s][2] = calloc(N, 16);
@@ -183,7 +202,7 @@ static void shared_blocks_bitwise(void **state)
                             j.normals = MAREY_SKIN_NORMALS_RIGID;
                             assert_int_equal(marey_skin_lbs_normal_path(&j), MAREY_SKIN_NORMALS_RIGID);
                         }
-                        marey_skin_run(&j, variant == 2 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS, 0, N);
+                        marey_skin_run(&j, variant >= 2 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS, 0, N);
                     }
                     for (uint32_t v = 0; v < N; v++) {
                         if (v % W == W - 1) continue;
@@ -198,6 +217,7 @@ static void shared_blocks_bitwise(void **state)
                     for (int s = 0; s < 2; s++)
                         for (int k = 0; k < 3; k++) free(out[s][k]);
                 }
+            dq_palette = dqs;
             free_mesh(&a);
             free_mesh(&b);
         }
