@@ -771,6 +771,7 @@ struct sign_table; /* W = 16 only */
 typedef struct sign_table {
     uint32_t log_w;
     uint32_t words; /* 32 or 128 when the table is looked up with permutes (J ≤ 64), else 0 */
+    bool none;      /* no pair flips: the whole palette in one hemisphere */
     _Alignas(64) uint32_t bits[SIGN_TABLE_JOINTS * SIGN_TABLE_JOINTS / 32];
 } sign_table;
 
@@ -810,6 +811,9 @@ static void sign_table_build(const marey_skin_job *job, sign_table *t)
             rows[d * row16 + b] = (uint16_t)m;
         }
     }
+    uint32_t any = 0;
+    for (uint32_t i = 0; i < (J << log_w); i++) any |= t->bits[i];
+    t->none = any == 0;
 }
 
 /* Lane i = t[word_i] for a table of 32 or 128 words (word_i < words): two-source permutes
@@ -996,7 +1000,19 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
     /* sw[k · 16 + i]: signed weight of influence k of vertex i (SoA; for C = 1 the same
      * as the AoS weights). */
     const float *sw = w;
-    if (C > 1) {
+    if (C > 1 && signs->none) {
+        /* no weight flips whichever influence dominates: the weights in SoA as they are */
+#pragma GCC unroll 8
+        for (uint32_t k = 0; k < C; k++) {
+            if (C == 2 || C == 4 || C == 8) {
+                _mm512_store_ps(sws + 16 * k, soa_column(w, C, k, cx->pair_idx));
+            } else {
+                __m512i ik = _mm512_add_epi32(cx->lane_c, _mm512_set1_epi32((int)k));
+                _mm512_store_ps(sws + 16 * k, _mm512_i32gather_ps(ik, (const void *)w, 4));
+            }
+        }
+        sw = sws;
+    } else if (C > 1) {
         /* The dominant influence, 16 vertices at once: each influence's weights and
          * joints gathered to SoA (index i · C + k), a running maximum kept with a
          * strict compare so that the first of equal weights wins, as in
@@ -1225,7 +1241,10 @@ INLINE void dqs_body(const marey_skin_job *job, uint32_t begin, uint32_t end, co
 #if W == 16
     sign_table signs;
     if (C > 1) sign_table_build(job, &signs);
-    else signs.log_w = signs.words = 0; /* one influence: its own sign, never flipped */
+    else { /* one influence: its own sign, never flipped */
+        signs.log_w = signs.words = 0;
+        signs.none = true;
+    }
     dqs_blocks(job, begin, full, C, &signs);
     if (full < end) {
         tail_block t;
