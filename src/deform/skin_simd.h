@@ -28,7 +28,9 @@
  *
  * DQS. The antipodality fix needs, per vertex and influence k, the sign of
  * q_k.real · q_dominant.real.
- *   W = 8: each influence's real parts for the 8 vertices are transposed to SoA (8
+ *   W = 8: the weights are brought to SoA by shuffles and the dominant influence found
+ *   with compares and blends (counts 2, 4, 8; a scalar search otherwise); each
+ *   influence's real parts for the 8 vertices are transposed to SoA (8
  *   shuffles), the dominant's are picked per lane with blends, the dots and the real-part
  *   blend are vertical FMAs, and the signed weights are stored so that the dual parts can
  *   be blended per vertex in AoS (one 4-wide FMA per influence) and transposed once.
@@ -43,9 +45,26 @@
  *   two-source permutes, the dominant influence is found with 16-lane compares and blends,
  *   and the signed weights go back to memory (SoA) so that each vertex's dual quaternion
  *   is blended in AoS (one 8-float load and FMA per influence) and the 16 blended dual
- *   quaternions are transposed once (8 inserts and 24 shuffles). Palettes larger than 256
- *   joints use the 8-wide kernel.
+ *   quaternions are transposed once (8 inserts and 24 shuffles). A palette with no
+ *   flipping pair (the table all zero) skips the search and the lookups. Palettes larger
+ *   than 256 joints use the 8-wide kernel.
+ *   Both widths then apply the blend b unnormalised, scaled once by 2 / ‖b₀‖² (dqs_blocks).
  * Jobs with a stretch palette (two-phase skinning) use the scalar reference.
+ *
+ * Blocks that share their joints (both widths, 1, 2, 4 and 8 influences). When the W
+ * vertices of a block have the same joints slot by slot (block_uniform: overlapping
+ * compares of the block's joints with themselves shifted by one vertex), the blend is
+ * done in SoA directly: each entry of A (or of b) is Σ_k W_k e_k, W_k the block's weights
+ * of slot k in SoA (shuffles) and e_k that entry of joint k broadcast from the palette.
+ * No palette load per vertex and influence and no transpose: 48 broadcast FMAs per block
+ * for LBS at 4 influences, against 64 full-register FMAs (W = 16) or 64 half-matrix ones
+ * (W = 8) plus 52 (40) shuffles. The products and their order are those of the per-vertex
+ * blend, so a block gives the same bits by either path (tests/deform/test_skin_order.c).
+ * For DQS the flips are decided per tuple, once for consecutive blocks with the same
+ * joints (from the sign table at W = 16, by the per-vertex path's dot product at W = 8),
+ * and the dominant influence is not searched when no weight of the tuple can flip. A mesh
+ * ordered by joint tuple (marey_skin_order_by_joints) takes this path for nearly all its
+ * blocks.
  *
  * Ranges. W = 8 leaves a range's last partial block to the scalar reference. W = 16 copies
  * it into a zero-padded packed block on the stack, skins it with the same 16-lane code and
