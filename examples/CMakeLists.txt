@@ -8,6 +8,7 @@ set(MAREY_EXAMPLE_TIER_curves core)
 set(MAREY_EXAMPLE_TIER_quaternions core)
 set(MAREY_EXAMPLE_TIER_skeleton core)
 set(MAREY_EXAMPLE_TIER_skinning core)
+set(MAREY_EXAMPLE_TIER_skin_order core)
 set(MAREY_EXAMPLE_TIER_deformers io)   # the lattice is saved as JSON
 set(MAREY_EXAMPLE_TIER_ik io)          # the robot comes from URDF
 set(MAREY_EXAMPLE_TIER_rig io)         # the rigged mesh is written as glTF

@@ -149,10 +149,11 @@ static void shared_blocks_match_reference(void **state)
                     marey_skin_run(&j, (marey_skinning_method)method, 0, N);
                     double ep = max_diff(rp, sp, 3 * (size_t)N), en = max_diff(rn, sn, 3 * (size_t)N);
                     double et = max_diff(rt, st, 4 * (size_t)N);
+                    const char *what = variant == 2 ? "dqs (one hemisphere)" : method ? "dqs" : "lbs";
                     if (!(ep <= tol_pos(C) && en <= tol_nrm(C) && et <= tol_nrm(C)))
                         fail_msg("%s %s C=%u format %d: position %.3g (tol %.3g), normal %.3g, tangent %.3g (tol %.3g)",
-                                 marey_simd_level_name((marey_simd_level)l), variant == 2 ? "dqs (one hemisphere)" : method ? "dqs" : "lbs", C, fmt, ep,
-                                 tol_pos(C), en, et, tol_nrm(C));
+                                 marey_simd_level_name((marey_simd_level)l), what, C, fmt, ep, tol_pos(C), en, et,
+                                 tol_nrm(C));
                     free(rp), free(rn), free(rt), free(sp), free(sn), free(st);
                 }
             dq_palette = dqs;
@@ -187,7 +188,8 @@ static void shared_blocks_bitwise(void **state)
             memcpy(b.weights, a.weights, 4 * (size_t)N * C);
             memcpy(b.w8, a.w8, (size_t)N * C);
             memcpy(b.w16, a.w16, 2 * (size_t)N * C);
-            for (uint32_t v = W - 1; v < N; v += W) b.joints[(size_t)v * C] = (uint16_t)((b.joints[(size_t)v * C] + 1) % NJ);
+            for (uint32_t v = W - 1; v < N; v += W)
+                b.joints[(size_t)v * C] = (uint16_t)((b.joints[(size_t)v * C] + 1) % NJ);
             assert_int_equal(marey_skin_shared_joint_blocks(a.joints, N, C, W), N / W);
             assert_int_equal(marey_skin_shared_joint_blocks(b.joints, N, C, W), 0);
             for (int fmt = 0; fmt < 3; fmt++)
