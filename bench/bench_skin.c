@@ -13,14 +13,20 @@
  * measured time. For scale, outside this run: ozz-animation 0.16 (AVX2, one thread)
  * was measured at 4.45 ns per vertex for 4 influences with normals at 1M vertices on the
  * development machine (42% of its roofline, 68 B per vertex at 36.5 GB/s); the
- * lbs/4/1M/1-thread case reports its speed-up over that figure as "vs_ozz".
+ * lbs/4/1M/1-thread and lbs_sorted/4/1M/1-thread cases report their speed-up over that
+ * figure as "vs_ozz".
  *
  * Cases: <variant>[_avx2]/<C>_influences/<n>_vertices/<t>_threads for the variants lbs,
  * dqs and lbs_rigid_normals (LBS with the rigid-palette normal path: this palette is
- * rigid), the default kernel and, on a CPU with more than AVX2, the AVX2 kernel forced;
- * two threads through a marey_skin_pool, which picks its thread count from the work
- * ("threads_used"). pool_crossover/... times two threads forced against one, alternating,
- * at small sizes: where MAREY_SKIN_POOL_MIN_WORK comes from. */
+ * rigid) on the mesh as generated (blocks of 8 or 16 vertices share no joints: the
+ * worst case), and lbs_sorted, dqs_sorted on the same mesh ordered by joint tuple
+ * (marey_skin_order_by_joints: nearly every block shares its joints,
+ * "shared_joint_blocks"); the default kernel and, on a CPU with more than AVX2, the AVX2
+ * kernel forced; two threads through a marey_skin_pool, which picks its thread count from
+ * the work ("threads_used"). pool_crossover[_sorted]/... times two threads forced against
+ * one, alternating, at small sizes: where MAREY_SKIN_POOL_MIN_WORK comes from.
+ * model_lbs[_ordered]/<Model>/... (with ../shared/models): real meshes in their file
+ * order and ordered. */
 #include "bench.h"
 
 #include "marey/io.h"
@@ -323,7 +329,8 @@ int marey_bench_skin(int argc, char **argv)
                                             ", \"shared_joint_blocks\": %.4f",
                                             (double)marey_skin_shared_joint_blocks(sjnt, n, C, bw_) / (n / bw_));
                         }
-                        if (variant == 0 && threads == 1 && C == 4 && n == 1000000 && len > 0 && (size_t)len < sizeof extra)
+                        if ((variant == 0 || variant == 3) && threads == 1 && C == 4 && n == 1000000 && len > 0 &&
+                            (size_t)len < sizeof extra)
                             snprintf(extra + len, sizeof extra - (size_t)len,
                                      ", \"ozz_ns_per_vertex\": 4.45, \"vs_ozz\": %.3f", 4.45 / ns);
                         marey_bench_case(&rep, name, ns, "ns/vertex", roof_ns, "copy-roofline", extra);
