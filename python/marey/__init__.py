@@ -15,7 +15,7 @@ it alive. Errors raise marey.Error subclasses carrying .file, .path, .line, .col
 
 Lower-level pieces take and return arrays: euler_to_quat, quat_to_euler, quat_to_matrix,
 quat_slerp; curve_eval, curve_tangents; skin (LBS/DQS over caller arrays, in place with
-out=); deform, lattice_rest, ffd; weights (automatic skin weights); Asset.sample_pose (the
+out=) and skin_order (a vertex order by joints, for faster skinning); deform, lattice_rest, ffd; weights (automatic skin weights); Asset.sample_pose (the
 clip runtime); render and render_chrono (headless OpenGL ES, when built with marey-render).
 
 Threads: an Asset or a Chain is used by one thread at a time (its methods keep scratch in
@@ -31,14 +31,14 @@ import numpy as np
 
 from . import _marey
 from ._marey import (curve_eval, curve_tangents, deform, euler_to_quat, quat_slerp, quat_to_euler,
-                     quat_to_matrix, simd_level, skin, version, weights)
+                     quat_to_matrix, simd_level, skin, skin_order, version, weights)
 
 __all__ = [
     "Asset", "Chain", "Node", "Clip", "Mesh", "Primitive", "Drawn", "LoadWarning", "load",
     "Error", "ArgumentError", "OutOfMemoryError", "FileError", "ParseError", "InvalidDataError",
     "UnsupportedError", "LimitError", "NotConvergedError", "UnreachableError",
     "BufferTooSmallError", "NoDeviceError", "GPUError",
-    "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "deform",
+    "euler_to_quat", "quat_to_euler", "quat_to_matrix", "quat_slerp", "skin", "skin_order", "deform",
     "curve_eval", "curve_tangents", "lattice_rest", "ffd", "weights", "render", "render_chrono",
     "simd_level", "version",
 ]

@@ -1383,6 +1383,61 @@ static PyArrayObject *out_positions(PyObject *out_o, npy_intp V, bool float_stri
     return out;
 }
 
+/* skin_order(joints, weights) -> (order, joints, weights): marey_skin_influences_sort_by_joint
+ * on copies, then marey_skin_order_by_joints and the influences in that order. */
+static PyObject *skin_order(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)self;
+    static char *names[] = {"joints", "weights", NULL};
+    PyObject *joints_o, *weights_o;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OO", names, &joints_o, &weights_o)) return NULL;
+    PyArrayObject *jnt = NULL, *wts = NULL, *js = NULL, *ws = NULL, *order = NULL, *jo = NULL, *wo = NULL;
+    PyObject *result = NULL;
+    npy_intp jt[1] = {-1};
+    jnt = as_array(joints_o, NPY_UINT16, "joints", 2, 2, 1, jt);
+    if (!jnt) goto done;
+    wts = as_array(weights_o, NPY_FLOAT32, "weights", 2, 2, 1, jt);
+    if (!wts) goto done;
+    npy_intp V = PyArray_DIM(jnt, 0), K = PyArray_DIM(jnt, 1);
+    if (PyArray_DIM(wts, 0) != V || PyArray_DIM(wts, 1) != K || K < 1 || K > MAREY_SKIN_MAX_INFLUENCES ||
+        V > (npy_intp)UINT32_MAX) {
+        PyErr_Format(PyExc_ValueError, "joints, weights: expected two (V, K) arrays of the same shape, 1 <= K <= %d",
+                     MAREY_SKIN_MAX_INFLUENCES);
+        goto done;
+    }
+    js = (PyArrayObject *)PyArray_NewCopy(jnt, NPY_CORDER);
+    ws = (PyArrayObject *)PyArray_NewCopy(wts, NPY_CORDER);
+    npy_intp dv[1] = {V}, dvk[2] = {V, K};
+    order = (PyArrayObject *)PyArray_SimpleNew(1, dv, NPY_UINT32);
+    jo = (PyArrayObject *)PyArray_SimpleNew(2, dvk, NPY_UINT16);
+    wo = (PyArrayObject *)PyArray_SimpleNew(2, dvk, NPY_FLOAT32);
+    if (!js || !ws || !order || !jo || !wo) goto done;
+    marey_error err = {0};
+    marey_result r = marey_skin_influences_sort_by_joint(PyArray_DATA(js), PyArray_DATA(ws), (uint32_t)V, (uint32_t)K);
+    if (r == MAREY_OK)
+        r = marey_skin_order_by_joints(PyArray_DATA(js), (uint32_t)V, (uint32_t)K, NULL, PyArray_DATA(order), &err);
+    if (r == MAREY_OK)
+        r = marey_skin_order_apply(PyArray_DATA(order), (uint32_t)V, PyArray_DATA(js), 0, 2 * (size_t)K,
+                                   PyArray_DATA(jo), 0);
+    if (r == MAREY_OK)
+        r = marey_skin_order_apply(PyArray_DATA(order), (uint32_t)V, PyArray_DATA(ws), 0, 4 * (size_t)K,
+                                   PyArray_DATA(wo), 0);
+    if (r != MAREY_OK) {
+        raise_marey(r, &err);
+        goto done;
+    }
+    result = Py_BuildValue("(OOO)", order, jo, wo);
+done:
+    Py_XDECREF(jnt);
+    Py_XDECREF(wts);
+    Py_XDECREF(js);
+    Py_XDECREF(ws);
+    Py_XDECREF(order);
+    Py_XDECREF(jo);
+    Py_XDECREF(wo);
+    return result;
+}
+
 static PyObject *skin(PyObject *self, PyObject *args, PyObject *kw)
 {
     (void)self;
@@ -2134,6 +2189,15 @@ static PyMethodDef module_methods[] = {
      "quat_to_matrix(q) -> ndarray\n\nRotation matrices (..., 3, 3) of unit quaternions (..., 4), acting on column vectors."},
     {"quat_slerp", quat_slerp, METH_VARARGS,
      "quat_slerp(a, b, t) -> ndarray\n\nShortest-arc spherical interpolation of quaternions (..., 4)."},
+    {"skin_order", (PyCFunction)(void (*)(void))skin_order, METH_VARARGS | METH_KEYWORDS,
+     "skin_order(joints, weights) -> (order, joints, weights)\n\n"
+     "A vertex order that groups vertices with the same joints, so that the SIMD kernels blend\n"
+     "whole blocks by broadcast (about twice as fast; docs/skinning.md): each vertex's\n"
+     "influences sorted by joint, then the vertices sorted by their joint tuple, stably.\n"
+     "joints (V, K) uint16, weights (V, K) float32. Returns order (V,) uint32, with\n"
+     "order[i] the old index of new vertex i, and the influences in the new order. Apply it\n"
+     "to every vertex array (positions[order], ...) and remap indices with the inverse\n"
+     "(np.argsort(order)[indices])."},
     {"skin", (PyCFunction)(void (*)(void))skin, METH_VARARGS | METH_KEYWORDS,
      "skin(positions, joints, weights, matrices, out=None, method='lbs') -> ndarray\n\n"
      "Skins V vertices: positions (V, 3) float32, joints (V, K) uint16 palette indices,\n"

@@ -49,6 +49,37 @@ def test_skin_lbs_and_dqs():
     np.testing.assert_array_equal(buf[:, 3:], 0)
 
 
+def test_skin_order():
+    # Vertices whose influences name the same joints in other orders, interleaved: the
+    # order groups them by joint tuple (stably), the influences come back sorted by joint,
+    # and skinning the reordered mesh gives each vertex's own result in its new place.
+    rng = np.random.default_rng(5)
+    V, K = 160, 4
+    sets = np.array([[0, 1, 2, 3], [2, 3, 4, 5]], np.uint16)
+    joints = np.empty((V, K), np.uint16)
+    for v in range(V):
+        joints[v] = rng.permutation(sets[v % 2])
+    w = rng.uniform(0.1, 1, size=(V, K)).astype(np.float32)
+    w /= w.sum(axis=1, keepdims=True)
+    order, oj, ow = marey.skin_order(joints, w)
+    assert order.dtype == np.uint32 and oj.dtype == np.uint16 and ow.dtype == np.float32
+    np.testing.assert_array_equal(np.sort(order), np.arange(V))
+    np.testing.assert_array_equal(order[:80], np.arange(0, V, 2))  # the first set, in file order
+    np.testing.assert_array_equal(oj[:80], np.tile(sets[0], (80, 1)))
+    np.testing.assert_array_equal(oj[80:], np.tile(sets[1], (80, 1)))
+    for i in (0, 7, 100):  # the same (joint, weight) pairs
+        src = order[i]
+        assert dict(zip(oj[i].tolist(), ow[i].tolist())) == dict(zip(joints[src].tolist(), w[src].tolist()))
+    pos = rng.normal(size=(V, 3)).astype(np.float32)
+    M = np.tile(np.eye(4, dtype=np.float32), (6, 1, 1))
+    M[:, :3, 3] = rng.normal(size=(6, 3))
+    a = marey.skin(pos, joints, w, M)
+    b = marey.skin(pos[order], oj, ow, M)
+    np.testing.assert_allclose(b, a[order], atol=1e-5)
+    with pytest.raises(ValueError, match="joints"):
+        marey.skin_order(joints, w[:, :3])
+
+
 def test_skin_rejects_bad_arrays():
     pos = np.zeros((4, 3), np.float32)
     j = np.zeros((4, 1), np.uint16)
