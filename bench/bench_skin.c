@@ -83,7 +83,8 @@ static double median9(double *t, size_t n)
  * normalised, tiled to at least 100k vertices (copies one after another, so each keeps
  * the file's vertex order), skinned by LBS with a rigid palette in the file's order and
  * in joint-tuple order (influences sorted by joint, vertices by tuple); normals +z where
- * the file has none. shared_before /
+ * the file has none. shared_influences_sorted: the fraction with the influences sorted by
+ * joint but the vertices left in the file's order. shared_before /
  * shared_after: the fraction of blocks of the kernel's width whose vertices share their
  * joints. */
 static void model_cases(marey_bench_report *rep, const char *models, const char *name, int reps)
@@ -140,6 +141,9 @@ static void model_cases(marey_bench_report *rep, const char *models, const char 
     memcpy(j2, j, 2 * (size_t)n * C);
     memcpy(w2, w, 4 * (size_t)n * C);
     marey_skin_influences_sort_by_joint(j2, w2, n, C);
+    const uint32_t bw = marey_skin_block_vertices();
+    /* the influences sorted by joint, the vertices left in the file's order */
+    const double sorted_only = (double)marey_skin_shared_joint_blocks(j2, n, C, bw) / (n / bw);
     if (marey_skin_order_by_joints(j2, n, C, NULL, order, &e) != MAREY_OK) {
         fprintf(stderr, "marey-bench skin: %s\n", e.message);
         goto done;
@@ -160,7 +164,6 @@ static void model_cases(marey_bench_report *rep, const char *models, const char 
         free(ws);
         free(js);
     }
-    const uint32_t bw = marey_skin_block_vertices();
     const double before = (double)marey_skin_shared_joint_blocks(j, n, C, bw) / (n / bw);
     const double after = (double)marey_skin_shared_joint_blocks(j2, n, C, bw) / (n / bw);
     double ns[2];
@@ -185,8 +188,8 @@ static void model_cases(marey_bench_report *rep, const char *models, const char 
                  name, C, n);
         snprintf(extra, sizeof extra,
                  "\"vertices_in_file\": %u, \"copies\": %u, \"joints\": %u, \"block\": %u, \"shared_before\": %.4f, "
-                 "\"shared_after\": %.4f, \"kernel\": \"%s\"",
-                 nv, copies, nj, bw, before, after, marey_simd_level_name(marey_get_simd_level()));
+                 "\"shared_influences_sorted\": %.4f, \"shared_after\": %.4f, \"kernel\": \"%s\"",
+                 nv, copies, nj, bw, before, sorted_only, after, marey_simd_level_name(marey_get_simd_level()));
         marey_bench_case(rep, cname, ns[ordered], "ns/vertex", ns[0], "file-order", extra);
     }
 done:
