@@ -513,6 +513,29 @@ INLINE __m256 pair128(const float *lo, const float *hi)
     return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(lo)), _mm_loadu_ps(hi), 1);
 }
 
+/* o[c] lane i = r[i] lane c (24 shuffles). */
+INLINE void transpose8x8(const __m256 r[8], __m256 o[8])
+{
+    __m256 t[8], u[8];
+    UNROLL(4)
+    for (int i = 0; i < 8; i += 2) {
+        t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]);
+        t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
+    }
+    UNROLL(2)
+    for (int g = 0; g < 8; g += 4) {
+        u[g + 0] = _mm256_shuffle_ps(t[g + 0], t[g + 2], 0x44);
+        u[g + 1] = _mm256_shuffle_ps(t[g + 0], t[g + 2], 0xEE);
+        u[g + 2] = _mm256_shuffle_ps(t[g + 1], t[g + 3], 0x44);
+        u[g + 3] = _mm256_shuffle_ps(t[g + 1], t[g + 3], 0xEE);
+    }
+    UNROLL(4)
+    for (int k = 0; k < 4; k++) {
+        o[k] = _mm256_permute2f128_ps(u[k], u[4 + k], 0x20);
+        o[4 + k] = _mm256_permute2f128_ps(u[k], u[4 + k], 0x31);
+    }
+}
+
 /* Lane i = a[i · C + k], k = 0..C−1, of 8 vertices' values stored AoS (C = 2, 4 or 8):
  * shuffles of the C registers that hold them (2, 4 and 3 per k). */
 INLINE void soa_columns8(const float *a, const uint32_t C, __m256 o[8])
@@ -531,21 +554,7 @@ INLINE void soa_columns8(const float *a, const uint32_t C, __m256 o[8])
     } else {
         __m256 r[8];
         for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_ps(a + 8 * i);
-        __m256 t[8], u[8];
-        for (int i = 0; i < 8; i += 2) {
-            t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]);
-            t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
-        }
-        for (int g = 0; g < 8; g += 4) {
-            u[g + 0] = _mm256_shuffle_ps(t[g + 0], t[g + 2], 0x44);
-            u[g + 1] = _mm256_shuffle_ps(t[g + 0], t[g + 2], 0xEE);
-            u[g + 2] = _mm256_shuffle_ps(t[g + 1], t[g + 3], 0x44);
-            u[g + 3] = _mm256_shuffle_ps(t[g + 1], t[g + 3], 0xEE);
-        }
-        for (int k = 0; k < 4; k++) {
-            o[k] = _mm256_permute2f128_ps(u[k], u[4 + k], 0x20);
-            o[4 + k] = _mm256_permute2f128_ps(u[k], u[4 + k], 0x31);
-        }
+        transpose8x8(r, o);
     }
 }
 #endif
@@ -779,7 +788,46 @@ void SKIN_KERNEL(mareyi_skin_lbs)(const marey_skin_job *job, uint32_t begin, uin
 
 /* ---- DQS ------------------------------------------------------------------------------------ */
 
-struct sign_table; /* W = 16 only */
+#if W == 8
+/* At W = 8 only whether some pair of the palette flips (no table: the per-vertex path
+ * decides each flip from the quaternions). */
+typedef struct sign_table {
+    bool none; /* no pair flips: the whole palette in one hemisphere */
+} sign_table;
+
+/* Whether no pair of the palette's real parts has a negative dot product, computed as
+ * the per-vertex path computes it (fmadd(a₀, b₀, fmadd(a₁, b₁, fmadd(a₂, b₂, a₃ b₃))),
+ * symmetric in a and b), eight pairs at a time: then no weight ever flips. J²/2 dot
+ * products, so only asked for palettes of up to 128 joints (a few µs at most). */
+static bool palette_one_hemisphere(const marey_skin_job *job)
+{
+    const uint32_t J = job->joint_count;
+    if (J > 128) return false;
+    _Alignas(32) float r[4][128 + 8];
+    memset(r, 0, sizeof r);
+    for (uint32_t j = 0; j < J; j++) {
+        const marey_quat q = job->dualquats[j].real;
+        r[0][j] = q.x;
+        r[1][j] = q.y;
+        r[2][j] = q.z;
+        r[3][j] = q.w;
+    }
+    __m256 neg = _mm256_setzero_ps();
+    for (uint32_t a = 0; a < J; a++) {
+        const __m256 a0 = _mm256_set1_ps(r[0][a]), a1 = _mm256_set1_ps(r[1][a]);
+        const __m256 a2 = _mm256_set1_ps(r[2][a]), a3 = _mm256_set1_ps(r[3][a]);
+        for (uint32_t b = a + 1 - (a + 1) % 8; b < J; b += 8) { /* padding lanes are 0: no flip */
+            __m256 d = _mm256_fmadd_ps(_mm256_load_ps(r[0] + b), a0,
+                       _mm256_fmadd_ps(_mm256_load_ps(r[1] + b), a1,
+                       _mm256_fmadd_ps(_mm256_load_ps(r[2] + b), a2, _mm256_mul_ps(_mm256_load_ps(r[3] + b), a3))));
+            neg = _mm256_or_ps(neg, _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_LT_OQ));
+        }
+    }
+    return _mm256_movemask_ps(neg) == 0;
+}
+#else
+struct sign_table;
+#endif
 
 #if W == 16
 /* The most joints the sign table covers (a 256 x 256 bit matrix, 8 KiB). */
@@ -892,9 +940,9 @@ typedef struct dqs_ctx {
     bool tuple_valid, tuple_flips; /* tuple_flips: some flips[k] is not 0 */
     uint16_t tuple[8];
     uint32_t flips[8];
+    const sign_table *signs;
 #if W == 16
     _Alignas(64) uint32_t otmp[16 * MAREY_SKIN_MAX_INFLUENCES];
-    const sign_table *signs;
     __m512i lane_c, pair_idx;
 #endif
 } dqs_ctx;
@@ -1112,10 +1160,33 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
      * mareyi_skin_dominant); a scalar search through memory for other counts. The scalar
      * search's data-dependent branches and the lane-by-lane stores read back as vectors
      * cost more than the whole blend on random weights. */
+    if (cx->signs->none) {
+        /* No weight flips: each vertex's 8 floats blended in AoS (one load and FMA per
+         * influence, the weight broadcast from memory), then one 8x8 transpose. The
+         * same products in the same order as below. */
+        __m256 Z[8];
+        UNROLL(8)
+        for (uint32_t i = 0; i < 8; i++) {
+            __m256 a = _mm256_mul_ps(_mm256_broadcast_ss(&w[i * C]), _mm256_loadu_ps(Q + 8 * (size_t)jj[i * C]));
+            UNROLL(8)
+            for (uint32_t k = 1; k < C; k++)
+                a = _mm256_fmadd_ps(_mm256_broadcast_ss(&w[i * C + k]), _mm256_loadu_ps(Q + 8 * (size_t)jj[i * C + k]), a);
+            Z[i] = a;
+        }
+        __m256 o[8];
+        transpose8x8(Z, o);
+        for (int e = 0; e < 4; e++) {
+            br[e] = o[e];
+            bd[e] = o[4 + e];
+        }
+        return;
+    }
     _Alignas(32) float wsoa[MAREY_SKIN_MAX_INFLUENCES][8];
     __m256i domv;
     if (C == 2 || C == 4 || C == 8) {
         __m256 wk[8];
+        UNROLL(8)
+        for (int k = 0; k < 8; k++) wk[k] = v_zero(); /* defined for -O3's sake; C of them are set */
         soa_columns8(w, C, wk);
         __m256 best = wk[0];
         domv = _mm256_setzero_si256();
@@ -1191,14 +1262,12 @@ INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     const bool uniform_ok = C == 1 || C == 2 || C == 4 || C == 8;
     dqs_ctx cx;
     cx.tuple_valid = false;
-#if W == 16
     cx.signs = signs;
+#if W == 16
     cx.lane_c = _mm512_mullo_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
                                    _mm512_set1_epi32((int)C));
     /* C · (i mod 32/C): for soa_column (C = 2, 4, 8) */
     cx.pair_idx = soa_pair_index(C);
-#else
-    (void)signs;
 #endif
     for (uint32_t v = begin; v + W <= end; v += W) {
         const float *w = block_weights(job, v, C, wtmp);
@@ -1272,7 +1341,8 @@ INLINE void dqs_body(const marey_skin_job *job, uint32_t begin, uint32_t end, co
         tail_finish(&t, job, full, end);
     }
 #else
-    dqs_blocks(job, begin, full, C, NULL);
+    sign_table signs = {C > 1 ? palette_one_hemisphere(job) : true};
+    dqs_blocks(job, begin, full, C, &signs);
     if (full < end) mareyi_skin_dqs_scalar(job, full, end);
 #endif
 }
