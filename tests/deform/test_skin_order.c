@@ -166,17 +166,18 @@ static void shared_blocks_match_reference(void **state)
 /* The broadcast blend gives the per-vertex blend's bits: mesh B is mesh A with the last
  * vertex of every block given other joints, so every block of B takes the per-vertex path
  * and every block of A the broadcast one; the other W − 1 vertices of each block must come
- * out identical. */
+ * out identical, at every SIMD level this CPU and build run. */
 static void shared_blocks_bitwise(void **state)
 {
     (void)state;
     make_palettes();
     const marey_simd_level old = marey_get_simd_level(), top = marey_simd_level_detected();
-    if (top == MAREY_SIMD_SCALAR) MAREY_SKIP("no SIMD kernel on this build or CPU: no blocks to compare");
     const uint32_t N = 256;
-    for (int l = MAREY_SIMD_AVX2; l <= (int)top; l++) {
+    /* A scalar-only build or CPU checks the same on the reference (blocks of 16 then
+     * stand for nothing but the mesh's layout: each vertex is its own). */
+    for (int l = top == MAREY_SIMD_SCALAR ? MAREY_SIMD_SCALAR : MAREY_SIMD_AVX2; l <= (int)top; l++) {
         assert_int_equal(marey_set_simd_level((marey_simd_level)l), MAREY_OK);
-        const uint32_t W = marey_skin_block_vertices();
+        const uint32_t W = l == MAREY_SIMD_SCALAR ? 16 : marey_skin_block_vertices();
         for (size_t ci = 0; ci < sizeof counts / sizeof counts[0]; ci++) {
             const uint32_t C = counts[ci];
             mesh a = runs_mesh(N, C, 64);
