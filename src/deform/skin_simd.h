@@ -987,13 +987,13 @@ INLINE const uint32_t *uniform_flips(const marey_skin_job *job, const uint16_t *
 /* dqs_blend for a block whose vertices share their C joints (C = 1, 2, 4, 8): the signed
  * weights in SoA, each entry of the blend a sum of weights times an entry broadcast. */
 INLINE void dqs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, const uint32_t C, const float *w,
-                              dqs_ctx *cx, vf br[4], vf bd[4])
+                              dqs_ctx *cx, const bool none, vf br[4], vf bd[4])
 {
     vf wk[8];
     UNROLL(8)
     for (int k = 0; k < 8; k++) wk[k] = v_zero(); /* defined for -O3's sake; C of them are set */
     block_weights_soa(w, C, wk);
-    const uint32_t *fl = C > 1 ? uniform_flips(job, jj, C, cx) : NULL;
+    const uint32_t *fl = C > 1 && !none ? uniform_flips(job, jj, C, cx) : NULL;
     if (fl) {
         /* the dominant slot per lane: strict compares, the first of equal weights wins */
         vf best = wk[0];
@@ -1050,7 +1050,7 @@ INLINE void dqs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, con
  * the reference sums them (a product, then FMAs in influence order): br the real part
  * (x y z w), bd the dual part. */
 INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, const float *w, dqs_ctx *cx,
-                      vf br[4], vf bd[4])
+                      const bool none, vf br[4], vf bd[4])
 {
     const float *Q = &job->dualquats[0].real.x;
     const uint16_t *jj = job->joints + (size_t)v * C;
@@ -1067,7 +1067,7 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
     /* sw[k · 16 + i]: signed weight of influence k of vertex i (SoA; for C = 1 the same
      * as the AoS weights). */
     const float *sw = w;
-    if (C > 1 && signs->none) {
+    if (C > 1 && none) {
         /* no weight flips whichever influence dominates: the weights in SoA as they are */
 #pragma GCC unroll 8
         for (uint32_t k = 0; k < C; k++) {
@@ -1160,7 +1160,7 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
      * mareyi_skin_dominant); a scalar search through memory for other counts. The scalar
      * search's data-dependent branches and the lane-by-lane stores read back as vectors
      * cost more than the whole blend on random weights. */
-    if (cx->signs->none) {
+    if (none) {
         /* No weight flips: each vertex's 8 floats blended in AoS (one load and FMA per
          * influence, the weight broadcast from memory), then one 8x8 transpose. The
          * same products in the same order as below. */
@@ -1248,7 +1248,7 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
 /* Whole blocks of W vertices from begin; end − begin must be a multiple of W. `signs`:
  * the palette's sign table at W = 16 and C > 1, else unused. */
 INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C,
-                       const struct sign_table *signs)
+                       const struct sign_table *signs, const bool none)
 {
     const size_t ips = mareyi_skin_stride(job->in_position_stride, 12);
     const size_t ins = mareyi_skin_stride(job->in_normal_stride, 12);
@@ -1275,8 +1275,8 @@ INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
         vf br[4], bd[4];
         for (int e = 0; e < 4; e++) br[e] = bd[e] = v_zero();
         const uint16_t *jj = job->joints + (size_t)v * C;
-        if (uniform_ok && block_uniform(jj, C)) dqs_blend_uniform(job, jj, C, w, &cx, br, bd);
-        else dqs_blend(job, v, C, w, &cx, br, bd);
+        if (uniform_ok && block_uniform(jj, C)) dqs_blend_uniform(job, jj, C, w, &cx, none, br, bd);
+        else dqs_blend(job, v, C, w, &cx, none, br, bd);
         /* c = b / ‖b₀‖ (Kavan et al. 2008, Alg. 1), applied without normalising b: the
          * rotation's offset and the translation are both quadratic in b, so with
          * s = 2 / ‖b₀‖² (an approximate reciprocal and one Newton step, ~2 ulps)
@@ -1323,6 +1323,16 @@ INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     }
 }
 
+/* dqs_blocks with `none` a constant in each of its two copies: a palette without flips
+ * compiles to a loop without the sign logic (and the other loop is not burdened by the
+ * palette-wide shortcut). */
+INLINE void dqs_range(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C,
+                      const struct sign_table *signs)
+{
+    if (signs->none) dqs_blocks(job, begin, end, C, signs, true);
+    else dqs_blocks(job, begin, end, C, signs, false);
+}
+
 INLINE void dqs_body(const marey_skin_job *job, uint32_t begin, uint32_t end, const uint32_t C)
 {
     uint32_t full = begin + (end - begin) / W * W;
@@ -1333,16 +1343,16 @@ INLINE void dqs_body(const marey_skin_job *job, uint32_t begin, uint32_t end, co
         signs.log_w = signs.words = 0;
         signs.none = true;
     }
-    dqs_blocks(job, begin, full, C, &signs);
+    dqs_range(job, begin, full, C, &signs);
     if (full < end) {
         tail_block t;
         tail_setup(&t, job, full, end);
-        dqs_blocks(&t.job, 0, 16, C, &signs);
+        dqs_range(&t.job, 0, 16, C, &signs);
         tail_finish(&t, job, full, end);
     }
 #else
     sign_table signs = {C > 1 ? palette_one_hemisphere(job) : true};
-    dqs_blocks(job, begin, full, C, &signs);
+    dqs_range(job, begin, full, C, &signs);
     if (full < end) mareyi_skin_dqs_scalar(job, full, end);
 #endif
 }
