@@ -21,7 +21,9 @@
  * rigid) on the mesh as generated (blocks of 8 or 16 vertices share no joints: the
  * worst case), and lbs_sorted, dqs_sorted on the same mesh ordered by joint tuple
  * (marey_skin_order_by_joints: nearly every block shares its joints,
- * "shared_joint_blocks"); the default kernel and, on a CPU with more than AVX2, the AVX2
+ * "shared_joint_blocks"); dqs_flips and dqs_flips_sorted with a palette whose blends cross
+ * hemispheres (the antipodality fix at work; the plain palette is in one hemisphere,
+ * as a rig's usually is); the default kernel and, on a CPU with more than AVX2, the AVX2
  * kernel forced; two threads through a marey_skin_pool, which picks its thread count from
  * the work ("threads_used"). pool_crossover[_sorted]/... times two threads forced against
  * one, alternating, at small sizes: where MAREY_SKIN_POOL_MIN_WORK comes from.
@@ -216,6 +218,17 @@ int marey_bench_skin(int argc, char **argv)
         mats[j] = marey_transform_to_mat4(t);
     }
     marey_skin_dualquats_from_matrices(mats, NJ, dqs, NULL);
+    /* The same motions with every third dual quaternion negated (q and −q are one motion):
+     * blends then cross hemispheres and the kernels must find each vertex's dominant
+     * influence and flip weights (the dqs_flips cases). */
+    marey_dualquat dqs_neg[NJ];
+    for (int j = 0; j < NJ; j++) {
+        dqs_neg[j] = dqs[j];
+        if (j % 3 == 1) {
+            float *f = &dqs_neg[j].real.x;
+            for (int e = 0; e < 8; e++) f[e] = -f[e];
+        }
+    }
     size_t N = max_n;
     float *pos = malloc(12 * N), *nrm = malloc(12 * N), *op = malloc(12 * N), *on = malloc(12 * N);
     uint16_t *jnt = malloc(2 * N * 8);
@@ -278,12 +291,14 @@ int marey_bench_skin(int argc, char **argv)
                 double sorted_lbs_ns_1t = 0;
                 /* variant 0 LBS, 1 DQS, 2 LBS with the rigid-palette normal path; 3 LBS and 4
                  * DQS on the mesh ordered by joint tuple */
-                static const char *const vnames[] = {"lbs", "dqs", "lbs_rigid_normals", "lbs_sorted", "dqs_sorted"};
-                for (int variant = 0; variant < 5; variant++) {
+                static const char *const vnames[] = {"lbs",        "dqs",        "lbs_rigid_normals",
+                                                     "lbs_sorted", "dqs_sorted", "dqs_flips",
+                                                     "dqs_flips_sorted"};
+                for (int variant = 0; variant < 7; variant++) {
                     const marey_skinning_method method =
-                        variant == 1 || variant == 4 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS;
+                        variant == 1 || variant >= 4 ? MAREY_SKINNING_DQS : MAREY_SKINNING_LBS;
                     const char *vname = vnames[variant];
-                    const bool sorted = variant >= 3;
+                    const bool sorted = variant == 3 || variant == 4 || variant == 6;
                     for (int threads = 1; threads <= 2; threads++) {
                         if (threads == 2 && !pool2) continue;
                         ctx c = {{0}, method, threads == 2 ? pool2 : NULL, false};
@@ -295,7 +310,7 @@ int marey_bench_skin(int argc, char **argv)
                         c.job.weight_format = float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8;
                         c.job.joint_count = NJ;
                         c.job.matrices = mats;
-                        c.job.dualquats = dqs;
+                        c.job.dualquats = variant >= 5 ? dqs_neg : dqs;
                         c.job.in_positions = pos;
                         c.job.in_normals = nrm;
                         c.job.out_positions = op;
@@ -323,9 +338,13 @@ int marey_bench_skin(int argc, char **argv)
                         if (variant == 3 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
                             len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"sorted_over_unsorted\": %.3f",
                                             ns / lbs_ns_1t);
-                        if (variant == 4 && threads == 1 && sorted_lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
+                        if ((variant == 4 || variant == 6) && threads == 1 && sorted_lbs_ns_1t > 0 && len > 0 &&
+                            (size_t)len < sizeof extra)
                             len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"dqs_over_lbs\": %.3f",
                                             ns / sorted_lbs_ns_1t);
+                        if (variant == 5 && threads == 1 && lbs_ns_1t > 0 && len > 0 && (size_t)len < sizeof extra)
+                            len += snprintf(extra + len, sizeof extra - (size_t)len, ", \"dqs_over_lbs\": %.3f",
+                                            ns / lbs_ns_1t);
                         if (sorted && len > 0 && (size_t)len < sizeof extra) {
                             uint32_t bw_ = marey_skin_block_vertices();
                             len += snprintf(extra + len, sizeof extra - (size_t)len,
