@@ -207,7 +207,8 @@ MAREY_API marey_result marey_skin_order_by_joints(const uint16_t *joints, uint32
                                                   uint32_t influence_count,
                                                   const marey_allocator *allocator,
                                                   uint32_t *order, marey_error *error);
-/* inverse[order[i]] = i. INVALID_ARGUMENT if order is not a permutation of 0..n−1. */
+/* inverse[order[i]] = i. INVALID_ARGUMENT if order is not a permutation of 0..n−1 (then
+ * inverse holds nothing useful). */
 MAREY_API marey_result marey_skin_order_invert(const uint32_t *order, uint32_t vertex_count,
                                                uint32_t *inverse);
 /* dst element i = src element order[i], element_size bytes each, strides in bytes (0 =

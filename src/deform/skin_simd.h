@@ -33,7 +33,10 @@
  *   influence's real parts for the 8 vertices are transposed to SoA (8
  *   shuffles), the dominant's are picked per lane with blends, the dots and the real-part
  *   blend are vertical FMAs, and the signed weights are stored so that the dual parts can
- *   be blended per vertex in AoS (one 4-wide FMA per influence) and transposed once.
+ *   be blended per vertex in AoS (one 4-wide FMA per influence) and transposed once. A
+ *   palette with no flipping pair (every pair's dot product checked once per call, for
+ *   palettes of up to 128 joints) is blended instead per vertex in AoS, one 8-float FMA
+ *   per influence, and transposed once (24 shuffles), as at W = 16.
  *   W = 16: computing those dots from the vertex data needs the real parts in SoA (a
  *   transpose or four gathers per influence); instead the kernel first tabulates the sign
  *   of every pair of palette entries, once per call (a J x J bit matrix, J ≤ 256 joints:
