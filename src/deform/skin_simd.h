@@ -791,6 +791,20 @@ void SKIN_KERNEL(mareyi_skin_lbs)(const marey_skin_job *job, uint32_t begin, uin
 
 /* ---- DQS ------------------------------------------------------------------------------------ */
 
+/* The palette's real parts in SoA, r[c · row + j] = component c of joint j, zero past the
+ * last joint (row ≥ joint_count). */
+static void real_parts_soa(const marey_skin_job *job, uint32_t row, float *r)
+{
+    memset(r, 0, 4 * (size_t)row * sizeof *r);
+    for (uint32_t j = 0; j < job->joint_count; j++) {
+        const marey_quat q = job->dualquats[j].real;
+        r[j] = q.x;
+        r[row + j] = q.y;
+        r[2 * row + j] = q.z;
+        r[3 * row + j] = q.w;
+    }
+}
+
 #if W == 8
 /* At W = 8 only whether some pair of the palette flips (no table: the per-vertex path
  * decides each flip from the quaternions). */
@@ -807,14 +821,7 @@ static bool palette_one_hemisphere(const marey_skin_job *job)
     const uint32_t J = job->joint_count;
     if (J > 128) return false;
     _Alignas(32) float r[4][128 + 8];
-    memset(r, 0, sizeof r);
-    for (uint32_t j = 0; j < J; j++) {
-        const marey_quat q = job->dualquats[j].real;
-        r[0][j] = q.x;
-        r[1][j] = q.y;
-        r[2][j] = q.z;
-        r[3][j] = q.w;
-    }
+    real_parts_soa(job, 128 + 8, r[0]);
     __m256 neg = _mm256_setzero_ps();
     for (uint32_t a = 0; a < J; a++) {
         const __m256 a0 = _mm256_set1_ps(r[0][a]), a1 = _mm256_set1_ps(r[1][a]);
@@ -856,14 +863,7 @@ static void sign_table_build(const marey_skin_job *job, sign_table *t)
     t->words = J <= 32 ? 32 : J <= 64 ? 128 : 0;
     memset(t->bits, 0, 128 * sizeof(uint32_t)); /* the permute lookup loads all 128 words */
     _Alignas(64) float r[4][SIGN_TABLE_JOINTS];
-    memset(r, 0, sizeof r);
-    for (uint32_t j = 0; j < J; j++) {
-        const marey_quat q = job->dualquats[j].real;
-        r[0][j] = q.x;
-        r[1][j] = q.y;
-        r[2][j] = q.z;
-        r[3][j] = q.w;
-    }
+    real_parts_soa(job, SIGN_TABLE_JOINTS, r[0]);
     uint16_t *rows = (uint16_t *)(void *)t->bits;
     const uint32_t row16 = 2u << log_w; /* 16-bit words per row */
     for (uint32_t d = 0; d < J; d++) {

@@ -1,8 +1,8 @@
-/* Random skinned meshes for the skinning kernels' tests (test_skin.c, test_skin_rigid.c):
- * a 64-bit LCG (Knuth's MMIX constants) for reproducible data, and a mesh of positions in
- * [-2, 2)³, unit normals, unit tangents orthogonal to them with the handedness alternating
- * ±1, C influences per vertex on random joints with normalised weights, and those weights
- * quantised to 8 and 16 bits.
+/* Random skinned meshes for the skinning kernels' tests (test_skin.c, test_skin_rigid.c,
+ * test_skin_order.c): a 64-bit LCG (Knuth's MMIX constants) for reproducible data, a mesh
+ * of positions in [-2, 2)³, unit normals, unit tangents orthogonal to them with the
+ * handedness alternating ±1, C influences per vertex on random joints with normalised
+ * weights, and those weights quantised to 8 and 16 bits; and a job on such a mesh.
  *
  * Header-only (static functions): define SKIN_MESH_SEED, the generator's start, before
  * including it after test_common.h. */
@@ -58,6 +58,28 @@ static mesh make_mesh(uint32_t n, uint32_t C, uint32_t joints)
     assert_int_equal(marey_skin_weights_quantize(m.weights, n, C, 8, m.w8, NULL), MAREY_OK);
     assert_int_equal(marey_skin_weights_quantize(m.weights, n, C, 16, m.w16, NULL), MAREY_OK);
     return m;
+}
+
+/* A job on m's streams and float weights, with the palettes and outputs given (NULL
+ * outputs: not computed). */
+static inline marey_skin_job mesh_job(const mesh *m, const marey_mat4 *mats, const marey_dualquat *dqs,
+                                      uint32_t joint_count, float *op, float *on, float *ot)
+{
+    marey_skin_job j = {0};
+    j.vertex_count = m->n;
+    j.influence_count = m->C;
+    j.joints = m->joints;
+    j.weights = m->weights;
+    j.joint_count = joint_count;
+    j.matrices = mats;
+    j.dualquats = dqs;
+    j.in_positions = m->pos;
+    j.in_normals = m->nrm;
+    j.in_tangents = m->tan;
+    j.out_positions = op;
+    j.out_normals = on;
+    j.out_tangents = ot;
+    return j;
 }
 
 static void free_mesh(mesh *m)

@@ -22,26 +22,6 @@ static marey_mat4 random_matrix(bool rigid)
     return marey_transform_to_mat4(t);
 }
 
-static marey_skin_job job_for(const mesh *m, const marey_mat4 *mats, const marey_dualquat *dqs,
-                              uint32_t joint_count, float *op, float *on, float *ot)
-{
-    marey_skin_job j = {0};
-    j.vertex_count = m->n;
-    j.influence_count = m->C;
-    j.joints = m->joints;
-    j.weights = m->weights;
-    j.joint_count = joint_count;
-    j.matrices = mats;
-    j.dualquats = dqs;
-    j.in_positions = m->pos;
-    j.in_normals = m->nrm;
-    j.in_tangents = m->tan;
-    j.out_positions = op;
-    j.out_normals = on;
-    j.out_tangents = ot;
-    return j;
-}
-
 static void identity_palette(void **state)
 {
     (void)state;
@@ -50,7 +30,7 @@ static void identity_palette(void **state)
     marey_dualquat dq[3];
     assert_false(marey_skin_dualquats_from_matrices(id, 3, dq, NULL));
     float *op = malloc(12 * 37), *on = malloc(12 * 37), *ot = malloc(16 * 37);
-    marey_skin_job j = job_for(&m, id, dq, 3, op, on, ot);
+    marey_skin_job j = mesh_job(&m, id, dq, 3, op, on, ot);
     assert_int_equal(marey_skin_validate(&j, MAREY_SKINNING_LBS, true, NULL), MAREY_OK);
     for (int method = 0; method < 2; method++) {
         marey_skin_run(&j, (marey_skinning_method)method, 0, 37);
@@ -77,7 +57,7 @@ static void single_joint_rigid(void **state)
     marey_dualquat dq;
     assert_false(marey_skin_dualquats_from_matrices(&M, 1, &dq, NULL));
     float op[21 * 3], on[21 * 3];
-    marey_skin_job j = job_for(&m, &M, &dq, 1, op, on, NULL);
+    marey_skin_job j = mesh_job(&m, &M, &dq, 1, op, on, NULL);
     for (int method = 0; method < 2; method++) {
         marey_skin_run(&j, (marey_skinning_method)method, 0, m.n);
         for (uint32_t v = 0; v < m.n; v++) {
@@ -186,7 +166,7 @@ static void level_matches_reference(marey_simd_level level)
                 double ep = 0, en = 0, et = 0;
                 float *rp = calloc(N, 12), *rn = calloc(N, 12), *rt = calloc(N, 16);
                 float *sp = calloc(N, 12), *sn = calloc(N, 12), *st = calloc(N, 16);
-                marey_skin_job j = job_for(&m, mats, dqs, NJ, rp, rn, rt);
+                marey_skin_job j = mesh_job(&m, mats, dqs, NJ, rp, rn, rt);
                 j.weight_format = (marey_weight_format)fmt;
                 j.weights = fmt == 0 ? (const void *)m.weights : fmt == 1 ? (const void *)m.w16 : (const void *)m.w8;
                 assert_int_equal(marey_skin_validate(&j, (marey_skinning_method)method, true, NULL), MAREY_OK);
@@ -255,7 +235,7 @@ static void strided_interleaved(void **state)
     }
     for (int method = 0; method < 2; method++) {
         float *rp = malloc(12 * (size_t)N), *rn = malloc(12 * (size_t)N);
-        marey_skin_job j = job_for(&m, mats, dqs, NJ, rp, rn, NULL);
+        marey_skin_job j = mesh_job(&m, mats, dqs, NJ, rp, rn, NULL);
         j.in_tangents = NULL;
         marey_skin_run(&j, (marey_skinning_method)method, 0, N);
         marey_skin_job k = j;
@@ -317,7 +297,7 @@ static void threads_match_single(void **state)
         marey_skin_pool_set_min_work(pool, forced ? 1 : 0);
         assert_int_equal(marey_skin_pool_threads_for(pool, N, C), forced ? 3 : (N * C) / mw >= 3 ? 3 : (N * C) / mw ? (N * C) / mw : 1);
         for (int method = 0; method < 2; method++) {
-            marey_skin_job j = job_for(&m, mats, dqs, NJ, a, NULL, NULL);
+            marey_skin_job j = mesh_job(&m, mats, dqs, NJ, a, NULL, NULL);
             marey_skin_run(&j, (marey_skinning_method)method, 0, N);
             j.out_positions = b;
             for (int rep = 0; rep < 3; rep++) {
@@ -511,7 +491,7 @@ static void avx512_ranges_bitwise(void **state)
         mesh m = make_mesh(N, counts[ci], NJ);
         for (int method = 0; method < 2; method++) {
             float *a = calloc(N, 12), *an = calloc(N, 12), *b = calloc(N, 12), *bn = calloc(N, 12);
-            marey_skin_job j = job_for(&m, mats, dqs, NJ, a, an, NULL);
+            marey_skin_job j = mesh_job(&m, mats, dqs, NJ, a, an, NULL);
             void (*f)(const marey_skin_job *, uint32_t, uint32_t) = method == 0 ? marey_skin_lbs : marey_skin_dqs;
             f(&j, 0, N);
             j.out_positions = b;
@@ -551,7 +531,7 @@ static void avx512_dqs_palette_sizes(void **state)
                 const uint32_t NJ = sizes[si], C = counts[ci];
                 mesh m = make_mesh(N, C, NJ);
                 float *rp = calloc(N, 12), *rn = calloc(N, 12), *sp = calloc(N, 12), *sn = calloc(N, 12);
-                marey_skin_job j = job_for(&m, rigid, dqs, NJ, rp, rn, NULL);
+                marey_skin_job j = mesh_job(&m, rigid, dqs, NJ, rp, rn, NULL);
                 mareyi_skin_dqs_scalar(&j, 0, N);
                 j.out_positions = sp;
                 j.out_normals = sn;

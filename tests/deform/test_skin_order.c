@@ -81,23 +81,13 @@ static mesh runs_mesh(uint32_t n, uint32_t C, uint32_t run)
     return m;
 }
 
+/* mesh_job with the weights in format fmt (0 float, 1 unorm16, 2 unorm8) and this file's
+ * palettes. */
 static marey_skin_job job_of(const mesh *m, int fmt, float *op, float *on, float *ot)
 {
-    marey_skin_job j = {0};
-    j.vertex_count = m->n;
-    j.influence_count = m->C;
-    j.joints = m->joints;
+    marey_skin_job j = mesh_job(m, mats, dq_palette, NJ, op, on, ot);
     j.weight_format = (marey_weight_format)fmt;
     j.weights = fmt == 0 ? (const void *)m->weights : fmt == 1 ? (const void *)m->w16 : (const void *)m->w8;
-    j.joint_count = NJ;
-    j.matrices = mats;
-    j.dualquats = dq_palette;
-    j.in_positions = m->pos;
-    j.in_normals = m->nrm;
-    j.in_tangents = m->tan;
-    j.out_positions = op;
-    j.out_normals = on;
-    j.out_tangents = ot;
     return j;
 }
 
