@@ -96,19 +96,7 @@ static void outputs_free(outputs *o)
 static marey_skin_job job_for(const mesh *m, const marey_mat4 *mats, uint32_t joint_count, outputs o,
                               marey_skin_normals normals)
 {
-    marey_skin_job j = {0};
-    j.vertex_count = m->n;
-    j.influence_count = m->C;
-    j.joints = m->joints;
-    j.weights = m->weights;
-    j.joint_count = joint_count;
-    j.matrices = mats;
-    j.in_positions = m->pos;
-    j.in_normals = m->nrm;
-    j.in_tangents = m->tan;
-    j.out_positions = o.p;
-    j.out_normals = o.n;
-    j.out_tangents = o.t;
+    marey_skin_job j = mesh_job(m, mats, NULL, joint_count, o.p, o.n, o.t);
     j.normals = normals;
     return j;
 }
