@@ -572,12 +572,18 @@ INLINE void soa_columns8(const float *a, const uint32_t C, __m256 o[8])
  * 8 (the kernels' fast paths) take it. */
 
 /* Whether the W vertices from jj have the same C joints: the block's 2CW bytes from byte
- * 2C on equal those from byte 0 (overlapping 32- or 16-byte compares; nothing is read past
- * the block). */
+ * 2C on equal those from byte 0, n = 2C(W − 1) bytes compared by overlapping 32- or 16-byte
+ * loads, each within the block: [o, o + 32) with o ≤ n − 32, or [0, 16) and [n − 16, n)
+ * when 16 ≤ n < 32 (and the same from byte 2C, which ends at 2C + n = 2CW). The one block
+ * of fewer bytes (W = 8, C = 1: 16 bytes, n = 14) is compared whole with its first joint. */
 INLINE bool block_uniform(const uint16_t *jj, const uint32_t C)
 {
     const char *a = (const char *)(const void *)jj, *b = a + 2 * C;
     const uint32_t n = 2 * C * (W - 1);
+    if (n < 16) {
+        __m128i x = _mm_loadu_si128((const __m128i *)(const void *)a);
+        return _mm_movemask_epi8(_mm_cmpeq_epi16(x, _mm_set1_epi16((short)jj[0]))) == 0xFFFF;
+    }
     if (n >= 32) {
         for (uint32_t o = 0;; o += 32) {
             if (o + 32 > n) o = n - 32;
@@ -587,7 +593,7 @@ INLINE bool block_uniform(const uint16_t *jj, const uint32_t C)
             if (o + 32 >= n) return true;
         }
     }
-    /* 14 ≤ n < 32 (W = 8, C ≤ 2; W = 16, C = 1) */
+    /* 16 ≤ n < 32 (W = 8, C = 2; W = 16, C = 1) */
     __m128i x0 = _mm_loadu_si128((const __m128i *)(const void *)a);
     __m128i y0 = _mm_loadu_si128((const __m128i *)(const void *)b);
     __m128i x1 = _mm_loadu_si128((const __m128i *)(const void *)(a + n - 16));
