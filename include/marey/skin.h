@@ -57,8 +57,9 @@
  * the AVX2+FMA kernel (8) or the scalar reference by the process-wide SIMD level
  * (marey_get_simd_level in marey/core.h; marey_set_simd_level or MAREY_SIMD_LEVEL lower
  * it); all have fast paths for 1, 2, 4 and 8 influences. A mesh ordered by joint tuple
- * (marey_skin_order_by_joints, below) skins about twice as fast on the SIMD kernels, with
- * the same results. The SIMD kernels agree with the
+ * (marey_skin_order_by_joints, below) skins about twice as fast on the SIMD kernels, each
+ * vertex to the same result up to the rounding of its influences' new order. The SIMD
+ * kernels agree with the
  * reference within a few float ulps per influence (tests/deform/test_skin.c states the
  * bound). Each call takes a vertex range [begin, end) so callers can split a mesh over
  * threads; marey_skin_pool does that with pthreads. Nothing here allocates per call.
