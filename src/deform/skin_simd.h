@@ -601,6 +601,9 @@ INLINE bool block_uniform(const uint16_t *jj, const uint32_t C)
     return _mm_movemask_epi8(_mm_and_si128(_mm_cmpeq_epi8(x0, y0), _mm_cmpeq_epi8(x1, y1))) == 0xFFFF;
 }
 
+/* The influence counts whose blocks may take the broadcast blend. */
+INLINE bool broadcast_counts(const uint32_t C) { return C == 1 || C == 2 || C == 4 || C == 8; }
+
 /* The block's weights by slot, SoA: wk[k] lane i = w[i · C + k] (C = 1, 2, 4 or 8). */
 INLINE void block_weights_soa(const float *w, const uint32_t C, vf wk[8])
 {
@@ -669,6 +672,38 @@ INLINE void lbs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
 #endif
 }
 
+#if W == 16
+typedef __m512i vi;
+#else
+typedef __m256i vi;
+#endif
+
+/* The dominant influence's slot per lane, from the weights by slot (wk[k], k < C): strict
+ * compares, so that the first of equal weights wins, as in mareyi_skin_dominant. */
+INLINE vi dominant_slot(const vf wk[8], const uint32_t C)
+{
+    vf best = wk[0];
+#if W == 16
+    __m512i slot = _mm512_setzero_si512();
+    UNROLL(8)
+    for (uint32_t k = 1; k < C; k++) {
+        __mmask16 gt = _mm512_cmp_ps_mask(wk[k], best, _CMP_GT_OQ);
+        best = _mm512_mask_mov_ps(best, gt, wk[k]);
+        slot = _mm512_mask_mov_epi32(slot, gt, _mm512_set1_epi32((int)k));
+    }
+#else
+    __m256i slot = _mm256_setzero_si256();
+    UNROLL(8)
+    for (uint32_t k = 1; k < C; k++) {
+        __m256 gt = _mm256_cmp_ps(wk[k], best, _CMP_GT_OQ);
+        best = _mm256_blendv_ps(best, wk[k], gt);
+        slot = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(slot),
+                                                    _mm256_castsi256_ps(_mm256_set1_epi32((int)k)), gt));
+    }
+#endif
+    return slot;
+}
+
 /* lbs_blend for a block whose vertices share their C joints (C = 1, 2, 4, 8). */
 INLINE void lbs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, const uint32_t C, const float *w,
                               vf m[4][3])
@@ -706,7 +741,7 @@ INLINE void lbs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     const bool do_t = job->in_tangents && job->out_tangents;
     _Alignas(VALIGN) float wtmp[W * MAREY_SKIN_MAX_INFLUENCES];
     _Alignas(VALIGN) uint32_t otmp[W * MAREY_SKIN_MAX_INFLUENCES];
-    const bool uniform_ok = C == 1 || C == 2 || C == 4 || C == 8;
+    const bool uniform_ok = broadcast_counts(C);
     for (uint32_t v = begin; v + W <= end; v += W) {
         const float *w = block_weights(job, v, C, wtmp);
         vf m[4][3]; /* m[column][row]; column 3 is the translation */
@@ -1004,16 +1039,8 @@ INLINE void dqs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, con
     block_weights_soa(w, C, wk);
     const uint32_t *fl = C > 1 && !none ? uniform_flips(job, jj, C, cx) : NULL;
     if (fl) {
-        /* the dominant slot per lane: strict compares, the first of equal weights wins */
-        vf best = wk[0];
+        const vi slot = dominant_slot(wk, C);
 #if W == 16
-        __m512i slot = _mm512_setzero_si512();
-        UNROLL(8)
-        for (uint32_t k = 1; k < C; k++) {
-            __mmask16 gt = _mm512_cmp_ps_mask(wk[k], best, _CMP_GT_OQ);
-            best = _mm512_mask_mov_ps(best, gt, wk[k]);
-            slot = _mm512_mask_mov_epi32(slot, gt, _mm512_set1_epi32((int)k));
-        }
         UNROLL(8)
         for (uint32_t k = 0; k < C; k++) {
             __mmask16 flip = _mm512_test_epi32_mask(_mm512_srlv_epi32(_mm512_set1_epi32((int)fl[k]), slot),
@@ -1021,14 +1048,6 @@ INLINE void dqs_blend_uniform(const marey_skin_job *job, const uint16_t *jj, con
             wk[k] = _mm512_mask_xor_ps(wk[k], flip, wk[k], _mm512_set1_ps(-0.0f));
         }
 #else
-        __m256i slot = _mm256_setzero_si256();
-        UNROLL(8)
-        for (uint32_t k = 1; k < C; k++) {
-            __m256 gt = _mm256_cmp_ps(wk[k], best, _CMP_GT_OQ);
-            best = _mm256_blendv_ps(best, wk[k], gt);
-            slot = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(slot),
-                                                        _mm256_castsi256_ps(_mm256_set1_epi32((int)k)), gt));
-        }
         const __m256i one = _mm256_set1_epi32(1);
         UNROLL(8)
         for (uint32_t k = 0; k < C; k++) {
@@ -1076,56 +1095,50 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
     /* sw[k · 16 + i]: signed weight of influence k of vertex i (SoA; for C = 1 the same
      * as the AoS weights). */
     const float *sw = w;
-    if (C > 1 && none) {
-        /* no weight flips whichever influence dominates: the weights in SoA as they are */
-#pragma GCC unroll 8
-        for (uint32_t k = 0; k < C; k++) {
-            if (C == 2 || C == 4 || C == 8) {
-                _mm512_store_ps(sws + 16 * k, soa_column(w, C, k, cx->pair_idx));
-            } else {
-                __m512i ik = _mm512_add_epi32(cx->lane_c, _mm512_set1_epi32((int)k));
-                _mm512_store_ps(sws + 16 * k, _mm512_i32gather_ps(ik, (const void *)w, 4));
-            }
-        }
-        sw = sws;
-    } else if (C > 1) {
-        /* The dominant influence, 16 vertices at once: each influence's weights and
-         * joints gathered to SoA (index i · C + k), a running maximum kept with a
-         * strict compare so that the first of equal weights wins, as in
-         * mareyi_skin_dominant. Then per influence the table bit (dominant, joint)
-         * flips the weight's sign. */
+    if (C > 1) {
+        /* Each influence's weights (and, when weights may flip, joints) to SoA, index
+         * i · C + k. Without flips the weights are stored as they are; else the dominant
+         * influence is found 16 vertices at once, a running maximum kept with a strict
+         * compare so that the first of equal weights wins, as in mareyi_skin_dominant,
+         * and per influence the table bit (dominant, joint) flips the weight's sign. */
         __m512i jk[MAREY_SKIN_MAX_INFLUENCES];
         __m512 wk[MAREY_SKIN_MAX_INFLUENCES];
 #pragma GCC unroll 8
         for (uint32_t k = 0; k < C; k++) {
             if (C == 2 || C == 4 || C == 8) {
                 wk[k] = soa_column(w, C, k, cx->pair_idx);
-                jk[k] = _mm512_srli_epi32(_mm512_castps_si512(soa_column((const float *)(const void *)otmp, C, k, cx->pair_idx)), 3);
+                if (!none)
+                    jk[k] = _mm512_srli_epi32(_mm512_castps_si512(soa_column((const float *)(const void *)otmp, C, k, cx->pair_idx)), 3);
             } else {
                 __m512i ik = _mm512_add_epi32(cx->lane_c, _mm512_set1_epi32((int)k));
                 wk[k] = _mm512_i32gather_ps(ik, (const void *)w, 4);
-                jk[k] = _mm512_srli_epi32(_mm512_i32gather_epi32(ik, (const void *)otmp, 4), 3);
+                if (!none) jk[k] = _mm512_srli_epi32(_mm512_i32gather_epi32(ik, (const void *)otmp, 4), 3);
             }
         }
-        __m512 best = wk[0];
-        __m512i jd = jk[0];
-#pragma GCC unroll 8
-        for (uint32_t k = 1; k < C; k++) {
-            __mmask16 gt = _mm512_cmp_ps_mask(wk[k], best, _CMP_GT_OQ);
-            best = _mm512_mask_mov_ps(best, gt, wk[k]);
-            jd = _mm512_mask_mov_epi32(jd, gt, jk[k]);
-        }
-        const __m512i row = _mm512_slli_epi32(jd, (unsigned)signs->log_w);
-        const __m512i low5 = _mm512_set1_epi32(31), one = _mm512_set1_epi32(1);
-#pragma GCC unroll 8
-        for (uint32_t k = 0; k < C; k++) {
-            __m512i word = _mm512_add_epi32(row, _mm512_srli_epi32(jk[k], 5));
-            __m512i bits = signs->words ? table_lookup(signs->bits, signs->words, word)
-                                        : _mm512_i32gather_epi32(word, (const void *)signs->bits, 4);
-            __mmask16 flip = _mm512_test_epi32_mask(bits, _mm512_sllv_epi32(one, _mm512_and_si512(jk[k], low5)));
-            _mm512_store_ps(sws + 16 * k, _mm512_mask_xor_ps(wk[k], flip, wk[k], _mm512_set1_ps(-0.0f)));
-        }
         sw = sws;
+        if (none) {
+#pragma GCC unroll 8
+            for (uint32_t k = 0; k < C; k++) _mm512_store_ps(sws + 16 * k, wk[k]);
+        } else {
+            __m512 best = wk[0];
+            __m512i jd = jk[0];
+#pragma GCC unroll 8
+            for (uint32_t k = 1; k < C; k++) {
+                __mmask16 gt = _mm512_cmp_ps_mask(wk[k], best, _CMP_GT_OQ);
+                best = _mm512_mask_mov_ps(best, gt, wk[k]);
+                jd = _mm512_mask_mov_epi32(jd, gt, jk[k]);
+            }
+            const __m512i row = _mm512_slli_epi32(jd, (unsigned)signs->log_w);
+            const __m512i low5 = _mm512_set1_epi32(31), one = _mm512_set1_epi32(1);
+#pragma GCC unroll 8
+            for (uint32_t k = 0; k < C; k++) {
+                __m512i word = _mm512_add_epi32(row, _mm512_srli_epi32(jk[k], 5));
+                __m512i bits = signs->words ? table_lookup(signs->bits, signs->words, word)
+                                            : _mm512_i32gather_epi32(word, (const void *)signs->bits, 4);
+                __mmask16 flip = _mm512_test_epi32_mask(bits, _mm512_sllv_epi32(one, _mm512_and_si512(jk[k], low5)));
+                _mm512_store_ps(sws + 16 * k, _mm512_mask_xor_ps(wk[k], flip, wk[k], _mm512_set1_ps(-0.0f)));
+            }
+        }
     }
     /* Per vertex in AoS; vertex pairs (i, i + 4) share a register. */
     __m512 Z[8];
@@ -1196,19 +1209,10 @@ INLINE void dqs_blend(const marey_skin_job *job, uint32_t v, const uint32_t C, c
         __m256 wk[8];
         UNROLL(8)
         for (int k = 0; k < 8; k++) wk[k] = v_zero(); /* defined for -O3's sake; C of them are set */
-        soa_columns8(w, C, wk);
-        __m256 best = wk[0];
-        domv = _mm256_setzero_si256();
+        block_weights_soa(w, C, wk);
+        domv = dominant_slot(wk, C);
         UNROLL(8)
-        for (uint32_t k = 0; k < C; k++) {
-            if (k > 0) {
-                __m256 gt = _mm256_cmp_ps(wk[k], best, _CMP_GT_OQ);
-                best = _mm256_blendv_ps(best, wk[k], gt);
-                domv = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(domv),
-                                                            _mm256_castsi256_ps(_mm256_set1_epi32((int)k)), gt));
-            }
-            _mm256_store_ps(wsoa[k], wk[k]);
-        }
+        for (uint32_t k = 0; k < C; k++) _mm256_store_ps(wsoa[k], wk[k]);
     } else {
         _Alignas(32) int32_t dom[8];
         for (uint32_t i = 0; i < 8; i++) {
@@ -1268,7 +1272,7 @@ INLINE void dqs_blocks(const marey_skin_job *job, uint32_t begin, uint32_t end, 
     const bool do_n = job->in_normals && job->out_normals;
     const bool do_t = job->in_tangents && job->out_tangents;
     _Alignas(VALIGN) float wtmp[W * MAREY_SKIN_MAX_INFLUENCES];
-    const bool uniform_ok = C == 1 || C == 2 || C == 4 || C == 8;
+    const bool uniform_ok = broadcast_counts(C);
     dqs_ctx cx;
     cx.tuple_valid = false;
     cx.signs = signs;
