@@ -62,6 +62,33 @@ static void run(void *p)
     marey_bench_sink += c->job.out_positions[c->job.vertex_count / 2 * 3];
 }
 
+/* The vertex streams every case skins: packed float positions and normals, in and out. */
+typedef struct streams {
+    const float *pos, *nrm;
+    float *op, *on;
+} streams;
+
+/* A job on those streams with the influences and palettes given. */
+static marey_skin_job bench_job(uint32_t n, uint32_t C, const uint16_t *joints, const void *weights,
+                                marey_weight_format format, uint32_t joint_count, const marey_mat4 *mats,
+                                const marey_dualquat *dqs, streams s)
+{
+    marey_skin_job j = {0};
+    j.vertex_count = n;
+    j.influence_count = C;
+    j.joints = joints;
+    j.weights = weights;
+    j.weight_format = format;
+    j.joint_count = joint_count;
+    j.matrices = mats;
+    j.dualquats = dqs;
+    j.in_positions = s.pos;
+    j.in_normals = s.nrm;
+    j.out_positions = s.op;
+    j.out_normals = s.on;
+    return j;
+}
+
 static uint64_t rng = 7;
 static float frand(void)
 {
@@ -170,18 +197,9 @@ static void model_cases(marey_bench_report *rep, const char *models, const char 
     const double after = (double)marey_skin_shared_joint_blocks(j2, n, C, bw) / (n / bw);
     double ns[2];
     for (int ordered = 0; ordered < 2; ordered++) {
-        ctx c = {{0}, MAREY_SKINNING_LBS, NULL, false};
-        c.job.vertex_count = n;
-        c.job.influence_count = C;
-        c.job.joints = ordered ? j2 : j;
-        c.job.weights = ordered ? w2 : w;
-        c.job.weight_format = MAREY_WEIGHTS_FLOAT32;
-        c.job.joint_count = nj;
-        c.job.matrices = mats;
-        c.job.in_positions = pos;
-        c.job.in_normals = nrm;
-        c.job.out_positions = op;
-        c.job.out_normals = on;
+        ctx c = {bench_job(n, C, ordered ? j2 : j, ordered ? w2 : w, MAREY_WEIGHTS_FLOAT32, nj, mats, NULL,
+                           (streams){pos, nrm, op, on}),
+                 MAREY_SKINNING_LBS, NULL, false};
         ns[ordered] = marey_bench_median(run, &c, reps) / n * 1e9;
     }
     for (int ordered = 0; ordered < 2; ordered++) {
@@ -249,6 +267,7 @@ int marey_bench_skin(int argc, char **argv)
     }
     memset(op, 0, 12 * N);
     memset(on, 0, 12 * N);
+    const streams io = {pos, nrm, op, on};
     marey_skin_pool *pool2 = NULL, *pool2_forced = NULL;
     marey_skin_pool_create(2, NULL, &pool2, NULL);
     marey_skin_pool_create(2, NULL, &pool2_forced, NULL);
@@ -301,20 +320,12 @@ int marey_bench_skin(int argc, char **argv)
                     const bool sorted = variant == 3 || variant == 4 || variant == 6;
                     for (int threads = 1; threads <= 2; threads++) {
                         if (threads == 2 && !pool2) continue;
-                        ctx c = {{0}, method, threads == 2 ? pool2 : NULL, false};
-                        c.job.vertex_count = n;
-                        c.job.influence_count = C;
-                        c.job.joints = sorted ? sjnt : jnt;
-                        c.job.weights = float_weights ? (const void *)(sorted ? swf : wf)
-                                                      : (const void *)(sorted ? sw8 : w8);
-                        c.job.weight_format = float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8;
-                        c.job.joint_count = NJ;
-                        c.job.matrices = mats;
-                        c.job.dualquats = variant >= 5 ? dqs_neg : dqs;
-                        c.job.in_positions = pos;
-                        c.job.in_normals = nrm;
-                        c.job.out_positions = op;
-                        c.job.out_normals = on;
+                        const void *weights = float_weights ? (const void *)(sorted ? swf : wf)
+                                                            : (const void *)(sorted ? sw8 : w8);
+                        ctx c = {bench_job(n, C, sorted ? sjnt : jnt, weights,
+                                           float_weights ? MAREY_WEIGHTS_FLOAT32 : MAREY_WEIGHTS_UNORM8, NJ, mats,
+                                           variant >= 5 ? dqs_neg : dqs, io),
+                                 method, threads == 2 ? pool2 : NULL, false};
                         if (variant == 2) c.job.normals = MAREY_SKIN_NORMALS_RIGID;
                         double t = marey_bench_median(run, &c, reps);
                         double ns = t / n * 1e9;
@@ -372,18 +383,9 @@ int marey_bench_skin(int argc, char **argv)
             for (size_t si = 0; si < sizeof small / sizeof small[0]; si++) {
                 uint32_t n = small[si];
                 if (n > max_n) continue;
-                ctx c1 = {{0}, MAREY_SKINNING_LBS, NULL, false};
-                c1.job.vertex_count = n;
-                c1.job.influence_count = C;
-                c1.job.joints = sorted ? sjnt : jnt;
-                c1.job.weights = sorted ? sw8 : w8;
-                c1.job.weight_format = MAREY_WEIGHTS_UNORM8;
-                c1.job.joint_count = NJ;
-                c1.job.matrices = mats;
-                c1.job.in_positions = pos;
-                c1.job.in_normals = nrm;
-                c1.job.out_positions = op;
-                c1.job.out_normals = on;
+                ctx c1 = {bench_job(n, C, sorted ? sjnt : jnt, sorted ? sw8 : w8, MAREY_WEIGHTS_UNORM8, NJ, mats,
+                                    NULL, io),
+                          MAREY_SKINNING_LBS, NULL, false};
                 ctx c2 = c1;
                 c2.pool = pool2_forced;
                 double t1[9], t2[9];
@@ -403,19 +405,8 @@ int marey_bench_skin(int argc, char **argv)
         /* the scalar reference, for the SIMD speed-up */
         if (C == 4 && max_n >= 100000) {
             for (int method = 0; method < 2; method++) {
-                ctx c = {{0}, (marey_skinning_method)method, NULL, true};
-                c.job.vertex_count = 100000;
-                c.job.influence_count = C;
-                c.job.joints = jnt;
-                c.job.weights = w8;
-                c.job.weight_format = MAREY_WEIGHTS_UNORM8;
-                c.job.joint_count = NJ;
-                c.job.matrices = mats;
-                c.job.dualquats = dqs;
-                c.job.in_positions = pos;
-                c.job.in_normals = nrm;
-                c.job.out_positions = op;
-                c.job.out_normals = on;
+                ctx c = {bench_job(100000, C, jnt, w8, MAREY_WEIGHTS_UNORM8, NJ, mats, dqs, io),
+                         (marey_skinning_method)method, NULL, true};
                 double ns = marey_bench_median(run, &c, 5) / 100000 * 1e9;
                 char name[96];
                 snprintf(name, sizeof name, "%s_scalar_reference/4_influences/100000_vertices/1_threads",
